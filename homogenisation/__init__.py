@@ -1,0 +1,1 @@
+"""Effective permeability of cell networks and discrete-vs-continuum validity studies."""
