@@ -1,0 +1,582 @@
+"""Numba kernels of the cell-network model (DESIGN.md §2.2) and of its Rosenbrock integrator.
+
+Every function here takes arrays and scalars only and is compiled with ``cache=True`` so that
+a second process recompiles nothing. Each kernel has a plain-numpy twin in
+:mod:`cellnet._reference`; the tests check them against each other.
+
+State
+-----
+Cell ``i`` carries its volume ``V_i`` and grown volume ``G_i``; the stretch is
+``a_i = V_i / G_i``, the strain ``eps_i = a_i - 1``, the turgor ``p_i = E_i eps_i``, the
+osmotic pressure ``pi_i`` (fixed, or ``n_i / V_i`` for a conserved osmolyte amount ``n_i``) and
+the water potential ``psi_i = p_i - pi_i``.
+
+Right-hand side
+---------------
+``dV_i/dt = sum_j c_ij (psi_j - psi_i) + k_i V_i (psi*_i - psi_i) + ce_i (psie_i - psi_i)``
+``dG_i/dt = G_i g(a_i)``, with ``g = (eps - eps*)_+ / tau`` (linear) or
+``g = (a^2 - a*^2)_+ / (2 tau)`` (Green strain), ``a* = 1 + eps*``.
+
+The per-cell parameters travel as one ``(N_PARAMS, n)`` array ``P`` whose rows are named by
+the ``P_*`` constants below.
+
+Linear algebra of one Rosenbrock stage
+--------------------------------------
+A stage solves ``(sigma I - J) K = R`` with ``sigma = 1/(h gamma)``. The grown volumes only
+couple locally, so ``K_G`` is eliminated cell by cell; what is left for ``K_V`` becomes, in the
+pressure-like variable ``x = W K_V``, the symmetric positive-definite system
+``(diag(s) - L) x = b`` with ``L`` the conductance-weighted graph Laplacian
+(see :func:`stage_coefficients`). For a chain ``L`` is tridiagonal.
+"""
+import numpy as np
+from numba import njit
+
+# rows of the parameter array P (n_params, n_cells)
+P_E = 0          # elastic modulus E_i                      [pressure]
+P_INV_TAU = 1    # 1 / tau_i, wall synthesis rate             [1/time]
+P_EPS_STAR = 2   # strain threshold eps*_i                    [-]
+P_K = 3          # bulk (vascular) exchange rate k_i          [1/(time pressure)]
+P_PSI_STAR = 4   # bulk source water potential psi*_i         [pressure]
+P_CE = 5         # outer wall conductance ce_i = kappa_e A_e  [volume/(time pressure)]
+P_PSI_E = 6      # outside water potential psi^e_i            [pressure]
+P_OSM = 7        # osmotic pressure pi_i (fixed) or osmolyte amount n_i (conserved)
+N_PARAMS = 8
+
+# Rodas4 (Hairer & Wanner, Solving ODEs II, Sec. IV.7), in the form
+#   (1/(h gamma) - J) K_i = f(y0 + sum_j A_ij K_j) + sum_j C_ij K_j / h,
+#   y1 = y0 + sum_j M_j K_j, error estimate K_6 (embedded order 3). Stiffly accurate, L-stable.
+RODAS_GAMMA = 0.25
+RODAS_A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [1.544, 0.0, 0.0, 0.0, 0.0],
+    [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0],
+    [3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0],
+    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0.0],
+    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0],
+])
+RODAS_C = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [-5.6688, 0.0, 0.0, 0.0, 0.0],
+    [-2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0],
+    [-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0],
+    [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0.0],
+    [8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136,
+     -6.058818238834054],
+])
+RODAS_M = np.array([1.221224509226641, 6.019134481288629, 12.53708332932087,
+                    -0.6878860361058950, 1.0, 1.0])
+RODAS_STAGES = 6
+RODAS_ERROR_ORDER = 3  # order of the embedded solution; the controller uses 1/(q+1)
+
+# status codes of the compiled time loop
+STATUS_DONE = 0
+STATUS_DIVISION = 1      # a cell reached twice its birth size: the caller divides it
+STATUS_STEP_COLLAPSE = 2  # the step size fell below the floor
+STATUS_MAX_STEPS = 3
+
+
+@njit(cache=True)
+def growth_rate(a, eps_star, inv_tau, green):
+    """Specific growth rate ``g(a)`` and its derivative ``dg/da`` (exact ramp).
+
+    Parameters
+    ----------
+    a : float
+        Elastic stretch ``V/G`` (-).
+    eps_star : float
+        Strain threshold (-).
+    inv_tau : float
+        ``1/tau`` (1/time).
+    green : bool
+        Green-strain law ``(a^2 - a*^2)_+/(2 tau)`` instead of ``(a - 1 - eps*)_+/tau``.
+
+    Returns
+    -------
+    g, dg : float
+        Rate (1/time) and its derivative with respect to ``a`` (1/time); at the kink the
+        derivative of the inactive branch (0) is used.
+    """
+    if green:
+        a_star = 1.0 + eps_star
+        x = a * a - a_star * a_star
+        if x > 0.0:
+            return 0.5 * x * inv_tau, a * inv_tau
+        return 0.0, 0.0
+    x = a - 1.0 - eps_star
+    if x > 0.0:
+        return x * inv_tau, inv_tau
+    return 0.0, 0.0
+
+
+@njit(cache=True)
+def water_potential(V, G, P, osm_conserved, psi):
+    """Fill ``psi`` with ``p - pi`` for every cell (pressure units)."""
+    for i in range(V.size):
+        p = P[P_E, i] * (V[i] / G[i] - 1.0)
+        if osm_conserved:
+            psi[i] = p - P[P_OSM, i] / V[i]
+        else:
+            psi[i] = p - P[P_OSM, i]
+
+
+@njit(cache=True)
+def network_rhs(V, G, edges, cond, P, osm_conserved, green, fV, fG, psi):
+    """Right-hand side on a general network (walls listed in ``edges``).
+
+    Parameters
+    ----------
+    V, G : (n,) arrays
+        Volumes and grown volumes (volume).
+    edges : (m, 2) int array
+        Cell pairs sharing a wall.
+    cond : (m,) array
+        Wall conductances ``c = kappa A`` (volume / (time pressure)).
+    P : (N_PARAMS, n) array
+        Per-cell parameters, rows ``P_*``.
+    osm_conserved, green : bool
+        Osmolyte mode and growth law.
+    fV, fG, psi : (n,) arrays
+        Outputs: ``dV/dt``, ``dG/dt`` (volume/time) and the water potential (pressure).
+
+    Returns
+    -------
+    float
+        Total exchange flux with the outside (volume/time), for the water ledger.
+    """
+    n = V.size
+    water_potential(V, G, P, osm_conserved, psi)
+    exchange = 0.0
+    for i in range(n):
+        q = (P[P_K, i] * V[i] * (P[P_PSI_STAR, i] - psi[i])
+             + P[P_CE, i] * (P[P_PSI_E, i] - psi[i]))
+        exchange += q
+        fV[i] = q
+        g, _ = growth_rate(V[i] / G[i], P[P_EPS_STAR, i], P[P_INV_TAU, i], green)
+        fG[i] = G[i] * g
+    for b in range(edges.shape[0]):
+        i = edges[b, 0]
+        j = edges[b, 1]
+        flow = cond[b] * (psi[j] - psi[i])
+        fV[i] += flow
+        fV[j] -= flow
+    return exchange
+
+
+@njit(cache=True)
+def chain_rhs(V, G, cond, P, osm_conserved, green, fV, fG, psi):
+    """Right-hand side on a chain: wall ``b`` joins cells ``b`` and ``b + 1``.
+
+    Same arguments as :func:`network_rhs` without ``edges``; ``cond`` has ``n - 1`` entries.
+    """
+    n = V.size
+    water_potential(V, G, P, osm_conserved, psi)
+    exchange = 0.0
+    for i in range(n):
+        q = (P[P_K, i] * V[i] * (P[P_PSI_STAR, i] - psi[i])
+             + P[P_CE, i] * (P[P_PSI_E, i] - psi[i]))
+        exchange += q
+        flow = q
+        if i > 0:
+            flow += cond[i - 1] * (psi[i - 1] - psi[i])
+        if i < n - 1:
+            flow += cond[i] * (psi[i + 1] - psi[i])
+        fV[i] = flow
+        g, _ = growth_rate(V[i] / G[i], P[P_EPS_STAR, i], P[P_INV_TAU, i], green)
+        fG[i] = G[i] * g
+    return exchange
+
+
+@njit(cache=True)
+def jacobian_diagonals(V, G, P, osm_conserved, green, jac):
+    """The local pieces of the Jacobian, one column per cell.
+
+    With ``L`` the conductance Laplacian, the Jacobian of the model is
+    ``J_VV = L diag(wV) + diag(dV)``, ``J_VG = L diag(wG) + diag(dG)``,
+    ``J_GV = diag(gV)``, ``J_GG = diag(gG)``. Fills ``jac`` (6, n) with rows
+    ``wV = dpsi/dV``, ``wG = dpsi/dG``, ``dV``, ``dG`` (exchange terms), ``gV``, ``gG``.
+    """
+    for i in range(V.size):
+        E = P[P_E, i]
+        Gi = G[i]
+        a = V[i] / Gi
+        wV = E / Gi
+        p = E * (a - 1.0)
+        if osm_conserved:
+            wV += P[P_OSM, i] / (V[i] * V[i])
+            psi = p - P[P_OSM, i] / V[i]
+        else:
+            psi = p - P[P_OSM, i]
+        wG = -E * a / Gi
+        kb = P[P_K, i]
+        out = kb * V[i] + P[P_CE, i]
+        g, dg = growth_rate(a, P[P_EPS_STAR, i], P[P_INV_TAU, i], green)
+        jac[0, i] = wV
+        jac[1, i] = wG
+        jac[2, i] = kb * (P[P_PSI_STAR, i] - psi) - out * wV
+        jac[3, i] = -out * wG
+        jac[4, i] = dg
+        jac[5, i] = g - a * dg
+
+
+@njit(cache=True)
+def stage_coefficients(jac, sigma, coef):
+    """Per-cell coefficients of the reduced stage system for ``sigma = 1/(h gamma)``.
+
+    Eliminating ``K_G = (R_G + gV K_V)/(sigma - gG)`` leaves
+    ``(sigma - D) K_V - L (W K_V) = R_V + L(wG Q) + dG Q`` with ``Q = R_G/(sigma - gG)``,
+    ``m = gV/(sigma - gG)``, ``W = wV + wG m``, ``D = dV + dG m``. In ``x = W K_V`` the matrix is
+    ``diag(s) - L`` with ``s = (sigma - D)/W``, symmetric positive definite when ``s > 0``.
+    Fills ``coef`` (4, n) with rows ``1/(sigma - gG)``, ``m``, ``W``, ``s``.
+
+    Returns
+    -------
+    bool
+        False when some ``s <= 0`` or ``W <= 0`` (the step is too long for the growth
+        nonlinearity, or the exchange is destabilising): the caller shortens the step.
+    """
+    ok = True
+    for i in range(jac.shape[1]):
+        inv = 1.0 / (sigma - jac[5, i])
+        m = jac[4, i] * inv
+        W = jac[0, i] + jac[1, i] * m
+        D = jac[2, i] + jac[3, i] * m
+        s = (sigma - D) / W
+        if not (inv > 0.0 and W > 0.0 and s > 0.0):
+            ok = False
+        coef[0, i] = inv
+        coef[1, i] = m
+        coef[2, i] = W
+        coef[3, i] = s
+    return ok
+
+
+@njit(cache=True)
+def chain_factor(coef, cond, diag_inv, upper):
+    """LU (Thomas) factorisation of the chain's stage matrix ``diag(s) - L``.
+
+    The matrix has diagonal ``s_i + c_{i-1} + c_i`` and off-diagonals ``-c_i``. Stores the
+    inverse pivots in ``diag_inv`` and the normalised super-diagonal in ``upper``.
+    """
+    n = coef.shape[1]
+    prev_upper = 0.0
+    for i in range(n):
+        d = coef[3, i]
+        if i > 0:
+            d += cond[i - 1]
+        if i < n - 1:
+            d += cond[i]
+        if i > 0:
+            d += cond[i - 1] * prev_upper  # d_i - c_{i-1}^2 / pivot_{i-1}
+        inv = 1.0 / d
+        diag_inv[i] = inv
+        if i < n - 1:
+            prev_upper = -cond[i] * inv
+            upper[i] = prev_upper
+
+
+@njit(cache=True)
+def chain_solve_factored(diag_inv, upper, cond, b, x):
+    """Solve the factored chain system for right-hand side ``b`` into ``x``."""
+    n = b.size
+    prev = 0.0
+    for i in range(n):
+        r = b[i]
+        if i > 0:
+            r += cond[i - 1] * prev
+        prev = r * diag_inv[i]
+        x[i] = prev
+    for i in range(n - 2, -1, -1):
+        x[i] -= upper[i] * x[i + 1]
+
+
+@njit(cache=True)
+def chain_laplacian_apply(cond, u, out):
+    """``out = L u`` on a chain (``L`` has rows summing to zero)."""
+    n = u.size
+    for i in range(n):
+        r = 0.0
+        if i > 0:
+            r += cond[i - 1] * (u[i - 1] - u[i])
+        if i < n - 1:
+            r += cond[i] * (u[i + 1] - u[i])
+        out[i] = r
+
+
+@njit(cache=True)
+def stage_rhs_reduce(jac, coef, RV, RG, Q, b):
+    """First half of a stage solve: ``Q = R_G/(sigma - gG)`` and ``b = R_V + dG Q``.
+
+    The caller adds ``L (wG Q)`` to ``b`` (it owns the Laplacian).
+    """
+    for i in range(RV.size):
+        q = RG[i] * coef[0, i]
+        Q[i] = q
+        b[i] = RV[i] + jac[3, i] * q
+
+
+@njit(cache=True)
+def stage_back_substitute(coef, Q, x, KV, KG):
+    """Second half of a stage solve: ``K_V = x/W``, ``K_G = Q + m K_V``."""
+    for i in range(x.size):
+        kv = x[i] / coef[2, i]
+        KV[i] = kv
+        KG[i] = Q[i] + coef[1, i] * kv
+
+
+@njit(cache=True)
+def error_norm(err_V, err_G, V0, G0, V1, G1, rtol, atol):
+    """Max-norm of the scaled local error ``|e| / (atol + rtol max(|y0|, |y1|))``.
+
+    The max norm (not scipy's RMS) so that an error localised at one interface of a long
+    chain is not diluted by the number of cells.
+    """
+    worst = 0.0
+    for i in range(V0.size):
+        sv = atol + rtol * max(abs(V0[i]), abs(V1[i]))
+        e = abs(err_V[i]) / sv
+        if e > worst:
+            worst = e
+        sg = atol + rtol * max(abs(G0[i]), abs(G1[i]))
+        e = abs(err_G[i]) / sg
+        if e > worst:
+            worst = e
+    return worst
+
+
+@njit(cache=True)
+def hermite(t0, t1, y0, f0, y1, f1, t, out):
+    """Cubic Hermite interpolation of one step at time ``t`` into ``out``."""
+    h = t1 - t0
+    th = (t - t0) / h
+    h00 = (1.0 + 2.0 * th) * (1.0 - th) ** 2
+    h10 = th * (1.0 - th) ** 2
+    h01 = th * th * (3.0 - 2.0 * th)
+    h11 = th * th * (th - 1.0)
+    for i in range(y0.size):
+        out[i] = h00 * y0[i] + h * h10 * f0[i] + h01 * y1[i] + h * h11 * f1[i]
+
+
+@njit(cache=True)
+def next_step_size(h, err, accepted_last_rejected):
+    """Elementary step-size controller for an order-3 error estimate.
+
+    Returns the new step; growth is capped at 5x, and at 1x right after a rejection.
+    """
+    if err == 0.0:
+        fac = 5.0
+    else:
+        fac = 0.9 * err ** (-1.0 / (RODAS_ERROR_ORDER + 1))
+    fac_max = 1.0 if accepted_last_rejected else 5.0
+    return h * min(fac_max, max(0.2, fac))
+
+
+@njit(cache=True)
+def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol, h_min,
+                    t_eval, i_out, out_V, out_G, birth_G, divide, max_steps, counters,
+                    A, C, M, gamma, fixed_step):
+    """The whole adaptive Rodas4 time loop on a chain, compiled.
+
+    Advances ``V, G`` (modified in place) from ``t`` towards ``t_end``, writing the state at
+    ``t_eval[i_out:]`` into ``out_V, out_G`` rows ``i_out...`` by Hermite interpolation.
+
+    Parameters
+    ----------
+    counters : (6,) float array
+        Accumulated in place: steps, rejected steps, linear solves, rhs evaluations,
+        Jacobian evaluations, water exchanged with the outside (volume).
+    fixed_step : float
+        When > 0, steps of exactly this size with no error control (for convergence
+        studies); otherwise adaptive.
+    birth_G, divide :
+        With ``divide`` true the loop returns ``STATUS_DIVISION`` after the first accepted
+        step at which some ``G_i >= 2 birth_G_i``.
+
+    Returns
+    -------
+    status, t, h, i_out
+        Status code (``STATUS_*``), time reached, next step size, next output index.
+    """
+    n = V.size
+    ns = M.size
+    KV = np.empty((ns, n))
+    KG = np.empty((ns, n))
+    YV = np.empty(n)
+    YG = np.empty(n)
+    fV0 = np.empty(n)
+    fG0 = np.empty(n)
+    fV = np.empty(n)
+    fG = np.empty(n)
+    psi = np.empty(n)
+    RV = np.empty(n)
+    RG = np.empty(n)
+    Q = np.empty(n)
+    b = np.empty(n)
+    x = np.empty(n)
+    tmp = np.empty(n)
+    jac = np.empty((6, n))
+    coef = np.empty((4, n))
+    diag_inv = np.empty(n)
+    upper = np.empty(max(n - 1, 1))
+    V1 = np.empty(n)
+    G1 = np.empty(n)
+    ex_stage = np.empty(ns)
+
+    chain_rhs(V, G, cond, P, osm_conserved, green, fV0, fG0, psi)
+    counters[3] += 1
+    last_rejected = False
+    steps = 0
+    n_out = t_eval.size
+    while i_out < n_out and t_eval[i_out] <= t:
+        # outputs at the current time (e.g. t_eval[0] == t_span[0])
+        out_V[i_out, :] = V
+        out_G[i_out, :] = G
+        i_out += 1
+    while t < t_end:
+        if steps >= max_steps:
+            return STATUS_MAX_STEPS, t, h, i_out
+        if h < h_min:
+            return STATUS_STEP_COLLAPSE, t, h, i_out
+        final = t + h >= t_end
+        if final:
+            h = t_end - t
+        jacobian_diagonals(V, G, P, osm_conserved, green, jac)
+        counters[4] += 1
+        sigma = 1.0 / (h * gamma)
+        if not stage_coefficients(jac, sigma, coef):
+            h *= 0.25
+            last_rejected = True
+            counters[1] += 1
+            continue
+        chain_factor(coef, cond, diag_inv, upper)
+        finite = True
+        for s in range(ns):
+            # stage value Y_s = y0 + sum_j A_sj K_j and right-hand side
+            if s == 0:
+                for i in range(n):
+                    RV[i] = fV0[i]
+                    RG[i] = fG0[i]
+                ex_stage[0] = 0.0
+            else:
+                for i in range(n):
+                    yv = V[i]
+                    yg = G[i]
+                    for j in range(s):
+                        yv += A[s, j] * KV[j, i]
+                        yg += A[s, j] * KG[j, i]
+                    YV[i] = yv
+                    YG[i] = yg
+                    if not (yv > 0.0 and yg > 0.0):
+                        finite = False
+                if not finite:
+                    break
+                ex_stage[s] = chain_rhs(YV, YG, cond, P, osm_conserved, green, RV, RG, psi)
+                counters[3] += 1
+                for i in range(n):
+                    rv = RV[i]
+                    rg = RG[i]
+                    for j in range(s):
+                        cj = C[s, j] / h
+                        rv += cj * KV[j, i]
+                        rg += cj * KG[j, i]
+                    RV[i] = rv
+                    RG[i] = rg
+            stage_rhs_reduce(jac, coef, RV, RG, Q, b)
+            for i in range(n):
+                tmp[i] = jac[1, i] * Q[i]
+            chain_laplacian_apply(cond, tmp, x)
+            for i in range(n):
+                b[i] += x[i]
+            chain_solve_factored(diag_inv, upper, cond, b, x)
+            stage_back_substitute(coef, Q, x, KV[s], KG[s])
+            counters[2] += 1
+        if finite:
+            for i in range(n):
+                v1 = V[i]
+                g1 = G[i]
+                for j in range(ns):
+                    v1 += M[j] * KV[j, i]
+                    g1 += M[j] * KG[j, i]
+                V1[i] = v1
+                G1[i] = g1
+                if not (v1 > 0.0 and g1 > 0.0 and np.isfinite(v1) and np.isfinite(g1)):
+                    finite = False
+        if not finite:
+            # a stage left the physical domain (negative volume) or overflowed
+            h *= 0.25
+            last_rejected = True
+            counters[1] += 1
+            continue
+        if fixed_step > 0.0:
+            h_new = fixed_step
+        else:
+            err = error_norm(KV[ns - 1], KG[ns - 1], V, G, V1, G1, rtol, atol)
+            h_new = next_step_size(h, err, last_rejected)
+            if err > 1.0:
+                h = h_new
+                last_rejected = True
+                counters[1] += 1
+                continue
+        # accepted: the exchanged water follows the same Rosenbrock combination as the
+        # volumes; its stage increments are the exchange parts of the stage solves
+        t_new = t_end if final else t + h
+        ex = _stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma,
+                             osm_conserved)
+        counters[5] += ex
+        chain_rhs(V1, G1, cond, P, osm_conserved, green, fV, fG, psi)
+        counters[3] += 1
+        while i_out < n_out and t_eval[i_out] <= t_new:
+            hermite(t, t_new, V, fV0, V1, fV, t_eval[i_out], out_V[i_out])
+            hermite(t, t_new, G, fG0, G1, fG, t_eval[i_out], out_G[i_out])
+            i_out += 1
+        for i in range(n):
+            V[i] = V1[i]
+            G[i] = G1[i]
+            fV0[i] = fV[i]
+            fG0[i] = fG[i]
+        t = t_new
+        h = h_new
+        steps += 1
+        counters[0] += 1
+        last_rejected = False
+        if divide:
+            for i in range(n):
+                if G[i] >= 2.0 * birth_G[i]:
+                    return STATUS_DIVISION, t, h, i_out
+    return STATUS_DONE, t, h, i_out
+
+
+@njit(cache=True)
+def _stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma, osm_conserved):
+    """Water exchanged with the outside over one accepted step (volume).
+
+    Integrates ``dQ/dt = sum_i q_i(V, G)`` (``q`` the exchange part of ``dV/dt``) with the
+    same Rodas4 stages: the exact Jacobian row of ``Q`` is ``sum_i (dV_i, dG_i)``, so the
+    stage increments are ``kQ_s = (rQ_s + sum_i dV_i KV_si + dG_i KG_si)/sigma``. Then
+    ``sum(V) - Q`` is a linear invariant of the augmented system, kept by the scheme up to
+    the round-off of the Laplacian's cancellation: the water balance the tests check.
+    """
+    ns = M.size
+    n = V.size
+    kQ = np.empty(ns)
+    total = 0.0
+    for s in range(ns):
+        if s == 0:
+            rq = 0.0
+            for i in range(n):
+                psi = P[P_E, i] * (V[i] / G[i] - 1.0)
+                if osm_conserved:
+                    psi -= P[P_OSM, i] / V[i]
+                else:
+                    psi -= P[P_OSM, i]
+                rq += (P[P_K, i] * V[i] * (P[P_PSI_STAR, i] - psi)
+                       + P[P_CE, i] * (P[P_PSI_E, i] - psi))
+        else:
+            rq = ex_stage[s]
+            for j in range(s):
+                rq += C[s, j] / h * kQ[j]
+        lin = 0.0
+        for i in range(n):
+            lin += jac[2, i] * KV[s, i] + jac[3, i] * KG[s, i]
+        kQ[s] = (rq + lin) / sigma
+        total += M[s] * kQ[s]
+    return total

@@ -1,0 +1,244 @@
+"""The implicit adaptive time stepper shared by every cellnet model.
+
+One method: Rodas4 (Hairer & Wanner, *Solving ODEs II*, Sec. IV.7), a 6-stage, order-4,
+L-stable, stiffly accurate Rosenbrock method with an embedded order-3 error estimate. It is
+linearly implicit (one factorisation per step, six solves, no Newton iteration), keeps the
+linear water invariant to round-off, and handles ``L_h/l`` from 0.01 (non-stiff) to 1000
+(hydraulic rate ``10^6`` times the growth rate).
+
+Two paths solve the stage systems ``(diag(s) - L) x = b`` (see :mod:`cellnet._kernels`):
+
+- chains: the whole time loop runs compiled (:func:`cellnet._kernels.chain_integrate`) with
+  an O(n) tridiagonal solve;
+- any other network: the loop runs here in Python around compiled kernels, with a sparse LU
+  factorisation (SuperLU) per step for moderate sizes, or conjugate gradients preconditioned
+  by smoothed-aggregation algebraic multigrid (pyamg) for large ones.
+
+Both return the same status codes; the caller (``Tissue.simulate``) handles division and
+reporting.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from . import _kernels as K
+
+#: networks with more cells than this use AMG-preconditioned CG instead of sparse LU
+AMG_THRESHOLD = 200_000
+
+COUNTER_NAMES = ("steps", "rejected_steps", "linear_solves", "rhs_evaluations",
+                 "jacobian_evaluations")
+
+
+@dataclass
+class StepperState:
+    """Mutable state of one integration, passed between restarts (divisions).
+
+    Attributes
+    ----------
+    t : float
+        Current time.
+    h : float
+        Next step size to try (time).
+    i_out : int
+        Index of the next output time in ``t_eval``.
+    counters : ndarray (6,)
+        Steps, rejected steps, linear solves, rhs evaluations, Jacobian evaluations and the
+        water exchanged with the outside (volume), accumulated over restarts.
+    """
+
+    t: float
+    h: float
+    i_out: int
+    counters: np.ndarray
+
+
+def initial_step(V, G, fV, fG, rtol, atol, span):
+    """Hairer's starting step ``0.01 ||y|| / ||f||`` in the scaled max norm, capped by the span."""
+    scale_V = atol + rtol * np.abs(V)
+    scale_G = atol + rtol * np.abs(G)
+    d0 = max(np.max(np.abs(V) / scale_V), np.max(np.abs(G) / scale_G))
+    d1 = max(np.max(np.abs(fV) / scale_V), np.max(np.abs(fG) / scale_G))
+    if d1 <= 1e-300:
+        return 0.1 * span
+    return float(min(0.1 * span, 0.01 * d0 / d1))
+
+
+def run_chain(V, G, cond, P, osm_conserved, green, t_end, state, *, rtol, atol, h_min,
+              t_eval, out_V, out_G, birth_G, divide, max_steps, fixed_step=0.0):
+    """Advance a chain with the compiled loop; see :func:`cellnet._kernels.chain_integrate`."""
+    status, t, h, i_out = K.chain_integrate(
+        V, G, cond, P, osm_conserved, green, state.t, t_end, state.h, rtol, atol, h_min,
+        t_eval, state.i_out, out_V, out_G, birth_G, divide, max_steps, state.counters,
+        K.RODAS_A, K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA, float(fixed_step))
+    state.t, state.h, state.i_out = t, h, i_out
+    return status
+
+
+class _SparseStageSolver:
+    """Factorise and solve ``(diag(s) - L) x = b`` on a general network."""
+
+    def __init__(self, edges, cond, n):
+        self.n = n
+        i, j = edges[:, 0], edges[:, 1]
+        lap = sp.coo_matrix((np.concatenate([cond, cond]), (np.concatenate([i, j]),
+                                                            np.concatenate([j, i]))),
+                            shape=(n, n)).tocsr()
+        lap = lap - sp.diags(np.asarray(lap.sum(axis=1)).ravel())
+        self.laplacian = lap.tocsr()            # L, rows sum to 0
+        base = (-lap + sp.eye(n)).tocsc()       # pattern of diag(s) - L with a full diagonal
+        base.sort_indices()
+        self._base = base
+        self._neg_lap_diag = -lap.diagonal()
+        self._diag_pos = self._locate_diagonal(base)
+        self.use_amg = n > AMG_THRESHOLD
+        self._solve = None
+
+    @staticmethod
+    def _locate_diagonal(m):
+        pos = np.empty(m.shape[0], dtype=np.int64)
+        for col in range(m.shape[0]):
+            rows = m.indices[m.indptr[col]:m.indptr[col + 1]]
+            pos[col] = m.indptr[col] + np.searchsorted(rows, col)
+        return pos
+
+    def factor(self, s):
+        mat = self._base.copy()
+        mat.data[self._diag_pos] = self._neg_lap_diag + s
+        if self.use_amg:
+            import pyamg
+
+            ml = pyamg.smoothed_aggregation_solver(mat.tocsr(), symmetry="symmetric")
+            precond = ml.aspreconditioner(cycle="V")
+            csr = mat.tocsr()
+
+            def solve(b):
+                x, info = spla.cg(csr, b, rtol=1e-12, atol=0.0, M=precond, maxiter=200)
+                if info != 0:
+                    raise RuntimeError(f"AMG-preconditioned CG did not converge (info={info})")
+                return x
+
+            self._solve = solve
+        else:
+            self._solve = spla.splu(mat, permc_spec="MMD_AT_PLUS_A").solve
+
+    def solve(self, b):
+        return self._solve(b)
+
+
+def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rtol, atol,
+                h_min, t_eval, out_V, out_G, max_steps, solver=None, fixed_step=0.0):
+    """Advance a general network with the Rodas4 loop (Python loop, compiled kernels).
+
+    Mirrors :func:`cellnet._kernels.chain_integrate` step for step; the stage systems are
+    solved by sparse LU, or AMG-preconditioned CG above :data:`AMG_THRESHOLD` cells.
+    Returns a ``STATUS_*`` code and updates ``V, G`` and ``state`` in place.
+    """
+    n = V.size
+    A, C, M, gamma = K.RODAS_A, K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA
+    ns = M.size
+    solver = solver or _SparseStageSolver(edges, cond, n)
+    lap = solver.laplacian
+    KV = np.empty((ns, n))
+    KG = np.empty((ns, n))
+    fV0, fG0, psi = np.empty(n), np.empty(n), np.empty(n)
+    RV, RG = np.empty(n), np.empty(n)
+    Q, b = np.empty(n), np.empty(n)
+    jac = np.empty((6, n))
+    coef = np.empty((4, n))
+    ex_stage = np.zeros(ns)
+    counters = state.counters
+    t, h = state.t, state.h
+
+    K.network_rhs(V, G, edges, cond, P, osm_conserved, green, fV0, fG0, psi)
+    counters[3] += 1
+    while state.i_out < t_eval.size and t_eval[state.i_out] <= t:
+        out_V[state.i_out] = V
+        out_G[state.i_out] = G
+        state.i_out += 1
+    last_rejected = False
+    steps = 0
+    status = K.STATUS_DONE
+    while t < t_end:
+        if steps >= max_steps:
+            status = K.STATUS_MAX_STEPS
+            break
+        if h < h_min:
+            status = K.STATUS_STEP_COLLAPSE
+            break
+        final = t + h >= t_end
+        if final:
+            h = t_end - t
+        K.jacobian_diagonals(V, G, P, osm_conserved, green, jac)
+        counters[4] += 1
+        sigma = 1.0 / (h * gamma)
+        if not K.stage_coefficients(jac, sigma, coef):
+            h *= 0.25
+            last_rejected = True
+            counters[1] += 1
+            continue
+        solver.factor(coef[3])
+        physical = True
+        for s in range(ns):
+            if s == 0:
+                RV[:] = fV0
+                RG[:] = fG0
+            else:
+                YV = V + A[s, :s] @ KV[:s]
+                YG = G + A[s, :s] @ KG[:s]
+                if not (np.all(YV > 0.0) and np.all(YG > 0.0)):
+                    physical = False
+                    break
+                ex_stage[s] = K.network_rhs(YV, YG, edges, cond, P, osm_conserved, green,
+                                            RV, RG, psi)
+                counters[3] += 1
+                RV += (C[s, :s] / h) @ KV[:s]
+                RG += (C[s, :s] / h) @ KG[:s]
+            K.stage_rhs_reduce(jac, coef, RV, RG, Q, b)
+            b += lap @ (jac[1] * Q)
+            x = solver.solve(b)
+            K.stage_back_substitute(coef, Q, x, KV[s], KG[s])
+            counters[2] += 1
+        if physical:
+            V1 = V + M @ KV
+            G1 = G + M @ KG
+            physical = bool(np.all(V1 > 0.0) and np.all(G1 > 0.0)
+                            and np.all(np.isfinite(V1)) and np.all(np.isfinite(G1)))
+        if not physical:
+            h *= 0.25
+            last_rejected = True
+            counters[1] += 1
+            continue
+        if fixed_step > 0.0:
+            h_new = fixed_step
+        else:
+            err = K.error_norm(KV[ns - 1], KG[ns - 1], V, G, V1, G1, rtol, atol)
+            h_new = K.next_step_size(h, err, last_rejected)
+            if err > 1.0:
+                h = h_new
+                last_rejected = True
+                counters[1] += 1
+                continue
+        t_new = t_end if final else t + h
+        counters[5] += K._stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma,
+                                         osm_conserved)
+        fV, fG = np.empty(n), np.empty(n)
+        K.network_rhs(V1, G1, edges, cond, P, osm_conserved, green, fV, fG, psi)
+        counters[3] += 1
+        while state.i_out < t_eval.size and t_eval[state.i_out] <= t_new:
+            K.hermite(t, t_new, V, fV0, V1, fV, t_eval[state.i_out], out_V[state.i_out])
+            K.hermite(t, t_new, G, fG0, G1, fG, t_eval[state.i_out], out_G[state.i_out])
+            state.i_out += 1
+        V[:] = V1
+        G[:] = G1
+        fV0, fG0 = fV, fG
+        t, h = t_new, h_new
+        steps += 1
+        counters[0] += 1
+        last_rejected = False
+    state.t, state.h = t, h
+    return status

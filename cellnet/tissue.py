@@ -1,0 +1,570 @@
+"""The network model of Lockhart cells (DESIGN.md §2.2): parameters, validation, runs.
+
+Cell ``i`` has volume ``V_i``, grown volume ``G_i``, stretch ``a_i = V_i/G_i``, strain
+``eps_i = a_i - 1``, turgor ``p_i = E_i eps_i`` and water potential ``psi_i = p_i - pi_i``:
+
+- growth ``dG_i/dt = G_i g(a_i)``, ``g = (eps - eps*)_+ / tau`` (``growth="linear"``) or
+  ``g = (a^2 - a*^2)_+ / (2 tau)`` (``growth="green"``), exact ramp;
+- water ``dV_i/dt = sum_j kappa_ij A_ij (psi_j - psi_i) + k_i V_i (psi*_i - psi_i)
+  + kappa^e_i A^e_i (psi^e_i - psi_i)``;
+- osmotic pressure fixed per cell (``osmolytes="fixed"``) or ``pi_i = n_i/V_i`` with the
+  osmolyte amount ``n_i`` conserved (``osmolytes="conserved"``);
+- optional division on chains: a cell whose grown volume reaches twice its birth value splits
+  into two equal daughters (volume, grown volume and osmolytes halved), keeping the mean
+  cell length constant in steady growth.
+
+Units: any consistent set (reference: um, s, MPa). Volumes in length^dim (2D cells have unit
+thickness), pressures and ``E`` in pressure, ``tau`` in time, ``kappa`` in
+length/(time pressure) (per unit wall area), ``k`` in 1/(time pressure).
+"""
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _kernels as K
+from . import integrate
+from .network import CellNetwork
+
+GROWTH_LAWS = ("linear", "green")
+OSMOLYTE_MODES = ("fixed", "conserved")
+
+
+class IntegrationError(RuntimeError):
+    """A run stopped for a numerical reason; ``.partial`` holds what was computed so far."""
+
+    def __init__(self, message, partial=None):
+        super().__init__(message)
+        self.partial = partial
+
+
+class ConservationWarning(RuntimeWarning):
+    """The water balance of a finished run is off by more than round-off."""
+
+
+def _as_values(name, value, n, positions, *, lower=None, strict=False, allow_inf=False):
+    """Resolve a parameter given as scalar, ``(n,)`` array or callable of positions.
+
+    Raises ``ValueError`` starting with ``name`` on a wrong shape, NaN, or a value out of range.
+    """
+    if callable(value):
+        try:
+            arr = np.asarray(value(positions), dtype=float)
+        except Exception as exc:  # the user's function failed: say which parameter
+            raise ValueError(f"{name}: the callable raised {exc!r}") from exc
+        if arr.shape == ():
+            arr = np.full(n, float(arr))
+        if arr.shape != (n,):
+            raise ValueError(f"{name}: the callable must return shape ({n},), got {arr.shape}")
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name}: expected a number, an array of shape ({n},) or a "
+                             f"callable, got {value!r}") from exc
+        if arr.ndim == 0:
+            arr = np.full(n, float(arr))
+        elif arr.shape != (n,):
+            raise ValueError(f"{name}: expected a scalar or shape ({n},), got shape {arr.shape}")
+    bad = np.isnan(arr) | (np.isinf(arr) if not allow_inf else np.isneginf(arr))
+    if bad.any():
+        raise ValueError(f"{name}: must be finite (got {arr[bad][0]} at index "
+                         f"{int(np.flatnonzero(bad)[0])})")
+    if lower is not None:
+        low = arr <= lower if strict else arr < lower
+        if low.any():
+            rel = ">" if strict else ">="
+            raise ValueError(f"{name}: must be {rel} {lower} (got {arr[low][0]} at index "
+                             f"{int(np.flatnonzero(low)[0])})")
+    return np.ascontiguousarray(arr)
+
+
+def _is_chain(network: CellNetwork) -> bool:
+    """True for an open chain whose wall ``b`` joins cells ``b`` and ``b + 1``."""
+    n = network.n_cells
+    if network.dim != 1 or network.periodic or network.n_walls != n - 1:
+        return False
+    e = network.edges
+    return bool(np.all(e[:, 0] == np.arange(n - 1)) and np.all(e[:, 1] == np.arange(1, n)))
+
+
+@dataclass
+class TissueResult:
+    """Trajectory of a :meth:`Tissue.simulate` run (time-first arrays).
+
+    Attributes
+    ----------
+    t : ndarray (n_t,)
+        Output times (time).
+    volume, grown_volume, pressure, water_potential, osmotic_pressure : ndarray (n_t, n_cells)
+        Cell volumes, grown volumes (volume), turgor, water potential and osmotic pressure
+        (pressure). With division the cell count changes: these are then lists of
+        ``(n_cells(t),)`` arrays, and ``n_cells`` gives the count at each output time.
+    n_cells : ndarray (n_t,) of int
+    stats : dict
+        ``steps``, ``rejected_steps``, ``linear_solves``, ``rhs_evaluations``,
+        ``jacobian_evaluations``, ``divisions``, ``exchanged_volume`` (water taken up from
+        the outside, volume), ``water_balance_error`` (relative), ``method``,
+        ``linear_solver``, ``compile_seconds``, ``run_seconds``.
+    success : bool
+    message : str
+    """
+
+    t: np.ndarray
+    volume: object
+    grown_volume: object
+    pressure: object
+    water_potential: object
+    osmotic_pressure: object
+    n_cells: np.ndarray
+    stats: dict = field(default_factory=dict)
+    success: bool = True
+    message: str = ""
+
+    @property
+    def strain(self):
+        """Elastic strain ``V/G - 1`` (same layout as ``volume``)."""
+        if isinstance(self.volume, list):
+            return [v / g - 1.0 for v, g in zip(self.volume, self.grown_volume)]
+        return self.volume / self.grown_volume - 1.0
+
+
+@dataclass
+class SteadyState:
+    """Elastic steady state of :meth:`Tissue.steady_state` (arrays of shape ``(n_cells,)``)."""
+
+    volume: np.ndarray
+    pressure: np.ndarray
+    water_potential: np.ndarray
+    newton_iterations: int
+    residual: float
+
+
+_COMPILED = {}
+
+
+def _warm_up(chain: bool) -> float:
+    """Compile (or load from the numba cache) the kernels once per process; return seconds."""
+    if chain in _COMPILED:
+        return 0.0
+    start = time.perf_counter()
+    net_V = np.array([1.1, 1.05])
+    net_G = np.ones(2)
+    P = np.zeros((K.N_PARAMS, 2))
+    P[K.P_E] = 1.0
+    P[K.P_INV_TAU] = 1.0
+    out = np.empty((1, 2))
+    counters = np.zeros(6)
+    for osm in (False, True):
+        for green in (False, True):
+            P[K.P_OSM] = 0.5 if osm else 0.0
+            state = integrate.StepperState(0.0, 1e-3, 0, counters)
+            if chain:
+                integrate.run_chain(net_V.copy(), net_G.copy(), np.ones(1), P, osm, green,
+                                    1e-2, state, rtol=1e-3, atol=1e-6, h_min=1e-14,
+                                    t_eval=np.array([1e-2]), out_V=out, out_G=out.copy(),
+                                    birth_G=net_G.copy(), divide=False, max_steps=100)
+            else:
+                integrate.run_network(net_V.copy(), net_G.copy(), np.array([[0, 1]]),
+                                      np.ones(1), P, osm, green, 1e-2, state, rtol=1e-3,
+                                      atol=1e-6, h_min=1e-14, t_eval=np.array([1e-2]),
+                                      out_V=out, out_G=out.copy(), max_steps=100)
+    _COMPILED[chain] = time.perf_counter() - start
+    return _COMPILED[chain]
+
+
+class Tissue:
+    """A network of Lockhart cells exchanging water (DESIGN.md §2.2).
+
+    Parameters
+    ----------
+    network : CellNetwork
+        Geometry: cell volumes (the initial grown volumes), positions, walls.
+    E : float, (n,) array or callable
+        Elastic modulus (pressure), ``> 0``. Callables take cell positions ``(n, dim)`` and
+        return ``(n,)`` (the same holds for every per-cell parameter).
+    tau : float, array or callable
+        Wall synthesis time (time), ``> 0``; ``inf`` switches growth off.
+    eps_star : float, array or callable
+        Strain threshold of growth (-), ``>= 0``.
+    kappa : float, (m,) array or callable
+        Wall conductance per unit wall area for the whole cell-to-cell path
+        (length/(time pressure)), ``>= 0``, one value per wall; a callable receives the wall
+        midpoints ``(m, dim)``.
+    membrane_kappa : float, (n,) array or callable, optional
+        Per-cell membrane conductance; when given, each wall's ``kappa_ij`` is the series
+        value ``1/(1/kappa_i + 1/kappa_j)`` and ``kappa`` must be left at its default.
+    k : float, array or callable
+        Bulk (vascular) exchange rate (1/(time pressure)), ``>= 0``.
+    psi_star : float, array or callable
+        Water potential of the bulk source (pressure).
+    pi : float, array or callable
+        Osmotic pressure (pressure), ``>= 0``; with ``osmolytes="conserved"`` the initial one.
+    kappa_outer : float, array or callable
+        Conductance per unit area of the outer walls (``network.outer_area``) to the outside
+        (length/(time pressure)), ``>= 0``.
+    psi_outer : float, array or callable
+        Water potential outside the outer walls (pressure).
+    growth : {"linear", "green"}
+        Growth law.
+    osmolytes : {"fixed", "conserved"}
+        Osmotic pressure fixed per cell, or ``n_i / V_i`` with ``n_i`` conserved.
+    division : bool
+        Cell division (chains only).
+    """
+
+    def __init__(self, network, *, E=1.0, tau=1.0, eps_star=0.0, kappa=1.0, k=0.0,
+                 psi_star=0.0, pi=0.0, growth="linear", membrane_kappa=None,
+                 kappa_outer=0.0, psi_outer=0.0, osmolytes="fixed", division=False):
+        if not isinstance(network, CellNetwork):
+            raise ValueError(f"network: expected a CellNetwork, got {type(network).__name__}")
+        if growth not in GROWTH_LAWS:
+            raise ValueError(f"growth: expected one of {GROWTH_LAWS}, got {growth!r}")
+        if osmolytes not in OSMOLYTE_MODES:
+            raise ValueError(f"osmolytes: expected one of {OSMOLYTE_MODES}, got {osmolytes!r}")
+        self.network = network
+        self.growth = growth
+        self.osmolytes = osmolytes
+        self.is_chain = _is_chain(network)
+        if division and not self.is_chain:
+            raise ValueError("division: implemented for open chains only")
+        self.division = bool(division)
+        n, pos = network.n_cells, network.position
+        self.E = _as_values("E", E, n, pos, lower=0.0, strict=True)
+        self.tau = _as_values("tau", tau, n, pos, lower=0.0, strict=True, allow_inf=True)
+        self.eps_star = _as_values("eps_star", eps_star, n, pos, lower=0.0)
+        self.k = _as_values("k", k, n, pos, lower=0.0)
+        self.psi_star = _as_values("psi_star", psi_star, n, pos)
+        self.pi = _as_values("pi", pi, n, pos, lower=0.0, strict=(osmolytes == "conserved"))
+        self.kappa_outer = _as_values("kappa_outer", kappa_outer, n, pos, lower=0.0)
+        self.psi_outer = _as_values("psi_outer", psi_outer, n, pos)
+        m = network.n_walls
+        if membrane_kappa is not None:
+            if not (np.isscalar(kappa) and kappa == 1.0):
+                raise ValueError("membrane_kappa: give either kappa (per wall) or "
+                                 "membrane_kappa (per cell, in series), not both")
+            kc = _as_values("membrane_kappa", membrane_kappa, n, pos, lower=0.0, strict=True)
+            i, j = network.edges[:, 0], network.edges[:, 1]
+            self.kappa = 1.0 / (1.0 / kc[i] + 1.0 / kc[j])
+        else:
+            mid = pos[network.edges[:, 0]] + 0.5 * network.bond_vectors()
+            self.kappa = _as_values("kappa", kappa, m, mid, lower=0.0)
+        self.conductance = self.kappa * network.wall_area
+
+    # -- model arrays -------------------------------------------------------------------
+    @property
+    def has_exchange(self) -> bool:
+        """True when water can enter or leave the network."""
+        return bool(np.any(self.k > 0) or np.any(self.kappa_outer * self.network.outer_area > 0))
+
+    def _parameter_array(self, osmolyte_amount):
+        P = np.empty((K.N_PARAMS, self.network.n_cells))
+        P[K.P_E] = self.E
+        P[K.P_INV_TAU] = 1.0 / self.tau
+        P[K.P_EPS_STAR] = self.eps_star
+        P[K.P_K] = self.k
+        P[K.P_PSI_STAR] = self.psi_star
+        P[K.P_CE] = self.kappa_outer * self.network.outer_area
+        P[K.P_PSI_E] = self.psi_outer
+        P[K.P_OSM] = osmolyte_amount if self.osmolytes == "conserved" else self.pi
+        return P
+
+    def _initial_state(self, strain0):
+        n = self.network.n_cells
+        strain = _as_values("strain0", strain0, n, self.network.position, lower=-1.0,
+                            strict=True)
+        G = np.array(self.network.volume, dtype=float)
+        V = G * (1.0 + strain)
+        return V, G
+
+    # -- runs -----------------------------------------------------------------------------
+    def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
+                 max_steps=10**6, first_step=None, fixed_step=None,
+                 check_conservation=True):
+        """Integrate the network with the adaptive Rodas4 scheme.
+
+        Parameters
+        ----------
+        t_span : (float, float)
+            Start and end time (time).
+        strain0 : float or (n,) array
+            Initial elastic strain; the initial grown volume is ``network.volume``.
+        t_eval : array, optional
+            Sorted output times inside ``t_span``; default 101 uniform times.
+        rtol, atol : float
+            Relative and absolute (volume) tolerances of the local error, max norm over cells.
+            ``atol`` defaults to ``1e-3 rtol`` times the mean cell volume.
+        max_steps : int
+            Accepted steps allowed (over all restarts).
+        first_step : float, optional
+            First step size (time); default Hairer's estimate.
+        fixed_step : float, optional
+            Take steps of exactly this size (time) without error control (convergence
+            studies); the last step is shortened to hit ``t_span[1]``.
+        check_conservation : bool
+            Warn (:class:`ConservationWarning`) if the final water balance is off by more than
+            ``1e-9`` relative.
+
+        Returns
+        -------
+        TissueResult
+
+        Raises
+        ------
+        IntegrationError
+            On a step-size collapse or too many steps, with ``.partial`` the result so far.
+        """
+        t0, t1 = self._check_span(t_span)
+        t_eval = self._check_t_eval(t_eval, t0, t1)
+        rtol = float(rtol)
+        if not (np.isfinite(rtol) and 1e-14 <= rtol < 1.0):
+            raise ValueError(f"rtol: must lie in [1e-14, 1), got {rtol}")
+        V, G = self._initial_state(strain0)
+        if atol is None:
+            atol = 1e-3 * rtol * float(np.mean(G))
+        atol = float(atol)
+        if not (np.isfinite(atol) and atol > 0):
+            raise ValueError(f"atol: must be finite and > 0, got {atol}")
+        if int(max_steps) < 1:
+            raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
+        osm_amount = self.pi * V  # conserved osmolytes: pi0 V0
+        P = self._parameter_array(osm_amount)
+        cond = np.ascontiguousarray(self.conductance)
+        osm_conserved = self.osmolytes == "conserved"
+        green = self.growth == "green"
+
+        compile_seconds = _warm_up(self.is_chain)
+        start = time.perf_counter()
+        fV, fG, psi = np.empty_like(V), np.empty_like(V), np.empty_like(V)
+        edges = np.ascontiguousarray(self.network.edges)
+        K.network_rhs(V, G, edges, cond, P, osm_conserved, green, fV, fG, psi)
+        if first_step is None:
+            h0 = integrate.initial_step(V, G, fV, fG, rtol, atol, t1 - t0)
+        else:
+            h0 = float(first_step)
+            if not (np.isfinite(h0) and h0 > 0):
+                raise ValueError(f"first_step: must be finite and > 0, got {first_step}")
+        if fixed_step is not None:
+            fixed_step = float(fixed_step)
+            if not (np.isfinite(fixed_step) and fixed_step > 0):
+                raise ValueError(f"fixed_step: must be finite and > 0, got {fixed_step}")
+            h0 = fixed_step
+        state = integrate.StepperState(t0, h0, 0, np.zeros(6))
+        h_min = 1e-13 * max(t1 - t0, abs(t1))
+        total0 = float(V.sum())
+        records = []  # (index range, V rows, G rows, osmolyte amounts) per segment
+        divisions = 0
+        birth = G.copy()
+        while True:
+            out_V = np.full((t_eval.size, V.size), np.nan)
+            out_G = np.full((t_eval.size, V.size), np.nan)
+            first = state.i_out
+            remaining = int(max_steps - state.counters[0])
+            if self.is_chain:
+                status = integrate.run_chain(
+                    V, G, cond, P, osm_conserved, green, t1, state, rtol=rtol, atol=atol,
+                    h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G, birth_G=birth,
+                    divide=self.division, max_steps=remaining, fixed_step=fixed_step or 0.0)
+            else:
+                status = integrate.run_network(
+                    V, G, edges, cond, P, osm_conserved, green, t1, state, rtol=rtol,
+                    atol=atol, h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G,
+                    max_steps=remaining, fixed_step=fixed_step or 0.0)
+            records.append((first, state.i_out, out_V[first:state.i_out],
+                            out_G[first:state.i_out], P[K.P_OSM].copy(), P[K.P_E].copy()))
+            if status == K.STATUS_DIVISION:
+                V, G, P, cond, birth, n_div = _divide_chain(V, G, P, cond, birth,
+                                                             osm_conserved)
+                divisions += n_div
+                continue
+            break
+        run_seconds = time.perf_counter() - start
+        stats = dict(zip(integrate.COUNTER_NAMES, (int(c) for c in state.counters[:5])))
+        exchanged = float(state.counters[5])
+        balance = (float(V.sum()) - total0 - exchanged) / total0
+        stats.update(exchanged_volume=exchanged, water_balance_error=balance,
+                     divisions=divisions, method="Rodas4",
+                     linear_solver=self._solver_name(), compile_seconds=compile_seconds,
+                     run_seconds=run_seconds, rtol=rtol, atol=atol)
+        result = self._assemble(t_eval, records, stats)
+        if status != K.STATUS_DONE:
+            reason = {K.STATUS_STEP_COLLAPSE: "step size collapsed below "
+                      f"{h_min:.3g} (stiff transient, non-physical state or a kink the "
+                      "error control cannot pass)",
+                      K.STATUS_MAX_STEPS: f"max_steps={max_steps} reached"}[status]
+            result.success = False
+            result.message = f"integration stopped at t={state.t:.6g}: {reason}"
+            raise IntegrationError(result.message, partial=result)
+        result.message = "reached the end of t_span"
+        if check_conservation and abs(balance) > 1e-9:
+            warnings.warn(f"water balance violated: relative error {balance:.3e} "
+                          f"(volume change vs exchanged water) at t={t1}",
+                          ConservationWarning, stacklevel=2)
+        return result
+
+    def _solver_name(self):
+        if self.is_chain:
+            return "tridiagonal (compiled Thomas)"
+        if self.network.n_cells > integrate.AMG_THRESHOLD:
+            return "CG + smoothed-aggregation AMG (pyamg)"
+        return "sparse LU (SuperLU)"
+
+    def _assemble(self, t_eval, records, stats):
+        """Turn the per-segment outputs into a result (ragged lists when cells divided)."""
+        ragged = len({rec[2].shape[1] for rec in records if rec[1] > rec[0]}) > 1
+        ragged = ragged or self.division
+        Vs, Gs, pis, Es = [], [], [], []
+        for first, last, oV, oG, osm, E in records:
+            for r in range(last - first):
+                Vs.append(oV[r])
+                Gs.append(oG[r])
+                pis.append(osm / oV[r] if self.osmolytes == "conserved" else osm)
+                Es.append(E)
+        t = t_eval[:len(Vs)]
+        p = [E * (v / g - 1.0) for E, v, g in zip(Es, Vs, Gs)]
+        psi = [pp - pi for pp, pi in zip(p, pis)]
+        n_cells = np.array([v.size for v in Vs], dtype=np.int64)
+        if not ragged:
+            n = self.network.n_cells
+
+            def stack(rows):
+                return np.array(rows).reshape(len(rows), n)
+
+            Vs, Gs, p, psi, pis = map(stack, (Vs, Gs, p, psi, pis))
+        return TissueResult(t=t, volume=Vs, grown_volume=Gs, pressure=p, water_potential=psi,
+                            osmotic_pressure=pis, n_cells=n_cells, stats=stats)
+
+    @staticmethod
+    def _check_span(t_span):
+        try:
+            t0, t1 = (float(x) for x in t_span)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"t_span: expected two numbers (t0, t1), got {t_span!r}") from exc
+        if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
+            raise ValueError(f"t_span: need finite t0 < t1, got {t_span!r}")
+        return t0, t1
+
+    @staticmethod
+    def _check_t_eval(t_eval, t0, t1):
+        if t_eval is None:
+            return np.linspace(t0, t1, 101)
+        t_eval = np.asarray(t_eval, dtype=float)
+        if t_eval.ndim != 1 or t_eval.size == 0:
+            raise ValueError(f"t_eval: expected a non-empty 1D array, got shape {t_eval.shape}")
+        if not np.all(np.isfinite(t_eval)):
+            raise ValueError("t_eval: must be finite")
+        if np.any(np.diff(t_eval) < 0):
+            raise ValueError("t_eval: must be sorted in increasing order")
+        if t_eval[0] < t0 or t_eval[-1] > t1:
+            raise ValueError(f"t_eval: must lie inside t_span [{t0}, {t1}]")
+        return np.ascontiguousarray(t_eval)
+
+    # -- steady state ---------------------------------------------------------------------
+    def steady_state(self, *, grown_volume=None, tol=1e-12, max_iterations=50):
+        """Elastic steady state (grown volumes fixed) by Newton's method on ``dV/dt = 0``.
+
+        Parameters
+        ----------
+        grown_volume : (n,) array, optional
+            Fixed grown volumes (volume); default ``network.volume``.
+        tol : float
+            Convergence threshold on the Newton update, relative to the volumes.
+        max_iterations : int
+
+        Returns
+        -------
+        SteadyState
+
+        Notes
+        -----
+        With only outer-wall exchange, fixed osmotic pressure and the linear pressure law the
+        problem is linear and one Newton step is exact. A closed network has a continuum of
+        elastic equilibria (any volume distribution with uniform ``psi``), so an exchange
+        with the outside is required.
+        """
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+
+        if not self.has_exchange:
+            raise ValueError("steady_state: needs exchange with the outside (k > 0 or "
+                             "kappa_outer > 0 on some outer wall); a closed network has no "
+                             "unique elastic equilibrium")
+        n = self.network.n_cells
+        G = (np.array(self.network.volume, dtype=float) if grown_volume is None else
+             _as_values("grown_volume", grown_volume, n, self.network.position, lower=0.0,
+                        strict=True))
+        osm = self.pi * G  # conserved osmolytes: amounts set at the unstrained volume
+        P = self._parameter_array(osm)
+        P[K.P_INV_TAU] = 0.0  # purely elastic: no growth
+        osm_conserved = self.osmolytes == "conserved"
+        edges = np.ascontiguousarray(self.network.edges)
+        cond = np.ascontiguousarray(self.conductance)
+        lap = self.network.laplacian(cond)
+        V = G.copy()
+        fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
+        jac = np.empty((6, n))
+        for it in range(1, max_iterations + 1):
+            K.network_rhs(V, G, edges, cond, P, osm_conserved, False, fV, fG, psi)
+            K.jacobian_diagonals(V, G, P, osm_conserved, False, jac)
+            J = (lap @ sp.diags(jac[0]) + sp.diags(jac[2])).tocsc()
+            dV = spla.spsolve(J, -fV)
+            step = 1.0
+            while np.any(V + step * dV <= 0):  # keep volumes positive
+                step *= 0.5
+                if step < 1e-12:
+                    raise IntegrationError(f"steady_state: Newton step at iteration {it} "
+                                           "drives a volume to zero")
+            V = V + step * dV
+            if np.max(np.abs(step * dV) / V) < tol:
+                break
+        else:
+            raise IntegrationError(f"steady_state: Newton did not converge in "
+                                   f"{max_iterations} iterations (last relative update "
+                                   f"{np.max(np.abs(dV) / V):.3e})")
+        K.network_rhs(V, G, edges, cond, P, osm_conserved, False, fV, fG, psi)
+        p = self.E * (V / G - 1.0)
+        return SteadyState(volume=V, pressure=p, water_potential=psi.copy(),
+                           newton_iterations=it,
+                           residual=float(np.max(np.abs(fV))))
+
+
+def _divide_chain(V, G, P, cond, birth, osm_conserved):
+    """Split every chain cell whose grown volume reached twice its birth value.
+
+    Daughters share volume, grown volume and (conserved) osmolytes equally and inherit the
+    mother's intensive parameters. The new wall between them gets the mean conductance of the
+    mother's walls. An end cell's outer conductance stays with the daughter at that end; an
+    interior cell's (lateral) outer conductance is shared equally.
+    """
+    idx = np.flatnonzero(G >= 2.0 * birth)
+    n = V.size
+    reps = np.ones(n, dtype=np.int64)
+    reps[idx] = 2
+    share = np.repeat(1.0 / reps, reps)
+    V2 = np.repeat(V, reps) * share
+    G2 = np.repeat(G, reps) * share
+    birth2 = np.where(share < 1.0, G2, np.repeat(birth, reps))
+    P2 = np.repeat(P, reps, axis=1)
+    if osm_conserved:
+        P2[K.P_OSM] *= share
+    first = np.cumsum(reps) - reps  # index of each mother's first daughter
+    for i in idx:
+        ce = P[K.P_CE, i]
+        if n == 1 or 0 < i < n - 1:
+            P2[K.P_CE, first[i]:first[i] + 2] = 0.5 * ce
+        elif i == 0:
+            P2[K.P_CE, first[i] + 1] = 0.0
+        else:
+            P2[K.P_CE, first[i]] = 0.0
+    new_cond = []
+    for i in range(n):
+        if reps[i] == 2:
+            neighbours = [cond[b] for b in (i - 1, i) if 0 <= b < n - 1]
+            new_cond.append(np.mean(neighbours) if neighbours else 1.0)
+        if i < n - 1:
+            new_cond.append(cond[i])
+    return (V2, G2, np.ascontiguousarray(P2), np.asarray(new_cond, dtype=float), birth2,
+            int(idx.size))
