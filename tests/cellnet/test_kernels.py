@@ -1,0 +1,208 @@
+"""Every numba kernel against its plain-numpy twin (cellnet._reference) on random networks."""
+import numpy as np
+import pytest
+
+from cellnet import _kernels as K
+from cellnet import _reference as R
+from cellnet.integrate import _SparseStageSolver
+
+
+def random_network(n, seed, extra=None):
+    """Random connected network: a random spanning tree plus ``extra`` random walls."""
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(n)
+    edges = [(order[i], order[rng.integers(0, i)]) for i in range(1, n)]
+    extra = n if extra is None else extra
+    seen = {tuple(sorted(e)) for e in edges}
+    while len(edges) < n - 1 + extra:
+        i, j = rng.integers(0, n, 2)
+        if i != j and tuple(sorted((i, j))) not in seen:
+            seen.add(tuple(sorted((i, j))))
+            edges.append((i, j))
+    return np.array(edges, dtype=np.int64)
+
+
+def random_state(n, seed, osm_conserved):
+    rng = np.random.default_rng(seed)
+    G = rng.uniform(0.5, 2.0, n)
+    V = G * (1.0 + rng.uniform(-0.05, 0.15, n))
+    P = np.empty((K.N_PARAMS, n))
+    P[K.P_E] = rng.uniform(0.5, 2.0, n)
+    P[K.P_INV_TAU] = rng.uniform(0.1, 2.0, n)
+    P[K.P_EPS_STAR] = rng.uniform(0.0, 0.1, n)
+    P[K.P_K] = rng.uniform(0.0, 1.0, n) * (rng.random(n) < 0.5)
+    P[K.P_PSI_STAR] = rng.normal(0.0, 0.1, n)
+    P[K.P_CE] = rng.uniform(0.0, 1.0, n) * (rng.random(n) < 0.3)
+    P[K.P_PSI_E] = rng.normal(0.0, 0.1, n)
+    P[K.P_OSM] = rng.uniform(0.1, 0.5, n) * (V if osm_conserved else 1.0)
+    return V, G, P
+
+
+CASES = [(osm, green, seed) for osm in (False, True) for green in (False, True)
+         for seed in (0, 1)]
+
+
+@pytest.mark.parametrize("osm,green,seed", CASES)
+def test_network_rhs_matches_reference(osm, green, seed):
+    n = 40
+    edges = random_network(n, seed)
+    cond = np.random.default_rng(seed + 7).uniform(0.1, 10.0, edges.shape[0])
+    V, G, P = random_state(n, seed, osm)
+    fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
+    ex = K.network_rhs(V, G, edges, cond, P, osm, green, fV, fG, psi)
+    rV, rG, rpsi, rex = R.network_rhs(V, G, edges, cond, P, osm, green)
+    np.testing.assert_allclose(fV, rV, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(fG, rG, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(psi, rpsi, rtol=1e-13, atol=1e-15)
+    assert ex == pytest.approx(rex, rel=1e-12, abs=1e-14)
+
+
+@pytest.mark.parametrize("osm,green,seed", CASES)
+def test_chain_rhs_matches_network_rhs(osm, green, seed):
+    n = 30
+    edges = R.chain_edges(n)
+    cond = np.random.default_rng(seed).uniform(0.1, 10.0, n - 1)
+    V, G, P = random_state(n, seed, osm)
+    out_net = [np.empty(n) for _ in range(3)]
+    out_chain = [np.empty(n) for _ in range(3)]
+    e1 = K.network_rhs(V, G, edges, cond, P, osm, green, *out_net)
+    e2 = K.chain_rhs(V, G, cond, P, osm, green, *out_chain)
+    for a, b in zip(out_net, out_chain):
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-15)
+    assert e1 == pytest.approx(e2, rel=1e-13)
+
+
+def _assemble_jacobian(jac, edges, cond, n):
+    L = R.laplacian(edges, cond, n).toarray()
+    J = np.zeros((2 * n, 2 * n))
+    J[:n, :n] = L * jac[0][None, :] + np.diag(jac[2])
+    J[:n, n:] = L * jac[1][None, :] + np.diag(jac[3])
+    J[n:, :n] = np.diag(jac[4])
+    J[n:, n:] = np.diag(jac[5])
+    return J
+
+
+@pytest.mark.parametrize("osm,green,seed", CASES)
+def test_jacobian_matches_reference_and_finite_differences(osm, green, seed):
+    n = 25
+    edges = random_network(n, seed)
+    cond = np.random.default_rng(seed).uniform(0.1, 10.0, edges.shape[0])
+    V, G, P = random_state(n, seed, osm)
+    jac = np.empty((6, n))
+    K.jacobian_diagonals(V, G, P, osm, green, jac)
+    J = _assemble_jacobian(jac, edges, cond, n)
+    np.testing.assert_allclose(J, R.jacobian(V, G, edges, cond, P, osm, green),
+                               rtol=1e-12, atol=1e-13)
+    # central differences of the reference rhs (the ramp is away from its kink here)
+    y = np.r_[V, G]
+    eps = 1e-6
+    Jfd = np.empty_like(J)
+    for c in range(2 * n):
+        d = np.zeros(2 * n)
+        d[c] = eps
+        fp = np.r_[R.network_rhs((y + d)[:n], (y + d)[n:], edges, cond, P, osm, green)[:2]]
+        fm = np.r_[R.network_rhs((y - d)[:n], (y - d)[n:], edges, cond, P, osm, green)[:2]]
+        Jfd[:, c] = (fp - fm) / (2 * eps)
+    a = V / G
+    near_kink = np.abs(a - 1.0 - P[K.P_EPS_STAR]) < 1e-4
+    rows = np.r_[np.ones(n, bool), ~near_kink]
+    np.testing.assert_allclose(J[rows], Jfd[rows], rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("osm,green,seed", CASES)
+@pytest.mark.parametrize("sigma", [0.5, 30.0, 1e6])
+def test_stage_solve_matches_dense_solve(osm, green, seed, sigma):
+    """Block elimination + Thomas (chain) and + sparse LU (network) = dense (sigma - J)^-1 R."""
+    n = 20
+    rng = np.random.default_rng(seed + 11)
+    V, G, P = random_state(n, seed, osm)
+    RV, RG = rng.normal(size=n), rng.normal(size=n)
+    jac = np.empty((6, n))
+    coef = np.empty((4, n))
+    K.jacobian_diagonals(V, G, P, osm, green, jac)
+    assert K.stage_coefficients(jac, sigma, coef) or sigma < 1.0
+    if not K.stage_coefficients(jac, sigma, coef):
+        pytest.skip("step too long for this state: the stepper would shorten it")
+    Q, b, x, tmp = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    KV, KG = np.empty(n), np.empty(n)
+    # chain path
+    cond = rng.uniform(0.1, 10.0, n - 1)
+    edges = R.chain_edges(n)
+    K.stage_rhs_reduce(jac, coef, RV, RG, Q, b)
+    K.chain_laplacian_apply(cond, jac[1] * Q, tmp)
+    b += tmp
+    diag_inv, upper = np.empty(n), np.empty(n - 1)
+    K.chain_factor(coef, cond, diag_inv, upper)
+    K.chain_solve_factored(diag_inv, upper, cond, b, x)
+    np.testing.assert_allclose(x, R.chain_tridiagonal_solve(coef[3], cond, b), rtol=1e-10)
+    K.stage_back_substitute(coef, Q, x, KV, KG)
+    rKV, rKG = R.stage_solve(V, G, edges, cond, P, osm, green, sigma, RV, RG)
+    scale = np.max(np.abs(np.r_[rKV, rKG]))
+    np.testing.assert_allclose(KV, rKV, atol=1e-10 * scale)
+    np.testing.assert_allclose(KG, rKG, atol=1e-10 * scale)
+    # general network path
+    edges = random_network(n, seed)
+    cond = rng.uniform(0.1, 10.0, edges.shape[0])
+    solver = _SparseStageSolver(edges, cond, n)
+    K.stage_rhs_reduce(jac, coef, RV, RG, Q, b)
+    b += solver.laplacian @ (jac[1] * Q)
+    solver.factor(coef[3])
+    K.stage_back_substitute(coef, Q, solver.solve(b), KV, KG)
+    rKV, rKG = R.stage_solve(V, G, edges, cond, P, osm, green, sigma, RV, RG)
+    scale = np.max(np.abs(np.r_[rKV, rKG]))
+    np.testing.assert_allclose(KV, rKV, atol=1e-10 * scale)
+    np.testing.assert_allclose(KG, rKG, atol=1e-10 * scale)
+
+
+def test_growth_rate_matches_reference():
+    a = np.linspace(0.9, 1.3, 401)
+    for green in (False, True):
+        g = np.array([K.growth_rate(x, 0.05, 2.0, green) for x in a])
+        rg, rdg = R.growth_rate(a, 0.05, 2.0, green)
+        np.testing.assert_allclose(g[:, 0], rg, rtol=1e-14, atol=0)
+        np.testing.assert_allclose(g[:, 1], rdg, rtol=1e-14, atol=0)
+    # exact ramp: zero at and below the threshold, never smoothed
+    assert K.growth_rate(1.25, 0.25, 1.0, False) == (0.0, 0.0)
+    assert K.growth_rate(1.5, 0.5, 1.0, True) == (0.0, 0.0)
+    assert K.growth_rate(1.0, 0.25, 1.0, False) == (0.0, 0.0)
+
+
+def test_error_norm_and_hermite_match_reference():
+    rng = np.random.default_rng(3)
+    n = 50
+    args = [rng.normal(size=n) for _ in range(6)]
+    assert K.error_norm(*args, 1e-6, 1e-9) == pytest.approx(R.error_norm(*args, 1e-6, 1e-9),
+                                                            rel=1e-14)
+    y0, f0, y1, f1 = (rng.normal(size=n) for _ in range(4))
+    out = np.empty(n)
+    for t in (0.3, 0.77, 1.0):
+        K.hermite(0.2, 1.0, y0, f0, y1, f1, t, out)
+        np.testing.assert_allclose(out, R.hermite(0.2, 1.0, y0, f0, y1, f1, t), rtol=1e-12,
+                                   atol=1e-14)
+
+
+def test_rodas4_tableau_has_order_four():
+    """The tableau alone, on a scalar nonlinear problem with fixed steps: order 4."""
+    A, C, M, gamma = K.RODAS_A, K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA
+
+    def f(y):
+        return -y * y + np.sin(y)
+
+    def dfdy(y):
+        return -2 * y + np.cos(y)
+
+    def run(nsteps):
+        y, h = 1.5, 1.0 / nsteps
+        for _ in range(nsteps):
+            W = 1.0 / (h * gamma) - dfdy(y)
+            k = []
+            for s in range(6):
+                Y = y + sum(A[s, j] * k[j] for j in range(s))
+                k.append((f(Y) + sum(C[s, j] / h * k[j] for j in range(s))) / W)
+            y = y + sum(M[j] * k[j] for j in range(6))
+        return y
+
+    ref = run(2048)
+    errs = [abs(run(n) - ref) for n in (8, 16, 32)]
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(np.abs(orders - 4.0) < 0.3), orders
