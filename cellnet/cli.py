@@ -1,0 +1,148 @@
+"""The ``cellnet`` command.
+
+``cellnet run [SCENE] [-o FILE]``
+    Run a scene (default: the built-in ``default`` chain), print a summary, write the HDF5
+    file and a PNG figure next to it. ``cellnet run --list`` lists the built-in scenes.
+``cellnet info``
+    Versions, numba threading layer and cache location.
+
+Exit codes: 0 success, 2 bad scene or arguments, 3 numerical failure (the partial result is
+still written), 1 anything else.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_NUMERICAL = 0, 1, 2, 3
+
+
+def _plot(path_png, scene, tissue, result, summary):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    idx = np.unique(np.linspace(0, len(result.t) - 1, 6).astype(int))
+    for i in idx:
+        V = np.asarray(result.volume[i])
+        x = (np.cumsum(V) - 0.5 * V) / (summary["L_h"] if summary["L_h"] else 1.0)
+        ax1.plot(x, result.pressure[i], label=f"t = {result.t[i]:.3g}")
+        strain = np.asarray(result.volume[i]) / np.asarray(result.grown_volume[i]) - 1.0
+        growth = np.maximum(strain - tissue.eps_star, 0.0) / tissue.tau
+        ax2.plot(x, growth, label=f"t = {result.t[i]:.3g}")
+    ax1.set_xlabel("position / L_h")
+    ax1.set_ylabel("turgor pressure p")
+    ax1.set_title(f"{scene['name']}: {summary['cells_per_L_h']:.3g} cells per L_h")
+    ax2.set_xlabel("position / L_h")
+    ax2.set_ylabel("growth rate (eps - eps*)_+ / tau")
+    ax1.legend(fontsize=8)
+    fig.savefig(path_png, dpi=120)
+    plt.close(fig)
+
+
+def cmd_run(args) -> int:
+    from . import scene as scenes
+    from .storage import save_result
+    from .tissue import IntegrationError
+
+    if args.list:
+        for name, sc in scenes.BUILTIN_SCENES.items():
+            print(f"{name:12s} {sc['description']}")
+        return EXIT_OK
+    try:
+        scene = scenes.load_scene(args.scene)
+        tissue = scenes.build_tissue(scene)
+    except (ValueError, OSError) as exc:
+        print(f"cellnet run: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = args.output or f"{scene['name']}.h5"
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        print(f"cellnet run: output folder {folder} does not exist", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    import numpy as np
+
+    r = scene["run"]
+    t_eval = np.linspace(0.0, r["t_end"], r["n_output"])
+    status = EXIT_OK
+    try:
+        result = tissue.simulate((0.0, r["t_end"]), strain0=r["strain0"], t_eval=t_eval,
+                                 rtol=r["rtol"])
+    except IntegrationError as exc:
+        print(f"cellnet run: {exc}", file=sys.stderr)
+        result, status = exc.partial, EXIT_NUMERICAL
+    summary = scenes.summarise(scene, tissue, result)
+    save_result(out, result, network=tissue.network, scene=dict(scene, summary=summary))
+    png = os.path.splitext(out)[0] + ".png"
+    if not args.no_plot:
+        _plot(png, scene, tissue, result, summary)
+    if not args.quiet:
+        s = result.stats
+        print(f"scene            {scene['name']}: {scene['description']}")
+        print(f"cells per L_h    {summary['cells_per_L_h']:.4g}")
+        print(f"pressure drop    {summary['pressure_drop']:.6g} across the stiffness step")
+        print(f"transition len.  {summary['transition_length']:.4g} "
+              f"({summary['transition_length_cells']:.3g} cells, "
+              f"{summary['transition_length_over_L_h']:.3g} L_h), L_c = -dp / (2 p'(0))")
+        print(f"integration      {s['steps']} steps ({s['rejected_steps']} rejected), "
+              f"{s['run_seconds']:.3g} s run, {s['compile_seconds']:.3g} s compile/cache load, "
+              f"water balance {s['water_balance_error']:.1e}")
+        print(f"wrote            {out}" + ("" if args.no_plot else f", {png}"))
+    if args.json:
+        print(json.dumps(summary))
+    return status
+
+
+def cmd_info(args) -> int:
+    import numba
+    import numpy
+    import scipy
+
+    from . import __version__
+
+    print(f"cellnet {__version__}")
+    print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}, "
+          f"scipy {scipy.__version__}, numba {numba.__version__}")
+    try:
+        from numba.np.ufunc import parallel
+
+        layer = parallel._get_threading_layer() if hasattr(parallel, "_get_threading_layer") \
+            else numba.config.THREADING_LAYER
+    except Exception:  # the layer is only known once a parallel kernel has run
+        layer = numba.config.THREADING_LAYER
+    print(f"numba threading layer {layer}, threads {numba.config.NUMBA_NUM_THREADS}")
+    cache = numba.config.CACHE_DIR or os.path.join(os.path.dirname(__file__), "__pycache__")
+    print(f"numba cache {cache}")
+    return EXIT_OK
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="cellnet", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command")
+    run = sub.add_parser("run", help="run a scene (default: the built-in default scene)")
+    run.add_argument("scene", nargs="?", default="default",
+                     help="built-in scene name or TOML file (default: %(default)s)")
+    run.add_argument("-o", "--output", help="HDF5 output file (default: SCENE.h5)")
+    run.add_argument("--list", action="store_true", help="list the built-in scenes")
+    run.add_argument("--no-plot", action="store_true", help="do not write the PNG figure")
+    run.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    sub.add_parser("info", help="versions, threading layer, numba cache location")
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    handler = {"run": cmd_run, "info": cmd_info}[args.command]
+    try:
+        return handler(args)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

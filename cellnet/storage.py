@@ -1,0 +1,134 @@
+"""One HDF5 file per run (DESIGN.md §4), readable with plain h5py.
+
+Layout::
+
+    /t                 (n_t,)            time, resizable along time
+    /volume            (n_t, n_cells)    cell volumes                      } resizable along
+    /grown_volume      (n_t, n_cells)    grown (unstressed) volumes        } time; with
+    /pressure          (n_t, n_cells)    turgor                            } division, padded
+    /water_potential   (n_t, n_cells)    p - pi                            } with NaN up to
+    /osmotic_pressure  (n_t, n_cells)    pi                                } the largest count
+    /n_cells           (n_t,)            number of cells at each time
+    /network/{volume, position, edges, wall_area, distance, outer_area}
+    attrs: cellnet_version, scene (JSON), stats (JSON), units; per dataset: units, description
+
+Writes are atomic: the file is written under a temporary name in the same folder and renamed
+over the target only once complete, so an interrupted run never leaves a truncated file where
+a finished one is expected (and an existing file survives a failed write).
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+
+import numpy as np
+
+FIELDS = {
+    "volume": ("volume", "cell volume V_i (2D: area x unit thickness)"),
+    "grown_volume": ("volume", "grown (unstressed) cell volume G_i"),
+    "pressure": ("pressure", "turgor pressure p_i = E_i (V_i/G_i - 1)"),
+    "water_potential": ("pressure", "water potential psi_i = p_i - pi_i"),
+    "osmotic_pressure": ("pressure", "osmotic pressure pi_i"),
+}
+
+
+def _padded(rows):
+    """Stack a list of 1D arrays into a NaN-padded 2D array (or pass a 2D array through)."""
+    if isinstance(rows, np.ndarray):
+        return rows
+    width = max((r.size for r in rows), default=0)
+    out = np.full((len(rows), width), np.nan)
+    for i, r in enumerate(rows):
+        out[i, :r.size] = r
+    return out
+
+
+def _json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer, np.bool_)):
+        return obj.item()
+    return repr(obj)
+
+
+def save_result(path, result, *, network=None, scene=None, units=None):
+    """Write a :class:`cellnet.TissueResult` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Target file (``.h5``). Its folder must exist.
+    result : TissueResult
+    network : CellNetwork, optional
+        Stored under ``/network`` when given.
+    scene : dict, optional
+        The full scene description, stored as a JSON attribute.
+    units : dict, optional
+        Names of the unit system, e.g. ``{"length": "um", "time": "s", "pressure": "MPa"}``;
+        default: nondimensional.
+    """
+    import h5py
+
+    from . import __version__
+
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    units = units or {"length": "1", "time": "1", "pressure": "1"}
+    unit_of = {"volume": f"{units['length']}^dim", "pressure": units["pressure"],
+               "time": units["time"]}
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".h5", dir=folder)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["cellnet_version"] = __version__
+            f.attrs["scene"] = json.dumps(scene or {}, default=_json_default)
+            f.attrs["stats"] = json.dumps(result.stats, default=_json_default)
+            f.attrs["success"] = bool(result.success)
+            f.attrs["message"] = result.message
+            f.attrs["units"] = json.dumps(units)
+            d = f.create_dataset("t", data=np.asarray(result.t), maxshape=(None,), chunks=True)
+            d.attrs.update(units=unit_of["time"], description="output time")
+            d = f.create_dataset("n_cells", data=np.asarray(result.n_cells), maxshape=(None,),
+                                 chunks=True)
+            d.attrs.update(units="1", description="number of cells at each output time")
+            for name, (kind, description) in FIELDS.items():
+                data = _padded(getattr(result, name))
+                d = f.create_dataset(name, data=data, maxshape=(None, data.shape[1]),
+                                     chunks=True, compression="gzip", compression_opts=4)
+                d.attrs.update(units=unit_of[kind], description=description)
+            if network is not None:
+                g = f.create_group("network")
+                g.attrs["periodic"] = bool(network.periodic)
+                for name in ("volume", "position", "edges", "wall_area", "distance",
+                             "outer_area"):
+                    g.create_dataset(name, data=np.asarray(getattr(network, name)))
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+    return path
+
+
+def load_result(path):
+    """Read a file written by :func:`save_result` back into a :class:`cellnet.TissueResult`.
+
+    Runs with a changing cell count (division) come back as lists of per-time arrays with the
+    NaN padding removed.
+    """
+    import h5py
+
+    from .tissue import TissueResult
+
+    with h5py.File(path, "r") as f:
+        n_cells = f["n_cells"][...]
+        fields = {name: f[name][...] for name in FIELDS}
+        ragged = n_cells.size > 0 and (np.any(n_cells != n_cells[0])
+                                       or fields["volume"].shape[1] != n_cells[0])
+        if ragged:
+            fields = {k: [row[:m] for row, m in zip(v, n_cells)] for k, v in fields.items()}
+        return TissueResult(t=f["t"][...], n_cells=n_cells,
+                            stats=json.loads(f.attrs["stats"]),
+                            success=bool(f.attrs["success"]), message=str(f.attrs["message"]),
+                            **fields)

@@ -1,0 +1,59 @@
+"""The cellnet command: the default scene end to end, scene validation, exit codes."""
+import h5py
+import numpy as np
+import pytest
+
+from cellnet.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from cellnet.scene import SceneError, load_scene
+
+
+def test_default_scene_runs_and_writes_h5_and_png(tmp_path, capsys):
+    out = tmp_path / "default.h5"
+    assert main(["run", "-o", str(out)]) == EXIT_OK
+    text = capsys.readouterr().out
+    assert "cells per L_h" in text and "pressure drop" in text and "transition" in text
+    assert (tmp_path / "default.png").stat().st_size > 10_000
+    with h5py.File(out, "r") as f:
+        p = f["pressure"][-1]
+        assert f["volume"].shape[0] == f["t"].shape[0] == 61
+    # the soft side has the lower pressure (paper Sec. 3.2): a drop across the step
+    assert p[:100].mean() > p[-100:].mean()
+
+
+def test_run_list(capsys):
+    assert main(["run", "--list"]) == EXIT_OK
+    assert "default" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("text,key", [
+    ("[chain]\nn = 1\n", "chain.n"),
+    ("[chain]\nlength = 3\n", "chain.length"),
+    ("[parameters]\neta = 1.5\n", "parameters.eta"),
+    ("[parameters]\nk = 'a lot'\n", "parameters.k"),
+    ("[solver]\nx = 1\n", "solver"),
+    ("[run]\nrtol = 0.0\n", "run.rtol"),
+])
+def test_bad_scene_is_refused_naming_the_key_and_writes_nothing(tmp_path, capsys, text, key):
+    scene = tmp_path / "bad.toml"
+    scene.write_text(text)
+    out = tmp_path / "bad.h5"
+    assert main(["run", str(scene), "-o", str(out)]) == EXIT_BAD_INPUT
+    assert key in capsys.readouterr().err
+    assert not out.exists()
+    with pytest.raises(SceneError, match=f"^{key}"):
+        load_scene(str(scene))
+
+
+def test_unknown_scene_name():
+    with pytest.raises(SceneError, match="^scene"):
+        load_scene("no-such-scene")
+
+
+def test_scene_file_overrides_defaults(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text("name = 'small'\n[chain]\nn = 40\n[run]\nt_end = 0.5\nn_output = 3\n")
+    out = tmp_path / "s.h5"
+    assert main(["run", str(scene), "-o", str(out), "--no-plot", "-q"]) == EXIT_OK
+    with h5py.File(out, "r") as f:
+        assert f["volume"].shape == (3, 40)
+        np.testing.assert_allclose(f["t"][...], [0.0, 0.25, 0.5])
