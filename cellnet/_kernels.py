@@ -275,31 +275,94 @@ def chain_factor(coef, cond, diag_inv, upper):
 
 
 @njit(cache=True)
-def chain_solve_factored(diag_inv, upper, cond, b, x):
-    """Solve the factored chain system for right-hand side ``b`` into ``x``."""
-    n = b.size
+def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, osm_conserved, green, jac, coef,
+                diag_inv, upper, A, C, h, psi, RV, RG, Q, x):
+    """One Rodas4 stage on a chain, fused into four sweeps over the cells.
+
+    Computes the stage value ``Y_s = y0 + sum_j A_sj K_j``, its right-hand side
+    ``R_s = f(Y_s) + sum_j C_sj K_j / h`` (stage 0: ``f(y0)`` from ``fV0, fG0``), and solves
+    ``(sigma - J) K_s = R_s`` with the factorisation of :func:`chain_factor`, writing
+    ``KV[s], KG[s]``. The sweeps: (1) stage values and water potential; (2) fluxes, growth,
+    the C-terms and the elimination of ``K_G``; (3) ``b += L (wG Q)`` and the forward Thomas
+    sweep; (4) the backward sweep and the back substitution of ``K_V, K_G``.
+
+    Returns
+    -------
+    ok : bool
+        False if a stage volume is not positive (the caller shortens the step).
+    exchange : float
+        Exchange flux with the outside at the stage value (volume/time).
+    """
+    n = V.size
+    exchange = 0.0
+    if s == 0:
+        for i in range(n):
+            RV[i] = fV0[i]
+            RG[i] = fG0[i]
+    else:
+        # sweep 1: stage values; keep them in RV/RG until the fluxes are known
+        for i in range(n):
+            yv = V[i]
+            yg = G[i]
+            for j in range(s):
+                yv += A[s, j] * KV[j, i]
+                yg += A[s, j] * KG[j, i]
+            if not (yv > 0.0 and yg > 0.0):
+                return False, 0.0
+            RV[i] = yv
+            RG[i] = yg
+            p = P[P_E, i] * (yv / yg - 1.0)
+            psi[i] = p - (P[P_OSM, i] / yv if osm_conserved else P[P_OSM, i])
+        # sweep 2: right-hand side at the stage value plus the C-terms
+        inv_h = 1.0 / h
+        for i in range(n):
+            yv = RV[i]
+            yg = RG[i]
+            q = (P[P_K, i] * yv * (P[P_PSI_STAR, i] - psi[i])
+                 + P[P_CE, i] * (P[P_PSI_E, i] - psi[i]))
+            exchange += q
+            flow = q
+            if i > 0:
+                flow += cond[i - 1] * (psi[i - 1] - psi[i])
+            if i < n - 1:
+                flow += cond[i] * (psi[i + 1] - psi[i])
+            g, _ = growth_rate(yv / yg, P[P_EPS_STAR, i], P[P_INV_TAU, i], green)
+            rg = yg * g
+            for j in range(s):
+                cj = C[s, j] * inv_h
+                flow += cj * KV[j, i]
+                rg += cj * KG[j, i]
+            RV[i] = flow
+            RG[i] = rg
+    # eliminate K_G: Q = R_G/(sigma - gG); b = R_V + dG Q + L (wG Q)
+    for i in range(n):
+        Q[i] = RG[i] * coef[0, i]
+    # sweep 3: assemble b and run the forward Thomas sweep (y kept in x)
     prev = 0.0
     for i in range(n):
-        r = b[i]
+        u = jac[1, i] * Q[i]
+        b = RV[i] + jac[3, i] * Q[i]
         if i > 0:
-            r += cond[i - 1] * prev
-        prev = r * diag_inv[i]
-        x[i] = prev
-    for i in range(n - 2, -1, -1):
-        x[i] -= upper[i] * x[i + 1]
-
-
-@njit(cache=True)
-def chain_laplacian_apply(cond, u, out):
-    """``out = L u`` on a chain (``L`` has rows summing to zero)."""
-    n = u.size
-    for i in range(n):
-        r = 0.0
-        if i > 0:
-            r += cond[i - 1] * (u[i - 1] - u[i])
+            b += cond[i - 1] * (jac[1, i - 1] * Q[i - 1] - u)
         if i < n - 1:
-            r += cond[i] * (u[i + 1] - u[i])
-        out[i] = r
+            b += cond[i] * (jac[1, i + 1] * Q[i + 1] - u)
+        if i > 0:
+            b += cond[i - 1] * prev
+        prev = b * diag_inv[i]
+        x[i] = prev
+    # sweep 4: backward Thomas sweep and back substitution K_V = x/W, K_G = Q + m K_V
+    KVs = KV[s]
+    KGs = KG[s]
+    nxt = 0.0
+    for i in range(n - 1, -1, -1):
+        xi = x[i]
+        if i < n - 1:
+            xi -= upper[i] * nxt
+        nxt = xi
+        kv = xi / coef[2, i]
+        KVs[i] = kv
+        KGs[i] = Q[i] + coef[1, i] * kv
+    return True, exchange
 
 
 @njit(cache=True)
@@ -400,8 +463,6 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     ns = M.size
     KV = np.empty((ns, n))
     KG = np.empty((ns, n))
-    YV = np.empty(n)
-    YG = np.empty(n)
     fV0 = np.empty(n)
     fG0 = np.empty(n)
     fV = np.empty(n)
@@ -410,9 +471,7 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     RV = np.empty(n)
     RG = np.empty(n)
     Q = np.empty(n)
-    b = np.empty(n)
     x = np.empty(n)
-    tmp = np.empty(n)
     jac = np.empty((6, n))
     coef = np.empty((4, n))
     diag_inv = np.empty(n)
@@ -450,45 +509,14 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
         chain_factor(coef, cond, diag_inv, upper)
         finite = True
         for s in range(ns):
-            # stage value Y_s = y0 + sum_j A_sj K_j and right-hand side
-            if s == 0:
-                for i in range(n):
-                    RV[i] = fV0[i]
-                    RG[i] = fG0[i]
-                ex_stage[0] = 0.0
-            else:
-                for i in range(n):
-                    yv = V[i]
-                    yg = G[i]
-                    for j in range(s):
-                        yv += A[s, j] * KV[j, i]
-                        yg += A[s, j] * KG[j, i]
-                    YV[i] = yv
-                    YG[i] = yg
-                    if not (yv > 0.0 and yg > 0.0):
-                        finite = False
-                if not finite:
-                    break
-                ex_stage[s] = chain_rhs(YV, YG, cond, P, osm_conserved, green, RV, RG, psi)
-                counters[3] += 1
-                for i in range(n):
-                    rv = RV[i]
-                    rg = RG[i]
-                    for j in range(s):
-                        cj = C[s, j] / h
-                        rv += cj * KV[j, i]
-                        rg += cj * KG[j, i]
-                    RV[i] = rv
-                    RG[i] = rg
-            stage_rhs_reduce(jac, coef, RV, RG, Q, b)
-            for i in range(n):
-                tmp[i] = jac[1, i] * Q[i]
-            chain_laplacian_apply(cond, tmp, x)
-            for i in range(n):
-                b[i] += x[i]
-            chain_solve_factored(diag_inv, upper, cond, b, x)
-            stage_back_substitute(coef, Q, x, KV[s], KG[s])
+            finite, ex_stage[s] = chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P,
+                                              osm_conserved, green, jac, coef, diag_inv,
+                                              upper, A, C, h, psi, RV, RG, Q, x)
             counters[2] += 1
+            if s > 0:
+                counters[3] += 1
+            if not finite:
+                break
         if finite:
             for i in range(n):
                 v1 = V[i]

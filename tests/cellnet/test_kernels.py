@@ -123,23 +123,38 @@ def test_stage_solve_matches_dense_solve(osm, green, seed, sigma):
     assert K.stage_coefficients(jac, sigma, coef) or sigma < 1.0
     if not K.stage_coefficients(jac, sigma, coef):
         pytest.skip("step too long for this state: the stepper would shorten it")
-    Q, b, x, tmp = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    Q, b = np.empty(n), np.empty(n)
     KV, KG = np.empty(n), np.empty(n)
-    # chain path
+    # chain path: the fused stage kernel, stage 0 (R = the given right-hand side)
     cond = rng.uniform(0.1, 10.0, n - 1)
     edges = R.chain_edges(n)
-    K.stage_rhs_reduce(jac, coef, RV, RG, Q, b)
-    K.chain_laplacian_apply(cond, jac[1] * Q, tmp)
-    b += tmp
     diag_inv, upper = np.empty(n), np.empty(n - 1)
     K.chain_factor(coef, cond, diag_inv, upper)
-    K.chain_solve_factored(diag_inv, upper, cond, b, x)
-    np.testing.assert_allclose(x, R.chain_tridiagonal_solve(coef[3], cond, b), rtol=1e-10)
-    K.stage_back_substitute(coef, Q, x, KV, KG)
+    KVs, KGs = np.zeros((6, n)), np.zeros((6, n))
+    work = [np.empty(n) for _ in range(5)]
+    ok, _ = K.chain_stage(0, V, G, KVs, KGs, RV, RG, cond, P, osm, green, jac, coef,
+                          diag_inv, upper, K.RODAS_A, K.RODAS_C, 0.1, *work)
+    assert ok
     rKV, rKG = R.stage_solve(V, G, edges, cond, P, osm, green, sigma, RV, RG)
     scale = np.max(np.abs(np.r_[rKV, rKG]))
-    np.testing.assert_allclose(KV, rKV, atol=1e-10 * scale)
-    np.testing.assert_allclose(KG, rKG, atol=1e-10 * scale)
+    np.testing.assert_allclose(KVs[0], rKV, atol=1e-10 * scale)
+    np.testing.assert_allclose(KGs[0], rKG, atol=1e-10 * scale)
+    # a later stage: R = f(Y_s) + sum_j C_sj K_j / h with Y_s = y0 + sum_j A_sj K_j
+    h = 0.05
+    KVs[:2] = 1e-3 * rng.normal(size=(2, n))
+    KGs[:2] = 1e-3 * rng.normal(size=(2, n))
+    ok, ex = K.chain_stage(2, V, G, KVs, KGs, RV, RG, cond, P, osm, green, jac, coef,
+                           diag_inv, upper, K.RODAS_A, K.RODAS_C, h, *work)
+    YV = V + K.RODAS_A[2, :2] @ KVs[:2]
+    YG = G + K.RODAS_A[2, :2] @ KGs[:2]
+    fV, fG, _, rex = R.network_rhs(YV, YG, edges, cond, P, osm, green)
+    rKV, rKG = R.stage_solve(V, G, edges, cond, P, osm, green, sigma,
+                             fV + K.RODAS_C[2, :2] / h @ KVs[:2],
+                             fG + K.RODAS_C[2, :2] / h @ KGs[:2])
+    scale = np.max(np.abs(np.r_[rKV, rKG]))
+    np.testing.assert_allclose(KVs[2], rKV, atol=1e-10 * scale)
+    np.testing.assert_allclose(KGs[2], rKG, atol=1e-10 * scale)
+    assert ex == pytest.approx(rex, rel=1e-12, abs=1e-15)
     # general network path
     edges = random_network(n, seed)
     cond = rng.uniform(0.1, 10.0, edges.shape[0])
