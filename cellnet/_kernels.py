@@ -31,6 +31,10 @@ pressure-like variable ``x = W K_V``, the symmetric positive-definite system
 import numpy as np
 from numba import njit
 
+# Floating-point licences for the hot sweeps: reassociation lets reductions vectorise;
+# NaN/inf semantics are kept (no "nnan"/"ninf") so that the finiteness checks stay valid.
+FASTMATH = {"reassoc", "contract", "arcp", "nsz"}
+
 # rows of the parameter array P (n_params, n_cells)
 P_E = 0          # elastic modulus E_i                      [pressure]
 P_INV_TAU = 1    # 1 / tau_i, wall synthesis rate             [1/time]
@@ -162,7 +166,7 @@ def network_rhs(V, G, edges, cond, P, osm_conserved, green, fV, fG, psi):
     return exchange
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def chain_rhs(V, G, cond, P, osm_conserved, green, fV, fG, psi):
     """Right-hand side on a chain: wall ``b`` joins cells ``b`` and ``b + 1``.
 
@@ -186,7 +190,7 @@ def chain_rhs(V, G, cond, P, osm_conserved, green, fV, fG, psi):
     return exchange
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def jacobian_diagonals(V, G, P, osm_conserved, green, jac):
     """The local pieces of the Jacobian, one column per cell.
 
@@ -218,7 +222,7 @@ def jacobian_diagonals(V, G, P, osm_conserved, green, jac):
         jac[5, i] = g - a * dg
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def stage_coefficients(jac, sigma, coef):
     """Per-cell coefficients of the reduced stage system for ``sigma = 1/(h gamma)``.
 
@@ -274,7 +278,7 @@ def chain_factor(coef, cond, diag_inv, upper):
             upper[i] = prev_upper
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, osm_conserved, green, jac, coef,
                 diag_inv, upper, A, C, h, psi, RV, RG, Q, x):
     """One Rodas4 stage on a chain, fused into four sweeps over the cells.
@@ -386,7 +390,7 @@ def stage_back_substitute(coef, Q, x, KV, KG):
         KG[i] = Q[i] + coef[1, i] * kv
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def error_norm(err_V, err_G, V0, G0, V1, G1, rtol, atol):
     """Max-norm of the scaled local error ``|e| / (atol + rtol max(|y0|, |y1|))``.
 
