@@ -171,6 +171,8 @@ def test_stage_solve_matches_dense_solve(osm, green, seed, sigma):
 
 def test_growth_rate_matches_reference():
     a = np.linspace(0.9, 1.3, 401)
+    # off the kink: there a 1-ulp rounding difference may flip the branch legitimately
+    a = a[(np.abs(a - 1.05) > 1e-12) & (np.abs(a * a - 1.05**2) > 1e-12)]
     for green in (False, True):
         g = np.array([K.growth_rate(x, 0.05, 2.0, green) for x in a])
         rg, rdg = R.growth_rate(a, 0.05, 2.0, green)
