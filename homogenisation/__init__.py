@@ -1,1 +1,34 @@
-"""Effective permeability of cell networks and discrete-vs-continuum validity studies."""
+"""homogenisation: effective permeability of periodic cell networks (DESIGN.md §2.5).
+
+``effective_permeability`` solves the discrete periodic cell problem, ``wiener_bounds`` gives
+the arithmetic (Voigt) upper and a Reuss-type lower bound beside it, and ``lengths`` turns a
+permeability into the hydromechanical length ``L_h = sqrt(K E tau)``.
+
+Public names are imported lazily so that ``import homogenisation`` stays cheap (no scipy) until
+a name is used.
+"""
+from importlib import import_module
+
+_PUBLIC = {
+    "effective_permeability": "permeability",
+    "wiener_bounds": "permeability",
+    "hydromechanical_length": "lengths",
+    "chain_permeability": "lengths",
+    "cells_per_hydromechanical_length": "lengths",
+    "paper_parameter_estimate": "lengths",
+}
+
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name):
+    module = _PUBLIC.get(name)
+    if module is None:
+        raise AttributeError(f"module 'homogenisation' has no attribute {name!r}")
+    value = getattr(import_module(f"homogenisation.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__
