@@ -262,3 +262,29 @@ def test_failed_run_reports_where_and_keeps_partial_result():
     partial = info.value.partial
     assert partial is not None and not partial.success
     assert partial.t.size >= 1 and np.all(np.isfinite(partial.volume))
+
+
+def test_amg_path_matches_sparse_lu(monkeypatch):
+    """The large-network path (CG + smoothed-aggregation AMG) on a forced small case."""
+    from cellnet import integrate
+
+    net = cellnet.hex_lattice(15, 12)
+    x = net.position[:, 0]
+    tissue = cellnet.Tissue(net, E=np.where(x < 7, 1.0, 0.7), kappa=50.0, kappa_outer=1.0,
+                            psi_outer=0.05, eps_star=0.01)
+    lu = tissue.simulate((0.0, 1.0), strain0=0.03, rtol=1e-7, t_eval=[1.0])
+    monkeypatch.setattr(integrate, "AMG_THRESHOLD", 10)
+    amg = tissue.simulate((0.0, 1.0), strain0=0.03, rtol=1e-7, t_eval=[1.0])
+    assert amg.stats["linear_solver"].startswith("CG")
+    np.testing.assert_allclose(amg.volume, lu.volume, rtol=1e-9)
+    assert abs(amg.stats["water_balance_error"]) < 1e-9
+
+
+def test_voronoi_tissue_runs_on_the_sparse_path():
+    net = cellnet.voronoi_tissue(60, box=(6.0, 6.0), seed=2, periodic=False)
+    tissue = cellnet.Tissue(net, kappa=10.0, kappa_outer=0.5, psi_outer=0.08,
+                            E=lambda p: 1.0 - 0.3 * (p[:, 0] > 3.0))
+    res = tissue.simulate((0.0, 2.0), rtol=1e-6)
+    assert np.all(res.volume > 0) and abs(res.stats["water_balance_error"]) < 1e-12
+    # water enters through the rim: the growing tissue's volume increases
+    assert res.volume[-1].sum() > res.volume[0].sum()
