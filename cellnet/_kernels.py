@@ -124,6 +124,13 @@ def water_potential(V, G, P, osm_conserved, psi):
 
 
 @njit(cache=True)
+def cell_exchange(P, i, V_i, psi_i):
+    """Water taken up by cell ``i`` from the outside (volume/time): bulk plus outer walls."""
+    return (P[P_K, i] * V_i * (P[P_PSI_STAR, i] - psi_i)
+            + P[P_CE, i] * (P[P_PSI_E, i] - psi_i))
+
+
+@njit(cache=True)
 def network_rhs(V, G, edges, cond, P, osm_conserved, green, fV, fG, psi):
     """Right-hand side on a general network (walls listed in ``edges``).
 
@@ -151,8 +158,7 @@ def network_rhs(V, G, edges, cond, P, osm_conserved, green, fV, fG, psi):
     water_potential(V, G, P, osm_conserved, psi)
     exchange = 0.0
     for i in range(n):
-        q = (P[P_K, i] * V[i] * (P[P_PSI_STAR, i] - psi[i])
-             + P[P_CE, i] * (P[P_PSI_E, i] - psi[i]))
+        q = cell_exchange(P, i, V[i], psi[i])
         exchange += q
         fV[i] = q
         g, _ = growth_rate(V[i] / G[i], P[P_EPS_STAR, i], P[P_INV_TAU, i], green)
@@ -176,8 +182,7 @@ def chain_rhs(V, G, cond, P, osm_conserved, green, fV, fG, psi):
     water_potential(V, G, P, osm_conserved, psi)
     exchange = 0.0
     for i in range(n):
-        q = (P[P_K, i] * V[i] * (P[P_PSI_STAR, i] - psi[i])
-             + P[P_CE, i] * (P[P_PSI_E, i] - psi[i]))
+        q = cell_exchange(P, i, V[i], psi[i])
         exchange += q
         flow = q
         if i > 0:
@@ -322,8 +327,7 @@ def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, osm_conserved, green, jac, c
         for i in range(n):
             yv = RV[i]
             yg = RG[i]
-            q = (P[P_K, i] * yv * (P[P_PSI_STAR, i] - psi[i])
-                 + P[P_CE, i] * (P[P_PSI_E, i] - psi[i]))
+            q = cell_exchange(P, i, yv, psi[i])
             exchange += q
             flow = q
             if i > 0:
@@ -600,8 +604,7 @@ def _stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma, osm_con
                     psi -= P[P_OSM, i] / V[i]
                 else:
                     psi -= P[P_OSM, i]
-                rq += (P[P_K, i] * V[i] * (P[P_PSI_STAR, i] - psi)
-                       + P[P_CE, i] * (P[P_PSI_E, i] - psi))
+                rq += cell_exchange(P, i, V[i], psi)
         else:
             rq = ex_stage[s]
             for j in range(s):
