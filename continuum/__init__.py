@@ -1,1 +1,39 @@
-"""Continuum solvers of the hydromechanical field theory (paper Secs. 3-5)."""
+"""Continuum solvers of the hydromechanical field theory (paper Secs. 3-5).
+
+Nondimensional as in the paper: time ``tau``, pressure ``E0``, length ``L_h = sqrt(K E0 tau)``.
+Public names are imported lazily (``import continuum`` loads no solver until a name is used).
+"""
+from importlib import import_module
+
+_PUBLIC = {
+    # Sec. 3.2: hydraulic competition across a stiffness step (closed forms)
+    "base_solution": "asymptotics",
+    "competition_asymptotic": "asymptotics",
+    "competition_pressure_gradient": "asymptotics",
+    "competition_velocity_gradient": "asymptotics",
+    "competition_no_flux": "asymptotics",
+    "competition_small_k": "asymptotics",
+    "pressure_drop": "asymptotics",
+    "transition_length": "asymptotics",
+    "velocity_gradient_jump": "asymptotics",
+    "jump_amplification": "asymptotics",
+    "hermite_function": "asymptotics",
+    # Sec. 3.3: tip growth
+    "tip_growth_asymptotic": "asymptotics",
+    "tip_growth_large_k": "asymptotics",
+}
+
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name):
+    module = _PUBLIC.get(name)
+    if module is None:
+        raise AttributeError(f"module 'continuum' has no attribute {name!r}")
+    value = getattr(import_module(f"continuum.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__
