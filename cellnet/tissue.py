@@ -353,7 +353,7 @@ class Tissue:
                 raise ValueError(f"fixed_step: must be finite and > 0, got {fixed_step}")
             h0 = fixed_step
         state = integrate.StepperState(t0, h0, 0, np.zeros(6))
-        h_min = 1e-13 * max(t1 - t0, abs(t1))
+        h_min = min(1e-13 * max(t1 - t0, abs(t1)), 0.5 * h0)  # a requested tiny step is no collapse
         total0 = float(V.sum())
         records = []  # (index range, V rows, G rows, osmolyte amounts) per segment
         divisions = 0
@@ -391,10 +391,9 @@ class Tissue:
                      run_seconds=run_seconds, rtol=rtol, atol=atol)
         result = self._assemble(t_eval, records, stats)
         if status != K.STATUS_DONE:
-            reason = {K.STATUS_STEP_COLLAPSE: "step size collapsed below "
-                      f"{h_min:.3g} (stiff transient, non-physical state or a kink the "
-                      "error control cannot pass)",
+            reason = {K.STATUS_STEP_COLLAPSE: f"step size collapsed below {h_min:.3g}",
                       K.STATUS_MAX_STEPS: f"max_steps={max_steps} reached"}[status]
+            reason += "; " + _diagnose(V, G, P, osm_conserved)
             result.success = False
             result.message = f"integration stopped at t={state.t:.6g}: {reason}"
             raise IntegrationError(result.message, partial=result)
@@ -529,6 +528,22 @@ class Tissue:
         return SteadyState(volume=V, pressure=p, water_potential=psi.copy(),
                            newton_iterations=it,
                            residual=float(np.max(np.abs(fV))))
+
+
+def _diagnose(V, G, P, osm_conserved):
+    """Say what the state looks like where a run stopped (for the error message)."""
+    stretch = V / G
+    i = int(np.argmin(stretch))
+    if stretch[i] < 0.05:
+        return (f"cell {i} is driven towards zero volume (V/G = {stretch[i]:.3g}): the "
+                "water potential it is pulled to lies below what its walls can reach "
+                "(p >= -E in the linear law)")
+    psi = np.empty_like(V)
+    K.water_potential(V, G, P, osm_conserved, psi)
+    j = int(np.argmax(np.abs(psi)))
+    return (f"smallest stretch V/G = {stretch[i]:.4g} at cell {i}, largest |psi| = "
+            f"{abs(psi[j]):.3g} at cell {j} (a stiff transient or a kink in the growth ramp "
+            "that the error control cannot pass)")
 
 
 def _divide_chain(V, G, P, cond, birth, osm_conserved):
