@@ -3,6 +3,9 @@
 ``cellnet run [SCENE] [-o FILE]``
     Run a scene (default: the built-in ``default`` chain), print a summary, write the HDF5
     file and a PNG figure next to it. ``cellnet run --list`` lists the built-in scenes.
+``cellnet plot FILE [-o PNG]``
+    Standard figures of a stored run: profiles at six times and the space-time map of the
+    pressure (chains), or the pressure on the cells at the last time (2D tissues).
 ``cellnet info``
     Versions, numba threading layer and cache location.
 
@@ -98,6 +101,48 @@ def cmd_run(args) -> int:
     return status
 
 
+def cmd_plot(args) -> int:
+    import h5py
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    try:
+        f = h5py.File(args.file, "r")
+    except OSError as exc:
+        print(f"cellnet plot: cannot read {args.file}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    with f:
+        t = f["t"][...]
+        p = f["pressure"][...]
+        V = f["volume"][...]
+        dim = f["network/position"].shape[1] if "network" in f else 1
+        pos = f["network/position"][...] if "network" in f else None
+    out = args.output or os.path.splitext(args.file)[0] + "_plot.png"
+    if dim == 1:
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+        x = np.nancumsum(V, axis=1) - 0.5 * V  # current cell centres
+        for i in np.unique(np.linspace(0, t.size - 1, 6).astype(int)):
+            ax1.plot(x[i], p[i], label=f"t = {t[i]:.3g}")
+        ax1.set(xlabel="position", ylabel="turgor pressure p")
+        ax1.legend(fontsize=8)
+        mesh = ax2.pcolormesh(np.arange(p.shape[1]), t, p, shading="auto")
+        ax2.set(xlabel="cell index", ylabel="time", title="pressure")
+        fig.colorbar(mesh, ax=ax2)
+    else:
+        fig, ax = plt.subplots(figsize=(6, 5), constrained_layout=True)
+        sc = ax.scatter(pos[:, 0], pos[:, 1], c=p[-1], s=20)
+        ax.set(aspect="equal", title=f"pressure at t = {t[-1]:.3g}")
+        fig.colorbar(sc, ax=ax)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    if not args.quiet:
+        print(f"wrote {out}")
+    return EXIT_OK
+
+
 def cmd_info(args) -> int:
     import numba
     import numpy
@@ -132,12 +177,16 @@ def main(argv=None) -> int:
     run.add_argument("--no-plot", action="store_true", help="do not write the PNG figure")
     run.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    plot = sub.add_parser("plot", help="standard figures of a stored run")
+    plot.add_argument("file", help="HDF5 file written by cellnet run")
+    plot.add_argument("-o", "--output", help="PNG file (default: FILE_plot.png)")
+    plot.add_argument("-q", "--quiet", action="store_true")
     sub.add_parser("info", help="versions, threading layer, numba cache location")
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    handler = {"run": cmd_run, "info": cmd_info}[args.command]
+    handler = {"run": cmd_run, "plot": cmd_plot, "info": cmd_info}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:

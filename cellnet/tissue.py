@@ -385,7 +385,8 @@ class Tissue:
         stats = dict(zip(integrate.COUNTER_NAMES, (int(c) for c in state.counters[:5])))
         exchanged = float(state.counters[5])
         balance = (float(V.sum()) - total0 - exchanged) / total0
-        stats.update(exchanged_volume=exchanged, water_balance_error=balance,
+        stats.update(newton_iterations=0,  # Rosenbrock: linearly implicit, no Newton
+                     exchanged_volume=exchanged, water_balance_error=balance,
                      divisions=divisions, method="Rodas4",
                      linear_solver=self._solver_name(), compile_seconds=compile_seconds,
                      run_seconds=run_seconds, rtol=rtol, atol=atol)

@@ -57,3 +57,19 @@ def test_scene_file_overrides_defaults(tmp_path):
     with h5py.File(out, "r") as f:
         assert f["volume"].shape == (3, 40)
         np.testing.assert_allclose(f["t"][...], [0.0, 0.25, 0.5])
+
+
+def test_plot_a_stored_run(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text("[chain]\nn = 30\n[run]\nt_end = 0.5\nn_output = 5\n")
+    out = tmp_path / "s.h5"
+    assert main(["run", str(scene), "-o", str(out), "--no-plot", "-q"]) == EXIT_OK
+    assert main(["plot", str(out), "-q"]) == EXIT_OK
+    assert (tmp_path / "s_plot.png").stat().st_size > 10_000
+    assert main(["plot", str(tmp_path / "missing.h5")]) == EXIT_BAD_INPUT
+
+
+def test_info(capsys):
+    assert main(["info"]) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "numba" in out and "cache" in out
