@@ -1,0 +1,669 @@
+r"""The growing stem: an axisymmetric poro-morphoelastic cylinder (paper Sec. 4).
+
+Units
+-----
+Everything is nondimensional as in the paper: length ``L_h = sqrt(K mu tau0)``, time ``tau0``
+(the axial growth time on the axis), pressure and stress ``mu`` (the shear modulus of the
+walls).  So ``A`` (reference radius) is in units of ``L_h``, ``zeta_dot`` (relative elongation
+rate) in ``1/tau0``, ``p``, ``t_i``, ``T_i`` in units of ``mu``, ``M_z`` (a force per unit
+axial strain) in ``mu L_h^2``.  ``dtau`` is in units of ``tau0``, ``xi_f`` in ``1/tau0``.
+
+Model (eqn nonhollow-tube-complete-system)
+------------------------------------------
+Reference radius ``R in [0, A]``, current radius ``r(R, t)``, stretches
+``r' = alpha_r gamma_r``, ``r/R = alpha_theta gamma_theta``, ``l/L = alpha_z gamma_z``.
+Compressible neo-Hookean walls (eqn neo-hookean) give the partial (solid) stresses
+
+    t_i = (alpha_i/J) dPsi/dalpha_i = mu (alpha_i^2 - 1)/J + lam (J - 1),   J = a_r a_th a_z,
+
+so that ``t_theta - t_r = mu (alpha_theta^2 - alpha_r^2)/J`` exactly (the ``lam`` part is
+isotropic).  Total stress ``T_i = t_i - p``.  Water: Darcy with ``K = 1``, Dirichlet
+``p(a) = p_a`` at the surface, a uniform bulk source ``xi_f``; growth
+``gdot_i/g_i = (alpha_i^2 - alpha*^2)_+ / (2 tau_i)`` with ``tau_z(R) = 1 + dtau (R/A)^2``.
+Mechanics: ``dT_r/dr = (t_theta - t_r)/r``, ``T_r(a) = 0`` (eqn ptrB), free end caps
+``int_0^a T_z r dr = 0`` (eqn tzintegral), enforced by the unknown ``zeta_dot``.
+
+Steady regime: derivation
+-------------------------
+Set ``V = 0`` (no radial motion), ``gamma_r = gamma_theta = 1`` and all ``alpha`` steady.
+
+1. Axial growth law at each ``R``: ``zeta_dot = (alpha_z^2 - alpha*^2)/(2 tau_z(R))`` with
+   ``zeta_dot > 0``, so ``alpha_z(R) = sqrt(alpha*^2 + 2 tau_z(R) zeta_dot)`` (explicit).
+2. Mass (eqn integrated-balance-mass-tube, ``v = 0``): ``dp/dr = (zeta_dot - xi_f) r / 2``,
+   hence the parabola ``p - p_a = (zeta_dot - xi_f)(r^2 - a^2)/4`` (eqn steady-sol-stress), and
+   ``p(0) >= 0`` iff ``a^2 <= 4 p_a/(zeta_dot - xi_f)`` (eqn cylindre-inequality).  The mean
+   pressure over the current cross-section is then ``p_a - (zeta_dot - xi_f) a^2 / 8``.
+3. The radial map ``r(R)`` solves equilibrium with ``alpha_r = r'``, ``alpha_theta = r/R``.
+
+The axis ``R = 0`` is a removable singularity.  We remove it exactly rather than by an offset:
+write ``s = (R/A)^2 in [0, 1]`` and ``u(s) = r/R = alpha_theta`` (an even, smooth function of
+``R``, so a smooth function of ``s``).  Then ``alpha_r = u + 2 s u_s`` and
+
+    alpha_theta^2 - alpha_r^2 = -(2 s u_s)(u + alpha_r),   dr/r = alpha_r ds / (2 s u),
+
+so every ``1/s`` cancels analytically:
+
+    d(t_r - p)/ds = -mu u_s (u + alpha_r) / (u^2 alpha_z)          (momentum)
+    dp/ds         = A^2 (zeta_dot - xi_f) u alpha_r / 4               (mass: r dr = A^2 u a_r ds/2)
+    t_r(1) = p(1) = p_a,    int_0^1 (t_z - p) u alpha_r ds = 0        (BCs, end caps)
+
+No condition is imposed at ``s = 0``: the equations are regular there and collocating them at
+``s = 0`` *is* the regularity condition (``r(0) = 0`` is built into ``r = A sqrt(s) u``).
+We solve for ``(u, p, zeta_dot)`` by Chebyshev collocation on ``s`` (spectral accuracy), Newton
+with an exact (complex-step) Jacobian, and double the number of nodes until the trailing
+Chebyshev coefficients of ``u`` and ``p`` are below ``tol`` (the tolerance control).  The
+pressure is an unknown of the collocation (not the closed form), so the parabola is a check.
+
+Apparent axial modulus (eqn effective-stiffness, corrected as in DESIGN section 2.6)
+-----------------------------------------------------------------------------------
+For an incremental incompressible axial stretch ``hat alpha_z``, ``hat alpha_r = hat
+alpha_theta = hat alpha_z^(-1/2)``, so the incremental moduli carry the stretch factors
+
+    cal T_i = alpha_z dt_i/dalpha_z - (alpha_r dt_i/dalpha_r + alpha_theta dt_i/dalpha_theta)/2,
+
+which for neo-Hookean walls reduce to ``cal T_z = 2 mu a_z^2/J``, ``cal T_r = -mu a_r^2/J``,
+``cal T_theta = -mu a_theta^2/J`` (``lam`` drops out), and
+
+    M_z = 2 pi int_0^a (cal T_z - cal T_r - int_r^a (cal T_theta - cal T_r)/r' dr') r dr
+        = 2 pi int_0^a (cal T_z - (cal T_r + cal T_theta)/2) r dr     (by parts, T_r(a) = 0),
+
+``M_z^0 = 3 pi mu a^2`` for unit stretches (the paper writes ``B`` for ``a``).  The geometric
+term of ``dF`` vanishes because the base state carries no axial force.  ``M_z`` is checked in the
+tests against a central finite difference of the exact nonlinear axial force
+``F(delta) = 2 pi/(1 + delta) int [t_z - (t_r + t_theta)/2](hat alpha) r dr``.
+
+Dynamic regime
+--------------
+See :meth:`Cylinder.simulate` (method of lines on the same material collocation grid).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as _cf
+import dataclasses
+import functools
+import math
+import time as _time
+
+import numpy as np
+from numpy.polynomial import chebyshev as _C
+
+__all__ = ["Cylinder", "SteadyCylinder", "CylinderMap", "steady_map", "neo_hookean_stress",
+           "incremental_moduli", "cheb"]
+
+
+# --------------------------------------------------------------------------------------------
+# validation
+# --------------------------------------------------------------------------------------------
+
+def _scalar(name, value):
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if arr.ndim != 0:
+        raise ValueError(f"{name} must be a scalar, got an array of shape {arr.shape}")
+    x = float(arr)
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be finite, got {x}")
+    return x
+
+
+def _positive(name, value):
+    x = _scalar(name, value)
+    if x <= 0:
+        raise ValueError(f"{name} must be > 0, got {x}")
+    return x
+
+
+def _nonneg(name, value):
+    x = _scalar(name, value)
+    if x < 0:
+        raise ValueError(f"{name} must be >= 0, got {x}")
+    return x
+
+
+def _positive_or_inf(name, value):
+    x = float(value) if value is not None else math.inf
+    if math.isnan(x) or x <= 0:
+        raise ValueError(f"{name} must be > 0 (or inf: no growth), got {value!r}")
+    return x
+
+
+# --------------------------------------------------------------------------------------------
+# Chebyshev collocation on [0, 1]
+# --------------------------------------------------------------------------------------------
+
+@functools.lru_cache(maxsize=64)
+def cheb(N):
+    """Chebyshev collocation on ``[0, 1]`` with ``N + 1`` nodes.
+
+    Returns
+    -------
+    s : (N+1,) nodes ``(1 - cos(pi k/N))/2``, increasing from 0 to 1.
+    D : (N+1, N+1) differentiation matrix ``d/ds`` of the interpolant.
+    w : (N+1,) Clenshaw-Curtis weights, ``w @ f = int_0^1 f ds``.
+    Itail : (N+1, N+1) ``(Itail @ f)_k = int_{s_k}^1 f ds`` of the interpolant.
+    V : (N+1, N+1) Chebyshev-Vandermonde matrix ``T_n(2 s_k - 1)``.
+    """
+    N = int(N)
+    if N < 2:
+        raise ValueError(f"N must be >= 2, got {N}")
+    k = np.arange(N + 1)
+    x = -np.cos(np.pi * k / N)
+    c = np.ones(N + 1)
+    c[0] = c[-1] = 2.0
+    c *= (-1.0) ** k
+    dX = x[:, None] - x[None, :]
+    Dx = np.outer(c, 1.0 / c) / (dX + np.eye(N + 1))
+    Dx -= np.diag(Dx.sum(axis=1))
+    D = 2.0 * Dx
+    V = _C.chebvander(x, N)
+    Iint = np.empty((N + 1, N + 1))
+    for n in range(N + 1):
+        e = np.zeros(N + 1)
+        e[n] = 1.0
+        P = _C.chebint(e)
+        Iint[:, n] = 0.5 * (_C.chebval(1.0, P) - _C.chebval(x, P))
+    Itail = np.linalg.solve(V.T, Iint.T).T
+    w = Itail[0].copy()
+    s = 0.5 * (1.0 + x)
+    for arr in (s, D, w, Itail, V):
+        arr.setflags(write=False)
+    return s, D, w, Itail, V
+
+
+def _coef(f):
+    N = np.shape(f)[0] - 1
+    return np.linalg.solve(cheb(N)[4], f)
+
+
+def _tail(f):
+    a = np.abs(_coef(np.asarray(f, dtype=float)))
+    return float(max(a[-1], a[-2]) / max(a.max(), 1e-300))
+
+
+# --------------------------------------------------------------------------------------------
+# constitutive law (eqn neo-hookean, tube-constitutive-elastic)
+# --------------------------------------------------------------------------------------------
+
+def neo_hookean_stress(alpha_i, J, mu=1.0, lam=1.0):
+    """Partial (solid) Cauchy stress ``t_i = mu (alpha_i^2 - 1)/J + lam (J - 1)``.
+
+    ``(alpha_i/J) dPsi/dalpha_i`` of eqn neo-hookean; units of ``mu``.
+    """
+    return mu * (alpha_i * alpha_i - 1.0) / J + lam * (J - 1.0)
+
+
+def incremental_moduli(alpha_r, alpha_theta, alpha_z, mu=1.0, lam=1.0):
+    """Corrected incremental moduli ``(cal T_r, cal T_theta, cal T_z)`` (DESIGN section 2.6).
+
+    ``cal T_i = alpha_z dt_i/dalpha_z - (alpha_r dt_i/dalpha_r + alpha_theta dt_i/dalpha_theta)/2``
+    evaluated from the general derivative
+    ``alpha_j dt_i/dalpha_j = 2 mu alpha_i^2 delta_ij/J - mu (alpha_i^2 - 1)/J + lam J``.
+    Units of ``mu``.
+    """
+    al = (np.asarray(alpha_r), np.asarray(alpha_theta), np.asarray(alpha_z))
+    J = al[0] * al[1] * al[2]
+    wts = (-0.5, -0.5, 1.0)
+    out = []
+    for i in range(3):
+        tot = 0.0
+        for j in range(3):
+            d = -mu * (al[i] ** 2 - 1.0) / J + lam * J
+            if i == j:
+                d = d + 2.0 * mu * al[i] ** 2 / J
+            tot = tot + wts[j] * d
+        out.append(tot)
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------------------------
+# steady problem
+# --------------------------------------------------------------------------------------------
+
+def _steady_residual(X, N, A, dtau, p_a, mu, lam, astar, xi_f):
+    """Collocation residual for a batch ``X`` of shape (2N+3, m): rows u (N+1), p (N+1), zd."""
+    s, D, w, _, _ = cheb(N)
+    S = s[:, None]
+    U = X[: N + 1]
+    P = X[N + 1: 2 * N + 2]
+    Z = X[2 * N + 2]
+    az = np.sqrt(astar * astar + 2.0 * (1.0 + dtau * S) * Z)
+    Us = D @ U
+    ar = U + 2.0 * S * Us
+    J = ar * U * az
+    tr = neo_hookean_stress(ar, J, mu, lam)
+    tz = neo_hookean_stress(az, J, mu, lam)
+    g = Z - xi_f
+    res = np.empty_like(X)
+    res[:N] = (D @ (tr - P) + mu * Us * (U + ar) / (U * U * az))[:N]
+    res[N] = tr[-1] - p_a
+    res[N + 1: 2 * N + 1] = (D @ P - 0.25 * A * A * g * U * ar)[:N]
+    res[2 * N + 1] = P[-1] - p_a
+    res[2 * N + 2] = w @ ((tz - P) * U * ar)
+    return res
+
+
+def _newton(fun, x0, tol, maxiter=50):
+    """Damped Newton with a complex-step Jacobian (``fun`` takes batches (n, m))."""
+    x = np.array(x0, dtype=float)
+    n = x.size
+    h = 1e-30
+    f = fun(x[:, None])[:, 0]
+    nf = np.linalg.norm(f)
+    for it in range(maxiter):
+        Xc = x[:, None] + 1j * h * np.eye(n)
+        Jm = fun(Xc).imag / h
+        try:
+            dx = np.linalg.solve(Jm, -f)
+        except np.linalg.LinAlgError:
+            return x, False, it, nf
+        lam = 1.0
+        while True:
+            xn = x + lam * dx
+            fn = fun(xn[:, None])[:, 0]
+            nfn = np.linalg.norm(fn)
+            if np.all(np.isfinite(fn)) and (nfn < (1 - 1e-4 * lam) * nf or nfn < 1e-14):
+                break
+            lam *= 0.5
+            if lam < 1e-6:
+                return x, False, it, nf
+        x, f, nf = xn, fn, nfn
+        if np.max(np.abs(lam * dx)) < tol * max(1.0, np.max(np.abs(x))) and nf < 1e3 * tol:
+            return x, True, it + 1, nf
+    return x, False, maxiter, nf
+
+
+@dataclasses.dataclass
+class SteadyCylinder:
+    """Steady solution of the stem (no radial growth).  Nondimensional (see module docstring).
+
+    Attributes
+    ----------
+    A, dtau : reference radius (``L_h``) and axial growth-time increment (``tau0``).
+    zeta_dot : relative elongation rate (``1/tau0``).
+    a : current radius (``L_h``).
+    R, r : material and current radii of the output profile, from the axis to the surface.
+    p, t_r, t_theta, t_z : turgor and partial solid stresses (``mu``).
+    T_r, T_theta, T_z : total stresses ``t_i - p`` (``mu``).
+    alpha_r, alpha_theta, alpha_z : elastic stretches.
+    mean_pressure : pressure averaged over the current cross-section (``mu``).
+    central_pressure : ``p(0)`` (``mu``).
+    M_z, M_z0 : apparent axial modulus and its unstressed value ``3 pi mu a^2`` (``mu L_h^2``).
+    N : number of Chebyshev intervals used; tail : trailing-coefficient size reached.
+    """
+
+    A: float
+    dtau: float
+    params: dict
+    zeta_dot: float
+    a: float
+    R: np.ndarray
+    r: np.ndarray
+    p: np.ndarray
+    t_r: np.ndarray
+    t_theta: np.ndarray
+    t_z: np.ndarray
+    T_r: np.ndarray
+    T_theta: np.ndarray
+    T_z: np.ndarray
+    alpha_r: np.ndarray
+    alpha_theta: np.ndarray
+    alpha_z: np.ndarray
+    mean_pressure: float
+    central_pressure: float
+    M_z: float
+    M_z0: float
+    N: int
+    tail: float
+    nodes_u: np.ndarray
+    nodes_p: np.ndarray
+
+    @property
+    def delta_T_z(self):
+        """``T_z(A) - T_z(0)`` (``mu``)."""
+        return float(self.T_z[-1] - self.T_z[0])
+
+    def profile(self, R):
+        """Profiles at material radii ``R`` (``L_h``), by spectral interpolation.
+
+        Returns a dict with ``R, r, p, t_r, t_theta, t_z, T_r, T_theta, T_z, alpha_r,
+        alpha_theta, alpha_z``.
+        """
+        R = np.asarray(R, dtype=float)
+        if np.any(R < 0) or np.any(R > self.A * (1 + 1e-12)):
+            raise ValueError("R must lie in [0, A]")
+        q = self.params
+        s = np.clip((R / self.A) ** 2, 0.0, 1.0)
+        x = 2.0 * s - 1.0
+        cu = _coef(self.nodes_u)
+        cp = _coef(self.nodes_p)
+        u = _C.chebval(x, cu)
+        us = 2.0 * _C.chebval(x, _C.chebder(cu))
+        p = _C.chebval(x, cp)
+        ar = u + 2.0 * s * us
+        az = np.sqrt(q["alpha_star"] ** 2 + 2.0 * (1.0 + self.dtau * s) * self.zeta_dot)
+        J = ar * u * az
+        mu, lam = q["mu"], q["lam"]
+        tr = neo_hookean_stress(ar, J, mu, lam)
+        tt = neo_hookean_stress(u, J, mu, lam)
+        tz = neo_hookean_stress(az, J, mu, lam)
+        return dict(R=R, r=R * u, p=p, t_r=tr, t_theta=tt, t_z=tz, T_r=tr - p, T_theta=tt - p,
+                    T_z=tz - p, alpha_r=ar, alpha_theta=u, alpha_z=az)
+
+    def axial_force(self, delta=0.0, n_quad=96):
+        """Exact axial force after a superimposed incompressible axial stretch ``1 + delta``.
+
+        ``F = 2 pi/(1 + delta) int_0^a [t_z - (t_r + t_theta)/2](hat alpha) r dr`` with
+        ``hat alpha_z = 1 + delta``, ``hat alpha_r = hat alpha_theta = (1 + delta)^(-1/2)``
+        (water trapped, ``hat p`` eliminated by integrating equilibrium by parts).  Gauss-Legendre
+        quadrature on the spectral interpolant.  Units ``mu L_h^2``.  ``F(0) = 0`` (free caps).
+        """
+        xg, wg = np.polynomial.legendre.leggauss(n_quad)
+        s = 0.5 * (xg + 1.0)
+        q = self.profile(self.A * np.sqrt(s))
+        c = (1.0 + delta) ** -0.5
+        ar, at, az = q["alpha_r"] * c, q["alpha_theta"] * c, q["alpha_z"] * (1.0 + delta)
+        J = ar * at * az
+        mu, lam = self.params["mu"], self.params["lam"]
+        f = neo_hookean_stress(az, J, mu, lam) - 0.5 * (neo_hookean_stress(ar, J, mu, lam)
+                                                        + neo_hookean_stress(at, J, mu, lam))
+        rdr = 0.5 * self.A ** 2 * q["alpha_theta"] * q["alpha_r"]   # r dr = A^2 u a_r ds / 2
+        return float(2.0 * np.pi / (1.0 + delta) * 0.5 * np.sum(wg * f * rdr))
+
+
+class Cylinder:
+    """Axisymmetric growing stem (paper Sec. 4), nondimensional units of the paper.
+
+    Parameters
+    ----------
+    A : float
+        Reference (initial) radius, in units of ``L_h = sqrt(K mu tau0)``.
+    dtau : float
+        Increment of the axial growth time between axis and surface,
+        ``tau_z(R) = 1 + dtau (R/A)^2`` (units of ``tau0``); ``>= 0`` expected, ``> -1`` required.
+    p_a : float
+        Turgor at the surface ``p(a)`` (Dirichlet water supply), units of ``mu``.
+    mu, lam : float
+        Lame coefficients of the neo-Hookean walls (eqn neo-hookean), units of ``mu``
+        (so ``mu = 1`` in the paper's scaling; the paper takes ``lam = mu``).
+    alpha_star : float
+        Growth threshold stretch (``alpha* >= 1`` typically), dimensionless.
+    xi_f : float
+        Uniform bulk water source (``1/tau0``).
+    tau_r, tau_theta : float
+        Radial and hoop growth times relative to ``tau_z`` (dynamic regime only): the actual
+        times are ``tau_r * tau_z(R)`` and ``tau_theta * tau_z(R)``; ``inf`` switches that
+        growth off.  The steady regime ignores them (``gamma_r = gamma_theta = 1``).
+    """
+
+    def __init__(self, A, dtau, *, p_a=0.3, mu=1.0, lam=1.0, alpha_star=1.0, xi_f=0.0,
+                 tau_r=10.0, tau_theta=10.0):
+        self.A = _positive("A", A)
+        self.dtau = _scalar("dtau", dtau)
+        if self.dtau <= -1.0:
+            raise ValueError(f"dtau must be > -1 (tau_z > 0 everywhere), got {self.dtau}")
+        self.p_a = _scalar("p_a", p_a)
+        self.mu = _positive("mu", mu)
+        self.lam = _nonneg("lam", lam)
+        self.alpha_star = _positive("alpha_star", alpha_star)
+        self.xi_f = _scalar("xi_f", xi_f)
+        self.tau_r = _positive_or_inf("tau_r", tau_r)
+        self.tau_theta = _positive_or_inf("tau_theta", tau_theta)
+
+    @property
+    def params(self):
+        return dict(p_a=self.p_a, mu=self.mu, lam=self.lam, alpha_star=self.alpha_star,
+                    xi_f=self.xi_f)
+
+    def __repr__(self):
+        return (f"Cylinder(A={self.A}, dtau={self.dtau}, p_a={self.p_a}, mu={self.mu}, "
+                f"lam={self.lam}, alpha_star={self.alpha_star}, xi_f={self.xi_f})")
+
+    # ---------------------------------------------------------------- steady
+    def _initial_guess(self, N):
+        e0 = self.p_a / (2.0 * self.mu + 3.0 * self.lam)
+        u0 = 1.0 + e0
+        zd = ((1.0 + e0) ** 2 - self.alpha_star ** 2) / (2.0 * (1.0 + 0.5 * self.dtau))
+        zd = max(zd, 1e-3) + max(self.xi_f, 0.0)
+        s = cheb(N)[0]
+        g = zd - self.xi_f
+        p = self.p_a + 0.25 * g * self.A ** 2 * u0 ** 2 * (s - 1.0)
+        return np.concatenate([np.full(N + 1, u0), p, [zd]])
+
+    def _solve_N(self, N, x0, tol):
+        fun = functools.partial(_steady_residual, N=N, A=self.A, dtau=self.dtau, p_a=self.p_a,
+                                mu=self.mu, lam=self.lam, astar=self.alpha_star, xi_f=self.xi_f)
+        return _newton(fun, x0, tol=tol)
+
+    @staticmethod
+    def _resample(x, N_old, N_new):
+        s_new = cheb(N_new)[0]
+        xx = 2 * s_new - 1
+        u = _C.chebval(xx, _coef(x[: N_old + 1]))
+        p = _C.chebval(xx, _coef(x[N_old + 1: 2 * N_old + 2]))
+        return np.concatenate([u, p, [x[-1]]])
+
+    def steady(self, *, tol=1e-10, N=None, n_points=101, guess=None, max_N=256):
+        """Steady elongation without radial growth (Sec. 4.3.1), solved as a BVP.
+
+        Parameters
+        ----------
+        tol : float
+            Target relative size of the trailing Chebyshev coefficients of ``u = r/R`` and
+            ``p`` (and Newton tolerance); the number of nodes is doubled until reached.
+        N : int, optional
+            Fix the number of Chebyshev intervals (no adaptivity).
+        n_points : int
+            Number of output points, uniform in ``R`` from 0 to ``A``.
+        guess : SteadyCylinder, optional
+            A neighbouring solution used as initial guess (continuation).
+
+        Returns
+        -------
+        SteadyCylinder
+
+        Raises
+        ------
+        RuntimeError if Newton fails (also after continuation in ``A``) or ``zeta_dot <= 0``
+        (no steady elongation exists: the walls are below the growth threshold).
+        """
+        tol = _positive("tol", tol)
+        N0 = 16 if N is None else int(N)
+        if guess is not None:
+            x0 = self._resample(np.concatenate([guess.nodes_u, guess.nodes_p, [guess.zeta_dot]]),
+                                guess.N, N0)
+            # rescale the pressure to the new radius
+            x0[N0 + 1: 2 * N0 + 2] = self.p_a + (x0[N0 + 1: 2 * N0 + 2] - self.p_a) * (
+                self.A / guess.A) ** 2
+        else:
+            x0 = self._initial_guess(N0)
+        x, ok, _, _ = self._solve_N(N0, x0, tol)
+        if not ok and guess is None:
+            x, ok = self._continuation(N0, tol)
+        if not ok:
+            raise RuntimeError(f"steady cylinder: Newton failed (A={self.A}, dtau={self.dtau})")
+        Ncur = N0
+        tl = max(_tail(x[: Ncur + 1]), _tail(x[Ncur + 1: 2 * Ncur + 2]))
+        while N is None and tl > tol and Ncur < max_N:
+            Nn = 2 * Ncur
+            x, ok, _, _ = self._solve_N(Nn, self._resample(x, Ncur, Nn), tol)
+            if not ok:
+                raise RuntimeError(f"steady cylinder: Newton failed at N={Nn}")
+            Ncur = Nn
+            tl = max(_tail(x[: Ncur + 1]), _tail(x[Ncur + 1: 2 * Ncur + 2]))
+        zd = float(x[-1])
+        if zd <= 0:
+            raise RuntimeError(f"steady cylinder: zeta_dot = {zd} <= 0, no steady elongation")
+        return self._package(x, Ncur, tl, n_points)
+
+    def _continuation(self, N, tol):
+        """Continuation in ``A`` from a thin stem when a direct Newton solve fails."""
+        A_target = self.A
+        As = np.geomspace(min(0.2, A_target), A_target, 12)
+        x = None
+        ok = False
+        try:
+            for Ak in As:
+                sub = Cylinder(Ak, self.dtau, **self.params)
+                if x is None:
+                    x0 = sub._initial_guess(N)
+                else:
+                    x0 = x.copy()
+                    x0[N + 1: 2 * N + 2] = self.p_a + (x0[N + 1: 2 * N + 2] - self.p_a) * (
+                        Ak / Aprev) ** 2
+                x, ok, _, _ = sub._solve_N(N, x0, tol)
+                Aprev = Ak
+                if not ok:
+                    return x, False
+        finally:
+            self.A = A_target
+        return x, ok
+
+    def _package(self, x, N, tl, n_points):
+        s, D, w, Itail, _ = cheb(N)
+        u = x[: N + 1]
+        P = x[N + 1: 2 * N + 2]
+        zd = float(x[-1])
+        mu, lam, A = self.mu, self.lam, self.A
+        us = D @ u
+        ar = u + 2 * s * us
+        az = np.sqrt(self.alpha_star ** 2 + 2.0 * (1.0 + self.dtau * s) * zd)
+        J = ar * u * az
+        a = A * u[-1]
+        # mean pressure over the current cross-section: int p r dr / (a^2/2)
+        mean_p = float(w @ (P * u * ar) * 0.5 * A * A / (0.5 * a * a))
+        # M_z, eqn effective-stiffness with the corrected moduli (double-integral form)
+        Tr_, Tt_, Tz_ = incremental_moduli(ar, u, az, mu, lam)
+        inner = Itail @ (mu * us * (ar + u) / (u * u * az))   # int_r^a (T_th - T_r)/r' dr'
+        M_z = float(2 * np.pi * 0.5 * A * A * (w @ ((Tz_ - Tr_ - inner) * u * ar)))
+        res = SteadyCylinder(
+            A=A, dtau=self.dtau, params=self.params, zeta_dot=zd, a=float(a),
+            R=np.zeros(0), r=np.zeros(0), p=np.zeros(0), t_r=np.zeros(0),
+            t_theta=np.zeros(0), t_z=np.zeros(0), T_r=np.zeros(0), T_theta=np.zeros(0),
+            T_z=np.zeros(0), alpha_r=np.zeros(0), alpha_theta=np.zeros(0),
+            alpha_z=np.zeros(0), mean_pressure=mean_p, central_pressure=float(P[0]),
+            M_z=M_z, M_z0=float(3 * np.pi * mu * a * a), N=N, tail=tl,
+            nodes_u=u.copy(), nodes_p=P.copy())
+        prof = res.profile(np.linspace(0.0, A, int(n_points)))
+        for k, v in prof.items():
+            setattr(res, k, v)
+        return res
+
+
+# --------------------------------------------------------------------------------------------
+# maps over (A, dtau)  (Figs 5 and 6)
+# --------------------------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class CylinderMap:
+    """Steady quantities over a grid; arrays have shape ``(len(dtau_values), len(A_values))``.
+
+    ``delta_T_z = T_z(A) - T_z(0)``, ``zeta_dot``, ``mean_pressure``, ``central_pressure``,
+    ``M_z_ratio = M_z / (3 pi mu a^2)``, ``a`` (current radius), ``inequality`` =
+    ``a^2 - 4 p_a / (zeta_dot - xi_f)`` (``> 0``: eqn cylindre-inequality violated, negative
+    central pressure predicted).  Failed points are NaN with a message in ``messages``
+    (``{(i_dtau, i_A): text}``).  ``elapsed`` is the wall time in seconds.
+    """
+
+    A_values: np.ndarray
+    dtau_values: np.ndarray
+    params: dict
+    delta_T_z: np.ndarray
+    zeta_dot: np.ndarray
+    mean_pressure: np.ndarray
+    central_pressure: np.ndarray
+    M_z_ratio: np.ndarray
+    a: np.ndarray
+    inequality: np.ndarray
+    messages: dict
+    elapsed: float
+
+
+_MAP_FIELDS = ("delta_T_z", "zeta_dot", "mean_pressure", "central_pressure", "M_z_ratio", "a",
+               "inequality")
+
+
+def _map_row(args):
+    """One row of the map (fixed dtau), swept in A with continuation."""
+    i, dtau, A_values, params, tol = args
+    out = {k: np.full(len(A_values), np.nan) for k in _MAP_FIELDS}
+    msgs = {}
+    guess = None
+    order = np.argsort(A_values)
+    for j in order:
+        try:
+            cyl = Cylinder(A_values[j], dtau, **params)
+            try:
+                sol = cyl.steady(tol=tol, guess=guess, n_points=2)
+            except RuntimeError:
+                sol = cyl.steady(tol=tol, guess=None, n_points=2)
+            guess = sol
+            out["delta_T_z"][j] = sol.delta_T_z
+            out["zeta_dot"][j] = sol.zeta_dot
+            out["mean_pressure"][j] = sol.mean_pressure
+            out["central_pressure"][j] = sol.central_pressure
+            out["M_z_ratio"][j] = sol.M_z / sol.M_z0
+            out["a"][j] = sol.a
+            out["inequality"][j] = sol.a ** 2 - 4 * params.get("p_a", 0.3) / (
+                sol.zeta_dot - params.get("xi_f", 0.0))
+        except Exception as exc:  # a failed point is NaN plus a message, never fatal
+            msgs[(i, int(j))] = f"{type(exc).__name__}: {exc}"
+            guess = None
+    return i, out, msgs
+
+
+def steady_map(A_values, dtau_values, *, processes=None, tol=1e-8, **params):
+    """Steady solutions over the grid ``A_values x dtau_values`` (Figs 5, 6), in parallel.
+
+    Parameters
+    ----------
+    A_values, dtau_values : array_like
+        Reference radii (``L_h``) and axial growth-time increments (``tau0``).
+    processes : int, optional
+        Worker processes (``concurrent.futures.ProcessPoolExecutor``); default 2.  ``1`` runs in
+        this process.  Each task is one row (fixed ``dtau``) swept in ``A`` with continuation.
+    tol : float
+        Spectral tolerance of each steady solve (see :meth:`Cylinder.steady`).
+    **params
+        Keyword parameters of :class:`Cylinder` (``p_a, mu, lam, alpha_star, xi_f``).
+
+    Returns
+    -------
+    CylinderMap
+    """
+    A_values = np.atleast_1d(np.asarray(A_values, dtype=float))
+    dtau_values = np.atleast_1d(np.asarray(dtau_values, dtype=float))
+    if A_values.ndim != 1 or A_values.size == 0 or np.any(~np.isfinite(A_values)) or np.any(
+            A_values <= 0):
+        raise ValueError("A_values must be a non-empty 1-D array of positive numbers")
+    if dtau_values.ndim != 1 or dtau_values.size == 0 or np.any(~np.isfinite(dtau_values)):
+        raise ValueError("dtau_values must be a non-empty 1-D array of finite numbers")
+    processes = 2 if processes is None else int(processes)
+    if processes < 1:
+        raise ValueError(f"processes must be >= 1, got {processes}")
+    Cylinder(1.0, 0.0, **params)   # validates params
+    params = {k: v for k, v in params.items() if k in ("p_a", "mu", "lam", "alpha_star", "xi_f")}
+    t0 = _time.perf_counter()
+    tasks = [(i, float(d), A_values, params, tol) for i, d in enumerate(dtau_values)]
+    fields = {k: np.full((dtau_values.size, A_values.size), np.nan) for k in _MAP_FIELDS}
+    messages = {}
+    if processes == 1:
+        results = map(_map_row, tasks)
+        for i, out, msgs in results:
+            for k in _MAP_FIELDS:
+                fields[k][i] = out[k]
+            messages.update(msgs)
+    else:
+        with _cf.ProcessPoolExecutor(max_workers=processes) as ex:
+            for i, out, msgs in ex.map(_map_row, tasks):
+                for k in _MAP_FIELDS:
+                    fields[k][i] = out[k]
+                messages.update(msgs)
+    full = dict(p_a=0.3, mu=1.0, lam=1.0, alpha_star=1.0, xi_f=0.0)
+    full.update(params)
+    return CylinderMap(A_values=A_values, dtau_values=dtau_values, params=full,
+                       messages=messages, elapsed=_time.perf_counter() - t0, **fields)
