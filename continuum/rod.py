@@ -1,0 +1,1237 @@
+r"""The dynamic growing rod of the paper, Sec. 3 (eqs 1d-eulerian, 1d-eulerian-nondim).
+
+Units (nondimensional, as in the paper): time ``tau``, pressure ``E0``, length
+``L_h = sqrt(K0 E0 tau)``, velocity ``L_h/tau``; the permeability ``K`` is in units of ``K0``
+(``K = 1`` is the paper's case), the bulk rate ``k`` in ``1/tau`` (``xi_f = k (p* - p)``).
+
+Model
+-----
+The rod is discretised on the *material* (Lagrangian) grid: finite volume ``i`` is the
+material segment ``[S0_{i-1/2}, S0_{i+1/2}]`` of the initial configuration. Its state is its
+current length ``l_i`` (volume per unit cross-section) and its grown length ``g_i``; the
+elastic stretch is ``alpha_i = l_i/g_i``, the strain ``eps_i = alpha_i - 1``, the pressure
+``p_i = f_i eps_i`` (Hooke, ``f_i = f(S0_i)`` at the cell centre) and, with a uniform osmotic
+pressure, ``psi_i = p_i`` (every water potential below is measured in pressure units relative
+to that uniform osmotic offset). The equations are
+
+    dl_i/dt = F_{i-1/2} - F_{i+1/2} + k_i l_i (p*_i - psi_i)       (mass, eqn balance-1d-mass)
+    dg_i/dt = g_i (eps_i - eps*)_+           (growth="linear")
+            = g_i (alpha_i^2 - alpha*^2)_+ / 2 (growth="green", the finite-strain law)
+
+with the Darcy flux through face ``j``, ``F_j = -K dpsi/ds`` (positive towards increasing
+``s``), discretised as ``F_j = c_j (psi_left - psi_right)`` with the conductance of the two
+half cells in series, ``c_j = 1/(l_left/(2 K_left) + l_right/(2 K_right))``: the
+cell-centred finite-volume scheme with harmonic face permeabilities, second order on smooth
+non-uniform grids, exact at material interfaces placed on faces. Because the *current* lengths
+enter, ``K`` is a permeability of the current configuration as in the paper (the conductances
+change as the rod grows; ``hydraulics="cellular"`` freezes them instead, see below). Summing the
+mass equation over the cells gives ``dL/dt = (boundary inflow) + integral of xi_f ds``
+exactly: this is the water balance the result reports. Integrating ``dl/dt`` per cell is the
+Lagrangian form of eqn balance-1d-mass; ``(dl/dt)/l = (d alpha/dt)/alpha + (dg/dt)/g`` is eqn
+continuum-ortega with exact kinematics (the paper's nondimensional form is its ``O(eps)``
+linearisation ``(d alpha/dt)/alpha ~ d eps/dt``).
+
+Boundary conditions (each end): no flux; Dirichlet ``psi = psi_b``, imposed through the
+half-cell conductance ``2 K/l`` between the end cell centre and the boundary; Robin with
+inward flux ``kr (psi_e - psi)``, imposed through the series conductance
+``1/(1/kr + l/(2 K))``. (Paper erratum: eqn robin reads ``-K grad psi . n = k (psi* - psi)``
+with ``n`` the outer normal, which would make water leave when the outside is wetter; the
+physical condition, used here, is ``-K grad psi . n = kr (psi - psi_e)``. Its ``kr -> inf``
+limit is eqn dirichlet either way.)
+
+Relation with cellnet
+---------------------
+A cell-centred finite-volume rod of spacing ``h`` *is* a chain of Lockhart cells of length
+``h`` (DESIGN.md §2.3): ``E_i = f_i``, ``tau = 1``, ``eps*``, bulk ``k``, ``psi* = p*``, wall
+conductance ``kappa_j = c_j`` (``= K/h`` on a uniform grid), end-cell outer conductance
+``c^e = c_0, c_n`` (the boundary faces above) towards ``psi^e = psi_b``. With
+``hydraulics="cellular"`` the conductances keep their initial values (the permeability
+scales with the local stretch, the Lockhart chain without division) and :meth:`Rod.simulate`
+builds that :class:`cellnet.Tissue` and runs cellnet's compiled Rodas4 chain loop verbatim.
+The paper's continuum (``hydraulics="eulerian"``, default) has state-dependent conductances,
+so its Jacobian has extra tridiagonal terms ``dc_j/dl = -c_j^2/(2K)``; it runs the compiled
+loop :func:`rod_integrate` below, a line-by-line sibling of
+:func:`cellnet._kernels.chain_integrate` that calls cellnet's kernels (Rodas4 tableau, growth
+law, error norm, step controller, Hermite output) and differs only in the stage solve
+(general tridiagonal Thomas instead of the symmetric one) and the face conductances.
+
+Output frame: positions ``s`` are measured so that the material point ``S0 = reference``
+stays at ``s = reference`` (the paper's observer on the interface, ``s(0) = v(0) = 0``); the
+Eulerian velocity ``v`` is relative to that point.
+"""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from cellnet import _kernels as CK
+
+GROWTH_LAWS = ("linear", "green")
+HYDRAULICS = ("eulerian", "cellular")
+METHODS = ("rodas4", "btcs", "BDF", "Radau", "LSODA")
+
+# rows of the per-cell parameter array
+R_E = 0        # stiffness f (units E0)
+R_K = 1        # permeability K (units K0)
+R_KB = 2       # bulk exchange rate k (1/tau)
+R_PSTAR = 3    # bulk source potential p* (E0)
+R_EPSSTAR = 4  # strain threshold eps* (-)
+R_INVTAU = 5   # 1/tau (1 in the paper's units)
+N_ROWS = 6
+# rows of the boundary array bc (3, 2): [resistance 1/kr, open (0/1), psi_b], column 0 = left
+# rows of the Jacobian array (10, n)
+J_L, J_D, J_U, G_L, G_D, G_U, GR_V, GR_G, DQ_V, DQ_G = range(10)
+N_JAC = 10
+
+
+class RodIntegrationError(RuntimeError):
+    """The rod's integration stopped; ``.partial`` holds the result up to there."""
+
+    def __init__(self, message, partial=None):
+        super().__init__(message)
+        self.partial = partial
+
+
+# ------------------------------------------------------------------------------------------
+# compiled kernels
+# ------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def rod_conductances(V, P, bc, eulerian, c0, cond):
+    """Face conductances ``cond`` (n+1,): face ``j`` lies between cells ``j-1`` and ``j``.
+
+    ``eulerian``: ``c_j = 1/(l_{j-1}/(2K_{j-1}) + l_j/(2K_j))`` (boundary faces: one half cell in
+    series with the Robin resistance, zero when closed); otherwise ``cond = c0`` (frozen).
+    """
+    n = V.size
+    if not eulerian:
+        for j in range(n + 1):
+            cond[j] = c0[j]
+        return
+    for j in range(1, n):
+        cond[j] = 1.0 / (0.5 * V[j - 1] / P[R_K, j - 1] + 0.5 * V[j] / P[R_K, j])
+    cond[0] = bc[1, 0] / (bc[0, 0] + 0.5 * V[0] / P[R_K, 0]) if bc[1, 0] > 0 else 0.0
+    cond[n] = (bc[1, 1] / (bc[0, 1] + 0.5 * V[n - 1] / P[R_K, n - 1])
+               if bc[1, 1] > 0 else 0.0)
+
+
+@njit(cache=True)
+def rod_rhs(V, G, P, bc, eulerian, c0, green, fV, fG, psi, cond):
+    """Right-hand side ``dl/dt, dg/dt`` of the rod; returns the total inflow (length/time).
+
+    The inflow is the bulk source plus the two boundary fluxes: ``sum(fV)`` up to round-off.
+    """
+    n = V.size
+    rod_conductances(V, P, bc, eulerian, c0, cond)
+    for i in range(n):
+        psi[i] = P[R_E, i] * (V[i] / G[i] - 1.0)
+    inflow = 0.0
+    for i in range(n):
+        q = P[R_KB, i] * V[i] * (P[R_PSTAR, i] - psi[i])
+        inflow += q
+        fV[i] = q
+        g, _ = CK.growth_rate(V[i] / G[i], P[R_EPSSTAR, i], P[R_INVTAU, i], green)
+        fG[i] = G[i] * g
+    for j in range(1, n):
+        flow = cond[j] * (psi[j - 1] - psi[j])  # from cell j-1 into cell j
+        fV[j] += flow
+        fV[j - 1] -= flow
+    qL = cond[0] * (bc[2, 0] - psi[0])
+    qR = cond[n] * (bc[2, 1] - psi[n - 1])
+    fV[0] += qL
+    fV[n - 1] += qR
+    return inflow + qL + qR
+
+
+@njit(cache=True)
+def rod_jacobian(V, G, P, bc, eulerian, c0, green, psi, cond, J):
+    """Exact Jacobian of :func:`rod_rhs` in banded form, ``J`` (N_JAC, n).
+
+    Rows: ``J_VV`` (lower, diagonal, upper), ``J_VG`` (lower, diagonal, upper), the growth
+    derivatives ``d(dg/dt)/dl, d(dg/dt)/dg`` (diagonal), and the derivatives of the total
+    inflow ``dq/dl, dq/dg`` (for the water ledger). ``J_VV[i, i-1]`` is stored at ``[J_L, i]``,
+    ``J_VV[i, i+1]`` at ``[J_U, i]``.
+    """
+    n = V.size
+    rod_conductances(V, P, bc, eulerian, c0, cond)
+    for r in range(N_JAC):
+        for i in range(n):
+            J[r, i] = 0.0
+    for i in range(n):
+        E = P[R_E, i]
+        a = V[i] / G[i]
+        psi[i] = E * (a - 1.0)
+    for i in range(n):
+        E = P[R_E, i]
+        a = V[i] / G[i]
+        w = E / G[i]
+        u = -E * a / G[i]
+        kb = P[R_KB, i]
+        dv = kb * (P[R_PSTAR, i] - psi[i]) - kb * V[i] * w
+        dg_ = -kb * V[i] * u
+        J[J_D, i] += dv
+        J[G_D, i] += dg_
+        J[DQ_V, i] += dv
+        J[DQ_G, i] += dg_
+        g, dg = CK.growth_rate(a, P[R_EPSSTAR, i], P[R_INVTAU, i], green)
+        J[GR_V, i] = dg
+        J[GR_G, i] = g - a * dg
+    for j in range(1, n):
+        ia = j - 1
+        ib = j
+        c = cond[j]
+        dpsi = psi[ia] - psi[ib]
+        wa = P[R_E, ia] / G[ia]
+        wb = P[R_E, ib] / G[ib]
+        ua = -P[R_E, ia] * V[ia] / (G[ia] * G[ia])
+        ub = -P[R_E, ib] * V[ib] / (G[ib] * G[ib])
+        dfa = c * wa
+        dfb = -c * wb
+        if eulerian:
+            dfa -= 0.5 * c * c / P[R_K, ia] * dpsi
+            dfb -= 0.5 * c * c / P[R_K, ib] * dpsi
+        gfa = c * ua
+        gfb = -c * ub
+        # fV[ib] += flow ; fV[ia] -= flow
+        J[J_L, ib] += dfa
+        J[J_D, ib] += dfb
+        J[J_D, ia] -= dfa
+        J[J_U, ia] -= dfb
+        J[G_L, ib] += gfa
+        J[G_D, ib] += gfb
+        J[G_D, ia] -= gfa
+        J[G_U, ia] -= gfb
+    for side in range(2):
+        i = 0 if side == 0 else n - 1
+        c = cond[0] if side == 0 else cond[n]
+        if c == 0.0:
+            continue
+        w = P[R_E, i] / G[i]
+        u = -P[R_E, i] * V[i] / (G[i] * G[i])
+        d = -c * w
+        if eulerian:
+            d -= 0.5 * c * c / P[R_K, i] * (bc[2, side] - psi[i])
+        J[J_D, i] += d
+        J[G_D, i] += -c * u
+        J[DQ_V, i] += d
+        J[DQ_G, i] += -c * u
+
+
+@njit(cache=True)
+def rod_factor(J, sigma, inv, m, Tl, piv, cp):
+    """Factorise the reduced stage matrix ``sigma - J_VV - J_VG diag(m)`` (Thomas).
+
+    ``K_G = Q + m K_V`` with ``Q = R_G inv``, ``inv = 1/(sigma - dg/dg)``,
+    ``m = (d(dg/dt)/dl) inv`` eliminates the grown lengths cell by cell. Returns False when
+    a pivot or ``inv`` is not positive (step too long): the caller shortens the step.
+    """
+    n = J.shape[1]
+    ok = True
+    for i in range(n):
+        den = sigma - J[GR_G, i]
+        inv[i] = 1.0 / den
+        m[i] = J[GR_V, i] * inv[i]
+        if not (den > 0.0):
+            ok = False
+    prev_cp = 0.0
+    for i in range(n):
+        d = sigma - J[J_D, i] - J[G_D, i] * m[i]
+        if i > 0:
+            lo = -(J[J_L, i] + J[G_L, i] * m[i - 1])
+            Tl[i] = lo
+            d -= lo * prev_cp
+        else:
+            Tl[i] = 0.0
+        if not (d > 0.0 and np.isfinite(d)):
+            ok = False
+        piv[i] = 1.0 / d
+        if i < n - 1:
+            up = -(J[J_U, i] + J[G_U, i] * m[i + 1])
+            prev_cp = up * piv[i]
+            cp[i] = prev_cp
+        else:
+            cp[i] = 0.0
+    return ok
+
+
+@njit(cache=True)
+def rod_solve(J, inv, m, Tl, piv, cp, RV, RG, Q, x, KV, KG):
+    """Solve one stage system with the factorisation of :func:`rod_factor`."""
+    n = RV.size
+    for i in range(n):
+        Q[i] = RG[i] * inv[i]
+    prev = 0.0
+    for i in range(n):
+        b = RV[i] + J[G_D, i] * Q[i]
+        if i > 0:
+            b += J[G_L, i] * Q[i - 1]
+        if i < n - 1:
+            b += J[G_U, i] * Q[i + 1]
+        if i > 0:
+            b -= Tl[i] * prev
+        prev = b * piv[i]
+        x[i] = prev
+    nxt = 0.0
+    for i in range(n - 1, -1, -1):
+        xi = x[i]
+        if i < n - 1:
+            xi -= cp[i] * nxt
+        nxt = xi
+        KV[i] = xi
+        KG[i] = Q[i] + m[i] * xi
+
+
+@njit(cache=True)
+def rod_integrate(V, G, P, bc, eulerian, c0, green, t, t_end, h, rtol, atol, h_min, t_eval,
+                  i_out, out_V, out_G, max_steps, counters, A, C, M, gamma, fixed_step):
+    """The adaptive Rodas4 time loop of the rod, compiled (sibling of ``chain_integrate``).
+
+    Advances ``V, G`` in place from ``t`` to ``t_end``; writes Hermite-interpolated states at
+    ``t_eval[i_out:]`` into ``out_V, out_G``. ``counters`` (6,) accumulates steps, rejected
+    steps, linear solves, rhs evaluations, Jacobian evaluations and the water taken up
+    (length), the latter integrated with the same Rosenbrock stages as an extra component
+    ``dQ/dt = inflow`` so that ``sum(V) - Q`` is kept to round-off. ``fixed_step > 0``: steps
+    of exactly that size, no error control. Returns ``(status, t, h, i_out)``.
+    """
+    n = V.size
+    ns = M.size
+    KV = np.empty((ns, n))
+    KG = np.empty((ns, n))
+    kQ = np.empty(ns)
+    fV0 = np.empty(n)
+    fG0 = np.empty(n)
+    fV = np.empty(n)
+    fG = np.empty(n)
+    psi = np.empty(n)
+    cond = np.empty(n + 1)
+    YV = np.empty(n)
+    YG = np.empty(n)
+    RV = np.empty(n)
+    RG = np.empty(n)
+    Q = np.empty(n)
+    x = np.empty(n)
+    J = np.empty((N_JAC, n))
+    inv = np.empty(n)
+    m = np.empty(n)
+    Tl = np.empty(n)
+    piv = np.empty(n)
+    cp = np.empty(n)
+    V1 = np.empty(n)
+    G1 = np.empty(n)
+
+    q0 = rod_rhs(V, G, P, bc, eulerian, c0, green, fV0, fG0, psi, cond)
+    counters[3] += 1
+    last_rejected = False
+    steps = 0
+    n_out = t_eval.size
+    while i_out < n_out and t_eval[i_out] <= t:
+        out_V[i_out, :] = V
+        out_G[i_out, :] = G
+        i_out += 1
+    while t < t_end:
+        if steps >= max_steps:
+            return CK.STATUS_MAX_STEPS, t, h, i_out
+        if h < h_min:
+            return CK.STATUS_STEP_COLLAPSE, t, h, i_out
+        final = t + h >= t_end
+        if final:
+            h = t_end - t
+        rod_jacobian(V, G, P, bc, eulerian, c0, green, psi, cond, J)
+        counters[4] += 1
+        sigma = 1.0 / (h * gamma)
+        if not rod_factor(J, sigma, inv, m, Tl, piv, cp):
+            h *= 0.25
+            last_rejected = True
+            counters[1] += 1
+            continue
+        finite = True
+        inv_h = 1.0 / h
+        for s in range(ns):
+            if s == 0:
+                for i in range(n):
+                    RV[i] = fV0[i]
+                    RG[i] = fG0[i]
+                rq = q0
+            else:
+                for i in range(n):
+                    yv = V[i]
+                    yg = G[i]
+                    for j in range(s):
+                        yv += A[s, j] * KV[j, i]
+                        yg += A[s, j] * KG[j, i]
+                    if not (yv > 0.0 and yg > 0.0):
+                        finite = False
+                    YV[i] = yv
+                    YG[i] = yg
+                if not finite:
+                    break
+                rq = rod_rhs(YV, YG, P, bc, eulerian, c0, green, RV, RG, psi, cond)
+                counters[3] += 1
+                for i in range(n):
+                    rv = RV[i]
+                    rg = RG[i]
+                    for j in range(s):
+                        cj = C[s, j] * inv_h
+                        rv += cj * KV[j, i]
+                        rg += cj * KG[j, i]
+                    RV[i] = rv
+                    RG[i] = rg
+                for j in range(s):
+                    rq += C[s, j] * inv_h * kQ[j]
+            rod_solve(J, inv, m, Tl, piv, cp, RV, RG, Q, x, KV[s], KG[s])
+            counters[2] += 1
+            lin = 0.0
+            for i in range(n):
+                lin += J[DQ_V, i] * KV[s, i] + J[DQ_G, i] * KG[s, i]
+            kQ[s] = (rq + lin) / sigma
+        if finite:
+            for i in range(n):
+                v1 = V[i]
+                g1 = G[i]
+                for j in range(ns):
+                    v1 += M[j] * KV[j, i]
+                    g1 += M[j] * KG[j, i]
+                V1[i] = v1
+                G1[i] = g1
+                if not (v1 > 0.0 and g1 > 0.0 and np.isfinite(v1) and np.isfinite(g1)):
+                    finite = False
+        if not finite:
+            h *= 0.25
+            last_rejected = True
+            counters[1] += 1
+            continue
+        if fixed_step > 0.0:
+            h_new = fixed_step
+        else:
+            err = CK.error_norm(KV[ns - 1], KG[ns - 1], V, G, V1, G1, rtol, atol)
+            h_new = CK.next_step_size(h, err, last_rejected)
+            if err > 1.0:
+                h = h_new
+                last_rejected = True
+                counters[1] += 1
+                continue
+        t_new = t_end if final else t + h
+        dq = 0.0
+        for j in range(ns):
+            dq += M[j] * kQ[j]
+        counters[5] += dq
+        q0 = rod_rhs(V1, G1, P, bc, eulerian, c0, green, fV, fG, psi, cond)
+        counters[3] += 1
+        while i_out < n_out and t_eval[i_out] <= t_new:
+            CK.hermite(t, t_new, V, fV0, V1, fV, t_eval[i_out], out_V[i_out])
+            CK.hermite(t, t_new, G, fG0, G1, fG, t_eval[i_out], out_G[i_out])
+            i_out += 1
+        for i in range(n):
+            V[i] = V1[i]
+            G[i] = G1[i]
+            fV0[i] = fV[i]
+            fG0[i] = fG[i]
+        t = t_new
+        h = h_new
+        steps += 1
+        counters[0] += 1
+        last_rejected = False
+    return CK.STATUS_DONE, t, h, i_out
+
+
+# ------------------------------------------------------------------------------------------
+# plain numpy twins (reference kernels; used by the BTCS baseline and the method of lines)
+# ------------------------------------------------------------------------------------------
+
+def conductances_numpy(V, P, bc, eulerian, c0):
+    """Numpy twin of :func:`rod_conductances`; returns ``cond`` (n+1,)."""
+    if not eulerian:
+        return np.array(c0, dtype=float)
+    half = 0.5 * V / P[R_K]
+    cond = np.empty(V.size + 1)
+    cond[1:-1] = 1.0 / (half[:-1] + half[1:])
+    cond[0] = bc[1, 0] / (bc[0, 0] + half[0]) if bc[1, 0] > 0 else 0.0
+    cond[-1] = bc[1, 1] / (bc[0, 1] + half[-1]) if bc[1, 1] > 0 else 0.0
+    return cond
+
+
+def growth_numpy(a, eps_star, inv_tau, green):
+    """Numpy twin of :func:`cellnet._kernels.growth_rate` (vectorised): ``g, dg/da``."""
+    if green:
+        a_star = 1.0 + eps_star
+        x = a * a - a_star * a_star
+        on = x > 0
+        return np.where(on, 0.5 * x * inv_tau, 0.0), np.where(on, a * inv_tau, 0.0)
+    x = a - 1.0 - eps_star
+    on = x > 0
+    return np.where(on, x * inv_tau, 0.0), np.where(on, inv_tau, 0.0)
+
+
+def rhs_numpy(V, G, P, bc, eulerian, c0, green):
+    """Numpy twin of :func:`rod_rhs`: returns ``fV, fG, inflow``."""
+    cond = conductances_numpy(V, P, bc, eulerian, c0)
+    psi = P[R_E] * (V / G - 1.0)
+    bulk = P[R_KB] * V * (P[R_PSTAR] - psi)
+    flow = cond[1:-1] * (psi[:-1] - psi[1:])
+    fV = bulk.copy()
+    fV[1:] += flow
+    fV[:-1] -= flow
+    qL = cond[0] * (bc[2, 0] - psi[0])
+    qR = cond[-1] * (bc[2, 1] - psi[-1])
+    fV[0] += qL
+    fV[-1] += qR
+    g, _ = growth_numpy(V / G, P[R_EPSSTAR], P[R_INVTAU], green)
+    return fV, G * g, float(bulk.sum() + qL + qR)
+
+
+def jacobian_numpy(V, G, P, bc, eulerian, c0, green):
+    """Numpy twin of :func:`rod_jacobian`: the (N_JAC, n) banded array."""
+    n = V.size
+    cond = conductances_numpy(V, P, bc, eulerian, c0)
+    E, Kc = P[R_E], P[R_K]
+    a = V / G
+    psi = E * (a - 1.0)
+    w = E / G
+    u = -E * a / G
+    J = np.zeros((N_JAC, n))
+    kb = P[R_KB]
+    J[J_D] = kb * (P[R_PSTAR] - psi) - kb * V * w
+    J[G_D] = -kb * V * u
+    J[DQ_V] = J[J_D]
+    J[DQ_G] = J[G_D]
+    g, dg = growth_numpy(a, P[R_EPSSTAR], P[R_INVTAU], green)
+    J[GR_V] = dg
+    J[GR_G] = g - a * dg
+    c = cond[1:-1]
+    dpsi = psi[:-1] - psi[1:]
+    dfa = c * w[:-1]
+    dfb = -c * w[1:]
+    if eulerian:
+        dfa = dfa - 0.5 * c * c / Kc[:-1] * dpsi
+        dfb = dfb - 0.5 * c * c / Kc[1:] * dpsi
+    gfa = c * u[:-1]
+    gfb = -c * u[1:]
+    J[J_L, 1:] += dfa
+    J[J_D, 1:] += dfb
+    J[J_D, :-1] -= dfa
+    J[J_U, :-1] -= dfb
+    J[G_L, 1:] += gfa
+    J[G_D, 1:] += gfb
+    J[G_D, :-1] -= gfa
+    J[G_U, :-1] -= gfb
+    for side, i, cc in ((0, 0, cond[0]), (1, n - 1, cond[-1])):
+        if cc == 0.0:
+            continue
+        d = -cc * w[i]
+        if eulerian:
+            d -= 0.5 * cc * cc / Kc[i] * (bc[2, side] - psi[i])
+        J[J_D, i] += d
+        J[G_D, i] += -cc * u[i]
+        J[DQ_V, i] += d
+        J[DQ_G, i] += -cc * u[i]
+    return J
+
+
+def jacobian_sparse(J):
+    """Assemble the full ``(2n, 2n)`` sparse Jacobian (state ``[l, g]``) from the bands."""
+    import scipy.sparse as sp
+
+    n = J.shape[1]
+    JVV = sp.diags([J[J_L, 1:], J[J_D], J[J_U, :-1]], [-1, 0, 1], shape=(n, n))
+    JVG = sp.diags([J[G_L, 1:], J[G_D], J[G_U, :-1]], [-1, 0, 1], shape=(n, n))
+    JGV = sp.diags(J[GR_V])
+    JGG = sp.diags(J[GR_G])
+    return sp.bmat([[JVV, JVG], [JGV, JGG]], format="csc")
+
+
+# ------------------------------------------------------------------------------------------
+# stiffness fields and boundary conditions
+# ------------------------------------------------------------------------------------------
+
+class _Field:
+    """A stiffness field: a vectorised callable of the material coordinate with interfaces."""
+
+    def __init__(self, func, interfaces=(), description=""):
+        self._func = func
+        self.interfaces = tuple(float(x) for x in interfaces)
+        self.description = description
+
+    def __call__(self, S0):
+        return self._func(np.asarray(S0, dtype=float))
+
+    def __repr__(self):
+        return f"<stiffness {self.description}>"
+
+
+def step_stiffness(eta, s0=0.0):
+    """``f = 1 - eta theta(S0 - s0)``: the competition problem (Sec. 3.2), soft for ``S0 >= s0``.
+
+    Parameters
+    ----------
+    eta : float
+        Softening, ``0 <= eta < 1``.
+    s0 : float
+        Material position of the interface (units ``L_h``); :class:`Rod` puts a face there.
+    """
+    eta = _check_eta(eta)
+    s0 = float(s0)
+    return _Field(lambda S: 1.0 - eta * (S >= s0), (s0,), f"step eta={eta} at {s0}")
+
+
+def exponential_stiffness(eta, sigma, s0=0.0):
+    """``f = 1 - eta exp(-(S0 - s0)/sigma)`` for ``S0 >= s0`` (``1 - eta`` below): Sec. 3.3.
+
+    The convection-dominated hormone profile ``rho = rho0 exp(-s/sigma)`` with
+    ``f = 1 - eta rho/rho0``; ``s0`` is the apex (a face is put there).
+    """
+    eta = _check_eta(eta)
+    sigma = float(sigma)
+    if not (np.isfinite(sigma) and sigma > 0):
+        raise ValueError(f"sigma: must be finite and > 0, got {sigma}")
+    s0 = float(s0)
+    return _Field(lambda S: 1.0 - eta * np.exp(-np.maximum(S - s0, 0.0) / sigma), (s0,),
+                  f"exponential eta={eta} sigma={sigma} from {s0}")
+
+
+def hormone_concentration(s, *, D, v_a, beta, rho0=1.0, v=None, dv=None, s_max=None,
+                          n_grid=4000):
+    r"""Steady hormone profile of Sec. 3.3: ``D rho'' - (v + v_a) rho' - (v' + beta) rho = 0``.
+
+    ``rho(0) = rho0`` at the apex, bounded as ``s -> inf``. With ``v = None`` (``v = 0``) the
+    solution is ``rho0 exp(-s/sigma_eff)``, ``1/sigma_eff = (sqrt(v_a^2 + 4 D beta) - v_a)/(2D)``,
+    which tends to ``beta/v_a`` as ``D -> 0``: the convection-dominated length is
+    ``sigma = v_a/beta`` (paper erratum: the text writes ``sigma = beta/v_a``, which is an
+    inverse length). With a velocity field ``v(s)`` (callable, ``dv`` its derivative, default
+    by finite differences) the linear problem is solved by second-order finite differences on
+    ``[0, s_max]`` with the decaying asymptotic condition at ``s_max``.
+
+    Parameters
+    ----------
+    s : array_like
+        Distance from the apex (units ``L_h``), ``>= 0``.
+    D : float
+        Diffusivity (``L_h^2/tau``), ``>= 0``.
+    v_a : float
+        Active transport velocity (``L_h/tau``), ``> 0``.
+    beta : float
+        Decay rate (``1/tau``), ``> 0``.
+    """
+    s = np.asarray(s, dtype=float)
+    D, v_a, beta = float(D), float(v_a), float(beta)
+    if not (np.isfinite(D) and D >= 0):
+        raise ValueError(f"D: must be finite and >= 0, got {D}")
+    if not (np.isfinite(v_a) and v_a > 0):
+        raise ValueError(f"v_a: must be finite and > 0, got {v_a}")
+    if not (np.isfinite(beta) and beta > 0):
+        raise ValueError(f"beta: must be finite and > 0, got {beta}")
+    if np.any(s < 0):
+        raise ValueError("s: distances from the apex must be >= 0")
+
+    def rate(vv, dvv):
+        w = vv + v_a
+        if D == 0:
+            return (dvv + beta) / w
+        return (np.sqrt(w * w + 4 * D * (dvv + beta)) - w) / (2 * D)
+
+    if v is None:
+        return rho0 * np.exp(-rate(0.0, 0.0) * s)
+    if dv is None:
+        def dv(x, _v=v):
+            e = 1e-6
+            return (_v(x + e) - _v(x - e)) / (2 * e)
+    r_inf = rate(0.0, 0.0)
+    if s_max is None:
+        s_max = float(np.max(s, initial=0.0)) + 30.0 / r_inf
+    x = np.linspace(0.0, s_max, n_grid)
+    dx = x[1] - x[0]
+    vv, dvv = np.asarray(v(x), float) + v_a, np.asarray(dv(x), float) + beta
+    if D == 0:
+        # first-order problem: rho'/rho = -(v' + beta)/(v + v_a), trapezoidal quadrature
+        from scipy.integrate import cumulative_trapezoid
+        lg = -cumulative_trapezoid(dvv / vv, x, initial=0.0)
+        return rho0 * np.exp(np.interp(s, x, lg))
+    from scipy.linalg import solve_banded
+    ab = np.zeros((3, n_grid))
+    rhs = np.zeros(n_grid)
+    ab[1] = -2 * D / dx**2 - dvv
+    ab[0, 1:] = D / dx**2 - vv[:-1] / (2 * dx)   # upper (coefficient of rho_{i+1} in row i)
+    ab[2, :-1] = D / dx**2 + vv[1:] / (2 * dx)   # lower (coefficient of rho_{i-1} in row i)
+    ab[1, 0], ab[0, 1], rhs[0] = 1.0, 0.0, rho0
+    r_end = rate(vv[-1] - v_a, dvv[-1] - beta)
+    ab[1, -1] = 1.0 / dx + r_end                  # (rho_N - rho_{N-1})/dx = -r rho_N
+    ab[2, -2] = -1.0 / dx
+    rho = solve_banded((1, 1), ab, rhs)
+    return np.interp(s, x, rho)
+
+
+def hormone_stiffness(eta, *, D=0.0, v_a=1.0, beta=1.0, rho0=1.0, v=None, s0=0.0):
+    """``f = 1 - eta rho/rho0`` with ``rho`` from :func:`hormone_concentration` (Sec. 3.3).
+
+    Evaluated on the material coordinate ``S0 - s0`` (distance from the apex at ``s0`` in the
+    initial configuration); ``1 - eta`` for ``S0 < s0``.
+    """
+    eta = _check_eta(eta)
+
+    def f(S):
+        d = np.maximum(np.asarray(S, float) - s0, 0.0)
+        return 1.0 - eta * hormone_concentration(d, D=D, v_a=v_a, beta=beta, rho0=rho0,
+                                                 v=v) / rho0
+    hormone_concentration(np.zeros(1), D=D, v_a=v_a, beta=beta, rho0=rho0, v=v)  # validate
+    return _Field(f, (float(s0),), f"hormone eta={eta} D={D} v_a={v_a} beta={beta}")
+
+
+def _check_eta(eta):
+    try:
+        eta = float(eta)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"eta: expected a number, got {eta!r}") from exc
+    if not (np.isfinite(eta) and 0.0 <= eta < 1.0):
+        raise ValueError(f"eta: must satisfy 0 <= eta < 1, got {eta}")
+    return eta
+
+
+def no_flux():
+    """Boundary condition: no water flux (``K dpsi/ds = 0``)."""
+    return ("no-flux",)
+
+
+def dirichlet(psi):
+    """Boundary condition ``psi = psi_b`` (eqn dirichlet), pressure units ``E0``."""
+    return ("dirichlet", float(psi))
+
+
+def robin(coefficient, psi):
+    """Boundary condition: inward flux ``coefficient (psi_e - psi)`` (eqn robin, sign fixed).
+
+    ``coefficient`` in ``L_h/(tau E0)``; ``inf`` is Dirichlet, ``0`` no flux.
+    """
+    return ("robin", float(coefficient), float(psi))
+
+
+def _parse_bc(name, spec):
+    """-> (resistance, open, psi_b)."""
+    if spec is None or (isinstance(spec, str) and spec.lower() in ("no-flux", "noflux",
+                                                                  "neumann")):
+        return 0.0, 0.0, 0.0
+    if isinstance(spec, str) or not isinstance(spec, (tuple, list)) or len(spec) == 0:
+        raise ValueError(f"{name}: expected 'no-flux', ('dirichlet', psi) or "
+                         f"('robin', coefficient, psi), got {spec!r}")
+    kind = str(spec[0]).lower()
+    try:
+        if kind in ("no-flux", "noflux", "neumann") and len(spec) == 1:
+            return 0.0, 0.0, 0.0
+        if kind == "dirichlet" and len(spec) == 2:
+            psi = float(spec[1])
+            if not np.isfinite(psi):
+                raise ValueError
+            return 0.0, 1.0, psi
+        if kind == "robin" and len(spec) == 3:
+            kr, psi = float(spec[1]), float(spec[2])
+            if np.isnan(kr) or kr < 0 or not np.isfinite(psi):
+                raise ValueError
+            if kr == 0:
+                return 0.0, 0.0, 0.0
+            return (0.0 if np.isinf(kr) else 1.0 / kr), 1.0, psi
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: invalid boundary condition {spec!r} (coefficient must be "
+                         ">= 0, potentials finite)") from None
+    raise ValueError(f"{name}: expected 'no-flux', ('dirichlet', psi) or "
+                     f"('robin', coefficient, psi), got {spec!r}")
+
+
+# ------------------------------------------------------------------------------------------
+# the model
+# ------------------------------------------------------------------------------------------
+
+@dataclass
+class RodResult:
+    """Trajectory of :meth:`Rod.simulate` (time-first arrays, ``n`` material cells).
+
+    Attributes
+    ----------
+    t : (n_t,)
+        Output times (``tau``).
+    S0 : (n,)
+        Material cell centres (initial configuration, ``L_h``); ``faces0`` (n+1,) the faces.
+    s : (n_t, n)
+        Current positions of the material cell centres (``L_h``), with the material point
+        ``S0 = reference`` held at ``s = reference``; ``s_faces`` (n_t, n+1) the faces.
+    p, eps : (n_t, n)
+        Pressure (``E0``) and elastic strain ``l/g - 1`` per cell; ``psi`` the water
+        potential (``= p``).
+    v : (n_t, n)
+        Eulerian velocity of the cell centres relative to the reference point (``L_h/tau``);
+        ``v_faces`` (n_t, n+1) at the faces.
+    cell_length, grown_length : (n_t, n)
+        Current and grown cell lengths (``L_h``).
+    length : (n_t,)
+        Current rod length (``L_h``).
+    inflow : (n_t,)
+        Total water uptake rate (bulk + boundaries, ``L_h/tau``) at the output times.
+    stats : dict
+        Counters, ``exchanged_volume`` (water taken up, the ledger), ``water_balance_error``
+        (relative), ``method``, ``compile_seconds``, ``run_seconds``.
+    """
+
+    t: np.ndarray
+    S0: np.ndarray
+    faces0: np.ndarray
+    s: np.ndarray
+    s_faces: np.ndarray
+    p: np.ndarray
+    eps: np.ndarray
+    psi: np.ndarray
+    v: np.ndarray
+    v_faces: np.ndarray
+    cell_length: np.ndarray
+    grown_length: np.ndarray
+    length: np.ndarray
+    inflow: np.ndarray
+    stats: dict = field(default_factory=dict)
+    success: bool = True
+    message: str = ""
+
+
+_COMPILED = {"done": False}
+
+
+def _warm_up():
+    """Compile (or load from cache) the rod kernels once; returns the seconds it took."""
+    if _COMPILED["done"]:
+        return 0.0
+    start = time.perf_counter()
+    n = 3
+    V = np.full(n, 1.1)
+    G = np.ones(n)
+    P = np.ones((N_ROWS, n))
+    bc = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0]])
+    out = np.empty((1, n))
+    rod_integrate(V, G, P, bc, True, np.zeros(n + 1), False, 0.0, 1e-3, 1e-3, 1e-6, 1e-9,
+                  1e-12, np.array([1e-3]), 0, out, out.copy(), 10, np.zeros(6), CK.RODAS_A,
+                  CK.RODAS_C, CK.RODAS_M, CK.RODAS_GAMMA, 0.0)
+    _COMPILED["done"] = True
+    return time.perf_counter() - start
+
+
+def uniform_faces(domain, n_cells, interfaces=()):
+    """Piecewise-uniform material faces on ``domain`` with a face on every interface.
+
+    The ``n_cells`` cells are shared between the segments cut by the interfaces in proportion
+    to their lengths (at least one per segment), so a uniform grid results whenever the
+    interfaces fall on it.
+    """
+    a, b = (float(x) for x in domain)
+    cuts = sorted(x for x in set(interfaces) if a < x < b)
+    pts = [a, *cuts, b]
+    L = b - a
+    counts = [max(1, int(round(n_cells * (q - p) / L))) for p, q in zip(pts[:-1], pts[1:])]
+    faces = [np.linspace(p, q, c + 1)[:-1] for p, q, c in zip(pts[:-1], pts[1:], counts)]
+    return np.concatenate([*faces, [b]])
+
+
+def _per_cell(name, value, S0, *, lower=None, strict=False):
+    n = S0.size
+    if callable(value):
+        try:
+            arr = np.asarray(value(S0), dtype=float)
+        except Exception as exc:
+            raise ValueError(f"{name}: the callable raised {exc!r}") from exc
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name}: expected a number, an array of shape ({n},) or a "
+                             f"callable of the material coordinate, got {value!r}") from exc
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{name}: expected a scalar or shape ({n},), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: must be finite")
+    if lower is not None:
+        bad = arr <= lower if strict else arr < lower
+        if bad.any():
+            rel = ">" if strict else ">="
+            raise ValueError(f"{name}: must be {rel} {lower} (got {arr[bad][0]} at material "
+                             f"coordinate {S0[bad][0]:.6g})")
+    return arr
+
+
+class Rod:
+    r"""The growing poro-morphoelastic rod of Sec. 3 on a material grid (nondimensional).
+
+    Parameters
+    ----------
+    faces : (n+1,) array, optional
+        Material face coordinates ``S0`` (units ``L_h``), strictly increasing; any
+        non-uniform grid. Default: :func:`uniform_faces` on ``domain`` with ``n_cells``.
+    domain : (float, float)
+        Material extent of the rod when ``faces`` is not given (``L_h``).
+    n_cells : int
+        Number of finite volumes when ``faces`` is not given.
+    stiffness : float, (n,) array or callable of ``S0``
+        ``f`` (units ``E0``), ``> 0``, evaluated at the material cell centres; helpers
+        :func:`step_stiffness`, :func:`exponential_stiffness`, :func:`hormone_stiffness`.
+        A callable with an ``interfaces`` attribute gets a face at each interface (with
+        explicit ``faces`` they must already be faces).
+    permeability : float, array or callable of ``S0``
+        ``K`` (units ``K0``, 1 in the paper), ``> 0``; harmonic (series) face values.
+    k : float, array or callable
+        Bulk exchange rate (``1/tau``), ``>= 0``: ``xi_f = k (p* - p)``.
+    p_star : float, array or callable
+        Bulk source potential ``p*`` (``E0``).
+    eps_star : float, array or callable
+        Growth threshold strain (``>= 0``).
+    growth : {"linear", "green"}
+        ``(eps - eps*)_+`` (linearised) or the finite-strain Green law
+        ``(alpha^2 - alpha*^2)_+/2`` (time unit ``tau``).
+    left, right : boundary condition
+        ``"no-flux"`` (default), ``("dirichlet", psi_b)``, ``("robin", kr, psi_e)``
+        (helpers :func:`no_flux`, :func:`dirichlet`, :func:`robin`).
+    hydraulics : {"eulerian", "cellular"}
+        ``"eulerian"``: ``K`` per unit *current* length (the paper); ``"cellular"``: face
+        conductances frozen at their initial values (a chain of Lockhart cells, run by
+        :class:`cellnet.Tissue`).
+    reference : float
+        Material coordinate held fixed in the output frame (``v = 0`` there); default 0, or the
+        left end when 0 is outside the rod.
+    """
+
+    def __init__(self, faces=None, *, domain=(-20.0, 20.0), n_cells=400, stiffness=1.0,
+                 permeability=1.0, k=0.0, p_star=0.0, eps_star=0.0, growth="linear",
+                 left="no-flux", right="no-flux", hydraulics="eulerian", reference=None):
+        if growth not in GROWTH_LAWS:
+            raise ValueError(f"growth: expected one of {GROWTH_LAWS}, got {growth!r}")
+        if hydraulics not in HYDRAULICS:
+            raise ValueError(f"hydraulics: expected one of {HYDRAULICS}, got {hydraulics!r}")
+        interfaces = tuple(getattr(stiffness, "interfaces", ()))
+        if faces is None:
+            try:
+                a, b = (float(x) for x in domain)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"domain: expected (S0_min, S0_max), got {domain!r}") from exc
+            if not (np.isfinite(a) and np.isfinite(b) and b > a):
+                raise ValueError(f"domain: need finite S0_min < S0_max, got {domain!r}")
+            if isinstance(n_cells, bool) or int(n_cells) != n_cells or int(n_cells) < 1:
+                raise ValueError(f"n_cells: must be a positive integer, got {n_cells!r}")
+            faces = uniform_faces((a, b), int(n_cells), interfaces)
+        else:
+            faces = np.asarray(faces, dtype=float)
+            if faces.ndim != 1 or faces.size < 2:
+                raise ValueError(f"faces: expected a 1D array of >= 2 coordinates, got shape "
+                                 f"{faces.shape}")
+            if not np.all(np.isfinite(faces)) or np.any(np.diff(faces) <= 0):
+                raise ValueError("faces: must be finite and strictly increasing")
+            for x in interfaces:
+                if faces[0] < x < faces[-1] and np.min(np.abs(faces - x)) > 1e-12 * (
+                        1 + abs(x)):
+                    raise ValueError(f"faces: the stiffness interface at S0={x} is not on a "
+                                     "cell face")
+        self.faces0 = np.ascontiguousarray(faces)
+        self.S0 = 0.5 * (faces[1:] + faces[:-1])
+        self.h = np.diff(faces)
+        n = self.S0.size
+        self.n_cells = n
+        self.growth = growth
+        self.hydraulics = hydraulics
+        self.f = _per_cell("stiffness", stiffness, self.S0, lower=0.0, strict=True)
+        self.K = _per_cell("permeability", permeability, self.S0, lower=0.0, strict=True)
+        self.k = _per_cell("k", k, self.S0, lower=0.0)
+        self.p_star = _per_cell("p_star", p_star, self.S0)
+        self.eps_star = _per_cell("eps_star", eps_star, self.S0, lower=0.0)
+        self.left = _parse_bc("left", left)
+        self.right = _parse_bc("right", right)
+        self.bc = np.ascontiguousarray(np.array([self.left, self.right], dtype=float).T)
+        if reference is None:
+            reference = 0.0 if faces[0] <= 0.0 <= faces[-1] else float(faces[0])
+        reference = float(reference)
+        if not (faces[0] <= reference <= faces[-1]):
+            raise ValueError(f"reference: must lie in the rod [{faces[0]}, {faces[-1]}], got "
+                             f"{reference}")
+        self.reference = reference
+        P = np.empty((N_ROWS, n))
+        P[R_E], P[R_K], P[R_KB] = self.f, self.K, self.k
+        P[R_PSTAR], P[R_EPSSTAR], P[R_INVTAU] = self.p_star, self.eps_star, 1.0
+        self.P = np.ascontiguousarray(P)
+        # frozen conductances (hydraulics="cellular"): the eulerian ones at the grown lengths
+        self.c0 = conductances_numpy(self.h, self.P, self.bc, True, None)
+
+    # -- the equivalent cellnet chain ------------------------------------------------------
+    def to_tissue(self):
+        """The :class:`cellnet.Tissue` chain equal to this rod with frozen conductances.
+
+        Cells of length ``h_i``, ``E = f``, ``tau = 1``, ``eps*``, ``k``, ``psi* = p*``, wall
+        conductances ``c_j`` (``K/h`` on a uniform grid), outer conductance of the end cells
+        ``c_0, c_n`` (half cell in series with the Robin coefficient) towards ``psi_b``.
+        """
+        import cellnet
+
+        n = self.n_cells
+        net = cellnet.chain(n, cell_length=self.h)
+        kappa_outer = np.zeros(n)
+        psi_outer = np.zeros(n)
+        if n == 1:
+            raise ValueError("to_tissue: needs at least two cells (a single cell has one "
+                             "outer conductance for both ends)")
+        kappa_outer[0], psi_outer[0] = self.c0[0], self.bc[2, 0]
+        kappa_outer[-1], psi_outer[-1] = self.c0[-1], self.bc[2, 1]
+        return cellnet.Tissue(net, E=self.f, tau=1.0, eps_star=self.eps_star,
+                              kappa=self.c0[1:-1], k=self.k, psi_star=self.p_star,
+                              kappa_outer=kappa_outer, psi_outer=psi_outer,
+                              growth=self.growth)
+
+    # -- runs ------------------------------------------------------------------------------
+    def initial_state(self, strain0=0.0):
+        """Current and grown cell lengths at ``t0``: ``g = h``, ``l = h (1 + eps0)``."""
+        eps0 = _per_cell("strain0", strain0, self.S0, lower=-1.0, strict=True)
+        G = self.h.copy()
+        return G * (1.0 + eps0), G
+
+    def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
+                 method="rodas4", fixed_step=None, first_step=None, max_steps=10**6,
+                 newton_tol=1e-10, check_conservation=True):
+        """Integrate the rod.
+
+        Parameters
+        ----------
+        t_span : (float, float)
+            Start and end time (``tau``).
+        strain0 : float, (n,) array or callable of ``S0``
+            Initial elastic strain (the initial grown lengths are the material cell lengths).
+        t_eval : array, optional
+            Sorted output times inside ``t_span``; default 101 uniform times.
+        rtol, atol : float
+            Local error tolerances (max norm over cells; ``atol`` in length, default
+            ``1e-3 rtol`` times the mean cell length). Ignored by ``"btcs"``.
+        method : {"rodas4", "btcs", "BDF", "Radau", "LSODA"}
+            ``"rodas4"``: the compiled adaptive L-stable Rodas4 loop (default; with
+            ``hydraulics="cellular"`` cellnet's chain loop). ``"btcs"``: the paper's baseline,
+            backward Euler with Newton iterations, fixed step ``fixed_step``
+            (:mod:`continuum._btcs`). Others: :func:`scipy.integrate.solve_ivp` method of lines
+            with the exact sparse Jacobian.
+        fixed_step : float, optional
+            Fixed time step (``rodas4``: no error control; ``btcs``: required).
+        first_step, max_steps
+            First step (default: Hairer's estimate) and the step budget (``rodas4``).
+        newton_tol : float
+            ``btcs`` only: Newton tolerance on the relative update.
+        check_conservation : bool
+            Warn when the water balance is off by more than ``1e-9`` relative.
+
+        Returns
+        -------
+        RodResult
+        """
+        t0, t1 = _check_span(t_span)
+        t_eval = _check_t_eval(t_eval, t0, t1)
+        if method not in METHODS:
+            raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+        rtol = float(rtol)
+        if not (np.isfinite(rtol) and 1e-14 <= rtol < 1.0):
+            raise ValueError(f"rtol: must lie in [1e-14, 1), got {rtol}")
+        if atol is None:
+            atol = 1e-3 * rtol * float(np.mean(self.h))
+        atol = float(atol)
+        if not (np.isfinite(atol) and atol > 0):
+            raise ValueError(f"atol: must be finite and > 0, got {atol}")
+        if fixed_step is not None:
+            fixed_step = float(fixed_step)
+            if not (np.isfinite(fixed_step) and fixed_step > 0):
+                raise ValueError(f"fixed_step: must be finite and > 0, got {fixed_step}")
+        if int(max_steps) < 1:
+            raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
+        V, G = self.initial_state(strain0)
+        eulerian = self.hydraulics == "eulerian"
+        green = self.growth == "green"
+        total0 = float(V.sum())
+        compile_seconds = 0.0
+        if method == "btcs":
+            if fixed_step is None:
+                raise ValueError("fixed_step: required by method='btcs' (a fixed-step scheme)")
+            from . import _btcs
+            start = time.perf_counter()
+            out_V, out_G, counters, status = _btcs.integrate(
+                V, G, self.P, self.bc, eulerian, self.c0, green, t0, t1, fixed_step, t_eval,
+                newton_tol=float(newton_tol))
+            name = "BTCS (backward Euler + Newton, banded)"
+        elif method == "rodas4" and not eulerian:
+            return self._simulate_tissue(t_span, V, G, t_eval, rtol, atol, first_step,
+                                         fixed_step, max_steps, check_conservation)
+        elif method == "rodas4":
+            compile_seconds = _warm_up()
+            start = time.perf_counter()
+            fV, fG, _ = rhs_numpy(V, G, self.P, self.bc, eulerian, self.c0, green)
+            if fixed_step is not None:
+                h0 = fixed_step
+            elif first_step is not None:
+                h0 = float(first_step)
+                if not (np.isfinite(h0) and h0 > 0):
+                    raise ValueError(f"first_step: must be finite and > 0, got {first_step}")
+            else:
+                from cellnet import integrate as CI
+                h0 = CI.initial_step(V, G, fV, fG, rtol, atol, t1 - t0)
+            out_V = np.full((t_eval.size, V.size), np.nan)
+            out_G = np.full((t_eval.size, V.size), np.nan)
+            counters = np.zeros(6)
+            h_min = 1e-13 * max(t1 - t0, abs(t1))
+            status, t_reached, _, _ = rod_integrate(
+                V, G, self.P, self.bc, eulerian, self.c0, green, t0, t1, h0, rtol, atol,
+                h_min, t_eval, 0, out_V, out_G, int(max_steps), counters, CK.RODAS_A,
+                CK.RODAS_C, CK.RODAS_M, CK.RODAS_GAMMA, float(fixed_step or 0.0))
+            status = {CK.STATUS_DONE: "", CK.STATUS_MAX_STEPS:
+                      f"max_steps={max_steps} reached at t={t_reached:.6g}",
+                      CK.STATUS_STEP_COLLAPSE: f"step size collapsed at t={t_reached:.6g}"
+                      }[status]
+            name = "Rodas4 (compiled, tridiagonal)"
+        else:
+            start = time.perf_counter()
+            out_V, out_G, counters, status = self._solve_ivp(V, G, t0, t1, t_eval, method,
+                                                             rtol, atol, first_step)
+            name = f"solve_ivp {method} (sparse exact Jacobian)"
+        run_seconds = time.perf_counter() - start
+        stats = dict(steps=int(counters[0]), rejected_steps=int(counters[1]),
+                     linear_solves=int(counters[2]), rhs_evaluations=int(counters[3]),
+                     jacobian_evaluations=int(counters[4]),
+                     exchanged_volume=float(counters[5]), method=name,
+                     compile_seconds=compile_seconds, run_seconds=run_seconds, rtol=rtol,
+                     atol=atol)
+        return self._finish(t_eval, out_V, out_G, stats, total0, status, check_conservation)
+
+    def _simulate_tissue(self, t_span, V, G, t_eval, rtol, atol, first_step, fixed_step,
+                         max_steps, check_conservation):
+        """hydraulics="cellular": cellnet's compiled chain loop on :meth:`to_tissue`."""
+        import cellnet
+
+        tissue = self.to_tissue()
+        eps0 = V / G - 1.0
+        try:
+            res = tissue.simulate(t_span, strain0=eps0, t_eval=t_eval, rtol=rtol, atol=atol,
+                                  max_steps=max_steps, first_step=first_step,
+                                  fixed_step=fixed_step, check_conservation=False)
+            status = ""
+        except cellnet.tissue.IntegrationError as exc:
+            res, status = exc.partial, str(exc)
+        stats = dict(res.stats)
+        stats["method"] = "Rodas4 (cellnet chain loop, frozen conductances)"
+        out_V = np.full((t_eval.size, self.n_cells), np.nan)
+        out_G = np.full_like(out_V, np.nan)
+        out_V[:len(res.t)] = res.volume
+        out_G[:len(res.t)] = res.grown_volume
+        return self._finish(t_eval, out_V, out_G, stats, float(V.sum()), status,
+                            check_conservation)
+
+    def _solve_ivp(self, V, G, t0, t1, t_eval, method, rtol, atol, first_step):
+        """Method of lines with scipy's implicit integrators and the exact sparse Jacobian."""
+        from scipy.integrate import solve_ivp
+
+        n = self.n_cells
+        eulerian = self.hydraulics == "eulerian"
+        green = self.growth == "green"
+        args = (self.P, self.bc, eulerian, self.c0, green)
+        counters = np.zeros(6)
+
+        def fun(t, y):
+            fV, fG, q = rhs_numpy(y[:n], y[n:2 * n], *args)
+            return np.concatenate([fV, fG, [q]])
+
+        def jac(t, y):
+            import scipy.sparse as sp
+            Jb = jacobian_numpy(y[:n], y[n:2 * n], *args)
+            Jm = jacobian_sparse(Jb)
+            row = sp.csr_matrix(np.concatenate([Jb[DQ_V], Jb[DQ_G]])[None, :])
+            return sp.bmat([[Jm, None], [row, sp.csr_matrix((1, 1))]], format="csc")
+
+        kw = {} if first_step is None else dict(first_step=first_step)
+        if method == "LSODA":
+            jac_arg = lambda t, y: jac(t, y).toarray()  # noqa: E731
+        else:
+            jac_arg = jac
+        y0 = np.concatenate([V, G, [0.0]])
+        sol = solve_ivp(fun, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol,
+                        atol=np.concatenate([np.full(2 * n, atol), [atol * n]]),
+                        jac=jac_arg, **kw)
+        out_V = np.full((t_eval.size, n), np.nan)
+        out_G = np.full_like(out_V, np.nan)
+        m = sol.y.shape[1]
+        out_V[:m] = sol.y[:n].T
+        out_G[:m] = sol.y[n:2 * n].T
+        V[:] = sol.y[:n, -1]
+        counters[0] = sol.t.size
+        counters[2] = sol.nlu
+        counters[3] = sol.nfev
+        counters[4] = sol.njev
+        counters[5] = sol.y[-1, -1]
+        return out_V, out_G, counters, "" if sol.success else sol.message
+
+    def _finish(self, t_eval, out_V, out_G, stats, total0, status, check_conservation):
+        eulerian = self.hydraulics == "eulerian"
+        green = self.growth == "green"
+        ok = np.all(np.isfinite(out_V), axis=1)
+        last = int(np.flatnonzero(ok)[-1]) if ok.any() else -1
+        Vend = out_V[last] if last >= 0 else np.full(self.n_cells, np.nan)
+        # the ledger refers to the end of the run; if outputs stop earlier it is not comparable
+        if not status and last == t_eval.size - 1:
+            balance = (float(Vend.sum()) - total0 - stats["exchanged_volume"]) / total0
+        else:
+            balance = float("nan")
+        stats["water_balance_error"] = balance
+        nt = t_eval.size
+        n = self.n_cells
+        fV = np.full((nt, n), np.nan)
+        inflow = np.full(nt, np.nan)
+        for r in range(nt):
+            if ok[r]:
+                fV[r], _, inflow[r] = rhs_numpy(out_V[r], out_G[r], self.P, self.bc, eulerian,
+                                                self.c0, green)
+        # positions: the material point S0 = reference keeps s = reference
+        cum = np.concatenate([np.zeros((nt, 1)), np.cumsum(out_V, axis=1)], axis=1)
+        dcum = np.concatenate([np.zeros((nt, 1)), np.cumsum(fV, axis=1)], axis=1)
+        r_cell = int(np.clip(np.searchsorted(self.faces0, self.reference, side="right") - 1,
+                             0, n - 1))
+        theta = (self.reference - self.faces0[r_cell]) / self.h[r_cell]
+        s_ref = cum[:, r_cell] + theta * out_V[:, r_cell]
+        v_ref = dcum[:, r_cell] + theta * fV[:, r_cell]
+        s_faces = cum - s_ref[:, None] + self.reference
+        v_faces = dcum - v_ref[:, None]
+        eps = out_V / out_G - 1.0
+        p = self.f * eps
+        result = RodResult(
+            t=t_eval.copy(), S0=self.S0.copy(), faces0=self.faces0.copy(),
+            s=0.5 * (s_faces[:, 1:] + s_faces[:, :-1]), s_faces=s_faces, p=p, eps=eps,
+            psi=p.copy(), v=0.5 * (v_faces[:, 1:] + v_faces[:, :-1]), v_faces=v_faces,
+            cell_length=out_V, grown_length=out_G, length=cum[:, -1], inflow=inflow,
+            stats=stats)
+        if status:
+            result.success = False
+            result.message = f"integration stopped: {status}"
+            raise RodIntegrationError(result.message, partial=result)
+        result.message = "reached the end of t_span"
+        if check_conservation and abs(balance) > 1e-9:
+            warnings.warn(f"rod water balance off by {balance:.3e} (relative)",
+                          RuntimeWarning, stacklevel=3)
+        return result
+
+
+def _check_span(t_span):
+    try:
+        t0, t1 = (float(x) for x in t_span)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"t_span: expected two numbers (t0, t1), got {t_span!r}") from exc
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
+        raise ValueError(f"t_span: need finite t0 < t1, got {t_span!r}")
+    return t0, t1
+
+
+def _check_t_eval(t_eval, t0, t1):
+    if t_eval is None:
+        return np.linspace(t0, t1, 101)
+    t_eval = np.asarray(t_eval, dtype=float)
+    if t_eval.ndim != 1 or t_eval.size == 0:
+        raise ValueError(f"t_eval: expected a non-empty 1D array, got shape {t_eval.shape}")
+    if not np.all(np.isfinite(t_eval)):
+        raise ValueError("t_eval: must be finite")
+    if np.any(np.diff(t_eval) < 0):
+        raise ValueError("t_eval: must be sorted in increasing order")
+    if t_eval[0] < t0 or t_eval[-1] > t1:
+        raise ValueError(f"t_eval: must lie inside t_span [{t0}, {t1}]")
+    return np.ascontiguousarray(t_eval)
