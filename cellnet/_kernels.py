@@ -77,6 +77,7 @@ STATUS_DONE = 0
 STATUS_DIVISION = 1      # a cell reached twice its birth size: the caller divides it
 STATUS_STEP_COLLAPSE = 2  # the step size fell below the floor
 STATUS_MAX_STEPS = 3
+STATUS_CHECKPOINT = 4      # checkpoint_steps accepted steps done: the caller saves a checkpoint
 
 
 @njit(cache=True)
@@ -444,7 +445,7 @@ def next_step_size(h, err, accepted_last_rejected):
 @njit(cache=True)
 def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol, h_min,
                     t_eval, i_out, out_V, out_G, birth_G, divide, max_steps, counters,
-                    A, C, M, gamma, fixed_step):
+                    A, C, M, gamma, fixed_step, checkpoint_steps):
     """The whole adaptive Rodas4 time loop on a chain, compiled.
 
     Advances ``V, G`` (modified in place) from ``t`` towards ``t_end``, writing the state at
@@ -458,6 +459,11 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     fixed_step : float
         When > 0, steps of exactly this size with no error control (for convergence
         studies); otherwise adaptive.
+    checkpoint_steps : int
+        When > 0, return ``STATUS_CHECKPOINT`` after every accepted step whose global count
+        ``counters[0]`` is a multiple of it. The state at such a return (``V, G, t, h`` and
+        the counters, right after an accepted step) is all a restart needs to continue
+        bit for bit.
     birth_G, divide :
         With ``divide`` true the loop returns ``STATUS_DIVISION`` after the first accepted
         step at which some ``G_i >= 2 birth_G_i``.
@@ -578,6 +584,8 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
             for i in range(n):
                 if G[i] >= 2.0 * birth_G[i]:
                     return STATUS_DIVISION, t, h, i_out
+        if checkpoint_steps > 0 and int(counters[0]) % checkpoint_steps == 0 and t < t_end:
+            return STATUS_CHECKPOINT, t, h, i_out
     return STATUS_DONE, t, h, i_out
 
 

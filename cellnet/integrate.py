@@ -69,12 +69,14 @@ def initial_step(V, G, fV, fG, rtol, atol, span):
 
 
 def run_chain(V, G, cond, P, osm_conserved, green, t_end, state, *, rtol, atol, h_min,
-              t_eval, out_V, out_G, birth_G, divide, max_steps, fixed_step=0.0):
+              t_eval, out_V, out_G, birth_G, divide, max_steps, fixed_step=0.0,
+              checkpoint_steps=0):
     """Advance a chain with the compiled loop; see :func:`cellnet._kernels.chain_integrate`."""
     status, t, h, i_out = K.chain_integrate(
         V, G, cond, P, osm_conserved, green, state.t, t_end, state.h, rtol, atol, h_min,
         t_eval, state.i_out, out_V, out_G, birth_G, divide, max_steps, state.counters,
-        K.RODAS_A, K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA, float(fixed_step))
+        K.RODAS_A, K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA, float(fixed_step),
+        int(checkpoint_steps))
     state.t, state.h, state.i_out = t, h, i_out
     return status
 
@@ -131,7 +133,8 @@ class _SparseStageSolver:
 
 
 def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rtol, atol,
-                h_min, t_eval, out_V, out_G, max_steps, solver=None, fixed_step=0.0):
+                h_min, t_eval, out_V, out_G, max_steps, solver=None, fixed_step=0.0,
+                checkpoint_steps=0):
     """Advance a general network with the Rodas4 loop (Python loop, compiled kernels).
 
     Mirrors :func:`cellnet._kernels.chain_integrate` step for step; the stage systems are
@@ -240,5 +243,8 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
         steps += 1
         counters[0] += 1
         last_rejected = False
+        if checkpoint_steps > 0 and int(counters[0]) % checkpoint_steps == 0 and t < t_end:
+            status = K.STATUS_CHECKPOINT
+            break
     state.t, state.h = t, h
     return status

@@ -18,6 +18,7 @@ a finished one is expected (and an existing file survives a failed write).
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
@@ -52,6 +53,41 @@ def _json_default(obj):
     return repr(obj)
 
 
+@contextlib.contextmanager
+def atomic_h5(path):
+    """Open a temporary HDF5 file beside ``path``; rename it over ``path`` only on success."""
+    import h5py
+
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".h5", dir=folder)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            yield f
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def save_checkpoint(path, arrays, attrs):
+    """Write a restart checkpoint atomically: ``arrays`` as datasets, ``attrs`` as JSON."""
+    with atomic_h5(path) as f:
+        f.attrs["checkpoint"] = json.dumps(attrs, default=_json_default)
+        for name, value in arrays.items():
+            f.create_dataset(name, data=np.asarray(value))
+
+
+def load_checkpoint(path):
+    """Read a checkpoint written by :func:`save_checkpoint`: ``(arrays, attrs)``."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return ({name: f[name][...] for name in f}, json.loads(f.attrs["checkpoint"]))
+
+
 def save_result(path, result, *, network=None, scene=None, units=None):
     """Write a :class:`cellnet.TissueResult` to ``path`` atomically.
 
@@ -68,46 +104,35 @@ def save_result(path, result, *, network=None, scene=None, units=None):
         Names of the unit system, e.g. ``{"length": "um", "time": "s", "pressure": "MPa"}``;
         default: nondimensional.
     """
-    import h5py
-
     from . import __version__
 
     path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
     units = units or {"length": "1", "time": "1", "pressure": "1"}
     unit_of = {"volume": f"{units['length']}^dim", "pressure": units["pressure"],
                "time": units["time"]}
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".h5", dir=folder)
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["cellnet_version"] = __version__
-            f.attrs["scene"] = json.dumps(scene or {}, default=_json_default)
-            f.attrs["stats"] = json.dumps(result.stats, default=_json_default)
-            f.attrs["success"] = bool(result.success)
-            f.attrs["message"] = result.message
-            f.attrs["units"] = json.dumps(units)
-            d = f.create_dataset("t", data=np.asarray(result.t), maxshape=(None,), chunks=True)
-            d.attrs.update(units=unit_of["time"], description="output time")
-            d = f.create_dataset("n_cells", data=np.asarray(result.n_cells), maxshape=(None,),
-                                 chunks=True)
-            d.attrs.update(units="1", description="number of cells at each output time")
-            for name, (kind, description) in FIELDS.items():
-                data = _padded(getattr(result, name))
-                d = f.create_dataset(name, data=data, maxshape=(None, data.shape[1]),
-                                     chunks=True, compression="gzip", compression_opts=4)
-                d.attrs.update(units=unit_of[kind], description=description)
-            if network is not None:
-                g = f.create_group("network")
-                g.attrs["periodic"] = bool(network.periodic)
-                for name in ("volume", "position", "edges", "wall_area", "distance",
-                             "outer_area"):
-                    g.create_dataset(name, data=np.asarray(getattr(network, name)))
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    with atomic_h5(path) as f:
+        f.attrs["cellnet_version"] = __version__
+        f.attrs["scene"] = json.dumps(scene or {}, default=_json_default)
+        f.attrs["stats"] = json.dumps(result.stats, default=_json_default)
+        f.attrs["success"] = bool(result.success)
+        f.attrs["message"] = result.message
+        f.attrs["units"] = json.dumps(units)
+        d = f.create_dataset("t", data=np.asarray(result.t), maxshape=(None,), chunks=True)
+        d.attrs.update(units=unit_of["time"], description="output time")
+        d = f.create_dataset("n_cells", data=np.asarray(result.n_cells), maxshape=(None,),
+                             chunks=True)
+        d.attrs.update(units="1", description="number of cells at each output time")
+        for name, (kind, description) in FIELDS.items():
+            data = _padded(getattr(result, name))
+            d = f.create_dataset(name, data=data, maxshape=(None, data.shape[1]),
+                                 chunks=True, compression="gzip", compression_opts=4)
+            d.attrs.update(units=unit_of[kind], description=description)
+        if network is not None:
+            g = f.create_group("network")
+            g.attrs["periodic"] = bool(network.periodic)
+            for name in ("volume", "position", "edges", "wall_area", "distance",
+                         "outer_area"):
+                g.create_dataset(name, data=np.asarray(getattr(network, name)))
     return path
 
 

@@ -283,7 +283,8 @@ class Tissue:
     # -- runs -----------------------------------------------------------------------------
     def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
                  max_steps=10**6, first_step=None, fixed_step=None,
-                 check_conservation=True):
+                 check_conservation=True, checkpoint=None, checkpoint_steps=100,
+                 restart=None, on_checkpoint=None):
         """Integrate the network with the adaptive Rodas4 scheme.
 
         Parameters
@@ -304,6 +305,16 @@ class Tissue:
         fixed_step : float, optional
             Take steps of exactly this size (time) without error control (convergence
             studies); the last step is shortened to hit ``t_span[1]``.
+        checkpoint : str or os.PathLike, optional
+            Write a restart checkpoint (HDF5, atomically replaced) to this file every
+            ``checkpoint_steps`` accepted steps.
+        checkpoint_steps : int
+            Accepted steps between checkpoints.
+        restart : str or os.PathLike, optional
+            Continue from a checkpoint written by a run of this tissue with the same
+            arguments; the continued run reproduces the uninterrupted one bit for bit.
+        on_checkpoint : callable, optional
+            Called with the checkpoint path after each checkpoint is written.
         check_conservation : bool
             Warn (:class:`ConservationWarning`) if the final water balance is off by more than
             ``1e-9`` relative.
@@ -355,30 +366,48 @@ class Tissue:
         state = integrate.StepperState(t0, h0, 0, np.zeros(6))
         h_min = min(1e-13 * max(t1 - t0, abs(t1)), 0.5 * h0)  # a requested tiny step is no collapse
         total0 = float(V.sum())
-        records = []  # (index range, V rows, G rows, osmolyte amounts) per segment
+        rows = []  # one (V, G, osmolyte row, E row) per output time written so far
         divisions = 0
         birth = G.copy()
+        if checkpoint_steps is None or int(checkpoint_steps) < 1:
+            raise ValueError(f"checkpoint_steps: must be >= 1, got {checkpoint_steps}")
+        every = int(checkpoint_steps) if checkpoint is not None else 0
+        fingerprint = self._fingerprint(t0, t1, t_eval, rtol, atol, fixed_step, strain0)
+        if restart is not None:
+            V, G, P, cond, birth, state, rows, divisions, total0 = _load_restart(
+                restart, fingerprint)
         while True:
-            out_V = np.full((t_eval.size, V.size), np.nan)
-            out_G = np.full((t_eval.size, V.size), np.nan)
             first = state.i_out
+            sub_t = t_eval[first:]  # the kernel fills rows for the outputs still to come
+            out_V = np.empty((sub_t.size, V.size))
+            out_G = np.empty((sub_t.size, V.size))
+            local = integrate.StepperState(state.t, state.h, 0, state.counters)
             remaining = int(max_steps - state.counters[0])
             if self.is_chain:
                 status = integrate.run_chain(
-                    V, G, cond, P, osm_conserved, green, t1, state, rtol=rtol, atol=atol,
-                    h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G, birth_G=birth,
-                    divide=self.division, max_steps=remaining, fixed_step=fixed_step or 0.0)
+                    V, G, cond, P, osm_conserved, green, t1, local, rtol=rtol, atol=atol,
+                    h_min=h_min, t_eval=sub_t, out_V=out_V, out_G=out_G, birth_G=birth,
+                    divide=self.division, max_steps=remaining, fixed_step=fixed_step or 0.0,
+                    checkpoint_steps=every)
             else:
                 status = integrate.run_network(
-                    V, G, edges, cond, P, osm_conserved, green, t1, state, rtol=rtol,
-                    atol=atol, h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G,
-                    max_steps=remaining, fixed_step=fixed_step or 0.0)
-            records.append((first, state.i_out, out_V[first:state.i_out],
-                            out_G[first:state.i_out], P[K.P_OSM].copy(), P[K.P_E].copy()))
+                    V, G, edges, cond, P, osm_conserved, green, t1, local, rtol=rtol,
+                    atol=atol, h_min=h_min, t_eval=sub_t, out_V=out_V, out_G=out_G,
+                    max_steps=remaining, fixed_step=fixed_step or 0.0,
+                    checkpoint_steps=every)
+            state.t, state.h, state.i_out = local.t, local.h, first + local.i_out
+            rows.extend((out_V[r].copy(), out_G[r].copy(), P[K.P_OSM].copy(),
+                         P[K.P_E].copy()) for r in range(local.i_out))
             if status == K.STATUS_DIVISION:
                 V, G, P, cond, birth, n_div = _divide_chain(V, G, P, cond, birth,
                                                              osm_conserved)
                 divisions += n_div
+                continue
+            if status == K.STATUS_CHECKPOINT:
+                _save_restart(checkpoint, fingerprint, V, G, P, cond, birth, state, rows,
+                              divisions, total0)
+                if on_checkpoint is not None:
+                    on_checkpoint(checkpoint)
                 continue
             break
         run_seconds = time.perf_counter() - start
@@ -390,7 +419,7 @@ class Tissue:
                      divisions=divisions, method="Rodas4",
                      linear_solver=self._solver_name(), compile_seconds=compile_seconds,
                      run_seconds=run_seconds, rtol=rtol, atol=atol)
-        result = self._assemble(t_eval, records, stats)
+        result = self._assemble(t_eval, rows, stats)
         if status != K.STATUS_DONE:
             reason = {K.STATUS_STEP_COLLAPSE: f"step size collapsed below {h_min:.3g}",
                       K.STATUS_MAX_STEPS: f"max_steps={max_steps} reached"}[status]
@@ -412,30 +441,37 @@ class Tissue:
             return "CG + smoothed-aggregation AMG (pyamg)"
         return "sparse LU (SuperLU)"
 
-    def _assemble(self, t_eval, records, stats):
-        """Turn the per-segment outputs into a result (ragged lists when cells divided)."""
-        ragged = len({rec[2].shape[1] for rec in records if rec[1] > rec[0]}) > 1
-        ragged = ragged or self.division
-        Vs, Gs, pis, Es = [], [], [], []
-        for first, last, oV, oG, osm, E in records:
-            for r in range(last - first):
-                Vs.append(oV[r])
-                Gs.append(oG[r])
-                pis.append(osm / oV[r] if self.osmolytes == "conserved" else osm)
-                Es.append(E)
-        t = t_eval[:len(Vs)]
-        p = [E * (v / g - 1.0) for E, v, g in zip(Es, Vs, Gs)]
+    def _assemble(self, t_eval, rows, stats):
+        """Turn the output rows into a result (ragged lists when cells divided)."""
+        Vs = [r[0] for r in rows]
+        Gs = [r[1] for r in rows]
+        pis = [r[2] / r[0] if self.osmolytes == "conserved" else r[2] for r in rows]
+        p = [r[3] * (r[0] / r[1] - 1.0) for r in rows]
         psi = [pp - pi for pp, pi in zip(p, pis)]
         n_cells = np.array([v.size for v in Vs], dtype=np.int64)
-        if not ragged:
+        t = t_eval[:len(Vs)]
+        if not (self.division or len(set(n_cells.tolist())) > 1):
             n = self.network.n_cells
 
-            def stack(rows):
-                return np.array(rows).reshape(len(rows), n)
+            def stack(arrays):
+                return np.array(arrays).reshape(len(arrays), n)
 
             Vs, Gs, p, psi, pis = map(stack, (Vs, Gs, p, psi, pis))
         return TissueResult(t=t, volume=Vs, grown_volume=Gs, pressure=p, water_potential=psi,
                             osmotic_pressure=pis, n_cells=n_cells, stats=stats)
+
+    def _fingerprint(self, t0, t1, t_eval, rtol, atol, fixed_step, strain0):
+        """A digest of everything that determines a run, to refuse a mismatched restart."""
+        import hashlib
+
+        h = hashlib.sha256()
+        for arr in (self.E, self.tau, self.eps_star, self.k, self.psi_star, self.pi,
+                    self.kappa_outer, self.psi_outer, self.conductance, self.network.volume,
+                    np.asarray(strain0, dtype=float), t_eval,
+                    np.array([t0, t1, rtol, atol, fixed_step or 0.0])):
+            h.update(np.ascontiguousarray(arr, dtype=float).tobytes())
+        h.update(f"{self.growth}|{self.osmolytes}|{self.division}".encode())
+        return h.hexdigest()
 
     @staticmethod
     def _check_span(t_span):
@@ -529,6 +565,35 @@ class Tissue:
         return SteadyState(volume=V, pressure=p, water_potential=psi.copy(),
                            newton_iterations=it,
                            residual=float(np.max(np.abs(fV))))
+
+
+def _save_restart(path, fingerprint, V, G, P, cond, birth, state, rows, divisions, total0):
+    """Everything :func:`_load_restart` needs to continue a run exactly where it stopped."""
+    from .storage import _padded, save_checkpoint
+
+    arrays = dict(V=V, G=G, P=P, cond=cond, birth=birth, counters=state.counters,
+                  n_rows=np.array([r[0].size for r in rows], dtype=np.int64))
+    for k, name in enumerate(("rows_V", "rows_G", "rows_osm", "rows_E")):
+        arrays[name] = _padded([r[k] for r in rows]) if rows else np.zeros((0, V.size))
+    attrs = dict(fingerprint=fingerprint, t=state.t, h=state.h, i_out=state.i_out,
+                 divisions=divisions, total0=total0)
+    save_checkpoint(path, arrays, attrs)
+
+
+def _load_restart(path, fingerprint):
+    from .storage import load_checkpoint
+
+    arrays, attrs = load_checkpoint(path)
+    if attrs["fingerprint"] != fingerprint:
+        raise ValueError(f"restart: {path} was written by a run with other parameters or "
+                         "arguments; it cannot be continued by this one")
+    state = integrate.StepperState(attrs["t"], attrs["h"], attrs["i_out"],
+                                   arrays["counters"].copy())
+    rows = [tuple(arrays[name][r, :m] for name in ("rows_V", "rows_G", "rows_osm", "rows_E"))
+            for r, m in enumerate(arrays["n_rows"])]
+    return (arrays["V"].copy(), arrays["G"].copy(), np.ascontiguousarray(arrays["P"]),
+            arrays["cond"].copy(), arrays["birth"].copy(), state, rows, attrs["divisions"],
+            attrs["total0"])
 
 
 def _diagnose(V, G, P, osm_conserved):
