@@ -1,0 +1,505 @@
+r"""Validity studies: one scene run by ``cellnet`` and by the continuum closed forms
+(DESIGN §2.5, issue 5 item 5).
+
+Scene ``"competition"`` (paper Sec. 3.2), nondimensional: lengths in ``L_h = sqrt(K E0 tau)``,
+time in ``tau``, pressures in ``E0``; ``K = 1``, ``E0 = 1``, ``tau = 1``.
+
+* A rod ``[-L, L]`` with stiffness ``f(s) = 1`` (``s < 0``) and ``1 - eta`` (``s > 0``),
+  bulk exchange ``k (p* - p)``, no-flux ends, linear growth law ``(eps - eps*)/tau`` with
+  the threshold ignored (as in the paper's competition solution; ``p* >= eps*``).
+* The discrete scene is a :func:`cellnet.chain` of ``N = 2L/h`` cells of grown length ``h``
+  (``h = l/L_h``), ``cellnet.Tissue(chain, E=f(x_i), tau=1, eps_star, kappa=K/h, k, psi_star=p*)``
+  (1D walls have unit area, so ``kappa = K/h`` is the finite-volume transmissibility).
+  **Interface placement**: the step sits on a cell *face* (``s = 0`` is the wall between
+  cells ``N/2 - 1`` and ``N/2``). Each cell then has one constant stiffness and the
+  cell-centred scheme is a second-order finite-volume discretisation of the piecewise-smooth
+  problem (``p`` and the flux continuous at the face): errors ``O(h^2)``. Putting the step
+  at a cell *centre* (``interface="centre"``: that cell takes ``f(0) = 1 - eta``) shifts the
+  effective interface by ``h/2`` and degrades the pressure error to ``O(h)``; the study
+  reports both.
+
+Two regimes, each solved directly (no time stepping):
+
+* **Growing regime, instantaneous problem** (no advection, grown lengths frozen): every
+  cell's strain is stationary, ``(dV/dt)/V = (dG/dt)/G``, i.e.
+  ``sum_j c_ij (p_j - p_i) + k G_i (p* - p_i) = G_i (p_i/f_i - eps*)``. This is the cellnet
+  model linearised about ``V = G`` (small strains: the volume factor ``1 + eps`` of the
+  exchange and growth terms is dropped, consistently with the linearised continuum). The
+  continuum problem ``p'' - (k + 1/f) p = -(k p* + eps*)``, ``p'(+-L) = 0``, ``p``, ``p'``
+  continuous at 0, has the exact solution (:func:`instantaneous_continuum`)
+
+      p = P_- + B_- cosh(q_-(s + L))/cosh(q_- L)   (s < 0),
+      p = P_+ + B_+ cosh(q_+(L - s))/cosh(q_+ L)   (s > 0),
+      P_+- = (k p* + eps*)/(k + 1/f_+-),  q_+- = sqrt(m_+-),  m = k + 1/f,
+      B_+ = (P_- - P_+) T_-/(T_- + T_+),  B_- = -B_+ T_+/T_-,   T = q tanh(q L).
+
+  Its first-order expansion in ``eta`` is the ``a = 0`` branch of
+  :func:`continuum.asymptotics.competition_asymptotic` (``p* = eps*``, the default here):
+  ``Delta p = eta p0/(1 + k)``, ``L_c = 1/sqrt(1 + k)``, growth-rate jump ``eta p0`` and
+  amplification ``1 + 1/k``. With ``p* > eps*`` the asymptotics describe the self-similar
+  problem with advection ``a s p'`` (Hermite functions), which the instantaneous problem
+  omits; the table still lists them, labelled ``asym``.
+* **Purely elastic regime** (``tau = inf``): a stiffness step alone leaves ``p = p*``
+  uniform (checked with :meth:`cellnet.Tissue.steady_state`); a perturbation imposed at one
+  end (the end cell held at ``p* + delta`` by a strong outer exchange) decays with
+  ``m = k``. It is run with the nonlinear ``Tissue.steady_state`` (which agrees with the
+  linearised chain to ``O(delta/E)``) and with the linearised chain.
+
+Measured quantities and definitions
+-----------------------------------
+* Pressure error: ``max_i |p_i - p(s_i)| / Delta p`` (cell values against the continuum at
+  the cell centres, relative to the drop ``Delta p = P_- - P_+``) and the RMS over cells.
+* Decay rate per cell: ``q_meas = -log(delta_{i+1}/delta_i)/h`` with ``delta_i = p_i -
+  P`` taken on the two cells next to the interface (soft side: going right; stiff side:
+  going left) or next to the held end (elastic). Exact discrete value
+  ``q_h = arccosh(1 + m h^2/2)/h`` (the ratio ``r`` of ``r + 1/r = 2 + m h^2`` of the
+  homogeneous recurrence); continuum ``sqrt(m)``; ``q_h = sqrt(m) (1 - m h^2/24 + O(h^4))``.
+* Transition length ``L_c = -Delta p/(2 p'(0))`` (the length form, DESIGN §2.6; see
+  :func:`continuum.asymptotics.transition_length`); discrete ``p'(0) = (p_+ - p_-)/h``,
+  the interface flux divided by ``K`` (second-order accurate: it is the midpoint sum of
+  the source over the soft half).
+* Growth-rate jump at the interface ``[v'] = p(0) (1/f_+ - 1/f_-)``; discrete ``p(0)`` is the
+  face value ``(p_- + p_+)/2``. Without longitudinal flux (``K = 0``) each cell is its own
+  Lockhart cell, ``[v']_0 = P_+/f_+ - P_-/f_-``; the amplification ``[v']/[v']_0`` tends to
+  ``1 + 1/k`` as ``eta -> 0``.
+* Fitted order: least-squares slope of ``log(error)`` against ``log(h)`` over the three
+  finest ``h`` (``order``) and over all ``h`` (``order_all``). The max-norm pressure error
+  sits on the two cells beside the interface and has a sizeable ``h^3`` term there (the
+  interface flux ``(p_+ - p_-)/h`` is only ``O(h)`` accurate pointwise, because ``p''``
+  jumps, and it acts as an ``O(h)`` dipole: an ``O(h^2)`` pressure error): successive
+  ratios for ``h = 1 .. 1/64`` are 2.0, 2.9, 3.5, 3.8, 3.9, 3.94 (eta = 0.3), so the
+  default resolutions go down to ``h = 1/32`` (1024 cells) to fit the asymptotic order.
+* Threshold: ignored, so with the default ``p* = eps*`` the stiff half has a negative
+  instantaneous growth rate (it shrinks), as in the first-order solution;
+  ``min_growth_excess`` reports ``min(p/f - eps*)``.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+
+import numpy as np
+
+__all__ = ["CompetitionScene", "instantaneous_continuum", "discrete_decay_rate",
+           "competition_chain", "elastic_decay", "competition_study", "run_validity_study",
+           "fitted_order", "SCENES"]
+
+
+class CompetitionScene:
+    """Parameters of the competition scene (nondimensional, see the module docstring).
+
+    Parameters
+    ----------
+    eta : float
+        Softening of the ``s > 0`` half, ``0 <= eta < 1``.
+    k : float
+        Bulk exchange rate (units ``1/tau``), ``> 0``.
+    p_star, eps_star : float
+        Source pressure (units ``E0``) and growth threshold, ``p* >= eps* >= 0``.
+    half_length : float
+        ``L`` (units ``L_h``): the rod is ``[-L, L]``.
+    """
+
+    def __init__(self, eta=0.05, k=1.0, p_star=0.1, eps_star=0.1, half_length=16.0):
+        if not 0.0 <= eta < 1.0:
+            raise ValueError(f"eta: must satisfy 0 <= eta < 1, got {eta}")
+        if not k > 0:
+            raise ValueError(f"k: must be > 0, got {k}")
+        if p_star < eps_star or eps_star < 0:
+            raise ValueError("p_star, eps_star: need p_star >= eps_star >= 0")
+        self.eta, self.k, self.p_star, self.eps_star = float(eta), float(k), float(p_star), \
+            float(eps_star)
+        self.L = float(half_length)
+
+    @property
+    def f(self):
+        """Stiffness of the (stiff, soft) halves."""
+        return 1.0, 1.0 - self.eta
+
+    @property
+    def m(self):
+        """Decay constants ``m = k + 1/f`` of the (stiff, soft) halves (growing regime)."""
+        return tuple(self.k + 1.0 / f for f in self.f)
+
+    @property
+    def far_pressure(self):
+        """Uniform (Lockhart) pressures ``P = (k p* + eps*)/(k + 1/f)`` of the two halves."""
+        return tuple((self.k * self.p_star + self.eps_star) / mm for mm in self.m)
+
+    def as_dict(self):
+        return dict(eta=self.eta, k=self.k, p_star=self.p_star, eps_star=self.eps_star,
+                    half_length=self.L)
+
+
+def instantaneous_continuum(s, scene):
+    """Exact continuum solution of the instantaneous competition problem.
+
+    Returns
+    -------
+    dict
+        ``p`` (at ``s``), ``dp0`` (``p'(0)``), ``p0`` (``p(0)``), ``Delta_p`` (``P_- - P_+``),
+        ``L_c`` (``-Delta p/(2 p'(0))``), ``jump`` (``p(0) (1/f_+ - 1/f_-)``), ``jump_no_flux``
+        (``P_+/f_+ - P_-/f_-``), ``amplification``, ``q`` (``sqrt(m)`` of both halves).
+    """
+    s = np.asarray(s, dtype=float)
+    L = scene.L
+    Pm, Pp = scene.far_pressure
+    qm, qp = (math.sqrt(mm) for mm in scene.m)
+    Tm, Tp = qm * math.tanh(qm * L), qp * math.tanh(qp * L)
+    Bp = (Pm - Pp) * Tm / (Tm + Tp)
+    Bm = -Bp * Tp / Tm
+
+    def ratio(q, x):  # cosh(q x)/cosh(q L), x in [0, L], without overflow
+        return np.exp(q * (x - L)) * (1.0 + np.exp(-2.0 * q * x)) / (1.0 + math.exp(-2.0 * q * L))
+
+    left = s < 0
+    p = np.where(left, Pm + Bm * ratio(qm, np.clip(s + L, 0, L)),
+                 Pp + Bp * ratio(qp, np.clip(L - s, 0, L)))
+    dp0 = Bm * Tm  # = -Bp Tp
+    p0 = Pm + Bm
+    fm, fp = scene.f
+    dP = Pm - Pp
+    jump = p0 * (1.0 / fp - 1.0 / fm)
+    jump0 = Pp / fp - Pm / fm
+    return dict(p=p, dp0=dp0, p0=p0, Delta_p=dP, L_c=-dP / (2.0 * dp0) if dp0 else math.inf,
+                jump=jump, jump_no_flux=jump0,
+                amplification=jump / jump0 if jump0 else math.inf, q=(qm, qp))
+
+
+def discrete_decay_rate(m, h):
+    """Exact per-cell decay rate of a uniform chain: ``arccosh(1 + m h^2/2)/h``."""
+    return math.acosh(1.0 + 0.5 * m * h * h) / h
+
+
+def _tissue(scene, h, interface, growing=True, **extra):
+    import cellnet
+
+    n = int(round(2.0 * scene.L / h))
+    if abs(n * h - 2.0 * scene.L) > 1e-9 * scene.L:
+        raise ValueError(f"h: 2L/h must be an integer (L = {scene.L}, h = {h})")
+    net = cellnet.chain(n, h)
+    x = net.position[:, 0] - scene.L
+    if interface == "face":
+        soft = x > 0
+    elif interface == "centre":
+        x = x + 0.5 * h  # shift so that a cell centre sits on s = 0
+        soft = x >= 0
+    else:
+        raise ValueError(f"interface: expected 'face' or 'centre', got {interface!r}")
+    fm, fp = scene.f
+    E = np.where(soft, fp, fm)
+    tissue = cellnet.Tissue(net, E=E, tau=1.0 if growing else np.inf,
+                            eps_star=scene.eps_star, kappa=1.0 / h, k=scene.k,
+                            psi_star=scene.p_star, **extra)
+    return tissue, x
+
+
+def competition_chain(scene, h, *, interface="face"):
+    """Discrete instantaneous competition problem on a chain (the linearised cellnet model).
+
+    Builds the :class:`cellnet.Tissue` of the scene and solves
+    ``sum_j c_ij (p_j - p_i) + k_i G_i (psi*_i - p_i) - G_i (p_i/E_i - eps*_i)/tau_i = 0``
+    (``pi = 0`` so ``psi = p``) with the tissue's own conductances and parameters.
+
+    Returns
+    -------
+    dict
+        ``x`` (cell centres, units ``L_h``), ``p``, ``tissue``, ``i_minus``/``i_plus`` (the
+        two cells beside the interface face; for ``interface="centre"`` the cell on it and
+        its left neighbour), ``growth_rate`` (``p/f - eps*``), ``min_growth_excess``.
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    tissue, x = _tissue(scene, h, interface)
+    net = tissue.network
+    G = np.asarray(net.volume, dtype=float)
+    lap = net.laplacian(tissue.conductance)
+    diag = G * (tissue.k + 1.0 / (tissue.E * tissue.tau))
+    rhs = -G * (tissue.k * tissue.psi_star + tissue.eps_star / tissue.tau)
+    A = (lap - sp.diags(diag)).tocsc()
+    p = spla.spsolve(A, rhs)
+    ip = int(np.argmax(x >= 0)) if interface == "centre" else int(np.argmax(x > 0))
+    growth = p / tissue.E - tissue.eps_star
+    return dict(x=x, p=p, tissue=tissue, i_minus=ip - 1, i_plus=ip, growth_rate=growth,
+                min_growth_excess=float(growth.min()))
+
+
+def elastic_decay(scene, h, *, delta=1e-6, length=None, hold=1e6):
+    """Elastic-regime decay of an end perturbation on a uniform chain (``m = k``).
+
+    The chain ``[0, length]`` (default ``L``) of cells of length ``h`` with ``E = 1``,
+    ``tau = inf``, bulk exchange ``k`` to ``psi* = 0`` (``pi = 0``) has its first cell held
+    at ``delta`` by an outer exchange of conductance ``hold`` (per unit area). Returns the
+    per-cell decay rate measured from cells 1 and 2 of (a) ``Tissue.steady_state`` (the
+    nonlinear cellnet model: it differs from the linear recurrence by ``O(delta)``) and (b)
+    the linearised chain, with ``discrete_decay_rate(k, h)`` and ``sqrt(k)``.
+
+    Also returns ``step_uniformity``: ``max |p - p*|`` of ``Tissue.steady_state`` for the
+    scene's stiffness step with ``k`` and no end exchange (0 up to round-off: in the purely
+    elastic regime a stiffness step alone leaves the pressure uniform).
+    """
+    import cellnet
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    length = scene.L if length is None else float(length)
+    n = int(round(length / h))
+    net = cellnet.chain(n, h)
+    ko = np.zeros(n)
+    ko[0] = hold
+    tissue = cellnet.Tissue(net, E=1.0, tau=np.inf, kappa=1.0 / h, k=scene.k, psi_star=0.0,
+                            kappa_outer=ko, psi_outer=delta)
+    ss = tissue.steady_state()
+    p_nl = ss.pressure
+    # linearised: L p - k G p + c_e (1 - p) = 0 with a unit end conductance (the ratio of
+    # cells 1 and 2 does not depend on it, and a moderate value keeps the solve well
+    # conditioned), unit amplitude (linear)
+    G = np.asarray(net.volume, float)
+    ce = np.zeros(n)
+    ce[0] = 1.0
+    A = (net.laplacian(tissue.conductance) - sp.diags(scene.k * G + ce)).tocsc()
+    p_lin = spla.spsolve(A, -ce)
+    q_nl = -math.log(p_nl[2] / p_nl[1]) / h
+    q_lin = -math.log(p_lin[2] / p_lin[1]) / h
+    # stiffness step in the elastic regime: uniform pressure
+    t_step, _ = _tissue(scene, h, "face", growing=False)
+    ss_step = t_step.steady_state()
+    return dict(q_tissue=q_nl, q_linear=q_lin, q_exact=discrete_decay_rate(scene.k, h),
+                q_continuum=math.sqrt(scene.k),
+                step_uniformity=float(np.max(np.abs(ss_step.pressure - scene.p_star))))
+
+
+def fitted_order(h, err, last=3):
+    """Least-squares slope of ``log err`` against ``log h`` over the ``last`` finest ``h``."""
+    h = np.asarray(h, float)
+    err = np.asarray(err, float)
+    order = np.argsort(h)[:last] if last else np.arange(h.size)
+    ok = order[err[order] > 0]
+    if ok.size < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(h[ok]), np.log(err[ok]), 1)[0])
+
+
+def _measure(scene, h, interface):
+    res = competition_chain(scene, h, interface=interface)
+    x, p = res["x"], res["p"]
+    cont = instantaneous_continuum(x, scene)
+    dP = cont["Delta_p"]
+    err = np.abs(p - cont["p"]) / dP
+    im, ip = res["i_minus"], res["i_plus"]
+    Pm, Pp = scene.far_pressure
+    fm, fp = scene.f
+    row = dict(err_max=float(err.max()), err_rms=float(np.sqrt(np.mean(err ** 2))))
+    if interface == "face":
+        q_minus = -math.log((p[im - 1] - Pm) / (p[im] - Pm)) / h
+        q_plus = -math.log((p[ip + 1] - Pp) / (p[ip] - Pp)) / h
+        dp0 = (p[ip] - p[im]) / h
+        p_face = 0.5 * (p[im] + p[ip])
+        jump = p_face * (1.0 / fp - 1.0 / fm)
+        row.update(q_minus=q_minus, q_plus=q_plus, L_c=-dP / (2.0 * dp0), jump=jump,
+                   jump_cells=float(res["growth_rate"][ip] - res["growth_rate"][im]),
+                   amplification=jump / cont["jump_no_flux"],
+                   min_growth_excess=res["min_growth_excess"])
+    return row
+
+
+def competition_study(etas=(0.05, 0.3), hs=(2.0, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), *, k=1.0,
+                      p_star=0.1, eps_star=0.1, half_length=16.0, centre=True):
+    """Discrete-vs-continuum table of the competition scene.
+
+    Returns
+    -------
+    (rows, orders) : (list of dict, list of dict)
+        ``rows``: one per ``(eta, h)`` with the scene, ``h``, ``cells_per_L_h = 1/h``,
+        ``n_cells``, the errors (``err_max``, ``err_rms``; ``err_max_centre`` with the step
+        on a cell centre), the decay rates (``q_minus``/``q_plus`` measured,
+        ``q_minus_exact``/``q_plus_exact`` discrete formula, ``q_minus_cont``/``q_plus_cont``
+        = ``sqrt(m)``; elastic ``q_el_tissue``, ``q_el_linear``, ``q_el_exact``,
+        ``q_el_cont``), ``L_c`` (discrete) / ``L_c_cont`` / ``L_c_asym``, ``Delta_p_cont`` /
+        ``Delta_p_asym``, the growth-rate jump and amplification (discrete, continuum,
+        ``amplification_asym = 1 + 1/k``), ``max_p_asym_err`` (continuum vs first-order
+        asymptotics, relative to ``Delta p``) and ``step_uniformity``.
+        ``orders``: one per ``eta`` with the fitted orders of ``err_max``, ``err_rms``,
+        ``err_max_centre``, ``|q - sqrt(m)|``, ``|L_c - L_c_cont|``, ``|jump - jump_cont|``.
+    """
+    from continuum import asymptotics as asy
+
+    rows, orders = [], []
+    for eta in etas:
+        scene = CompetitionScene(eta, k, p_star, eps_star, half_length)
+        sgrid = np.linspace(-scene.L, scene.L, 2001)
+        cont = instantaneous_continuum(sgrid, scene)
+        par = dict(eta=eta, k=k, p_star=p_star, eps_star=eps_star)
+        p_asym = asy.competition_asymptotic(sgrid, **par)
+        base = dict(L_c_cont=cont["L_c"],
+                    L_c_asym=asy.transition_length(k=k, p_star=p_star, eps_star=eps_star),
+                    Delta_p_cont=cont["Delta_p"], Delta_p_asym=asy.pressure_drop(**par),
+                    jump_cont=cont["jump"], jump_asym=asy.velocity_gradient_jump(**par),
+                    amplification_cont=cont["amplification"],
+                    amplification_asym=asy.jump_amplification(k),
+                    max_p_asym_err=float(np.max(np.abs(cont["p"] - p_asym)) / cont["Delta_p"]),
+                    q_minus_cont=cont["q"][0], q_plus_cont=cont["q"][1])
+        for h in hs:
+            row = dict(scene="competition", eta=eta, k=k, p_star=p_star, eps_star=eps_star,
+                       half_length=half_length, h=h, cells_per_L_h=1.0 / h,
+                       n_cells=int(round(2 * half_length / h)))
+            row.update(_measure(scene, h, "face"))
+            if centre:
+                row["err_max_centre"] = _measure(scene, h, "centre")["err_max"]
+            row.update(base)
+            row["q_minus_exact"] = discrete_decay_rate(scene.m[0], h)
+            row["q_plus_exact"] = discrete_decay_rate(scene.m[1], h)
+            el = elastic_decay(scene, h)
+            row.update(q_el_tissue=el["q_tissue"], q_el_linear=el["q_linear"],
+                       q_el_exact=el["q_exact"], q_el_cont=el["q_continuum"],
+                       step_uniformity=el["step_uniformity"])
+            rows.append(row)
+        sub = [r for r in rows if r["eta"] == eta]
+        hh = [r["h"] for r in sub]
+
+        def both(key_err):
+            e = [key_err(r) for r in sub]
+            return fitted_order(hh, e), fitted_order(hh, e, last=None)
+
+        o = dict(eta=eta)
+        for name, fn in [
+            ("err_max", lambda r: r["err_max"]),
+            ("err_rms", lambda r: r["err_rms"]),
+            ("q_plus_vs_continuum", lambda r: abs(r["q_plus"] - r["q_plus_cont"])),
+            ("q_minus_vs_continuum", lambda r: abs(r["q_minus"] - r["q_minus_cont"])),
+            ("q_elastic_vs_continuum", lambda r: abs(r["q_el_linear"] - r["q_el_cont"])),
+            ("L_c", lambda r: abs(r["L_c"] - r["L_c_cont"])),
+            ("jump", lambda r: abs(r["jump"] - r["jump_cont"])),
+        ] + ([("err_max_centre", lambda r: r["err_max_centre"])] if centre else []):
+            o[f"order_{name}"], o[f"order_all_{name}"] = both(fn)
+        orders.append(o)
+    return rows, orders
+
+
+def _write_csv(path, rows):
+    keys = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r.get(k, "") for k in keys})
+    os.replace(tmp, path)
+
+
+def _figures(out_dir, rows, orders, etas, hs, params):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from continuum import asymptotics as asy
+
+    files = []
+    eta = max(etas)
+    scene = CompetitionScene(eta, params["k"], params["p_star"], params["eps_star"],
+                             params["half_length"])
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
+    s = np.linspace(-4, 4, 801)
+    ax.plot(s, instantaneous_continuum(s, scene)["p"], "k-", lw=2, label="continuum (exact)")
+    ax.plot(s, asy.competition_asymptotic(s, eta=eta, k=params["k"], p_star=params["p_star"],
+                                          eps_star=params["eps_star"]),
+            "k:", label="first order in eta (asymptotics)")
+    for h in hs:
+        res = competition_chain(scene, h)
+        sel = np.abs(res["x"]) <= 4
+        ax.plot(res["x"][sel], res["p"][sel], "o-", ms=3, lw=0.8, label=f"cells, h = {h:g} L_h")
+    ax.set_xlabel("s / L_h")
+    ax.set_ylabel("p / E0")
+    ax.set_title(f"competition, instantaneous problem: eta = {eta:g}, k = {params['k']:g}")
+    ax.legend(fontsize=7)
+    path = os.path.join(out_dir, "competition_profiles.png")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    files.append(path)
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    for eta_, o in zip(etas, orders):
+        sub = [r for r in rows if r["eta"] == eta_]
+        h = np.array([r["h"] for r in sub])
+        axes[0].loglog(h, [r["err_max"] for r in sub], "o-",
+                       label=f"eta={eta_:g}, step on face (order {o['order_err_max']:.2f})")
+        if "err_max_centre" in sub[0]:
+            axes[0].loglog(h, [r["err_max_centre"] for r in sub], "s--",
+                           label=f"eta={eta_:g}, step on centre "
+                                 f"(order {o['order_err_max_centre']:.2f})")
+        axes[1].loglog(h, [abs(r["q_plus"] - r["q_plus_cont"]) for r in sub], "o-",
+                       label=f"|q+ - sqrt(m+)|, eta={eta_:g}")
+        axes[1].loglog(h, [abs(r["q_plus"] - r["q_plus_exact"]) + 1e-17 for r in sub], "x:",
+                       label=f"|q+ - q_h (exact discrete)|, eta={eta_:g}")
+    sub = [r for r in rows if r["eta"] == etas[0]]
+    h = np.array([r["h"] for r in sub])
+    axes[1].loglog(h, [abs(r["q_el_linear"] - r["q_el_cont"]) for r in sub], "d-",
+                   label="elastic |q - sqrt(k)|")
+    axes[1].loglog(h, [abs(r["q_el_tissue"] - r["q_el_exact"]) for r in sub], "d:",
+                   label="elastic, Tissue.steady_state vs q_h")
+    axes[0].set_xlabel("h = l / L_h")
+    axes[0].set_ylabel("max |p_i - p(s_i)| / Delta p")
+    axes[1].set_xlabel("h = l / L_h")
+    axes[1].set_ylabel("decay rate error (1/L_h)")
+    for a in axes:
+        a.legend(fontsize=7)
+        a.grid(True, which="both", alpha=0.3)
+    path = os.path.join(out_dir, "competition_convergence.png")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    files.append(path)
+    return files
+
+
+SCENES = ("competition",)
+
+
+def run_validity_study(name="competition", out_dir=".", quick=False, **params):
+    """Run a validity study, write its CSV tables and PNG figures into ``out_dir``.
+
+    Parameters
+    ----------
+    name : {"competition"}
+        The scene (tip growth is not implemented yet).
+    out_dir : str or path
+        Created if missing. Files: ``<name>_table.csv`` (one row per ``(eta, h)``),
+        ``<name>_orders.csv`` (fitted orders per ``eta``), ``<name>_profiles.png``,
+        ``<name>_convergence.png``.
+    quick : bool
+        Fewer resolutions (``h = 1, 0.5, 0.25``), one softening (``eta = 0.3``), no
+        centre-placement runs.
+    **params
+        ``etas``, ``hs``, ``k``, ``p_star``, ``eps_star``, ``half_length`` overriding the
+        defaults of :func:`competition_study` (``k = 1``, ``p* = eps* = 0.1``, ``L = 16``).
+
+    Returns
+    -------
+    dict
+        ``name``, ``parameters``, ``rows`` (the table), ``orders``, ``files``.
+    """
+    if name not in SCENES:
+        raise ValueError(f"name: unknown validity study {name!r} (available: {SCENES})")
+    defaults = dict(etas=(0.05, 0.3), hs=(2.0, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), k=1.0, p_star=0.1,
+                    eps_star=0.1, half_length=16.0)
+    if quick:
+        defaults.update(etas=(0.3,), hs=(1.0, 0.5, 0.25))
+    unknown = set(params) - set(defaults)
+    if unknown:
+        raise ValueError(f"params: unknown {sorted(unknown)} (known: {sorted(defaults)})")
+    defaults.update(params)
+    p = defaults
+    rows, orders = competition_study(tuple(p["etas"]), tuple(p["hs"]), k=p["k"],
+                                     p_star=p["p_star"], eps_star=p["eps_star"],
+                                     half_length=p["half_length"], centre=not quick)
+    os.makedirs(out_dir, exist_ok=True)
+    files = [os.path.join(out_dir, f"{name}_table.csv"), os.path.join(out_dir, f"{name}_orders.csv")]
+    _write_csv(files[0], rows)
+    _write_csv(files[1], orders)
+    files += _figures(out_dir, rows, orders, tuple(p["etas"]), tuple(p["hs"]), p)
+    return dict(name=name, parameters={k: (list(v) if isinstance(v, tuple) else v)
+                                       for k, v in p.items()},
+                rows=rows, orders=orders, files=files)
