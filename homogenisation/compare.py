@@ -404,11 +404,12 @@ def _figures(out_dir, rows, orders, etas, hs, params):
                              params["half_length"])
     fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
     s = np.linspace(-4, 4, 801)
-    ax.plot(s, instantaneous_continuum(s, scene)["p"], "k-", lw=2, label="continuum (exact)")
+    ax.plot(s, instantaneous_continuum(s, scene)["p"], "k-", lw=1.5, zorder=5,
+            label="continuum (exact)")
     ax.plot(s, asy.competition_asymptotic(s, eta=eta, k=params["k"], p_star=params["p_star"],
                                           eps_star=params["eps_star"]),
             "k:", label="first order in eta (asymptotics)")
-    for h in hs:
+    for h in [h for h in hs if h >= 0.25] or hs[:1]:  # finer chains hide the curve
         res = competition_chain(scene, h)
         sel = np.abs(res["x"]) <= 4
         ax.plot(res["x"][sel], res["p"][sel], "o-", ms=3, lw=0.8, label=f"cells, h = {h:g} L_h")
