@@ -3,6 +3,9 @@
 ``cellnet run [SCENE] [-o FILE]``
     Run a scene (default: the built-in ``default`` chain), print a summary, write the HDF5
     file and a PNG figure next to it. ``cellnet run --list`` lists the built-in scenes.
+``cellnet sweep SCENE [-o FILE] [--address ADDR] [--workers N]``
+    Run the parameter grid of the scene's ``[sweep]`` table on Dask (a local cluster by
+    default) and gather the points into one HDF5 file; failed points are recorded.
 ``cellnet plot FILE [-o PNG]``
     Standard figures of a stored run: profiles at six times and the space-time map of the
     pressure (chains), or the pressure on the cells at the last time (2D tissues).
@@ -101,6 +104,39 @@ def cmd_run(args) -> int:
     return status
 
 
+def cmd_sweep(args) -> int:
+    from . import scene as scenes
+
+    try:
+        scene = scenes.load_scene(args.scene)
+        if not scene.get("sweep"):
+            raise scenes.SceneError("sweep: the scene has no [sweep] table")
+        n_points = len(scenes.expand_sweep(scene))
+    except (ValueError, OSError) as exc:
+        print(f"cellnet sweep: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        from .sweep import run_sweep
+    except ImportError as exc:
+        print(f"cellnet sweep: needs dask.distributed ({exc}); pip install 'cellnet[sweep]'",
+              file=sys.stderr)
+        return EXIT_ERROR
+    out = args.output or f"{scene['name']}_sweep.h5"
+
+    def progress(done, total):
+        if not args.quiet:
+            print(f"\r{done}/{total} points", end="", file=sys.stderr, flush=True)
+
+    results = run_sweep(scene, out, address=args.address, n_workers=args.workers,
+                        progress=progress)
+    failed = [i for i, r in enumerate(results) if not r["ok"]]
+    if not args.quiet:
+        print(f"\n{n_points} points, {len(failed)} failed; wrote {out}")
+        for i in failed:
+            print(f"  point {i}: {results[i]['error']}")
+    return EXIT_OK if not failed else EXIT_NUMERICAL
+
+
 def cmd_plot(args) -> int:
     import h5py
     import matplotlib
@@ -177,6 +213,12 @@ def main(argv=None) -> int:
     run.add_argument("--no-plot", action="store_true", help="do not write the PNG figure")
     run.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    sweep = sub.add_parser("sweep", help="run a scene's parameter grid on Dask")
+    sweep.add_argument("scene", help="built-in scene name or TOML file with a [sweep] table")
+    sweep.add_argument("-o", "--output", help="HDF5 output (default: NAME_sweep.h5)")
+    sweep.add_argument("--address", help="scheduler address of an existing Dask cluster")
+    sweep.add_argument("--workers", type=int, default=2, help="local cluster workers")
+    sweep.add_argument("-q", "--quiet", action="store_true")
     plot = sub.add_parser("plot", help="standard figures of a stored run")
     plot.add_argument("file", help="HDF5 file written by cellnet run")
     plot.add_argument("-o", "--output", help="PNG file (default: FILE_plot.png)")
@@ -186,7 +228,8 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    handler = {"run": cmd_run, "plot": cmd_plot, "info": cmd_info}[args.command]
+    handler = {"run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot,
+               "info": cmd_info}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:

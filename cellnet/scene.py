@@ -73,6 +73,9 @@ def validate_scene(scene: dict) -> dict:
         if key in ("name", "description"):
             out[key] = str(value)
             continue
+        if key == "sweep":
+            out["sweep"] = _validate_sweep(value)
+            continue
         if key not in _SCHEMA:
             raise SceneError(f"{key}: unknown table (expected one of {sorted(_SCHEMA)})")
         if not isinstance(value, dict):
@@ -116,6 +119,45 @@ def validate_scene(scene: dict) -> dict:
             table, sub = key.split(".")
             raise SceneError(f"{key}: expected {expected}, got {out[table][sub]!r}")
     return out
+
+
+def _validate_sweep(sweep) -> dict:
+    """``[sweep]`` maps ``"table.key"`` to a non-empty list of values (a Cartesian grid)."""
+    if not isinstance(sweep, dict) or not sweep:
+        raise SceneError("sweep: expected a table of 'table.key' = [values, ...]")
+    out = {}
+    for name, values in sweep.items():
+        table, _, sub = name.partition(".")
+        if table not in _SCHEMA or sub not in _SCHEMA[table]:
+            raise SceneError(f"sweep.{name}: unknown scene key (expected 'table.key' with "
+                             f"table in {sorted(_SCHEMA)})")
+        if not isinstance(values, list) or not values:
+            raise SceneError(f"sweep.{name}: expected a non-empty list of values")
+        out[name] = list(values)
+    return out
+
+
+def expand_sweep(scene: dict) -> list:
+    """The validated point scenes of a sweep, in row-major order of the ``[sweep]`` keys.
+
+    Every point is validated before any runs, so a bad value is refused up front (with the
+    key named); the returned scenes carry no ``sweep`` table.
+    """
+    import itertools
+
+    grid = scene.get("sweep") or {}
+    base = {k: v for k, v in scene.items() if k != "sweep"}
+    points = []
+    for combo in itertools.product(*grid.values()):
+        point = copy.deepcopy(base)
+        for name, value in zip(grid, combo):
+            table, _, sub = name.partition(".")
+            point[table][sub] = value
+        try:
+            points.append(validate_scene(point))
+        except SceneError as exc:
+            raise SceneError(f"sweep: point {dict(zip(grid, combo))}: {exc}") from exc
+    return points
 
 
 def load_scene(source) -> dict:
