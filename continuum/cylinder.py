@@ -266,13 +266,16 @@ def _newton(fun, x0, tol, maxiter=50):
             xn = x + lam * dx
             fn = fun(xn[:, None])[:, 0]
             nfn = np.linalg.norm(fn)
-            if np.all(np.isfinite(fn)) and (nfn < (1 - 1e-4 * lam) * nf or nfn < 1e-14):
+            if np.all(np.isfinite(fn)) and (nfn < (1 - 1e-4 * lam) * nf or nfn < 1e-13):
                 break
             lam *= 0.5
             if lam < 1e-6:
-                return x, False, it, nf
+                # no further decrease: converged if we are at the round-off floor
+                small = np.max(np.abs(dx)) < 1e-8 * max(1.0, np.max(np.abs(x)))
+                return x, bool(small and nf < 1e-8), it, nf
         x, f, nf = xn, fn, nfn
-        if np.max(np.abs(lam * dx)) < tol * max(1.0, np.max(np.abs(x))) and nf < 1e3 * tol:
+        step = np.max(np.abs(lam * dx)) / max(1.0, np.max(np.abs(x)))
+        if (step < tol and nf < 1e3 * tol) or (step < 1e-8 and nf < 1e-13):
             return x, True, it + 1, nf
     return x, False, maxiter, nf
 
@@ -667,3 +670,296 @@ def steady_map(A_values, dtau_values, *, processes=None, tol=1e-8, **params):
     full.update(params)
     return CylinderMap(A_values=A_values, dtau_values=dtau_values, params=full,
                        messages=messages, elapsed=_time.perf_counter() - t0, **fields)
+
+
+# --------------------------------------------------------------------------------------------
+# dynamic regime (Sec. 4.3.2, Fig. 7)
+# --------------------------------------------------------------------------------------------
+#
+# Method of lines on the material collocation grid s_k = (R_k/A)^2 of :func:`cheb`.
+# State (differential): ln q_k (k < N), ln gamma_r, ln gamma_theta, ln gamma_z (all nodes), with
+# q = u^2 l/L = r^2 e^zeta/(A^2 s), i.e. pi A^2 q(s) is the volume of the material cylinder of
+# reference radius R per unit reference length.  The integrated mass balance
+# (eqn integrated-balance-mass-tube), v = p_r + (xi_f - zeta_dot) r/2, gives zeta_dot-free
+#
+#     dq/dt = e^zeta u (4 p_s / (A^2 r') + xi_f u),      r' = dr/dR = u + 2 s u_s,
+#
+# regular at the axis.  Algebraic: ln q_N and zeta, from t_r(a) = p_a (eqns ptrB, fluxB2) and
+# the free end caps (eqn tzintegral); they are eliminated inside the right-hand side by a 2x2
+# Newton solve, so the semi-discrete system is an ODE integrated by scipy's BDF (implicit,
+# adaptive).  The pressure follows from equilibrium, p = t_r - T_r with
+# T_r(s) = -int_s^1 r' (t_theta - t_r)/(2 s u) ds, where at s = 0 the removable singularity
+# (t_theta - t_r)/s is replaced by its limit d(t_theta - t_r)/ds (series at the axis; with
+# gamma_r = gamma_theta on the axis, t_theta = t_r there).
+# The radial growth law is gdot_r/g_r = (alpha_r^2 - alpha*^2)_+ / (2 tau_r) (the paper's closed
+# system omits the factor 1/(2 tau_r), DESIGN section 2.6).
+
+
+@dataclasses.dataclass
+class DynamicCylinder:
+    """Time-dependent stem.  Arrays are time-first ``(n_t, n_R)``; nondimensional units.
+
+    Attributes
+    ----------
+    t : (n_t,) times (``tau0``).
+    R : (n_R,) material (reference) radii of the collocation nodes, axis to surface (``L_h``).
+    r, p, t_r, t_theta, t_z, T_z : current radius, turgor, partial and total axial stress.
+    alpha_r, alpha_theta, alpha_z, gamma_r, gamma_theta, gamma_z : elastic and growth stretches.
+    a, zeta, zeta_dot : surface radius, ``ln(l/L)``, relative elongation rate, each (n_t,).
+    mean_pressure, central_pressure : (n_t,).
+    water : (n_t,) water (= tissue) volume per unit reference length, ``pi a^2 l/L``.
+    influx : (n_t,) water inflow rate through the surface per unit reference length.
+    stats : dict (solver statistics, grid size).
+    """
+
+    t: np.ndarray
+    R: np.ndarray
+    r: np.ndarray
+    p: np.ndarray
+    t_r: np.ndarray
+    t_theta: np.ndarray
+    t_z: np.ndarray
+    T_z: np.ndarray
+    alpha_r: np.ndarray
+    alpha_theta: np.ndarray
+    alpha_z: np.ndarray
+    gamma_r: np.ndarray
+    gamma_theta: np.ndarray
+    gamma_z: np.ndarray
+    a: np.ndarray
+    zeta: np.ndarray
+    zeta_dot: np.ndarray
+    mean_pressure: np.ndarray
+    central_pressure: np.ndarray
+    water: np.ndarray
+    influx: np.ndarray
+    stats: dict
+
+    def water_balance_error(self):
+        """Max over time of ``|W(t) - W(0) - int_0^t influx|`` relative to ``W(0)``.
+
+        The time integral uses Simpson's rule on the output times (use a fine ``t_eval``).
+        The surface inflow is computed from the pressure gradient at the surface node, where the
+        volume equation is not collocated, so this measures the spatial discretisation error.
+        """
+        from scipy.integrate import cumulative_simpson
+        flow = cumulative_simpson(self.influx, x=self.t, initial=0.0)
+        return float(np.max(np.abs(self.water - self.water[0] - flow)) / self.water[0])
+
+
+class _DynamicModel:
+    def __init__(self, cyl, N):
+        self.c = cyl
+        self.N = N
+        s, D, w, Itail, _ = cheb(N)
+        self.s, self.D, self.w, self.Itail = s, D, w, Itail
+        tz = 1.0 + cyl.dtau * s
+        self.tau_z = tz
+        self.tau_r = cyl.tau_r * tz
+        self.tau_t = cyl.tau_theta * tz
+        self.z_last = None
+
+    def fields(self, lq, lg, zeta):
+        """All fields from ln q (N+1), ln gamma (3, N+1), zeta."""
+        c, s, D = self.c, self.s, self.D
+        u = np.exp(0.5 * (lq - zeta))
+        us = D @ u
+        rp = u + 2.0 * s * us
+        ar = rp * np.exp(-lg[0])
+        at = u * np.exp(-lg[1])
+        az = np.exp(zeta - lg[2])
+        J = ar * at * az
+        tr = neo_hookean_stress(ar, J, c.mu, c.lam)
+        tt = neo_hookean_stress(at, J, c.mu, c.lam)
+        tz = neo_hookean_stress(az, J, c.mu, c.lam)
+        dlt = tt - tr
+        quot = np.empty_like(dlt)
+        quot[1:] = dlt[1:] / s[1:]
+        quot[0] = (D @ dlt)[0]
+        dTr = rp * quot / (2.0 * u)
+        Tr = -(self.Itail @ dTr)
+        p = tr - Tr
+        return dict(u=u, us=us, rp=rp, ar=ar, at=at, az=az, J=J, tr=tr, tt=tt, tz=tz, p=p)
+
+    def constraints(self, lq, lg, zeta):
+        f = self.fields(lq, lg, zeta)
+        g1 = f["tr"][-1] - self.c.p_a
+        g2 = self.w @ ((f["tz"] - f["p"]) * f["u"] * f["rp"])
+        return np.array([g1, g2]), f
+
+    def solve_algebraic(self, y, z0=None):
+        N = self.N
+        lq = np.empty(N + 1)
+        lq[:N] = y[:N]
+        lg = y[N:].reshape(3, N + 1)
+        z = np.array(self.z_last if z0 is None else z0, dtype=float)
+        for it in range(30):
+            lq[N] = z[0]
+            g, f = self.constraints(lq, lg, z[1])
+            if not np.all(np.isfinite(g)):
+                break
+            if np.max(np.abs(g)) < 1e-12:
+                break
+            Jm = np.empty((2, 2))
+            for k in range(2):
+                dz = z.copy()
+                h = 1e-7 * max(1.0, abs(z[k]))
+                dz[k] += h
+                lq[N] = dz[0]
+                Jm[:, k] = (self.constraints(lq, lg, dz[1])[0] - g) / h
+            try:
+                step = np.linalg.solve(Jm, -g)
+            except np.linalg.LinAlgError:
+                break
+            z = z + step
+            if np.max(np.abs(step)) < 1e-13:
+                lq[N] = z[0]
+                g, f = self.constraints(lq, lg, z[1])
+                break
+        if not (np.all(np.isfinite(g)) and np.max(np.abs(g)) < 1e-9):
+            # signal failure to the integrator (it then reduces the step)
+            f = {k: np.full_like(v, np.nan) for k, v in f.items()}
+            return lq, lg, z, f
+        self.z_last = z
+        return lq, lg, z, f
+
+    def rhs_from(self, lq, lg, zeta, f):
+        c, A = self.c, self.c.A
+        ps = self.D @ f["p"]
+        dq_over_q = np.exp(zeta) * f["u"] * (4.0 * ps / (A * A * f["rp"]) + c.xi_f * f["u"])
+        dq_over_q = dq_over_q / np.exp(lq)
+        a2 = c.alpha_star ** 2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gr = np.where(np.isinf(self.tau_r), 0.0,
+                          np.maximum(f["ar"] ** 2 - a2, 0.0) / (2.0 * self.tau_r))
+            gt = np.where(np.isinf(self.tau_t), 0.0,
+                          np.maximum(f["at"] ** 2 - a2, 0.0) / (2.0 * self.tau_t))
+        gz = np.maximum(f["az"] ** 2 - a2, 0.0) / (2.0 * self.tau_z)
+        return dq_over_q, np.concatenate([gr, gt, gz])
+
+    def rhs(self, t, y):
+        lq, lg, z, f = self.solve_algebraic(y)
+        dq, dg = self.rhs_from(lq, lg, z[1], f)
+        return np.concatenate([dq[: self.N], dg])
+
+
+def _simulate(cyl, t_span, *, N=24, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
+              method="BDF"):
+    from scipy.integrate import solve_ivp
+    N = int(N)
+    if N < 4:
+        raise ValueError(f"N must be >= 4, got {N}")
+    t0, t1 = (float(v) for v in t_span)
+    if not t1 > t0:
+        raise ValueError("t_span must be increasing (t0, t1)")
+    m = _DynamicModel(cyl, N)
+    s = m.s
+    if isinstance(initial, SteadyCylinder):
+        st = initial
+    elif initial == "steady":
+        st = Cylinder(cyl.A, cyl.dtau, **cyl.params).steady()
+    elif initial == "uniform":
+        st = None
+    else:
+        raise ValueError("initial must be 'steady', 'uniform' or a SteadyCylinder")
+    if st is not None:
+        u = _C.chebval(2 * s - 1, _coef(st.nodes_u))
+        if abs(st.A - cyl.A) > 1e-12 * cyl.A:
+            raise ValueError("initial: the steady state must have the same radius A")
+        az = np.sqrt(st.params["alpha_star"] ** 2 + 2.0 * (1.0 + st.dtau * s) * st.zeta_dot)
+        zd0 = st.zeta_dot
+    else:   # uniform isotropic swelling, growth stretches chosen so alpha_z = alpha_r
+        e0 = cyl.p_a / (2.0 * cyl.mu + 3.0 * cyl.lam)
+        u = np.full(N + 1, 1.0 + e0)
+        az = np.full(N + 1, 1.0 + e0)
+        zd0 = 0.0
+    lq0 = 2.0 * np.log(u)                    # zeta(0) = 0
+    lg0 = np.concatenate([np.zeros(N + 1), np.zeros(N + 1), -np.log(az)])
+    m.z_last = np.array([lq0[-1], 0.0])
+    y0 = np.concatenate([lq0[:N], lg0])
+    ny = y0.size
+    sol = solve_ivp(m.rhs, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    if sol.status < 0:
+        raise RuntimeError(f"dynamic cylinder: integration failed: {sol.message}")
+    nt = sol.t.size
+    out = {k: np.empty((nt, N + 1)) for k in ("r", "p", "t_r", "t_theta", "t_z", "T_z",
+                                              "alpha_r", "alpha_theta", "alpha_z", "gamma_r",
+                                              "gamma_theta", "gamma_z")}
+    sc = {k: np.empty(nt) for k in ("a", "zeta", "zeta_dot", "mean_pressure",
+                                    "central_pressure", "water", "influx")}
+    A = cyl.A
+    Rn = A * np.sqrt(s)
+    m.z_last = np.array([lq0[-1], 0.0])     # follow the algebraic branch from t0
+    for i in range(nt):
+        y = sol.y[:, i]
+        lq, lg, z, f = m.solve_algebraic(y)
+        dq, dg = m.rhs_from(lq, lg, z[1], f)
+        # zeta_dot from differentiating the constraints along the flow: dz/dt = -G_z^-1 G_y ydot
+        ydot = np.concatenate([dq[:N], dg])
+        eps = 1e-5 / max(1.0, np.max(np.abs(ydot)))
+
+        def G_at(dy, dzv):
+            lq2 = lq.copy()
+            lq2[:N] = lq[:N] + dy[:N]
+            lq2[N] = z[0] + dzv[0]
+            return m.constraints(lq2, lg + dy[N:].reshape(3, N + 1), z[1] + dzv[1])[0]
+
+        zero2 = np.zeros(2)
+        Gy = (G_at(eps * ydot, zero2) - G_at(-eps * ydot, zero2)) / (2 * eps)
+        Gz = np.empty((2, 2))
+        for k in range(2):
+            e = np.zeros(2)
+            e[k] = 1e-6
+            Gz[:, k] = (G_at(0 * ydot, e) - G_at(0 * ydot, -e)) / 2e-6
+        zdot = np.linalg.solve(Gz, -Gy)
+        u = f["u"]
+        out["r"][i] = Rn * u
+        out["p"][i] = f["p"]
+        out["t_r"][i], out["t_theta"][i], out["t_z"][i] = f["tr"], f["tt"], f["tz"]
+        out["T_z"][i] = f["tz"] - f["p"]
+        out["alpha_r"][i], out["alpha_theta"][i], out["alpha_z"][i] = f["ar"], f["at"], f["az"]
+        out["gamma_r"][i], out["gamma_theta"][i], out["gamma_z"][i] = np.exp(lg)
+        a = A * u[-1]
+        sc["a"][i] = a
+        sc["zeta"][i] = z[1]
+        sc["zeta_dot"][i] = zdot[1]
+        sc["central_pressure"][i] = f["p"][0]
+        sc["mean_pressure"][i] = (m.w @ (f["p"] * u * f["rp"])) * A * A / (a * a)
+        sc["water"][i] = np.pi * A * A * np.exp(lq[-1])
+        sc["influx"][i] = np.pi * A * A * np.exp(lq[-1]) * dq[-1]
+    stats = dict(N=N, nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_unknowns=ny,
+                 message=sol.message)
+    return DynamicCylinder(t=sol.t, R=Rn, stats=stats, **out, **sc)
+
+
+def _cyl_simulate(self, t_span, *, N=24, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
+                  method="BDF"):
+    """Dynamic regime (Sec. 4.3.2, Fig. 7): radial, hoop and axial growth.
+
+    Parameters
+    ----------
+    t_span : (t0, t1)
+        Time interval (``tau0``).
+    N : int
+        Chebyshev intervals of the material grid ``s = (R/A)^2`` (spectral convergence).
+    t_eval : array_like, optional
+        Output times (default: the solver's steps).
+    rtol, atol : float
+        Tolerances of the implicit BDF integrator (scipy ``solve_ivp``) on the log-variables.
+    initial : 'steady' | 'uniform' | SteadyCylinder
+        Initial state: the steady solution at radius ``A`` (default; ``l/L = 1``,
+        ``gamma_r = gamma_theta = 1``), or a uniform isotropic swelling (not in equilibrium
+        with the growth law: a transient).
+    method : str
+        ``solve_ivp`` implicit method (``"BDF"`` or ``"Radau"``).
+
+    Returns
+    -------
+    DynamicCylinder (time-first arrays).  The growth times are ``tau_r * tau_z(R)`` and
+    ``tau_theta * tau_z(R)`` (Fig. 7: ``tau_r = tau_theta = 10``); ``inf`` switches off.
+    """
+    return _simulate(self, t_span, N=N, t_eval=t_eval, rtol=rtol, atol=atol, initial=initial,
+                     method=method)
+
+
+Cylinder.simulate = _cyl_simulate
