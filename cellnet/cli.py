@@ -6,6 +6,9 @@
 ``cellnet sweep SCENE [-o FILE] [--address ADDR] [--workers N]``
     Run the parameter grid of the scene's ``[sweep]`` table on Dask (a local cluster by
     default) and gather the points into one HDF5 file; failed points are recorded.
+``cellnet compare [STUDY] [-o DIR] [--quick]``
+    A discrete-vs-continuum validity study (``homogenisation.compare``): tables and figures
+    of error norms against ``l/L_h`` with fitted orders, decay rates and transition lengths.
 ``cellnet plot FILE [-o PNG]``
     Standard figures of a stored run: profiles at six times and the space-time map of the
     pressure (chains), or the pressure on the cells at the last time (2D tissues).
@@ -137,6 +140,23 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if not failed else EXIT_NUMERICAL
 
 
+def cmd_compare(args) -> int:
+    from homogenisation.compare import SCENES, run_validity_study  # lazy: optional layer
+
+    if args.study not in SCENES:
+        print(f"cellnet compare: unknown study {args.study!r} (available: "
+              f"{', '.join(SCENES)})", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    report = run_validity_study(args.study, out_dir=args.output, quick=args.quick)
+    if not args.quiet:
+        for row in report["orders"]:
+            shown = ", ".join(f"{k[len('order_'):]} {v:.2f}" for k, v in row.items()
+                              if k.startswith("order_") and not k.startswith("order_all"))
+            print(f"eta = {row['eta']}: fitted orders in l/L_h: {shown}")
+        print("wrote " + ", ".join(str(f) for f in report["files"]))
+    return EXIT_OK
+
+
 def cmd_plot(args) -> int:
     import h5py
     import matplotlib
@@ -219,6 +239,12 @@ def main(argv=None) -> int:
     sweep.add_argument("--address", help="scheduler address of an existing Dask cluster")
     sweep.add_argument("--workers", type=int, default=2, help="local cluster workers")
     sweep.add_argument("-q", "--quiet", action="store_true")
+    compare = sub.add_parser("compare", help="discrete-vs-continuum validity study")
+    compare.add_argument("study", nargs="?", default="competition",
+                         help="validity study (default: %(default)s)")
+    compare.add_argument("-o", "--output", default=".", help="output folder")
+    compare.add_argument("--quick", action="store_true", help="fewer resolutions")
+    compare.add_argument("-q", "--quiet", action="store_true")
     plot = sub.add_parser("plot", help="standard figures of a stored run")
     plot.add_argument("file", help="HDF5 file written by cellnet run")
     plot.add_argument("-o", "--output", help="PNG file (default: FILE_plot.png)")
@@ -228,8 +254,8 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    handler = {"run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot,
-               "info": cmd_info}[args.command]
+    handler = {"run": cmd_run, "sweep": cmd_sweep, "compare": cmd_compare,
+               "plot": cmd_plot, "info": cmd_info}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:

@@ -73,3 +73,11 @@ def test_info(capsys):
     assert main(["info"]) == EXIT_OK
     out = capsys.readouterr().out
     assert "numba" in out and "cache" in out
+
+
+def test_compare_quick_writes_tables_and_figures(tmp_path, capsys):
+    assert main(["compare", "--quick", "-o", str(tmp_path)]) == EXIT_OK
+    assert "fitted orders" in capsys.readouterr().out
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"competition_table.csv", "competition_convergence.png"} <= names
+    assert main(["compare", "nonsense", "-o", str(tmp_path)]) == EXIT_BAD_INPUT
