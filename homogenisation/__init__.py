@@ -16,6 +16,13 @@ _PUBLIC = {
     "chain_permeability": "lengths",
     "cells_per_hydromechanical_length": "lengths",
     "paper_parameter_estimate": "lengths",
+    "measured_permeability": "measured",
+    "measure_permeability": "measured",
+    "voronoi_finite_size": "random_tissues",
+    "random_conductance_study": "random_tissues",
+    "ema_conductance": "random_tissues",
+    "ema_lognormal": "random_tissues",
+    "run_validity_study": "compare",
 }
 
 __all__ = sorted(_PUBLIC)
