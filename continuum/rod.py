@@ -1156,7 +1156,7 @@ class Rod:
         out_V[:m] = sol.y[:n].T
         out_G[:m] = sol.y[n:2 * n].T
         V[:] = sol.y[:n, -1]
-        counters[0] = sol.t.size
+        counters[0] = -1  # solve_ivp does not report its step count
         counters[2] = sol.nlu
         counters[3] = sol.nfev
         counters[4] = sol.njev

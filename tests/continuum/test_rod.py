@@ -253,6 +253,11 @@ def test_hormone_concentration():
     assert np.allclose(rho, np.exp(-s * 0.5 / 2.0))     # sigma = v_a/beta
     num = R.hormone_concentration(s, D=0.3, v_a=2.0, beta=0.5, v=lambda x: 0 * x)
     assert np.allclose(num, R.hormone_concentration(s, D=0.3, v_a=2.0, beta=0.5), atol=2e-5)
+    # D = 0 with a velocity field: rho'/rho = -(v' + beta)/(v + v_a); v = 0.5 s gives
+    # rho = (1 + s/4)^(-(0.5 + 0.5)/0.5) = (1 + s/4)^-2 for v_a = 2, beta = 0.5
+    adv = R.hormone_concentration(s, D=0.0, v_a=2.0, beta=0.5, v=lambda x: 0.5 * x,
+                                  dv=lambda x: 0.5 + 0 * x)
+    assert np.allclose(adv, (1 + s / 4) ** -2, rtol=1e-5)
     f = R.hormone_stiffness(0.4, D=0.0, v_a=1.0, beta=1.0)
     assert np.allclose(f(s), 1 - 0.4 * np.exp(-s)) and f.interfaces == (0.0,)
     g = R.exponential_stiffness(0.4, 1.0)
