@@ -18,6 +18,13 @@ _PUBLIC = {
     "velocity_gradient_jump": "asymptotics",
     "jump_amplification": "asymptotics",
     "hermite_function": "asymptotics",
+    # Sec. 3: the dynamic rod
+    "Rod": "rod",
+    "RodResult": "rod",
+    "step_stiffness": "rod",
+    "exponential_stiffness": "rod",
+    "hormone_concentration": "rod",
+    "hormone_stiffness": "rod",
     # Sec. 3.3: tip growth
     "tip_growth_asymptotic": "asymptotics",
     "tip_growth_large_k": "asymptotics",
