@@ -1,0 +1,62 @@
+"""Fig. 7 of the paper: dynamic growth of the stem (A = 1, dtau = 1, tau_r = tau_theta = 10 tau_z).
+
+(a) cross-sections at increasing times: turgor p (left half) and total axial stress T_z (right
+half, with the level set T_z = 0 dashed); (b) the relative elongation rate zeta_dot(t).
+The initial state is the steady (no radial growth) solution at A.  The paper's caption says
+dtau = 1, its text dtau = 2; pass --dtau to change.  Usage: python fig7_dynamic_cylinder.py [--out DIR]
+"""
+import argparse
+import os
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from continuum.cylinder import Cylinder, cheb, _coef
+from numpy.polynomial import chebyshev as C
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", default=os.path.dirname(os.path.abspath(__file__)))
+    ap.add_argument("--dtau", type=float, default=1.0)
+    ap.add_argument("--t1", type=float, default=60.0)
+    args = ap.parse_args()
+    cyl = Cylinder(1.0, args.dtau, tau_r=10.0, tau_theta=10.0)
+    d = cyl.simulate((0.0, args.t1), N=12, t_eval=np.linspace(0, args.t1, 601))
+    print(f"water balance error {d.water_balance_error():.2e}; stats {d.stats}")
+    snaps = np.linspace(0, len(d.t) - 1, 5).astype(int)
+    fig = plt.figure(figsize=(14, 6))
+    amax = d.a[-1]
+    pmin, pmax = d.p.min(), d.p.max()
+    tmin, tmax = d.T_z.min(), d.T_z.max()
+    th = np.linspace(0, np.pi, 60)
+    for k, i in enumerate(snaps):
+        a = fig.add_subplot(2, len(snaps), k + 1, aspect="equal")
+        s_n = (d.R / d.R[-1]) ** 2
+        Rf = np.linspace(0, 1, 60)
+        x = 2 * Rf ** 2 - 1
+        rr = C.chebval(x, _coef(d.r[i]))
+        pp = C.chebval(x, _coef(d.p[i]))
+        tt = C.chebval(x, _coef(d.T_z[i]))
+        RR, TH = np.meshgrid(rr, th)
+        a.pcolormesh(-RR * np.sin(TH), RR * np.cos(TH), np.tile(pp, (th.size, 1)),
+                     vmin=pmin, vmax=pmax, cmap="gray", shading="auto")
+        a.pcolormesh(RR * np.sin(TH), RR * np.cos(TH), np.tile(tt, (th.size, 1)),
+                     vmin=tmin, vmax=tmax, cmap="viridis", shading="auto")
+        a.contour(RR * np.sin(TH), RR * np.cos(TH), np.tile(tt, (th.size, 1)), [0.0],
+                  colors="w", linestyles="--")
+        a.set_xlim(-amax, amax); a.set_ylim(-amax, amax); a.axis("off")
+        a.set_title(f"t = {d.t[i]:.0f}")
+    a = fig.add_subplot(2, 1, 2)
+    a.plot(d.t, d.zeta_dot)
+    a.set_xlabel(r"t / $\tau_0$"); a.set_ylabel(r"$\dot\zeta$")
+    fig.tight_layout()
+    path = os.path.join(args.out, "fig7_dynamic_cylinder.png")
+    fig.savefig(path, dpi=110)
+    print("wrote", path)
+
+
+if __name__ == "__main__":
+    main()
