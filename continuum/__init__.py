@@ -25,6 +25,9 @@ _PUBLIC = {
     "exponential_stiffness": "rod",
     "hormone_concentration": "rod",
     "hormone_stiffness": "rod",
+    # Sec. 4: the stem
+    "Cylinder": "cylinder",
+    "steady_map": "cylinder",
     # Sec. 3.3: tip growth
     "tip_growth_asymptotic": "asymptotics",
     "tip_growth_large_k": "asymptotics",

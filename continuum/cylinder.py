@@ -843,7 +843,7 @@ class _DynamicModel:
         return np.concatenate([dq[: self.N], dg])
 
 
-def _simulate(cyl, t_span, *, N=24, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
+def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
               method="BDF"):
     from scipy.integrate import solve_ivp
     N = int(N)
@@ -932,7 +932,7 @@ def _simulate(cyl, t_span, *, N=24, t_eval=None, rtol=1e-6, atol=1e-9, initial="
     return DynamicCylinder(t=sol.t, R=Rn, stats=stats, **out, **sc)
 
 
-def _cyl_simulate(self, t_span, *, N=24, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
+def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
                   method="BDF"):
     """Dynamic regime (Sec. 4.3.2, Fig. 7): radial, hoop and axial growth.
 
@@ -942,6 +942,9 @@ def _cyl_simulate(self, t_span, *, N=24, t_eval=None, rtol=1e-6, atol=1e-9, init
         Time interval (``tau0``).
     N : int
         Chebyshev intervals of the material grid ``s = (R/A)^2`` (spectral convergence).
+        Known limitation: with ``N >= 20`` the nested algebraic solves inside the BDF
+        right-hand side become unreliable (wrong end states, large water-balance errors);
+        the default 12 is converged for the Fig. 7 runs.
     t_eval : array_like, optional
         Output times (default: the solver's steps).
     rtol, atol : float
