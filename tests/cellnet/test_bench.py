@@ -1,0 +1,29 @@
+"""cellnet bench: the equal-error ratio arithmetic, and a smoke run of the quick suite."""
+import numpy as np
+import pytest
+
+from cellnet import bench
+
+
+def test_equal_error_ratio_interpolates_in_log_log():
+    # cellnet: error 1e-4 at 1 s, 1e-6 at 100 s (slope -1 in log-log): 1e-5 costs 10 s
+    rows = [("cellnet", 1e-3, 1e-4, 1.0, 5), ("cellnet", 1e-5, 1e-6, 100.0, 50),
+            ("scipy BDF", 1e-5, 1e-5, 200.0, -1), ("scipy BDF", 1e-2, 1e-2, 1.0, -1)]
+    ratios = bench.equal_error_ratio(rows)
+    assert len(ratios) == 1  # the scipy point outside cellnet's error range is not compared
+    rtol, err, ratio = ratios[0]
+    assert err == 1e-5 and ratio == pytest.approx(20.0, rel=1e-12)
+
+
+def test_chain_study_errors_fall_with_tolerance_and_scipy_agrees():
+    rows = bench.chain_study(400, rtols=(1e-4, 1e-7), scipy_rtols=(1e-7,), repeats=1)
+    ours = [r for r in rows if r[0] == "cellnet"]
+    assert ours[0][2] > ours[1][2]
+    assert rows[-1][2] < 1e-5  # scipy BDF on the same ODE matches cellnet's reference
+
+
+@pytest.mark.slow
+def test_bench_main_runs(capsys):
+    assert bench.main(["--n", "2000", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "GB/s" in out and "streaming" in out and "start-up" in out
