@@ -1,8 +1,13 @@
 """The ``cellnet`` command.
 
-``cellnet run [SCENE] [-o FILE]``
-    Run a scene (default: the built-in ``default`` chain), print a summary, write the HDF5
-    file and a PNG figure next to it. ``cellnet run --list`` lists the built-in scenes.
+``cellnet run [SCENE] [-o FILE] [--checkpoint-every N] [--restart CKPT] [-q]``
+    Run a scene (a built-in name or a TOML file; default: the built-in ``default`` chain),
+    print a summary, write the HDF5 file and a PNG figure next to it.
+    ``--checkpoint-every N`` writes ``FILE.ckpt.h5`` every ``N`` accepted steps (chain and
+    network models; atomically replaced, with the scene in ``FILE.ckpt.json``);
+    ``--restart FILE.ckpt.h5`` continues such a run bit for bit (the scene is read from the
+    ``.json`` beside the checkpoint unless given). The checkpoint is removed once the result
+    file is written. ``cellnet run --list`` lists the built-in scenes.
 ``cellnet sweep SCENE [-o FILE] [--address ADDR] [--workers N]``
     Run the parameter grid of the scene's ``[sweep]`` table on Dask (a local cluster by
     default) and gather the points into one HDF5 file; failed points are recorded.
@@ -11,12 +16,19 @@
     of error norms against ``l/L_h`` with fitted orders, decay rates and transition lengths.
 ``cellnet plot FILE [-o PNG]``
     Standard figures of a stored run: profiles at six times and the space-time map of the
-    pressure (chains), or the pressure on the cells at the last time (2D tissues).
+    pressure (chains, rods), the pressure on the cells (2D tissues), the stress profiles and
+    maps (cylinder), the convergence table (comparison).
 ``cellnet info``
     Versions, numba threading layer and cache location.
+``cellnet bench [ARGS...]``
+    The benchmarks of ``cellnet.bench`` (when that module is installed).
 
-Exit codes: 0 success, 2 bad scene or arguments, 3 numerical failure (the partial result is
-still written), 1 anything else.
+A progress line over simulated time goes to stderr during chain and network runs when stderr
+is a terminal (``--progress`` forces it, ``-q`` silences everything but errors); it is driven
+by the integrator's checkpoint callback.
+
+Exit codes: 0 success, 2 bad scene or arguments (nothing written), 3 numerical failure (the
+partial result is still written), 1 anything else.
 """
 from __future__ import annotations
 
@@ -26,9 +38,31 @@ import os
 import sys
 
 EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_NUMERICAL = 0, 1, 2, 3
+PROGRESS_STEPS = 200  # accepted steps between progress updates when not checkpointing
 
 
-def _plot(path_png, scene, tissue, result, summary):
+class ProgressLine:
+    """A one-line progress bar over simulated time on ``stream`` (stderr)."""
+
+    def __init__(self, t_end, stream=None, width=30):
+        self.t_end, self.stream, self.width = float(t_end), stream or sys.stderr, width
+        self.shown = False
+
+    def __call__(self, t):
+        frac = min(max(t / self.t_end, 0.0), 1.0) if self.t_end > 0 else 1.0
+        k = int(round(frac * self.width))
+        self.stream.write(f"\r[{'#' * k}{'.' * (self.width - k)}] t = {t:.4g} / "
+                          f"{self.t_end:.4g} ({100 * frac:3.0f}%)")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self):
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _plot_chain(path_png, scene, tissue, result, summary):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -54,57 +88,112 @@ def _plot(path_png, scene, tissue, result, summary):
     plt.close(fig)
 
 
+def _sidecar(checkpoint):
+    base = checkpoint[:-3] if checkpoint.endswith(".h5") else checkpoint
+    return base + ".json"
+
+
+def _write_json_atomic(path, data):
+    import tempfile
+
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=folder)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(data, fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
 def cmd_run(args) -> int:
     from . import scene as scenes
-    from .storage import save_result
-    from .tissue import IntegrationError
 
     if args.list:
         for name, sc in scenes.BUILTIN_SCENES.items():
-            print(f"{name:12s} {sc['description']}")
+            model = sc.get("model", "chain")
+            print(f"{name:20s} {model:11s} {sc['description']}")
         return EXIT_OK
+    restart = args.restart
     try:
-        scene = scenes.load_scene(args.scene)
-        tissue = scenes.build_tissue(scene)
+        if args.checkpoint_every is not None and args.checkpoint_every < 1:
+            raise scenes.SceneError("--checkpoint-every", f"expected an integer >= 1, got "
+                                                          f"{args.checkpoint_every}")
+        side = None
+        if restart is not None:
+            if not os.path.exists(restart):
+                raise scenes.SceneError("--restart", f"no checkpoint {restart!r}")
+            if os.path.exists(_sidecar(restart)):
+                with open(_sidecar(restart)) as fh:
+                    side = json.load(fh)
+        if args.scene is None and side is not None:
+            scene = scenes.validate_scene(side["scene"])
+        else:
+            scene = scenes.load_scene(args.scene or "default")
+        prepared = scenes.prepare(scene)
     except (ValueError, OSError) as exc:
         print(f"cellnet run: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    out = args.output or f"{scene['name']}.h5"
+    out = args.output or (side["output"] if side else None) or f"{scene['name']}.h5"
     folder = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(folder):
         print(f"cellnet run: output folder {folder} does not exist", file=sys.stderr)
         return EXIT_BAD_INPUT
-    import numpy as np
-
-    r = scene["run"]
-    t_eval = np.linspace(0.0, r["t_end"], r["n_output"])
-    status = EXIT_OK
+    tissue_model = scene["model"] in ("chain", "network")
+    if (args.checkpoint_every or restart) and not tissue_model:
+        print(f"cellnet run: checkpoints are available for chain and network models, not "
+              f"{scene['model']!r}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    every = args.checkpoint_every or (side or {}).get("checkpoint_steps")
+    checkpoint = None
+    if every:
+        checkpoint = restart or os.path.splitext(out)[0] + ".ckpt.h5"
+        _write_json_atomic(_sidecar(checkpoint), {"scene": scene, "output": os.path.abspath(
+            out), "checkpoint_steps": int(every)})
+    show = not args.quiet and (args.progress or sys.stderr.isatty()) and tissue_model
+    progress = ProgressLine(scene["run"]["t_end"]) if show else None
+    progress_file = None
+    if progress is not None and checkpoint is None:  # progress only: a private checkpoint
+        progress_file = os.path.join(folder, f".{os.path.basename(out)}.progress.h5")
+    study_dir = os.path.splitext(out)[0] + "_study"
     try:
-        result = tissue.simulate((0.0, r["t_end"]), strain0=r["strain0"], t_eval=t_eval,
-                                 rtol=r["rtol"])
-    except IntegrationError as exc:
+        outcome = scenes.compute(scene, prepared=prepared,
+                                 checkpoint=checkpoint or progress_file,
+                                 checkpoint_steps=int(every or PROGRESS_STEPS),
+                                 restart=restart, progress=progress, out_dir=study_dir)
+    except scenes.SceneError as exc:
         print(f"cellnet run: {exc}", file=sys.stderr)
-        result, status = exc.partial, EXIT_NUMERICAL
-    summary = scenes.summarise(scene, tissue, result)
-    save_result(out, result, network=tissue.network, scene=dict(scene, summary=summary))
+        return EXIT_BAD_INPUT
+    finally:
+        if progress is not None:
+            progress.close()
+        if progress_file and os.path.exists(progress_file):
+            os.remove(progress_file)
+    if not outcome.ok:
+        print(f"cellnet run: {outcome.message}", file=sys.stderr)
+    scenes.save_outcome(out, scene, outcome)
+    if outcome.ok and checkpoint is not None:  # the result is complete: the checkpoint is spent
+        for path in (checkpoint, _sidecar(checkpoint)):
+            if os.path.exists(path):
+                os.remove(path)
     png = os.path.splitext(out)[0] + ".png"
+    plotted = False
     if not args.no_plot:
-        _plot(png, scene, tissue, result, summary)
+        if scene["model"] == "chain" and "cells_per_L_h" in outcome.summary:
+            _plot_chain(png, scene, outcome.tissue, outcome.result, outcome.summary)
+            plotted = True
+        else:
+            plotted = plot_file(out, png)
     if not args.quiet:
-        s = result.stats
         print(f"scene            {scene['name']}: {scene['description']}")
-        print(f"cells per L_h    {summary['cells_per_L_h']:.4g}")
-        print(f"pressure drop    {summary['pressure_drop']:.6g} across the stiffness step")
-        print(f"transition len.  {summary['transition_length']:.4g} "
-              f"({summary['transition_length_cells']:.3g} cells, "
-              f"{summary['transition_length_over_L_h']:.3g} L_h), L_c = -dp / (2 p'(0))")
-        print(f"integration      {s['steps']} steps ({s['rejected_steps']} rejected), "
-              f"{s['run_seconds']:.3g} s run, {s['compile_seconds']:.3g} s compile/cache load, "
-              f"water balance {s['water_balance_error']:.1e}")
-        print(f"wrote            {out}" + ("" if args.no_plot else f", {png}"))
+        for line in scenes.summary_lines(scene, outcome):
+            print(line)
+        print(f"wrote            {out}" + (f", {png}" if plotted else ""))
     if args.json:
-        print(json.dumps(summary))
-    return status
+        print(json.dumps(outcome.summary))
+    return EXIT_OK if outcome.ok else EXIT_NUMERICAL
 
 
 def cmd_sweep(args) -> int:
@@ -113,7 +202,7 @@ def cmd_sweep(args) -> int:
     try:
         scene = scenes.load_scene(args.scene)
         if not scene.get("sweep"):
-            raise scenes.SceneError("sweep: the scene has no [sweep] table")
+            raise scenes.SceneError("sweep", "the scene has no [sweep] table")
         n_points = len(scenes.expand_sweep(scene))
     except (ValueError, OSError) as exc:
         print(f"cellnet sweep: {exc}", file=sys.stderr)
@@ -157,7 +246,8 @@ def cmd_compare(args) -> int:
     return EXIT_OK
 
 
-def cmd_plot(args) -> int:
+def plot_file(path, png) -> bool:
+    """Draw the standard figure of a stored run into ``png``; False if nothing to draw."""
     import h5py
     import matplotlib
 
@@ -165,41 +255,115 @@ def cmd_plot(args) -> int:
     import matplotlib.pyplot as plt
     import numpy as np
 
+    with h5py.File(path, "r") as f:
+        model = f.attrs.get("model", "network")
+        if isinstance(model, bytes):
+            model = model.decode()
+        data = {}
+        f.visititems(lambda name, obj: data.__setitem__(name, obj[...])
+                     if isinstance(obj, h5py.Dataset) else None)
+    if model == "comparison":
+        if "table/h" not in data:
+            return False
+        fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
+        h = data["table/h"]
+        for name, values in data.items():
+            if name.startswith("table/") and "err" in name and values.dtype.kind == "f":
+                ok = np.isfinite(values) & (values > 0)
+                if ok.any():
+                    ax.loglog(h[ok], values[ok], "o-", label=name[len("table/"):])
+        ax.set(xlabel="l / L_h", ylabel="error", title="discrete vs continuum")
+        ax.legend(fontsize=7)
+    elif model == "cylinder":
+        n_panels = 2 if "map/zeta_dot" in data else 1
+        fig, axes = plt.subplots(1, n_panels, figsize=(5.5 * n_panels, 4.2),
+                                 constrained_layout=True, squeeze=False)
+        ax = axes[0, 0]
+        R = data.get("R")
+        for name in ("p", "t_r", "t_theta", "t_z", "T_z"):
+            if name in data and R is not None:
+                ax.plot(R, data[name], label=name)
+        ax.set(xlabel="R (L_h)", ylabel="stress, pressure (mu)", title="steady stem")
+        ax.legend(fontsize=8)
+        if n_panels == 2:
+            A, dtau = data["map/A_values"], data["map/dtau_values"]
+            mesh = axes[0, 1].pcolormesh(A, dtau, data["map/delta_T_z"], shading="auto")
+            axes[0, 1].set(xlabel="A (L_h)", ylabel="dtau", title="T_z(A) - T_z(0)")
+            fig.colorbar(mesh, ax=axes[0, 1])
+    elif model == "rod":
+        if "t" not in data or data["t"].size == 0:
+            return False
+        t = data["t"]
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+        y = data.get("p", data.get("eps", data.get("v")))
+        yname = "p" if "p" in data else ("eps" if "eps" in data else "v")
+        if y is None:
+            return False
+        x = data["s"] if "s" in data else np.broadcast_to(data["S0"], y.shape)
+        for i in np.unique(np.linspace(0, t.size - 1, 6).astype(int)):
+            ax1.plot(x[i], y[i], label=f"t = {t[i]:.3g}")
+        ax1.set(xlabel="s (L_h)" if "s" in data else "S0 (L_h)", ylabel=yname)
+        ax1.legend(fontsize=8)
+        mesh = ax2.pcolormesh(data["S0"], t, y, shading="auto")
+        ax2.set(xlabel="S0 (L_h)", ylabel="time (tau)", title=yname)
+        fig.colorbar(mesh, ax=ax2)
+    else:
+        if "t" not in data or data["t"].size == 0:
+            return False
+        t = data["t"]
+        name = next((n for n in ("pressure", "water_potential", "volume", "grown_volume",
+                                 "osmotic_pressure") if n in data), None)
+        if name is None:
+            return False
+        p = data[name]
+        pos = data.get("network/position")
+        dim = pos.shape[1] if pos is not None else 1
+        if dim == 1:
+            fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+            if "volume" in data:
+                V = data["volume"]
+                x = np.nancumsum(V, axis=1) - 0.5 * V  # current cell centres
+                xlabel = "position"
+            else:
+                x = np.broadcast_to(np.arange(p.shape[1]), p.shape)
+                xlabel = "cell index"
+            for i in np.unique(np.linspace(0, t.size - 1, 6).astype(int)):
+                ax1.plot(x[i], p[i], label=f"t = {t[i]:.3g}")
+            ax1.set(xlabel=xlabel, ylabel=name)
+            ax1.legend(fontsize=8)
+            mesh = ax2.pcolormesh(np.arange(p.shape[1]), t, p, shading="auto")
+            ax2.set(xlabel="cell index", ylabel="time", title=name)
+            fig.colorbar(mesh, ax=ax2)
+        else:
+            fig, ax = plt.subplots(figsize=(6, 5), constrained_layout=True)
+            last = p[-1][: pos.shape[0]]
+            sc = ax.scatter(pos[:, 0], pos[:, 1], c=last, s=20)
+            ax.set(aspect="equal", title=f"{name} at t = {t[-1]:.3g}")
+            fig.colorbar(sc, ax=ax)
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    return True
+
+
+def cmd_plot(args) -> int:
+    import h5py
+
     try:
-        f = h5py.File(args.file, "r")
+        h5py.File(args.file, "r").close()
     except OSError as exc:
         print(f"cellnet plot: cannot read {args.file}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    with f:
-        t = f["t"][...]
-        p = f["pressure"][...]
-        V = f["volume"][...]
-        dim = f["network/position"].shape[1] if "network" in f else 1
-        pos = f["network/position"][...] if "network" in f else None
     out = args.output or os.path.splitext(args.file)[0] + "_plot.png"
-    if dim == 1:
-        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-        x = np.nancumsum(V, axis=1) - 0.5 * V  # current cell centres
-        for i in np.unique(np.linspace(0, t.size - 1, 6).astype(int)):
-            ax1.plot(x[i], p[i], label=f"t = {t[i]:.3g}")
-        ax1.set(xlabel="position", ylabel="turgor pressure p")
-        ax1.legend(fontsize=8)
-        mesh = ax2.pcolormesh(np.arange(p.shape[1]), t, p, shading="auto")
-        ax2.set(xlabel="cell index", ylabel="time", title="pressure")
-        fig.colorbar(mesh, ax=ax2)
-    else:
-        fig, ax = plt.subplots(figsize=(6, 5), constrained_layout=True)
-        sc = ax.scatter(pos[:, 0], pos[:, 1], c=p[-1], s=20)
-        ax.set(aspect="equal", title=f"pressure at t = {t[-1]:.3g}")
-        fig.colorbar(sc, ax=ax)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    if not plot_file(args.file, out):
+        print(f"cellnet plot: nothing to draw in {args.file}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if not args.quiet:
         print(f"wrote {out}")
     return EXIT_OK
 
 
 def cmd_info(args) -> int:
+    import h5py
     import numba
     import numpy
     import scipy
@@ -208,7 +372,14 @@ def cmd_info(args) -> int:
 
     print(f"cellnet {__version__}")
     print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}, "
-          f"scipy {scipy.__version__}, numba {numba.__version__}")
+          f"scipy {scipy.__version__}, numba {numba.__version__}, h5py {h5py.__version__}")
+    try:
+        import dask
+        import distributed
+
+        print(f"dask {dask.__version__}, distributed {distributed.__version__}")
+    except ImportError:
+        print("dask.distributed not installed (cellnet sweep unavailable)")
     try:
         from numba.np.ufunc import parallel
 
@@ -222,17 +393,37 @@ def cmd_info(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench(args) -> int:
+    import importlib
+    import importlib.util
+
+    if importlib.util.find_spec("cellnet.bench") is None:
+        print("cellnet bench: the benchmark module cellnet/bench.py is not installed in this "
+              "checkout", file=sys.stderr)
+        return EXIT_ERROR
+    bench = importlib.import_module("cellnet.bench")
+    rc = bench.main(list(args.args))
+    return int(rc or 0)
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="cellnet", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="cellnet", description=__doc__.splitlines()[0],
+                                     epilog="exit codes: 0 ok, 2 bad input, 3 numerical "
+                                            "failure (partial output written), 1 other")
     sub = parser.add_subparsers(dest="command")
     run = sub.add_parser("run", help="run a scene (default: the built-in default scene)")
-    run.add_argument("scene", nargs="?", default="default",
-                     help="built-in scene name or TOML file (default: %(default)s)")
+    run.add_argument("scene", nargs="?", default=None,
+                     help="built-in scene name or TOML file (default: default)")
     run.add_argument("-o", "--output", help="HDF5 output file (default: SCENE.h5)")
     run.add_argument("--list", action="store_true", help="list the built-in scenes")
     run.add_argument("--no-plot", action="store_true", help="do not write the PNG figure")
     run.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    run.add_argument("--checkpoint-every", type=int, metavar="N",
+                     help="write FILE.ckpt.h5 every N accepted steps")
+    run.add_argument("--restart", metavar="CKPT", help="continue from a checkpoint")
+    run.add_argument("--progress", action="store_true",
+                     help="show the progress line even when stderr is not a terminal")
     sweep = sub.add_parser("sweep", help="run a scene's parameter grid on Dask")
     sweep.add_argument("scene", help="built-in scene name or TOML file with a [sweep] table")
     sweep.add_argument("-o", "--output", help="HDF5 output (default: NAME_sweep.h5)")
@@ -250,16 +441,27 @@ def main(argv=None) -> int:
     plot.add_argument("-o", "--output", help="PNG file (default: FILE_plot.png)")
     plot.add_argument("-q", "--quiet", action="store_true")
     sub.add_parser("info", help="versions, threading layer, numba cache location")
-    args = parser.parse_args(argv)
+    bench = sub.add_parser("bench", help="benchmarks (cellnet.bench), arguments passed on")
+    bench.add_argument("args", nargs=argparse.REMAINDER)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or bad arguments (2)
+        return int(exc.code or 0)
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
     handler = {"run": cmd_run, "sweep": cmd_sweep, "compare": cmd_compare,
-               "plot": cmd_plot, "info": cmd_info}[args.command]
+               "plot": cmd_plot, "info": cmd_info, "bench": cmd_bench}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:
         return 130
+    except Exception as exc:  # noqa: BLE001 - the documented catch-all exit code
+        print(f"cellnet {args.command}: unexpected error: {type(exc).__name__}: {exc}",
+              file=sys.stderr)
+        if os.environ.get("CELLNET_DEBUG"):
+            raise
+        return EXIT_ERROR
 
 
 if __name__ == "__main__":

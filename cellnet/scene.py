@@ -1,6 +1,10 @@
 """Scenes: a run described as data, validated in full before any work starts.
 
-A scene is a nested dict (or a TOML file with the same tables)::
+A scene is a nested dict, or a TOML file with the same tables. The top-level key ``model``
+picks what is run (default ``"chain"``); ``name`` and ``description`` are free text; a
+``[sweep]`` table turns the scene into a parameter grid (``cellnet sweep``).
+
+``model = "chain"`` (the default; the competition problem of Sec. 3.2, discretely)::
 
     [chain]                      # geometry: n cells of length cell_length along x
     n = 400
@@ -15,21 +19,457 @@ A scene is a nested dict (or a TOML file with the same tables)::
     k = 1.0                      # bulk exchange rate (1/(time pressure))
     psi_star = 0.05              # bulk source water potential (pressure)
     pi = 0.0                     # osmotic pressure (pressure)
-    growth = "linear"
+    growth = "linear"            # or "green"
+    [physics]                    # optional
+    osmolytes = "fixed"          # or "conserved"
+    division = false
     [run]
     t_end = 3.0                  # time
     n_output = 61
     rtol = 1e-6
     strain0 = 0.025
+    [output]                     # optional: what is stored
+    fields = ["volume", "grown_volume", "pressure", "water_potential", "osmotic_pressure"]
+    times = 61                   # a count of uniform times on [0, t_end], or a list of times
 
 ``kappa`` follows from ``L_h = sqrt(K E tau)`` with the chain permeability ``K = kappa l``
 (``l`` the cell length): ``kappa = (lh_over_l l)^2 / (l E tau)``.
+
+``model = "network"`` (any cellnet geometry and the full :class:`cellnet.Tissue`)::
+
+    [network]
+    kind = "square"              # square | hex | cubic | voronoi | chain
+    nx = 20                      # square, hex, cubic (and ny; nz for cubic)
+    spacing = 1.0                # square, hex, cubic, chain (length)
+    periodic = false
+    # voronoi: n (cells), box = [lx, ly], seed, lloyd_iterations; chain: n, spacing
+    [parameters]                 # each: a number, a per-cell list (kappa: per wall), or a field
+    E = {type = "step", axis = 0, at = 10.0, left = 1.0, right = 0.7}
+    tau = 1.0                    # inf: no growth
+    eps_star = 0.0
+    kappa = {type = "random", low = 1.0, high = 3.0, seed = 4}
+    k = 0.0
+    psi_star = 0.0
+    pi = 0.0
+    kappa_outer = {type = "exponential", axis = 0, origin = 0.0, base = 0.0,
+                   amplitude = 1.0, length = 5.0}   # base + amplitude exp(-(x - origin)/length)
+    psi_outer = 0.0
+    [physics]
+    growth = "linear"            # or "green"
+    osmolytes = "fixed"          # or "conserved"
+    division = false             # kind = "chain" only
+    [run]                        # t_end, n_output, rtol, strain0
+    [output]                     # fields, times (as for the chain)
+
+Fields are functions of the cell position (of the wall midpoint for ``kappa``): ``step``
+(``left`` where ``x[axis] < at``, else ``right``), ``exponential``
+(``base + amplitude exp(-(x[axis] - origin)/length)``) and ``random`` (uniform on
+``[low, high)``, reproducible through ``seed``).
+
+``model = "rod"`` (:class:`continuum.Rod`, nondimensional: ``L_h``, ``tau``, ``E0``)::
+
+    [rod]
+    domain = [-10.0, 10.0]       # material extent S0 (L_h)
+    n_cells = 200
+    growth = "linear"            # or "green"
+    hydraulics = "eulerian"      # or "cellular"
+    left = "no-flux"             # or {type = "dirichlet", psi = 0.1}
+    right = {type = "robin", coefficient = 1.0, psi = 0.1}
+    [parameters]                 # number, per-cell list or field of S0 (axis 0)
+    stiffness = {type = "step", at = 0.0, left = 1.0, right = 0.7}   # f(S0), E0
+    permeability = 1.0
+    k = 1.0
+    p_star = 0.1
+    eps_star = 0.1
+    [run]                        # t_end, n_output, rtol, strain0, method
+    [output]
+    fields = ["p", "eps", "s", "v"]
+    times = 11
+
+``model = "cylinder"`` (the steady stem of Sec. 4, :meth:`continuum.Cylinder.steady`)::
+
+    [cylinder]
+    A = 1.0                      # reference radius (L_h)
+    dtau = 0.5                   # tau_z(R) = 1 + dtau (R/A)^2
+    p_a = 0.3
+    mu = 1.0
+    lam = 1.0
+    alpha_star = 1.0
+    xi_f = 0.0
+    n_points = 101               # profile points from the axis to the surface
+    [map]                        # optional: continuum.steady_map over a grid
+    A = [0.5, 1.0, 2.0]
+    dtau = [0.0, 0.5, 1.0]
+    processes = 1
+    [output]
+    fields = ["R", "r", "p", "t_r", "t_theta", "t_z", "T_z"]
+
+``model = "comparison"`` (a validity study, :func:`homogenisation.compare.run_validity_study`)::
+
+    [comparison]
+    study = "competition"
+    quick = true
+    # optional overrides: etas, hs (lists), k, p_star, eps_star, half_length
+
+Every scene is validated in full before any work starts (:func:`validate_scene`, then
+:func:`prepare`, which builds the model objects and checks per-cell values); a problem raises
+:class:`SceneError` naming the key as ``table.key``, its line in the TOML file when the scene
+was read from one, and what was expected.
 """
 from __future__ import annotations
 
 import copy
+import json
+import math
+import os
+import re
+from dataclasses import dataclass, field
 
 import numpy as np
+
+MODELS = ("chain", "network", "rod", "cylinder", "comparison")
+TISSUE_FIELDS = ("volume", "grown_volume", "pressure", "water_potential", "osmotic_pressure")
+ROD_FIELDS = ("p", "eps", "s", "v")
+CYLINDER_FIELDS = ("R", "r", "p", "t_r", "t_theta", "t_z", "T_z")
+NETWORK_KINDS = ("square", "hex", "cubic", "voronoi", "chain")
+_KIND_KEYS = {
+    "square": ("nx", "ny", "spacing", "periodic"),
+    "hex": ("nx", "ny", "spacing", "periodic"),
+    "cubic": ("nx", "ny", "nz", "spacing", "periodic"),
+    "voronoi": ("n", "box", "seed", "lloyd_iterations", "periodic"),
+    "chain": ("n", "spacing", "periodic"),
+}
+
+
+class SceneError(ValueError):
+    """A scene key is unknown, misplaced, or has a bad value.
+
+    Attributes
+    ----------
+    key : str
+        The offending key, ``table.key`` (``table`` alone for a table, ``scene`` for the
+        scene as a whole).
+    message : str
+        What was expected (and what was found).
+    line : int or None
+        The key's line in the TOML file, when the scene was read from a file.
+    """
+
+    def __init__(self, key, message=None, line=None):
+        if message is None:  # one string "key: message"
+            key, _, message = str(key).partition(": ")
+        self.key, self.message, self.line = key, message, line
+        where = f" (line {line})" if line else ""
+        super().__init__(f"{key}{where}: {message}")
+
+
+# ------------------------------------------------------------------------------------------
+# value checkers: each takes (key, value) and returns the normalised value or raises
+# ------------------------------------------------------------------------------------------
+
+def _is_number(v):
+    return not isinstance(v, bool) and isinstance(v, (int, float))
+
+
+def _bad(key, expected, v):
+    raise SceneError(key, f"expected {expected}, got {v!r}")
+
+
+def number(expected="a finite number", ok=lambda x: True, allow_inf=False):
+    def check(key, v):
+        if not _is_number(v) or math.isnan(v) or (math.isinf(v) and not allow_inf):
+            _bad(key, expected if expected.startswith("a") else f"a number {expected}", v)
+        if not ok(float(v)):
+            _bad(key, expected if expected.startswith("a") else f"a number {expected}", v)
+        return float(v)
+    check.expected = expected
+    return check
+
+
+def integer(expected="an integer", ok=lambda x: True):
+    def check(key, v):
+        if isinstance(v, bool) or not isinstance(v, int) or not ok(v):
+            _bad(key, expected, v)
+        return int(v)
+    return check
+
+
+def boolean():
+    def check(key, v):
+        if not isinstance(v, bool):
+            _bad(key, "true or false", v)
+        return v
+    return check
+
+
+def choice(*options):
+    def check(key, v):
+        if v not in options:
+            _bad(key, "one of " + ", ".join(repr(o) for o in options), v)
+        return v
+    return check
+
+
+def numbers(expected="a non-empty list of finite numbers", ok=lambda x: True, length=None):
+    def check(key, v):
+        if not isinstance(v, list) or not v or (length is not None and len(v) != length):
+            _bad(key, expected, v)
+        out = []
+        for i, x in enumerate(v):
+            if not _is_number(x) or not math.isfinite(x) or not ok(float(x)):
+                _bad(f"{key}[{i}]", expected.replace("a non-empty list of", "").strip()
+                     or "a finite number", x)
+            out.append(float(x))
+        return out
+    return check
+
+
+_FIELD_KEYS = {
+    "step": {"axis": 0, "at": None, "left": None, "right": None},
+    "exponential": {"axis": 0, "origin": 0.0, "base": None, "amplitude": None,
+                    "length": None},
+    "random": {"low": None, "high": None, "seed": 0},
+}
+
+
+def field_value(expected="", ok=lambda x: True, allow_inf=False, one_dimensional=False):
+    """A number, a list of numbers (per cell) or a field table ``{type = ...}``."""
+    what = f"a number{' ' + expected if expected else ''}, a per-cell list or a field table " \
+           "{type = 'step' | 'exponential' | 'random', ...}"
+    scalar = number(expected or "a finite number", ok, allow_inf)
+
+    def check(key, v):
+        if _is_number(v):
+            try:
+                return scalar(key, v)
+            except SceneError:
+                _bad(key, what, v)
+        if isinstance(v, list):
+            if not v:
+                _bad(key, what, v)
+            out = []
+            for i, x in enumerate(v):
+                if not _is_number(x) or math.isnan(x) or (math.isinf(x) and not allow_inf) \
+                        or not ok(float(x)):
+                    _bad(f"{key}[{i}]", f"a number {expected}".strip(), x)
+                out.append(float(x))
+            return out
+        if isinstance(v, dict):
+            kind = v.get("type")
+            if kind not in _FIELD_KEYS:
+                raise SceneError(f"{key}.type", f"expected one of {sorted(_FIELD_KEYS)}, got "
+                                                f"{kind!r}")
+            spec = _FIELD_KEYS[kind]
+            out = {"type": kind}
+            for sub, x in v.items():
+                if sub == "type":
+                    continue
+                if sub not in spec:
+                    raise SceneError(f"{key}.{sub}", f"unknown key of a {kind!r} field "
+                                                     f"(expected {sorted(spec)})")
+                if sub in ("axis", "seed"):
+                    lo = 0
+                    out[sub] = integer("an integer >= 0", lambda a: a >= lo)(f"{key}.{sub}", x)
+                else:
+                    out[sub] = number()(f"{key}.{sub}", x)
+            for sub, default in spec.items():
+                if sub not in out:
+                    if default is None:
+                        raise SceneError(f"{key}.{sub}", f"missing (a {kind!r} field needs "
+                                                         f"{sorted(spec)})")
+                    out[sub] = default
+            if one_dimensional and out.get("axis", 0) != 0:
+                raise SceneError(f"{key}.axis", f"expected 0 (a rod has one axis), got "
+                                                f"{out['axis']}")
+            if kind == "exponential" and out["length"] == 0:
+                raise SceneError(f"{key}.length", "expected a nonzero number, got 0")
+            if kind == "random" and not out["low"] <= out["high"]:
+                raise SceneError(f"{key}.high", f"expected >= low ({out['low']}), got "
+                                                f"{out['high']}")
+            for sub in ("left", "right", "low", "high"):  # exponentials: checked on use
+                if sub in out and not ok(out[sub]):
+                    raise SceneError(f"{key}.{sub}", f"expected a number {expected}, got "
+                                                     f"{out[sub]!r}")
+            return out
+        _bad(key, what, v)
+    return check
+
+
+def boundary():
+    def check(key, v):
+        if v in ("no-flux",):
+            return v
+        if isinstance(v, dict):
+            kind = v.get("type")
+            need = {"dirichlet": ("psi",), "robin": ("coefficient", "psi")}.get(kind)
+            if need is None:
+                raise SceneError(f"{key}.type", f"expected 'dirichlet' or 'robin', got "
+                                                f"{kind!r}")
+            out = {"type": kind}
+            for sub, x in v.items():
+                if sub == "type":
+                    continue
+                if sub not in need:
+                    raise SceneError(f"{key}.{sub}", f"unknown key of a {kind!r} boundary "
+                                                     f"condition (expected {list(need)})")
+                if sub == "coefficient":
+                    out[sub] = number(">= 0", lambda c: c >= 0, allow_inf=True)(
+                        f"{key}.{sub}", x)
+                else:
+                    out[sub] = number()(f"{key}.{sub}", x)
+            for sub in need:
+                if sub not in out:
+                    raise SceneError(f"{key}.{sub}", f"missing (a {kind!r} condition needs "
+                                                     f"{list(need)})")
+            return out
+        _bad(key, "'no-flux', {type = 'dirichlet', psi = ...} or {type = 'robin', "
+                  "coefficient = ..., psi = ...}", v)
+    return check
+
+
+def field_names(options):
+    def check(key, v):
+        if not isinstance(v, list) or not v or len(set(v)) != len(v):
+            _bad(key, f"a non-empty list of distinct names from {list(options)}", v)
+        for i, name in enumerate(v):
+            if name not in options:
+                _bad(f"{key}[{i}]", f"one of {list(options)}", name)
+        return list(v)
+    return check
+
+
+def output_times():
+    def check(key, v):
+        if _is_number(v) and isinstance(v, int):
+            if v < 2:
+                _bad(key, "a count >= 2 or a non-empty sorted list of times", v)
+            return int(v)
+        out = numbers("a count >= 2 or a non-empty sorted list of times", lambda x: x >= 0)(
+            key, v)
+        if any(b < a for a, b in zip(out, out[1:])):
+            _bad(key, "times sorted in increasing order", v)
+        return out
+    return check
+
+
+def optional(check):
+    def opt(key, v):
+        return check(key, v)
+    opt.optional = True
+    return opt
+
+
+_POS = ("> 0", lambda x: x > 0)
+_NONNEG = (">= 0", lambda x: x >= 0)
+_RTOL = number("in [1e-14, 1)", lambda x: 1e-14 <= x < 1)
+_STRAIN = number("> -1", lambda x: x > -1)
+
+# model -> table -> key -> (checker, default); a default None means "absent unless given"
+_SCHEMAS = {
+    "chain": {
+        "chain": {"n": (integer("an integer >= 2", lambda x: x >= 2), 400),
+                  "cell_length": (number(*_POS), 1.0)},
+        "parameters": {"E": (number(*_POS), 1.0),
+                       "eta": (number("in [0, 1)", lambda x: 0 <= x < 1), 0.3),
+                       "step_position": (number("in (0, 1)", lambda x: 0 < x < 1), 0.5),
+                       "tau": (number(*_POS), 1.0),
+                       "eps_star": (number(*_NONNEG), 0.0),
+                       "lh_over_l": (number(*_POS), 10.0),
+                       "k": (number(*_NONNEG), 1.0),
+                       "psi_star": (number(), 0.05),
+                       "pi": (number(*_NONNEG), 0.0),
+                       "growth": (choice("linear", "green"), "linear")},
+        "physics": {"osmolytes": (choice("fixed", "conserved"), "fixed"),
+                    "division": (boolean(), False)},
+        "run": {"t_end": (number(*_POS), 3.0),
+                "n_output": (integer("an integer >= 2", lambda x: x >= 2), 61),
+                "rtol": (_RTOL, 1e-6), "strain0": (_STRAIN, 0.025)},
+        "output": {"fields": (field_names(TISSUE_FIELDS), list(TISSUE_FIELDS)),
+                   "times": (optional(output_times()), None)},
+    },
+    "network": {
+        "network": {"kind": (choice(*NETWORK_KINDS), "square"),
+                    "nx": (integer("an integer >= 1", lambda x: x >= 1), 10),
+                    "ny": (integer("an integer >= 1", lambda x: x >= 1), 10),
+                    "nz": (integer("an integer >= 1", lambda x: x >= 1), 4),
+                    "n": (integer("an integer >= 2", lambda x: x >= 2), 50),
+                    "spacing": (number(*_POS), 1.0),
+                    "periodic": (boolean(), False),
+                    "box": (numbers("a list of 2 numbers > 0", lambda x: x > 0, length=2),
+                            [7.0, 7.0]),
+                    "seed": (integer("an integer >= 0", lambda x: x >= 0), 0),
+                    "lloyd_iterations": (integer("an integer >= 0", lambda x: x >= 0), 0)},
+        "parameters": {"E": (field_value(*_POS), 1.0),
+                       "tau": (field_value("> 0 (inf: no growth)", lambda x: x > 0,
+                                           allow_inf=True), 1.0),
+                       "eps_star": (field_value(*_NONNEG), 0.0),
+                       "kappa": (field_value(*_NONNEG), 1.0),
+                       "k": (field_value(*_NONNEG), 0.0),
+                       "psi_star": (field_value(), 0.0),
+                       "pi": (field_value(*_NONNEG), 0.0),
+                       "kappa_outer": (field_value(*_NONNEG), 0.0),
+                       "psi_outer": (field_value(), 0.0)},
+        "physics": {"growth": (choice("linear", "green"), "linear"),
+                    "osmolytes": (choice("fixed", "conserved"), "fixed"),
+                    "division": (boolean(), False)},
+        "run": {"t_end": (number(*_POS), 1.0),
+                "n_output": (integer("an integer >= 2", lambda x: x >= 2), 11),
+                "rtol": (_RTOL, 1e-6), "strain0": (_STRAIN, 0.02)},
+        "output": {"fields": (field_names(TISSUE_FIELDS), list(TISSUE_FIELDS)),
+                   "times": (optional(output_times()), None)},
+    },
+    "rod": {
+        "rod": {"domain": (numbers("a list of 2 finite numbers [S0_min, S0_max]",
+                                   length=2), [-10.0, 10.0]),
+                "n_cells": (integer("an integer >= 2", lambda x: x >= 2), 200),
+                "growth": (choice("linear", "green"), "linear"),
+                "hydraulics": (choice("eulerian", "cellular"), "eulerian"),
+                "left": (boundary(), "no-flux"),
+                "right": (boundary(), "no-flux")},
+        "parameters": {"stiffness": (field_value(*_POS, one_dimensional=True), 1.0),
+                       "permeability": (field_value(*_POS, one_dimensional=True), 1.0),
+                       "k": (field_value(*_NONNEG, one_dimensional=True), 1.0),
+                       "p_star": (field_value(one_dimensional=True), 0.1),
+                       "eps_star": (field_value(*_NONNEG, one_dimensional=True), 0.1)},
+        "run": {"t_end": (number(*_POS), 3.0),
+                "n_output": (integer("an integer >= 2", lambda x: x >= 2), 11),
+                "rtol": (_RTOL, 1e-6), "strain0": (_STRAIN, 0.1),
+                "method": (choice("rodas4", "BDF", "Radau", "LSODA"), "rodas4")},
+        "output": {"fields": (field_names(ROD_FIELDS), list(ROD_FIELDS)),
+                   "times": (optional(output_times()), None)},
+    },
+    "cylinder": {
+        "cylinder": {"A": (number(*_POS), 1.0),
+                     "dtau": (number("> -1", lambda x: x > -1), 0.5),
+                     "p_a": (number(), 0.3),
+                     "mu": (number(*_POS), 1.0),
+                     "lam": (number(*_NONNEG), 1.0),
+                     "alpha_star": (number(*_POS), 1.0),
+                     "xi_f": (number(), 0.0),
+                     "n_points": (integer("an integer >= 2", lambda x: x >= 2), 101),
+                     "tol": (number("in [1e-14, 1e-2]", lambda x: 1e-14 <= x <= 1e-2),
+                             1e-10)},
+        "map": {"A": (numbers("a non-empty list of numbers > 0", lambda x: x > 0), None),
+                "dtau": (numbers("a non-empty list of numbers > -1", lambda x: x > -1),
+                         None),
+                "processes": (integer("an integer >= 1", lambda x: x >= 1), 1),
+                "tol": (number("in [1e-14, 1e-2]", lambda x: 1e-14 <= x <= 1e-2), 1e-8)},
+        "output": {"fields": (field_names(CYLINDER_FIELDS), list(CYLINDER_FIELDS))},
+    },
+    "comparison": {
+        "comparison": {"study": (choice("competition"), "competition"),
+                       "quick": (boolean(), True),
+                       "etas": (optional(numbers("a non-empty list of numbers in [0, 1)",
+                                                 lambda x: 0 <= x < 1)), None),
+                       "hs": (optional(numbers("a non-empty list of numbers > 0",
+                                               lambda x: x > 0)), None),
+                       "k": (optional(number(*_POS)), None),
+                       "p_star": (optional(number(*_NONNEG)), None),
+                       "eps_star": (optional(number(*_NONNEG)), None),
+                       "half_length": (optional(number(*_POS)), None)},
+    },
+}
+_OPTIONAL_TABLES = {("cylinder", "map")}
 
 DEFAULT_SCENE = {
     "name": "default",
@@ -43,23 +483,91 @@ DEFAULT_SCENE = {
     "run": {"t_end": 3.0, "n_output": 61, "rtol": 1e-6, "strain0": 0.025},
 }
 
-BUILTIN_SCENES = {"default": DEFAULT_SCENE}
-
-_SCHEMA = {
-    "chain": {"n": int, "cell_length": float},
-    "parameters": {"E": float, "eta": float, "step_position": float, "tau": float,
-                   "eps_star": float, "lh_over_l": float, "k": float, "psi_star": float,
-                   "pi": float, "growth": str},
-    "run": {"t_end": float, "n_output": int, "rtol": float, "strain0": float},
+BUILTIN_SCENES = {
+    "default": DEFAULT_SCENE,
+    "chain-division": {
+        "name": "chain-division", "model": "network",
+        "description": "chain of 20 dividing cells fed from the bulk (k = 1, psi* = 0.4): "
+                       "the cell count grows, the mean cell length stays put",
+        "network": {"kind": "chain", "n": 20},
+        "parameters": {"kappa": 5.0, "k": 1.0, "psi_star": 0.4},
+        "physics": {"division": True},
+        "run": {"t_end": 4.0, "n_output": 9, "strain0": 0.1},
+    },
+    "lattice-rim": {
+        "name": "lattice-rim", "model": "network",
+        "description": "20 x 20 square lattice fed only through its rim (kappa_outer = 2, "
+                       "psi_outer = 0.1), L_h ~ 2 cells: the rim grows, the core starves",
+        "network": {"kind": "square", "nx": 20, "ny": 20},
+        "parameters": {"kappa": 5.0, "eps_star": 0.02, "kappa_outer": 2.0,
+                       "psi_outer": 0.1},
+        "run": {"t_end": 2.0, "n_output": 11, "strain0": 0.03},
+    },
+    "voronoi": {
+        "name": "voronoi", "model": "network",
+        "description": "bounded Voronoi tissue of 150 cells (2 Lloyd iterations) with a "
+                       "stiffness step at x = 6 and bulk supply: hydraulic competition in 2D",
+        "network": {"kind": "voronoi", "n": 150, "box": [12.0, 12.0], "seed": 1,
+                    "lloyd_iterations": 2},
+        "parameters": {"E": {"type": "step", "axis": 0, "at": 6.0, "left": 1.0,
+                             "right": 0.6},
+                       "kappa": 10.0, "k": 1.0, "psi_star": 0.05},
+        "run": {"t_end": 2.0, "n_output": 11, "strain0": 0.02},
+    },
+    "hex-gradient": {
+        "name": "hex-gradient", "model": "network",
+        "description": "16 x 16 hexagonal lattice, stiffness decaying exponentially along x, "
+                       "random wall conductances, Green-strain growth",
+        "network": {"kind": "hex", "nx": 16, "ny": 16},
+        "parameters": {"E": {"type": "exponential", "axis": 0, "origin": 0.0, "base": 0.6,
+                             "amplitude": 0.4, "length": 5.0},
+                       "kappa": {"type": "random", "low": 2.0, "high": 6.0, "seed": 3},
+                       "k": 1.0, "psi_star": 0.05},
+        "physics": {"growth": "green"},
+        "run": {"t_end": 1.0, "n_output": 6, "strain0": 0.02},
+        "output": {"fields": ["pressure", "volume"]},
+    },
+    "rod-competition": {
+        "name": "rod-competition", "model": "rod",
+        "description": "continuum rod (Sec. 3.2) with a stiffness step f = 1 | 0.7 at S0 = 0, "
+                       "k = 1, p* = 0.1, eps* = 0.1: the soft side loses water",
+        "rod": {"domain": [-10.0, 10.0], "n_cells": 200},
+        "parameters": {"stiffness": {"type": "step", "at": 0.0, "left": 1.0, "right": 0.7},
+                       "k": 1.0, "p_star": 0.1, "eps_star": 0.1},
+        "run": {"t_end": 3.0, "n_output": 11, "strain0": 0.1},
+    },
+    "cylinder-steady": {
+        "name": "cylinder-steady", "model": "cylinder",
+        "description": "steady growing stem (Sec. 4), A = 1, dtau = 0.5, p_a = 0.3, with a "
+                       "small (A, dtau) map",
+        "cylinder": {"A": 1.0, "dtau": 0.5, "p_a": 0.3},
+        "map": {"A": [0.5, 1.0, 2.0, 4.0], "dtau": [0.0, 0.5, 1.0]},
+    },
+    "compare-competition": {
+        "name": "compare-competition", "model": "comparison",
+        "description": "discrete chain vs continuum on the competition problem (quick: "
+                       "h = 1, 0.5, 0.25 L_h, eta = 0.3): errors and fitted orders",
+        "comparison": {"study": "competition", "quick": True},
+    },
 }
 
 
-class SceneError(ValueError):
-    """A scene key is unknown, missing its table, or has a bad value."""
+def _model_of(scene):
+    model = scene.get("model", "chain")
+    if model not in MODELS:
+        raise SceneError("model", f"expected one of {', '.join(map(repr, MODELS))}, got "
+                                  f"{model!r}")
+    return model
 
 
-def validate_scene(scene: dict) -> dict:
+def validate_scene(scene: dict, *, sweep_points=True) -> dict:
     """Check every key and value of ``scene``; return a completed copy (defaults filled in).
+
+    Parameters
+    ----------
+    scene : dict
+    sweep_points : bool
+        Also validate every point of a ``[sweep]`` grid.
 
     Raises
     ------
@@ -67,72 +575,112 @@ def validate_scene(scene: dict) -> dict:
         Naming the offending key (``table.key``) and what was expected.
     """
     if not isinstance(scene, dict):
-        raise SceneError(f"scene: expected a table, got {type(scene).__name__}")
-    out = copy.deepcopy(DEFAULT_SCENE)
+        raise SceneError("scene", f"expected a table, got {type(scene).__name__}")
+    model = _model_of(scene)
+    schema = _SCHEMAS[model]
+    out = {"name": DEFAULT_SCENE["name"] if model == "chain" else model, "model": model,
+           "description": DEFAULT_SCENE["description"] if model == "chain" else ""}
+    if model == "chain":  # the built-in default values of the chain scene
+        base = copy.deepcopy(DEFAULT_SCENE)
+    else:
+        base = {}
+    for table, keys in schema.items():
+        if (model, table) in _OPTIONAL_TABLES and table not in scene:
+            continue
+        out[table] = {k: copy.deepcopy(d) for k, (_, d) in keys.items() if d is not None}
+        out[table].update(base.get(table, {}))
     for key, value in scene.items():
-        if key in ("name", "description"):
-            out[key] = str(value)
+        if key in ("name", "description", "source"):
+            if not isinstance(value, str):
+                _bad(key, "a string", value)
+            out[key] = value
             continue
-        if key == "sweep":
-            out["sweep"] = _validate_sweep(value)
+        if key in ("model", "sweep"):
             continue
-        if key not in _SCHEMA:
-            raise SceneError(f"{key}: unknown table (expected one of {sorted(_SCHEMA)})")
+        if key not in schema:
+            raise SceneError(key, f"unknown table for model {model!r} (expected one of "
+                                  f"{sorted(schema) + ['sweep']})")
         if not isinstance(value, dict):
-            raise SceneError(f"{key}: expected a table")
+            raise SceneError(key, f"expected a table, got {value!r}")
         for sub, v in value.items():
-            kind = _SCHEMA[key].get(sub)
-            if kind is None:
-                raise SceneError(f"{key}.{sub}: unknown key (expected one of "
-                                 f"{sorted(_SCHEMA[key])})")
-            if kind is str:
-                if not isinstance(v, str):
-                    raise SceneError(f"{key}.{sub}: expected a string, got {v!r}")
-            elif kind is int:
-                if isinstance(v, bool) or not isinstance(v, int):
-                    raise SceneError(f"{key}.{sub}: expected an integer, got {v!r}")
-            else:
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
-                    raise SceneError(f"{key}.{sub}: expected a finite number, got {v!r}")
-                v = float(v)
-            out[key][sub] = v
-    c, p, r = out["chain"], out["parameters"], out["run"]
-    checks = [
-        (c["n"] >= 2, "chain.n", "an integer >= 2"),
-        (c["cell_length"] > 0, "chain.cell_length", "> 0"),
-        (p["E"] > 0, "parameters.E", "> 0"),
-        (0 <= p["eta"] < 1, "parameters.eta", "in [0, 1)"),
-        (0 < p["step_position"] < 1, "parameters.step_position", "in (0, 1)"),
-        (p["tau"] > 0, "parameters.tau", "> 0"),
-        (p["eps_star"] >= 0, "parameters.eps_star", ">= 0"),
-        (p["lh_over_l"] > 0, "parameters.lh_over_l", "> 0"),
-        (p["k"] >= 0, "parameters.k", ">= 0"),
-        (p["pi"] >= 0, "parameters.pi", ">= 0"),
-        (p["growth"] in ("linear", "green"), "parameters.growth", "'linear' or 'green'"),
-        (r["t_end"] > 0, "run.t_end", "> 0"),
-        (r["n_output"] >= 2, "run.n_output", ">= 2"),
-        (1e-14 <= r["rtol"] < 1, "run.rtol", "in [1e-14, 1)"),
-        (r["strain0"] > -1, "run.strain0", "> -1"),
-    ]
-    for ok, key, expected in checks:
-        if not ok:
-            table, sub = key.split(".")
-            raise SceneError(f"{key}: expected {expected}, got {out[table][sub]!r}")
+            spec = schema[key].get(sub)
+            if spec is None:
+                raise SceneError(f"{key}.{sub}", f"unknown key (expected one of "
+                                                 f"{sorted(schema[key])})")
+            out[key][sub] = spec[0](f"{key}.{sub}", v)
+    _cross_checks(model, scene, out)
+    if "sweep" in scene:
+        out["sweep"] = _validate_sweep(scene["sweep"], model)
+        if sweep_points:
+            expand_sweep(out)
     return out
 
 
-def _validate_sweep(sweep) -> dict:
+def _cross_checks(model, given, out):
+    """Checks that involve more than one key."""
+    run = out.get("run")
+    times = (out.get("output") or {}).get("times")
+    if isinstance(times, list) and run and times[-1] > run["t_end"]:
+        raise SceneError("output.times", f"expected times in [0, run.t_end = "
+                                         f"{run['t_end']}], got {times[-1]}")
+    if model == "chain":
+        if out["physics"]["osmolytes"] == "conserved" and out["parameters"]["pi"] <= 0:
+            raise SceneError("parameters.pi", "expected > 0 with physics.osmolytes = "
+                                              "'conserved'")
+    if model == "network":
+        net = out["network"]
+        kind = net["kind"]
+        for sub in given.get("network", {}):
+            if sub != "kind" and sub not in _KIND_KEYS[kind]:
+                raise SceneError(f"network.{sub}", f"not used by kind {kind!r} (its keys: "
+                                                   f"{', '.join(('kind',) + _KIND_KEYS[kind])})")
+        if out["physics"]["division"] and (kind != "chain" or net["periodic"]):
+            raise SceneError("physics.division", "expected false unless network.kind = "
+                                                 "'chain' (division is implemented for open "
+                                                 "chains only)")
+        dim = {"chain": 1, "cubic": 3}.get(kind, 2)
+        for sub, v in out["parameters"].items():
+            if isinstance(v, dict) and v.get("axis", 0) >= dim:
+                raise SceneError(f"parameters.{sub}.axis", f"expected an axis < {dim} (the "
+                                                           f"{kind} network is {dim}-D), got "
+                                                           f"{v['axis']}")
+        if out["physics"]["osmolytes"] == "conserved":
+            pi = out["parameters"]["pi"]
+            if _is_number(pi) and pi <= 0:
+                raise SceneError("parameters.pi", "expected > 0 with physics.osmolytes = "
+                                                  "'conserved'")
+    if model == "rod":
+        a, b = out["rod"]["domain"]
+        if not b > a:
+            raise SceneError("rod.domain", f"expected S0_min < S0_max, got {[a, b]}")
+    if model == "cylinder" and "map" in out:
+        for sub in ("A", "dtau"):
+            if sub not in out["map"]:
+                raise SceneError(f"map.{sub}", "missing (a [map] needs the lists A and dtau)")
+    if model == "comparison":
+        c = out["comparison"]
+        if c.get("p_star") is not None and c.get("eps_star") is not None \
+                and c["p_star"] < c["eps_star"]:
+            raise SceneError("comparison.p_star", f"expected >= comparison.eps_star "
+                                                  f"({c['eps_star']}), got {c['p_star']}")
+
+
+def _validate_sweep(sweep, model) -> dict:
     """``[sweep]`` maps ``"table.key"`` to a non-empty list of values (a Cartesian grid)."""
+    if model == "comparison":
+        raise SceneError("sweep", "not available for model 'comparison' (a validity study "
+                                  "is its own sweep)")
+    schema = _SCHEMAS[model]
     if not isinstance(sweep, dict) or not sweep:
-        raise SceneError("sweep: expected a table of 'table.key' = [values, ...]")
+        raise SceneError("sweep", "expected a table of 'table.key' = [values, ...]")
     out = {}
     for name, values in sweep.items():
         table, _, sub = name.partition(".")
-        if table not in _SCHEMA or sub not in _SCHEMA[table]:
-            raise SceneError(f"sweep.{name}: unknown scene key (expected 'table.key' with "
-                             f"table in {sorted(_SCHEMA)})")
+        if table not in schema or sub not in schema[table]:
+            raise SceneError(f"sweep.{name}", f"unknown scene key (expected 'table.key' with "
+                                              f"table in {sorted(schema)})")
         if not isinstance(values, list) or not values:
-            raise SceneError(f"sweep.{name}: expected a non-empty list of values")
+            raise SceneError(f"sweep.{name}", "expected a non-empty list of values")
         out[name] = list(values)
     return out
 
@@ -152,49 +700,265 @@ def expand_sweep(scene: dict) -> list:
         point = copy.deepcopy(base)
         for name, value in zip(grid, combo):
             table, _, sub = name.partition(".")
-            point[table][sub] = value
+            point.setdefault(table, {})[sub] = value
         try:
             points.append(validate_scene(point))
         except SceneError as exc:
-            raise SceneError(f"sweep: point {dict(zip(grid, combo))}: {exc}") from exc
+            raise SceneError(f"sweep.{exc.key}", f"point {dict(zip(grid, combo))}: "
+                                                 f"{exc.message}") from exc
     return points
 
 
+# ------------------------------------------------------------------------------------------
+# reading scenes, with the line of every key
+# ------------------------------------------------------------------------------------------
+
+_BARE = r'(?:"[^"]*"|\'[^\']*\'|[A-Za-z0-9_\-]+)'
+_DOTTED = rf"{_BARE}(?:\s*\.\s*{_BARE})*"
+
+
+def _split_dotted(text):
+    return [p.strip().strip("\"'") for p in re.findall(_BARE, text)]
+
+
+def key_lines(text: str) -> dict:
+    """Map every ``table.key`` of a TOML text (and of its inline tables) to its line number."""
+    lines, table = {}, []
+    for no, raw in enumerate(text.splitlines(), start=1):
+        s = raw.strip()
+        if not s or s.startswith("#"):
+            continue
+        m = re.match(rf"^\[\[?\s*({_DOTTED})\s*\]\]?", s)
+        if m:
+            table = _split_dotted(m.group(1))
+            lines.setdefault(".".join(table), no)
+            continue
+        m = re.match(rf"^({_DOTTED})\s*=", s)
+        if m:
+            full = ".".join(table + _split_dotted(m.group(1)))
+            lines.setdefault(full, no)
+            rest = s[m.end():]
+            if rest.lstrip().startswith("{"):
+                for sub in re.findall(r"([A-Za-z0-9_\-]+)\s*=", rest):
+                    lines.setdefault(f"{full}.{sub}", no)
+    return lines
+
+
+def line_of(key: str, lines: dict):
+    """The line of ``key`` (or of its closest enclosing key or table) in ``lines``."""
+    key = re.sub(r"\[\d+\]$", "", key)
+    if key.startswith("sweep.") and key not in lines:  # a bad point: the swept key's line
+        parts = key[len("sweep."):]
+        for candidate in (f"sweep.{parts}", parts):
+            if candidate in lines:
+                return lines[candidate]
+    while key:
+        if key in lines:
+            return lines[key]
+        key = key.rpartition(".")[0]
+    return None
+
+
 def load_scene(source) -> dict:
-    """A validated scene from a built-in name or a TOML file path."""
-    import os
+    """A validated scene from a dict, a built-in name or a TOML file path.
+
+    Errors of a file name the key's line (``SceneError.line``).
+    """
     import tomllib
 
     if isinstance(source, dict):
         return validate_scene(source)
+    source = os.fspath(source)
     if source in BUILTIN_SCENES:
         return validate_scene(BUILTIN_SCENES[source])
     if not os.path.exists(source):
-        raise SceneError(f"scene: {source!r} is neither a built-in scene "
-                         f"({', '.join(BUILTIN_SCENES)}) nor an existing file")
+        raise SceneError("scene", f"{source!r} is neither a built-in scene "
+                                  f"({', '.join(BUILTIN_SCENES)}) nor an existing file")
     with open(source, "rb") as fh:
-        try:
-            data = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as exc:
-            raise SceneError(f"scene: {source} is not valid TOML ({exc})") from exc
-    return validate_scene(data)
+        raw = fh.read()
+    text = raw.decode("utf-8", errors="replace")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        m = re.search(r"line (\d+)", str(exc))
+        raise SceneError("scene", f"{source} is not valid TOML ({exc})",
+                         int(m.group(1)) if m else None) from exc
+    try:
+        scene = validate_scene(data)
+        prepare(scene)  # per-cell values and model constructors: everything before any work
+    except SceneError as exc:
+        raise SceneError(exc.key, exc.message, line_of(exc.key, key_lines(text))) from exc
+    scene["source"] = os.path.abspath(source)
+    return scene
+
+
+# ------------------------------------------------------------------------------------------
+# building the model objects
+# ------------------------------------------------------------------------------------------
+
+def _coordinate(positions, axis):
+    pos = np.asarray(positions, dtype=float)
+    return pos if pos.ndim == 1 else pos[:, axis]
+
+
+def make_field(spec):
+    """A callable of positions ``(n, dim)`` (or material coordinates ``(n,)``) from a field
+    table (see the module docstring); a number or a list passes through as an array."""
+    if not isinstance(spec, dict):
+        return np.asarray(spec, dtype=float) if isinstance(spec, list) else spec
+    kind = spec["type"]
+    if kind == "step":
+        def f(pos):
+            return np.where(_coordinate(pos, spec["axis"]) < spec["at"], spec["left"],
+                            spec["right"])
+        f.interfaces = (spec["at"],)
+    elif kind == "exponential":
+        def f(pos):
+            x = _coordinate(pos, spec["axis"])
+            return spec["base"] + spec["amplitude"] * np.exp(-(x - spec["origin"])
+                                                             / spec["length"])
+    else:
+        def f(pos):
+            n = np.asarray(pos).shape[0]
+            return np.random.default_rng(spec["seed"]).uniform(spec["low"], spec["high"], n)
+    f.spec = spec
+    return f
+
+
+_PHYSICS_KEYS = {"growth", "osmolytes", "division"}
+
+
+def _model_error(exc, table="parameters"):
+    """A model constructor's ``ValueError("name: ...")`` as a SceneError on ``table.name``."""
+    name, _, message = str(exc).partition(": ")
+    if name in _PHYSICS_KEYS:
+        table = "physics"
+    if name in ("strain0", "rtol"):
+        table = "run"
+    if name == "t_eval":
+        return SceneError("output.times", message)
+    return SceneError(f"{table}.{name}" if message else table, message or str(exc))
+
+
+def build_network(scene: dict):
+    """The :class:`cellnet.CellNetwork` of a validated network (or chain) scene."""
+    from . import network as nw
+
+    if scene["model"] == "chain":
+        c = scene["chain"]
+        return nw.chain(c["n"], c["cell_length"])
+    n = scene["network"]
+    kind = n["kind"]
+    if kind == "square":
+        return nw.square_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
+    if kind == "hex":
+        return nw.hex_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
+    if kind == "cubic":
+        return nw.cubic_lattice(n["nx"], n["ny"], n["nz"], n["spacing"],
+                                periodic=n["periodic"])
+    if kind == "voronoi":
+        return nw.voronoi_tissue(n["n"], box=tuple(n["box"]), seed=n["seed"],
+                                 lloyd_iterations=n["lloyd_iterations"],
+                                 periodic=n["periodic"])
+    return nw.chain(n["n"], n["spacing"], periodic=n["periodic"])
 
 
 def build_tissue(scene: dict):
-    """The :class:`cellnet.Tissue` of a validated chain scene."""
-    from .network import chain
+    """The :class:`cellnet.Tissue` of a validated chain or network scene."""
     from .tissue import Tissue
 
-    c, p = scene["chain"], scene["parameters"]
-    net = chain(c["n"], c["cell_length"])
-    l = c["cell_length"]
-    x = net.position[:, 0]
-    x_step = p["step_position"] * c["n"] * l
-    E = np.where(x < x_step, p["E"], p["E"] * (1.0 - p["eta"]))
-    kappa = (p["lh_over_l"] * l) ** 2 / (l * p["E"] * p["tau"])
-    return Tissue(net, E=E, tau=p["tau"], eps_star=p["eps_star"], kappa=kappa, k=p["k"],
-                  psi_star=p["psi_star"], pi=p["pi"], growth=p["growth"])
+    net = build_network(scene)
+    p = scene["parameters"]
+    if scene["model"] == "chain":
+        c, phys = scene["chain"], scene.get("physics", {})
+        l = c["cell_length"]
+        x = net.position[:, 0]
+        x_step = p["step_position"] * c["n"] * l
+        E = np.where(x < x_step, p["E"], p["E"] * (1.0 - p["eta"]))
+        kappa = (p["lh_over_l"] * l) ** 2 / (l * p["E"] * p["tau"])
+        return Tissue(net, E=E, tau=p["tau"], eps_star=p["eps_star"], kappa=kappa, k=p["k"],
+                      psi_star=p["psi_star"], pi=p["pi"], growth=p["growth"],
+                      osmolytes=phys.get("osmolytes", "fixed"),
+                      division=phys.get("division", False))
+    phys = scene["physics"]
+    try:
+        return Tissue(net, **{k: make_field(v) for k, v in p.items()},
+                      growth=phys["growth"], osmolytes=phys["osmolytes"],
+                      division=phys["division"])
+    except ValueError as exc:
+        raise _model_error(exc) from exc
 
+
+def _boundary(spec):
+    if spec == "no-flux":
+        return "no-flux"
+    if spec["type"] == "dirichlet":
+        return ("dirichlet", spec["psi"])
+    return ("robin", spec["coefficient"], spec["psi"])
+
+
+def build_rod(scene: dict):
+    """The :class:`continuum.Rod` of a validated rod scene."""
+    from continuum.rod import Rod  # lazy: only rod scenes load the continuum layer
+
+    r, p = scene["rod"], scene["parameters"]
+    try:
+        return Rod(domain=tuple(r["domain"]), n_cells=r["n_cells"],
+                   stiffness=make_field(p["stiffness"]),
+                   permeability=make_field(p["permeability"]), k=make_field(p["k"]),
+                   p_star=make_field(p["p_star"]), eps_star=make_field(p["eps_star"]),
+                   growth=r["growth"], hydraulics=r["hydraulics"],
+                   left=_boundary(r["left"]), right=_boundary(r["right"]))
+    except ValueError as exc:
+        name = str(exc).partition(":")[0]
+        table = "rod" if name in ("domain", "n_cells", "left", "right", "faces",
+                                  "reference") else "parameters"
+        raise _model_error(exc, table) from exc
+
+
+def build_cylinder(scene: dict):
+    """The :class:`continuum.Cylinder` of a validated cylinder scene."""
+    from continuum.cylinder import Cylinder
+
+    c = scene["cylinder"]
+    try:
+        return Cylinder(c["A"], c["dtau"], p_a=c["p_a"], mu=c["mu"], lam=c["lam"],
+                        alpha_star=c["alpha_star"], xi_f=c["xi_f"])
+    except ValueError as exc:
+        raise _model_error(exc, "cylinder") from exc
+
+
+def prepare(scene: dict):
+    """Build the model object of a validated scene (Tissue, Rod, Cylinder, or None).
+
+    This is the last part of validation: per-cell list lengths and field values are checked
+    here, and the constructors' own checks become :class:`SceneError` on the scene key.
+    """
+    model = scene["model"]
+    if model in ("chain", "network"):
+        return build_tissue(scene)
+    if model == "rod":
+        return build_rod(scene)
+    if model == "cylinder":
+        return build_cylinder(scene)
+    return None
+
+
+def output_times_of(scene: dict) -> np.ndarray:
+    """The output times of a scene: ``[output] times`` (a count or a list), else
+    ``run.n_output`` uniform times on ``[0, run.t_end]``."""
+    r = scene["run"]
+    times = (scene.get("output") or {}).get("times")
+    if times is None:
+        times = r["n_output"]
+    if isinstance(times, int):
+        return np.linspace(0.0, r["t_end"], times)
+    return np.asarray(times, dtype=float)
+
+
+# ------------------------------------------------------------------------------------------
+# summaries
+# ------------------------------------------------------------------------------------------
 
 def summarise(scene: dict, tissue, result) -> dict:
     """Cells per ``L_h``, pressure drop across the step and transition length of a chain run.
@@ -222,3 +986,232 @@ def summarise(scene: dict, tissue, result) -> dict:
             "transition_length": L_c, "transition_length_cells": L_c / l_now,
             "transition_length_over_L_h": L_c / L_h, "t_end": float(result.t[-1]),
             "n_cells": int(n)}
+
+
+def summarise_network(tissue, result) -> dict:
+    """Scalars of a network run at its last output time."""
+    if len(result.t) == 0:
+        return {"t_end": float("nan"), "n_cells": int(tissue.network.n_cells)}
+    p = np.asarray(result.pressure[-1])
+    V = np.asarray(result.volume[-1])
+    V0 = np.asarray(result.volume[0])
+    return {"t_end": float(result.t[-1]), "n_cells": int(p.size),
+            "mean_pressure": float(p.mean()), "min_pressure": float(p.min()),
+            "max_pressure": float(p.max()), "volume_ratio": float(V.sum() / V0.sum()),
+            "divisions": int(result.stats.get("divisions", 0)),
+            "water_balance_error": float(result.stats.get("water_balance_error", 0.0))}
+
+
+# ------------------------------------------------------------------------------------------
+# running a scene
+# ------------------------------------------------------------------------------------------
+
+@dataclass
+class Outcome:
+    """What :func:`compute` returns: the raw result, the summary and how to store it."""
+
+    model: str
+    ok: bool
+    message: str
+    summary: dict
+    result: object = None
+    tissue: object = None
+    extra: dict = field(default_factory=dict)
+
+
+def _checkpoint_time(path):
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return float(json.loads(f.attrs["checkpoint"])["t"])
+
+
+def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100,
+            restart=None, progress=None, out_dir=None) -> Outcome:
+    """Run a validated scene; nothing is written except checkpoints (and, for a comparison,
+    its tables and figures in ``out_dir``).
+
+    Parameters
+    ----------
+    prepared : object, optional
+        The result of :func:`prepare` (built again when omitted).
+    checkpoint, checkpoint_steps, restart
+        Passed to :meth:`cellnet.Tissue.simulate` (chain and network models).
+    progress : callable, optional
+        ``progress(t)`` with the simulated time, called at each checkpoint.
+    """
+    model = scene["model"]
+    if prepared is None:
+        prepared = prepare(scene)
+    if model in ("chain", "network"):
+        return _compute_tissue(scene, prepared, checkpoint, checkpoint_steps, restart,
+                               progress)
+    if model == "rod":
+        return _compute_rod(scene, prepared)
+    if model == "cylinder":
+        return _compute_cylinder(scene, prepared)
+    return _compute_comparison(scene, out_dir or ".")
+
+
+def _compute_tissue(scene, tissue, checkpoint, checkpoint_steps, restart, progress):
+    from .tissue import IntegrationError
+
+    r = scene["run"]
+    kwargs = dict(strain0=r["strain0"], t_eval=output_times_of(scene), rtol=r["rtol"])
+    if checkpoint is not None:
+        kwargs.update(checkpoint=checkpoint, checkpoint_steps=checkpoint_steps)
+        if progress is not None:
+            kwargs["on_checkpoint"] = lambda path: progress(_checkpoint_time(path))
+    ok, message = True, "reached the end of t_span"
+    try:
+        result = tissue.simulate((0.0, r["t_end"]), restart=restart, **kwargs)
+    except IntegrationError as exc:
+        result, ok, message = exc.partial, False, str(exc)
+    except ValueError as exc:
+        if str(exc).startswith("restart"):
+            raise SceneError("restart", str(exc).partition(": ")[2]) from exc
+        raise _model_error(exc) from exc
+    division = bool(tissue.division)
+    if scene["model"] == "chain" and not division and len(result.t):
+        summary = summarise(scene, tissue, result)
+    else:
+        summary = summarise_network(tissue, result)
+    return Outcome(scene["model"], ok, message, summary, result, tissue)
+
+
+def _compute_rod(scene, rod):
+    from continuum.rod import RodIntegrationError
+
+    r = scene["run"]
+    ok, message = True, "reached the end of t_span"
+    try:
+        res = rod.simulate((0.0, r["t_end"]), strain0=r["strain0"], rtol=r["rtol"],
+                           t_eval=output_times_of(scene), method=r["method"])
+    except RodIntegrationError as exc:
+        res, ok, message = exc.partial, False, str(exc)
+    summary = {"t_end": float(res.t[-1]) if res is not None and len(res.t) else float("nan")}
+    if res is not None and len(res.t):
+        p = res.p[-1]
+        summary.update(length=float(res.length[-1]), length0=float(res.length[0]),
+                       min_pressure=float(p.min()), max_pressure=float(p.max()),
+                       pressure_left=float(p[0]), pressure_right=float(p[-1]),
+                       water_balance_error=float(res.stats.get("water_balance_error", 0)))
+    return Outcome("rod", ok, message, summary, res)
+
+
+def _compute_cylinder(scene, cyl):
+    c = scene["cylinder"]
+    try:
+        st = cyl.steady(tol=c["tol"], n_points=c["n_points"])
+    except (RuntimeError, ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        return Outcome("cylinder", False, f"steady solve failed: {exc}", {}, None)
+    summary = {name: float(getattr(st, name)) for name in
+               ("zeta_dot", "a", "mean_pressure", "central_pressure", "M_z", "M_z0")}
+    summary["delta_T_z"] = float(st.delta_T_z)
+    extra = {}
+    if "map" in scene:
+        from continuum.cylinder import steady_map
+
+        m = scene["map"]
+        cmap = steady_map(m["A"], m["dtau"], processes=m["processes"], tol=m["tol"],
+                          p_a=c["p_a"], mu=c["mu"], lam=c["lam"],
+                          alpha_star=c["alpha_star"], xi_f=c["xi_f"])
+        extra["map"] = cmap
+        summary["map_failed_points"] = len(cmap.messages)
+    return Outcome("cylinder", True, "steady solution found", summary, st, extra=extra)
+
+
+def _compute_comparison(scene, out_dir):
+    from homogenisation.compare import run_validity_study  # lazy: optional layer
+
+    c = dict(scene["comparison"])
+    study, quick = c.pop("study"), c.pop("quick")
+    params = {k: v for k, v in c.items() if v is not None}
+    report = run_validity_study(study, out_dir=out_dir, quick=quick, **params)
+    summary = {}
+    for row in report["orders"]:
+        for k, v in row.items():
+            if k.startswith("order_") and isinstance(v, (int, float)):
+                summary[f"eta={row['eta']}:{k}"] = float(v)
+    return Outcome("comparison", True, "study finished", summary, report)
+
+
+def save_outcome(path, scene: dict, outcome: Outcome):
+    """Write an :class:`Outcome` to one HDF5 file (atomically), storing only the requested
+    fields at the requested times."""
+    from . import storage
+
+    stored = dict(scene, summary=outcome.summary)
+    if outcome.model in ("chain", "network"):
+        return storage.save_result(path, outcome.result, network=outcome.tissue.network,
+                                   scene=stored, fields=scene["output"]["fields"],
+                                   model=outcome.model)
+    datasets, groups = {}, {}
+    if outcome.model == "rod":
+        res = outcome.result
+        if res is not None:
+            datasets["t"] = (res.t, "tau", "output time", True)
+            datasets["S0"] = (res.S0, "L_h", "material cell centres", False)
+            datasets["faces0"] = (res.faces0, "L_h", "material cell faces", False)
+            desc = {"p": ("E0", "pressure p"), "eps": ("1", "elastic strain l/g - 1"),
+                    "s": ("L_h", "current cell-centre positions"),
+                    "v": ("L_h/tau", "velocity of the cell centres")}
+            for name in scene["output"]["fields"]:
+                datasets[name] = (getattr(res, name), *desc[name], True)
+    elif outcome.model == "cylinder":
+        st = outcome.result
+        if st is not None:
+            desc = {"R": ("L_h", "material radius, axis to surface"),
+                    "r": ("L_h", "current radius"), "p": ("mu", "turgor pressure"),
+                    "t_r": ("mu", "radial partial stress"),
+                    "t_theta": ("mu", "hoop partial stress"),
+                    "t_z": ("mu", "axial partial stress"),
+                    "T_z": ("mu", "total axial stress t_z - p")}
+            for name in scene["output"]["fields"]:
+                datasets[name] = (getattr(st, name), *desc[name], False)
+            groups["scalars"] = {k: v for k, v in outcome.summary.items()
+                                 if k != "map_failed_points"}
+        cmap = outcome.extra.get("map")
+        if cmap is not None:
+            datasets["map/A_values"] = (cmap.A_values, "L_h", "reference radii", False)
+            datasets["map/dtau_values"] = (cmap.dtau_values, "tau0", "axial growth-time "
+                                                                     "increments", False)
+            for name in ("delta_T_z", "zeta_dot", "mean_pressure", "central_pressure",
+                         "M_z_ratio", "a", "inequality"):
+                datasets[f"map/{name}"] = (getattr(cmap, name), "", f"{name} over (dtau, A)",
+                                           False)
+    else:
+        report = outcome.result
+        for group, rows in (("table", report["rows"]), ("orders", report["orders"])):
+            for col in rows[0] if rows else []:
+                values = [row.get(col) for row in rows]
+                if all(isinstance(v, (int, float, np.number)) or v is None for v in values):
+                    data = np.array([np.nan if v is None else v for v in values], dtype=float)
+                else:
+                    data = np.array([str(v) for v in values], dtype="S")
+                datasets[f"{group}/{col}"] = (data, "", f"{group} column {col}", False)
+        stored["files"] = [os.fspath(f) for f in report["files"]]
+    return storage.save_datasets(path, datasets, scene=stored, model=outcome.model,
+                                 success=outcome.ok, message=outcome.message, groups=groups)
+
+
+def summary_lines(scene: dict, outcome: Outcome) -> list:
+    """Human-readable lines of a run's summary (the chain keeps its classic report)."""
+    s = outcome.summary
+    if outcome.model == "chain" and "cells_per_L_h" in s:
+        st = outcome.result.stats
+        return [f"cells per L_h    {s['cells_per_L_h']:.4g}",
+                f"pressure drop    {s['pressure_drop']:.6g} across the stiffness step",
+                f"transition len.  {s['transition_length']:.4g} "
+                f"({s['transition_length_cells']:.3g} cells, "
+                f"{s['transition_length_over_L_h']:.3g} L_h), L_c = -dp / (2 p'(0))",
+                f"integration      {st['steps']} steps ({st['rejected_steps']} rejected), "
+                f"{st['run_seconds']:.3g} s run, {st['compile_seconds']:.3g} s "
+                f"compile/cache load, water balance {st['water_balance_error']:.1e}"]
+    lines = [f"{k:16s} {v:.6g}" if isinstance(v, float) else f"{k:16s} {v}"
+             for k, v in s.items()]
+    stats = getattr(outcome.result, "stats", None)
+    if isinstance(stats, dict) and "steps" in stats:
+        lines.append(f"integration      {stats['steps']} steps, "
+                     f"{stats.get('run_seconds', float('nan')):.3g} s run")
+    return lines

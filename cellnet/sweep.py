@@ -6,7 +6,7 @@ or on an existing scheduler (``address``). A point that fails (a numerical failu
 recorded with its error and does not stop the sweep.
 
 File layout (plain h5py): ``/grid/<table.key>`` (n_points,) parameter values,
-``/summary/<name>`` (n_points,) the chain summary of each point (NaN when failed),
+``/summary/<name>`` (n_points,) the summary of each point (NaN when failed),
 ``/pressure`` and ``/volume`` (n_points, n_cells) final profiles (NaN padded), ``/ok``
 (n_points,) bool, ``/error`` (n_points,) strings; attributes: the scene JSON and the version.
 """
@@ -18,20 +18,34 @@ import numpy as np
 
 
 def run_point(scene: dict) -> dict:
-    """Run one validated chain scene; return its summary and final profiles, or its error."""
-    from .scene import build_tissue, summarise
-    from .tissue import IntegrationError
+    """Run one validated scene; return its summary and final profiles, or its error.
+
+    ``pressure`` is the last stored pressure profile (cells for chain and network models,
+    material cells for the rod, axis-to-surface for the cylinder); ``volume`` the last cell
+    volumes (rod: current cell lengths; cylinder: the current radii ``r``).
+    """
+    from .scene import compute
 
     try:
-        tissue = build_tissue(scene)
-        r = scene["run"]
-        res = tissue.simulate((0.0, r["t_end"]), strain0=r["strain0"], rtol=r["rtol"],
-                              t_eval=np.linspace(0.0, r["t_end"], r["n_output"]))
-        return {"ok": True, "error": "", "summary": summarise(scene, tissue, res),
-                "pressure": np.asarray(res.pressure[-1]), "volume": np.asarray(res.volume[-1])}
-    except (IntegrationError, ValueError, FloatingPointError) as exc:
-        return {"ok": False, "error": f"{type(exc).__name__}: {exc}", "summary": {},
-                "pressure": np.zeros(0), "volume": np.zeros(0)}
+        outcome = compute(scene)
+        if not outcome.ok:
+            return _failed(outcome.message)
+        res, model = outcome.result, scene["model"]
+        if model in ("chain", "network"):
+            pressure, volume = res.pressure[-1], res.volume[-1]
+        elif model == "rod":
+            pressure, volume = res.p[-1], res.cell_length[-1]
+        else:
+            pressure, volume = res.p, res.r
+        return {"ok": True, "error": "", "summary": outcome.summary,
+                "pressure": np.asarray(pressure), "volume": np.asarray(volume)}
+    except (ValueError, RuntimeError, FloatingPointError, ArithmeticError) as exc:
+        return _failed(f"{type(exc).__name__}: {exc}")
+
+
+def _failed(error):
+    return {"ok": False, "error": error, "summary": {}, "pressure": np.zeros(0),
+            "volume": np.zeros(0)}
 
 
 def run_sweep(scene: dict, output, *, address=None, n_workers=2, progress=None):
@@ -73,8 +87,7 @@ def run_sweep(scene: dict, output, *, address=None, n_workers=2, progress=None):
                 try:
                     results[index[fut.key]] = fut.result()
                 except Exception as exc:  # the worker itself failed on this point
-                    results[index[fut.key]] = {"ok": False, "error": repr(exc), "summary": {},
-                                               "pressure": np.zeros(0), "volume": np.zeros(0)}
+                    results[index[fut.key]] = _failed(repr(exc))
                 if progress is not None:
                     progress(done, len(points))
     finally:
@@ -97,11 +110,16 @@ def write_sweep(output, scene, points, results):
         for key in grid:
             table, _, sub = key.partition(".")
             values = [p[table][sub] for p in points]
-            f.create_dataset(f"grid/{key}", data=np.asarray(values))
+            try:
+                data = np.asarray(values, dtype=float)
+            except (TypeError, ValueError):  # strings, tables: stored as JSON text
+                data = np.array([json.dumps(v, default=_json_default) for v in values],
+                                dtype="S")
+            f.create_dataset(f"grid/{key}", data=data)
         for name in names:
             f.create_dataset(f"summary/{name}", data=np.array(
-                [r["summary"].get(name, np.nan) if r["ok"] else np.nan for r in results],
-                dtype=float))
+                [float(r["summary"].get(name, np.nan)) if r["ok"] else np.nan
+                 for r in results], dtype=float))
         for field in ("pressure", "volume"):
             f.create_dataset(field, data=_padded([r[field] for r in results]))
         f.create_dataset("ok", data=np.array([r["ok"] for r in results]))
