@@ -60,13 +60,13 @@ whose modes ``exp(lambda s)`` have ``lambda^2 - w lambda - m = 0``, ``w = v/f_e`
     right end:  p' = lambda_- (p - p_b),  lambda_- = (w - sqrt(w^2 + 4 m))/2 < 0,
     left end:   p' = lambda_+ (p - p_b),  lambda_+ = (w + sqrt(w^2 + 4 m))/2 > 0,
 
-the "decaying-mode Robin condition" (``end="asymptotic"``, default), evaluated with the
+the "decaying-mode Robin condition" (``ends="asymptotic"``, default), evaluated with the
 current ``v`` at the end.  For ``v = 0`` it is ``p' = -+sqrt(m) dp`` (exponential decay, the
 tip-growth tail ``exp(-sqrt(k) s)``); for ``|v| -> inf`` it is ``p' = -(k f_e + g) dp / v``,
 the algebraic decay ``|s|^(-c)`` of the Hermite function ``H_{-c}`` of the small-softening
 theory (``c = (1 + k)/a``).  It annihilates the growing mode exactly and the decaying one to
 the accuracy of the frozen-coefficient approximation, so the truncation error is the decaying
-perturbation at the end times a small factor.  ``end="no-flux"`` (``p' = 0``, the no-flux ends
+perturbation at the end times a small factor.  ``ends="no-flux"`` (``p' = 0``, the no-flux ends
 of the finite rod of Sec. 3.2, for which the uniform base state is exact far away) is the
 simpler alternative; both converge to the same solution as the domain grows (tested).
 """
@@ -849,6 +849,19 @@ def tip_growth(*, k, eta, sigma, eps_star, p_star, method="asymptotic", threshol
     -------
     TipGrowthSolution (asymptotic) or TipGrowthFull (full)
         Both have ``.Sigma, .v_inf, .v_far, .s, .p, .eps, .v, .dv``.
+
+    Notes
+    -----
+    Full vs first order (measured, tests/continuum/test_steady.py; ``eps* - p* = D eta`` with
+    ``D`` fixed, the scaling of the expansion, ``p* = 0.1``, ``D = 0.05``, ``k = 1``,
+    ``sigma = 1``): ``v_inf`` differs by ``O(eta^2)`` (ratio 4.0-4.1 per halving of ``eta``;
+    ``v_inf`` itself is ``O(eta)``) for both threshold variants, while ``Sigma`` differs by
+    ``O(eta)`` (ratio 1.9-2.0) for both: ``Sigma`` is the root of the threshold excess, whose
+    slope is ``O(eta)``, so its ``O(eta^2)`` error moves the root by ``O(eta)``; an
+    ``O(eta^2)`` ``Sigma`` would need the second-order solution.  The ``k >> 1`` limit
+    ``Sigma -> sigma log(eta eps*/(eps* - p*))`` is approached like ``1/k`` (the exact
+    ``p = p*`` tip velocity of :func:`continuum.asymptotics.tip_growth_large_k`
+    ``(exact=True)`` too; the paper's ``v_inf`` formula is only its first order in ``eta``).
     """
     from .asymptotics import tip_growth_asymptotic
 

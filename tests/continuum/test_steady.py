@@ -105,6 +105,26 @@ def test_end_conditions_and_truncation():
     assert e_r < 0.2 * e_n, (e_r, e_n)
 
 
+def test_interface_away_from_the_origin_matches_a_smoothed_step():
+    """At a step where v != 0 the matching conditions v+ = v- exp(eps+ - eps-) and
+    [p'] = [v] (water flux v - p' continuous) are the sharp limit of a tanh step of width w
+    (difference O(w))."""
+    eta = 0.3
+    sharp = S.self_similar(lambda s: 1 - eta * (s >= 2.0), interfaces=[2.0], **COMP)
+    assert sharp.success and max(sharp.residual.values()) < 1e-8
+    vm, vp = sharp.velocity(2 - 1e-12), sharp.velocity(2 + 1e-12)
+    em, ep = sharp.strain(2 - 1e-12), sharp.strain(2 + 1e-12)
+    assert vp == pytest.approx(vm * math.exp(ep - em), rel=1e-9) and vp > vm
+    s = np.linspace(-10, 10, 2001)
+    s = s[np.abs(s - 2) > 0.3]
+    d = []
+    for w in (0.04, 0.02):
+        sm = S.self_similar(lambda x: 1 - eta * (1 + np.tanh((x - 2.0) / w)) / 2, tol=1e-9,
+                            **COMP)
+        d.append(np.max(np.abs(sm.velocity(s) - sharp.velocity(s))))
+    assert 1.8 < d[0] / d[1] < 2.2 and d[1] < 2e-4, d
+
+
 def test_exponential_stiffness_and_smooth_f():
     """f = 1 - eta exp(-s/sigma) for s >= 0, 1 - eta below (continuous, f' jumps at 0)."""
     f = exponential_stiffness(0.3, 2.0)
