@@ -28,7 +28,10 @@ _PUBLIC = {
     # Sec. 4: the stem
     "Cylinder": "cylinder",
     "steady_map": "cylinder",
-    # Sec. 3.3: tip growth
+    # Sec. 3: steady self-similar solutions and tip growth (direct BVP solves)
+    "self_similar": "steady",
+    "tip_growth": "steady",
+    # Sec. 3.3: tip growth closed forms
     "tip_growth_asymptotic": "asymptotics",
     "tip_growth_large_k": "asymptotics",
 }
