@@ -268,8 +268,7 @@ def field_value(expected="", ok=lambda x: True, allow_inf=False, one_dimensional
                     raise SceneError(f"{key}.{sub}", f"unknown key of a {kind!r} field "
                                                      f"(expected {sorted(spec)})")
                 if sub in ("axis", "seed"):
-                    lo = 0
-                    out[sub] = integer("an integer >= 0", lambda a: a >= lo)(f"{key}.{sub}", x)
+                    out[sub] = integer("an integer >= 0", lambda a: a >= 0)(f"{key}.{sub}", x)
                 else:
                     out[sub] = number()(f"{key}.{sub}", x)
             for sub, default in spec.items():
@@ -634,6 +633,8 @@ def _cross_checks(model, given, out):
             if sub != "kind" and sub not in _KIND_KEYS[kind]:
                 raise SceneError(f"network.{sub}", f"not used by kind {kind!r} (its keys: "
                                                    f"{', '.join(('kind',) + _KIND_KEYS[kind])})")
+        out["network"] = {k: v for k, v in net.items()  # the completed table: its keys only
+                          if k == "kind" or k in _KIND_KEYS[kind]}
         if out["physics"]["division"] and (kind != "chain" or net["periodic"]):
             raise SceneError("physics.division", "expected false unless network.kind = "
                                                  "'chain' (division is implemented for open "
