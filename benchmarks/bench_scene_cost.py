@@ -1,0 +1,106 @@
+"""A scene's cost follows what it uses: run time and file size of one scene, varied.
+
+The scene is a network chain of 2000 cells with a stiffness step (E = 1 | 0.6), L_h ~ 20
+cells, fed from the bulk (k = 1, psi* = 0.3), run to t = 4 at rtol = 1e-7. Variants:
+
+* ``all outputs``: the five cell fields at 201 times;
+* ``few outputs``: the pressure at 3 times (same integration, less stored);
+* ``no exchange``: k = 0 (no bulk term; the water only redistributes);
+* ``division``: cells divide on reaching twice their birth size (all outputs, and few).
+
+Each variant: one warm-up run, then the best of 3 timings of the integration
+(:func:`cellnet.scene.compute`) and of the write (:func:`cellnet.scene.save_outcome`), and the
+size of the HDF5 file. Writes ``benchmarks/results/scene_cost.csv`` (machine and versions in
+its first, commented, line). Not a test: nothing here checks speed.
+"""
+import copy
+import csv
+import os
+import platform
+import sys
+import tempfile
+import time
+
+import h5py
+import numba
+import numpy as np
+
+from cellnet import __version__, scene as scenes
+
+OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+
+BASE = {
+    "name": "cost", "model": "network",
+    "network": {"kind": "chain", "n": 2000},
+    "parameters": {"E": {"type": "step", "axis": 0, "at": 1000.0, "left": 1.0, "right": 0.6},
+                   "kappa": 400.0, "k": 1.0, "psi_star": 0.3},
+    "physics": {"division": False},
+    "run": {"t_end": 4.0, "rtol": 1e-7, "strain0": 0.05},
+    "output": {"fields": list(scenes.TISSUE_FIELDS), "times": 201},
+}
+FEW = {"fields": ["pressure"], "times": [0.0, 2.0, 4.0]}
+
+
+def variant(exchange=True, division=False, few=False):
+    sc = copy.deepcopy(BASE)
+    if not exchange:
+        sc["parameters"]["k"] = 0.0
+    sc["physics"]["division"] = division
+    if few:
+        sc["output"] = dict(FEW)
+    return scenes.validate_scene(sc)
+
+
+def measure(scene, repeats=3):
+    tissue = scenes.prepare(scene)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "run.h5")
+        scenes.save_outcome(path, scene, scenes.compute(scene, prepared=tissue))  # warm-up
+        runs, writes = [], []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            outcome = scenes.compute(scene, prepared=tissue)
+            runs.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            scenes.save_outcome(path, scene, outcome)
+            writes.append(time.perf_counter() - t)
+        size = os.path.getsize(path)
+        with h5py.File(path, "r") as f:
+            stored = sorted(k for k in f if k not in ("t", "n_cells", "network"))
+    res = outcome.result
+    return dict(run_seconds=min(runs), write_seconds=min(writes), file_bytes=size,
+                steps=res.stats["steps"], divisions=res.stats["divisions"],
+                n_cells_end=int(res.n_cells[-1]), stored=" ".join(stored),
+                n_times=len(res.t))
+
+
+def main():
+    os.makedirs(OUT, exist_ok=True)
+    cases = [("all outputs", dict()), ("few outputs", dict(few=True)),
+             ("no exchange, all outputs", dict(exchange=False)),
+             ("no exchange, few outputs", dict(exchange=False, few=True)),
+             ("division, all outputs", dict(division=True)),
+             ("division, few outputs", dict(division=True, few=True))]
+    rows = []
+    for label, kw in cases:
+        m = measure(variant(**kw))
+        row = dict(variant=label, exchange=kw.get("exchange", True),
+                   division=kw.get("division", False), **m)
+        rows.append(row)
+        print(f"{label:28s} run {m['run_seconds']:.4f} s  write {m['write_seconds']:.4f} s  "
+              f"file {m['file_bytes'] / 1024:.1f} KiB  steps {m['steps']}  "
+              f"cells {m['n_cells_end']}  [{m['stored']}]", flush=True)
+    path = os.path.join(OUT, "scene_cost.csv")
+    with open(path, "w", newline="") as fh:
+        fh.write(f"# {platform.node()} {platform.machine()} {platform.processor()}, "
+                 f"{os.cpu_count()} cpus; python {sys.version.split()[0]}, numpy "
+                 f"{np.__version__}, numba {numba.__version__}, h5py {h5py.__version__}, "
+                 f"cellnet {__version__}; best of 3 after a warm-up\n")
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
