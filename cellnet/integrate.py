@@ -99,6 +99,9 @@ class _SparseStageSolver:
         self._diag_pos = self._locate_diagonal(base)
         self.use_amg = n > AMG_THRESHOLD
         self._solve = None
+        self._amg = None
+        self._amg_scale = 1.0
+        self.amg_setups = 0
 
     @staticmethod
     def _locate_diagonal(m):
@@ -109,17 +112,26 @@ class _SparseStageSolver:
         return pos
 
     def factor(self, s):
+        """Prepare the solve of ``(diag(s) - L) x = b`` for the current step."""
         mat = self._base.copy()
         mat.data[self._diag_pos] = self._neg_lap_diag + s
         if self.use_amg:
-            import pyamg
-
-            ml = pyamg.smoothed_aggregation_solver(mat.tocsr(), symmetry="symmetric")
-            precond = ml.aspreconditioner(cycle="V")
             csr = mat.tocsr()
+            # The AMG hierarchy is only a preconditioner: CG still solves each system to
+            # 1e-12, so a hierarchy built for a nearby matrix is reused until the diagonal
+            # shift (which follows 1/h) has changed by more than a factor of 2.
+            scale = float(np.median(s))
+            if self._amg is None or abs(np.log(scale / self._amg_scale)) > np.log(2.0):
+                import pyamg
+
+                ml = pyamg.smoothed_aggregation_solver(csr, symmetry="symmetric")
+                self._amg = ml.aspreconditioner(cycle="V")
+                self._amg_scale = scale
+                self.amg_setups += 1
+            precond = self._amg
 
             def solve(b):
-                x, info = spla.cg(csr, b, rtol=1e-12, atol=0.0, M=precond, maxiter=200)
+                x, info = spla.cg(csr, b, rtol=1e-12, atol=0.0, M=precond, maxiter=500)
                 if info != 0:
                     raise RuntimeError(f"AMG-preconditioned CG did not converge (info={info})")
                 return x
