@@ -17,7 +17,7 @@ from continuum.cylinder import Cylinder, steady_map
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--out", default=os.path.dirname(os.path.abspath(__file__)))
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "output"))
     ap.add_argument("--n", type=int, default=41)
     args = ap.parse_args()
     A = np.linspace(0.2, 8.0, args.n)

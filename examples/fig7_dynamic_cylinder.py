@@ -19,7 +19,7 @@ from numpy.polynomial import chebyshev as C
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--out", default=os.path.dirname(os.path.abspath(__file__)))
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "output"))
     ap.add_argument("--dtau", type=float, default=1.0)
     ap.add_argument("--t1", type=float, default=60.0)
     args = ap.parse_args()
