@@ -55,6 +55,44 @@ loop :func:`rod_integrate` below, a line-by-line sibling of
 law, error norm, step controller, Hermite output) and differs only in the stage solve
 (general tridiagonal Thomas instead of the symmetric one) and the face conductances.
 
+Osmolyte transport (``osmolytes=dict(...)``)
+--------------------------------------------
+Only when the scene asks for it (non-uniform or time-varying osmotic pressure); with
+``osmolytes=None`` nothing above changes, not one operation. Each cell then also carries its
+osmolyte amount ``n_i`` (per unit cross-section, in pressure units times length: the van 't
+Hoff ``pi = R_g theta phi_o/v_o`` in units of ``E0``, eqn 1d-osmotic-potential), with
+``pi_i = n_i/l_i`` and ``psi_i = p_i - pi_i + pi_ref`` (``pi_ref``: the osmotic offset the
+scene's potentials ``p*``, ``psi_b`` are measured from; the two-variable model is
+``pi = pi_ref``). The water equations are unchanged with that ``psi`` (so water moves towards
+high ``pi``), and eqn balance-1d-osmolyte-mass in material cells reads
+
+    dn_i/dt = Phi_{i-1/2} - Phi_{i+1/2} + l_i xi_o,i
+    Phi_j   = chi F_j pi_upwind(F_j) + d_j (pi_left - pi_right)
+
+with ``F_j`` the very face water fluxes of the mass equation, ``pi_upwind`` the osmotic
+pressure of the cell the water comes from, and ``d_j = 1/(l_left/(2 D_left) +
+l_right/(2 D_right))`` the diffusive conductance of the two half cells (the Fickian
+``j_o = -D d pi/ds`` of the paper's sphere example, same face geometry as ``c_j``; frozen at
+the material lengths with ``hydraulics="cellular"``). ``chi = advection`` in [0, 1] is the
+fraction of the water's flux relative to the solid that drags the osmolytes: in the Onsager
+relations of the general theory (Sec. 2, "Transport") ``w_o`` contains
+``L_of w_f/(L_os + L_of)``; ``chi = 1`` (default) moves them with the water, ``chi = 0`` is the
+paper's high-drag limit eqn high-drag-w (confined to the solid up to diffusion). The bulk
+water source ``xi_f`` is pure water (osmolytes enter only through ``xi_o``). Ends: no osmolyte
+flux (default; water leaving there leaves its osmolytes behind), or Dirichlet ``pi = pi_b``:
+``Phi = chi q pi_up + (2 D/l)(pi_b - pi_end)`` with ``q`` the water inflow of that end and
+``pi_up = pi_b`` for inflow. The scheme is conservative (face fluxes telescope: ``sum n``
+changes only by sources and the two ends) and positivity preserving (upwinding: every outflow
+of cell ``i`` is proportional to ``n_i``, so ``n >= 0`` for ``xi_o >= 0``). With ``chi = 1``
+a uniform ``pi`` stays uniform exactly when no pure water enters (``k = 0``, water ends closed
+or carrying that ``pi``) and there is no source: the rod is then the two-variable one.
+
+Integration: the method of lines with :func:`scipy.integrate.solve_ivp` (``"BDF"`` default,
+or ``"Radau"``) on the interleaved state ``[l_i, g_i, n_i]`` plus the water and osmolyte
+ledgers, with a block-tridiagonal Jacobian by grouped finite differences (9 right-hand-side
+evaluations whatever ``n``; the ledger rows are its column sums, their exact derivative, so
+both balances hold to round-off). The compiled Rodas4 loop stays the two-variable path only.
+
 Output frame: positions ``s`` are measured so that the material point ``S0 = reference``
 stays at ``s = reference`` (the paper's observer on the interface, ``s(0) = v(0) = 0``); the
 Eulerian velocity ``v`` is relative to that point.
@@ -545,6 +583,180 @@ def jacobian_sparse(J):
 
 
 # ------------------------------------------------------------------------------------------
+# osmolyte transport (three fields per cell; method of lines, see the module docstring)
+# ------------------------------------------------------------------------------------------
+
+class _Osmolytes:
+    """Parsed ``osmolytes=`` of :class:`Rod` (per-cell arrays, boundary data)."""
+
+    KEYS = ("pi0", "D", "source", "advection", "left", "right", "pi_ref")
+
+    def __init__(self, spec, S0):
+        if not isinstance(spec, dict):
+            raise ValueError(f"osmolytes: expected None or a dict with keys {self.KEYS}, got "
+                             f"{spec!r}")
+        unknown = sorted(set(spec) - set(self.KEYS))
+        if unknown:
+            raise ValueError(f"osmolytes: unknown key(s) {unknown}; expected {self.KEYS}")
+        self.pi0 = _per_cell("osmolytes['pi0']", spec.get("pi0", 0.0), S0, lower=0.0)
+        self.D = _per_cell("osmolytes['D']", spec.get("D", 0.0), S0, lower=0.0)
+        src = spec.get("source", 0.0)
+        if callable(src):
+            try:
+                val = np.asarray(src(0.0, S0), dtype=float)
+            except Exception as exc:
+                raise ValueError(f"osmolytes['source']: the callable source(t, S0) raised "
+                                 f"{exc!r}") from exc
+            if val.ndim == 0:
+                val = np.full(S0.size, float(val))
+            if val.shape != S0.shape or not np.all(np.isfinite(val)):
+                raise ValueError(f"osmolytes['source']: source(t, S0) must return finite "
+                                 f"values of shape ({S0.size},), got shape {val.shape}")
+            self.source_fn = src
+            self.source = None
+        else:
+            self.source_fn = None
+            self.source = _per_cell("osmolytes['source']", src, S0)
+        try:
+            adv = float(spec.get("advection", 1.0))
+        except (TypeError, ValueError):
+            adv = float("nan")
+        if not (0.0 <= adv <= 1.0):
+            raise ValueError(f"osmolytes['advection']: must lie in [0, 1], got "
+                             f"{spec.get('advection')!r}")
+        self.advection = adv
+        try:
+            pi_ref = float(spec.get("pi_ref", 0.0))
+        except (TypeError, ValueError):
+            pi_ref = float("nan")
+        if not np.isfinite(pi_ref):
+            raise ValueError(f"osmolytes['pi_ref']: expected a finite number, got "
+                             f"{spec.get('pi_ref')!r}")
+        self.pi_ref = pi_ref
+        # boundary data: open (0/1) and pi_b per end
+        self.obc = np.zeros((2, 2))
+        for col, side in enumerate(("left", "right")):
+            b = spec.get(side, "no-flux")
+            ok = False
+            if b is None or (isinstance(b, str) and b.lower() in ("no-flux", "noflux")):
+                ok = True
+            elif isinstance(b, (tuple, list)) and len(b) == 2 and str(b[0]).lower() == \
+                    "dirichlet":
+                try:
+                    pib = float(b[1])
+                except (TypeError, ValueError):
+                    pib = float("nan")
+                if np.isfinite(pib) and pib >= 0:
+                    self.obc[:, col] = (1.0, pib)
+                    ok = True
+            elif isinstance(b, (tuple, list)) and len(b) == 1 and str(b[0]).lower() in (
+                    "no-flux", "noflux"):
+                ok = True
+            if not ok:
+                raise ValueError(f"osmolytes['{side}']: expected 'no-flux' or ('dirichlet', "
+                                 f"pi_b) with pi_b >= 0, got {b!r}")
+
+    def xi(self, t, S0):
+        """The source ``xi_o`` per unit current length at time ``t`` (units E0/tau)."""
+        if self.source_fn is None:
+            return self.source
+        return np.asarray(self.source_fn(t, S0), dtype=float) * np.ones(S0.size)
+
+
+def osmolyte_rhs_numpy(V, G, N, xi, P, bc, eulerian, c0, green, D, adv, obc, pi_ref, h):
+    """Right-hand side of the rod with osmolyte transport (plain numpy, vectorised).
+
+    ``N`` are the osmolyte amounts per cell (``pi l``, units E0 L_h), ``xi`` the source per
+    unit current length. Returns ``fV, fG, fN, water inflow, osmolyte inflow``; the inflows are
+    ``sum(fV)`` and ``sum(fN)`` up to round-off. ``h``: the material cell lengths (frozen
+    diffusive geometry when ``eulerian`` is False).
+    """
+    cond = conductances_numpy(V, P, bc, eulerian, c0)
+    pi = N / V
+    psi = P[R_E] * (V / G - 1.0) - pi + pi_ref
+    bulk = P[R_KB] * V * (P[R_PSTAR] - psi)
+    flow = cond[1:-1] * (psi[:-1] - psi[1:])
+    fV = bulk.copy()
+    fV[1:] += flow
+    fV[:-1] -= flow
+    qL = cond[0] * (bc[2, 0] - psi[0])
+    qR = cond[-1] * (bc[2, 1] - psi[-1])
+    fV[0] += qL
+    fV[-1] += qR
+    g, _ = growth_numpy(V / G, P[R_EPSSTAR], P[R_INVTAU], green)
+    # osmolytes: upwind advection with the face water flux, diffusion through the half cells
+    geo = V if eulerian else h
+    with np.errstate(divide="ignore"):
+        half = np.where(D > 0, 0.5 * geo / np.where(D > 0, D, 1.0), np.inf)
+    dcond = 1.0 / (half[:-1] + half[1:])
+    up = np.where(flow > 0, pi[:-1], pi[1:])
+    phi = adv * flow * up + dcond * (pi[:-1] - pi[1:])
+    src = xi * V
+    fN = src.copy()
+    fN[1:] += phi
+    fN[:-1] -= phi
+    ends = [0.0, 0.0]
+    for side, i, q in ((0, 0, qL), (1, -1, qR)):
+        if obc[0, side] > 0:
+            pib = obc[1, side]
+            ph = adv * q * (pib if q > 0 else pi[i]) + (pib - pi[i]) / half[i]
+            fN[i] += ph
+            ends[side] = ph
+    return (fV, G * g, fN, float(bulk.sum() + qL + qR),
+            float(src.sum() + ends[0] + ends[1]))
+
+
+def _osmolyte_pack(fV, fG, fN, qw, qo):
+    n = fV.size
+    f = np.empty(3 * n + 2)
+    f[0:3 * n:3], f[1:3 * n:3], f[2:3 * n:3] = fV, fG, fN
+    f[-2], f[-1] = qw, qo
+    return f
+
+
+def osmolyte_jacobian_fd(fun, y, f0, scale):
+    """Sparse Jacobian of the interleaved system ``y = [l_0, g_0, n_0, l_1, ..., Q_w, Q_o]``.
+
+    Block-tridiagonal (3 variables per cell) by grouped forward differences: 9 evaluations of
+    ``fun`` whatever ``n`` (columns of cells ``i = r mod 3`` perturbed together). The two
+    ledger rows are the column sums of the ``l`` and ``n`` rows, which is their exact
+    derivative (the inflows are the sums of the rates), so ``sum(l) - Q_w`` and
+    ``sum(n) - Q_o`` have identically zero Jacobian rows: the implicit solver keeps the
+    balances to round-off. The ledger columns are zero (nothing depends on them).
+    """
+    import scipy.sparse as sp
+
+    m = y.size
+    n = (m - 2) // 3
+    rows, cols, vals = [], [], []
+    cells = np.arange(n)
+    for r in range(3):
+        sel = cells[cells % 3 == r]
+        for k in range(3):
+            c = 3 * sel + k
+            d = 1.49e-8 * np.maximum(np.abs(y[c]), scale[c])
+            yp = y.copy()
+            yp[c] += d
+            d = yp[c] - y[c]
+            df = fun(yp) - f0
+            for off in (-1, 0, 1):
+                nb = sel + off
+                ok = (nb >= 0) & (nb < n)
+                for kk in range(3):
+                    rr = 3 * nb[ok] + kk
+                    rows.append(rr)
+                    cols.append(c[ok])
+                    vals.append(df[rr] / d[ok])
+    rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+    J = sp.csr_matrix((vals, (rows, cols)), shape=(m, m))
+    colsum_l = np.asarray(J[0:3 * n:3].sum(axis=0)).ravel()
+    colsum_n = np.asarray(J[2:3 * n:3].sum(axis=0)).ravel()
+    ledger = sp.csr_matrix(np.vstack([colsum_l, colsum_n]))
+    J = sp.vstack([J[:3 * n], ledger], format="csc")
+    return J
+
+
+# ------------------------------------------------------------------------------------------
 # stiffness fields and boundary conditions
 # ------------------------------------------------------------------------------------------
 
@@ -770,7 +982,13 @@ class RodResult:
         Total water uptake rate (bulk + boundaries, ``L_h/tau``) at the output times.
     stats : dict
         Counters, ``exchanged_volume`` (water taken up, the ledger), ``water_balance_error``
-        (relative), ``method``, ``compile_seconds``, ``run_seconds``.
+        (relative), ``method``, ``compile_seconds``, ``run_seconds``. With osmolytes also
+        ``exchanged_osmolyte`` (osmolytes taken up through sources and ends, ``E0 L_h``) and
+        ``osmolyte_balance_error`` (relative to the initial total amount).
+    pi, osmolyte : (n_t, n) or None
+        With ``osmolytes``: the osmotic pressure ``pi = n/l`` (``E0``) and the osmolyte amount
+        ``n`` (``E0 L_h``, per unit cross-section) per cell; ``psi = p - pi + pi_ref``.
+        ``None`` without osmolytes.
     """
 
     t: np.ndarray
@@ -790,6 +1008,8 @@ class RodResult:
     stats: dict = field(default_factory=dict)
     success: bool = True
     message: str = ""
+    pi: np.ndarray | None = None
+    osmolyte: np.ndarray | None = None
 
 
 _COMPILED = {"done": False}
@@ -895,11 +1115,33 @@ class Rod:
     reference : float
         Material coordinate held fixed in the output frame (``v = 0`` there); default 0, or the
         left end when 0 is outside the rod.
+    osmolytes : None or dict
+        ``None`` (default): uniform, constant osmotic pressure, the two-variable model above.
+        A dict switches on osmolyte transport (eqn balance-1d-osmolyte-mass, see the module
+        docstring), with keys
+
+        ``pi0`` : float, (n,) array or callable of ``S0``
+            Initial osmotic pressure ``pi = R_g theta phi_o/v_o`` (``E0``), ``>= 0``.
+        ``D`` : float, array or callable
+            Osmolyte diffusivity (``L_h^2/tau``), ``>= 0``; harmonic face values. Default 0.
+        ``source`` : float, array, or callable ``source(t, S0)``
+            ``xi_o`` in pressure units per unit current length (``E0/tau``). Default 0.
+        ``advection`` : float in [0, 1]
+            Fraction of the water's relative flux that carries the osmolytes (the Onsager
+            drag ratio ``L_of/(L_os + L_of)``); 1 (default): they move with the water; 0: the
+            paper's high-drag limit (eqn high-drag-w), diffusion only.
+        ``left``, ``right`` : ``"no-flux"`` (default) or ``("dirichlet", pi_b)``
+            Osmolyte condition at each end; Dirichlet water inflow carries ``pi_b``.
+        ``pi_ref`` : float
+            Osmotic offset of the scene's water potentials (``p_star`` and the boundary
+            ``psi``): ``psi = p - pi + pi_ref``. Default 0 (absolute potentials); the
+            two-variable model is the case ``pi = pi_ref`` everywhere.
     """
 
     def __init__(self, faces=None, *, domain=(-20.0, 20.0), n_cells=400, stiffness=1.0,
                  permeability=1.0, k=0.0, p_star=0.0, eps_star=0.0, growth="linear",
-                 left="no-flux", right="no-flux", hydraulics="eulerian", reference=None):
+                 left="no-flux", right="no-flux", hydraulics="eulerian", reference=None,
+                 osmolytes=None):
         if growth not in GROWTH_LAWS:
             raise ValueError(f"growth: expected one of {GROWTH_LAWS}, got {growth!r}")
         if hydraulics not in HYDRAULICS:
@@ -955,6 +1197,7 @@ class Rod:
         self.P = np.ascontiguousarray(P)
         # frozen conductances (hydraulics="cellular"): the eulerian ones at the grown lengths
         self.c0 = conductances_numpy(self.h, self.P, self.bc, True, None)
+        self.osmolytes = None if osmolytes is None else _Osmolytes(osmolytes, self.S0)
 
     # -- the equivalent cellnet chain ------------------------------------------------------
     def to_tissue(self):
@@ -988,7 +1231,7 @@ class Rod:
         return G * (1.0 + eps0), G
 
     def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
-                 method="rodas4", fixed_step=None, first_step=None, max_steps=10**6,
+                 method=None, fixed_step=None, first_step=None, max_steps=10**6,
                  newton_tol=1e-10, check_conservation=True):
         """Integrate the rod.
 
@@ -1003,8 +1246,10 @@ class Rod:
         rtol, atol : float
             Local error tolerances (max norm over cells; ``atol`` in length, default
             ``1e-3 rtol`` times the mean cell length). Ignored by ``"btcs"``.
-        method : {"rodas4", "btcs", "BDF", "Radau", "LSODA"}
-            ``"rodas4"``: the compiled adaptive L-stable Rodas4 loop (default; with
+        method : {"rodas4", "btcs", "BDF", "Radau", "LSODA"}, optional
+            Default ``"rodas4"``, or ``"BDF"`` with osmolytes (which take ``"BDF"`` or
+            ``"Radau"`` only: the method of lines of the module docstring).
+            ``"rodas4"``: the compiled adaptive L-stable Rodas4 loop (with
             ``hydraulics="cellular"`` cellnet's chain loop). ``"btcs"``: the paper's baseline,
             backward Euler with Newton iterations, fixed step ``fixed_step``
             (:mod:`continuum._btcs`). Others: :func:`scipy.integrate.solve_ivp` method of lines
@@ -1016,7 +1261,7 @@ class Rod:
         newton_tol : float
             ``btcs`` only: Newton tolerance on the relative update.
         check_conservation : bool
-            Warn when the water balance is off by more than ``1e-9`` relative.
+            Warn when the water (or osmolyte) balance is off by more than ``1e-9`` relative.
 
         Returns
         -------
@@ -1024,8 +1269,13 @@ class Rod:
         """
         t0, t1 = _check_span(t_span)
         t_eval = _check_t_eval(t_eval, t0, t1)
+        if method is None:
+            method = "rodas4" if self.osmolytes is None else "BDF"
         if method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+        if self.osmolytes is not None and method not in ("BDF", "Radau"):
+            raise ValueError(f"method: with osmolytes expected 'BDF' or 'Radau' (method of "
+                             f"lines), got {method!r}")
         rtol = float(rtol)
         if not (np.isfinite(rtol) and 1e-14 <= rtol < 1.0):
             raise ValueError(f"rtol: must lie in [1e-14, 1), got {rtol}")
@@ -1041,6 +1291,9 @@ class Rod:
         if int(max_steps) < 1:
             raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
         V, G = self.initial_state(strain0)
+        if self.osmolytes is not None:
+            return self._simulate_osmolytes(V, G, t0, t1, t_eval, method, rtol, atol,
+                                            first_step, check_conservation)
         eulerian = self.hydraulics == "eulerian"
         green = self.growth == "green"
         total0 = float(V.sum())
@@ -1163,7 +1416,81 @@ class Rod:
         counters[5] = sol.y[-1, -1]
         return out_V, out_G, counters, "" if sol.success else sol.message
 
-    def _finish(self, t_eval, out_V, out_G, stats, total0, status, check_conservation):
+    def _simulate_osmolytes(self, V, G, t0, t1, t_eval, method, rtol, atol, first_step,
+                            check_conservation):
+        """Three fields per cell (``l, g, n``): method of lines with solve_ivp (BDF/Radau).
+
+        State interleaved per cell, ``[l_0, g_0, n_0, l_1, ...]``, then the two ledgers
+        ``Q_w`` (water taken up) and ``Q_o`` (osmolytes taken up); Jacobian by
+        :func:`osmolyte_jacobian_fd` (block tridiagonal, sparse LU inside solve_ivp).
+        """
+        from scipy.integrate import solve_ivp
+
+        O = self.osmolytes
+        n = self.n_cells
+        eulerian = self.hydraulics == "eulerian"
+        green = self.growth == "green"
+        args = (self.P, self.bc, eulerian, self.c0, green, O.D, O.advection, O.obc,
+                O.pi_ref, self.h)
+        N = O.pi0 * V
+        total0, amount0 = float(V.sum()), float(N.sum())
+        counters = np.zeros(6)
+
+        def fun(t, y):
+            return _osmolyte_pack(*osmolyte_rhs_numpy(
+                y[0:3 * n:3], y[1:3 * n:3], y[2:3 * n:3], O.xi(t, self.S0), *args))
+
+        pi_scale = max(float(O.pi0.max()), float(O.obc[1].max()), 1e-2)
+        scale = np.empty(3 * n + 2)
+        scale[0:3 * n:3] = scale[1:3 * n:3] = float(np.mean(self.h))
+        scale[2:3 * n:3] = pi_scale * float(np.mean(self.h))
+        scale[-2:] = scale[0] * n, scale[2] * n
+
+        def jac(t, y):
+            return osmolyte_jacobian_fd(lambda z: fun(t, z), y, fun(t, y), 1e-6 * scale)
+
+        atol_v = np.empty(3 * n + 2)
+        atol_v[0:3 * n:3] = atol_v[1:3 * n:3] = atol
+        atol_v[2:3 * n:3] = atol * pi_scale
+        atol_v[-2], atol_v[-1] = atol * n, atol * pi_scale * n
+        y0 = np.concatenate([np.stack([V, G, N], axis=1).ravel(), [0.0, 0.0]])
+        kw = {} if first_step is None else dict(first_step=first_step)
+        start = time.perf_counter()
+        sol = solve_ivp(fun, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol,
+                        atol=atol_v, jac=jac, **kw)
+        run_seconds = time.perf_counter() - start
+        m = sol.y.shape[1]
+        out_V = np.full((t_eval.size, n), np.nan)
+        out_G = np.full_like(out_V, np.nan)
+        out_N = np.full_like(out_V, np.nan)
+        out_V[:m] = sol.y[0:3 * n:3].T
+        out_G[:m] = sol.y[1:3 * n:3].T
+        out_N[:m] = sol.y[2:3 * n:3].T
+        status = "" if sol.success else sol.message
+        Q_w, Q_o = (sol.y[-2, -1], sol.y[-1, -1]) if m else (0.0, 0.0)
+        stats = dict(steps=-1, rejected_steps=0, linear_solves=int(sol.nlu),
+                     rhs_evaluations=int(sol.nfev), jacobian_evaluations=int(sol.njev),
+                     exchanged_volume=float(Q_w), method=f"solve_ivp {method} (osmolytes, "
+                     "block-tridiagonal finite-difference Jacobian)", compile_seconds=0.0,
+                     run_seconds=run_seconds, rtol=rtol, atol=atol,
+                     exchanged_osmolyte=float(Q_o))
+        if not status and m == t_eval.size:
+            ref = max(amount0, abs(float(out_N[-1].sum())), 1e-300)
+            stats["osmolyte_balance_error"] = float(
+                (float(out_N[-1].sum()) - amount0 - Q_o) / ref)
+        else:
+            stats["osmolyte_balance_error"] = float("nan")
+
+        def rates(r):
+            fV, _, _, qw, _ = osmolyte_rhs_numpy(out_V[r], out_G[r], out_N[r],
+                                                 O.xi(t_eval[r], self.S0), *args)
+            return fV, qw
+
+        return self._finish(t_eval, out_V, out_G, stats, total0, status, check_conservation,
+                            out_N=out_N, rates=rates)
+
+    def _finish(self, t_eval, out_V, out_G, stats, total0, status, check_conservation,
+                out_N=None, rates=None):
         eulerian = self.hydraulics == "eulerian"
         green = self.growth == "green"
         ok = np.all(np.isfinite(out_V), axis=1)
@@ -1180,7 +1507,9 @@ class Rod:
         fV = np.full((nt, n), np.nan)
         inflow = np.full(nt, np.nan)
         for r in range(nt):
-            if ok[r]:
+            if ok[r] and rates is not None:
+                fV[r], inflow[r] = rates(r)
+            elif ok[r]:
                 fV[r], _, inflow[r] = rhs_numpy(out_V[r], out_G[r], self.P, self.bc, eulerian,
                                                 self.c0, green)
         # positions: the material point S0 = reference keeps s = reference
@@ -1195,12 +1524,18 @@ class Rod:
         v_faces = dcum - v_ref[:, None]
         eps = out_V / out_G - 1.0
         p = self.f * eps
+        if out_N is None:
+            pi = None
+            psi = p.copy()
+        else:
+            pi = out_N / out_V
+            psi = p - pi + self.osmolytes.pi_ref
         result = RodResult(
             t=t_eval.copy(), S0=self.S0.copy(), faces0=self.faces0.copy(),
             s=0.5 * (s_faces[:, 1:] + s_faces[:, :-1]), s_faces=s_faces, p=p, eps=eps,
-            psi=p.copy(), v=0.5 * (v_faces[:, 1:] + v_faces[:, :-1]), v_faces=v_faces,
+            psi=psi, v=0.5 * (v_faces[:, 1:] + v_faces[:, :-1]), v_faces=v_faces,
             cell_length=out_V, grown_length=out_G, length=cum[:, -1], inflow=inflow,
-            stats=stats)
+            stats=stats, pi=pi, osmolyte=out_N)
         if status:
             result.success = False
             result.message = f"integration stopped: {status}"
@@ -1208,6 +1543,10 @@ class Rod:
         result.message = "reached the end of t_span"
         if check_conservation and abs(balance) > 1e-9:
             warnings.warn(f"rod water balance off by {balance:.3e} (relative)",
+                          RuntimeWarning, stacklevel=3)
+        ob = stats.get("osmolyte_balance_error", 0.0)
+        if check_conservation and abs(ob) > 1e-9:
+            warnings.warn(f"rod osmolyte balance off by {ob:.3e} (relative)",
                           RuntimeWarning, stacklevel=3)
         return result
 

@@ -5,7 +5,10 @@ Checks: compiled kernels against their numpy twins and finite differences; the f
 independently); measured spatial order 2 (uniform and non-uniform grids), temporal order 4
 (Rodas4, fixed steps) and 1 (BTCS), BTCS -> Rodas4 as dt -> 0; convergence of a dynamic rod to
 the self-similar competition solution with an O(eta^2) gap to the first-order asymptotics;
-bad input refused naming the parameter.
+bad input refused naming the parameter. Osmolyte transport: off = the two-variable path bit
+for bit; its Jacobian; uniform pi = the two-variable rod; osmolyte and water balances to
+round-off (with and without advection, sources, a Dirichlet end); a diffusing cosine mode
+against the discrete and continuous decay rates; water driven towards high pi, n >= 0.
 """
 import numpy as np
 import pytest
@@ -314,3 +317,181 @@ def test_bad_helpers():
         R.exponential_stiffness(0.1, 0.0)
     with pytest.raises(ValueError, match="^v_a"):
         R.hormone_concentration([0.0], D=0.0, v_a=0.0, beta=1.0)
+
+
+# -- osmolyte transport --------------------------------------------------------------------
+
+OSMO_BASE = dict(stiffness=lambda S: 1 - 0.3 * np.exp(-S**2), eps_star=0.05,
+                 left=("dirichlet", 0.12), right=("robin", 1.0, 0.14))
+
+
+def test_osmolytes_off_is_the_two_variable_path_bit_for_bit(smooth_rod):
+    """osmolytes=None runs the untouched compiled loop: same numbers as calling it directly."""
+    from cellnet import _kernels as CK
+    from cellnet import integrate as CI
+    rod = R.Rod(domain=(-5, 5), n_cells=40, osmolytes=None, **SMOOTH)
+    t_eval = np.linspace(0, 2, 5)
+    res = rod.simulate((0, 2), strain0=eps0, t_eval=t_eval, rtol=1e-8)
+    assert res.pi is None and res.osmolyte is None and "osmolyte_balance_error" not in res.stats
+    V, G = rod.initial_state(eps0)
+    fV, fG, _ = R.rhs_numpy(V, G, rod.P, rod.bc, True, rod.c0, False)
+    atol = res.stats["atol"]
+    h0 = CI.initial_step(V, G, fV, fG, 1e-8, atol, 2.0)
+    out_V, out_G, counters = np.empty((5, 40)), np.empty((5, 40)), np.zeros(6)
+    R.rod_integrate(V, G, rod.P, rod.bc, True, rod.c0, False, 0.0, 2.0, h0, 1e-8, atol,
+                    1e-13 * 2, t_eval, 0, out_V, out_G, 10**6, counters, CK.RODAS_A,
+                    CK.RODAS_C, CK.RODAS_M, CK.RODAS_GAMMA, 0.0)
+    assert np.array_equal(res.cell_length, out_V) and np.array_equal(res.grown_length, out_G)
+    assert res.stats["exchanged_volume"] == counters[5] and res.stats["steps"] == counters[0]
+    for method, kw in (("BDF", {}), ("btcs", dict(fixed_step=0.1))):
+        a = rod.simulate((0, 1), strain0=eps0, t_eval=[1.0], method=method, **kw)
+        b = smooth_rod.simulate((0, 1), strain0=eps0, t_eval=[1.0], method=method, **kw)
+        assert np.array_equal(a.p, b.p) and np.array_equal(a.v_faces, b.v_faces)
+
+
+def test_osmolyte_jacobian_matches_dense_finite_differences():
+    rod = R.Rod(domain=(-3, 3), n_cells=7, permeability=lambda S: 1 + 0.2 * S, k=0.5,
+                p_star=0.2, **OSMO_BASE,
+                osmolytes=dict(pi0=lambda S: 0.3 + 0.1 * np.sin(S), D=lambda S: 0.2 + 0.05 * S,
+                               source=0.1, left=("dirichlet", 0.25), right=("dirichlet", 0.4),
+                               advection=0.7, pi_ref=0.3))
+    O = rod.osmolytes
+    V, G = rod.initial_state(lambda S: 0.1 + 0.05 * np.cos(S))
+    n = V.size
+    args = (rod.P, rod.bc, True, rod.c0, False, O.D, O.advection, O.obc, O.pi_ref, rod.h)
+
+    def f(y):
+        return R._osmolyte_pack(*R.osmolyte_rhs_numpy(y[0:3 * n:3], y[1:3 * n:3],
+                                                      y[2:3 * n:3], O.source, *args))
+
+    y = np.concatenate([np.stack([V, G, O.pi0 * V], axis=1).ravel(), [0.0, 0.0]])
+    fv = f(y)
+    assert abs(fv[0:3 * n:3].sum() - fv[-2]) < 1e-15 and abs(fv[2:3 * n:3].sum() - fv[-1]) < 1e-15
+    J = R.osmolyte_jacobian_fd(f, y, fv, np.full(y.size, 1e-6)).toarray()
+    Jfd = np.empty((y.size, y.size))
+    for j in range(y.size):
+        e = np.zeros(y.size)
+        e[j] = 1e-6
+        Jfd[:, j] = (f(y + e) - f(y - e)) / 2e-6
+    assert np.max(np.abs(J - Jfd)) < 1e-5 * np.max(np.abs(Jfd))
+    assert np.all(J[0:3 * n:3].sum(axis=0) == J[-2]) and np.all(J[:, -2:] == 0)
+
+
+def test_uniform_osmotic_pressure_reproduces_the_two_variable_rod():
+    """Uniform pi0 with no diffusion or source: advection with the face water fluxes keeps
+    pi uniform exactly (inflow at the ends carries pi0), so the rod is the constant-pi one."""
+    t_eval = np.linspace(0, 2, 5)
+    plain = R.Rod(domain=(-5, 5), n_cells=40, k=0.0, **OSMO_BASE).simulate(
+        (0, 2), strain0=eps0, t_eval=t_eval, rtol=1e-10)
+    osmo = R.Rod(domain=(-5, 5), n_cells=40, k=0.0, **OSMO_BASE,
+                 osmolytes=dict(pi0=0.3, pi_ref=0.3, left=("dirichlet", 0.3),
+                                right=("dirichlet", 0.3))).simulate(
+        (0, 2), strain0=eps0, t_eval=t_eval, rtol=1e-10)
+    assert np.max(np.abs(osmo.pi - 0.3)) < 1e-14
+    assert np.max(np.abs(osmo.p - plain.p)) < 1e-8
+    assert np.max(np.abs(osmo.length - plain.length)) < 1e-8
+    assert abs(osmo.stats["exchanged_volume"] - plain.stats["exchanged_volume"]) < 1e-8
+    assert np.abs(np.diff(plain.cell_length, axis=0)).max() > 1e-3   # water moves
+    # no-flux ends for the osmolytes and water too: same again, amounts fixed per rod
+    closed = dict(OSMO_BASE, left="no-flux", right="no-flux")
+    a = R.Rod(domain=(-5, 5), n_cells=40, **closed).simulate((0, 2), strain0=eps0,
+                                                             t_eval=t_eval, rtol=1e-10)
+    b = R.Rod(domain=(-5, 5), n_cells=40, **closed, osmolytes=dict(pi0=0.3, pi_ref=0.3)
+              ).simulate((0, 2), strain0=eps0, t_eval=t_eval, rtol=1e-10)
+    assert np.max(np.abs(a.p - b.p)) < 1e-8 and np.max(np.abs(b.pi - 0.3)) < 1e-14
+    with pytest.raises(ValueError, match="^method"):
+        R.Rod(domain=(-1, 1), n_cells=4, osmolytes=dict(pi0=0.3)).simulate((0, 1),
+                                                                          method="rodas4")
+
+
+@pytest.mark.parametrize("advection", [1.0, 0.0])
+def test_osmolyte_balance(advection):
+    """No source, no-flux osmolyte ends: the total amount is constant to round-off; with a
+    source (and a Dirichlet end) it changes by exactly the ledgered uptake, which matches the
+    integrated source independently."""
+    rod_kw = dict(domain=(-5, 5), n_cells=40, k=1.0, p_star=0.15, **OSMO_BASE)
+    osmo = dict(pi0=lambda S: 0.3 + 0.1 * np.tanh(S), D=0.2, advection=advection, pi_ref=0.3)
+    t_eval = np.linspace(0, 2, 201)
+    res = R.Rod(**rod_kw, osmolytes=osmo).simulate((0, 2), strain0=eps0, t_eval=t_eval,
+                                                   rtol=1e-9)
+    total = res.osmolyte.sum(axis=1)
+    assert np.max(np.abs(total - total[0])) < 1e-13 * total[0]
+    assert abs(res.stats["osmolyte_balance_error"]) < 1e-13
+    assert abs(res.stats["water_balance_error"]) < 1e-12
+    assert np.allclose(res.pi * res.cell_length, res.osmolyte, rtol=1e-14)
+    assert 0.05 < res.length[-1] / res.length[0] - 1 < 1.0          # it grows: a real test
+    # a uniform source per unit current length: uptake = xi * integral of L(t) dt
+    xi = 0.05
+    src = R.Rod(**rod_kw, osmolytes=dict(osmo, source=lambda t, S: xi + 0 * S)).simulate(
+        (0, 2), strain0=eps0, t_eval=t_eval, rtol=1e-9)
+    gain = src.osmolyte[-1].sum() - src.osmolyte[0].sum()
+    assert abs(src.stats["osmolyte_balance_error"]) < 1e-13
+    assert abs(gain - src.stats["exchanged_osmolyte"]) < 1e-13 * src.osmolyte[0].sum()
+    assert abs(gain - simpson(xi * src.length, x=src.t)) < 1e-6 * gain
+    # a Dirichlet end exchanges osmolytes (diffusion + the inflowing water): ledgered too
+    dir_ = R.Rod(**rod_kw, osmolytes=dict(osmo, left=("dirichlet", 0.5))).simulate(
+        (0, 2), strain0=eps0, t_eval=[0, 2], rtol=1e-9)
+    gain = dir_.osmolyte[-1].sum() - dir_.osmolyte[0].sum()
+    assert gain > 0.01 and abs(dir_.stats["osmolyte_balance_error"]) < 1e-13
+
+
+def test_osmolyte_diffusion_cosine_mode():
+    """A non-growing rod without water flux (K -> 0): pi - mean decays as a discrete cosine
+    mode, exp(-lambda t) with lambda = 2D(1 - cos(q h))/h^2 -> D q^2 (O(h^2))."""
+    L, n, D, q = 4.0, 40, 0.5, 2 * np.pi / 4.0
+    rod = R.Rod(domain=(0, L), n_cells=n, permeability=1e-14, eps_star=10.0,
+                osmolytes=dict(pi0=lambda S: 1 + 0.5 * np.cos(q * S), D=D))
+    t_eval = np.linspace(0, 1, 5)
+    res = rod.simulate((0, 1), t_eval=t_eval, rtol=1e-10)
+    h = L / n
+    lam = 2 * D * (1 - np.cos(q * h)) / h**2
+    exact = 1 + 0.5 * np.cos(q * rod.S0)[None, :] * np.exp(-lam * t_eval)[:, None]
+    assert np.max(np.abs(res.pi - exact)) < 1e-8
+    cont = 1 + 0.5 * np.cos(q * rod.S0)[None, :] * np.exp(-D * q**2 * t_eval)[:, None]
+    err = np.max(np.abs(res.pi - cont))
+    # the O(h^2) gap: lambda = D q^2 (1 - (q h)^2/12 + ...), amplitude 0.5, largest at t = 1
+    gap = 0.5 * np.exp(-D * q**2) * D * q**2 * (q * h)**2 / 12
+    assert 0.95 * gap < err < 1.05 * gap, (err, gap)
+    assert np.max(np.abs(res.cell_length - h)) < 1e-10                 # no water moved
+    assert abs(res.stats["osmolyte_balance_error"]) < 1e-14
+
+
+def test_osmotic_gradient_drives_water_towards_high_pi():
+    """pi higher for S > 0: water flows right (psi = p - pi lower there), the right half
+    swells more than its mirror image, the length balance still holds and n stays >= 0."""
+    sym = dict(domain=(-5, 5), n_cells=40, k=1.0, p_star=0.15, eps_star=0.05,
+               left=("dirichlet", 0.12), right=("dirichlet", 0.12))
+    t_eval = np.linspace(0, 2, 801)    # resolves the initial boundary layer for Simpson
+    res = R.Rod(**sym, osmolytes=dict(pi0=lambda S: 0.3 + 0.05 * np.tanh(2 * S), pi_ref=0.3)
+                ).simulate((0, 2), strain0=0.1, t_eval=t_eval, rtol=1e-9)
+    mid = 20                                             # the face at S0 = 0 (reference)
+    assert res.faces0[mid] == 0.0
+    l = res.cell_length[-1]
+    assert np.all(l[20:] > l[:20][::-1])                # right cells longer than mirror ones
+    assert res.s_faces[-1, -1] > -res.s_faces[-1, 0] + 0.1
+    assert abs(res.stats["water_balance_error"]) < 1e-12
+    gain = res.length[-1] - res.length[0]
+    assert abs(gain - simpson(res.inflow, x=res.t)) < 1e-6 * gain
+    # psi = p - pi + pi_ref decreases across S0 = 0, so the face flux c (psi_l - psi_r) > 0
+    assert res.psi[0, 20] < res.psi[0, 19] and np.all(np.diff(res.psi[0]) < 0)
+    # pure water into an osmolyte-free half: upwind advection keeps n >= 0 (here exactly 0)
+    res0 = R.Rod(**sym, osmolytes=dict(pi0=lambda S: 0.3 * (S > 0), pi_ref=0.15)).simulate(
+        (0, 2), strain0=0.1, t_eval=[0, 1, 2], rtol=1e-9)
+    assert np.all(res0.osmolyte >= 0) and np.all(res0.osmolyte[:, :20] == 0)
+    assert res0.osmolyte[-1, 20:].sum() > 0
+
+
+@pytest.mark.parametrize("osmo, match", [
+    (dict(pi0=-0.1), r"osmolytes\['pi0'\]"),
+    (dict(D=-1.0), r"osmolytes\['D'\]"),
+    (dict(advection=2.0), r"osmolytes\['advection'\]"),
+    (dict(left=("dirichlet", -1.0)), r"osmolytes\['left'\]"),
+    (dict(right="open"), r"osmolytes\['right'\]"),
+    (dict(source=lambda t, S: np.ones(2)), r"osmolytes\['source'\]"),
+    (dict(pi_ref=np.nan), r"osmolytes\['pi_ref'\]"),
+    (dict(diffusivity=1.0), "osmolytes"),
+    ("pi=0.3", "osmolytes"),
+])
+def test_bad_osmolytes_names_the_parameter(osmo, match):
+    with pytest.raises(ValueError, match="^" + match):
+        R.Rod(domain=(-1, 1), n_cells=4, osmolytes=osmo)
