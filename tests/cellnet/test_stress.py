@@ -135,3 +135,17 @@ def test_property_stiffer_cells_hold_higher_pressure(seed, factor):
     # (which balances the same potential against the osmotic pressure) does not fall
     assert np.all(stiff.volume <= soft.volume + 1e-15)
     assert np.all(stiff.pressure >= soft.pressure - 1e-15)
+
+
+@pytest.mark.parametrize("eta", [0.9, 0.99])
+def test_strong_softening(eta):
+    """A stiffness step of 1 : (1 - eta), up to a hundredfold."""
+    net = cellnet.chain(40)
+    E = np.where(np.arange(40) < 20, 1.0, 1.0 - eta)
+    tissue = cellnet.Tissue(net, E=E, kappa=100.0, k=1.0, psi_star=0.05, eps_star=0.01)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = tissue.simulate((0.0, 5.0), strain0=0.03, rtol=1e-7, t_eval=[0.0, 5.0])
+    assert_clean(res)
+    # the soft side takes up more water: its cells end longer than the stiff side's
+    assert res.volume[-1][30] > res.volume[-1][10]
