@@ -969,7 +969,7 @@ def summarise(scene: dict, tissue, result) -> dict:
     transition length is ``L_c = -Delta p / (2 p'(0))`` with ``p'(0)`` the pressure gradient
     across the step (cell-centre difference of the two cells beside it), a length.
     """
-    c, p = scene["chain"], scene["parameters"]
+    p = scene["parameters"]
     pressure = np.asarray(result.pressure[-1])
     V = np.asarray(result.volume[-1])
     n = pressure.size

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _kernels as K
-from . import integrate
+from . import integrate, validation
 from .network import CellNetwork
 
 GROWTH_LAWS = ("linear", "green")
@@ -328,8 +328,8 @@ class Tissue:
         IntegrationError
             On a step-size collapse or too many steps, with ``.partial`` the result so far.
         """
-        t0, t1 = self._check_span(t_span)
-        t_eval = self._check_t_eval(t_eval, t0, t1)
+        t0, t1 = validation.time_span(t_span)
+        t_eval = validation.output_times(t_eval, t0, t1)
         rtol = float(rtol)
         if not (np.isfinite(rtol) and 1e-14 <= rtol < 1.0):
             raise ValueError(f"rtol: must lie in [1e-14, 1), got {rtol}")
@@ -473,30 +473,6 @@ class Tissue:
         h.update(f"{self.growth}|{self.osmolytes}|{self.division}".encode())
         return h.hexdigest()
 
-    @staticmethod
-    def _check_span(t_span):
-        try:
-            t0, t1 = (float(x) for x in t_span)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"t_span: expected two numbers (t0, t1), got {t_span!r}") from exc
-        if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
-            raise ValueError(f"t_span: need finite t0 < t1, got {t_span!r}")
-        return t0, t1
-
-    @staticmethod
-    def _check_t_eval(t_eval, t0, t1):
-        if t_eval is None:
-            return np.linspace(t0, t1, 101)
-        t_eval = np.asarray(t_eval, dtype=float)
-        if t_eval.ndim != 1 or t_eval.size == 0:
-            raise ValueError(f"t_eval: expected a non-empty 1D array, got shape {t_eval.shape}")
-        if not np.all(np.isfinite(t_eval)):
-            raise ValueError("t_eval: must be finite")
-        if np.any(np.diff(t_eval) < 0):
-            raise ValueError("t_eval: must be sorted in increasing order")
-        if t_eval[0] < t0 or t_eval[-1] > t1:
-            raise ValueError(f"t_eval: must lie inside t_span [{t0}, {t1}]")
-        return np.ascontiguousarray(t_eval)
 
     # -- steady state ---------------------------------------------------------------------
     def steady_state(self, *, grown_volume=None, tol=1e-12, max_iterations=50):

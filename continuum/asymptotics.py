@@ -73,6 +73,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from cellnet.validation import nonnegative as _nonneg
+from cellnet.validation import positive as _positive
+from cellnet.validation import scalar as _scalar
 from scipy import optimize, special
 
 __all__ = [
@@ -98,36 +102,6 @@ __all__ = [
 # --------------------------------------------------------------------------------------------
 # input validation
 # --------------------------------------------------------------------------------------------
-
-def _scalar(name, value):
-    """A finite real scalar, or ValueError starting with ``name``."""
-    if isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if arr.ndim != 0:
-        raise ValueError(f"{name} must be a scalar, got an array of shape {arr.shape}")
-    x = float(arr)
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {x}")
-    return x
-
-
-def _nonneg(name, value):
-    x = _scalar(name, value)
-    if x < 0:
-        raise ValueError(f"{name} must be >= 0, got {x}")
-    return x
-
-
-def _positive(name, value):
-    x = _scalar(name, value)
-    if x <= 0:
-        raise ValueError(f"{name} must be > 0, got {x}")
-    return x
-
 
 def _eta(value):
     x = _scalar("eta", value)

@@ -82,10 +82,14 @@ from __future__ import annotations
 import concurrent.futures as _cf
 import dataclasses
 import functools
-import math
 import time as _time
 
 import numpy as np
+
+from cellnet.validation import nonnegative as _nonneg
+from cellnet.validation import positive as _positive
+from cellnet.validation import positive_or_inf as _positive_or_inf
+from cellnet.validation import scalar as _scalar
 from numpy.polynomial import chebyshev as _C
 
 __all__ = ["Cylinder", "SteadyCylinder", "CylinderMap", "steady_map", "neo_hookean_stress",
@@ -95,42 +99,6 @@ __all__ = ["Cylinder", "SteadyCylinder", "CylinderMap", "steady_map", "neo_hooke
 # --------------------------------------------------------------------------------------------
 # validation
 # --------------------------------------------------------------------------------------------
-
-def _scalar(name, value):
-    if isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if arr.ndim != 0:
-        raise ValueError(f"{name} must be a scalar, got an array of shape {arr.shape}")
-    x = float(arr)
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {x}")
-    return x
-
-
-def _positive(name, value):
-    x = _scalar(name, value)
-    if x <= 0:
-        raise ValueError(f"{name} must be > 0, got {x}")
-    return x
-
-
-def _nonneg(name, value):
-    x = _scalar(name, value)
-    if x < 0:
-        raise ValueError(f"{name} must be >= 0, got {x}")
-    return x
-
-
-def _positive_or_inf(name, value):
-    x = float(value) if value is not None else math.inf
-    if math.isnan(x) or x <= 0:
-        raise ValueError(f"{name} must be > 0 (or inf: no growth), got {value!r}")
-    return x
-
 
 # --------------------------------------------------------------------------------------------
 # Chebyshev collocation on [0, 1]
@@ -509,6 +477,7 @@ class Cylinder:
         As = np.geomspace(min(0.2, A_target), A_target, 12)
         x = None
         ok = False
+        Aprev = As[0]
         try:
             for Ak in As:
                 sub = Cylinder(Ak, self.dtau, **self.params)
@@ -535,7 +504,6 @@ class Cylinder:
         us = D @ u
         ar = u + 2 * s * us
         az = np.sqrt(self.alpha_star ** 2 + 2.0 * (1.0 + self.dtau * s) * zd)
-        J = ar * u * az
         a = A * u[-1]
         # mean pressure over the current cross-section: int p r dr / (a^2/2)
         mean_p = float(w @ (P * u * ar) * 0.5 * A * A / (0.5 * a * a))
@@ -867,12 +835,10 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
         if abs(st.A - cyl.A) > 1e-12 * cyl.A:
             raise ValueError("initial: the steady state must have the same radius A")
         az = np.sqrt(st.params["alpha_star"] ** 2 + 2.0 * (1.0 + st.dtau * s) * st.zeta_dot)
-        zd0 = st.zeta_dot
     else:   # uniform isotropic swelling, growth stretches chosen so alpha_z = alpha_r
         e0 = cyl.p_a / (2.0 * cyl.mu + 3.0 * cyl.lam)
         u = np.full(N + 1, 1.0 + e0)
         az = np.full(N + 1, 1.0 + e0)
-        zd0 = 0.0
     lq0 = 2.0 * np.log(u)                    # zeta(0) = 0
     lg0 = np.concatenate([np.zeros(N + 1), np.zeros(N + 1), -np.log(az)])
     m.z_last = np.array([lq0[-1], 0.0])

@@ -99,7 +99,6 @@ Eulerian velocity ``v`` is relative to that point.
 """
 from __future__ import annotations
 
-import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -108,6 +107,7 @@ import numpy as np
 from numba import njit
 
 from cellnet import _kernels as CK
+from cellnet import validation
 
 GROWTH_LAWS = ("linear", "green")
 HYDRAULICS = ("eulerian", "cellular")
@@ -1267,8 +1267,8 @@ class Rod:
         -------
         RodResult
         """
-        t0, t1 = _check_span(t_span)
-        t_eval = _check_t_eval(t_eval, t0, t1)
+        t0, t1 = validation.time_span(t_span)
+        t_eval = validation.output_times(t_eval, t0, t1)
         if method is None:
             method = "rodas4" if self.osmolytes is None else "BDF"
         if method not in METHODS:
@@ -1434,7 +1434,6 @@ class Rod:
                 O.pi_ref, self.h)
         N = O.pi0 * V
         total0, amount0 = float(V.sum()), float(N.sum())
-        counters = np.zeros(6)
 
         def fun(t, y):
             return _osmolyte_pack(*osmolyte_rhs_numpy(
@@ -1551,26 +1550,3 @@ class Rod:
         return result
 
 
-def _check_span(t_span):
-    try:
-        t0, t1 = (float(x) for x in t_span)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"t_span: expected two numbers (t0, t1), got {t_span!r}") from exc
-    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
-        raise ValueError(f"t_span: need finite t0 < t1, got {t_span!r}")
-    return t0, t1
-
-
-def _check_t_eval(t_eval, t0, t1):
-    if t_eval is None:
-        return np.linspace(t0, t1, 101)
-    t_eval = np.asarray(t_eval, dtype=float)
-    if t_eval.ndim != 1 or t_eval.size == 0:
-        raise ValueError(f"t_eval: expected a non-empty 1D array, got shape {t_eval.shape}")
-    if not np.all(np.isfinite(t_eval)):
-        raise ValueError("t_eval: must be finite")
-    if np.any(np.diff(t_eval) < 0):
-        raise ValueError("t_eval: must be sorted in increasing order")
-    if t_eval[0] < t0 or t_eval[-1] > t1:
-        raise ValueError(f"t_eval: must lie inside t_span [{t0}, {t1}]")
-    return np.ascontiguousarray(t_eval)

@@ -21,7 +21,6 @@ and the mean flux per unit area is ``J = K G`` with
 ``[L]^2 / ([T] [P])`` (flux per area per potential gradient). ``K`` is symmetric and equals
 ``(1/|cell|) sum_b g_b w_b (x) w_b`` with ``w_b = d_b + chi_j - chi_i`` (the energy form).
 """
-import warnings
 
 import numpy as np
 import scipy.sparse

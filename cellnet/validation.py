@@ -1,0 +1,77 @@
+"""Argument checks shared by every solver: each raises ``ValueError`` starting with the name.
+
+One place for the checks that cellnet, continuum and homogenisation all make, so that a bad
+argument gets the same message whichever solver it was passed to.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def scalar(name, value):
+    """A finite real scalar (booleans, arrays, NaN and inf refused)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if arr.ndim != 0:
+        raise ValueError(f"{name} must be a scalar, got an array of shape {arr.shape}")
+    x = float(arr)
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be finite, got {x}")
+    return x
+
+
+def nonnegative(name, value):
+    """A finite scalar ``>= 0``."""
+    x = scalar(name, value)
+    if x < 0:
+        raise ValueError(f"{name} must be >= 0, got {x}")
+    return x
+
+
+def positive(name, value):
+    """A finite scalar ``> 0``."""
+    x = scalar(name, value)
+    if x <= 0:
+        raise ValueError(f"{name} must be > 0, got {x}")
+    return x
+
+
+def positive_or_inf(name, value):
+    """A scalar ``> 0`` where ``inf`` (or ``None``) means "switched off" (e.g. no growth)."""
+    x = float(value) if value is not None else math.inf
+    if math.isnan(x) or x <= 0:
+        raise ValueError(f"{name} must be > 0 (or inf: no growth), got {value!r}")
+    return x
+
+
+def time_span(t_span):
+    """``(t0, t1)`` as floats with ``t0 < t1``, both finite."""
+    try:
+        t0, t1 = (float(x) for x in t_span)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"t_span: expected two numbers (t0, t1), got {t_span!r}") from exc
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
+        raise ValueError(f"t_span: need finite t0 < t1, got {t_span!r}")
+    return t0, t1
+
+
+def output_times(t_eval, t0, t1, default=101):
+    """Sorted output times inside ``[t0, t1]``; ``None`` gives ``default`` uniform times."""
+    if t_eval is None:
+        return np.linspace(t0, t1, default)
+    t_eval = np.asarray(t_eval, dtype=float)
+    if t_eval.ndim != 1 or t_eval.size == 0:
+        raise ValueError(f"t_eval: expected a non-empty 1D array, got shape {t_eval.shape}")
+    if not np.all(np.isfinite(t_eval)):
+        raise ValueError("t_eval: must be finite")
+    if np.any(np.diff(t_eval) < 0):
+        raise ValueError("t_eval: must be sorted in increasing order")
+    if t_eval[0] < t0 or t_eval[-1] > t1:
+        raise ValueError(f"t_eval: must lie inside t_span [{t0}, {t1}]")
+    return np.ascontiguousarray(t_eval)
