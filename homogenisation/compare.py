@@ -83,7 +83,8 @@ import numpy as np
 
 __all__ = ["CompetitionScene", "instantaneous_continuum", "discrete_decay_rate",
            "competition_chain", "elastic_decay", "competition_study", "run_validity_study",
-           "fitted_order", "SCENES"]
+           "fitted_order", "SCENES", "tip_chain", "tip_study", "disc_network", "disc_cells",
+           "disc_study"]
 
 
 class CompetitionScene:
@@ -378,6 +379,406 @@ def competition_study(etas=(0.05, 0.3), hs=(2.0, 1.0, 0.5, 0.25, 0.125, 0.0625, 
     return rows, orders
 
 
+# ==============================================================================================
+# Scene "tip": apical growth zone (paper Sec. 3.3) on chains of decreasing h = l/L_h
+# ==============================================================================================
+
+TIP_DOC = r"""
+Scene ``"tip"`` (paper Sec. 3.3), nondimensional as above. Continuum:
+:func:`continuum.tip_growth` ``(method="full")`` solves, in the apex frame on ``s >= 0``,
+
+    v' = p'' + k (p* - p),      v' = (eps - eps*)_+ + v eps',   eps = p/f,
+    f = 1 - eta exp(-s/sigma),  p'(0) = 0,  v(0) = 0,
+
+with the growth zone ``[0, Sigma)`` (``eps > eps*``) and ``v_inf = v(Sigma)``.
+
+Discrete steady tip problem (how it is posed)
+---------------------------------------------
+Running ``cellnet`` to a steady co-moving state would need cells born at the apex and
+advected through the zone. Instead the *same steady equations* are solved directly on a chain
+of ``N`` cells of length ``h`` at rest in the apex frame (control volumes ``[i h, (i+1) h]``,
+centres ``s_i = (i + 1/2) h``, each with the constant stiffness ``f_i = f(s_i)`` evaluated at
+its centre and strain ``eps_i = p_i/f_i``). Unknowns: the cell pressures ``p_i`` and the face
+fluxes of grown material ``u_{i+1/2}``. Using ``(v e^{-eps})' = (eps - eps*)_+ e^{-eps}``
+(equivalent to the growth equation of the linear kinematics; ``v e^{-eps}`` is the flux of
+grown material, continuous across stiffness jumps exactly as in ``continuum.steady``):
+
+    water, cell i:   v_{i+1/2} - v_{i-1/2} = F_{i+1/2} - F_{i-1/2} + h k (p* - p_i),
+                     F_{i+1/2} = (p_{i+1} - p_i)/h  (the cellnet wall flux, kappa = K/h, A = 1),
+    growth, cell i:  u_{i+1/2} - u_{i-1/2} = h e^{-eps_i} (eps_i - eps*)_+,
+    face velocity:   v_{i+1/2} = u_{i+1/2} exp((eps_i + eps_{i+1})/2),
+
+with ``F_{-1/2} = v_{-1/2} = u_{-1/2} = 0`` (no flux, apex frame) and a no-flux far end at
+``s = N h`` (the continuum is solved with the same ``s_max = N h``; the decaying tail
+``exp(-sqrt(k) s)`` makes the two far-end conditions differ by ``~exp(-sqrt(k)(s_max -
+Sigma))``, below 1e-10 by default). The 2N equations are solved by semi-smooth Newton with
+the exact sparse Jacobian, started from the continuum solution. It is a cell-centred
+finite-volume scheme, second order in ``h`` for smooth data: the ramp kink at ``Sigma``
+falls inside one cell, where the midpoint rule has an ``O(h^2)`` local error whose constant
+depends on where ``Sigma`` sits in that cell (between 0 and ``h^2/8`` times the slope of
+the strain excess), so the error curve is ``O(h^2)`` but not exactly smooth in ``h``.
+
+Measured quantities
+-------------------
+* ``err_p``: ``max_i |p_i - p(s_i)| / max_s |p - p*|``; ``err_p_rms`` the RMS over the cells
+  with ``s_i <= Sigma + 5 max(sigma, 1/sqrt(k))``.
+* ``Sigma_h``: the zero of the strain excess ``eps_i - eps*`` linearly interpolated between
+  the two cell centres that straddle it; ``err_Sigma = |Sigma_h - Sigma| / Sigma``.
+* ``v_inf_h``: the face velocities ``v_{i+1/2}`` linearly interpolated to ``Sigma_h``;
+  ``err_v_inf = |v_inf_h - v_inf| / v_inf``. ``v_far_h = v_{N-1/2} exp(p* - eps_{N-1})``
+  (the grown-material flux at the base, as ``TipGrowthFull.v_far``).
+* Fitted orders as in the competition study (``order``: three finest ``h``; ``order_all``).
+"""
+
+
+def tip_chain(h, *, k=1.0, eta=0.3, sigma=1.0, eps_star=0.105, p_star=0.1, s_max=None,
+              guess=None, tol=1e-13, max_iterations=50):
+    """Discrete steady tip problem on a chain of cells of length ``h`` (see ``TIP_DOC``).
+
+    Parameters
+    ----------
+    h : float
+        Cell length in units of ``L_h`` (``h = l/L_h``); ``s_max/h`` must be an integer.
+    k, eta, sigma, eps_star, p_star : float
+        As :func:`continuum.tip_growth` (``p*/(1 - eta) > eps* > p*``).
+    s_max : float, optional
+        Chain length (default: ``40 max(sigma, 1/sqrt(k))`` rounded up to a multiple of 1).
+    guess : callable, optional
+        ``guess(s) -> (p, u)`` at cell centres / faces (default: uniform ``p*``, ``u = 0``).
+
+    Returns
+    -------
+    dict
+        ``s`` (centres), ``p``, ``eps``, ``faces``, ``v`` (face velocities), ``u``,
+        ``Sigma``, ``v_inf``, ``v_far``, ``iterations``, ``residual``.
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    if s_max is None:
+        s_max = float(math.ceil(40.0 * max(sigma, 1.0 / math.sqrt(k))))
+    n = int(round(s_max / h))
+    if n < 4 or abs(n * h - s_max) > 1e-9 * s_max:
+        raise ValueError(f"h: s_max/h must be an integer >= 4 (s_max = {s_max}, h = {h})")
+    s = (np.arange(n) + 0.5) * h
+    faces = (np.arange(n) + 1.0) * h
+    f = 1.0 - eta * np.exp(-s / sigma)
+    if guess is None:
+        p = np.full(n, p_star)
+        u = np.zeros(n)
+    else:
+        p, u = (np.asarray(a, float).copy() for a in guess(s, faces))
+    i = np.arange(n)
+    # Darcy + exchange part of the water residual: -(F_{i+1/2} - F_{i-1/2}) + h k p_i (linear)
+    lap = sp.diags([np.r_[1.0, 2.0 * np.ones(n - 2), 1.0] / h, -np.ones(n - 1) / h,
+                    -np.ones(n - 1) / h], [0, 1, -1], format="csr")
+    D0 = (lap + sp.identity(n) * (h * k)).tocsr()
+    shift = sp.diags([np.ones(n - 1)], [-1], shape=(n, n), format="csr")  # (S x)_i = x_{i-1}
+    Idn = sp.identity(n, format="csr")
+
+    def parts(p, u):
+        eps = p / f
+        ebar = np.r_[0.5 * (eps[:-1] + eps[1:]), eps[-1]]
+        E = np.exp(ebar)
+        v = u * E
+        x = eps - eps_star
+        on = x > 0
+        gro = np.where(on, np.exp(-eps) * x, 0.0)
+        water = v - np.r_[0.0, v[:-1]] + D0 @ p - h * k * p_star
+        growth = u - np.r_[0.0, u[:-1]] - h * gro
+        return eps, ebar, E, v, on, water, growth
+
+    it = 0
+    for it in range(1, max_iterations + 1):
+        eps, ebar, E, v, on, water, growth = parts(p, u)
+        # d v_i / d p_i and d v_i / d p_{i+1}
+        wl = np.where(i < n - 1, 0.5, 1.0) * v / f
+        wr = 0.5 * v[:-1] / f[1:]
+        dvdp = sp.diags([wl, wr], [0, 1], shape=(n, n), format="csr")
+        Mp = D0 + dvdp - shift @ dvdp
+        Mu = sp.diags(E) - shift @ sp.diags(E)
+        dg = np.where(on, np.exp(-eps) * (1.0 - (eps - eps_star)), 0.0) / f
+        Qp = sp.diags(-h * dg)
+        Qu = Idn - shift
+        J = sp.bmat([[Mp, Mu], [Qp, Qu]], format="csc")
+        dz = spla.spsolve(J, -np.r_[water, growth])
+        p += dz[:n]
+        u += dz[n:]
+        if np.max(np.abs(dz)) < tol:
+            break
+    eps, ebar, E, v, on, water, growth = parts(p, u)
+    res = float(max(np.max(np.abs(water)), np.max(np.abs(growth))) / h)
+    x = eps - eps_star
+    below = np.flatnonzero(x <= 0)
+    if below.size == 0 or below[0] == 0:
+        Sigma, v_inf = (math.nan, math.nan) if below.size == 0 else (0.0, 0.0)
+    else:
+        j = int(below[0])
+        Sigma = s[j - 1] + h * x[j - 1] / (x[j - 1] - x[j])
+        v_inf = float(np.interp(Sigma, np.r_[0.0, faces], np.r_[0.0, v]))
+    v_far = float(v[-1] * math.exp(p_star - eps[-1]))
+    return dict(s=s, p=p, eps=eps, faces=faces, v=v, u=u, Sigma=float(Sigma),
+                v_inf=float(v_inf), v_far=v_far, iterations=it, residual=res, s_max=s_max)
+
+
+def tip_study(hs=(1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), *, k=1.0, eta=0.3, sigma=1.0,
+              eps_star=0.105, p_star=0.1, s_max=None, tol=1e-10):
+    """Discrete-vs-continuum table of the tip scene (see ``TIP_DOC``).
+
+    Returns
+    -------
+    (rows, orders) : (list of dict, list of dict)
+        ``rows``: one per ``h`` with the parameters, ``h``, ``cells_per_L_h``, ``n_cells``,
+        ``err_p``, ``err_p_rms``, ``Sigma``/``Sigma_cont``/``err_Sigma``,
+        ``v_inf``/``v_inf_cont``/``err_v_inf``, ``v_far``/``v_far_cont``/``err_v_far``,
+        ``newton_iterations``, ``residual``. ``orders``: one row (with ``eta``) with
+        ``order_*``/``order_all_*`` of ``err_p``, ``err_p_rms``, ``err_Sigma``, ``err_v_inf``,
+        ``err_v_far``.
+    """
+    from continuum import tip_growth
+
+    if s_max is None:
+        s_max = float(math.ceil(40.0 * max(sigma, 1.0 / math.sqrt(k))))
+    cont = tip_growth(k=k, eta=eta, sigma=sigma, eps_star=eps_star, p_star=p_star,
+                      method="full", s_max=s_max, tol=tol)
+    if not cont.success:
+        raise RuntimeError(f"tip_study: continuum solve failed: {cont.message}")
+    sol = cont.solution
+    s_fine = np.linspace(0.0, s_max, 20001)
+    scale = float(np.max(np.abs(sol.pressure(s_fine) - p_star)))
+    window = cont.Sigma + 5.0 * max(sigma, 1.0 / math.sqrt(k))
+
+    def guess(s, faces):
+        return (sol.pressure(s), sol.velocity(faces) * np.exp(-sol.strain(faces)))
+
+    rows = []
+    par = dict(scene="tip", k=k, eta=eta, sigma=sigma, eps_star=eps_star, p_star=p_star,
+               s_max=s_max)
+    for h in hs:
+        d = tip_chain(h, k=k, eta=eta, sigma=sigma, eps_star=eps_star, p_star=p_star,
+                      s_max=s_max, guess=guess)
+        e = np.abs(d["p"] - sol.pressure(d["s"])) / scale
+        sel = d["s"] <= window
+        rows.append(dict(par, h=h, cells_per_L_h=1.0 / h, n_cells=d["s"].size,
+                         err_p=float(e.max()), err_p_rms=float(np.sqrt(np.mean(e[sel] ** 2))),
+                         Sigma=d["Sigma"], Sigma_cont=cont.Sigma,
+                         err_Sigma=abs(d["Sigma"] - cont.Sigma) / cont.Sigma,
+                         v_inf=d["v_inf"], v_inf_cont=cont.v_inf,
+                         err_v_inf=abs(d["v_inf"] - cont.v_inf) / cont.v_inf,
+                         v_far=d["v_far"], v_far_cont=cont.v_far,
+                         err_v_far=abs(d["v_far"] - cont.v_far) / cont.v_far,
+                         newton_iterations=d["iterations"], residual=d["residual"]))
+    hh = [r["h"] for r in rows]
+    o = dict(scene="tip", eta=eta)
+    for key in ("err_p", "err_p_rms", "err_Sigma", "err_v_inf", "err_v_far"):
+        e = [r[key] for r in rows]
+        o[f"order_{key}"] = fitted_order(hh, e)
+        o[f"order_all_{key}"] = fitted_order(hh, e, last=None)
+    return rows, [o]
+
+
+# ==============================================================================================
+# Scene "disc": a 2D disc of cells fed at its rim against the stem's parabola (paper Sec. 4)
+# ==============================================================================================
+
+DISC_DOC = r"""
+Scene ``"disc"``: the cross-section of the growing stem (:class:`continuum.cylinder.Cylinder`,
+steady regime) as a disc of cells. Nondimensional as the cylinder: lengths ``L_h``, the
+tissue permeability ``K = 1``.
+
+Continuum limit
+---------------
+In the steady stem (no radial motion) each unit volume takes up water at the rate ``q =
+zeta_dot - xi_f`` to elongate axially; water enters only through the surface ``r = a`` where
+``p = p_a``. Mass: ``div(K grad p) = q`` in the disc, so
+``p(r) = p_a - q (a^2 - r^2)/(4 K)`` (the cylinder's eqn steady-sol-stress, with ``K = 1``).
+
+Discrete problem
+----------------
+Regular hexagonal cells (centre distance ``l``, wall length ``l/sqrt(3)``, area
+``sqrt(3)/2 l^2``), one centred on the axis, keeping every cell whose centre lies in
+``r < a``. Wall conductance ``c = kappa l/sqrt(3)`` with ``kappa = K_eff/l``, where
+``K_eff = kappa l`` is :func:`homogenisation.effective_permeability` of the periodic hexagonal
+lattice (prefactor 1, ``l`` = centre distance), so the homogenised tissue has ``K = 1``.
+Each cell is a purely elastic ``cellnet`` cell (``tau = inf``) whose volume source is the
+steady axial growth demand ``q V_i``; its steady balance is
+
+    sum_j c (p_j - p_i) + C_i (p_a - p_i) = q V_i,       C_i = kappa_outer_i * outer_area_i,
+
+with ``outer_area_i = (6 - neighbours) l/sqrt(3)`` and the rim exchange ``kappa_outer`` given
+by the *rim treatment*:
+
+* ``rim="cut"`` (default): each missing neighbour ``j`` (centre outside the disc) is replaced
+  by the boundary point ``x_i + theta (x_j - x_i)`` on the circle ``|x| = a`` where ``p =
+  p_a``: that arm contributes ``c/theta`` (the Shortley-Weller arm), so ``kappa_outer_i =
+  kappa mean(1/theta)`` over the cell's cut arms. On a quadratic ``p`` the lattice stencil is
+  exact in the interior (``sum_j c (p_j - p_i) = V K_eff lap p`` because ``sum_k e_k e_k^T
+  = 3 I`` over the six directions); a cut arm changes it by ``(theta - 1) l^2/2 e.H e``, an
+  ``O(1)`` truncation error per unit volume confined to the rim cells. The discrete Green's
+  function of an M-matrix with Dirichlet data vanishes linearly at the boundary, ``G = O(l)``
+  on the rim cells, so the ``O(a/l)`` rim cells of area ``O(l^2)`` give a pressure error
+  ``O(a/l * l * l^2 / a^2) = O((l/a)^2)`` relative to ``q a^2/(4K)``: second order (the 1D
+  analogue is exact up to an ``O(h^2)`` constant). The error still fluctuates with how the
+  circle cuts the lattice, so the fitted order is ``2`` only on average over resolutions.
+* ``rim="wall"``: the ambient sits on the missing walls (``kappa_outer = 2 kappa``, ``theta =
+  1/2`` for every cut arm): the effective boundary is the jagged union of the hexagons, up
+  to ``O(l)`` inside or outside the circle, which shifts ``p`` by ``O(q a l / K)``:
+  first order, ``O(l/a)``.
+
+Measured: ``err_p = max_i |p_i - p(r_i)| / (q a^2/(4 K))`` (the central drop), ``err_rms``
+(RMS over cells), ``err_centre`` (the cell on the axis), and ``flux_balance``: total rim
+inflow ``sum_i C_i (p_a - p_i)`` over ``q`` times the area of the cells, which is ``1`` up
+to round-off (each cell's balance holds exactly). With ``cylinder=dict(A=..., dtau=...,
+...)`` ``q``, ``a`` and ``p_a`` come from :meth:`continuum.cylinder.Cylinder.steady` (``a``
+the current radius) and ``stem_parabola_err`` checks the collocated cylinder pressure
+against the parabola.
+"""
+
+
+def disc_network(radius, spacing, *, rim="cut", kappa=None):
+    """Hexagonal cells with centres in ``|x| < radius`` and the rim conductances of ``rim``.
+
+    Returns
+    -------
+    dict
+        ``network`` (:class:`cellnet.CellNetwork`, non-periodic, ``outer_area`` on the rim),
+        ``kappa`` (wall permeability, default ``1/spacing`` so that ``K_eff = 1``),
+        ``kappa_outer`` (per cell), ``rim_conductance`` ``C_i``, ``theta`` (list of the cut
+        fractions).
+    """
+    import cellnet
+
+    a, d = float(radius), float(spacing)
+    if not (a > 0 and d > 0):
+        raise ValueError("radius, spacing: must be > 0")
+    if rim not in ("cut", "wall"):
+        raise ValueError(f"rim: expected 'cut' or 'wall', got {rim!r}")
+    kappa = 1.0 / d if kappa is None else float(kappa)
+    r3 = math.sqrt(3.0)
+    nb = int(math.ceil(a / (0.5 * r3 * d))) + 2
+    J, I = np.meshgrid(np.arange(-nb, nb + 1), np.arange(-2 * nb, 2 * nb + 1), indexing="ij")
+    J, I = J.ravel(), I.ravel()
+    pos = np.stack([d * (I + 0.5 * J), d * 0.5 * r3 * J], axis=1)
+    inside = np.hypot(pos[:, 0], pos[:, 1]) < a
+    index = -np.ones(I.size, dtype=np.int64)
+    index[inside] = np.arange(int(inside.sum()))
+    key = {(int(i), int(j)): t for t, (i, j) in enumerate(zip(I, J))}
+    pos_in = pos[inside]
+    n = pos_in.shape[0]
+    dirs = [(1, 0), (0, 1), (-1, 1), (-1, 0), (0, -1), (1, -1)]
+    side = d / r3
+    g = kappa * side
+    edges, C, ncut = [], np.zeros(n), np.zeros(n, dtype=np.int64)
+    thetas = []
+    for t in np.flatnonzero(inside):
+        ci = index[t]
+        xi = pos[t]
+        for di, dj in dirs:
+            tj = key.get((int(I[t]) + di, int(J[t]) + dj))
+            if tj is not None and inside[tj]:
+                cj = index[tj]
+                if ci < cj:
+                    edges.append((ci, cj))
+                continue
+            xj = xi + d * np.array([di + 0.5 * dj, 0.5 * r3 * dj])
+            ncut[ci] += 1
+            if rim == "wall":
+                C[ci] += 2.0 * g
+                continue
+            # |xi + th (xj - xi)| = a, th in (0, 1]
+            e = xj - xi
+            A2, B2, C2 = e @ e, 2.0 * xi @ e, xi @ xi - a * a
+            th = (-B2 + math.sqrt(B2 * B2 - 4.0 * A2 * C2)) / (2.0 * A2)
+            th = min(max(th, 1e-12), 1.0)
+            thetas.append(th)
+            C[ci] += g / th
+    outer = ncut * side
+    kout = np.where(ncut > 0, C / np.where(outer > 0, outer, 1.0), 0.0)
+    edges = np.array(edges, dtype=np.int64)
+    net = cellnet.CellNetwork(np.full(n, 0.5 * r3 * d * d), pos_in, edges,
+                              np.full(len(edges), side), np.full(len(edges), d),
+                              outer_area=outer)
+    return dict(network=net, kappa=kappa, kappa_outer=kout, rim_conductance=C,
+                theta=np.array(thetas))
+
+
+def disc_cells(radius, spacing, *, q=1.0, p_a=0.0, rim="cut"):
+    """Steady pressures of the disc of cells (see ``DISC_DOC``), solved with the ``cellnet``
+    tissue's conductances. Returns a dict with ``r``, ``p``, ``tissue``, ``flux_balance``."""
+    import cellnet
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    geo = disc_network(radius, spacing, rim=rim)
+    net = geo["network"]
+    tissue = cellnet.Tissue(net, E=1.0, tau=np.inf, kappa=geo["kappa"],
+                            kappa_outer=geo["kappa_outer"], psi_outer=p_a)
+    C = tissue.kappa_outer * net.outer_area
+    V = np.asarray(net.volume, float)
+    A = (net.laplacian(tissue.conductance) - sp.diags(C)).tocsc()
+    p = spla.spsolve(A, q * V - C * p_a)
+    inflow = float(np.sum(C * (p_a - p)))
+    return dict(r=np.hypot(net.position[:, 0], net.position[:, 1]), p=p, tissue=tissue,
+                flux_balance=inflow / (q * V.sum()), n_cells=net.n_cells)
+
+
+def disc_study(ratios=(1 / 4, 1 / 8, 1 / 16, 1 / 32, 1 / 64), *, radius=None, q=None, p_a=None,
+               cylinder=None, rims=("cut", "wall")):
+    """Discrete disc vs the stem's parabola, for cell sizes ``l = ratio * a``.
+
+    ``radius``/``q``/``p_a`` default to the steady :class:`continuum.cylinder.Cylinder` of
+    ``cylinder`` (default ``dict(A=1.0, dtau=0.5)``): ``a`` its current radius, ``q =
+    zeta_dot - xi_f``; giving all three skips the cylinder.
+
+    Returns
+    -------
+    (rows, orders)
+        ``rows``: one per ``(rim, ratio)`` with ``l_over_a``, ``l`` (units ``L_h``),
+        ``n_cells``, ``K_eff`` (the periodic hexagonal lattice's ``K_xx`` at that ``kappa``),
+        ``err_p``, ``err_rms``, ``err_centre``, ``flux_balance``; ``orders``: one per rim with
+        ``order_*``/``order_all_*`` against ``l/a`` (``eta`` is ``None``: no softening here).
+    """
+    import cellnet
+    from homogenisation.permeability import effective_permeability
+
+    stem_err = None
+    if radius is None or q is None or p_a is None:
+        from continuum.cylinder import Cylinder
+
+        cyl = dict(A=1.0, dtau=0.5) if cylinder is None else dict(cylinder)
+        st = Cylinder(**cyl).steady()
+        q0 = st.zeta_dot - st.params["xi_f"]
+        radius = st.a if radius is None else radius
+        q = q0 if q is None else q
+        p_a = st.params["p_a"] if p_a is None else p_a
+        stem_err = float(np.max(np.abs(st.p - (st.params["p_a"] - q0 * (st.a ** 2 - st.r ** 2)
+                                                / 4.0))))
+    a = float(radius)
+    drop = q * a * a / 4.0
+    rows, orders = [], []
+    for rim in rims:
+        for ratio in ratios:
+            l = ratio * a
+            K_eff = effective_permeability(cellnet.hex_lattice(1, 2, spacing=l, periodic=True),
+                                           kappa=1.0 / l)[0, 0]
+            res = disc_cells(a, l, q=q, p_a=p_a, rim=rim)
+            exact = p_a - q * (a * a - res["r"] ** 2) / (4.0 * K_eff)
+            e = np.abs(res["p"] - exact) / drop
+            rows.append(dict(scene="disc", rim=rim, radius=a, q=q, p_a=p_a, l_over_a=ratio, l=l,
+                             n_cells=res["n_cells"], K_eff=K_eff, err_p=float(e.max()),
+                             err_rms=float(np.sqrt(np.mean(e ** 2))),
+                             err_centre=float(e[np.argmin(res["r"])]),
+                             flux_balance=res["flux_balance"], stem_parabola_err=stem_err))
+        sub = [r for r in rows if r["rim"] == rim]
+        hh = [r["l_over_a"] for r in sub]
+        o = dict(scene="disc", rim=rim, eta=None)
+        for key in ("err_p", "err_rms", "err_centre"):
+            o[f"order_{key}"] = fitted_order(hh, [r[key] for r in sub])
+            o[f"order_all_{key}"] = fitted_order(hh, [r[key] for r in sub], last=None)
+        orders.append(o)
+    return rows, orders
+
+
 def _write_csv(path, rows):
     keys = []
     for r in rows:
@@ -456,7 +857,73 @@ def _figures(out_dir, rows, orders, etas, hs, params):
     return files
 
 
-SCENES = ("competition",)
+SCENES = ("competition", "tip", "disc")
+
+
+def _extra_figures(out_dir, name, rows, orders):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
+    if name == "tip":
+        h = [r["h"] for r in rows]
+        o = orders[0]
+        for key, lab in (("err_p", "max |p_i - p(s_i)| / max|p - p*|"),
+                         ("err_Sigma", "|Sigma_h - Sigma| / Sigma"),
+                         ("err_v_inf", "|v_inf,h - v_inf| / v_inf")):
+            ax.loglog(h, [r[key] for r in rows], "o-", label=f"{lab} (order {o['order_' + key]:.2f})")
+        ax.set_xlabel("h = l / L_h")
+        ax.set_title("tip growth: cells vs continuum.tip_growth(method='full')")
+    else:
+        for o in orders:
+            sub = [r for r in rows if r["rim"] == o["rim"]]
+            ax.loglog([r["l_over_a"] for r in sub], [r["err_p"] for r in sub], "o-",
+                      label=f"rim = {o['rim']} (order {o['order_err_p']:.2f})")
+        ax.set_xlabel("l / a")
+        ax.set_title("disc of cells vs the stem parabola with K_eff")
+    ax.set_ylabel("relative error")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    path = os.path.join(out_dir, f"{name}_convergence.png")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return [path]
+
+
+def _run_extra(name, out_dir, quick, params):
+    if name == "tip":
+        defaults = dict(hs=(1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), k=1.0, eta=0.3, sigma=1.0,
+                        eps_star=0.105, p_star=0.1, s_max=None)
+        if quick:
+            defaults.update(hs=(1.0, 0.5, 0.25))
+    else:
+        defaults = dict(ratios=(1 / 4, 1 / 8, 1 / 16, 1 / 32, 1 / 64), radius=None, q=None,
+                        p_a=None, cylinder=None, rims=("cut", "wall"))
+        if quick:
+            defaults.update(ratios=(1 / 4, 1 / 8, 1 / 16))
+    unknown = set(params) - set(defaults)
+    if unknown:
+        raise ValueError(f"params: unknown {sorted(unknown)} (known: {sorted(defaults)})")
+    defaults.update(params)
+    p = dict(defaults)
+    if name == "tip":
+        hs = tuple(p.pop("hs"))
+        rows, orders = tip_study(hs, **p)
+        p["hs"] = hs
+    else:
+        ratios = tuple(p.pop("ratios"))
+        rows, orders = disc_study(ratios, **p)
+        p["ratios"] = ratios
+    os.makedirs(out_dir, exist_ok=True)
+    files = [os.path.join(out_dir, f"{name}_table.csv"), os.path.join(out_dir, f"{name}_orders.csv")]
+    _write_csv(files[0], rows)
+    _write_csv(files[1], orders)
+    files += _extra_figures(out_dir, name, rows, orders)
+    return dict(name=name, parameters={k: (list(v) if isinstance(v, tuple) else v)
+                                       for k, v in p.items()},
+                rows=rows, orders=orders, files=files)
 
 
 def run_validity_study(name="competition", out_dir=".", quick=False, **params):
@@ -464,8 +931,13 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
 
     Parameters
     ----------
-    name : {"competition"}
-        The scene (tip growth is not implemented yet).
+    name : {"competition", "tip", "disc"}
+        The scene. ``"tip"`` (:func:`tip_study`, see ``TIP_DOC``; ``**params``: ``hs, k,
+        eta, sigma, eps_star, p_star, s_max``; quick: ``h = 1, 0.5, 0.25``) and ``"disc"``
+        (:func:`disc_study`, see ``DISC_DOC``; ``**params``: ``ratios, radius, q, p_a,
+        cylinder, rims``; quick: ``l/a = 1/4, 1/8, 1/16``) write ``<name>_table.csv``,
+        ``<name>_orders.csv`` and ``<name>_convergence.png``; the rest of this docstring
+        describes ``"competition"``.
     out_dir : str or path
         Created if missing. Files: ``<name>_table.csv`` (one row per ``(eta, h)``),
         ``<name>_orders.csv`` (fitted orders per ``eta``), ``<name>_profiles.png``,
@@ -484,6 +956,8 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
     """
     if name not in SCENES:
         raise ValueError(f"name: unknown validity study {name!r} (available: {SCENES})")
+    if name in ("tip", "disc"):
+        return _run_extra(name, out_dir, quick, params)
     defaults = dict(etas=(0.05, 0.3), hs=(2.0, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), k=1.0, p_star=0.1,
                     eps_star=0.1, half_length=16.0)
     if quick:
@@ -504,3 +978,7 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
     return dict(name=name, parameters={k: (list(v) if isinstance(v, tuple) else v)
                                        for k, v in p.items()},
                 rows=rows, orders=orders, files=files)
+
+
+if __doc__ is not None:  # the tip and disc scenes are documented in the module docstring too
+    __doc__ += TIP_DOC + DISC_DOC
