@@ -238,10 +238,13 @@ def cmd_compare(args) -> int:
         return EXIT_BAD_INPUT
     report = run_validity_study(args.study, out_dir=args.output, quick=args.quick)
     if not args.quiet:
+        variable = "l/a (cell size over disc radius)" if args.study == "disc" else "l/L_h"
         for row in report["orders"]:
             shown = ", ".join(f"{k[len('order_'):]} {v:.2f}" for k, v in row.items()
                               if k.startswith("order_") and not k.startswith("order_all"))
-            print(f"eta = {row['eta']}: fitted orders in l/L_h: {shown}")
+            label = "".join(f"{key} = {row[key]}: " for key in ("eta", "rim")
+                            if row.get(key) is not None)
+            print(f"{label}fitted orders in {variable}: {shown}")
         print("wrote " + ", ".join(str(f) for f in report["files"]))
     return EXIT_OK
 

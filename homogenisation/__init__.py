@@ -23,6 +23,14 @@ _PUBLIC = {
     "ema_conductance": "random_tissues",
     "ema_lognormal": "random_tissues",
     "run_validity_study": "compare",
+    "tip_study": "compare",
+    "disc_study": "compare",
+    "rectangular_lattice": "lattices",
+    "triangular_cell_lattice": "lattices",
+    "brick_lattice": "lattices",
+    "bcc_lattice": "lattices",
+    "move_nodes": "lattices",
+    "LATTICE_PREFACTORS": "lattices",
 }
 
 __all__ = sorted(_PUBLIC)
