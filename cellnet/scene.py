@@ -109,7 +109,8 @@ Fields are functions of the cell position (of the wall midpoint for ``kappa``): 
     [comparison]
     study = "competition"
     quick = true
-    # optional overrides: etas, hs (lists), k, p_star, eps_star, half_length
+    # optional overrides (competition only): etas, hs (lists), k, p_star, eps_star,
+    # half_length; study = "tip" or "disc" runs the other validity studies with defaults
 
 Every scene is validated in full before any work starts (:func:`validate_scene`, then
 :func:`prepare`, which builds the model objects and checks per-cell values); a problem raises
@@ -456,7 +457,7 @@ _SCHEMAS = {
         "output": {"fields": (field_names(CYLINDER_FIELDS), list(CYLINDER_FIELDS))},
     },
     "comparison": {
-        "comparison": {"study": (choice("competition"), "competition"),
+        "comparison": {"study": (choice("competition", "tip", "disc"), "competition"),
                        "quick": (boolean(), True),
                        "etas": (optional(numbers("a non-empty list of numbers in [0, 1)",
                                                  lambda x: 0 <= x < 1)), None),
@@ -1131,9 +1132,11 @@ def _compute_comparison(scene, out_dir):
     report = run_validity_study(study, out_dir=out_dir, quick=quick, **params)
     summary = {}
     for row in report["orders"]:
+        label = ",".join(f"{key}={row[key]}" for key in ("eta", "rim")
+                         if row.get(key) is not None)
         for k, v in row.items():
             if k.startswith("order_") and isinstance(v, (int, float)):
-                summary[f"eta={row['eta']}:{k}"] = float(v)
+                summary[f"{label}:{k}" if label else k] = float(v)
     return Outcome("comparison", True, "study finished", summary, report)
 
 

@@ -86,7 +86,7 @@ BAD = [  # (toml text, key, line)
     ('model = "rod"\n[chain]\nn = 3\n', "chain", 2),
     ('model = "cylinder"\n[cylinder]\nA = -1\n', "cylinder.A", 3),
     ('model = "cylinder"\n[map]\nA = [1.0]\n', "map.dtau", 2),
-    ('model = "comparison"\n[comparison]\nstudy = "tip"\n', "comparison.study", 3),
+    ('model = "comparison"\n[comparison]\nstudy = "sphere"\n', "comparison.study", 3),
     ('model = "comparison"\n[comparison]\np_star = 0.1\neps_star = 0.2\n',
      "comparison.p_star", 3),
     ('[chain]\nn = 1\n', "chain.n", 2),
