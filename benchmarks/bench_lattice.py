@@ -22,6 +22,11 @@ import os
 import platform
 import time
 
+# One BLAS thread: on a shared 2-core machine threaded OpenBLAS made the sparse solvers
+# 5-20x slower and erratic (measured). Set before numpy/scipy load; an explicit setting wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import numpy as np
 
 import cellnet
@@ -126,7 +131,8 @@ def main(argv=None):
                 cpus=os.cpu_count(), numba_threads=numba.config.NUMBA_NUM_THREADS,
                 numpy=np.__version__, scipy=scipy.__version__, numba=numba.__version__,
                 pyamg=pyamg.__version__, date=time.strftime("%Y-%m-%d %H:%M"),
-                loadavg=os.getloadavg(), quick=args.quick)
+                loadavg=os.getloadavg(), quick=args.quick,
+                blas_threads=os.environ.get("OPENBLAS_NUM_THREADS"))
     for name, rows in (("lattice_solvers.csv", solver_rows), ("lattice_workprecision.csv", wp)):
         with open(os.path.join(RESULTS, name), "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
