@@ -396,8 +396,10 @@ class Tissue:
                     max_steps=remaining, fixed_step=fixed_step or 0.0,
                     checkpoint_steps=every)
             state.t, state.h, state.i_out = local.t, local.h, first + local.i_out
-            rows.extend((out_V[r].copy(), out_G[r].copy(), P[K.P_OSM].copy(),
-                         P[K.P_E].copy()) for r in range(local.i_out))
+            # views, no copies: out_V/out_G are fresh per segment and P is replaced (not
+            # modified) by a division, so the rows stay valid at no extra memory per output
+            osm_row, E_row = P[K.P_OSM], P[K.P_E]
+            rows.extend((out_V[r], out_G[r], osm_row, E_row) for r in range(local.i_out))
             if status == K.STATUS_DIVISION:
                 V, G, P, cond, birth, n_div = _divide_chain(V, G, P, cond, birth,
                                                              osm_conserved)
@@ -566,7 +568,7 @@ def _load_restart(path, fingerprint):
     state = integrate.StepperState(attrs["t"], attrs["h"], attrs["i_out"],
                                    arrays["counters"].copy())
     rows = [tuple(arrays[name][r, :m] for name in ("rows_V", "rows_G", "rows_osm", "rows_E"))
-            for r, m in enumerate(arrays["n_rows"])]
+            for r, m in enumerate(arrays["n_rows"])]  # views of the loaded arrays
     return (arrays["V"].copy(), arrays["G"].copy(), np.ascontiguousarray(arrays["P"]),
             arrays["cond"].copy(), arrays["birth"].copy(), state, rows, attrs["divisions"],
             attrs["total0"])
