@@ -31,6 +31,8 @@ _PUBLIC = {
     # Sec. 3: steady self-similar solutions and tip growth (direct BVP solves)
     "self_similar": "steady",
     "tip_growth": "steady",
+    # Sec. 5: the hollow sphere
+    "Sphere": "sphere",
     # Sec. 3.3: tip growth closed forms
     "tip_growth_asymptotic": "asymptotics",
     "tip_growth_large_k": "asymptotics",
