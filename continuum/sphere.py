@@ -111,6 +111,10 @@ import math
 
 import numpy as np
 
+from cellnet.validation import nonnegative as _nonneg
+from cellnet.validation import positive as _positive
+from cellnet.validation import scalar as _finite
+
 __all__ = ["Sphere", "SphereResult", "SphereSteady", "uniform_swelling",
            "quasi_steady_osmolytes", "quasi_steady_osmolytes_homogeneous",
            "flow_through_potential"]
@@ -132,27 +136,6 @@ def _scalar(name, value):
     x = float(arr)
     if math.isnan(x):
         raise ValueError(f"{name} must be a number, got nan")
-    return x
-
-
-def _finite(name, value):
-    x = _scalar(name, value)
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {x}")
-    return x
-
-
-def _positive(name, value):
-    x = _finite(name, value)
-    if x <= 0:
-        raise ValueError(f"{name} must be > 0, got {x}")
-    return x
-
-
-def _nonneg(name, value):
-    x = _finite(name, value)
-    if x < 0:
-        raise ValueError(f"{name} must be >= 0, got {x}")
     return x
 
 
