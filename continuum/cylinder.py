@@ -895,7 +895,20 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
         sc["influx"][i] = np.pi * A * A * np.exp(lq[-1]) * dq[-1]
     stats = dict(N=N, nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_unknowns=ny,
                  message=sol.message)
-    return DynamicCylinder(t=sol.t, R=Rn, stats=stats, **out, **sc)
+    result = DynamicCylinder(t=sol.t, R=Rn, stats=stats, **out, **sc)
+    # Report, never hide: the nested algebraic solves can drift to a wrong state at large N,
+    # which shows up first as a broken water balance.
+    if sol.t.size >= 3:
+        balance = result.water_balance_error()
+        stats["water_balance_error"] = balance
+        if not np.isfinite(balance) or balance > 1e-3:
+            import warnings
+
+            warnings.warn(f"Cylinder.simulate: water balance off by {balance:.3g} (relative) "
+                          f"with N={N}; the run is not trustworthy (known to happen for "
+                          "N >= 20: use a smaller N or a finer t_eval)", RuntimeWarning,
+                          stacklevel=3)
+    return result
 
 
 def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
