@@ -817,9 +817,10 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
     N = int(N)
     if N < 4:
         raise ValueError(f"N must be >= 4, got {N}")
-    t0, t1 = (float(v) for v in t_span)
-    if not t1 > t0:
-        raise ValueError("t_span must be increasing (t0, t1)")
+    from cellnet import validation
+
+    t0, t1 = validation.time_span(t_span)
+    t_eval = validation.output_times(t_eval, t0, t1, default=201)
     m = _DynamicModel(cyl, N)
     s = m.s
     if isinstance(initial, SteadyCylinder):
@@ -905,8 +906,9 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
             import warnings
 
             warnings.warn(f"Cylinder.simulate: water balance off by {balance:.3g} (relative) "
-                          f"with N={N}; the run is not trustworthy (known to happen for "
-                          "N >= 20: use a smaller N or a finer t_eval)", RuntimeWarning,
+                          f"with N={N}; the run is not trustworthy (the nested algebraic "
+                          "solves drifted to a wrong state: seen for N >= 20 and for coarse "
+                          "output times; try a smaller N or a finer t_eval)", RuntimeWarning,
                           stacklevel=3)
     return result
 
@@ -925,7 +927,9 @@ def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, init
         right-hand side become unreliable (wrong end states, large water-balance errors);
         the default 12 is converged for the Fig. 7 runs.
     t_eval : array_like, optional
-        Output times (default: the solver's steps).
+        Output times (default: 201 uniform times). Measured: with the solver's own steps as
+        output the nested algebraic solves drifted to a wrong state (zeta_dot 22 instead of
+        0.041 at t = 5 for A = dtau = 1, N = 12); the water-balance check below flags it.
     rtol, atol : float
         Tolerances of the implicit BDF integrator (scipy ``solve_ivp``) on the log-variables.
     initial : 'steady' | 'uniform' | SteadyCylinder

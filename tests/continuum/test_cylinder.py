@@ -179,3 +179,15 @@ def test_dynamic_with_radial_growth_fig7():
     assert np.all(d.zeta_dot > 0)
     assert np.all(d.gamma_r[-1] >= 1) and np.all(d.gamma_r[-1] > 1.0 + 1e-3)
     assert d.water_balance_error() < 2e-4   # measured 7e-5 and 1.5e-5 (N=12)
+
+
+def test_default_outputs_give_the_tested_trajectory_and_a_clean_balance():
+    """Regression: with the solver's own steps as output the run drifted (zeta_dot 22)."""
+    import warnings
+
+    cyl = Cylinder(1.0, 1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        d = cyl.simulate((0.0, 5.0), N=12)
+    assert d.stats["water_balance_error"] < 1e-4
+    assert 0.0 < d.zeta_dot[-1] < 1.0
