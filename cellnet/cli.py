@@ -17,7 +17,9 @@
 ``cellnet plot FILE [-o PNG]``
     Standard figures of a stored run: profiles at six times and the space-time map of the
     pressure (chains, rods), the pressure on the cells (2D tissues), the stress profiles and
-    maps (cylinder), the convergence table (comparison).
+    maps (cylinder; profiles over time and the elongation rate for a dynamic one), the
+    steady competition and tip-growth profiles (self-similar, tip), the turgor profiles and
+    radii of the hollow sphere (sphere), the convergence table (comparison).
 ``cellnet info``
     Versions, numba threading layer and cache location.
 ``cellnet bench [ARGS...]``
@@ -114,7 +116,7 @@ def cmd_run(args) -> int:
     if args.list:
         for name, sc in scenes.BUILTIN_SCENES.items():
             model = sc.get("model", "chain")
-            print(f"{name:20s} {model:11s} {sc['description']}")
+            print(f"{name:22s} {model:13s} {sc['description']}")
         return EXIT_OK
     restart = args.restart
     try:
@@ -266,19 +268,87 @@ def plot_file(path, png) -> bool:
         f.visititems(lambda name, obj: data.__setitem__(name, obj[...])
                      if isinstance(obj, h5py.Dataset) else None)
     if model == "comparison":
-        if "table/h" not in data:
+        xname = "h" if "table/h" in data else "l_over_a"  # disc study: l over the radius
+        if f"table/{xname}" not in data:
             return False
         fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
-        h = data["table/h"]
+        h = data[f"table/{xname}"]
         for name, values in data.items():
             if name.startswith("table/") and "err" in name and values.dtype.kind == "f":
                 ok = np.isfinite(values) & (values > 0)
                 if ok.any():
                     ax.loglog(h[ok], values[ok], "o-", label=name[len("table/"):])
-        ax.set(xlabel="l / L_h", ylabel="error", title="discrete vs continuum")
+        ax.set(xlabel="l / L_h" if xname == "h" else "l / a", ylabel="error",
+               title="discrete vs continuum")
         ax.legend(fontsize=7)
+    elif model == "self-similar":
+        if "k" not in data:
+            return False
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+        for i, k in enumerate(data["k"]):
+            s = data[f"k{i}/s"]
+            line, = ax1.plot(s, data[f"k{i}/p"], label=f"k = {k:g}")
+            ax1.plot(s, data[f"k{i}/p_asymptotic"], "--", color=line.get_color())
+            ax2.plot(s, data[f"k{i}/dv"], color=line.get_color())
+        for ax in (ax1, ax2):
+            ax.set_xlim(-6.0, 6.0)
+            ax.set_xlabel("s (L_h)")
+        ax1.set(ylabel="p (E0)", title="steady competition: full (solid), first order "
+                                       "(dashed)")
+        ax2.set(ylabel="v' (1/tau)", title="expansion rate")
+        ax1.legend(fontsize=8)
+    elif model == "tip":
+        if "k" not in data:
+            return False
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+        for i, k in enumerate(data["k"]):
+            line, = ax1.plot(data[f"k{i}/full/s"], data[f"k{i}/full/p"], label=f"k = {k:g}")
+            ax1.plot(data[f"k{i}/asymptotic/s"], data[f"k{i}/asymptotic/p"], "--",
+                     color=line.get_color())
+            ax2.plot(data[f"k{i}/full/s"], data[f"k{i}/full/eps"], color=line.get_color())
+            ax2.plot(data[f"k{i}/asymptotic/s"], data[f"k{i}/asymptotic/eps"], "--",
+                     color=line.get_color())
+            ax2.axvline(data["Sigma_full"][i], color=line.get_color(), lw=0.6, ls=":")
+        s_end = max(data[f"k{i}/asymptotic/s"][-1] for i in range(data["k"].size))
+        for ax in (ax1, ax2):
+            ax.set_xlim(0.0, s_end)
+            ax.set_xlabel("s from the apex (L_h)")
+        ax1.set(ylabel="p (E0)", title="tip growth: full (solid), first order (dashed)")
+        ax2.set(ylabel="eps", title="strain (dotted: Sigma, full)")
+        ax1.legend(fontsize=8)
+    elif model == "sphere":
+        if "t" not in data or data["t"].size == 0 or "p" not in data:
+            return False
+        t = data["t"]
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+        x = data["r"] if "r" in data else np.broadcast_to(data["R"], data["p"].shape)
+        for i in np.unique(np.linspace(0, t.size - 1, 6).astype(int)):
+            ax1.plot(x[i], data["p"][i], "o-", ms=2, label=f"t = {t[i]:.3g}")
+        ax1.set(xlabel="r (L_h)" if "r" in data else "R (L_h)", ylabel="turgor p (mu)",
+                title="hollow sphere")
+        ax1.legend(fontsize=8)
+        ax2.plot(t, data["outer_radius"], label="outer radius b")
+        ax2.plot(t, data["inner_radius"], label="inner radius a")
+        ax2.set(xlabel="time (tau)", ylabel="radius (L_h)")
+        ax2.legend(fontsize=8)
+    elif model == "cylinder" and "t" in data:  # the dynamic stem
+        t = data["t"]
+        if t.size == 0 or "p" not in data:
+            return False
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+        x = data["r"] if "r" in data else np.broadcast_to(data["R"], data["p"].shape)
+        for i in np.unique(np.linspace(0, t.size - 1, 6).astype(int)):
+            line, = ax1.plot(x[i], data["p"][i], label=f"t = {t[i]:.3g}")
+            if "T_z" in data:
+                ax1.plot(x[i], data["T_z"][i], "--", color=line.get_color())
+        ax1.set(xlabel="r (L_h)" if "r" in data else "R (L_h)",
+                ylabel="p (solid), T_z (dashed) (mu)", title="growing stem")
+        ax1.legend(fontsize=8)
+        ax2.plot(t, data["zeta_dot"])
+        ax2.set(xlabel="time (tau0)", ylabel="zeta_dot (1/tau0)",
+                title="relative elongation rate")
     elif model == "cylinder":
-        n_panels = 2 if "map/zeta_dot" in data else 1
+        n_panels = 3 if "map/zeta_dot" in data else 1
         fig, axes = plt.subplots(1, n_panels, figsize=(5.5 * n_panels, 4.2),
                                  constrained_layout=True, squeeze=False)
         ax = axes[0, 0]
@@ -288,11 +358,13 @@ def plot_file(path, png) -> bool:
                 ax.plot(R, data[name], label=name)
         ax.set(xlabel="R (L_h)", ylabel="stress, pressure (mu)", title="steady stem")
         ax.legend(fontsize=8)
-        if n_panels == 2:
+        if n_panels == 3:
             A, dtau = data["map/A_values"], data["map/dtau_values"]
-            mesh = axes[0, 1].pcolormesh(A, dtau, data["map/delta_T_z"], shading="auto")
-            axes[0, 1].set(xlabel="A (L_h)", ylabel="dtau", title="T_z(A) - T_z(0)")
-            fig.colorbar(mesh, ax=axes[0, 1])
+            for ax, name, title in ((axes[0, 1], "delta_T_z", "T_z(A) - T_z(0)"),
+                                    (axes[0, 2], "M_z_ratio", "M_z / M_z^0")):
+                mesh = ax.pcolormesh(A, dtau, data[f"map/{name}"], shading="auto")
+                ax.set(xlabel="A (L_h)", ylabel="dtau", title=title)
+                fig.colorbar(mesh, ax=ax)
     elif model == "rod":
         if "t" not in data or data["t"].size == 0:
             return False

@@ -104,6 +104,82 @@ Fields are functions of the cell position (of the wall midpoint for ``kappa``): 
     [output]
     fields = ["R", "r", "p", "t_r", "t_theta", "t_z", "T_z"]
 
+``model = "cylinder"`` with ``dynamic = true`` (the growing stem of Sec. 4.3.2,
+:meth:`continuum.Cylinder.simulate`; no ``[map]``, no sweep)::
+
+    [cylinder]                   # A, dtau, p_a, mu, lam, alpha_star, xi_f as above
+    dynamic = true
+    t_end = 30.0                 # tau0 (default 30)
+    n_output = 301               # uniform output times; at most 0.1 apart (default: so)
+    N = 12                       # Chebyshev intervals, 4..19 (default 12)
+    tau_r = 10.0                 # radial and hoop growth times (default 10; inf: off)
+    tau_theta = 10.0
+    rtol = 1e-6
+
+The dynamic keys are refused without ``dynamic = true``. Output spacing: coarser output
+times broke the water balance of ``Cylinder.simulate`` (measured), so they are refused; a
+water-balance warning of the run makes it a numerical failure (exit code 3).
+
+``model = "self-similar"`` (Fig. 2: :func:`continuum.self_similar` across a stiffness step
+``f = 1 | 1 - eta`` and :func:`continuum.competition_asymptotic`, for each ``k``)::
+
+    [self-similar]
+    k = [1.0, 3.0, 5.0]          # 1/tau, each > 0
+    eta = 0.3
+    p_star = 0.15                # >= eps_star (the first-order solution needs it)
+    eps_star = 0.1
+    domain = [-20.0, 20.0]       # L_h, s_left < 0 < s_right
+    tol = 1e-8
+    kinematics = "linear"        # or "exact"
+    growth = "linear"            # or "green"
+
+Stored: ``k`` and, per ``k[i]``, ``k<i>/s, p, v, dv`` (collocation nodes) and
+``k<i>/p_asymptotic`` at the same ``s``.
+
+``model = "tip"`` (Fig. 3: :func:`continuum.tip_growth`, full and first order, for each
+``k``)::
+
+    [tip]
+    k = [0.1, 1.0, 10.0]         # 1/tau, each > 0
+    eta = 0.5
+    sigma = 1.0                  # L_h
+    eps_star = 0.1
+    p_star = 0.095               # < eps_star
+    threshold = "exact"          # or "linear" (first-order solution)
+    s_max = 8.0                  # first-order profiles on n_points of [0, s_max]
+    n_points = 401
+    tol = 1e-8
+
+Stored: ``k``, ``Sigma_full``, ``Sigma_asymptotic``, ``v_inf_full``, ``v_inf_asymptotic``,
+``v_far_full`` (per ``k``) and ``k<i>/full/{s,p,eps,v}``, ``k<i>/asymptotic/{s,p,eps,v}``.
+
+``model = "sphere"`` (Fig. 8(b): :meth:`continuum.Sphere.simulate`)::
+
+    [sphere]
+    A = 0.03                     # inner and outer reference radii (L_h), B > A
+    B = 0.1
+    pi_a = 0.2
+    psi_a = 0.0
+    k_b = 0.5
+    psi_ev = 0.0
+    alpha_star = 1.0
+    mu = 1.0
+    lam = 1.0
+    D = 1.0
+    tau_r = 1.0
+    tau_theta = 1.0
+    osmolytes = "quasi-steady"   # or "transient"
+    N = 24                       # material cells, >= 4
+    initial = "elastic"          # or "uniform"
+    method = "BDF"               # or "Radau", "LSODA"
+    [run]
+    t_end = 80.0
+    n_output = 81
+    rtol = 1e-6
+    [output]
+    fields = ["r", "p", "pi", "psi", "T_r", "T_theta"]   # also t_r, t_theta, alpha_*, gamma_*
+    times = 81
+
 ``model = "comparison"`` (a validity study, :func:`homogenisation.compare.run_validity_study`)::
 
     [comparison]
@@ -128,10 +204,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-MODELS = ("chain", "network", "rod", "cylinder", "comparison")
+MODELS = ("chain", "network", "rod", "cylinder", "comparison", "self-similar", "tip",
+          "sphere")
 TISSUE_FIELDS = ("volume", "grown_volume", "pressure", "water_potential", "osmotic_pressure")
 ROD_FIELDS = ("p", "eps", "s", "v")
 CYLINDER_FIELDS = ("R", "r", "p", "t_r", "t_theta", "t_z", "T_z")
+SPHERE_FIELDS = ("r", "p", "pi", "psi", "t_r", "t_theta", "T_r", "T_theta", "alpha_r",
+                 "alpha_theta", "gamma_r", "gamma_theta")
+# output spacing of a dynamic cylinder: measured, coarser output times broke the water balance
+# of Cylinder.simulate (N = 12, A = dtau = 1: dt = 0.25 off by 3e4, dt = 0.1 by 5e-5)
+CYLINDER_MAX_OUTPUT_STEP = 0.1
+_CYLINDER_DYNAMIC_KEYS = ("t_end", "n_output", "N", "tau_r", "tau_theta", "rtol")
 NETWORK_KINDS = ("square", "hex", "cubic", "voronoi", "chain")
 _KIND_KEYS = {
     "square": ("nx", "ny", "spacing", "periodic"),
@@ -448,7 +531,19 @@ _SCHEMAS = {
                      "xi_f": (number(), 0.0),
                      "n_points": (integer("an integer >= 2", lambda x: x >= 2), 101),
                      "tol": (number("in [1e-14, 1e-2]", lambda x: 1e-14 <= x <= 1e-2),
-                             1e-10)},
+                             1e-10),
+                     "dynamic": (boolean(), False),
+                     "t_end": (optional(number(*_POS)), None),
+                     "n_output": (optional(integer("an integer >= 2", lambda x: x >= 2)),
+                                  None),
+                     "N": (optional(integer("an integer in [4, 19] (N >= 20 is unreliable, "
+                                            "see Cylinder.simulate)",
+                                            lambda x: 4 <= x <= 19)), None),
+                     "tau_r": (optional(number("> 0 (inf: no radial growth)",
+                                               lambda x: x > 0, allow_inf=True)), None),
+                     "tau_theta": (optional(number("> 0 (inf: no hoop growth)",
+                                                   lambda x: x > 0, allow_inf=True)), None),
+                     "rtol": (optional(_RTOL), None)},
         "map": {"A": (numbers("a non-empty list of numbers > 0", lambda x: x > 0), None),
                 "dtau": (numbers("a non-empty list of numbers > -1", lambda x: x > -1),
                          None),
@@ -467,6 +562,57 @@ _SCHEMAS = {
                        "p_star": (optional(number(*_NONNEG)), None),
                        "eps_star": (optional(number(*_NONNEG)), None),
                        "half_length": (optional(number(*_POS)), None)},
+    },
+    "self-similar": {
+        "self-similar": {"k": (numbers("a non-empty list of numbers > 0", lambda x: x > 0),
+                               [1.0, 3.0, 5.0]),
+                         "eta": (number("in [0, 1)", lambda x: 0 <= x < 1), 0.3),
+                         "p_star": (number(), 0.15),
+                         "eps_star": (number(*_NONNEG), 0.1),
+                         "domain": (numbers("a list of 2 finite numbers [s_left, s_right]",
+                                            length=2), [-20.0, 20.0]),
+                         "tol": (number("in [1e-14, 1e-2)", lambda x: 1e-14 <= x < 1e-2),
+                                 1e-8),
+                         "kinematics": (choice("linear", "exact"), "linear"),
+                         "growth": (choice("linear", "green"), "linear")},
+    },
+    "tip": {
+        "tip": {"k": (numbers("a non-empty list of numbers > 0", lambda x: x > 0),
+                      [0.1, 1.0, 10.0]),
+                "eta": (number("in [0, 1)", lambda x: 0 <= x < 1), 0.5),
+                "sigma": (number(*_POS), 1.0),
+                "eps_star": (number(*_NONNEG), 0.1),
+                "p_star": (number(), 0.095),
+                "threshold": (choice("exact", "linear"), "exact"),
+                "s_max": (number(*_POS), 8.0),
+                "n_points": (integer("an integer >= 2", lambda x: x >= 2), 401),
+                "tol": (number("in [1e-14, 1e-2)", lambda x: 1e-14 <= x < 1e-2), 1e-8)},
+    },
+    "sphere": {
+        "sphere": {"A": (number(*_POS), 0.03),
+                   "B": (number(*_POS), 0.1),
+                   "pi_a": (number(*_NONNEG), 0.2),
+                   "psi_a": (number(), 0.0),
+                   "k_b": (number(">= 0", lambda x: x >= 0, allow_inf=True), 0.5),
+                   "psi_ev": (number(), 0.0),
+                   "alpha_star": (number(*_POS), 1.0),
+                   "mu": (number(*_POS), 1.0),
+                   "lam": (number(*_NONNEG), 1.0),
+                   "D": (number(*_POS), 1.0),
+                   "tau_r": (number("> 0 (inf: no radial growth)", lambda x: x > 0,
+                                    allow_inf=True), 1.0),
+                   "tau_theta": (number("> 0 (inf: no hoop growth)", lambda x: x > 0,
+                                        allow_inf=True), 1.0),
+                   "osmolytes": (choice("quasi-steady", "transient"), "quasi-steady"),
+                   "N": (integer("an integer >= 4", lambda x: x >= 4), 24),
+                   "initial": (choice("elastic", "uniform"), "elastic"),
+                   "method": (choice("BDF", "Radau", "LSODA"), "BDF")},
+        "run": {"t_end": (number(*_POS), 80.0),
+                "n_output": (integer("an integer >= 2", lambda x: x >= 2), 81),
+                "rtol": (_RTOL, 1e-6)},
+        "output": {"fields": (field_names(SPHERE_FIELDS),
+                              ["r", "p", "pi", "psi", "T_r", "T_theta"]),
+                   "times": (optional(output_times()), None)},
     },
 }
 _OPTIONAL_TABLES = {("cylinder", "map")}
@@ -549,6 +695,74 @@ BUILTIN_SCENES = {
                        "h = 1, 0.5, 0.25 L_h, eta = 0.3): errors and fitted orders",
         "comparison": {"study": "competition", "quick": True},
     },
+    "compare-tip": {
+        "name": "compare-tip", "model": "comparison",
+        "description": "validity study, tip growth (Sec. 3.3): discrete chains vs the "
+                       "continuum growth zone (quick: h = 1, 0.5, 0.25 L_h), errors in "
+                       "Sigma, v_inf, p and fitted orders",
+        "comparison": {"study": "tip", "quick": True},
+    },
+    "compare-disc": {
+        "name": "compare-disc", "model": "comparison",
+        "description": "validity study, 2D disc of cells fed at its rim vs the stem's "
+                       "parabola (Sec. 4; quick: l/a = 1/4, 1/8, 1/16), errors and fitted "
+                       "orders in l/a",
+        "comparison": {"study": "disc", "quick": True},
+    },
+    "fig2-competition": {
+        "name": "fig2-competition", "model": "self-similar",
+        "description": "paper Fig. 2: steady hydraulic competition across a stiffness step "
+                       "(eta = 0.3, p* = 0.15, eps* = 0.1) for k = 1, 3, 5, full solution "
+                       "and first-order closed form (figure's values; full resolution, no "
+                       "inset L_c(k) sweep)",
+        "self-similar": {"k": [1.0, 3.0, 5.0], "eta": 0.3, "p_star": 0.15,
+                         "eps_star": 0.1, "domain": [-20.0, 20.0]},
+    },
+    "fig3-tip-growth": {
+        "name": "fig3-tip-growth", "model": "tip",
+        "description": "paper Fig. 3: tip-like steady growth (eta = 0.5, sigma = 1, "
+                       "eps* = 0.1, p* = 0.095) for k = 0.1, 1, 10, full and first order: "
+                       "Sigma, v_inf and profiles (3 k instead of the inset's k sweep; "
+                       "profiles on 401 points of [0, 8])",
+        "tip": {"k": [0.1, 1.0, 10.0], "eta": 0.5, "sigma": 1.0, "eps_star": 0.1,
+                "p_star": 0.095, "s_max": 8.0, "n_points": 401},
+    },
+    "fig5-cylinder-maps": {
+        "name": "fig5-cylinder-maps", "model": "cylinder",
+        "description": "paper Fig. 5: steady stem maps over A in [0.2, 8], dtau in [0, 4] "
+                       "(p_a = 0.3, lam = mu = 1, alpha* = 1) on a 9 x 9 grid (the figure: "
+                       "41 x 41), profiles of case 1 (A = 4, dtau = 0)",
+        "cylinder": {"A": 4.0, "dtau": 0.0, "p_a": 0.3},
+        "map": {"A": [0.2 + 0.975 * i for i in range(9)],
+                "dtau": [0.5 * i for i in range(9)]},
+    },
+    "fig6-apparent-modulus": {
+        "name": "fig6-apparent-modulus", "model": "cylinder",
+        "description": "paper Fig. 6: apparent axial modulus M_z / M_z^0 of the residually "
+                       "stressed stem over A in [0.2, 8], dtau in [0, 4] on a 9 x 9 grid "
+                       "(the figure: 41 x 41; map/M_z_ratio), profiles of case 2 "
+                       "(A = 1.5, dtau = 3)",
+        "cylinder": {"A": 1.5, "dtau": 3.0, "p_a": 0.3},
+        "map": {"A": [0.2 + 0.975 * i for i in range(9)],
+                "dtau": [0.5 * i for i in range(9)]},
+    },
+    "fig7-dynamic-cylinder": {
+        "name": "fig7-dynamic-cylinder", "model": "cylinder",
+        "description": "paper Fig. 7: dynamic growth of the stem (A = 1, dtau = 1, "
+                       "tau_r = tau_theta = 10), N = 12, t in [0, 30] (the figure script: "
+                       "[0, 60]) at 301 output times",
+        "cylinder": {"A": 1.0, "dtau": 1.0, "dynamic": True, "t_end": 30.0,
+                     "n_output": 301, "N": 12, "tau_r": 10.0, "tau_theta": 10.0},
+    },
+    "fig8b-sphere": {
+        "name": "fig8b-sphere", "model": "sphere",
+        "description": "paper Fig. 8(b): growing hollow sphere fed from its inner face "
+                       "(A = 0.03, B = 0.1, pi_a = 0.2, k_b = 0.5, psi_a = psi_ev = 0), "
+                       "N = 12 cells and t in [0, 40] (the figure script: N = 24, [0, 80])",
+        "sphere": {"A": 0.03, "B": 0.1, "pi_a": 0.2, "psi_a": 0.0, "k_b": 0.5,
+                   "psi_ev": 0.0, "alpha_star": 1.0, "lam": 1.0, "D": 1.0, "N": 12},
+        "run": {"t_end": 40.0, "n_output": 41},
+    },
 }
 
 
@@ -610,6 +824,9 @@ def validate_scene(scene: dict, *, sweep_points=True) -> dict:
             out[key][sub] = spec[0](f"{key}.{sub}", v)
     _cross_checks(model, scene, out)
     if "sweep" in scene:
+        if model == "cylinder" and out["cylinder"]["dynamic"]:
+            raise SceneError("sweep", "not available with cylinder.dynamic = true (sweeps "
+                                      "run the steady stem only)")
         out["sweep"] = _validate_sweep(scene["sweep"], model)
         if sweep_points:
             expand_sweep(out)
@@ -655,10 +872,55 @@ def _cross_checks(model, given, out):
         a, b = out["rod"]["domain"]
         if not b > a:
             raise SceneError("rod.domain", f"expected S0_min < S0_max, got {[a, b]}")
+    if model == "cylinder":
+        c = out["cylinder"]
+        if not c["dynamic"]:
+            for sub in _CYLINDER_DYNAMIC_KEYS:
+                if sub in c:
+                    raise SceneError(f"cylinder.{sub}", "used only with cylinder.dynamic = "
+                                                        "true (the steady stem has no time)")
+        else:
+            if "map" in out:
+                raise SceneError("map", "expected no [map] with cylinder.dynamic = true (the "
+                                        "map is of steady solutions)")
+            for sub, default in (("t_end", 30.0), ("N", 12), ("tau_r", 10.0),
+                                 ("tau_theta", 10.0), ("rtol", 1e-6)):
+                c.setdefault(sub, default)
+            step = CYLINDER_MAX_OUTPUT_STEP
+            c.setdefault("n_output", int(math.ceil(c["t_end"] / step - 1e-9)) + 1)
+            if c["t_end"] / (c["n_output"] - 1) > step * (1 + 1e-9):
+                key = "cylinder.n_output" if "n_output" in given.get("cylinder", {}) \
+                    else "cylinder.t_end"
+                raise SceneError(key, f"expected output times at most {step} apart "
+                                      f"(n_output >= {int(math.ceil(c['t_end'] / step - 1e-9)) + 1}"
+                                      f" for t_end = {c['t_end']}): coarser output times broke "
+                                      "the water balance of Cylinder.simulate, measured")
     if model == "cylinder" and "map" in out:
         for sub in ("A", "dtau"):
             if sub not in out["map"]:
                 raise SceneError(f"map.{sub}", "missing (a [map] needs the lists A and dtau)")
+    if model == "self-similar":
+        c = out["self-similar"]
+        a, b = c["domain"]
+        if not a < 0.0 < b:
+            raise SceneError("self-similar.domain", f"expected s_left < 0 < s_right (the step "
+                                                    f"sits at s = 0), got {[a, b]}")
+        if c["p_star"] < c["eps_star"]:
+            raise SceneError("self-similar.p_star", f"expected >= self-similar.eps_star "
+                                                    f"({c['eps_star']}): the asymptotic "
+                                                    f"solution needs p* >= eps*, got "
+                                                    f"{c['p_star']}")
+    if model == "tip":
+        c = out["tip"]
+        if not c["p_star"] < c["eps_star"]:
+            raise SceneError("tip.p_star", f"expected < tip.eps_star ({c['eps_star']}): with "
+                                           f"p* >= eps* there is no finite growth zone "
+                                           f"(Sec. 3.3), got {c['p_star']}")
+    if model == "sphere":
+        s = out["sphere"]
+        if not s["B"] > s["A"]:
+            raise SceneError("sphere.B", f"expected > sphere.A ({s['A']}): the outer radius "
+                                         f"exceeds the inner one, got {s['B']}")
     if model == "comparison":
         c = out["comparison"]
         if c.get("p_star") is not None and c.get("eps_star") is not None \
@@ -672,6 +934,12 @@ def _validate_sweep(sweep, model) -> dict:
     if model == "comparison":
         raise SceneError("sweep", "not available for model 'comparison' (a validity study "
                                   "is its own sweep)")
+    if model in ("self-similar", "tip"):
+        raise SceneError("sweep", f"not available for model {model!r} (its list of k is its "
+                                  f"own sweep)")
+    if model == "sphere":
+        raise SceneError("sweep", "not available for model 'sphere' (sweeps gather final "
+                                  "profiles of steady or single-profile runs)")
     schema = _SCHEMAS[model]
     if not isinstance(sweep, dict) or not sweep:
         raise SceneError("sweep", "expected a table of 'table.key' = [values, ...]")
@@ -683,6 +951,9 @@ def _validate_sweep(sweep, model) -> dict:
                                               f"table in {sorted(schema)})")
         if not isinstance(values, list) or not values:
             raise SceneError(f"sweep.{name}", "expected a non-empty list of values")
+        if model == "cylinder" and sub in ("dynamic",) + _CYLINDER_DYNAMIC_KEYS:
+            raise SceneError(f"sweep.{name}", "not available: sweeps run the steady stem "
+                                              "only")
         out[name] = list(values)
     return out
 
@@ -923,11 +1194,23 @@ def build_cylinder(scene: dict):
     from continuum.cylinder import Cylinder
 
     c = scene["cylinder"]
+    growth = {k: c[k] for k in ("tau_r", "tau_theta") if k in c}
     try:
         return Cylinder(c["A"], c["dtau"], p_a=c["p_a"], mu=c["mu"], lam=c["lam"],
-                        alpha_star=c["alpha_star"], xi_f=c["xi_f"])
+                        alpha_star=c["alpha_star"], xi_f=c["xi_f"], **growth)
     except ValueError as exc:
         raise _model_error(exc, "cylinder") from exc
+
+
+def build_sphere(scene: dict):
+    """The :class:`continuum.Sphere` of a validated sphere scene."""
+    from continuum.sphere import Sphere
+
+    c = {k: v for k, v in scene["sphere"].items() if k not in ("N", "initial", "method")}
+    try:
+        return Sphere(c.pop("A"), c.pop("B"), **c)
+    except ValueError as exc:
+        raise _model_error(exc, "sphere") from exc
 
 
 def prepare(scene: dict):
@@ -943,6 +1226,8 @@ def prepare(scene: dict):
         return build_rod(scene)
     if model == "cylinder":
         return build_cylinder(scene)
+    if model == "sphere":
+        return build_sphere(scene)
     return None
 
 
@@ -1051,7 +1336,15 @@ def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100
     if model == "rod":
         return _compute_rod(scene, prepared)
     if model == "cylinder":
+        if scene["cylinder"]["dynamic"]:
+            return _compute_cylinder_dynamic(scene, prepared)
         return _compute_cylinder(scene, prepared)
+    if model == "self-similar":
+        return _compute_self_similar(scene)
+    if model == "tip":
+        return _compute_tip(scene)
+    if model == "sphere":
+        return _compute_sphere(scene, prepared)
     return _compute_comparison(scene, out_dir or ".")
 
 
@@ -1123,6 +1416,114 @@ def _compute_cylinder(scene, cyl):
     return Outcome("cylinder", True, "steady solution found", summary, st, extra=extra)
 
 
+def _caught(fn):
+    """``fn()`` with its RuntimeWarnings caught: (value, list of warning texts)."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        value = fn()
+    return value, [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+
+
+_SOLVE_ERRORS = (RuntimeError, ValueError, FloatingPointError, np.linalg.LinAlgError)
+
+
+def _compute_cylinder_dynamic(scene, cyl):
+    c = scene["cylinder"]
+    times = np.linspace(0.0, c["t_end"], c["n_output"])
+    try:
+        res, warned = _caught(lambda: cyl.simulate((0.0, c["t_end"]), N=c["N"], t_eval=times,
+                                                   rtol=c["rtol"]))
+    except _SOLVE_ERRORS as exc:
+        return Outcome("cylinder", False, f"dynamic run failed: {exc}", {}, None)
+    ok = len(res.t) == len(times) and not warned
+    message = "; ".join(warned) or ("reached the end of t_span" if ok else
+                                    str(res.stats.get("message", "stopped early")))
+    summary = {"t_end": float(res.t[-1]), "a0": float(res.a[0]), "a": float(res.a[-1]),
+               "zeta_dot": float(res.zeta_dot[-1]), "zeta": float(res.zeta[-1]),
+               "mean_pressure": float(res.mean_pressure[-1]),
+               "central_pressure": float(res.central_pressure[-1]),
+               "water_balance_error": float(res.stats.get("water_balance_error", np.nan))}
+    return Outcome("cylinder", ok, message, summary, res, extra={"dynamic": True})
+
+
+def _compute_self_similar(scene):
+    from continuum.asymptotics import competition_asymptotic
+    from continuum.rod import step_stiffness
+    from continuum.steady import self_similar
+
+    c = scene["self-similar"]
+    par = dict(p_star=c["p_star"], eps_star=c["eps_star"])
+    runs, summary, notes = [], {}, []
+    for k in c["k"]:
+        try:
+            full, warned = _caught(lambda: self_similar(
+                step_stiffness(c["eta"]), k=k, domain=tuple(c["domain"]), tol=c["tol"],
+                kinematics=c["kinematics"], growth=c["growth"], **par))
+            p_asym = competition_asymptotic(full.s, eta=c["eta"], k=k, **par)
+        except _SOLVE_ERRORS as exc:
+            return Outcome("self-similar", False, f"k = {k:g}: {exc}", summary, runs)
+        notes += [f"k = {k:g}: {w}" for w in warned]
+        if not full.success:
+            notes.append(f"k = {k:g}: {full.message}")
+        runs.append((k, full, np.asarray(p_asym, dtype=float)))
+        inner = np.abs(full.s) <= 6.0
+        summary[f"k={k:g}:pressure_drop"] = float(full.p[0] - full.p[-1])
+        summary[f"k={k:g}:max_abs_p_minus_asymptotic"] = float(
+            np.max(np.abs(full.p[inner] - p_asym[inner])))
+        summary[f"k={k:g}:residual"] = float(max(full.residual.values()))
+    ok = not notes
+    return Outcome("self-similar", ok, "; ".join(notes) or "steady solutions found", summary,
+                   runs)
+
+
+def _compute_tip(scene):
+    from continuum.steady import tip_growth
+
+    c = scene["tip"]
+    par = dict(eta=c["eta"], sigma=c["sigma"], eps_star=c["eps_star"], p_star=c["p_star"],
+               threshold=c["threshold"])
+    s = np.linspace(0.0, c["s_max"], c["n_points"])
+    runs, summary, notes = [], {}, []
+    for k in c["k"]:
+        try:
+            asym = tip_growth(k=k, s=s, **par)
+            full, warned = _caught(lambda: tip_growth(k=k, method="full", tol=c["tol"],
+                                                      **par))
+        except _SOLVE_ERRORS as exc:
+            return Outcome("tip", False, f"k = {k:g}: {exc}", summary, runs)
+        notes += [f"k = {k:g}: {w}" for w in warned]
+        if not full.success:
+            notes.append(f"k = {k:g}: {full.message}")
+        runs.append((k, full, asym))
+        for name, sol in (("full", full), ("asymptotic", asym)):
+            summary[f"k={k:g}:Sigma_{name}"] = float(sol.Sigma)
+            summary[f"k={k:g}:v_inf_{name}"] = float(sol.v_inf)
+    ok = not notes
+    return Outcome("tip", ok, "; ".join(notes) or "tip solutions found", summary, runs)
+
+
+def _compute_sphere(scene, sph):
+    c, r = scene["sphere"], scene["run"]
+    times = output_times_of(scene)
+    try:
+        res, warned = _caught(lambda: sph.simulate((0.0, r["t_end"]), t_eval=times,
+                                                   rtol=r["rtol"], N=c["N"],
+                                                   initial=c["initial"], method=c["method"]))
+    except _SOLVE_ERRORS as exc:
+        return Outcome("sphere", False, f"sphere run failed: {exc}", {}, None)
+    ok = len(res.t) == len(times) and not warned
+    message = "; ".join(warned) or ("reached the end of t_span" if ok else "stopped early")
+    summary = {"t_end": float(res.t[-1]), "outer_radius0": float(res.outer_radius[0]),
+               "outer_radius": float(res.outer_radius[-1]),
+               "inner_radius": float(res.inner_radius[-1]),
+               "outer_pressure0": float(res.p[0, -1]), "outer_pressure": float(res.p[-1, -1]),
+               "water_balance_error": float(res.water_balance_error()),
+               "osmolyte_balance_error": float(res.osmolyte_balance_error())}
+    return Outcome("sphere", ok, message, summary, res)
+
+
 def _compute_comparison(scene, out_dir):
     from homogenisation.compare import run_validity_study  # lazy: optional layer
 
@@ -1162,6 +1563,19 @@ def save_outcome(path, scene: dict, outcome: Outcome):
                     "v": ("L_h/tau", "velocity of the cell centres")}
             for name in scene["output"]["fields"]:
                 datasets[name] = (getattr(res, name), *desc[name], True)
+    elif outcome.model == "cylinder" and outcome.extra.get("dynamic"):
+        res = outcome.result
+        if res is not None:
+            _dynamic_cylinder_datasets(datasets, res, scene["output"]["fields"])
+            groups["scalars"] = dict(outcome.summary)
+    elif outcome.model == "self-similar":
+        _self_similar_datasets(datasets, outcome.result)
+    elif outcome.model == "tip":
+        _tip_datasets(datasets, outcome.result)
+    elif outcome.model == "sphere":
+        if outcome.result is not None:
+            _sphere_datasets(datasets, outcome.result, scene["output"]["fields"])
+            groups["scalars"] = dict(outcome.summary)
     elif outcome.model == "cylinder":
         st = outcome.result
         if st is not None:
@@ -1197,6 +1611,94 @@ def save_outcome(path, scene: dict, outcome: Outcome):
         stored["files"] = [os.fspath(f) for f in report["files"]]
     return storage.save_datasets(path, datasets, scene=stored, model=outcome.model,
                                  success=outcome.ok, message=outcome.message, groups=groups)
+
+
+_CYLINDER_DESC = {"R": ("L_h", "material radius, axis to surface"),
+                  "r": ("L_h", "current radius"), "p": ("mu", "turgor pressure"),
+                  "t_r": ("mu", "radial partial stress"),
+                  "t_theta": ("mu", "hoop partial stress"),
+                  "t_z": ("mu", "axial partial stress"),
+                  "T_z": ("mu", "total axial stress t_z - p")}
+
+
+def _dynamic_cylinder_datasets(datasets, res, fields):
+    datasets["t"] = (res.t, "tau0", "output time", True)
+    for name in fields:
+        units, desc = _CYLINDER_DESC[name]
+        if name == "R":
+            datasets["R"] = (res.R, units, desc + " (collocation nodes)", False)
+        else:
+            datasets[name] = (getattr(res, name), units, desc + " (time, node)", True)
+    for name, units, desc in (("a", "L_h", "surface radius"),
+                              ("zeta", "1", "ln(l/L), the axial stretch"),
+                              ("zeta_dot", "1/tau0", "relative elongation rate"),
+                              ("mean_pressure", "mu", "cross-section mean turgor"),
+                              ("central_pressure", "mu", "turgor on the axis"),
+                              ("water", "L_h^2", "water volume per unit reference length"),
+                              ("influx", "L_h^2/tau0", "surface water inflow rate per unit "
+                                                       "reference length")):
+        datasets[name] = (getattr(res, name), units, desc, True)
+
+
+def _self_similar_datasets(datasets, runs):
+    datasets["k"] = (np.array([k for k, _, _ in runs], dtype=float), "1/tau",
+                     "bulk exchange rates (one group k<i> each)", False)
+    for i, (k, full, p_asym) in enumerate(runs):
+        g = f"k{i}"
+        desc = f" of the full steady solution, k = {k:g} (collocation nodes; breakpoints twice)"
+        datasets[f"{g}/s"] = (full.s, "L_h", "arclength from the step" + desc, False)
+        datasets[f"{g}/p"] = (full.p, "E0", "pressure" + desc, False)
+        datasets[f"{g}/v"] = (full.v, "L_h/tau", "velocity (interface frame)" + desc, False)
+        datasets[f"{g}/dv"] = (full.dv, "1/tau", "expansion rate v'" + desc, False)
+        datasets[f"{g}/p_asymptotic"] = (p_asym, "E0", f"first-order closed-form pressure "
+                                                       f"(competition_asymptotic) at {g}/s",
+                                         False)
+
+
+def _tip_datasets(datasets, runs):
+    ks = np.array([k for k, _, _ in runs], dtype=float)
+    datasets["k"] = (ks, "1/tau", "exchange rates (one group k<i> each)", False)
+    for name, units, desc in (("Sigma", "L_h", "end of the growth zone"),
+                              ("v_inf", "L_h/tau", "tip velocity v(Sigma)")):
+        for kind, idx in (("full", 1), ("asymptotic", 2)):
+            datasets[f"{name}_{kind}"] = (np.array([float(getattr(r[idx], name))
+                                                    for r in runs]), units,
+                                          f"{desc}, {kind} solution, per k", False)
+    datasets["v_far_full"] = (np.array([float(r[1].v_far) for r in runs]), "L_h/tau",
+                              "velocity far from the tip, full solution, per k", False)
+    for i, (k, full, asym) in enumerate(runs):
+        for kind, sol in (("full", full), ("asymptotic", asym)):
+            g = f"k{i}/{kind}"
+            where = f"{kind} solution, k = {k:g}"
+            datasets[f"{g}/s"] = (sol.s, "L_h", f"arclength from the apex, {where}", False)
+            datasets[f"{g}/p"] = (sol.p, "E0", f"pressure, {where}", False)
+            datasets[f"{g}/eps"] = (sol.eps, "1", f"elastic strain, {where}", False)
+            datasets[f"{g}/v"] = (sol.v, "L_h/tau", f"velocity (apex frame), {where}", False)
+
+
+_SPHERE_DESC = {"r": ("L_h", "current cell-centre radius"), "p": ("mu", "turgor pressure"),
+                "pi": ("mu", "osmotic pressure"), "psi": ("mu", "water potential"),
+                "t_r": ("mu", "radial partial stress"), "t_theta": ("mu", "hoop partial stress"),
+                "T_r": ("mu", "total radial stress t_r - p"),
+                "T_theta": ("mu", "total hoop stress t_theta - p"),
+                "alpha_r": ("1", "radial elastic stretch"),
+                "alpha_theta": ("1", "hoop elastic stretch"),
+                "gamma_r": ("1", "radial growth stretch"),
+                "gamma_theta": ("1", "hoop growth stretch")}
+
+
+def _sphere_datasets(datasets, res, fields):
+    datasets["t"] = (res.t, "tau", "output time", True)
+    datasets["R"] = (res.R, "L_h", "material cell-centre radii, inner to outer", False)
+    for name in fields:
+        units, desc = _SPHERE_DESC[name]
+        datasets[name] = (getattr(res, name), units, desc + " (time, cell)", True)
+    for name, units, desc in (("inner_radius", "L_h", "inner radius a(t)"),
+                              ("outer_radius", "L_h", "outer radius b(t)"),
+                              ("volume", "L_h^3", "shell (water) volume"),
+                              ("water_in", "L_h^3", "cumulative water inflow at a"),
+                              ("water_out", "L_h^3", "cumulative water outflow at b")):
+        datasets[name] = (getattr(res, name), units, desc, True)
 
 
 def summary_lines(scene: dict, outcome: Outcome) -> list:

@@ -21,10 +21,32 @@ EXPECTED_DATASETS = {
     "rod": {"t", "S0", "p", "eps", "s", "v"},
     "cylinder": {"R", "r", "p", "t_r", "t_theta", "t_z", "T_z", "scalars", "map"},
     "comparison": {"table", "orders"},
+    "self-similar": {"k", "k0", "k1", "k2"},
+    "tip": {"k", "Sigma_full", "Sigma_asymptotic", "v_inf_full", "v_inf_asymptotic",
+            "v_far_full", "k0", "k1", "k2"},
+    "sphere": {"t", "R", "r", "p", "pi", "psi", "T_r", "T_theta", "inner_radius",
+               "outer_radius", "volume", "water_in", "water_out", "scalars"},
 }
+DYNAMIC_CYLINDER_DATASETS = {"t", "R", "r", "p", "T_z", "a", "zeta_dot", "mean_pressure",
+                             "central_pressure", "scalars"}
+# measured (2 shared cores, warm numba cache): fig8b-sphere ~2 s in the test, 3.2 s through
+# `cellnet run`; every other built-in scene is under ~3 s and stays in the default run
+SLOW_SCENES = {"fig8b-sphere"}
+FIGURE_SCENES = ("fig2-competition", "fig3-tip-growth", "fig5-cylinder-maps",
+                 "fig6-apparent-modulus", "fig7-dynamic-cylinder", "fig8b-sphere")
+STUDY_SCENES = {"competition": "compare-competition", "tip": "compare-tip",
+                "disc": "compare-disc"}
 
 
-@pytest.mark.parametrize("name", sorted(BUILTIN_SCENES))
+def _expected_datasets(name):
+    sc = BUILTIN_SCENES[name]
+    if sc.get("model") == "cylinder" and sc["cylinder"].get("dynamic"):
+        return DYNAMIC_CYLINDER_DATASETS
+    return EXPECTED_DATASETS[sc.get("model", "chain")]
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow)
+                                  if n in SLOW_SCENES else n for n in sorted(BUILTIN_SCENES)])
 def test_every_builtin_scene_runs_and_reads_back_with_plain_h5py(tmp_path, name, capsys):
     out = tmp_path / f"{name}.h5"
     assert main(["run", name, "-o", str(out)]) == EXIT_OK
@@ -32,7 +54,15 @@ def test_every_builtin_scene_runs_and_reads_back_with_plain_h5py(tmp_path, name,
     model = BUILTIN_SCENES[name].get("model", "chain")
     with h5py.File(out, "r") as f:
         assert f.attrs["model"] == model
-        assert EXPECTED_DATASETS[model] <= set(f)
+        assert f.attrs["success"]
+        assert _expected_datasets(name) <= set(f)
+        if model not in ("chain", "network"):  # save_datasets: units and description
+            names = []
+            f.visititems(lambda key, obj: names.append(key)
+                         if isinstance(obj, h5py.Dataset) else None)
+            for key in names:
+                if not key.startswith("scalars/"):
+                    assert "units" in f[key].attrs and f[key].attrs["description"], key
         stored = json.loads(f.attrs["scene"])
         assert stored["name"] == name and "summary" in stored
         assert f.attrs["cellnet_version"]
@@ -50,12 +80,109 @@ def test_run_list_names_every_builtin_scene(capsys):
     text = capsys.readouterr().out
     for name in BUILTIN_SCENES:
         assert name in text
-    for model in ("network", "rod", "cylinder", "comparison"):
+    for model in ("network", "rod", "cylinder", "comparison", "self-similar", "tip",
+                  "sphere"):
         assert model in text
 
 
+def test_builtin_scenes_cover_every_paper_figure_and_validity_study():
+    for name in FIGURE_SCENES:
+        assert name in BUILTIN_SCENES and "paper Fig." in BUILTIN_SCENES[name]["description"]
+    for study, name in STUDY_SCENES.items():
+        c = BUILTIN_SCENES[name]["comparison"]
+        assert BUILTIN_SCENES[name]["model"] == "comparison"
+        assert c["study"] == study and c["quick"] is True
+    for name, sc in BUILTIN_SCENES.items():
+        scenes.prepare(scenes.validate_scene(sc))  # every built-in validates in full
+
+
+def test_self_similar_and_tip_scenes_store_what_the_apis_return(tmp_path):
+    from continuum import competition_asymptotic, self_similar, tip_growth
+    from continuum.rod import step_stiffness
+
+    sc = scenes.validate_scene({"model": "self-similar", "self-similar": {"k": [2.0]}})
+    path = tmp_path / "ss.h5"
+    scenes.save_outcome(path, sc, scenes.compute(sc))
+    ref = self_similar(step_stiffness(0.3), k=2.0, p_star=0.15, eps_star=0.1)
+    with h5py.File(path, "r") as f:
+        np.testing.assert_array_equal(f["k"][...], [2.0])
+        np.testing.assert_allclose(f["k0/s"][...], ref.s)
+        np.testing.assert_allclose(f["k0/p"][...], ref.p)
+        np.testing.assert_allclose(f["k0/dv"][...], ref.dv)
+        np.testing.assert_allclose(f["k0/p_asymptotic"][...], competition_asymptotic(
+            ref.s, eta=0.3, k=2.0, p_star=0.15, eps_star=0.1))
+        assert f["k0/p"].attrs["units"] == "E0"
+    sc = scenes.validate_scene({"model": "tip", "tip": {"k": [1.0], "n_points": 21}})
+    path = tmp_path / "tip.h5"
+    scenes.save_outcome(path, sc, scenes.compute(sc))
+    par = dict(eta=0.5, sigma=1.0, eps_star=0.1, p_star=0.095)
+    full, asym = tip_growth(k=1.0, method="full", **par), tip_growth(k=1.0, **par)
+    with h5py.File(path, "r") as f:
+        assert f["Sigma_full"][0] == pytest.approx(full.Sigma, rel=1e-12)
+        assert f["v_inf_full"][0] == pytest.approx(full.v_inf, rel=1e-12)
+        assert f["Sigma_asymptotic"][0] == pytest.approx(asym.Sigma, rel=1e-12)
+        assert f["k0/asymptotic/s"].shape == (21,)
+        np.testing.assert_allclose(f["k0/full/p"][...], full.p)
+
+
+def test_dynamic_cylinder_scene_matches_cylinder_simulate(tmp_path):
+    from continuum import Cylinder
+
+    sc = scenes.validate_scene({"model": "cylinder", "cylinder": {
+        "dynamic": True, "t_end": 2.0, "N": 8, "tau_r": 10.0, "tau_theta": 10.0},
+        "output": {"fields": ["R", "p"]}})
+    assert sc["cylinder"]["n_output"] == 21  # default: output times 0.1 apart
+    outcome = scenes.compute(sc)
+    assert outcome.ok, outcome.message
+    path = tmp_path / "dyn.h5"
+    scenes.save_outcome(path, sc, outcome)
+    ref = Cylinder(1.0, 0.5).simulate((0.0, 2.0), N=8, t_eval=np.linspace(0.0, 2.0, 21))
+    with h5py.File(path, "r") as f:
+        assert {"t", "R", "p", "zeta_dot"} <= set(f) and "T_z" not in f
+        np.testing.assert_allclose(f["p"][...], ref.p)
+        np.testing.assert_allclose(f["zeta_dot"][...], ref.zeta_dot)
+        assert f["p"].maxshape[0] is None
+
+
+def test_sweeps_of_the_new_models_are_refused_up_front():
+    for scene, key in (({"model": "tip", "sweep": {"tip.eta": [0.1]}}, "sweep"),
+                       ({"model": "self-similar", "sweep": {"self-similar.eta": [0.1]}},
+                        "sweep"),
+                       ({"model": "sphere", "sweep": {"sphere.N": [8]}}, "sweep"),
+                       ({"model": "cylinder", "cylinder": {"dynamic": True},
+                         "sweep": {"cylinder.dtau": [0.0]}}, "sweep"),
+                       ({"model": "cylinder", "sweep": {"cylinder.dynamic": [True]}},
+                        "sweep.cylinder.dynamic")):
+        with pytest.raises(SceneError) as info:
+            scenes.validate_scene(scene)
+        assert info.value.key == key
+
+
 BAD = [  # (toml text, key, line)
-    ('model = "sphere"\n', "model", 1),
+    ('model = "torus"\n', "model", 1),
+    ('model = "self-similar"\n[self-similar]\nk = [1.0, -3.0]\n', "self-similar.k[1]", 3),
+    ('model = "self-similar"\n[self-similar]\n\ndomain = [1.0, 5.0]\n',
+     "self-similar.domain", 4),
+    ('model = "self-similar"\n[self-similar]\np_star = 0.05\n', "self-similar.p_star", 3),
+    ('model = "self-similar"\n[self-similar]\nsigma = 1.0\n', "self-similar.sigma", 3),
+    ('model = "tip"\n[tip]\np_star = 0.2\n', "tip.p_star", 3),
+    ('model = "tip"\n[tip]\nthreshold = "quadratic"\n', "tip.threshold", 3),
+    ('model = "tip"\n[tip]\nn_points = 1\n', "tip.n_points", 3),
+    ('model = "tip"\n[run]\nt_end = 1.0\n', "run", 2),
+    ('model = "sphere"\n[sphere]\nA = 0.2\nB = 0.1\n', "sphere.B", 4),
+    ('model = "sphere"\n[sphere]\nN = 2\n', "sphere.N", 3),
+    ('model = "sphere"\n[sphere]\nosmolytes = "frozen"\n', "sphere.osmolytes", 3),
+    ('model = "sphere"\n[output]\nfields = ["p", "t_z"]\n', "output.fields[1]", 3),
+    ('model = "sphere"\n[run]\nt_end = 1.0\n[output]\ntimes = [0.0, 2.0]\n',
+     "output.times", 5),
+    ('model = "cylinder"\n[cylinder]\nt_end = 5.0\n', "cylinder.t_end", 3),
+    ('model = "cylinder"\n[cylinder]\ndynamic = true\nt_end = 10.0\nn_output = 11\n',
+     "cylinder.n_output", 5),
+    ('model = "cylinder"\n[cylinder]\ndynamic = true\nN = 24\n', "cylinder.N", 4),
+    ('model = "cylinder"\n[cylinder]\ndynamic = true\ntau_r = 0.0\n', "cylinder.tau_r", 4),
+    ('model = "cylinder"\n[cylinder]\ndynamic = "yes"\n', "cylinder.dynamic", 3),
+    ('model = "cylinder"\n[cylinder]\ndynamic = true\n[map]\nA = [1.0]\ndtau = [0.0]\n',
+     "map", 4),
     ('model = "network"\n[network]\nkind = "square"\nnz = 3\n', "network.nz", 4),
     ('model = "network"\n[network]\nkind = "ring"\n', "network.kind", 3),
     ('model = "network"\n[parameters]\nE = {type = "step", at = 1.0, left = 1.0}\n',
