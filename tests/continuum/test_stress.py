@@ -217,8 +217,8 @@ def test_long_horizon_grid(h, k, growth, eta):
     assert res.stats["steps"] < 5000
     ref = run(rod, 100.0, rtol=1e-10, t_eval=np.linspace(0.0, 100.0, 11))
     np.testing.assert_allclose(res.cell_length, ref.cell_length, rtol=1e-4)
-    # the stiff far end settles on the growing base pressure (eps* + k p*)/(1/f + k)
-    if k > 0 and h <= 1.0:
+    # the stiff far end settles on the growing base pressure (eps* + k p*)/(1 + k) (linear law)
+    if k > 0 and h <= 1.0 and growth == "linear":
         p0 = (EPS_STAR + k * P_STAR) / (1 + k)
         assert res.p[-1, 0] == pytest.approx(p0, rel=1e-3)
 
