@@ -845,7 +845,8 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
     m.z_last = np.array([lq0[-1], 0.0])
     y0 = np.concatenate([lq0[:N], lg0])
     ny = y0.size
-    sol = solve_ivp(m.rhs, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = solve_ivp(m.rhs, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
+                    dense_output=True)
     if sol.status < 0:
         raise RuntimeError(f"dynamic cylinder: integration failed: {sol.message}")
     nt = sol.t.size
@@ -857,7 +858,24 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
     A = cyl.A
     Rn = A * np.sqrt(s)
     m.z_last = np.array([lq0[-1], 0.0])     # follow the algebraic branch from t0
+    # The algebraic unknowns are found by Newton from the previous solution; across a long gap
+    # between output times Newton can land on another root (measured: zeta_dot 22 instead of
+    # 0.041 with the solver's steps as outputs). March the branch through the dense output so
+    # that consecutive warm starts are never more than max_gap apart.
+    max_gap = (t1 - t0) / 400.0
+    t_prev = t0
+    fine = []  # (t, water, influx) on the marching grid, for the water-balance check
+
+    def water_influx(lq, lg, z, f):
+        dq_, _ = m.rhs_from(lq, lg, z[1], f)
+        water_ = np.pi * cyl.A ** 2 * np.exp(lq[-1])
+        return water_, water_ * dq_[-1]
+
     for i in range(nt):
+        n_sub = int(np.ceil((sol.t[i] - t_prev) / max_gap))
+        for tj in np.linspace(t_prev, sol.t[i], n_sub + 1)[1:-1]:
+            fine.append((tj, *water_influx(*m.solve_algebraic(sol.sol(tj)))))
+        t_prev = sol.t[i]
         y = sol.y[:, i]
         lq, lg, z, f = m.solve_algebraic(y)
         dq, dg = m.rhs_from(lq, lg, z[1], f)
@@ -894,21 +912,26 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
         sc["mean_pressure"][i] = (m.w @ (f["p"] * u * f["rp"])) * A * A / (a * a)
         sc["water"][i] = np.pi * A * A * np.exp(lq[-1])
         sc["influx"][i] = np.pi * A * A * np.exp(lq[-1]) * dq[-1]
+        fine.append((sol.t[i], sc["water"][i], sc["influx"][i]))
     stats = dict(N=N, nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_unknowns=ny,
                  message=sol.message)
     result = DynamicCylinder(t=sol.t, R=Rn, stats=stats, **out, **sc)
     # Report, never hide: the nested algebraic solves can drift to a wrong state at large N,
     # which shows up first as a broken water balance.
-    if sol.t.size >= 3:
-        balance = result.water_balance_error()
+    fine = np.array(sorted(fine))
+    if fine.shape[0] >= 3:
+        from scipy.integrate import cumulative_simpson
+
+        # on the marching grid (spacing <= span/400), not only on the output times
+        inflow = cumulative_simpson(fine[:, 2], x=fine[:, 0], initial=0.0)
+        balance = float(np.max(np.abs(fine[:, 1] - fine[0, 1] - inflow)) / fine[0, 1])
         stats["water_balance_error"] = balance
         if not np.isfinite(balance) or balance > 1e-3:
             import warnings
 
             warnings.warn(f"Cylinder.simulate: water balance off by {balance:.3g} (relative) "
                           f"with N={N}; the run is not trustworthy (the nested algebraic "
-                          "solves drifted to a wrong state: seen for N >= 20 and for coarse "
-                          "output times; try a smaller N or a finer t_eval)", RuntimeWarning,
+                          "solves drifted, seen for N >= 20: use a smaller N)", RuntimeWarning,
                           stacklevel=3)
     return result
 
@@ -927,9 +950,8 @@ def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, init
         right-hand side become unreliable (wrong end states, large water-balance errors);
         the default 12 is converged for the Fig. 7 runs.
     t_eval : array_like, optional
-        Output times (default: 201 uniform times). Measured: with the solver's own steps as
-        output the nested algebraic solves drifted to a wrong state (zeta_dot 22 instead of
-        0.041 at t = 5 for A = dtau = 1, N = 12); the water-balance check below flags it.
+        Output times (default: 201 uniform times). The post-processing follows the algebraic
+        branch through the dense output between them, so coarse output times are safe.
     rtol, atol : float
         Tolerances of the implicit BDF integrator (scipy ``solve_ivp``) on the log-variables.
     initial : 'steady' | 'uniform' | SteadyCylinder
