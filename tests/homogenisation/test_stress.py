@@ -118,15 +118,9 @@ def test_lattice_grid(kind, n, seed):
     lattice_case(kind, n, seed)
 
 
-@pytest.mark.parametrize("decades", [4, 6, pytest.param(8, marks=pytest.mark.xfail(
-    strict=True, reason=(
-        "homogenisation/permeability.py effective_permeability: x-wall kappa 1e-8 ... 1e8 by "
-        "column on a periodic 16x16 square lattice (y-walls 1): K_xx = 1.4532e-07 against the "
-        "exact series value 1.4628e-07 (-0.65%), quietly. The flux form "
-        "sum g (d + B chi) (x) d is linear in the corrector's round-off error (condition "
-        "~1e16); the energy form sum g w (x) w is variational (quadratic) and gives K_xx to "
-        "1.5e-10. The asymmetry check passes because it is relative to max|K| (= K_yy = 1). "
-        "At 1e-6 ... 1e6 the flux form is off by 1.4e-7, the energy form by 6e-16.")))])
+# kappa over 16 decades (decades = 8): the flux form of K was 0.65 % off; the energy form
+# effective_permeability now returns is exact to ~1e-10 (regression test).
+@pytest.mark.parametrize("decades", [4, 6, 8])
 def test_layered_square_lattice_is_the_harmonic_mean(decades):
     """Columns of x-walls with kappa 10^-decades ... 10^decades, y-walls uniform: K_xx is
     the series (harmonic) value l * harmonic mean and K_yy the parallel one, exactly."""
