@@ -1490,6 +1490,22 @@ class Rod:
 
     def _finish(self, t_eval, out_V, out_G, stats, total0, status, check_conservation,
                 out_N=None, rates=None):
+        # a solver that does not guard positivity (LSODA, BDF, Radau) may step through zero
+        # length: report it with the cell, never return it (the partial result keeps the
+        # outputs before that time only)
+        bad = np.isfinite(out_V) & ((out_V <= 0.0) | (out_G <= 0.0))
+        if bad.any():
+            r, i = (int(x[0]) for x in np.nonzero(bad))
+            where = (f"cell {i} (S0 = {self.S0[i]:.4g}) reached non-positive length "
+                     f"{out_V[r, i]:.3g} at t = {t_eval[r]:.6g}: it is driven towards zero "
+                     "volume")
+            status = f"{status}; {where}" if status else where
+            out_V, out_G = out_V.copy(), out_G.copy()
+            out_V[r:] = np.nan
+            out_G[r:] = np.nan
+            if out_N is not None:
+                out_N = out_N.copy()
+                out_N[r:] = np.nan
         eulerian = self.hydraulics == "eulerian"
         green = self.growth == "green"
         ok = np.all(np.isfinite(out_V), axis=1)
@@ -1540,7 +1556,10 @@ class Rod:
             result.message = f"integration stopped: {status}"
             raise RodIntegrationError(result.message, partial=result)
         result.message = "reached the end of t_span"
-        if check_conservation and abs(balance) > 1e-9:
+        # relative to the largest volume the run saw: a rod that grows 1e7-fold accumulates
+        # round-off in proportion to its final length, not its initial one
+        balance_scale = max(total0, float(Vend.sum()), abs(stats["exchanged_volume"])) / total0
+        if check_conservation and abs(balance) > 1e-9 * balance_scale:
             warnings.warn(f"rod water balance off by {balance:.3e} (relative)",
                           RuntimeWarning, stacklevel=3)
         ob = stats.get("osmolyte_balance_error", 0.0)

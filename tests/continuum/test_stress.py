@@ -102,12 +102,7 @@ def test_rod_method_of_lines_agrees_at_the_extremes(h, k, method):
     np.testing.assert_allclose(res.cell_length[-1], ref.cell_length[-1], rtol=1e-5)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "continuum/rod.py Rod._finish: water_balance_error = (sum V_end - L0 - exchanged)/L0 is "
-    "relative to the INITIAL length L0. step_stiffness(0.99), k=1e4, growth='green', 40 cells "
-    "of h=1: the soft side (f=0.01) grows ~4e7-fold in one tau, so a round-off-level ledger "
-    "mismatch (1e-16 of the final length) reports as 5.8e-9 and check_conservation warns "
-    "'rod water balance off by -5.787e-09'. Normalise by max(L0, L_end, |exchanged|)."))
+# regression: was a strict xfail (fixed in Rod._finish)
 def test_conservation_warning_does_not_fire_on_round_off():
     rod = step_rod(1.0, 1e4, 0.99, growth="green")
     with warnings.catch_warnings():
@@ -283,11 +278,7 @@ def test_zero_volume_rodas4_names_the_cause(which):
     assert _partial_is_physical(info.value)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "continuum/rod.py Rod._solve_ivp (method='BDF'/'Radau'): nothing keeps l, g > 0; with "
-    "k=1, p*=-5 scipy stops with 'Required step size is less than spacing between numbers' "
-    "(no cause named) and RodIntegrationError.partial holds NEGATIVE cell lengths "
-    "(min -7.8e-3 at t=0.5). Needs a positivity check of the outputs / an event on l -> 0."))
+# regression: was a strict xfail (Rod._finish now names the emptying cell)
 @pytest.mark.parametrize("method", ["BDF", "Radau"])
 def test_zero_volume_method_of_lines_stops_physical(method):
     with pytest.raises(RodIntegrationError, match="zero volume") as info:
@@ -295,11 +286,7 @@ def test_zero_volume_method_of_lines_stops_physical(method):
     assert _partial_is_physical(info.value)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "continuum/rod.py Rod._solve_ivp (method='LSODA'): with k=1, p*=-5 it RETURNS normally "
-    "(no error, no warning, balance 1.8e-15) with cell lengths down to -2.12: wrong numbers, "
-    "quietly. (With Dirichlet psi=-5 at both ends LSODA does not return within 5 minutes; that "
-    "case is not run here.) _finish should reject non-positive lengths."))
+# regression: was a strict xfail (fixed in Rod._finish)
 def test_zero_volume_lsoda_does_not_return_negative_lengths():
     try:
         res = _zero_volume_run("bulk p*=-5", "LSODA")
