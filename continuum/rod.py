@@ -1326,7 +1326,8 @@ class Rod:
             out_V = np.full((t_eval.size, V.size), np.nan)
             out_G = np.full((t_eval.size, V.size), np.nan)
             counters = np.zeros(6)
-            h_min = 1e-13 * max(t1 - t0, abs(t1))
+            # a requested tiny (first or fixed) step is no collapse, as in cellnet's Tissue
+            h_min = min(1e-13 * max(t1 - t0, abs(t1)), 0.5 * h0)
             status, t_reached, _, _ = rod_integrate(
                 V, G, self.P, self.bc, eulerian, self.c0, green, t0, t1, h0, rtol, atol,
                 h_min, t_eval, 0, out_V, out_G, int(max_steps), counters, CK.RODAS_A,

@@ -140,12 +140,7 @@ def test_rodas4_small_and_large_first_steps(first_step):
     np.testing.assert_allclose(res.cell_length[-1], ref.cell_length[-1], rtol=1e-6)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "continuum/rod.py Rod.simulate (method='rodas4', hydraulics='eulerian'): h_min is fixed at "
-    "1e-13*max(t1-t0,|t1|), so first_step=1e-14 on t_span=(0, 1) stops at once with "
-    "RodIntegrationError 'step size collapsed at t=0' (misleading: nothing collapsed). cellnet's "
-    "Tissue.simulate (and hydraulics='cellular') use h_min = min(1e-13*span, 0.5*first_step). "
-    "The same applies to fixed_step < 1e-13*span."))
+# regression: was a strict xfail (the step floor now follows a requested tiny step)
 def test_rodas4_tiny_first_step_is_not_a_collapse():
     rod = step_rod(1.0, 1.0)
     ref = run(rod, rtol=1e-8)
