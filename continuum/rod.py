@@ -1336,6 +1336,12 @@ class Rod:
                       f"max_steps={max_steps} reached at t={t_reached:.6g}",
                       CK.STATUS_STEP_COLLAPSE: f"step size collapsed at t={t_reached:.6g}"
                       }[status]
+            if status.startswith("step size collapsed"):
+                stretch = V / G  # the state where the loop stopped
+                i = int(np.argmin(stretch))
+                if stretch[i] < 0.05:
+                    status += (f"; cell {i} (S0 = {self.S0[i]:.4g}) is driven towards zero "
+                               f"volume (l/g = {stretch[i]:.3g})")
             name = "Rodas4 (compiled, tridiagonal)"
         else:
             start = time.perf_counter()

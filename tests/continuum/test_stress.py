@@ -259,13 +259,7 @@ def test_zero_volume_btcs_stops_physical(which):
     assert _partial_is_physical(info.value)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "continuum/rod.py Rod.simulate / rod_integrate (method='rodas4', hydraulics='eulerian'): "
-    "with k=1, p*=-5 (or Dirichlet psi=-5 at both ends, or p*=-0.9 at t~6.5) a cell empties in "
-    "finite time; the loop quarters h on non-positive stages until h < h_min and raises "
-    "'integration stopped: step size collapsed at t=0.441378' without naming the cause. "
-    "cellnet's loop (hydraulics='cellular') reports 'cell 20 is driven towards zero volume "
-    "(V/G = ...)'; the rod should do the same."))
+# regression: was a strict xfail (the rod now names the emptying cell)
 @pytest.mark.parametrize("which", list(ZERO))
 def test_zero_volume_rodas4_names_the_cause(which):
     with pytest.raises(RodIntegrationError, match="zero volume") as info:
