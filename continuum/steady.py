@@ -934,6 +934,13 @@ def tip_growth(*, k, eta, sigma, eps_star, p_star, method="asymptotic", threshol
         message = (f"unexpected growth-zone structure: crossings {cr}, regimes {pw.modes} "
                    "(expected one growth zone [0, Sigma))")
     Sigma = cr[0] if cr else 0.0
+    worst = max((float(v) for v in (sol.residual or {}).values()), default=0.0)
+    if success and (Sigma < 0.0 or not worst < 1e-6):
+        # a vanishing growth zone can converge to a spurious root (measured at eta = 0.99:
+        # Sigma = -2.9e-11 with a 2e-4 growth-law residual): report it, never pass it on
+        success = False
+        message = (f"the free-boundary solve did not settle: Sigma = {Sigma:.3g}, largest ODE "
+                   f"residual {worst:.3g} (growth zone too thin to resolve?)")
     v_inf = float(sol.velocity(Sigma)) if cr else 0.0
     vL = float(sol.velocity(s_max))
     eL = float(sol.strain(s_max))

@@ -418,14 +418,8 @@ def test_tip_growth_thresholds_near_the_base_pressure(eta):
     assert not res.growing_zone and res.Sigma == 0.0 and "no growth zone" in res.message
 
 
-@pytest.mark.parametrize("eta", [0.5, pytest.param(0.99, marks=pytest.mark.xfail(
-    strict=True, reason=(
-        "continuum/steady.py tip_growth(method='full'): k=1, sigma=1, p*=0.095, "
-        "eps* = p*/(1-eta) - 1e-9 with eta=0.99 (growth zone of width ~1e-12) returns "
-        "success=True with Sigma = -2.9e-11 < 0 (the free parameter Sigma is not kept >= 0), "
-        "v_inf = -3e-15 and residual['growth'] = 2.0e-4 (success ignores the residual). "
-        "eta=0.9 gives Sigma 8.7e-11 vs 1.17e-10 (exact small-zone value "
-        "sigma (1-eta)^2 off/(eta p*))."))), ])
+# eta = 0.99 was a strict xfail (Sigma < 0 with success = True): now reported as a failure
+@pytest.mark.parametrize("eta", [0.5, 0.99])
 def test_tip_growth_vanishing_growth_zone(eta):
     """eps* a hair below the apex strain: a tiny growth zone, Sigma >= 0 and small."""
     p_star = 0.095
