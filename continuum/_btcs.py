@@ -80,6 +80,11 @@ def integrate(V, G, P, bc, eulerian, c0, green, t0, t1, dt, t_eval, *, newton_to
                                        max_iter)
         except FloatingPointError as exc:
             status = f"{exc} at t={t:.6g}"
+            stretch = V / G  # the last accepted state: say whether a cell is emptying
+            i = int(np.argmin(stretch))
+            if stretch[i] < 0.05:
+                status += (f"; cell {i} is driven towards zero volume (non-positive length "
+                           f"ahead, l/g = {stretch[i]:.3g})")
             break
         _, _, q = R.rhs_numpy(V1, G1, P, bc, eulerian, c0, green)
         counters[0] += 1

@@ -247,12 +247,8 @@ def test_zero_volume_frozen_conductances_stop_with_the_reason(which):
     assert _partial_is_physical(info.value)
 
 
-@pytest.mark.parametrize("which", ["bulk p*=-5", "dirichlet -5", pytest.param(
-    "bulk p*=-0.9", marks=pytest.mark.xfail(strict=True, reason=(
-        "continuum/_btcs.py integrate: k=1, p*=-0.9, step_stiffness(0.5), fixed_step=0.01: as "
-        "the soft cell at the step empties (t~6.1) BTCS raises 'Newton did not converge in 30 "
-        "iterations at t=6.09', naming neither the cell nor zero volume (with p*=-5 it does "
-        "say 'non-positive length')")))])
+# "bulk p*=-0.9" was a strict xfail (BTCS said only "Newton did not converge")
+@pytest.mark.parametrize("which", ["bulk p*=-5", "dirichlet -5", "bulk p*=-0.9"])
 def test_zero_volume_btcs_stops_physical(which):
     with pytest.raises(RodIntegrationError, match="non-positive length") as info:
         _zero_volume_run(which, "btcs")
