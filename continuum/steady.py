@@ -764,6 +764,25 @@ def self_similar(f, *, k, p_star, eps_star, domain=(-20.0, 20.0), tol=1e-8, inte
                               interfaces=interfaces)
     if not res.success:
         warnings.warn(f"self_similar: {res.message}", RuntimeWarning, stacklevel=2)
+    elif ends == "asymptotic" or isinstance(ends, (tuple, list)):
+        # The decaying-mode end condition linearises about the base state of the end's
+        # stiffness; if the solution at that end is in the other regime (e.g. the whole
+        # stiff side below threshold under strong competition, k small) the truncated line is
+        # too short and the answer is off (measured 3e-4 at k = 1e-3 on (-20, 20)): say so.
+        for x, side in ((a, "left"), (b, "right")):
+            kind = ends if isinstance(ends, str) else ends[0 if side == "left" else 1]
+            if kind != "asymptotic":
+                continue
+            _, _, growing = prob.base(float(f(x)))
+            now = bool(prob.excess(float(res.strain(x))) > 0)
+            if prob.k > 0.0 and growing != now:
+                res.success = False
+                res.message = (f"at the {side} end s = {x:g} the solution is "
+                               f"{'growing' if now else 'below threshold'} but the end "
+                               f"condition assumes the {'growing' if growing else 'elastic'} "
+                               "base state: the domain is too short for this k; widen it")
+                warnings.warn(f"self_similar: {res.message}", RuntimeWarning, stacklevel=2)
+                break
     return res
 
 

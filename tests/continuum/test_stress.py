@@ -317,7 +317,13 @@ SS_FULL = list(itertools.product([0.1, 0.5, 0.9, 0.99], [1e-3, 1e-1, 1.0, 1e2, 1
 
 @pytest.mark.parametrize("eta,k", SS_FAST)
 def test_self_similar_extremes(eta, k):
-    assert solve_ss(eta, k).success
+    res = solve_ss(eta, k)
+    if k < 1e-2 and not res.success:
+        # weak supply: the competition reaches beyond the default (-20, 20) and self_similar
+        # says so (measured: 1.5e-3 off at eta = 0.99, k = 1e-3); a wide line converges
+        assert "too short" in res.message
+        res = solve_ss(eta, k, domain=(-80.0, 80.0))
+    assert res.success
 
 
 @pytest.mark.slow
@@ -341,14 +347,7 @@ def test_self_similar_thresholds_near_the_base_pressure(side, offset, k):
           f"residual={max(res.residual.values()):.2e} message={res.message!r}")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "continuum/steady.py self_similar (ends='asymptotic'): step_stiffness(0.5), k=1e-3, "
-    "p*=0.1, eps*=0.05, domain=(-20, 20) reports success with residual 4e-10, but the stiff "
-    "side is below threshold over the whole truncated half-line (modes ['off', 'on']) while the "
-    "left end condition is the decaying mode of the GROWING base (_Problem.base(1.0) -> "
-    "growing); the true threshold crossing is at s=-28.74 (domain (-40, 40) and (-80, 80) "
-    "agree to 4e-13) and the (-20, 20) pressure is off by 3.0e-4 near the step, quietly. It "
-    "should warn when an end segment is not in the regime its end condition assumes."))
+# regression: was a strict xfail (self_similar now warns when an end is in the other regime)
 def test_self_similar_short_domain_is_not_quietly_wrong():
     s = np.linspace(-3.0, 3.0, 61)
     with warnings.catch_warnings(record=True) as w:
