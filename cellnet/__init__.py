@@ -3,7 +3,7 @@
 Public names are imported lazily so that ``import cellnet`` stays cheap (no numba compile,
 no scipy) until a name is used.
 """
-from importlib import import_module
+from ._lazy import lazy_exports
 
 __version__ = "0.1.0"
 
@@ -29,14 +29,4 @@ _PUBLIC = {
 __all__ = sorted(_PUBLIC) + ["__version__"]
 
 
-def __getattr__(name):
-    module = _PUBLIC.get(name)
-    if module is None:
-        raise AttributeError(f"module 'cellnet' has no attribute {name!r}")
-    value = getattr(import_module(f"cellnet.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return __all__
+__getattr__, __dir__ = lazy_exports('cellnet', _PUBLIC, globals())

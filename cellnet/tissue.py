@@ -27,6 +27,7 @@ import numpy as np
 
 from . import _kernels as K
 from . import integrate, validation
+from .validation import per_item as _as_values
 from .network import CellNetwork
 
 GROWTH_LAWS = ("linear", "green")
@@ -43,43 +44,6 @@ class IntegrationError(RuntimeError):
 
 class ConservationWarning(RuntimeWarning):
     """The water balance of a finished run is off by more than round-off."""
-
-
-def _as_values(name, value, n, positions, *, lower=None, strict=False, allow_inf=False):
-    """Resolve a parameter given as scalar, ``(n,)`` array or callable of positions.
-
-    Raises ``ValueError`` starting with ``name`` on a wrong shape, NaN, or a value out of range.
-    """
-    if callable(value):
-        try:
-            arr = np.asarray(value(positions), dtype=float)
-        except Exception as exc:  # the user's function failed: say which parameter
-            raise ValueError(f"{name}: the callable raised {exc!r}") from exc
-        if arr.shape == ():
-            arr = np.full(n, float(arr))
-        if arr.shape != (n,):
-            raise ValueError(f"{name}: the callable must return shape ({n},), got {arr.shape}")
-    else:
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{name}: expected a number, an array of shape ({n},) or a "
-                             f"callable, got {value!r}") from exc
-        if arr.ndim == 0:
-            arr = np.full(n, float(arr))
-        elif arr.shape != (n,):
-            raise ValueError(f"{name}: expected a scalar or shape ({n},), got shape {arr.shape}")
-    bad = np.isnan(arr) | (np.isinf(arr) if not allow_inf else np.isneginf(arr))
-    if bad.any():
-        raise ValueError(f"{name}: must be finite (got {arr[bad][0]} at index "
-                         f"{int(np.flatnonzero(bad)[0])})")
-    if lower is not None:
-        low = arr <= lower if strict else arr < lower
-        if low.any():
-            rel = ">" if strict else ">="
-            raise ValueError(f"{name}: must be {rel} {lower} (got {arr[low][0]} at index "
-                             f"{int(np.flatnonzero(low)[0])})")
-    return np.ascontiguousarray(arr)
 
 
 def _is_chain(network: CellNetwork) -> bool:
@@ -158,20 +122,19 @@ def _warm_up(chain: bool) -> float:
     P[K.P_INV_TAU] = 1.0
     out = np.empty((1, 2))
     counters = np.zeros(6)
-    for osm in (False, True):
-        for green in (False, True):
-            P[K.P_OSM] = 0.5 if osm else 0.0
-            state = integrate.StepperState(0.0, 1e-3, 0, counters)
-            if chain:
-                integrate.run_chain(net_V.copy(), net_G.copy(), np.ones(1), P, osm, green,
-                                    1e-2, state, rtol=1e-3, atol=1e-6, h_min=1e-14,
-                                    t_eval=np.array([1e-2]), out_V=out, out_G=out.copy(),
-                                    birth_G=net_G.copy(), divide=False, max_steps=100)
-            else:
-                integrate.run_network(net_V.copy(), net_G.copy(), np.array([[0, 1]]),
-                                      np.ones(1), P, osm, green, 1e-2, state, rtol=1e-3,
-                                      atol=1e-6, h_min=1e-14, t_eval=np.array([1e-2]),
-                                      out_V=out, out_G=out.copy(), max_steps=100)
+    # one call compiles (or loads) every kernel: the mode switches are runtime booleans,
+    # not types, so all modes share one compiled specialisation
+    state = integrate.StepperState(0.0, 1e-3, 0, counters)
+    if chain:
+        integrate.run_chain(net_V.copy(), net_G.copy(), np.ones(1), P, False, False, 1e-2,
+                            state, rtol=1e-3, atol=1e-6, h_min=1e-14, t_eval=np.array([1e-2]),
+                            out_V=out, out_G=out.copy(), birth_G=net_G.copy(), divide=False,
+                            max_steps=100)
+    else:
+        integrate.run_network(net_V.copy(), net_G.copy(), np.array([[0, 1]]), np.ones(1), P,
+                              False, False, 1e-2, state, rtol=1e-3, atol=1e-6, h_min=1e-14,
+                              t_eval=np.array([1e-2]), out_V=out, out_G=out.copy(),
+                              max_steps=100)
     _COMPILED[chain] = time.perf_counter() - start
     return _COMPILED[chain]
 

@@ -75,3 +75,43 @@ def output_times(t_eval, t0, t1, default=101):
     if t_eval[0] < t0 or t_eval[-1] > t1:
         raise ValueError(f"t_eval: must lie inside t_span [{t0}, {t1}]")
     return np.ascontiguousarray(t_eval)
+
+
+def per_item(name, value, n, positions, *, lower=None, strict=False, allow_inf=False):
+    """A per-cell (or per-wall) parameter given as scalar, ``(n,)`` array or callable.
+
+    ``positions`` is what a callable receives (cell positions, wall midpoints, material
+    coordinates); a scalar result is broadcast.
+
+    Raises ``ValueError`` starting with ``name`` on a wrong shape, NaN, or a value out of range.
+    """
+    if callable(value):
+        try:
+            arr = np.asarray(value(positions), dtype=float)
+        except Exception as exc:  # the user's function failed: say which parameter
+            raise ValueError(f"{name}: the callable raised {exc!r}") from exc
+        if arr.shape == ():
+            arr = np.full(n, float(arr))
+        if arr.shape != (n,):
+            raise ValueError(f"{name}: the callable must return shape ({n},), got {arr.shape}")
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name}: expected a number, an array of shape ({n},) or a "
+                             f"callable, got {value!r}") from exc
+        if arr.ndim == 0:
+            arr = np.full(n, float(arr))
+        elif arr.shape != (n,):
+            raise ValueError(f"{name}: expected a scalar or shape ({n},), got shape {arr.shape}")
+    bad = np.isnan(arr) | (np.isinf(arr) if not allow_inf else np.isneginf(arr))
+    if bad.any():
+        raise ValueError(f"{name}: must be finite (got {arr[bad][0]} at index "
+                         f"{int(np.flatnonzero(bad)[0])})")
+    if lower is not None:
+        low = arr <= lower if strict else arr < lower
+        if low.any():
+            rel = ">" if strict else ">="
+            raise ValueError(f"{name}: must be {rel} {lower} (got {arr[low][0]} at index "
+                             f"{int(np.flatnonzero(low)[0])})")
+    return np.ascontiguousarray(arr)

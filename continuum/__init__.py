@@ -3,7 +3,7 @@
 Nondimensional as in the paper: time ``tau``, pressure ``E0``, length ``L_h = sqrt(K E0 tau)``.
 Public names are imported lazily (``import continuum`` loads no solver until a name is used).
 """
-from importlib import import_module
+from cellnet._lazy import lazy_exports
 
 _PUBLIC = {
     # Sec. 3.2: hydraulic competition across a stiffness step (closed forms)
@@ -41,14 +41,4 @@ _PUBLIC = {
 __all__ = sorted(_PUBLIC)
 
 
-def __getattr__(name):
-    module = _PUBLIC.get(name)
-    if module is None:
-        raise AttributeError(f"module 'continuum' has no attribute {name!r}")
-    value = getattr(import_module(f"continuum.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return __all__
+__getattr__, __dir__ = lazy_exports('continuum', _PUBLIC, globals())

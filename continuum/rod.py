@@ -1050,31 +1050,8 @@ def uniform_faces(domain, n_cells, interfaces=()):
 
 
 def _per_cell(name, value, S0, *, lower=None, strict=False):
-    n = S0.size
-    if callable(value):
-        try:
-            arr = np.asarray(value(S0), dtype=float)
-        except Exception as exc:
-            raise ValueError(f"{name}: the callable raised {exc!r}") from exc
-    else:
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{name}: expected a number, an array of shape ({n},) or a "
-                             f"callable of the material coordinate, got {value!r}") from exc
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    if arr.shape != (n,):
-        raise ValueError(f"{name}: expected a scalar or shape ({n},), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: must be finite")
-    if lower is not None:
-        bad = arr <= lower if strict else arr < lower
-        if bad.any():
-            rel = ">" if strict else ">="
-            raise ValueError(f"{name}: must be {rel} {lower} (got {arr[bad][0]} at material "
-                             f"coordinate {S0[bad][0]:.6g})")
-    return arr
+    """A per-cell rod parameter: scalar, ``(n,)`` array or callable of ``S0``."""
+    return validation.per_item(name, value, S0.size, S0, lower=lower, strict=strict)
 
 
 class Rod:

@@ -7,7 +7,7 @@ permeability into the hydromechanical length ``L_h = sqrt(K E tau)``.
 Public names are imported lazily so that ``import homogenisation`` stays cheap (no scipy) until
 a name is used.
 """
-from importlib import import_module
+from cellnet._lazy import lazy_exports
 
 _PUBLIC = {
     "effective_permeability": "permeability",
@@ -36,14 +36,4 @@ _PUBLIC = {
 __all__ = sorted(_PUBLIC)
 
 
-def __getattr__(name):
-    module = _PUBLIC.get(name)
-    if module is None:
-        raise AttributeError(f"module 'homogenisation' has no attribute {name!r}")
-    value = getattr(import_module(f"homogenisation.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return __all__
+__getattr__, __dir__ = lazy_exports('homogenisation', _PUBLIC, globals())
