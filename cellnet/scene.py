@@ -2,7 +2,17 @@
 
 A scene is a nested dict, or a TOML file with the same tables. The top-level key ``model``
 picks what is run (default ``"chain"``); ``name`` and ``description`` are free text; a
-``[sweep]`` table turns the scene into a parameter grid (``cellnet sweep``).
+``[sweep]`` table turns the scene into a parameter grid (``cellnet sweep``)::
+
+    [sweep]                      # "table.key" = [values]: the Cartesian product of the lists
+    "parameters.k" = [0.5, 1.0, 2.0]
+    "run.t_end" = [1.0, 3.0]
+
+Every model but ``comparison`` can be swept (a validity study is its own sweep). Refused,
+naming the swept key: ``self-similar.k`` and ``tip.k`` (the model's own list of ``k``: each
+point solves all of them), ``cylinder.dynamic`` (a sweep's points are all steady or all
+dynamic) and the dynamic cylinder keys on a steady cylinder. Each point runs as ``cellnet
+run`` would run it; :mod:`cellnet.sweep` gathers summaries and final profiles into one file.
 
 ``model = "chain"`` (the default; the competition problem of Sec. 3.2, discretely)::
 
@@ -105,7 +115,7 @@ Fields are functions of the cell position (of the wall midpoint for ``kappa``): 
     fields = ["R", "r", "p", "t_r", "t_theta", "t_z", "T_z"]
 
 ``model = "cylinder"`` with ``dynamic = true`` (the growing stem of Sec. 4.3.2,
-:meth:`continuum.Cylinder.simulate`; no ``[map]``, no sweep)::
+:meth:`continuum.Cylinder.simulate`; no ``[map]``)::
 
     [cylinder]                   # A, dtau, p_a, mu, lam, alpha_star, xi_f as above
     dynamic = true
@@ -824,10 +834,7 @@ def validate_scene(scene: dict, *, sweep_points=True) -> dict:
             out[key][sub] = spec[0](f"{key}.{sub}", v)
     _cross_checks(model, scene, out)
     if "sweep" in scene:
-        if model == "cylinder" and out["cylinder"]["dynamic"]:
-            raise SceneError("sweep", "not available with cylinder.dynamic = true (sweeps "
-                                      "run the steady stem only)")
-        out["sweep"] = _validate_sweep(scene["sweep"], model)
+        out["sweep"] = _validate_sweep(scene["sweep"], out)
         if sweep_points:
             expand_sweep(out)
     return out
@@ -887,14 +894,13 @@ def _cross_checks(model, given, out):
                                  ("tau_theta", 10.0), ("rtol", 1e-6)):
                 c.setdefault(sub, default)
             step = CYLINDER_MAX_OUTPUT_STEP
-            c.setdefault("n_output", int(math.ceil(c["t_end"] / step - 1e-9)) + 1)
-            if c["t_end"] / (c["n_output"] - 1) > step * (1 + 1e-9):
-                key = "cylinder.n_output" if "n_output" in given.get("cylinder", {}) \
-                    else "cylinder.t_end"
-                raise SceneError(key, f"expected output times at most {step} apart "
-                                      f"(n_output >= {int(math.ceil(c['t_end'] / step - 1e-9)) + 1}"
-                                      f" for t_end = {c['t_end']}): coarser output times broke "
-                                      "the water balance of Cylinder.simulate, measured")
+            fewest = _cylinder_output_count({"t_end": c["t_end"]})
+            if "n_output" in c and c["t_end"] / (c["n_output"] - 1) > step * (1 + 1e-9):
+                raise SceneError("cylinder.n_output", f"expected output times at most {step} "
+                                                      f"apart (n_output >= {fewest} for t_end "
+                                                      f"= {c['t_end']}): coarser output times "
+                                                      "broke the water balance of "
+                                                      "Cylinder.simulate, measured")
     if model == "cylinder" and "map" in out:
         for sub in ("A", "dtau"):
             if sub not in out["map"]:
@@ -929,17 +935,39 @@ def _cross_checks(model, given, out):
                                                   f"({c['eps_star']}), got {c['p_star']}")
 
 
-def _validate_sweep(sweep, model) -> dict:
-    """``[sweep]`` maps ``"table.key"`` to a non-empty list of values (a Cartesian grid)."""
+def _cylinder_output_count(c):
+    """The number of uniform output times on ``[0, t_end]`` of a dynamic ``[cylinder]``
+    table: its ``n_output``, else the fewest at most ``CYLINDER_MAX_OUTPUT_STEP`` apart.
+
+    The default is derived here, not stored in the completed scene, so that each point of a
+    sweep over ``cylinder.t_end`` gets its own.
+    """
+    if c.get("n_output") is not None:
+        return c["n_output"]
+    return int(math.ceil(c["t_end"] / CYLINDER_MAX_OUTPUT_STEP - 1e-9)) + 1
+
+
+def _validate_sweep(sweep, scene) -> dict:
+    """``[sweep]`` maps ``"table.key"`` to a non-empty list of values (a Cartesian grid).
+
+    Every model but ``comparison`` can be swept (a validity study is its own sweep: it runs
+    its own grid of resolutions and parameters). Refused combinations, each naming the swept
+    key: ``self-similar.k`` and ``tip.k`` (the model's own list of ``k``: give all values
+    there, every point then solves each of them), ``cylinder.dynamic`` (the points of one
+    sweep are all steady or all dynamic: their results have different layouts) and, for a
+    steady cylinder, the dynamic keys (used only with ``cylinder.dynamic = true``).
+
+    Parameters
+    ----------
+    sweep : dict
+        The ``[sweep]`` table as given.
+    scene : dict
+        The completed scene (without its sweep) whose keys are swept.
+    """
+    model = scene["model"]
     if model == "comparison":
         raise SceneError("sweep", "not available for model 'comparison' (a validity study "
                                   "is its own sweep)")
-    if model in ("self-similar", "tip"):
-        raise SceneError("sweep", f"not available for model {model!r} (its list of k is its "
-                                  f"own sweep)")
-    if model == "sphere":
-        raise SceneError("sweep", "not available for model 'sphere' (sweeps gather final "
-                                  "profiles of steady or single-profile runs)")
     schema = _SCHEMAS[model]
     if not isinstance(sweep, dict) or not sweep:
         raise SceneError("sweep", "expected a table of 'table.key' = [values, ...]")
@@ -951,9 +979,18 @@ def _validate_sweep(sweep, model) -> dict:
                                               f"table in {sorted(schema)})")
         if not isinstance(values, list) or not values:
             raise SceneError(f"sweep.{name}", "expected a non-empty list of values")
-        if model == "cylinder" and sub in ("dynamic",) + _CYLINDER_DYNAMIC_KEYS:
-            raise SceneError(f"sweep.{name}", "not available: sweeps run the steady stem "
-                                              "only")
+        if model in ("self-similar", "tip") and name == f"{model}.k":
+            raise SceneError(f"sweep.{name}", f"not available: {model}.k is the model's own "
+                                              f"list of k (put every value there; each point "
+                                              f"of the sweep solves all of them)")
+        if model == "cylinder" and sub == "dynamic":
+            raise SceneError(f"sweep.{name}", "not available: the points of a sweep are all "
+                                              "steady or all dynamic (set cylinder.dynamic in "
+                                              "the scene)")
+        if model == "cylinder" and sub in _CYLINDER_DYNAMIC_KEYS \
+                and not scene["cylinder"]["dynamic"]:
+            raise SceneError(f"sweep.{name}", "used only with cylinder.dynamic = true (the "
+                                              "steady stem has no time)")
         out[name] = list(values)
     return out
 
@@ -1431,7 +1468,7 @@ _SOLVE_ERRORS = (RuntimeError, ValueError, FloatingPointError, np.linalg.LinAlgE
 
 def _compute_cylinder_dynamic(scene, cyl):
     c = scene["cylinder"]
-    times = np.linspace(0.0, c["t_end"], c["n_output"])
+    times = np.linspace(0.0, c["t_end"], _cylinder_output_count(c))
     try:
         res, warned = _caught(lambda: cyl.simulate((0.0, c["t_end"]), N=c["N"], t_eval=times,
                                                    rtol=c["rtol"]))

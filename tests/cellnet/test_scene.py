@@ -131,9 +131,10 @@ def test_dynamic_cylinder_scene_matches_cylinder_simulate(tmp_path):
     sc = scenes.validate_scene({"model": "cylinder", "cylinder": {
         "dynamic": True, "t_end": 2.0, "N": 8, "tau_r": 10.0, "tau_theta": 10.0},
         "output": {"fields": ["R", "p"]}})
-    assert sc["cylinder"]["n_output"] == 21  # default: output times 0.1 apart
+    assert "n_output" not in sc["cylinder"]  # derived from t_end (each sweep point: its own)
     outcome = scenes.compute(sc)
     assert outcome.ok, outcome.message
+    assert outcome.result.t.size == 21  # default: output times 0.1 apart
     path = tmp_path / "dyn.h5"
     scenes.save_outcome(path, sc, outcome)
     ref = Cylinder(1.0, 0.5).simulate((0.0, 2.0), N=8, t_eval=np.linspace(0.0, 2.0, 21))
@@ -144,18 +145,26 @@ def test_dynamic_cylinder_scene_matches_cylinder_simulate(tmp_path):
         assert f["p"].maxshape[0] is None
 
 
-def test_sweeps_of_the_new_models_are_refused_up_front():
-    for scene, key in (({"model": "tip", "sweep": {"tip.eta": [0.1]}}, "sweep"),
-                       ({"model": "self-similar", "sweep": {"self-similar.eta": [0.1]}},
-                        "sweep"),
-                       ({"model": "sphere", "sweep": {"sphere.N": [8]}}, "sweep"),
-                       ({"model": "cylinder", "cylinder": {"dynamic": True},
-                         "sweep": {"cylinder.dtau": [0.0]}}, "sweep"),
+def test_sweeps_that_conflict_with_the_scene_are_refused_up_front():
+    for scene, key in (({"model": "tip", "sweep": {"tip.k": [0.1]}}, "sweep.tip.k"),
+                       ({"model": "self-similar", "sweep": {"self-similar.k": [[1.0]]}},
+                        "sweep.self-similar.k"),
                        ({"model": "cylinder", "sweep": {"cylinder.dynamic": [True]}},
-                        "sweep.cylinder.dynamic")):
+                        "sweep.cylinder.dynamic"),
+                       ({"model": "cylinder", "cylinder": {"dynamic": True},
+                         "sweep": {"cylinder.dynamic": [False]}}, "sweep.cylinder.dynamic"),
+                       ({"model": "cylinder", "sweep": {"cylinder.N": [8]}},
+                        "sweep.cylinder.N"),
+                       ({"model": "comparison", "sweep": {"comparison.k": [1.0]}}, "sweep")):
         with pytest.raises(SceneError) as info:
             scenes.validate_scene(scene)
         assert info.value.key == key
+    for scene in ({"model": "tip", "sweep": {"tip.eta": [0.1, 0.3]}},
+                  {"model": "self-similar", "sweep": {"self-similar.eta": [0.1]}},
+                  {"model": "sphere", "sweep": {"sphere.N": [8, 12]}},
+                  {"model": "cylinder", "cylinder": {"dynamic": True},
+                   "sweep": {"cylinder.dtau": [0.0], "cylinder.N": [6]}}):
+        assert scenes.validate_scene(scene)["sweep"]
 
 
 BAD = [  # (toml text, key, line)
@@ -443,7 +452,7 @@ def test_sweep_points_of_other_models_run_one_by_one():
             "sweep": {"parameters.kappa": [1.0, 10.0]}}
     points = scenes.expand_sweep(scenes.validate_scene(base))
     results = [run_point(p) for p in points]
-    assert all(r["ok"] for r in results) and results[0]["pressure"].shape == (20,)
+    assert all(r["ok"] for r in results) and results[0]["profiles"]["pressure"].shape == (20,)
     cyl = scenes.validate_scene({"model": "cylinder", "cylinder": {"n_points": 11},
                                  "sweep": {"cylinder.dtau": [0.0, 1.0]}})
     r = [run_point(p) for p in scenes.expand_sweep(cyl)]
