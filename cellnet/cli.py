@@ -25,9 +25,11 @@
 ``cellnet bench [ARGS...]``
     The benchmarks of ``cellnet.bench`` (when that module is installed).
 
-A progress line over simulated time goes to stderr during chain and network runs when stderr
-is a terminal (``--progress`` forces it, ``-q`` silences everything but errors); it is driven
-by the integrator's checkpoint callback.
+A progress line over simulated time goes to stderr during chain, network, rod, sphere and
+dynamic cylinder runs when stderr is a terminal (``--progress`` forces it, ``-q`` silences
+everything but errors; steady solutions and studies have none). Chain and network runs drive
+it by the integrator's checkpoint callback, the continuum models by the ``progress`` argument
+of their ``simulate`` methods; the result is the same with and without it.
 
 Exit codes: 0 success, 2 bad scene or arguments (nothing written), 3 numerical failure (the
 partial result is still written), 1 anything else.
@@ -44,15 +46,32 @@ PROGRESS_STEPS = 200  # accepted steps between progress updates when not checkpo
 
 
 class ProgressLine:
-    """A one-line progress bar over simulated time on ``stream`` (stderr)."""
+    """A one-line progress bar over simulated time on ``stream`` (stderr).
+
+    Parameters
+    ----------
+    t_end : float
+        The end of the simulated time span (the model's time unit).
+    stream : file, optional
+        Default ``sys.stderr``.
+    width : int
+        Characters of the bar.
+
+    Calling it with a simulated time ``t`` redraws the line (at most once per percent);
+    :meth:`close` ends the line.
+    """
 
     def __init__(self, t_end, stream=None, width=30):
         self.t_end, self.stream, self.width = float(t_end), stream or sys.stderr, width
-        self.shown = False
+        self.shown, self.percent = False, -1
 
     def __call__(self, t):
         frac = min(max(t / self.t_end, 0.0), 1.0) if self.t_end > 0 else 1.0
         k = int(round(frac * self.width))
+        percent = int(100 * frac)
+        if self.shown and percent == self.percent and frac < 1.0:
+            return  # redraw once per percent: some models report every solver step
+        self.percent = percent
         self.stream.write(f"\r[{'#' * k}{'.' * (self.width - k)}] t = {t:.4g} / "
                           f"{self.t_end:.4g} ({100 * frac:3.0f}%)")
         self.stream.flush()
@@ -154,10 +173,11 @@ def cmd_run(args) -> int:
         checkpoint = restart or os.path.splitext(out)[0] + ".ckpt.h5"
         _write_json_atomic(_sidecar(checkpoint), {"scene": scene, "output": os.path.abspath(
             out), "checkpoint_steps": int(every)})
-    show = not args.quiet and (args.progress or sys.stderr.isatty()) and tissue_model
-    progress = ProgressLine(scene["run"]["t_end"]) if show else None
+    t_end = scenes.simulated_time(scene)
+    show = not args.quiet and (args.progress or sys.stderr.isatty()) and t_end is not None
+    progress = ProgressLine(t_end) if show else None
     progress_file = None
-    if progress is not None and checkpoint is None:  # progress only: a private checkpoint
+    if progress is not None and checkpoint is None and tissue_model:  # a private checkpoint
         progress_file = os.path.join(folder, f".{os.path.basename(out)}.progress.h5")
     study_dir = os.path.splitext(out)[0] + "_study"
     try:

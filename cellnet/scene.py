@@ -1350,6 +1350,16 @@ def _checkpoint_time(path):
         return float(json.loads(f.attrs["checkpoint"])["t"])
 
 
+def simulated_time(scene: dict):
+    """The end of the simulated time span of a scene's run (for a progress line), or None
+    for the models without one (steady solutions, validity studies)."""
+    if scene["model"] in ("chain", "network", "rod", "sphere"):
+        return scene["run"]["t_end"]
+    if scene["model"] == "cylinder" and scene["cylinder"]["dynamic"]:
+        return scene["cylinder"]["t_end"]
+    return None
+
+
 def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100,
             restart=None, progress=None, out_dir=None) -> Outcome:
     """Run a validated scene; nothing is written except checkpoints (and, for a comparison,
@@ -1362,7 +1372,11 @@ def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100
     checkpoint, checkpoint_steps, restart
         Passed to :meth:`cellnet.Tissue.simulate` (chain and network models).
     progress : callable, optional
-        ``progress(t)`` with the simulated time, called at each checkpoint.
+        ``progress(t)`` with the simulated time: chain and network runs at each checkpoint
+        (so only with ``checkpoint``); dynamic rod, dynamic cylinder and sphere runs as
+        their ``simulate`` methods report it (``progress`` of :meth:`continuum.Rod.simulate`,
+        :meth:`continuum.Cylinder.simulate`, :meth:`continuum.Sphere.simulate`). The result
+        is the same with and without it. Steady models take none.
     """
     model = scene["model"]
     if prepared is None:
@@ -1371,17 +1385,17 @@ def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100
         return _compute_tissue(scene, prepared, checkpoint, checkpoint_steps, restart,
                                progress)
     if model == "rod":
-        return _compute_rod(scene, prepared)
+        return _compute_rod(scene, prepared, progress)
     if model == "cylinder":
         if scene["cylinder"]["dynamic"]:
-            return _compute_cylinder_dynamic(scene, prepared)
+            return _compute_cylinder_dynamic(scene, prepared, progress)
         return _compute_cylinder(scene, prepared)
     if model == "self-similar":
         return _compute_self_similar(scene)
     if model == "tip":
         return _compute_tip(scene)
     if model == "sphere":
-        return _compute_sphere(scene, prepared)
+        return _compute_sphere(scene, prepared, progress)
     return _compute_comparison(scene, out_dir or ".")
 
 
@@ -1411,14 +1425,15 @@ def _compute_tissue(scene, tissue, checkpoint, checkpoint_steps, restart, progre
     return Outcome(scene["model"], ok, message, summary, result, tissue)
 
 
-def _compute_rod(scene, rod):
+def _compute_rod(scene, rod, progress):
     from continuum.rod import RodIntegrationError
 
     r = scene["run"]
     ok, message = True, "reached the end of t_span"
     try:
         res = rod.simulate((0.0, r["t_end"]), strain0=r["strain0"], rtol=r["rtol"],
-                           t_eval=output_times_of(scene), method=r["method"])
+                           t_eval=output_times_of(scene), method=r["method"],
+                           progress=progress)
     except RodIntegrationError as exc:
         res, ok, message = exc.partial, False, str(exc)
     summary = {"t_end": float(res.t[-1]) if res is not None and len(res.t) else float("nan")}
@@ -1466,12 +1481,12 @@ def _caught(fn):
 _SOLVE_ERRORS = (RuntimeError, ValueError, FloatingPointError, np.linalg.LinAlgError)
 
 
-def _compute_cylinder_dynamic(scene, cyl):
+def _compute_cylinder_dynamic(scene, cyl, progress):
     c = scene["cylinder"]
     times = np.linspace(0.0, c["t_end"], _cylinder_output_count(c))
     try:
         res, warned = _caught(lambda: cyl.simulate((0.0, c["t_end"]), N=c["N"], t_eval=times,
-                                                   rtol=c["rtol"]))
+                                                   rtol=c["rtol"], progress=progress))
     except _SOLVE_ERRORS as exc:
         return Outcome("cylinder", False, f"dynamic run failed: {exc}", {}, None)
     ok = len(res.t) == len(times) and not warned
@@ -1541,13 +1556,14 @@ def _compute_tip(scene):
     return Outcome("tip", ok, "; ".join(notes) or "tip solutions found", summary, runs)
 
 
-def _compute_sphere(scene, sph):
+def _compute_sphere(scene, sph, progress):
     c, r = scene["sphere"], scene["run"]
     times = output_times_of(scene)
     try:
         res, warned = _caught(lambda: sph.simulate((0.0, r["t_end"]), t_eval=times,
                                                    rtol=r["rtol"], N=c["N"],
-                                                   initial=c["initial"], method=c["method"]))
+                                                   initial=c["initial"], method=c["method"],
+                                                   progress=progress))
     except _SOLVE_ERRORS as exc:
         return Outcome("sphere", False, f"sphere run failed: {exc}", {}, None)
     ok = len(res.t) == len(times) and not warned

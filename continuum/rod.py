@@ -112,6 +112,7 @@ from cellnet import validation
 GROWTH_LAWS = ("linear", "green")
 HYDRAULICS = ("eulerian", "cellular")
 METHODS = ("rodas4", "btcs", "BDF", "Radau", "LSODA")
+PROGRESS_STEPS = 100  # accepted steps between progress reports of the compiled loops
 
 # rows of the per-cell parameter array
 R_E = 0        # stiffness f (units E0)
@@ -125,6 +126,43 @@ N_ROWS = 6
 # rows of the Jacobian array (10, n)
 J_L, J_D, J_U, G_L, G_D, G_U, GR_V, GR_G, DQ_V, DQ_G = range(10)
 N_JAC = 10
+
+
+class Progress:
+    """A ``progress(t)`` callable that forwards only strictly increasing times.
+
+    The simulate methods report each time they reach (the start, the pieces of work between,
+    the end); a repeated time is dropped. ``Progress(None)`` reports nothing.
+
+    Parameters
+    ----------
+    progress : callable or None
+        ``progress(t)`` with the simulated time (the model's time unit).
+    """
+
+    def __init__(self, progress):
+        if progress is not None and not callable(progress):
+            raise ValueError(f"progress: expected a callable progress(t) or None, got "
+                             f"{progress!r}")
+        self.progress, self.last = progress, -np.inf
+
+    def __bool__(self):
+        return self.progress is not None
+
+    def __call__(self, t):
+        t = float(t)
+        if self.progress is not None and t > self.last:
+            self.last = t
+            self.progress(t)
+
+    def event(self):
+        """A :func:`scipy.integrate.solve_ivp` event function reporting the time of the
+        start and of every accepted step; it never changes sign, so the integration is
+        the same as without it."""
+        def report(t, y):
+            self(t)
+            return 1.0
+        return report
 
 
 class RodIntegrationError(RuntimeError):
@@ -1209,7 +1247,7 @@ class Rod:
 
     def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
                  method=None, fixed_step=None, first_step=None, max_steps=10**6,
-                 newton_tol=1e-10, check_conservation=True):
+                 newton_tol=1e-10, check_conservation=True, progress=None):
         """Integrate the rod.
 
         Parameters
@@ -1239,11 +1277,21 @@ class Rod:
             ``btcs`` only: Newton tolerance on the relative update.
         check_conservation : bool
             Warn when the water (or osmolyte) balance is off by more than ``1e-9`` relative.
+        progress : callable, optional
+            ``progress(t)`` with the simulated time reached (``tau``), strictly increasing,
+            from ``t0`` to the end of the run (``t_span[1]`` when it succeeds). Called
+            between pieces of work that exist anyway, so the result is bit for bit the same
+            as without it: ``rodas4`` every ``PROGRESS_STEPS`` accepted steps (the compiled
+            loop is resumed where it paused; ``hydraulics="cellular"``: at the checkpoints
+            of cellnet's chain loop, written to a temporary folder), the ``solve_ivp``
+            methods after every accepted step (an event that never fires), ``btcs`` at the
+            start and the end only.
 
         Returns
         -------
         RodResult
         """
+        report = Progress(progress)
         t0, t1 = validation.time_span(t_span)
         t_eval = validation.output_times(t_eval, t0, t1)
         if method is None:
@@ -1268,9 +1316,10 @@ class Rod:
         if int(max_steps) < 1:
             raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
         V, G = self.initial_state(strain0)
+        report(t0)
         if self.osmolytes is not None:
             return self._simulate_osmolytes(V, G, t0, t1, t_eval, method, rtol, atol,
-                                            first_step, check_conservation)
+                                            first_step, check_conservation, report)
         eulerian = self.hydraulics == "eulerian"
         green = self.growth == "green"
         total0 = float(V.sum())
@@ -1283,10 +1332,12 @@ class Rod:
             out_V, out_G, counters, status = _btcs.integrate(
                 V, G, self.P, self.bc, eulerian, self.c0, green, t0, t1, fixed_step, t_eval,
                 newton_tol=float(newton_tol))
+            if not status:
+                report(t1)
             name = "BTCS (backward Euler + Newton, banded)"
         elif method == "rodas4" and not eulerian:
             return self._simulate_tissue(t_span, V, G, t_eval, rtol, atol, first_step,
-                                         fixed_step, max_steps, check_conservation)
+                                         fixed_step, max_steps, check_conservation, report)
         elif method == "rodas4":
             compile_seconds = _warm_up()
             start = time.perf_counter()
@@ -1305,10 +1356,9 @@ class Rod:
             counters = np.zeros(6)
             # a requested tiny (first or fixed) step is no collapse, as in cellnet's Tissue
             h_min = min(1e-13 * max(t1 - t0, abs(t1)), 0.5 * h0)
-            status, t_reached, _, _ = rod_integrate(
-                V, G, self.P, self.bc, eulerian, self.c0, green, t0, t1, h0, rtol, atol,
-                h_min, t_eval, 0, out_V, out_G, int(max_steps), counters, CK.RODAS_A,
-                CK.RODAS_C, CK.RODAS_M, CK.RODAS_GAMMA, float(fixed_step or 0.0))
+            status, t_reached = self._rodas4(V, G, eulerian, green, t0, t1, h0, rtol,
+                                             atol, h_min, t_eval, out_V, out_G,
+                                             int(max_steps), counters, fixed_step, report)
             status = {CK.STATUS_DONE: "", CK.STATUS_MAX_STEPS:
                       f"max_steps={max_steps} reached at t={t_reached:.6g}",
                       CK.STATUS_STEP_COLLAPSE: f"step size collapsed at t={t_reached:.6g}"
@@ -1323,7 +1373,7 @@ class Rod:
         else:
             start = time.perf_counter()
             out_V, out_G, counters, status = self._solve_ivp(V, G, t0, t1, t_eval, method,
-                                                             rtol, atol, first_step)
+                                                             rtol, atol, first_step, report)
             name = f"solve_ivp {method} (sparse exact Jacobian)"
         run_seconds = time.perf_counter() - start
         stats = dict(steps=int(counters[0]), rejected_steps=int(counters[1]),
@@ -1334,21 +1384,60 @@ class Rod:
                      atol=atol)
         return self._finish(t_eval, out_V, out_G, stats, total0, status, check_conservation)
 
+    def _rodas4(self, V, G, eulerian, green, t0, t1, h0, rtol, atol, h_min, t_eval, out_V,
+                out_G, max_steps, counters, fixed_step, report):
+        """The compiled Rodas4 loop :func:`rod_integrate` from ``t0`` to ``t1``; with a
+        ``report``, in pieces of ``PROGRESS_STEPS`` accepted steps.
+
+        A piece ends after an accepted step (its step budget reached), and the loop resumes
+        from exactly the state it holds there (``V``, ``G`` in place, ``t``, the next ``h``,
+        the next output row; the right-hand side it evaluates on entry is the one it had),
+        so the pieces compute the same numbers as one call. The one extra right-hand side
+        evaluation per resumption is taken off the counters. Returns ``(status, t)``.
+        """
+        t, h, i_out = t0, h0, 0
+        while True:
+            piece = min(PROGRESS_STEPS, max_steps - int(counters[0])) if report else max_steps
+            status, t, h, i_out = rod_integrate(
+                V, G, self.P, self.bc, eulerian, self.c0, green, t, t1, h, rtol, atol,
+                h_min, t_eval, i_out, out_V, out_G, piece, counters, CK.RODAS_A,
+                CK.RODAS_C, CK.RODAS_M, CK.RODAS_GAMMA, float(fixed_step or 0.0))
+            report(t)
+            if status != CK.STATUS_MAX_STEPS or int(counters[0]) >= max_steps:
+                return status, t
+            counters[3] -= 1  # the entry evaluation of the resumed loop repeats the last one
+
     def _simulate_tissue(self, t_span, V, G, t_eval, rtol, atol, first_step, fixed_step,
-                         max_steps, check_conservation):
+                         max_steps, check_conservation, report):
         """hydraulics="cellular": cellnet's compiled chain loop on :meth:`to_tissue`."""
+        import tempfile
+
         import cellnet
+        from cellnet.storage import load_checkpoint
 
         tissue = self.to_tissue()
         eps0 = V / G - 1.0
-        try:
-            res = tissue.simulate(t_span, strain0=eps0, t_eval=t_eval, rtol=rtol, atol=atol,
-                                  max_steps=max_steps, first_step=first_step,
-                                  fixed_step=fixed_step, check_conservation=False)
-            status = ""
-        except cellnet.tissue.IntegrationError as exc:
-            res, status = exc.partial, str(exc)
+        kw = dict(strain0=eps0, t_eval=t_eval, rtol=rtol, atol=atol, max_steps=max_steps,
+                  first_step=first_step, fixed_step=fixed_step, check_conservation=False)
+        pauses = []
+
+        def on_checkpoint(path):
+            pauses.append(path)
+            report(load_checkpoint(path)[1]["t"])
+
+        with tempfile.TemporaryDirectory(prefix="rod-progress-") as folder:
+            if report:  # cellnet's loop pauses only at checkpoints: a private one
+                kw.update(checkpoint=f"{folder}/progress.h5", checkpoint_steps=PROGRESS_STEPS,
+                          on_checkpoint=on_checkpoint)
+            try:
+                res = tissue.simulate(t_span, **kw)
+                status = ""
+                report(t_span[1])
+            except cellnet.tissue.IntegrationError as exc:
+                res, status = exc.partial, str(exc)
         stats = dict(res.stats)
+        # the loop resumed after each pause evaluates the right-hand side it already had
+        stats["rhs_evaluations"] -= len(pauses)
         stats["method"] = "Rodas4 (cellnet chain loop, frozen conductances)"
         out_V = np.full((t_eval.size, self.n_cells), np.nan)
         out_G = np.full_like(out_V, np.nan)
@@ -1357,7 +1446,7 @@ class Rod:
         return self._finish(t_eval, out_V, out_G, stats, float(V.sum()), status,
                             check_conservation)
 
-    def _solve_ivp(self, V, G, t0, t1, t_eval, method, rtol, atol, first_step):
+    def _solve_ivp(self, V, G, t0, t1, t_eval, method, rtol, atol, first_step, report):
         """Method of lines with scipy's implicit integrators and the exact sparse Jacobian."""
         from scipy.integrate import solve_ivp
 
@@ -1384,6 +1473,8 @@ class Rod:
         else:
             jac_arg = jac
         y0 = np.concatenate([V, G, [0.0]])
+        if report:
+            kw["events"] = report.event()
         sol = solve_ivp(fun, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol,
                         atol=np.concatenate([np.full(2 * n, atol), [atol * n]]),
                         jac=jac_arg, **kw)
@@ -1401,7 +1492,7 @@ class Rod:
         return out_V, out_G, counters, "" if sol.success else sol.message
 
     def _simulate_osmolytes(self, V, G, t0, t1, t_eval, method, rtol, atol, first_step,
-                            check_conservation):
+                            check_conservation, report):
         """Three fields per cell (``l, g, n``): method of lines with solve_ivp (BDF/Radau).
 
         State interleaved per cell, ``[l_0, g_0, n_0, l_1, ...]``, then the two ledgers
@@ -1438,6 +1529,8 @@ class Rod:
         atol_v[-2], atol_v[-1] = atol * n, atol * pi_scale * n
         y0 = np.concatenate([np.stack([V, G, N], axis=1).ravel(), [0.0, 0.0]])
         kw = {} if first_step is None else dict(first_step=first_step)
+        if report:
+            kw["events"] = report.event()
         start = time.perf_counter()
         sol = solve_ivp(fun, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol,
                         atol=atol_v, jac=jac, **kw)

@@ -757,7 +757,7 @@ class Sphere:
 
     # ------------------------------------------------------------------ dynamics
     def simulate(self, t_span, *, t_eval=None, rtol=1e-6, atol=None, N=32, initial="elastic",
-                 method="BDF"):
+                 method="BDF", progress=None):
         """Grow the shell (Fig. 8(b)).
 
         Parameters
@@ -778,12 +778,20 @@ class Sphere:
             ``k_b = 0``).
         method : str
             ``solve_ivp`` implicit method (``"BDF"``, ``"Radau"``, ``"LSODA"``).
+        progress : callable, optional
+            ``progress(t)`` with the simulated time (``tau``), strictly increasing: ``t0``,
+            then after every accepted step of the integrator (an event that never fires, so
+            the result is bit for bit the same as without it), ending at ``t_span[1]``.
 
         Returns
         -------
         SphereResult (time-first arrays, cell-centre profiles from the inner to the outer face).
         """
         from scipy.integrate import solve_ivp
+
+        from .rod import Progress
+
+        report = Progress(progress)
         N = _grid_size(N)
         try:
             t0, t1 = (float(v) for v in t_span)
@@ -819,7 +827,8 @@ class Sphere:
             atol = 1e-3 * rtol * sc
         import time as _time
         tic = _time.perf_counter()
-        sol = solve_ivp(m.rhs, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+        sol = solve_ivp(m.rhs, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
+                        **({"events": report.event()} if report else {}))
         elapsed = _time.perf_counter() - tic
         if sol.status < 0:
             raise RuntimeError(f"sphere: integration failed: {sol.message}")

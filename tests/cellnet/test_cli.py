@@ -81,3 +81,50 @@ def test_compare_quick_writes_tables_and_figures(tmp_path, capsys):
     names = {p.name for p in tmp_path.iterdir()}
     assert {"competition_table.csv", "competition_convergence.png"} <= names
     assert main(["compare", "nonsense", "-o", str(tmp_path)]) == EXIT_BAD_INPUT
+
+
+PROGRESS_SCENES = {
+    "rod": 'model = "rod"\n[rod]\nn_cells = 40\n[run]\nt_end = 1.0\nn_output = 3\n',
+    "rod-bdf": 'model = "rod"\n[rod]\nn_cells = 20\n[run]\nt_end = 1.0\nn_output = 3\n'
+               'method = "BDF"\n',
+    "cylinder": 'model = "cylinder"\n[cylinder]\ndynamic = true\nN = 4\nt_end = 0.5\n',
+    "sphere": 'model = "sphere"\n[sphere]\nN = 4\n[run]\nt_end = 2.0\nn_output = 3\n',
+}
+
+
+def _datasets(path):
+    with h5py.File(path, "r") as f:
+        data = {}
+        f.visititems(lambda name, obj: data.__setitem__(name, obj[...])
+                     if isinstance(obj, h5py.Dataset) else None)
+        return data
+
+
+@pytest.mark.parametrize("name", sorted(PROGRESS_SCENES))
+def test_progress_line_of_continuum_runs_changes_nothing(name, tmp_path, capsys):
+    scene = tmp_path / f"{name}.toml"
+    scene.write_text(PROGRESS_SCENES[name])
+    shown, quiet, plain = (tmp_path / f"{k}.h5" for k in ("shown", "quiet", "plain"))
+    assert main(["run", str(scene), "-o", str(shown), "--no-plot", "--progress"]) == EXIT_OK
+    err = capsys.readouterr().err
+    assert err.count("\r[") >= 2 and err.endswith("(100%)\n"), err
+    assert main(["run", str(scene), "-o", str(quiet), "--no-plot", "--progress",
+                 "-q"]) == EXIT_OK
+    assert main(["run", str(scene), "-o", str(plain), "--no-plot"]) == EXIT_OK
+    assert capsys.readouterr().err == ""  # -q, and stderr not a terminal: no line
+    a, b, c = _datasets(shown), _datasets(quiet), _datasets(plain)
+    assert set(a) == set(b) == set(c) and "p" in a
+    for key in a:
+        for other in (b, c):
+            if a[key].dtype.kind == "f":
+                assert np.array_equal(a[key], other[key], equal_nan=True), key
+            else:
+                assert np.array_equal(a[key], other[key]), key
+
+
+def test_steady_runs_have_no_progress_line(tmp_path, capsys):
+    scene = tmp_path / "steady.toml"
+    scene.write_text('model = "cylinder"\n[cylinder]\nn_points = 11\n')
+    assert main(["run", str(scene), "-o", str(tmp_path / "s.h5"), "--no-plot",
+                 "--progress"]) == EXIT_OK
+    assert "\r[" not in capsys.readouterr().err

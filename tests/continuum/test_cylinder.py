@@ -191,3 +191,22 @@ def test_default_outputs_give_the_tested_trajectory_and_a_clean_balance():
         d = cyl.simulate((0.0, 5.0), N=12)
     assert d.stats["water_balance_error"] < 1e-4
     assert 0.0 < d.zeta_dot[-1] < 1.0
+
+
+def test_simulate_progress_reports_increasing_times_and_changes_nothing():
+    import dataclasses
+
+    cyl = Cylinder(1.0, 0.5)
+    t_eval = np.linspace(0.0, 0.5, 6)
+    alone = cyl.simulate((0.0, 0.55), N=4, t_eval=t_eval)
+    times = []
+    reported = cyl.simulate((0.0, 0.55), N=4, t_eval=t_eval, progress=times.append)
+    for f in dataclasses.fields(alone):
+        x, y = getattr(alone, f.name), getattr(reported, f.name)
+        if isinstance(x, np.ndarray):
+            assert np.array_equal(x, y), f.name
+        else:
+            assert x == y, f.name
+    assert times == [*t_eval, 0.55]  # t0, each output row, the end of t_span
+    with pytest.raises(ValueError, match="^progress"):
+        cyl.simulate((0.0, 0.5), N=4, progress=1.0)

@@ -495,3 +495,64 @@ def test_osmotic_gradient_drives_water_towards_high_pi():
 def test_bad_osmolytes_names_the_parameter(osmo, match):
     with pytest.raises(ValueError, match="^" + match):
         R.Rod(domain=(-1, 1), n_cells=4, osmolytes=osmo)
+
+
+# -- progress ------------------------------------------------------------------------------
+
+def _same_result(a, b):
+    import dataclasses
+
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            assert np.array_equal(x, y, equal_nan=True), f.name
+        elif f.name == "stats":
+            timing = ("run_seconds", "compile_seconds")
+            np.testing.assert_equal({k: v for k, v in x.items() if k not in timing},
+                                    {k: v for k, v in y.items() if k not in timing})
+        else:
+            assert x == y, f.name
+
+
+OSMO_ROD = dict(domain=(-3, 3), n_cells=7, k=0.5, p_star=0.2, **OSMO_BASE,
+                osmolytes=dict(pi0=0.3, D=0.2, left=("dirichlet", 0.25),
+                               right=("dirichlet", 0.4)))
+
+
+@pytest.mark.parametrize("rod_kw, kw, pieces", [
+    ({}, {}, True),
+    ({}, dict(fixed_step=0.01), True),
+    ({}, dict(method="BDF"), True),
+    ({}, dict(method="LSODA"), True),
+    ({}, dict(method="btcs", fixed_step=0.05), False),
+    (dict(hydraulics="cellular"), {}, True),
+    ("osmolytes", {}, True),
+])
+def test_progress_reports_increasing_times_and_changes_nothing(monkeypatch, rod_kw, kw,
+                                                               pieces):
+    monkeypatch.setattr(R, "PROGRESS_STEPS", 3)  # many pieces of the compiled loops
+    rod = R.Rod(**OSMO_ROD) if rod_kw == "osmolytes" else \
+        R.Rod(domain=(-5, 5), n_cells=40, **SMOOTH, **rod_kw)
+    args = dict(strain0=0.1, t_eval=np.linspace(0, 1.5, 4), rtol=1e-8, **kw)
+    alone = rod.simulate((0.0, 1.5), **args)
+    times = []
+    reported = rod.simulate((0.0, 1.5), progress=times.append, **args)
+    _same_result(alone, reported)
+    assert times[0] == 0.0 and times[-1] == 1.5
+    assert all(b > a for a, b in zip(times, times[1:]))
+    assert (len(times) > 4) == pieces  # btcs: the start and the end only
+
+
+def test_progress_with_a_step_budget_stops_where_the_plain_run_stops(monkeypatch):
+    monkeypatch.setattr(R, "PROGRESS_STEPS", 3)
+    rod = R.Rod(domain=(-5, 5), n_cells=40, **SMOOTH)
+    errors, times = [], []
+    for progress in (None, times.append):
+        with pytest.raises(R.RodIntegrationError, match="max_steps=7 reached") as info:
+            rod.simulate((0.0, 1.5), strain0=0.1, rtol=1e-8, max_steps=7, progress=progress)
+        errors.append(info.value)
+    _same_result(errors[0].partial, errors[1].partial)
+    assert errors[0].partial.stats["steps"] == 7 and len(times) == 4  # 0, 3, 6, 7 steps
+    assert times[-1] < 1.5
+    with pytest.raises(ValueError, match="^progress"):
+        rod.simulate((0.0, 1.0), progress="yes")
