@@ -260,118 +260,193 @@ def stage_coefficients(jac, sigma, coef):
     return ok
 
 
-@njit(cache=True)
-def chain_factor(coef, cond, diag_inv, upper):
-    """LU (Thomas) factorisation of the chain's stage matrix ``diag(s) - L``.
+@njit(cache=True, fastmath=FASTMATH)
+def has_exchange(P):
+    """True when some cell exchanges water with the outside (bulk ``k`` or outer wall ``ce``).
 
-    The matrix has diagonal ``s_i + c_{i-1} + c_i`` and off-diagonals ``-c_i``. Stores the
-    inverse pivots in ``diag_inv`` and the normalised super-diagonal in ``upper``.
+    Without exchange the stage sweeps skip those terms and never read their parameter rows.
     """
-    n = coef.shape[1]
-    prev_upper = 0.0
-    for i in range(n):
-        d = coef[3, i]
-        if i > 0:
-            d += cond[i - 1]
-        if i < n - 1:
-            d += cond[i]
-        if i > 0:
-            d += cond[i - 1] * prev_upper  # d_i - c_{i-1}^2 / pivot_{i-1}
-        inv = 1.0 / d
-        diag_inv[i] = inv
-        if i < n - 1:
-            prev_upper = -cond[i] * inv
-            upper[i] = prev_upper
+    for i in range(P.shape[1]):
+        if P[P_K, i] != 0.0 or P[P_CE, i] != 0.0:
+            return True
+    return False
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, osm_conserved, green, jac, coef,
-                diag_inv, upper, A, C, h, psi, RV, RG, Q, x):
-    """One Rodas4 stage on a chain, fused into four sweeps over the cells.
+def chain_setup(V, G, cond, P, osm_conserved, green, exchange, sigma, jac, coef, diag_inv,
+                upper):
+    """Jacobian pieces, reduced stage coefficients and Thomas factorisation, in one sweep.
+
+    The chain's counterpart of :func:`jacobian_diagonals`, :func:`stage_coefficients` and the
+    LU factorisation of ``diag(s) - L`` (diagonal ``s_i + c_{i-1} + c_i``, off-diagonals
+    ``-c_i``), fused so that a step reads the state and the parameters once.
+
+    Fills ``jac`` (3, n) with rows ``wG = dpsi/dG``, ``dV``, ``dG`` (the exchange parts of
+    the Jacobian, zero when ``exchange`` is false), ``coef`` (3, n) with rows
+    ``1/(sigma - gG)``, ``m`` and ``1/W`` (see :func:`stage_coefficients`), the inverse pivots
+    ``diag_inv`` and the normalised super-diagonal ``upper``.
+
+    Returns
+    -------
+    bool
+        False when some ``s <= 0`` or ``W <= 0``: the caller shortens the step.
+    """
+    n = V.size
+    ok = True
+    prev_upper = 0.0
+    for i in range(n):
+        E = P[P_E, i]
+        inv_G = 1.0 / G[i]
+        a = V[i] * inv_G
+        wV = E * inv_G
+        wG = -E * a * inv_G
+        dV = 0.0
+        dG = 0.0
+        if osm_conserved:
+            wV += P[P_OSM, i] / (V[i] * V[i])
+        if exchange:
+            p = E * (a - 1.0)
+            psi = p - (P[P_OSM, i] / V[i] if osm_conserved else P[P_OSM, i])
+            kb = P[P_K, i]
+            out = kb * V[i] + P[P_CE, i]
+            dV = kb * (P[P_PSI_STAR, i] - psi) - out * wV
+            dG = -out * wG
+        g, dg = growth_rate(a, P[P_EPS_STAR, i], P[P_INV_TAU, i], green)
+        inv = 1.0 / (sigma - (g - a * dg))
+        m = dg * inv
+        W = wV + wG * m
+        inv_W = 1.0 / W
+        s = (sigma - (dV + dG * m)) * inv_W
+        if not (inv > 0.0 and W > 0.0 and s > 0.0):
+            ok = False
+        jac[0, i] = wG
+        jac[1, i] = dV
+        jac[2, i] = dG
+        coef[0, i] = inv
+        coef[1, i] = m
+        coef[2, i] = inv_W
+        d = s
+        if i > 0:
+            d += cond[i - 1] * (1.0 + prev_upper)  # d_i - c_{i-1}^2 / pivot_{i-1}
+        if i < n - 1:
+            d += cond[i]
+        inv_d = 1.0 / d
+        diag_inv[i] = inv_d
+        if i < n - 1:
+            prev_upper = -cond[i] * inv_d
+            upper[i] = prev_upper
+    return ok
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, osm_conserved, green, exchange, jac,
+                coef, diag_inv, upper, A, C, h, Q, x, YV, YG, keep_stage):
+    """One Rodas4 stage on a chain in two sweeps (with :func:`chain_setup`'s factorisation).
 
     Computes the stage value ``Y_s = y0 + sum_j A_sj K_j``, its right-hand side
-    ``R_s = f(Y_s) + sum_j C_sj K_j / h`` (stage 0: ``f(y0)`` from ``fV0, fG0``), and solves
-    ``(sigma - J) K_s = R_s`` with the factorisation of :func:`chain_factor`, writing
-    ``KV[s], KG[s]``. The sweeps: (1) stage values and water potential; (2) fluxes, growth,
-    the C-terms and the elimination of ``K_G``; (3) ``b += L (wG Q)`` and the forward Thomas
-    sweep; (4) the backward sweep and the back substitution of ``K_V, K_G``.
+    ``R_s = f(Y_s) + sum_j C_sj K_j / h`` (stage 0: ``f(y0)`` from ``fV0, fG0``) and solves
+    ``(sigma - J) K_s = R_s``, writing ``KV[s], KG[s]``. The forward sweep computes cell
+    ``j``'s stage value, water potential, the local part of ``R_V`` (exchange and C-terms) and
+    ``Q_j = R_G,j/(sigma - gG_j)``, which is what cell ``j - 1`` still lacked: it then
+    assembles ``b = R_V + dG Q + L (wG Q)`` for cell ``j - 1`` and runs its forward Thomas
+    elimination. The backward sweep substitutes back ``K_V = x/W``, ``K_G = Q + m K_V``.
+    With ``keep_stage`` the stage value is kept in ``YV, YG``.
+
+    The cell-local work is written out in the loop, not called: a call passing the arrays
+    costs reference-count updates per cell that numba does not always remove (measured 7x).
 
     Returns
     -------
     ok : bool
         False if a stage volume is not positive (the caller shortens the step).
-    exchange : float
-        Exchange flux with the outside at the stage value (volume/time).
+    exchange_flux : float
+        Exchange flux with the outside at the stage value (volume/time; 0 at stage 0).
+    exchange_lin : float
+        ``sum_i dV_i KV_si + dG_i KG_si``, the exchange part of ``J K_s`` (for the ledger).
     """
     n = V.size
-    exchange = 0.0
-    if s == 0:
-        for i in range(n):
-            RV[i] = fV0[i]
-            RG[i] = fG0[i]
-    else:
-        # sweep 1: stage values; keep them in RV/RG until the fluxes are known
-        for i in range(n):
-            yv = V[i]
-            yg = G[i]
-            for j in range(s):
-                yv += A[s, j] * KV[j, i]
-                yg += A[s, j] * KG[j, i]
-            if not (yv > 0.0 and yg > 0.0):
-                return False, 0.0
-            RV[i] = yv
-            RG[i] = yg
-            p = P[P_E, i] * (yv / yg - 1.0)
-            psi[i] = p - (P[P_OSM, i] / yv if osm_conserved else P[P_OSM, i])
-        # sweep 2: right-hand side at the stage value plus the C-terms
-        inv_h = 1.0 / h
-        for i in range(n):
-            yv = RV[i]
-            yg = RG[i]
-            q = cell_exchange(P, i, yv, psi[i])
-            exchange += q
-            flow = q
+    inv_h = 1.0 / h
+    # cell j - 1 ("_c"), its left neighbour ("_p") and cell j ("_n")
+    psi_p = 0.0
+    u_p = 0.0
+    psi_c = 0.0
+    u_c = 0.0
+    rv_c = 0.0
+    q_c = 0.0
+    Q_c = 0.0
+    psi_n = 0.0
+    u_n = 0.0
+    rv_n = 0.0
+    q_n = 0.0
+    Q_n = 0.0
+    y_prev = 0.0
+    flux = 0.0
+    for j in range(n + 1):
+        if j < n:
+            if s == 0:
+                psi_n = 0.0  # stage 0's fluxes are already in fV0
+                rv_n = fV0[j]
+                rg = fG0[j]
+            else:
+                yv = V[j]
+                yg = G[j]
+                rv = 0.0
+                rg = 0.0
+                for k in range(s):
+                    kv = KV[k, j]
+                    kg = KG[k, j]
+                    yv += A[s, k] * kv
+                    yg += A[s, k] * kg
+                    rv += C[s, k] * kv
+                    rg += C[s, k] * kg
+                if not (yv > 0.0 and yg > 0.0):
+                    return False, 0.0, 0.0
+                if keep_stage:
+                    YV[j] = yv
+                    YG[j] = yg
+                a = yv / yg
+                psi_n = P[P_E, j] * (a - 1.0) - (P[P_OSM, j] / yv if osm_conserved
+                                                 else P[P_OSM, j])
+                q_n = cell_exchange(P, j, yv, psi_n) if exchange else 0.0
+                g, _ = growth_rate(a, P[P_EPS_STAR, j], P[P_INV_TAU, j], green)
+                rv_n = q_n + rv * inv_h
+                rg = yg * g + rg * inv_h
+            Q_n = rg * coef[0, j]
+            u_n = jac[0, j] * Q_n
+        if j > 0:
+            i = j - 1
+            b = rv_c + jac[2, i] * Q_c
             if i > 0:
-                flow += cond[i - 1] * (psi[i - 1] - psi[i])
-            if i < n - 1:
-                flow += cond[i] * (psi[i + 1] - psi[i])
-            g, _ = growth_rate(yv / yg, P[P_EPS_STAR, i], P[P_INV_TAU, i], green)
-            rg = yg * g
-            for j in range(s):
-                cj = C[s, j] * inv_h
-                flow += cj * KV[j, i]
-                rg += cj * KG[j, i]
-            RV[i] = flow
-            RG[i] = rg
-    # eliminate K_G: Q = R_G/(sigma - gG); b = R_V + dG Q + L (wG Q)
-    for i in range(n):
-        Q[i] = RG[i] * coef[0, i]
-    # sweep 3: assemble b and run the forward Thomas sweep (y kept in x)
-    prev = 0.0
-    for i in range(n):
-        u = jac[1, i] * Q[i]
-        b = RV[i] + jac[3, i] * Q[i]
-        if i > 0:
-            b += cond[i - 1] * (jac[1, i - 1] * Q[i - 1] - u)
-        if i < n - 1:
-            b += cond[i] * (jac[1, i + 1] * Q[i + 1] - u)
-        if i > 0:
-            b += cond[i - 1] * prev
-        prev = b * diag_inv[i]
-        x[i] = prev
-    # sweep 4: backward Thomas sweep and back substitution K_V = x/W, K_G = Q + m K_V
+                b += cond[i - 1] * (psi_p - psi_c + u_p - u_c + y_prev)
+            if j < n:
+                b += cond[i] * (psi_n - psi_c + u_n - u_c)
+            y_prev = b * diag_inv[i]
+            x[i] = y_prev
+            Q[i] = Q_c
+            flux += q_c
+            psi_p = psi_c
+            u_p = u_c
+        psi_c = psi_n
+        u_c = u_n
+        rv_c = rv_n
+        q_c = q_n
+        Q_c = Q_n
     KVs = KV[s]
     KGs = KG[s]
     nxt = 0.0
+    lin = 0.0
     for i in range(n - 1, -1, -1):
         xi = x[i]
         if i < n - 1:
             xi -= upper[i] * nxt
         nxt = xi
-        kv = xi / coef[2, i]
+        kv = xi * coef[2, i]
+        kg = Q[i] + coef[1, i] * kv
         KVs[i] = kv
-        KGs[i] = Q[i] + coef[1, i] * kv
-    return True, exchange
+        KGs[i] = kg
+        if exchange:
+            lin += jac[1, i] * kv + jac[2, i] * kg
+    return True, flux, lin
 
 
 @njit(cache=True)
@@ -443,6 +518,55 @@ def next_step_size(h, err, accepted_last_rejected):
 
 
 @njit(cache=True)
+def _stiffly_accurate(A, M):
+    """True when ``M`` equals the last row of ``A`` plus the last stage: ``y1 = Y_last + K_last``."""
+    ns = M.size
+    if M[ns - 1] != 1.0:
+        return False
+    for j in range(ns - 1):
+        if M[j] != A[ns - 1, j]:
+            return False
+    return True
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def chain_combine(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1):
+    """The new state ``y1 = y0 + sum_j M_j K_j`` and the scaled max-norm of the error estimate.
+
+    For a stiffly accurate tableau ``y1 = Y_last + K_last`` from the kept last stage value,
+    so the earlier stages are not read again. The error estimate is the last stage ``K``
+    (see :func:`error_norm`). Returns ``(physical, err)``: ``physical`` is False when some
+    new volume is not positive or not finite.
+    """
+    ns = M.size
+    physical = True
+    worst = 0.0
+    KVl = KV[ns - 1]
+    KGl = KG[ns - 1]
+    for i in range(V.size):
+        if stiffly_accurate:
+            v1 = YV[i] + KVl[i]
+            g1 = YG[i] + KGl[i]
+        else:
+            v1 = V[i]
+            g1 = G[i]
+            for j in range(ns):
+                v1 += M[j] * KV[j, i]
+                g1 += M[j] * KG[j, i]
+        V1[i] = v1
+        G1[i] = g1
+        if not (v1 > 0.0 and g1 > 0.0 and np.isfinite(v1) and np.isfinite(g1)):
+            physical = False
+        e = abs(KVl[i]) / (atol + rtol * max(abs(V[i]), abs(v1)))
+        if e > worst:
+            worst = e
+        e = abs(KGl[i]) / (atol + rtol * max(abs(G[i]), abs(g1)))
+        if e > worst:
+            worst = e
+    return physical, worst
+
+
+@njit(cache=True)
 def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol, h_min,
                     t_eval, i_out, out_V, out_G, birth_G, divide, max_steps, counters,
                     A, C, M, gamma, fixed_step, checkpoint_steps):
@@ -450,6 +574,10 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
 
     Advances ``V, G`` (modified in place) from ``t`` towards ``t_end``, writing the state at
     ``t_eval[i_out:]`` into ``out_V, out_G`` rows ``i_out...`` by Hermite interpolation.
+    A step is one fused setup sweep (:func:`chain_setup`), two sweeps per stage
+    (:func:`chain_stage`), one combination sweep (:func:`chain_combine`) and, once accepted,
+    one right-hand side at the new state; the exchange terms are skipped when no cell
+    exchanges water with the outside (:func:`has_exchange`).
 
     Parameters
     ----------
@@ -472,77 +600,93 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     -------
     status, t, h, i_out
         Status code (``STATUS_*``), time reached, next step size, next output index.
+
+    Notes
+    -----
+    The exchanged water follows the same Rosenbrock combination as the volumes: with the
+    exact Jacobian row of ``Q = int sum_i q_i dt``, ``sum_i (dV_i, dG_i)``, its stage
+    increments are ``kQ_s = (rQ_s + sum_i dV_i KV_si + dG_i KG_si)/sigma``. Then
+    ``sum(V) - Q`` is a linear invariant of the augmented system, kept by the scheme up to
+    the round-off of the Laplacian's cancellation: the water balance the tests check.
     """
     n = V.size
     ns = M.size
     KV = np.empty((ns, n))
     KG = np.empty((ns, n))
-    fV0 = np.empty(n)
-    fG0 = np.empty(n)
-    fV = np.empty(n)
-    fG = np.empty(n)
-    psi = np.empty(n)
-    RV = np.empty(n)
-    RG = np.empty(n)
-    Q = np.empty(n)
-    x = np.empty(n)
-    jac = np.empty((6, n))
-    coef = np.empty((4, n))
-    diag_inv = np.empty(n)
-    upper = np.empty(max(n - 1, 1))
+    # the current state and its right-hand side live in (Vc, Gc, fV0, fG0); an accepted step
+    # swaps them with (V1, G1, fV1, fG1) instead of copying, and the caller's V, G are
+    # refreshed before every return
+    Vc = V.copy()
+    Gc = G.copy()
     V1 = np.empty(n)
     G1 = np.empty(n)
-    ex_stage = np.empty(ns)
+    fV0 = np.empty(n)
+    fG0 = np.empty(n)
+    fV1 = np.empty(n)
+    fG1 = np.empty(n)
+    psi = np.empty(n)
+    Q = np.empty(n)
+    x = np.empty(n)
+    YV = np.empty(n)
+    YG = np.empty(n)
+    jac = np.empty((3, n))
+    coef = np.empty((3, n))
+    diag_inv = np.empty(n)
+    upper = np.empty(max(n - 1, 1))
+    kQ = np.empty(ns)
+    exchange = has_exchange(P)
+    stiffly = _stiffly_accurate(A, M)
 
-    chain_rhs(V, G, cond, P, osm_conserved, green, fV0, fG0, psi)
+    ex0 = chain_rhs(Vc, Gc, cond, P, osm_conserved, green, fV0, fG0, psi)
     counters[3] += 1
     last_rejected = False
     steps = 0
+    status = STATUS_DONE
     n_out = t_eval.size
     while i_out < n_out and t_eval[i_out] <= t:
         # outputs at the current time (e.g. t_eval[0] == t_span[0])
-        out_V[i_out, :] = V
-        out_G[i_out, :] = G
+        out_V[i_out, :] = Vc
+        out_G[i_out, :] = Gc
         i_out += 1
     while t < t_end:
         if steps >= max_steps:
-            return STATUS_MAX_STEPS, t, h, i_out
+            status = STATUS_MAX_STEPS
+            break
         if h < h_min:
-            return STATUS_STEP_COLLAPSE, t, h, i_out
+            status = STATUS_STEP_COLLAPSE
+            break
         final = t + h >= t_end
         if final:
             h = t_end - t
-        jacobian_diagonals(V, G, P, osm_conserved, green, jac)
-        counters[4] += 1
         sigma = 1.0 / (h * gamma)
-        if not stage_coefficients(jac, sigma, coef):
+        counters[4] += 1
+        if not chain_setup(Vc, Gc, cond, P, osm_conserved, green, exchange, sigma, jac, coef,
+                           diag_inv, upper):
             h *= 0.25
             last_rejected = True
             counters[1] += 1
             continue
-        chain_factor(coef, cond, diag_inv, upper)
-        finite = True
+        physical = True
+        total_q = 0.0
         for s in range(ns):
-            finite, ex_stage[s] = chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P,
-                                              osm_conserved, green, jac, coef, diag_inv,
-                                              upper, A, C, h, psi, RV, RG, Q, x)
+            physical, flux, lin = chain_stage(s, Vc, Gc, KV, KG, fV0, fG0, cond, P,
+                                              osm_conserved, green, exchange, jac, coef,
+                                              diag_inv, upper, A, C, h, Q, x, YV, YG,
+                                              stiffly and s == ns - 1)
             counters[2] += 1
             if s > 0:
                 counters[3] += 1
-            if not finite:
+            if not physical:
                 break
-        if finite:
-            for i in range(n):
-                v1 = V[i]
-                g1 = G[i]
-                for j in range(ns):
-                    v1 += M[j] * KV[j, i]
-                    g1 += M[j] * KG[j, i]
-                V1[i] = v1
-                G1[i] = g1
-                if not (v1 > 0.0 and g1 > 0.0 and np.isfinite(v1) and np.isfinite(g1)):
-                    finite = False
-        if not finite:
+            rq = ex0 if s == 0 else flux
+            for j in range(s):
+                rq += C[s, j] / h * kQ[j]
+            kQ[s] = (rq + lin) / sigma
+            total_q += M[s] * kQ[s]
+        if physical:
+            physical, err = chain_combine(Vc, Gc, KV, KG, M, YV, YG, stiffly, rtol, atol,
+                                          V1, G1)
+        if not physical:
             # a stage left the physical domain (negative volume) or overflowed
             h *= 0.25
             last_rejected = True
@@ -551,42 +695,44 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
         if fixed_step > 0.0:
             h_new = fixed_step
         else:
-            err = error_norm(KV[ns - 1], KG[ns - 1], V, G, V1, G1, rtol, atol)
             h_new = next_step_size(h, err, last_rejected)
             if err > 1.0:
                 h = h_new
                 last_rejected = True
                 counters[1] += 1
                 continue
-        # accepted: the exchanged water follows the same Rosenbrock combination as the
-        # volumes; its stage increments are the exchange parts of the stage solves
+        # accepted
         t_new = t_end if final else t + h
-        ex = _stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma,
-                             osm_conserved)
-        counters[5] += ex
-        chain_rhs(V1, G1, cond, P, osm_conserved, green, fV, fG, psi)
+        counters[5] += total_q
+        ex0 = chain_rhs(V1, G1, cond, P, osm_conserved, green, fV1, fG1, psi)
         counters[3] += 1
         while i_out < n_out and t_eval[i_out] <= t_new:
-            hermite(t, t_new, V, fV0, V1, fV, t_eval[i_out], out_V[i_out])
-            hermite(t, t_new, G, fG0, G1, fG, t_eval[i_out], out_G[i_out])
+            hermite(t, t_new, Vc, fV0, V1, fV1, t_eval[i_out], out_V[i_out])
+            hermite(t, t_new, Gc, fG0, G1, fG1, t_eval[i_out], out_G[i_out])
             i_out += 1
-        for i in range(n):
-            V[i] = V1[i]
-            G[i] = G1[i]
-            fV0[i] = fV[i]
-            fG0[i] = fG[i]
+        Vc, V1 = V1, Vc
+        Gc, G1 = G1, Gc
+        fV0, fV1 = fV1, fV0
+        fG0, fG1 = fG1, fG0
         t = t_new
         h = h_new
         steps += 1
         counters[0] += 1
         last_rejected = False
         if divide:
+            hit = False
             for i in range(n):
-                if G[i] >= 2.0 * birth_G[i]:
-                    return STATUS_DIVISION, t, h, i_out
+                if Gc[i] >= 2.0 * birth_G[i]:
+                    hit = True
+            if hit:
+                status = STATUS_DIVISION
+                break
         if checkpoint_steps > 0 and int(counters[0]) % checkpoint_steps == 0 and t < t_end:
-            return STATUS_CHECKPOINT, t, h, i_out
-    return STATUS_DONE, t, h, i_out
+            status = STATUS_CHECKPOINT
+            break
+    V[:] = Vc
+    G[:] = Gc
+    return status, t, h, i_out
 
 
 @njit(cache=True)

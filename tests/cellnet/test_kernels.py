@@ -125,15 +125,21 @@ def test_stage_solve_matches_dense_solve(osm, green, seed, sigma):
         pytest.skip("step too long for this state: the stepper would shorten it")
     Q, b = np.empty(n), np.empty(n)
     KV, KG = np.empty(n), np.empty(n)
-    # chain path: the fused stage kernel, stage 0 (R = the given right-hand side)
+    # chain path: the fused setup sweep, then the two-sweep stage kernel
     cond = rng.uniform(0.1, 10.0, n - 1)
     edges = R.chain_edges(n)
+    exchange = K.has_exchange(P)
+    cjac, ccoef = np.empty((3, n)), np.empty((3, n))
     diag_inv, upper = np.empty(n), np.empty(n - 1)
-    K.chain_factor(coef, cond, diag_inv, upper)
+    assert K.chain_setup(V, G, cond, P, osm, green, exchange, sigma, cjac, ccoef, diag_inv,
+                         upper)
+    np.testing.assert_allclose(cjac, jac[1:4], rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(ccoef[:2], coef[:2], rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(1.0 / ccoef[2], coef[2], rtol=1e-13)
     KVs, KGs = np.zeros((6, n)), np.zeros((6, n))
-    work = [np.empty(n) for _ in range(5)]
-    ok, _ = K.chain_stage(0, V, G, KVs, KGs, RV, RG, cond, P, osm, green, jac, coef,
-                          diag_inv, upper, K.RODAS_A, K.RODAS_C, 0.1, *work)
+    work = [np.empty(n) for _ in range(4)]
+    ok, _, _ = K.chain_stage(0, V, G, KVs, KGs, RV, RG, cond, P, osm, green, exchange, cjac,
+                             ccoef, diag_inv, upper, K.RODAS_A, K.RODAS_C, 0.1, *work, False)
     assert ok
     rKV, rKG = R.stage_solve(V, G, edges, cond, P, osm, green, sigma, RV, RG)
     scale = np.max(np.abs(np.r_[rKV, rKG]))
@@ -143,10 +149,13 @@ def test_stage_solve_matches_dense_solve(osm, green, seed, sigma):
     h = 0.05
     KVs[:2] = 1e-3 * rng.normal(size=(2, n))
     KGs[:2] = 1e-3 * rng.normal(size=(2, n))
-    ok, ex = K.chain_stage(2, V, G, KVs, KGs, RV, RG, cond, P, osm, green, jac, coef,
-                           diag_inv, upper, K.RODAS_A, K.RODAS_C, h, *work)
+    ok, ex, lin = K.chain_stage(2, V, G, KVs, KGs, RV, RG, cond, P, osm, green, exchange,
+                                cjac, ccoef, diag_inv, upper, K.RODAS_A, K.RODAS_C, h, *work,
+                                True)
     YV = V + K.RODAS_A[2, :2] @ KVs[:2]
     YG = G + K.RODAS_A[2, :2] @ KGs[:2]
+    np.testing.assert_allclose(work[2], YV, rtol=1e-14)  # the kept stage value
+    np.testing.assert_allclose(work[3], YG, rtol=1e-14)
     fV, fG, _, rex = R.network_rhs(YV, YG, edges, cond, P, osm, green)
     rKV, rKG = R.stage_solve(V, G, edges, cond, P, osm, green, sigma,
                              fV + K.RODAS_C[2, :2] / h @ KVs[:2],
@@ -155,6 +164,9 @@ def test_stage_solve_matches_dense_solve(osm, green, seed, sigma):
     np.testing.assert_allclose(KVs[2], rKV, atol=1e-10 * scale)
     np.testing.assert_allclose(KGs[2], rKG, atol=1e-10 * scale)
     assert ex == pytest.approx(rex, rel=1e-12, abs=1e-15)
+    # the exchange part of J K_s, for the water ledger
+    rlin = jac[2] @ KVs[2] + jac[3] @ KGs[2]
+    assert lin == pytest.approx(rlin, rel=1e-12, abs=1e-14 * scale)
     # general network path
     edges = random_network(n, seed)
     cond = rng.uniform(0.1, 10.0, edges.shape[0])
@@ -223,3 +235,38 @@ def test_rodas4_tableau_has_order_four():
     errs = [abs(run(n) - ref) for n in (8, 16, 32)]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(np.abs(orders - 4.0) < 0.3), orders
+
+
+@pytest.mark.parametrize("osm", [False, True])
+def test_chain_kernels_skip_absent_exchange_exactly(osm):
+    """Without exchange the sweeps skip those terms; the result is what the full terms give."""
+    n = 30
+    V, G, P = random_state(n, 5, osm)
+    P[K.P_K] = 0.0
+    P[K.P_CE] = 0.0
+    assert not K.has_exchange(P)
+    Pk = P.copy()
+    Pk[K.P_CE, 17] = 1e-300  # one outer wall, too weak to change anything: exchange is on
+    assert K.has_exchange(Pk)
+    cond = np.random.default_rng(5).uniform(0.1, 10.0, n - 1)
+    sigma, h = 40.0, 0.1
+    rng = np.random.default_rng(6)
+    results = []
+    for exchange in (False, True):
+        jac, coef = np.empty((3, n)), np.empty((3, n))
+        diag_inv, upper = np.empty(n), np.empty(n - 1)
+        assert K.chain_setup(V, G, cond, P, osm, False, exchange, sigma, jac, coef,
+                             diag_inv, upper)
+        KV, KG = np.zeros((6, n)), np.zeros((6, n))
+        KV[:3] = 1e-3 * rng.normal(size=(3, n))
+        KG[:3] = 1e-3 * rng.normal(size=(3, n))
+        fV0, fG0 = rng.normal(size=n), rng.normal(size=n)
+        work = [np.empty(n) for _ in range(4)]
+        ok, flux, lin = K.chain_stage(3, V, G, KV, KG, fV0, fG0, cond, P, osm, False,
+                                      exchange, jac, coef, diag_inv, upper, K.RODAS_A,
+                                      K.RODAS_C, h, *work, False)
+        assert ok and flux == 0.0 and lin == 0.0
+        results.append((jac.copy(), coef.copy(), KV[3].copy(), KG[3].copy()))
+        rng = np.random.default_rng(6)
+    for a, b in zip(*results):
+        np.testing.assert_array_equal(a, b)
