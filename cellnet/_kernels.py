@@ -272,9 +272,29 @@ def has_exchange(P):
     return False
 
 
+@njit(cache=True)
+def parameter_steps(P):
+    """Per-row index step into ``P``: 0 for a row equal in every cell, 1 otherwise.
+
+    The chain sweeps read row ``r`` at cell ``i`` as ``P[r, i * step[r]]``: a uniform row is
+    then one value that stays in cache instead of a stream, with no branch. At a million
+    cells memory traffic, not arithmetic, sets the cost of a step.
+    """
+    step = np.ones(P.shape[0], dtype=np.int64)
+    for r in range(P.shape[0]):
+        same = True
+        for i in range(1, P.shape[1]):
+            if P[r, i] != P[r, 0]:
+                same = False
+                break
+        if same:
+            step[r] = 0
+    return step
+
+
 @njit(cache=True, fastmath=FASTMATH)
-def chain_setup(V, G, cond, P, osm_conserved, green, exchange, sigma, jac, coef, diag_inv,
-                upper):
+def chain_setup(V, G, cond, P, pstep, osm_conserved, green, exchange, sigma, jac, coef,
+                diag_inv, upper):
     """Jacobian pieces, reduced stage coefficients and Thomas factorisation, in one sweep.
 
     The chain's counterpart of :func:`jacobian_diagonals`, :func:`stage_coefficients` and the
@@ -284,7 +304,8 @@ def chain_setup(V, G, cond, P, osm_conserved, green, exchange, sigma, jac, coef,
     Fills ``jac`` (3, n) with rows ``wG = dpsi/dG``, ``dV``, ``dG`` (the exchange parts of
     the Jacobian, zero when ``exchange`` is false), ``coef`` (3, n) with rows
     ``1/(sigma - gG)``, ``m`` and ``1/W`` (see :func:`stage_coefficients`), the inverse pivots
-    ``diag_inv`` and the normalised super-diagonal ``upper``.
+    ``diag_inv`` and the normalised super-diagonal ``upper``. ``pstep`` is the
+    output of :func:`parameter_steps`.
 
     Returns
     -------
@@ -295,23 +316,25 @@ def chain_setup(V, G, cond, P, osm_conserved, green, exchange, sigma, jac, coef,
     ok = True
     prev_upper = 0.0
     for i in range(n):
-        E = P[P_E, i]
+        E = P[P_E, i * pstep[P_E]]
         inv_G = 1.0 / G[i]
         a = V[i] * inv_G
         wV = E * inv_G
         wG = -E * a * inv_G
         dV = 0.0
         dG = 0.0
+        osm = P[P_OSM, i * pstep[P_OSM]]
         if osm_conserved:
-            wV += P[P_OSM, i] / (V[i] * V[i])
+            wV += osm / (V[i] * V[i])
         if exchange:
             p = E * (a - 1.0)
-            psi = p - (P[P_OSM, i] / V[i] if osm_conserved else P[P_OSM, i])
-            kb = P[P_K, i]
-            out = kb * V[i] + P[P_CE, i]
-            dV = kb * (P[P_PSI_STAR, i] - psi) - out * wV
+            psi = p - (osm / V[i] if osm_conserved else osm)
+            kb = P[P_K, i * pstep[P_K]]
+            out = kb * V[i] + P[P_CE, i * pstep[P_CE]]
+            dV = kb * (P[P_PSI_STAR, i * pstep[P_PSI_STAR]] - psi) - out * wV
             dG = -out * wG
-        g, dg = growth_rate(a, P[P_EPS_STAR, i], P[P_INV_TAU, i], green)
+        g, dg = growth_rate(a, P[P_EPS_STAR, i * pstep[P_EPS_STAR]],
+                            P[P_INV_TAU, i * pstep[P_INV_TAU]], green)
         inv = 1.0 / (sigma - (g - a * dg))
         m = dg * inv
         W = wV + wG * m
@@ -339,8 +362,8 @@ def chain_setup(V, G, cond, P, osm_conserved, green, exchange, sigma, jac, coef,
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, osm_conserved, green, exchange, jac,
-                coef, diag_inv, upper, A, C, h, Q, x, YV, YG, keep_stage):
+def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, pstep, osm_conserved, green, exchange,
+                jac, coef, diag_inv, upper, A, C, h, Q, x, YV, YG, keep_stage):
     """One Rodas4 stage on a chain in two sweeps (with :func:`chain_setup`'s factorisation).
 
     Computes the stage value ``Y_s = y0 + sum_j A_sj K_j``, its right-hand side
@@ -350,7 +373,8 @@ def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, osm_conserved, green, exchan
     ``Q_j = R_G,j/(sigma - gG_j)``, which is what cell ``j - 1`` still lacked: it then
     assembles ``b = R_V + dG Q + L (wG Q)`` for cell ``j - 1`` and runs its forward Thomas
     elimination. The backward sweep substitutes back ``K_V = x/W``, ``K_G = Q + m K_V``.
-    With ``keep_stage`` the stage value is kept in ``YV, YG``.
+    With ``keep_stage`` the stage value is kept in ``YV, YG``; ``pstep`` is the output
+    of :func:`parameter_steps`.
 
     The cell-local work is written out in the loop, not called: a call passing the arrays
     costs reference-count updates per cell that numba does not always remove (measured 7x).
@@ -405,10 +429,17 @@ def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, osm_conserved, green, exchan
                     YV[j] = yv
                     YG[j] = yg
                 a = yv / yg
-                psi_n = P[P_E, j] * (a - 1.0) - (P[P_OSM, j] / yv if osm_conserved
-                                                 else P[P_OSM, j])
-                q_n = cell_exchange(P, j, yv, psi_n) if exchange else 0.0
-                g, _ = growth_rate(a, P[P_EPS_STAR, j], P[P_INV_TAU, j], green)
+                osm = P[P_OSM, j * pstep[P_OSM]]
+                psi_n = (P[P_E, j * pstep[P_E]] * (a - 1.0)
+                         - (osm / yv if osm_conserved else osm))
+                q_n = 0.0
+                if exchange:
+                    q_n = (P[P_K, j * pstep[P_K]] * yv
+                           * (P[P_PSI_STAR, j * pstep[P_PSI_STAR]] - psi_n)
+                           + P[P_CE, j * pstep[P_CE]]
+                           * (P[P_PSI_E, j * pstep[P_PSI_E]] - psi_n))
+                g, _ = growth_rate(a, P[P_EPS_STAR, j * pstep[P_EPS_STAR]],
+                                   P[P_INV_TAU, j * pstep[P_INV_TAU]], green)
                 rv_n = q_n + rv * inv_h
                 rg = yg * g + rg * inv_h
             Q_n = rg * coef[0, j]
@@ -635,6 +666,7 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     upper = np.empty(max(n - 1, 1))
     kQ = np.empty(ns)
     exchange = has_exchange(P)
+    pstep = parameter_steps(P)
     stiffly = _stiffly_accurate(A, M)
 
     ex0 = chain_rhs(Vc, Gc, cond, P, osm_conserved, green, fV0, fG0, psi)
@@ -660,8 +692,8 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
             h = t_end - t
         sigma = 1.0 / (h * gamma)
         counters[4] += 1
-        if not chain_setup(Vc, Gc, cond, P, osm_conserved, green, exchange, sigma, jac, coef,
-                           diag_inv, upper):
+        if not chain_setup(Vc, Gc, cond, P, pstep, osm_conserved, green, exchange, sigma,
+                           jac, coef, diag_inv, upper):
             h *= 0.25
             last_rejected = True
             counters[1] += 1
@@ -669,10 +701,10 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
         physical = True
         total_q = 0.0
         for s in range(ns):
-            physical, flux, lin = chain_stage(s, Vc, Gc, KV, KG, fV0, fG0, cond, P,
-                                              osm_conserved, green, exchange, jac, coef,
-                                              diag_inv, upper, A, C, h, Q, x, YV, YG,
-                                              stiffly and s == ns - 1)
+            physical, flux, lin = chain_stage(
+                s, Vc, Gc, KV, KG, fV0, fG0, cond, P, pstep, osm_conserved, green,
+                exchange, jac, coef, diag_inv, upper, A, C, h, Q, x, YV, YG,
+                stiffly and s == ns - 1)
             counters[2] += 1
             if s > 0:
                 counters[3] += 1

@@ -131,14 +131,16 @@ def test_stage_solve_matches_dense_solve(osm, green, seed, sigma):
     exchange = K.has_exchange(P)
     cjac, ccoef = np.empty((3, n)), np.empty((3, n))
     diag_inv, upper = np.empty(n), np.empty(n - 1)
-    assert K.chain_setup(V, G, cond, P, osm, green, exchange, sigma, cjac, ccoef, diag_inv,
-                         upper)
+    pstep = K.parameter_steps(P)
+    assert K.chain_setup(V, G, cond, P, pstep, osm, green, exchange, sigma, cjac, ccoef,
+                         diag_inv, upper)
     np.testing.assert_allclose(cjac, jac[1:4], rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(ccoef[:2], coef[:2], rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(1.0 / ccoef[2], coef[2], rtol=1e-13)
     KVs, KGs = np.zeros((6, n)), np.zeros((6, n))
     work = [np.empty(n) for _ in range(4)]
-    ok, _, _ = K.chain_stage(0, V, G, KVs, KGs, RV, RG, cond, P, osm, green, exchange, cjac,
+    ok, _, _ = K.chain_stage(0, V, G, KVs, KGs, RV, RG, cond, P, pstep, osm, green,
+                             exchange, cjac,
                              ccoef, diag_inv, upper, K.RODAS_A, K.RODAS_C, 0.1, *work, False)
     assert ok
     rKV, rKG = R.stage_solve(V, G, edges, cond, P, osm, green, sigma, RV, RG)
@@ -149,7 +151,8 @@ def test_stage_solve_matches_dense_solve(osm, green, seed, sigma):
     h = 0.05
     KVs[:2] = 1e-3 * rng.normal(size=(2, n))
     KGs[:2] = 1e-3 * rng.normal(size=(2, n))
-    ok, ex, lin = K.chain_stage(2, V, G, KVs, KGs, RV, RG, cond, P, osm, green, exchange,
+    ok, ex, lin = K.chain_stage(2, V, G, KVs, KGs, RV, RG, cond, P, pstep, osm, green,
+                                exchange,
                                 cjac, ccoef, diag_inv, upper, K.RODAS_A, K.RODAS_C, h, *work,
                                 True)
     YV = V + K.RODAS_A[2, :2] @ KVs[:2]
@@ -251,22 +254,53 @@ def test_chain_kernels_skip_absent_exchange_exactly(osm):
     cond = np.random.default_rng(5).uniform(0.1, 10.0, n - 1)
     sigma, h = 40.0, 0.1
     rng = np.random.default_rng(6)
+    pstep = K.parameter_steps(P)
     results = []
     for exchange in (False, True):
         jac, coef = np.empty((3, n)), np.empty((3, n))
         diag_inv, upper = np.empty(n), np.empty(n - 1)
-        assert K.chain_setup(V, G, cond, P, osm, False, exchange, sigma, jac, coef,
-                             diag_inv, upper)
+        assert K.chain_setup(V, G, cond, P, pstep, osm, False, exchange, sigma, jac,
+                             coef, diag_inv, upper)
         KV, KG = np.zeros((6, n)), np.zeros((6, n))
         KV[:3] = 1e-3 * rng.normal(size=(3, n))
         KG[:3] = 1e-3 * rng.normal(size=(3, n))
         fV0, fG0 = rng.normal(size=n), rng.normal(size=n)
         work = [np.empty(n) for _ in range(4)]
-        ok, flux, lin = K.chain_stage(3, V, G, KV, KG, fV0, fG0, cond, P, osm, False,
-                                      exchange, jac, coef, diag_inv, upper, K.RODAS_A,
+        ok, flux, lin = K.chain_stage(3, V, G, KV, KG, fV0, fG0, cond, P, pstep, osm,
+                                      False, exchange, jac, coef, diag_inv, upper, K.RODAS_A,
                                       K.RODAS_C, h, *work, False)
         assert ok and flux == 0.0 and lin == 0.0
         results.append((jac.copy(), coef.copy(), KV[3].copy(), KG[3].copy()))
         rng = np.random.default_rng(6)
+    for a, b in zip(*results):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_uniform_parameter_rows_are_read_once_and_change_nothing():
+    """Rows equal in every cell are read at one index; the results are bit for bit equal."""
+    n = 25
+    V, G, P = random_state(n, 8, False)
+    P[K.P_INV_TAU] = 0.7
+    P[K.P_K] = 0.0
+    P[K.P_PSI_E] = -0.1
+    pstep = K.parameter_steps(P)
+    expected = np.ones(K.N_PARAMS, dtype=np.int64)
+    expected[[K.P_INV_TAU, K.P_K, K.P_PSI_E]] = 0
+    np.testing.assert_array_equal(pstep, expected)
+    cond = np.random.default_rng(8).uniform(0.1, 10.0, n - 1)
+    rng = np.random.default_rng(9)
+    KV0, KG0 = 1e-3 * rng.normal(size=(6, n)), 1e-3 * rng.normal(size=(6, n))
+    fV0, fG0 = rng.normal(size=n), rng.normal(size=n)
+    results = []
+    for steps in (pstep, np.ones(K.N_PARAMS, dtype=np.int64)):
+        jac, coef = np.empty((3, n)), np.empty((3, n))
+        diag_inv, upper = np.empty(n), np.empty(n - 1)
+        assert K.chain_setup(V, G, cond, P, steps, False, True, True, 30.0, jac, coef,
+                             diag_inv, upper)
+        KV, KG = KV0.copy(), KG0.copy()
+        out = K.chain_stage(4, V, G, KV, KG, fV0, fG0, cond, P, steps, False, True, True,
+                            jac, coef, diag_inv, upper, K.RODAS_A, K.RODAS_C, 0.05,
+                            *[np.empty(n) for _ in range(4)], False)
+        results.append((jac, coef, diag_inv, KV[4], KG[4], np.array(out[1:])))
     for a, b in zip(*results):
         np.testing.assert_array_equal(a, b)
