@@ -8,7 +8,7 @@ Measures, in one run on this machine (DESIGN.md §4 protocol: one warm-up, best 
    same run, the error of each against cellnet at ``rtol = 1e-11``; the ratio of run times at
    equal error (log-log interpolation of cellnet's work-precision curve);
 3. cellnet's cost per cell per step as a multiple of the time it takes just to stream that
-   step's working set once (every array the compiled loop touches, see ``WORKING_SET``);
+   step's working set once (every array the compiled loop touches, see ``working_set``);
 4. start-up: ``import cellnet`` and a cached ``cellnet run`` of the default scene, in fresh
    processes.
 
@@ -25,10 +25,21 @@ import time
 
 import numpy as np
 
-#: float64 values per cell the compiled chain loop touches in one step: V, G, the 8 parameter
-#: rows, 6+6 stage rows, 6 Jacobian and 4 coefficient rows, the Thomas factors (2), the
-#: work vectors psi, RV, RG, Q, x, fV0, fG0, fV, fG, V1, G1 (11) and the wall conductance
-WORKING_SET = 2 + 8 + 12 + 6 + 4 + 2 + 11 + 1
+#: float64 values per cell the compiled chain loop touches in one step, not counting the
+#: parameter rows: the state and its swap buffers V, G, V1, G1 (4), 6+6 stage rows, 3 Jacobian
+#: and 3 coefficient rows, the Thomas factors (2), the work vectors psi, Q, x, YV, YG, fV0, fG0,
+#: fV1, fG1 (9) and the wall conductance (1). Each parameter row that varies between cells adds
+#: one (a uniform row is read at one index, see ``cellnet._kernels.parameter_steps``).
+WORKING_SET = 4 + 12 + 3 + 3 + 2 + 9 + 1
+
+
+def working_set(tissue):
+    """float64 values per cell one chain step streams: ``WORKING_SET`` plus varying rows."""
+    from . import _kernels as K
+
+    V0, _ = tissue._initial_state(0.0)
+    P = tissue._parameter_array(tissue.pi * V0)
+    return WORKING_SET + int(K.parameter_steps(P).sum())
 
 
 def _best(fn, repeats):
@@ -163,10 +174,11 @@ def main(argv=None) -> int:
               "at equal error")
     m, rtol, e, s, steps = next(r for r in rows if r[0] == "cellnet" and r[1] == 1e-6)
     per_cell_step = s / (args.n * steps)
-    stream = WORKING_SET * 8.0 / bw
+    doubles = working_set(benchmark_tissue(args.n))
+    stream = doubles * 8.0 / bw
     print(f"\ncellnet at rtol 1e-6: {per_cell_step * 1e9:.0f} ns per cell per step = "
           f"{per_cell_step / stream:.1f} x the time to stream the step's working set once "
-          f"({WORKING_SET} doubles per cell, {stream * 1e9:.1f} ns)")
+          f"({doubles} doubles per cell, {stream * 1e9:.1f} ns)")
     imp, run = startup_seconds()
     print(f"start-up: import cellnet {imp:.2f} s, cached `cellnet run` (default scene, no "
           f"plot) {run:.2f} s")

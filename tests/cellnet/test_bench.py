@@ -27,3 +27,12 @@ def test_bench_main_runs(capsys):
     assert bench.main(["--n", "2000", "--repeats", "1"]) == 0
     out = capsys.readouterr().out
     assert "GB/s" in out and "streaming" in out and "start-up" in out
+
+
+def test_working_set_counts_only_the_varying_parameter_rows():
+    import cellnet
+
+    uniform = cellnet.Tissue(cellnet.chain(50), E=1.0, kappa=1.0)
+    assert bench.working_set(uniform) == bench.WORKING_SET
+    # the benchmark chain: only E varies between cells
+    assert bench.working_set(bench.benchmark_tissue(50)) == bench.WORKING_SET + 1
