@@ -538,6 +538,14 @@ def main(argv=None) -> int:
     sub.add_parser("info", help="versions, threading layer, numba cache location")
     bench = sub.add_parser("bench", help="benchmarks (cellnet.bench), arguments passed on")
     bench.add_argument("args", nargs=argparse.REMAINDER)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["bench"]:
+        # everything after "bench" is the benchmark's own (argparse's REMAINDER would refuse
+        # a first argument that looks like an option, e.g. ``cellnet bench --n 1000``)
+        try:
+            return cmd_bench(argparse.Namespace(command="bench", args=argv[1:]))
+        except SystemExit as exc:  # the benchmark's argparse: --help (0) or bad arguments (2)
+            return int(exc.code or 0)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or bad arguments (2)

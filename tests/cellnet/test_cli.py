@@ -128,3 +128,13 @@ def test_steady_runs_have_no_progress_line(tmp_path, capsys):
     assert main(["run", str(scene), "-o", str(tmp_path / "s.h5"), "--no-plot",
                  "--progress"]) == EXIT_OK
     assert "\r[" not in capsys.readouterr().err
+
+
+def test_bench_takes_its_own_options(capsys):
+    """``cellnet bench --n N``: options after ``bench`` go to the benchmark, not to cellnet."""
+    from cellnet import cli
+
+    assert cli.main(["bench", "--help"]) == 0
+    assert "--n" in capsys.readouterr().out
+    assert cli.main(["bench", "--no-such-option"]) == 2
+    assert "--no-such-option" in capsys.readouterr().err
