@@ -11,7 +11,17 @@ cells, fed from the bulk (k = 1, psi* = 0.3), run to t = 4 at rtol = 1e-7. Varia
 Each variant: one warm-up run, then the best of 3 timings of the integration
 (:func:`cellnet.scene.compute`) and of the write (:func:`cellnet.scene.save_outcome`), and the
 size of the HDF5 file. Writes ``benchmarks/results/scene_cost.csv`` (machine and versions in
-its first, commented, line). Not a test: nothing here checks speed.
+its first, commented, line).
+
+A second table, ``benchmarks/results/scene_terms.csv``, is the cost of the model's terms in
+the compiled chain loop: a 10^5-cell chain advanced by 20 fixed steps (so that every variant
+does the same steps), in ns per cell per step, best of 5 after a warm-up, variants in turn
+adding a stiffness step (a parameter row that varies between cells), bulk exchange, outer
+walls, conserved osmolytes and per-cell values of every parameter. The loop skips the
+exchange terms when no cell exchanges and reads a uniform parameter row at one index
+(``cellnet._kernels.has_exchange``, ``parameter_steps``).
+
+Not a test: nothing here checks speed.
 """
 import copy
 import csv
@@ -25,6 +35,7 @@ import h5py
 import numba
 import numpy as np
 
+import cellnet
 from cellnet import __version__, scene as scenes
 
 OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
@@ -74,6 +85,61 @@ def measure(scene, repeats=3):
                 n_times=len(res.t))
 
 
+TERMS_N = 100_000
+TERMS = [  # (label, Tissue keyword arguments); E steps at the middle unless uniform
+    ("flow between cells and growth, uniform parameters", dict(step=False)),
+    ("+ stiffness step (E varies)", dict()),
+    ("+ bulk exchange (k = 1)", dict(k=1.0, psi_star=0.1)),
+    ("+ outer walls", dict(k=1.0, psi_star=0.1, kappa_outer=1.0, psi_outer=0.1)),
+    ("+ conserved osmolytes", dict(k=1.0, psi_star=0.1, kappa_outer=1.0, psi_outer=0.1,
+                                   pi=0.2, osmolytes="conserved")),
+    ("+ every parameter per cell", dict(k=1.0, psi_star=0.1, kappa_outer=1.0, psi_outer=0.1,
+                                        pi=0.2, osmolytes="conserved", per_cell=True)),
+]
+
+
+def terms_tissue(step=True, per_cell=False, **kw):
+    n = TERMS_N
+    x = np.arange(n)
+    E = np.where(x < n // 2, 1.0, 0.7) if step else 1.0
+    if per_cell:  # tiny per-cell variations: every parameter row is streamed
+        ramp = 1.0 + 1e-3 * x / n
+        kw = dict(kw, tau=ramp, eps_star=0.01 * ramp, k=kw["k"] * ramp,
+                  psi_star=kw["psi_star"] * ramp, pi=kw["pi"] * ramp,
+                  psi_outer=kw["psi_outer"] * ramp)
+    return cellnet.Tissue(cellnet.chain(n), E=E, kappa=100.0**2, **kw)
+
+
+def measure_terms(repeats=5):
+    rows = []
+    for label, kw in TERMS:
+        tissue = terms_tissue(**kw)
+        run = dict(strain0=0.03, fixed_step=0.01, t_eval=[0.2], check_conservation=False)
+        tissue.simulate((0.0, 0.2), **run)  # warm-up (compiles once per process)
+        results = [tissue.simulate((0.0, 0.2), **run) for _ in range(repeats)]
+        best = min(r.stats["run_seconds"] for r in results)
+        steps = results[0].stats["steps"]
+        rows.append(dict(variant=label, n_cells=TERMS_N, steps=steps, run_seconds=best,
+                         ns_per_cell_step=best / (TERMS_N * steps) * 1e9,
+                         all_seconds=";".join(f"{r.stats['run_seconds']:.5f}"
+                                              for r in results)))
+        print(f"{label:48s} {rows[-1]['ns_per_cell_step']:7.1f} ns/cell/step", flush=True)
+    return rows
+
+
+def write_csv(path, rows, note):
+    with open(path, "w", newline="") as fh:
+        fh.write(f"# {platform.node()} {platform.machine()} {platform.processor()}, "
+                 f"{os.cpu_count()} cpus, load average {os.getloadavg()[0]:.2f}; python "
+                 f"{sys.version.split()[0]}, numpy {np.__version__}, numba "
+                 f"{numba.__version__}, h5py {h5py.__version__}, cellnet {__version__}; "
+                 f"{note}\n")
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"wrote {path}")
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
     cases = [("all outputs", dict()), ("few outputs", dict(few=True)),
@@ -90,16 +156,9 @@ def main():
         print(f"{label:28s} run {m['run_seconds']:.4f} s  write {m['write_seconds']:.4f} s  "
               f"file {m['file_bytes'] / 1024:.1f} KiB  steps {m['steps']}  "
               f"cells {m['n_cells_end']}  [{m['stored']}]", flush=True)
-    path = os.path.join(OUT, "scene_cost.csv")
-    with open(path, "w", newline="") as fh:
-        fh.write(f"# {platform.node()} {platform.machine()} {platform.processor()}, "
-                 f"{os.cpu_count()} cpus; python {sys.version.split()[0]}, numpy "
-                 f"{np.__version__}, numba {numba.__version__}, h5py {h5py.__version__}, "
-                 f"cellnet {__version__}; best of 3 after a warm-up\n")
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {path}")
+    write_csv(os.path.join(OUT, "scene_cost.csv"), rows, "best of 3 after a warm-up")
+    write_csv(os.path.join(OUT, "scene_terms.csv"), measure_terms(),
+              "best of 5 after a warm-up, 20 fixed steps")
 
 
 if __name__ == "__main__":

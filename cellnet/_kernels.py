@@ -27,6 +27,16 @@ couple locally, so ``K_G`` is eliminated cell by cell; what is left for ``K_V`` 
 pressure-like variable ``x = W K_V``, the symmetric positive-definite system
 ``(diag(s) - L) x = b`` with ``L`` the conductance-weighted graph Laplacian
 (see :func:`stage_coefficients`). For a chain ``L`` is tridiagonal.
+
+The chain loop
+--------------
+At a million cells a chain step costs what its memory traffic costs, so
+:func:`chain_integrate` streams the cells few times: one setup sweep (:func:`chain_setup`:
+Jacobian pieces, stage coefficients and Thomas factors), two sweeps per stage
+(:func:`chain_stage`), one combination and error sweep (:func:`chain_combine`) and one
+right-hand side at the accepted state. A parameter row equal in every cell is read at one
+index (:func:`parameter_steps`), and the exchange terms are skipped when no cell exchanges
+water with the outside (:func:`has_exchange`).
 """
 import numpy as np
 from numba import njit
