@@ -8,7 +8,9 @@ Measures, in one run on this machine (DESIGN.md §4 protocol: one warm-up, best 
    same run, the error of each against cellnet at ``rtol = 1e-11``; the ratio of run times at
    equal error (log-log interpolation of cellnet's work-precision curve);
 3. cellnet's cost per cell per step as a multiple of the time it takes just to stream that
-   step's working set once (every array the compiled loop touches, see ``working_set``);
+   step's working set once (every array the compiled loop touches, see ``working_set``),
+   and the floor that the six dependent tridiagonal solves of a step put under that cost
+   (:func:`tridiagonal_floor`);
 4. start-up: ``import cellnet`` and a cached ``cellnet run`` of the default scene, in fresh
    processes.
 
@@ -64,6 +66,53 @@ def stream_bandwidth(n=20_000_000, repeats=5):
     a, b, c = np.zeros(n), np.ones(n), np.full(n, 2.0)
     seconds = _best(lambda: triad(a, b, c, 3.0), repeats)
     return 24.0 * n / seconds
+
+
+def bare_tridiagonal_solver():
+    """The compiled bare Thomas solve ``x = (diag - L)^-1 b`` from precomputed factors.
+
+    ``solve(diag_inv, upper, cond, b, x)``: forward ``y_i = (b_i + cond_{i-1} y_{i-1})
+    diag_inv_i`` (``cond[i-1]`` couples cells ``i-1`` and ``i``; ``cond[-1]`` is not used),
+    backward ``x_i = y_i - upper_i x_{i+1}``, the factors as :func:`cellnet._kernels.chain_setup`
+    makes them.
+    """
+    from numba import njit
+
+    @njit(cache=False)
+    def solve(diag_inv, upper, cond, b, x):
+        m = b.size
+        prev = 0.0
+        for i in range(m):
+            prev = (b[i] + (cond[i - 1] * prev if i > 0 else 0.0)) * diag_inv[i]
+            x[i] = prev
+        nxt = 0.0
+        for i in range(m - 1, -1, -1):
+            nxt = x[i] - (upper[i] * nxt if i < m - 1 else 0.0)
+            x[i] = nxt
+        return x[0]
+
+    return solve
+
+
+def tridiagonal_floor(n=1000, repeats=200):
+    """Seconds per cell of one bare tridiagonal solve: the forward and backward recurrences.
+
+    A Rodas4 step on a chain needs six such solves one after the other (each stage's
+    right-hand side needs the previous stage), and each recurrence is a chain of dependent
+    floating-point operations that no compiler can overlap: six times this, at ``n = 1000``
+    where everything is in cache, is a floor on the cost per cell per step of the method,
+    whatever else is optimised.
+    """
+    solve = bare_tridiagonal_solver()
+    rng = np.random.default_rng(0)
+    diag_inv, upper, cond, b = (rng.uniform(0.1, 0.4, n) for _ in range(4))
+    x = np.empty(n)
+
+    def many():
+        for _ in range(repeats):
+            solve(diag_inv, upper, cond, b, x)
+
+    return _best(many, 5) / (repeats * n)
 
 
 def benchmark_tissue(n):
@@ -179,6 +228,9 @@ def main(argv=None) -> int:
     print(f"\ncellnet at rtol 1e-6: {per_cell_step * 1e9:.0f} ns per cell per step = "
           f"{per_cell_step / stream:.1f} x the time to stream the step's working set once "
           f"({doubles} doubles per cell, {stream * 1e9:.1f} ns)")
+    floor = 6 * tridiagonal_floor()
+    print(f"floor of any Rodas4 chain step (six bare tridiagonal solves in cache): "
+          f"{floor * 1e9:.0f} ns per cell per step")
     imp, run = startup_seconds()
     print(f"start-up: import cellnet {imp:.2f} s, cached `cellnet run` (default scene, no "
           f"plot) {run:.2f} s")

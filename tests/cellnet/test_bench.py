@@ -36,3 +36,30 @@ def test_working_set_counts_only_the_varying_parameter_rows():
     assert bench.working_set(uniform) == bench.WORKING_SET
     # the benchmark chain: only E varies between cells
     assert bench.working_set(bench.benchmark_tissue(50)) == bench.WORKING_SET + 1
+
+
+def test_bare_tridiagonal_solver_solves_the_chain_system():
+    """The floor's solve is a real solve: with chain_setup's factors it inverts diag(s) - L."""
+    from scipy.linalg import solve_banded
+
+    from cellnet import _kernels as K
+
+    n = 40
+    rng = np.random.default_rng(2)
+    s, cond = rng.uniform(0.5, 2.0, n), rng.uniform(0.1, 3.0, n - 1)
+    diag_inv, upper = np.empty(n), np.empty(n - 1)
+    prev_upper = 0.0
+    for i in range(n):  # the factorisation chain_setup performs
+        d = s[i] + (cond[i - 1] * (1.0 + prev_upper) if i > 0 else 0.0)
+        d += cond[i] if i < n - 1 else 0.0
+        diag_inv[i] = 1.0 / d
+        if i < n - 1:
+            prev_upper = upper[i] = -cond[i] / d
+    b, x = rng.normal(size=n), np.empty(n)
+    bench.bare_tridiagonal_solver()(diag_inv, upper, cond, b, x)
+    ab = np.zeros((3, n))
+    ab[0, 1:] = -cond
+    ab[1] = s + np.r_[cond, 0.0] + np.r_[0.0, cond]
+    ab[2, :-1] = -cond
+    np.testing.assert_allclose(x, solve_banded((1, 1), ab, b), rtol=1e-12)
+    assert K.RODAS_STAGES == 6  # the floor counts six solves per step
