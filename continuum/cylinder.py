@@ -232,7 +232,10 @@ def _newton(fun, x0, tol, maxiter=50):
         lam = 1.0
         while True:
             xn = x + lam * dx
-            fn = fun(xn[:, None])[:, 0]
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+                # a trial point outside the domain (e.g. a negative stretch under a root)
+                # gives NaN; the line search rejects it and halves the step
+                fn = fun(xn[:, None])[:, 0]
             nfn = np.linalg.norm(fn)
             if np.all(np.isfinite(fn)) and (nfn < (1 - 1e-4 * lam) * nf or nfn < 1e-13):
                 break
