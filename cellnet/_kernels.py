@@ -559,7 +559,7 @@ def next_step_size(h, err, accepted_last_rejected):
 
 
 @njit(cache=True)
-def _stiffly_accurate(A, M):
+def stiffly_accurate_tableau(A, M):
     """True when ``M`` equals the last row of ``A`` plus the last stage: ``y1 = Y_last + K_last``."""
     ns = M.size
     if M[ns - 1] != 1.0:
@@ -677,7 +677,7 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     kQ = np.empty(ns)
     exchange = has_exchange(P)
     pstep = parameter_steps(P)
-    stiffly = _stiffly_accurate(A, M)
+    stiffly = stiffly_accurate_tableau(A, M)
 
     ex0 = chain_rhs(Vc, Gc, cond, P, osm_conserved, green, fV0, fG0, psi)
     counters[3] += 1

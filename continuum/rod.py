@@ -387,6 +387,7 @@ def rod_integrate(V, G, P, bc, eulerian, c0, green, t, t_end, h, rtol, atol, h_m
     cond = np.empty(n + 1)
     YV = np.empty(n)
     YG = np.empty(n)
+    stiffly = CK.stiffly_accurate_tableau(A, M)
     RV = np.empty(n)
     RG = np.empty(n)
     Q = np.empty(n)
@@ -466,16 +467,9 @@ def rod_integrate(V, G, P, bc, eulerian, c0, green, t, t_end, h, rtol, atol, h_m
                 lin += J[DQ_V, i] * KV[s, i] + J[DQ_G, i] * KG[s, i]
             kQ[s] = (rq + lin) / sigma
         if finite:
-            for i in range(n):
-                v1 = V[i]
-                g1 = G[i]
-                for j in range(ns):
-                    v1 += M[j] * KV[j, i]
-                    g1 += M[j] * KG[j, i]
-                V1[i] = v1
-                G1[i] = g1
-                if not (v1 > 0.0 and g1 > 0.0 and np.isfinite(v1) and np.isfinite(g1)):
-                    finite = False
+            # YV, YG hold the last stage value: cellnet's combination and error sweep
+            finite, err = CK.chain_combine(V, G, KV, KG, M, YV, YG, stiffly, rtol, atol,
+                                           V1, G1)
         if not finite:
             h *= 0.25
             last_rejected = True
@@ -484,7 +478,6 @@ def rod_integrate(V, G, P, bc, eulerian, c0, green, t, t_end, h, rtol, atol, h_m
         if fixed_step > 0.0:
             h_new = fixed_step
         else:
-            err = CK.error_norm(KV[ns - 1], KG[ns - 1], V, G, V1, G1, rtol, atol)
             h_new = CK.next_step_size(h, err, last_rejected)
             if err > 1.0:
                 h = h_new
