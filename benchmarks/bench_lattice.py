@@ -51,7 +51,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
-DEFAULT_THRESHOLD = 200_000
+DEFAULT_THRESHOLD = None  # integrate.AMG_THRESHOLD unset: the integrator's own rule
 STEP_H = 1e-2            # step size (units of tau) that sets the diagonal shift s
 BYTES_PER_NNZ = 12       # SuperLU stores a double and (at most) one int32 index per entry
 
@@ -470,6 +470,8 @@ def plot(rows, wp, path, extra=()):
 
 
 def main(argv=None):
+    from cellnet import integrate
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes only (~2 min)")
     parser.add_argument("--budget", type=float, default=None,
@@ -573,7 +575,9 @@ def main(argv=None):
                 loadavg_end=os.getloadavg(), scaling_seconds=scaling_seconds,
                 total_seconds=time.perf_counter() - t0, work_precision_rerun=wp_rerun,
                 crossover=cross, skipped=skips,
-                integrator_threshold=DEFAULT_THRESHOLD)
+                integrator_rule=dict(amg_threshold_2d=integrate.AMG_THRESHOLD_2D,
+                                     amg_threshold_3d=integrate.AMG_THRESHOLD_3D,
+                                     lu_fill_limit=integrate.LU_FILL_LIMIT))
     solver_fields = ["dim", "side", "n", "solver", "step_seconds", "step_reused_seconds",
                      "us_per_cell", "step_cpu_seconds", "step_reused_cpu_seconds", "factor_seconds", "setup_seconds", "assembly_seconds",
                      "solve6_seconds", "cg_iterations", "residual", "lu_nnz", "lu_nnz_bytes",

@@ -27,8 +27,27 @@ import scipy.sparse.linalg as spla
 
 from . import _kernels as K
 
-#: networks with more cells than this use AMG-preconditioned CG instead of sparse LU
-AMG_THRESHOLD = 200_000
+#: Sparse LU (SuperLU) or CG preconditioned by smoothed-aggregation AMG (pyamg): the per-step
+#: crossovers measured by ``benchmarks/bench_lattice.py`` (benchmarks/README.md, lattice
+#: section; one BLAS thread). On 2D square lattices LU is faster up to about 2e6 cells (fill
+#: ~80 per cell); on 3D cubic lattices AMG wins from about 3e3 cells (LU 26x slower at 1e5).
+AMG_THRESHOLD_2D = 1_500_000
+AMG_THRESHOLD_3D = 3_000
+#: When set (an int), one threshold for every dimension and no fill fallback: tests and
+#: benchmarks force a path with it (0: always AMG; a huge number: always LU).
+AMG_THRESHOLD = None
+#: Fallback for networks whose LU fills in more than a lattice of their dimension would
+#: (irregular graphs, thick 2D networks): a run whose first factorisation holds more than this
+#: many nonzeros per cell goes on with AMG (at the 3D crossover the fill is 100-150 per cell,
+#: 2D lattices stay below 85 up to 2e6 cells).
+LU_FILL_LIMIT = 150
+
+
+def uses_amg(n, dim):
+    """Whether a network of ``n`` cells in ``dim`` dimensions starts with AMG-CG, not LU."""
+    if AMG_THRESHOLD is not None:
+        return n > AMG_THRESHOLD
+    return n > (AMG_THRESHOLD_3D if dim >= 3 else AMG_THRESHOLD_2D)
 
 COUNTER_NAMES = ("steps", "rejected_steps", "linear_solves", "rhs_evaluations",
                  "jacobian_evaluations")
@@ -49,12 +68,15 @@ class StepperState:
     counters : ndarray (6,)
         Steps, rejected steps, linear solves, rhs evaluations, Jacobian evaluations and the
         water exchanged with the outside (volume), accumulated over restarts.
+    linear_solver : str
+        Set by :func:`run_network`: the stage solver of its last segment.
     """
 
     t: float
     h: float
     i_out: int
     counters: np.ndarray
+    linear_solver: str = ""
 
 
 def initial_step(V, G, fV, fG, rtol, atol, span):
@@ -82,9 +104,14 @@ def run_chain(V, G, cond, P, osm_conserved, green, t_end, state, *, rtol, atol, 
 
 
 class _SparseStageSolver:
-    """Factorise and solve ``(diag(s) - L) x = b`` on a general network."""
+    """Factorise and solve ``(diag(s) - L) x = b`` on a general network.
 
-    def __init__(self, edges, cond, n):
+    Sparse LU or AMG-preconditioned CG by size and dimension (:func:`uses_amg`); an LU
+    whose fill exceeds ``LU_FILL_LIMIT`` nonzeros per cell (on more than
+    ``AMG_THRESHOLD_3D`` cells) hands the following steps to AMG. ``name`` says which ran.
+    """
+
+    def __init__(self, edges, cond, n, dim=2):
         self.n = n
         i, j = edges[:, 0], edges[:, 1]
         lap = sp.coo_matrix((np.concatenate([cond, cond]), (np.concatenate([i, j]),
@@ -97,7 +124,9 @@ class _SparseStageSolver:
         self._base = base
         self._neg_lap_diag = -lap.diagonal()
         self._diag_pos = self._locate_diagonal(base)
-        self.use_amg = n > AMG_THRESHOLD
+        self.use_amg = uses_amg(n, dim)
+        self.lu_fill = None  # nonzeros of L + U per cell, once factorised
+        self.switched = False
         self._solve = None
         self._amg = None
         self._amg_scale = 1.0
@@ -138,25 +167,40 @@ class _SparseStageSolver:
 
             self._solve = solve
         else:
-            self._solve = spla.splu(mat, permc_spec="MMD_AT_PLUS_A").solve
+            lu = spla.splu(mat, permc_spec="MMD_AT_PLUS_A")
+            self._solve = lu.solve
+            self.lu_fill = (lu.L.nnz + lu.U.nnz) / self.n
+            if (AMG_THRESHOLD is None and self.n > AMG_THRESHOLD_3D
+                    and self.lu_fill > LU_FILL_LIMIT):
+                self.use_amg = True  # this step still uses its factors; AMG from the next
+                self.switched = True
 
     def solve(self, b):
         return self._solve(b)
 
+    @property
+    def name(self):
+        """The linear solver, for ``stats['linear_solver']``."""
+        amg = "CG + smoothed-aggregation AMG (pyamg)"
+        if self.switched:
+            return f"sparse LU (fill {self.lu_fill:.0f} per cell), then {amg}"
+        return amg if self.use_amg else "sparse LU (SuperLU)"
+
 
 def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rtol, atol,
                 h_min, t_eval, out_V, out_G, max_steps, solver=None, fixed_step=0.0,
-                checkpoint_steps=0):
+                checkpoint_steps=0, dim=2):
     """Advance a general network with the Rodas4 loop (Python loop, compiled kernels).
 
     Mirrors :func:`cellnet._kernels.chain_integrate` step for step; the stage systems are
-    solved by sparse LU, or AMG-preconditioned CG above :data:`AMG_THRESHOLD` cells.
-    Returns a ``STATUS_*`` code and updates ``V, G`` and ``state`` in place.
+    solved by sparse LU or AMG-preconditioned CG (:func:`uses_amg`, ``dim`` the network's
+    dimension). Returns a ``STATUS_*`` code and updates ``V, G`` and ``state`` in place;
+    ``state.linear_solver`` names the solver that ran.
     """
     n = V.size
     A, C, M, gamma = K.RODAS_A, K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA
     ns = M.size
-    solver = solver or _SparseStageSolver(edges, cond, n)
+    solver = solver or _SparseStageSolver(edges, cond, n, dim)
     lap = solver.laplacian
     KV = np.empty((ns, n))
     KG = np.empty((ns, n))
@@ -259,4 +303,5 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
             status = K.STATUS_CHECKPOINT
             break
     state.t, state.h = t, h
+    state.linear_solver = solver.name
     return status

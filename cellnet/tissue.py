@@ -330,6 +330,7 @@ class Tissue:
         h_min = min(1e-13 * max(t1 - t0, abs(t1)), 0.5 * h0)  # a requested tiny step is no collapse
         total0 = float(V.sum())
         rows = []  # one (V, G, osmolyte row, E row) per output time written so far
+        solver_name = "tridiagonal (compiled Thomas)" if self.is_chain else ""
         divisions = 0
         birth = G.copy()
         if checkpoint_steps is None or int(checkpoint_steps) < 1:
@@ -357,7 +358,8 @@ class Tissue:
                     V, G, edges, cond, P, osm_conserved, green, t1, local, rtol=rtol,
                     atol=atol, h_min=h_min, t_eval=sub_t, out_V=out_V, out_G=out_G,
                     max_steps=remaining, fixed_step=fixed_step or 0.0,
-                    checkpoint_steps=every)
+                    checkpoint_steps=every, dim=self.network.dim)
+                solver_name = local.linear_solver
             state.t, state.h, state.i_out = local.t, local.h, first + local.i_out
             # views, no copies: out_V/out_G are fresh per segment and P is replaced (not
             # modified) by a division, so the rows stay valid at no extra memory per output
@@ -382,7 +384,7 @@ class Tissue:
         stats.update(newton_iterations=0,  # Rosenbrock: linearly implicit, no Newton
                      exchanged_volume=exchanged, water_balance_error=balance,
                      divisions=divisions, method="Rodas4",
-                     linear_solver=self._solver_name(), compile_seconds=compile_seconds,
+                     linear_solver=solver_name, compile_seconds=compile_seconds,
                      run_seconds=run_seconds, rtol=rtol, atol=atol)
         result = self._assemble(t_eval, rows, stats)
         if status != K.STATUS_DONE:
@@ -398,13 +400,6 @@ class Tissue:
                           f"(volume change vs exchanged water) at t={t1}",
                           ConservationWarning, stacklevel=2)
         return result
-
-    def _solver_name(self):
-        if self.is_chain:
-            return "tridiagonal (compiled Thomas)"
-        if self.network.n_cells > integrate.AMG_THRESHOLD:
-            return "CG + smoothed-aggregation AMG (pyamg)"
-        return "sparse LU (SuperLU)"
 
     def _assemble(self, t_eval, rows, stats):
         """Turn the output rows into a result (ragged lists when cells divided)."""
