@@ -50,11 +50,12 @@ from __future__ import annotations
 import numbers
 import operator
 
-import networkx
 import numpy as np
 import scipy.sparse
 import scipy.sparse.csgraph
-import scipy.spatial
+
+# networkx and scipy.spatial are imported where they are used (to_networkx/from_networkx,
+# voronoi_tissue): together they are a third of the start-up of a chain run
 
 __all__ = [
     "CellNetwork",
@@ -551,6 +552,8 @@ class CellNetwork:
         ce, co = _canonical(self._edges, self._offset)
         pair = ce[:, 0].astype(np.int64) * n + ce[:, 1]
         multi = m > 1 and np.unique(pair).size < m
+        import networkx
+
         G = networkx.MultiGraph() if multi else networkx.Graph()
         G.graph["periodic"] = self._periodic
         G.graph["lattice_vectors"] = (None if self._lattice_vectors is None else
@@ -874,6 +877,8 @@ def _voronoi_cells(points, box, periodic):
     while True:
         full = margin >= max(Lx, Ly)
         pts, cell, shift, kept = _surround(points, box, periodic, None if full else margin)
+        import scipy.spatial
+
         vor = scipy.spatial.Voronoi(pts)
         rp = np.asarray(vor.ridge_points, dtype=np.int64)
         a, b = rp[:, 0], rp[:, 1]
@@ -1052,6 +1057,8 @@ def from_networkx(graph):
     CellNetwork
         Walls oriented from the smaller to the larger node index.
     """
+    import networkx
+
     if not isinstance(graph, networkx.Graph):
         raise ValueError(f"graph: must be a networkx graph (got {type(graph).__name__})")
     if graph.is_directed():
