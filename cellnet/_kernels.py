@@ -82,6 +82,14 @@ RODAS_M = np.array([1.221224509226641, 6.019134481288629, 12.53708332932087,
 RODAS_STAGES = 6
 RODAS_ERROR_ORDER = 3  # order of the embedded solution; the controller uses 1/(q+1)
 
+# Magnitude below which the Thomas recurrences flush a value to zero. A disturbance decaying
+# along a chain with nothing else to feed the far field (no exchange) otherwise underflows
+# into subnormal numbers and, with a pivot ratio above 1/2, stays at the smallest one for the
+# rest of the chain; each subnormal operation takes a ~100-cycle microcode assist on x86
+# (measured: 1e5 cells, no exchange, 8x slower per step). 1e-280 is far below the round-off
+# of any volume in any unit system.
+FLUSH_TINY = 1e-280
+
 # status codes of the compiled time loop
 STATUS_DONE = 0
 STATUS_DIVISION = 1      # a cell reached twice its birth size: the caller divides it
@@ -462,6 +470,8 @@ def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, pstep, osm_conserved, green,
             if j < n:
                 b += cond[i] * (psi_n - psi_c + u_n - u_c)
             y_prev = b * diag_inv[i]
+            if abs(y_prev) < FLUSH_TINY:  # no subnormal arithmetic (see FLUSH_TINY)
+                y_prev = 0.0
             x[i] = y_prev
             Q[i] = Q_c
             flux += q_c
@@ -480,6 +490,8 @@ def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, pstep, osm_conserved, green,
         xi = x[i]
         if i < n - 1:
             xi -= upper[i] * nxt
+            if abs(xi) < FLUSH_TINY:
+                xi = 0.0
         nxt = xi
         kv = xi * coef[2, i]
         kg = Q[i] + coef[1, i] * kv

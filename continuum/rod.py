@@ -351,12 +351,16 @@ def rod_solve(J, inv, m, Tl, piv, cp, RV, RG, Q, x, KV, KG):
         if i > 0:
             b -= Tl[i] * prev
         prev = b * piv[i]
+        if abs(prev) < CK.FLUSH_TINY:  # no subnormal arithmetic (cellnet._kernels.FLUSH_TINY)
+            prev = 0.0
         x[i] = prev
     nxt = 0.0
     for i in range(n - 1, -1, -1):
         xi = x[i]
         if i < n - 1:
             xi -= cp[i] * nxt
+            if abs(xi) < CK.FLUSH_TINY:
+                xi = 0.0
         nxt = xi
         KV[i] = xi
         KG[i] = Q[i] + m[i] * xi

@@ -304,3 +304,37 @@ def test_uniform_parameter_rows_are_read_once_and_change_nothing():
         results.append((jac, coef, diag_inv, KV[4], KG[4], np.array(out[1:])))
     for a, b in zip(*results):
         np.testing.assert_array_equal(a, b)
+
+
+def test_chain_stages_never_produce_subnormal_numbers():
+    """A disturbance decaying along a chain without exchange used to underflow into subnormal
+    numbers that then stayed at the smallest one for the rest of the chain (each costs a
+    ~100-cycle assist on x86: 8x slower steps); the Thomas recurrences flush them to zero."""
+    import cellnet
+
+    n = 20_000
+    E = np.where(np.arange(n) < n // 2, 1.0, 0.7)
+    tissue = cellnet.Tissue(cellnet.chain(n), E=E, kappa=1e4)
+    V, G = tissue._initial_state(0.03)
+    P = tissue._parameter_array(tissue.pi * V)
+    cond = tissue.conductance
+    pstep, exchange = K.parameter_steps(P), K.has_exchange(P)
+    assert not exchange
+    jac, coef = np.empty((3, n)), np.empty((3, n))
+    diag_inv, upper = np.empty(n), np.empty(n - 1)
+    assert K.chain_setup(V, G, cond, P, pstep, False, False, exchange, 400.0, jac, coef,
+                         diag_inv, upper)
+    fV0, fG0, psi = np.empty(n), np.empty(n), np.empty(n)
+    K.chain_rhs(V, G, cond, P, False, False, fV0, fG0, psi)
+    KV, KG = np.zeros((6, n)), np.zeros((6, n))
+    work = [np.empty(n) for _ in range(4)]
+    for s in range(6):
+        assert K.chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, pstep, False, False, exchange,
+                             jac, coef, diag_inv, upper, K.RODAS_A, K.RODAS_C, 0.01, *work,
+                             False)[0]
+    tiny = np.finfo(float).tiny
+    for arr in (KV, KG, work[1]):
+        assert not np.any((arr != 0.0) & (np.abs(arr) < tiny))
+    # the disturbance is resolved near the step and exactly zero far from it
+    assert np.abs(KV[:, n // 2 - 5:n // 2 + 5]).max() > 1e-6
+    assert np.all(KV[:, :n // 4] == 0.0)
