@@ -15,7 +15,7 @@ its first, commented, line).
 
 A second table, ``benchmarks/results/scene_terms.csv``, is the cost of the model's terms in
 the compiled chain loop: a 10^5-cell chain advanced by 20 fixed steps (so that every variant
-does the same steps), in ns per cell per step, best of 5 after a warm-up, variants in turn
+does the same steps), in ns per cell per step, best of 7 timed round-robin after a warm-up, variants in turn
 adding a stiffness step (a parameter row that varies between cells), bulk exchange, outer
 walls, conserved osmolytes and per-cell values of every parameter. The loop skips the
 exchange terms when no cell exchanges and reads a uniform parameter row at one index
@@ -110,19 +110,28 @@ def terms_tissue(step=True, per_cell=False, **kw):
     return cellnet.Tissue(cellnet.chain(n), E=E, kappa=100.0**2, **kw)
 
 
-def measure_terms(repeats=5):
-    rows = []
-    for label, kw in TERMS:
-        tissue = terms_tissue(**kw)
-        run = dict(strain0=0.03, fixed_step=0.01, t_eval=[0.2], check_conservation=False)
+def measure_terms(repeats=7):
+    """ns per cell per step of each ``TERMS`` variant, timed round-robin (best of ``repeats``).
+
+    Round-robin, so that a burst of load on this shared machine hits every variant alike.
+    """
+    run = dict(strain0=0.03, fixed_step=0.01, t_eval=[0.2], check_conservation=False)
+    tissues = [terms_tissue(**kw) for _, kw in TERMS]
+    for tissue in tissues:
         tissue.simulate((0.0, 0.2), **run)  # warm-up (compiles once per process)
-        results = [tissue.simulate((0.0, 0.2), **run) for _ in range(repeats)]
-        best = min(r.stats["run_seconds"] for r in results)
-        steps = results[0].stats["steps"]
-        rows.append(dict(variant=label, n_cells=TERMS_N, steps=steps, run_seconds=best,
-                         ns_per_cell_step=best / (TERMS_N * steps) * 1e9,
-                         all_seconds=";".join(f"{r.stats['run_seconds']:.5f}"
-                                              for r in results)))
+    times = [[] for _ in TERMS]
+    steps = [0] * len(TERMS)
+    for _ in range(repeats):
+        for k, tissue in enumerate(tissues):
+            res = tissue.simulate((0.0, 0.2), **run)
+            times[k].append(res.stats["run_seconds"])
+            steps[k] = res.stats["steps"]
+    rows = []
+    for (label, _), t, nsteps in zip(TERMS, times, steps):
+        best = min(t)
+        rows.append(dict(variant=label, n_cells=TERMS_N, steps=nsteps, run_seconds=best,
+                         ns_per_cell_step=best / (TERMS_N * nsteps) * 1e9,
+                         all_seconds=";".join(f"{x:.5f}" for x in t)))
         print(f"{label:48s} {rows[-1]['ns_per_cell_step']:7.1f} ns/cell/step", flush=True)
     return rows
 
@@ -158,7 +167,7 @@ def main():
               f"cells {m['n_cells_end']}  [{m['stored']}]", flush=True)
     write_csv(os.path.join(OUT, "scene_cost.csv"), rows, "best of 3 after a warm-up")
     write_csv(os.path.join(OUT, "scene_terms.csv"), measure_terms(),
-              "best of 5 after a warm-up, 20 fixed steps")
+              "best of 7 round-robin after a warm-up, 20 fixed steps")
 
 
 if __name__ == "__main__":
