@@ -314,7 +314,10 @@ class Tissue:
         start = time.perf_counter()
         fV, fG, psi = np.empty_like(V), np.empty_like(V), np.empty_like(V)
         edges = np.ascontiguousarray(self.network.edges)
-        K.network_rhs(V, G, edges, cond, P, osm_conserved, green, fV, fG, psi)
+        if self.is_chain:  # a chain run loads the chain kernels only
+            K.chain_rhs(V, G, cond, P, osm_conserved, green, fV, fG, psi)
+        else:
+            K.network_rhs(V, G, edges, cond, P, osm_conserved, green, fV, fG, psi)
         if first_step is None:
             h0 = integrate.initial_step(V, G, fV, fG, rtol, atol, t1 - t0)
         else:

@@ -316,3 +316,25 @@ def test_stage_solver_choice_follows_the_measured_crossovers(monkeypatch):
                                                                 "AMG (pyamg)")
     np.testing.assert_allclose(switched.volume, lu.volume, rtol=1e-9)
     assert abs(switched.stats["water_balance_error"]) < 1e-9
+
+
+def test_a_chain_run_compiles_only_the_chain_kernels():
+    """In a fresh process a chain simulation compiles (or loads) the compiled chain loop and
+    its right-hand side, nothing of the network path, and imports no continuum solver."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import cellnet\n"
+        "from numba.core.registry import CPUDispatcher\n"
+        "from cellnet import _kernels as K\n"
+        "cellnet.Tissue(cellnet.chain(50), E=1.0, kappa=4.0).simulate((0, 1), strain0=0.03)\n"
+        "used = sorted(n for n in dir(K) if isinstance(getattr(K, n), CPUDispatcher)\n"
+        "              and getattr(K, n).signatures)\n"
+        "print(' '.join(used))\n"
+        "print('continuum.rod' in sys.modules, 'scipy.spatial' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split("\n")
+    assert out[0].split() == ["chain_integrate", "chain_rhs"]
+    assert out[1] == "False False"
