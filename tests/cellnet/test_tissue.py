@@ -118,14 +118,38 @@ def test_accurate_positive_runs_across_stiffness(lh_over_l):
     assert np.max(np.abs(res.grown_volume[-1] / G_ref - 1)) < 1e-6
 
 
-def test_chain_and_sparse_paths_agree():
-    tissue = step_chain(50, 30.0, k=1.0, psi_star=0.05, growth="green", osmolytes="conserved",
-                        pi=0.1)
+EXCHANGES = {"none": dict(),
+             "bulk": dict(k=1.0, psi_star=0.05),
+             "outer walls": dict(kappa_outer=2.0, psi_outer=0.04)}
+
+
+@pytest.mark.parametrize("growth", ["linear", "green"])
+@pytest.mark.parametrize("osmolytes", ["fixed", "conserved"])
+@pytest.mark.parametrize("exchange", list(EXCHANGES))
+@pytest.mark.parametrize("per_cell", [False, True])
+def test_chain_and_sparse_paths_agree(growth, osmolytes, exchange, per_cell):
+    """The compiled chain loop (fused sweeps, skipped exchange terms, uniform rows read at one
+    index) against the general network path on the same chain, in every mode."""
+    n = 50
+    kw = dict(EXCHANGES[exchange], growth=growth, osmolytes=osmolytes, pi=0.1)
+    if per_cell:  # every parameter row varies between cells
+        ramp = 1.0 + 0.1 * np.sin(np.arange(n))
+        kw.update(tau=ramp, eps_star=0.01 * ramp, pi=0.1 * ramp)
+        for key in ("k", "psi_star", "kappa_outer", "psi_outer"):
+            if key in kw:
+                kw[key] = kw[key] * ramp
+    tissue = step_chain(n, 30.0, **kw)
     a = tissue.simulate((0.0, 1.0), strain0=0.05, rtol=1e-7)
     tissue.is_chain = False  # force the general path on the same chain
     b = tissue.simulate((0.0, 1.0), strain0=0.05, rtol=1e-7)
     assert a.stats["steps"] == b.stats["steps"]
     np.testing.assert_allclose(a.volume, b.volume, rtol=1e-11)
+    np.testing.assert_allclose(a.grown_volume, b.grown_volume, rtol=1e-11)
+    assert a.stats["exchanged_volume"] == pytest.approx(b.stats["exchanged_volume"],
+                                                        rel=1e-9, abs=1e-13)
+    assert abs(a.stats["water_balance_error"]) < 1e-12
+    if exchange == "none":
+        assert a.stats["exchanged_volume"] == 0.0
 
 
 @pytest.mark.parametrize("chain", [True, False])
