@@ -247,6 +247,20 @@ def jacobian_diagonals(V, G, P, osm_conserved, green, jac):
 
 
 @njit(cache=True, fastmath=FASTMATH)
+def reduced_coefficients(sigma, wV, wG, dV, dG, gV, gG):
+    """One cell's coefficients of the reduced stage system (see :func:`stage_coefficients`).
+
+    Returns ``(1/(sigma - gG), m, W, s, ok)`` from the cell's Jacobian pieces; ``ok`` is
+    False when ``1/(sigma - gG)``, ``W`` or ``s`` is not positive.
+    """
+    inv = 1.0 / (sigma - gG)
+    m = gV * inv
+    W = wV + wG * m
+    s = (sigma - (dV + dG * m)) / W
+    return inv, m, W, s, (inv > 0.0 and W > 0.0 and s > 0.0)
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def stage_coefficients(jac, sigma, coef):
     """Per-cell coefficients of the reduced stage system for ``sigma = 1/(h gamma)``.
 
@@ -264,13 +278,9 @@ def stage_coefficients(jac, sigma, coef):
     """
     ok = True
     for i in range(jac.shape[1]):
-        inv = 1.0 / (sigma - jac[5, i])
-        m = jac[4, i] * inv
-        W = jac[0, i] + jac[1, i] * m
-        D = jac[2, i] + jac[3, i] * m
-        s = (sigma - D) / W
-        if not (inv > 0.0 and W > 0.0 and s > 0.0):
-            ok = False
+        inv, m, W, s, good = reduced_coefficients(sigma, jac[0, i], jac[1, i], jac[2, i],
+                                                  jac[3, i], jac[4, i], jac[5, i])
+        ok = ok and good
         coef[0, i] = inv
         coef[1, i] = m
         coef[2, i] = W
@@ -353,13 +363,9 @@ def chain_setup(V, G, cond, P, pstep, osm_conserved, green, exchange, sigma, jac
             dG = -out * wG
         g, dg = growth_rate(a, P[P_EPS_STAR, i * pstep[P_EPS_STAR]],
                             P[P_INV_TAU, i * pstep[P_INV_TAU]], green)
-        inv = 1.0 / (sigma - (g - a * dg))
-        m = dg * inv
-        W = wV + wG * m
+        inv, m, W, s, good = reduced_coefficients(sigma, wV, wG, dV, dG, dg, g - a * dg)
+        ok = ok and good
         inv_W = 1.0 / W
-        s = (sigma - (dV + dG * m)) * inv_W
-        if not (inv > 0.0 and W > 0.0 and s > 0.0):
-            ok = False
         jac[0, i] = wG
         jac[1, i] = dV
         jac[2, i] = dG
