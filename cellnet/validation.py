@@ -10,9 +10,9 @@ import math
 import numpy as np
 
 
-def scalar(name, value):
-    """A finite real scalar (booleans, arrays, NaN and inf refused)."""
-    if isinstance(value, (bool, np.bool_)):
+def _real(name, value):
+    """A real scalar as a float, inf and NaN let through (booleans, None, arrays refused)."""
+    if isinstance(value, (bool, np.bool_)) or value is None:
         raise ValueError(f"{name} must be a real number, got {value!r}")
     try:
         arr = np.asarray(value, dtype=float)
@@ -20,7 +20,12 @@ def scalar(name, value):
         raise ValueError(f"{name} must be a real number, got {value!r}") from None
     if arr.ndim != 0:
         raise ValueError(f"{name} must be a scalar, got an array of shape {arr.shape}")
-    x = float(arr)
+    return float(arr)
+
+
+def scalar(name, value):
+    """A finite real scalar (booleans, arrays, NaN and inf refused)."""
+    x = _real(name, value)
     if not math.isfinite(x):
         raise ValueError(f"{name} must be finite, got {x}")
     return x
@@ -44,9 +49,17 @@ def positive(name, value):
 
 def positive_or_inf(name, value):
     """A scalar ``> 0`` where ``inf`` (or ``None``) means "switched off" (e.g. no growth)."""
-    x = float(value) if value is not None else math.inf
+    x = math.inf if value is None else _real(name, value)
     if math.isnan(x) or x <= 0:
         raise ValueError(f"{name} must be > 0 (or inf: no growth), got {value!r}")
+    return x
+
+
+def nonnegative_or_inf(name, value):
+    """A scalar ``>= 0`` where ``inf`` is allowed (e.g. an infinitely fast exchange)."""
+    x = _real(name, value)
+    if math.isnan(x) or x < 0:
+        raise ValueError(f"{name} must be >= 0 (or inf), got {x}")
     return x
 
 

@@ -112,7 +112,9 @@ import math
 import numpy as np
 
 from cellnet.validation import nonnegative as _nonneg
+from cellnet.validation import nonnegative_or_inf as _nonneg_or_inf
 from cellnet.validation import positive as _positive
+from cellnet.validation import positive_or_inf as _positive_or_inf
 from cellnet.validation import scalar as _finite
 
 __all__ = ["Sphere", "SphereResult", "SphereSteady", "uniform_swelling",
@@ -123,35 +125,6 @@ __all__ = ["Sphere", "SphereResult", "SphereSteady", "uniform_swelling",
 # --------------------------------------------------------------------------------------------
 # validation
 # --------------------------------------------------------------------------------------------
-
-def _scalar(name, value):
-    if isinstance(value, (bool, np.bool_)) or value is None:
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if arr.ndim != 0:
-        raise ValueError(f"{name} must be a scalar, got an array of shape {arr.shape}")
-    x = float(arr)
-    if math.isnan(x):
-        raise ValueError(f"{name} must be a number, got nan")
-    return x
-
-
-def _positive_or_inf(name, value):
-    x = _scalar(name, value)
-    if x <= 0:
-        raise ValueError(f"{name} must be > 0 (or inf), got {x}")
-    return x
-
-
-def _nonneg_or_inf(name, value):
-    x = _scalar(name, value)
-    if x < 0:
-        raise ValueError(f"{name} must be >= 0 (or inf), got {x}")
-    return x
-
 
 def _grid_size(value):
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
