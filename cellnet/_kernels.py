@@ -33,7 +33,7 @@ The chain loop
 At a million cells a chain step costs what its memory traffic costs, so
 :func:`chain_integrate` streams the cells few times: one setup sweep (:func:`chain_setup`:
 Jacobian pieces, stage coefficients and Thomas factors), two sweeps per stage
-(:func:`chain_stage`), one combination and error sweep (:func:`chain_combine`) and one
+(:func:`chain_stage`), one combination and error sweep (:func:`combine_stages`) and one
 right-hand side at the accepted state. A parameter row equal in every cell is read at one
 index (:func:`parameter_steps`), and the exchange terms are skipped when no cell exchanges
 water with the outside (:func:`has_exchange`).
@@ -529,26 +529,6 @@ def stage_back_substitute(coef, Q, x, KV, KG):
         KG[i] = Q[i] + coef[1, i] * kv
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def error_norm(err_V, err_G, V0, G0, V1, G1, rtol, atol):
-    """Max-norm of the scaled local error ``|e| / (atol + rtol max(|y0|, |y1|))``.
-
-    The max norm (not scipy's RMS) so that an error localised at one interface of a long
-    chain is not diluted by the number of cells.
-    """
-    worst = 0.0
-    for i in range(V0.size):
-        sv = atol + rtol * max(abs(V0[i]), abs(V1[i]))
-        e = abs(err_V[i]) / sv
-        if e > worst:
-            worst = e
-        sg = atol + rtol * max(abs(G0[i]), abs(G1[i]))
-        e = abs(err_G[i]) / sg
-        if e > worst:
-            worst = e
-    return worst
-
-
 @njit(cache=True)
 def hermite(t0, t1, y0, f0, y1, f1, t, out):
     """Cubic Hermite interpolation of one step at time ``t`` into ``out``."""
@@ -577,6 +557,23 @@ def next_step_size(h, err, accepted_last_rejected):
 
 
 @njit(cache=True)
+def step_decision(h, err, physical, last_rejected, fixed_step):
+    """Accept or reject a tried step, and the step to use next: ``(accepted, h_next)``.
+
+    A step that left the physical domain (``physical`` false: a non-positive or non-finite
+    volume) is retried at a quarter of its size; with ``fixed_step > 0`` every other step is
+    accepted and followed by ``fixed_step``; otherwise the scaled error ``err`` decides and
+    :func:`next_step_size` gives the next step either way. Shared by the compiled chain and
+    rod loops and the network loop.
+    """
+    if not physical:
+        return False, h * 0.25
+    if fixed_step > 0.0:
+        return True, fixed_step
+    return err <= 1.0, next_step_size(h, err, last_rejected)
+
+
+@njit(cache=True)
 def stiffly_accurate_tableau(A, M):
     """True when ``M`` equals the last row of ``A`` plus the last stage: ``y1 = Y_last + K_last``."""
     ns = M.size
@@ -589,13 +586,16 @@ def stiffly_accurate_tableau(A, M):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def chain_combine(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1):
+def combine_stages(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1):
     """The new state ``y1 = y0 + sum_j M_j K_j`` and the scaled max-norm of the error estimate.
 
     For a stiffly accurate tableau ``y1 = Y_last + K_last`` from the kept last stage value,
-    so the earlier stages are not read again. The error estimate is the last stage ``K``
-    (see :func:`error_norm`). Returns ``(physical, err)``: ``physical`` is False when some
-    new volume is not positive or not finite.
+    so the earlier stages are not read again (otherwise ``YV, YG`` are not used). The error
+    estimate is the last stage ``K``, measured in the max-norm of the scaled local error
+    ``|e| / (atol + rtol max(|y0|, |y1|))``: the max norm, not scipy's RMS, so that an error
+    localised at one interface of a long chain is not diluted by the number of cells.
+    Returns ``(physical, err)``: ``physical`` is False when some new volume is not positive
+    or not finite.
     """
     ns = M.size
     physical = True
@@ -634,7 +634,7 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     Advances ``V, G`` (modified in place) from ``t`` towards ``t_end``, writing the state at
     ``t_eval[i_out:]`` into ``out_V, out_G`` rows ``i_out...`` by Hermite interpolation.
     A step is one fused setup sweep (:func:`chain_setup`), two sweeps per stage
-    (:func:`chain_stage`), one combination sweep (:func:`chain_combine`) and, once accepted,
+    (:func:`chain_stage`), one combination sweep (:func:`combine_stages`) and, once accepted,
     one right-hand side at the new state; the exchange terms are skipped when no cell
     exchanges water with the outside (:func:`has_exchange`).
 
@@ -743,24 +743,16 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
                 rq += C[s, j] / h * kQ[j]
             kQ[s] = (rq + lin) / sigma
             total_q += M[s] * kQ[s]
+        err = 0.0
         if physical:
-            physical, err = chain_combine(Vc, Gc, KV, KG, M, YV, YG, stiffly, rtol, atol,
+            physical, err = combine_stages(Vc, Gc, KV, KG, M, YV, YG, stiffly, rtol, atol,
                                           V1, G1)
-        if not physical:
-            # a stage left the physical domain (negative volume) or overflowed
-            h *= 0.25
+        accepted, h_new = step_decision(h, err, physical, last_rejected, fixed_step)
+        if not accepted:
+            h = h_new
             last_rejected = True
             counters[1] += 1
             continue
-        if fixed_step > 0.0:
-            h_new = fixed_step
-        else:
-            h_new = next_step_size(h, err, last_rejected)
-            if err > 1.0:
-                h = h_new
-                last_rejected = True
-                counters[1] += 1
-                continue
         # accepted
         t_new = t_end if final else t + h
         counters[5] += total_q

@@ -209,6 +209,7 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
     Q, b = np.empty(n), np.empty(n)
     jac = np.empty((6, n))
     coef = np.empty((4, n))
+    V1, G1 = np.empty(n), np.empty(n)
     ex_stage = np.zeros(ns)
     counters = state.counters
     t, h = state.t, state.h
@@ -262,26 +263,15 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
             x = solver.solve(b)
             K.stage_back_substitute(coef, Q, x, KV[s], KG[s])
             counters[2] += 1
+        err = 0.0
         if physical:
-            V1 = V + M @ KV
-            G1 = G + M @ KG
-            physical = bool(np.all(V1 > 0.0) and np.all(G1 > 0.0)
-                            and np.all(np.isfinite(V1)) and np.all(np.isfinite(G1)))
-        if not physical:
-            h *= 0.25
+            physical, err = K.combine_stages(V, G, KV, KG, M, V, G, False, rtol, atol, V1, G1)
+        accepted, h_new = K.step_decision(h, err, physical, last_rejected, fixed_step)
+        if not accepted:
+            h = h_new
             last_rejected = True
             counters[1] += 1
             continue
-        if fixed_step > 0.0:
-            h_new = fixed_step
-        else:
-            err = K.error_norm(KV[ns - 1], KG[ns - 1], V, G, V1, G1, rtol, atol)
-            h_new = K.next_step_size(h, err, last_rejected)
-            if err > 1.0:
-                h = h_new
-                last_rejected = True
-                counters[1] += 1
-                continue
         t_new = t_end if final else t + h
         counters[5] += K._stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma,
                                          osm_conserved)

@@ -470,24 +470,17 @@ def rod_integrate(V, G, P, bc, eulerian, c0, green, t, t_end, h, rtol, atol, h_m
             for i in range(n):
                 lin += J[DQ_V, i] * KV[s, i] + J[DQ_G, i] * KG[s, i]
             kQ[s] = (rq + lin) / sigma
+        err = 0.0
         if finite:
             # YV, YG hold the last stage value: cellnet's combination and error sweep
-            finite, err = CK.chain_combine(V, G, KV, KG, M, YV, YG, stiffly, rtol, atol,
+            finite, err = CK.combine_stages(V, G, KV, KG, M, YV, YG, stiffly, rtol, atol,
                                            V1, G1)
-        if not finite:
-            h *= 0.25
+        accepted, h_new = CK.step_decision(h, err, finite, last_rejected, fixed_step)
+        if not accepted:
+            h = h_new
             last_rejected = True
             counters[1] += 1
             continue
-        if fixed_step > 0.0:
-            h_new = fixed_step
-        else:
-            h_new = CK.next_step_size(h, err, last_rejected)
-            if err > 1.0:
-                h = h_new
-                last_rejected = True
-                counters[1] += 1
-                continue
         t_new = t_end if final else t + h
         dq = 0.0
         for j in range(ns):

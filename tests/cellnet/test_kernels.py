@@ -199,12 +199,25 @@ def test_growth_rate_matches_reference():
     assert K.growth_rate(1.0, 0.25, 1.0, False) == (0.0, 0.0)
 
 
-def test_error_norm_and_hermite_match_reference():
+def test_stage_combination_error_norm_and_hermite_match_reference():
     rng = np.random.default_rng(3)
     n = 50
-    args = [rng.normal(size=n) for _ in range(6)]
-    assert K.error_norm(*args, 1e-6, 1e-9) == pytest.approx(R.error_norm(*args, 1e-6, 1e-9),
-                                                            rel=1e-14)
+    V, G = rng.uniform(0.5, 2.0, n), rng.uniform(0.5, 2.0, n)
+    KV, KG = 1e-3 * rng.normal(size=(6, n)), 1e-3 * rng.normal(size=(6, n))
+    M = K.RODAS_M
+    V1, G1 = V + M @ KV, G + M @ KG
+    err = R.error_norm(KV[-1], KG[-1], V, G, V1, G1, 1e-6, 1e-9)
+    # generic combination, and the stiffly accurate one from the last stage value
+    YV, YG = V + K.RODAS_A[5, :5] @ KV[:5], G + K.RODAS_A[5, :5] @ KG[:5]
+    assert K.stiffly_accurate_tableau(K.RODAS_A, M)
+    for stiffly in (False, True):
+        out_V, out_G = np.empty(n), np.empty(n)
+        ok, e = K.combine_stages(V, G, KV, KG, M, YV, YG, stiffly, 1e-6, 1e-9, out_V, out_G)
+        assert ok and e == pytest.approx(err, rel=1e-10)
+        np.testing.assert_allclose(out_V, V1, rtol=1e-14)
+        np.testing.assert_allclose(out_G, G1, rtol=1e-14)
+    KV[2, 7] = -1e3  # a negative new volume: not physical
+    assert not K.combine_stages(V, G, KV, KG, M, YV, YG, False, 1e-6, 1e-9, out_V, out_G)[0]
     y0, f0, y1, f1 = (rng.normal(size=n) for _ in range(4))
     out = np.empty(n)
     for t in (0.3, 0.77, 1.0):
