@@ -533,10 +533,13 @@ def growth_numpy(a, eps_star, inv_tau, green):
     return np.where(on, x * inv_tau, 0.0), np.where(on, inv_tau, 0.0)
 
 
-def rhs_numpy(V, G, P, bc, eulerian, c0, green):
-    """Numpy twin of :func:`rod_rhs`: returns ``fV, fG, inflow``."""
+def _water_numpy(V, G, psi, P, bc, eulerian, c0, green):
+    """The water part of the rod's right-hand side for water potentials ``psi``.
+
+    Returns ``fV, fG, flow`` (the face fluxes between cells), the end inflows ``qL, qR`` and
+    the total water inflow.
+    """
     cond = conductances_numpy(V, P, bc, eulerian, c0)
-    psi = P[R_E] * (V / G - 1.0)
     bulk = P[R_KB] * V * (P[R_PSTAR] - psi)
     flow = cond[1:-1] * (psi[:-1] - psi[1:])
     fV = bulk.copy()
@@ -547,7 +550,14 @@ def rhs_numpy(V, G, P, bc, eulerian, c0, green):
     fV[0] += qL
     fV[-1] += qR
     g, _ = growth_numpy(V / G, P[R_EPSSTAR], P[R_INVTAU], green)
-    return fV, G * g, float(bulk.sum() + qL + qR)
+    return fV, G * g, flow, qL, qR, float(bulk.sum() + qL + qR)
+
+
+def rhs_numpy(V, G, P, bc, eulerian, c0, green):
+    """Numpy twin of :func:`rod_rhs`: returns ``fV, fG, inflow``."""
+    psi = P[R_E] * (V / G - 1.0)
+    fV, fG, _, _, _, inflow = _water_numpy(V, G, psi, P, bc, eulerian, c0, green)
+    return fV, fG, inflow
 
 
 def jacobian_numpy(V, G, P, bc, eulerian, c0, green):
@@ -699,19 +709,9 @@ def osmolyte_rhs_numpy(V, G, N, xi, P, bc, eulerian, c0, green, D, adv, obc, pi_
     ``sum(fV)`` and ``sum(fN)`` up to round-off. ``h``: the material cell lengths (frozen
     diffusive geometry when ``eulerian`` is False).
     """
-    cond = conductances_numpy(V, P, bc, eulerian, c0)
     pi = N / V
     psi = P[R_E] * (V / G - 1.0) - pi + pi_ref
-    bulk = P[R_KB] * V * (P[R_PSTAR] - psi)
-    flow = cond[1:-1] * (psi[:-1] - psi[1:])
-    fV = bulk.copy()
-    fV[1:] += flow
-    fV[:-1] -= flow
-    qL = cond[0] * (bc[2, 0] - psi[0])
-    qR = cond[-1] * (bc[2, 1] - psi[-1])
-    fV[0] += qL
-    fV[-1] += qR
-    g, _ = growth_numpy(V / G, P[R_EPSSTAR], P[R_INVTAU], green)
+    fV, fG, flow, qL, qR, water_in = _water_numpy(V, G, psi, P, bc, eulerian, c0, green)
     # osmolytes: upwind advection with the face water flux, diffusion through the half cells
     geo = V if eulerian else h
     with np.errstate(divide="ignore"):
@@ -730,8 +730,7 @@ def osmolyte_rhs_numpy(V, G, N, xi, P, bc, eulerian, c0, green, D, adv, obc, pi_
             ph = adv * q * (pib if q > 0 else pi[i]) + (pib - pi[i]) / half[i]
             fN[i] += ph
             ends[side] = ph
-    return (fV, G * g, fN, float(bulk.sum() + qL + qR),
-            float(src.sum() + ends[0] + ends[1]))
+    return fV, fG, fN, water_in, float(src.sum() + ends[0] + ends[1])
 
 
 def _osmolyte_pack(fV, fG, fN, qw, qo):
