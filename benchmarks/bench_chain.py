@@ -1,6 +1,6 @@
 """Work-precision benchmark of a chain of Lockhart cells: cellnet against scipy.
 
-Problem (nondimensional: E0 = 1, tau = 1, cell length l = 1), DESIGN.md §2.2:
+Problem (nondimensional: E0 = 1, tau = 1, cell length l = 1), the network model of docs/theory/network.rst:
 a chain of ``n`` cells with a stiffness step in the middle (``E = 1`` for ``x < n/2``,
 ``E = 0.7`` beyond), ``L_h/l = 100`` (``kappa = 1e4``), bulk supply ``k = 1``,
 ``psi* = 0.05``, ``pi = 0``, ``eps* = 0``, linear growth, initial strain ``0.03``, grown over
@@ -9,7 +9,7 @@ one ``tau`` (``t_span = (0, 1)``, output at ``t = 1`` only).
 Error of a run: ``max_i |V_i - V_ref,i| / V_ref,i`` at ``t = 1``; ``V_ref`` is cellnet at
 ``rtol = 1e-11``, checked against scipy's Radau at ``rtol = 1e-11`` for the smallest ``n``.
 
-Methods, all in the same process and run (DESIGN.md §4: one warm-up, best of several timings):
+Methods, all in the same process and run (docs/conventions.rst: one warm-up, best of several timings):
 
 - ``cellnet``: ``Tissue.simulate`` (compiled adaptive Rodas4, tridiagonal solves),
   timed by ``stats['run_seconds']`` (compile time excluded, reported apart);

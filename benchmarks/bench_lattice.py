@@ -1,6 +1,6 @@
 """Lattices: sparse direct (SuperLU) against AMG-preconditioned CG (pyamg), scaling and crossover.
 
-Two studies, one run (DESIGN.md §4: one warm-up, best of several, machine and versions saved):
+Two studies, one run (docs/conventions.rst: one warm-up, best of several, machine and versions saved):
 
 1. *Stage solver scaling* (issue #7): the Rodas4 stage matrix ``diag(s) - L`` of a square
    (2D, ``n = 10^2 ... 4 x 10^6``) or cubic (3D, ``n = 10^3 ... 10^6``) lattice of ``n`` cells,

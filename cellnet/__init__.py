@@ -1,4 +1,6 @@
-"""cellnet: networks of Lockhart cells that grow by taking up water (DESIGN.md §2.1-2.2).
+"""cellnet: networks of Lockhart cells that grow by taking up water.
+
+The models are described in :doc:`/theory/cell` and :doc:`/theory/network`.
 
 Public names are imported lazily so that ``import cellnet`` stays cheap (no numba compile,
 no scipy) until a name is used.

@@ -1,4 +1,4 @@
-"""Numba kernels of the cell-network model (DESIGN.md §2.2) and of its Rosenbrock integrator.
+"""Numba kernels of the cell-network model (:doc:`/theory/network`) and of its Rosenbrock integrator.
 
 Every function here takes arrays and scalars only and is compiled with ``cache=True`` so that
 a second process recompiles nothing. Each kernel has a plain-numpy twin in

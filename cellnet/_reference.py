@@ -5,7 +5,6 @@ vectorised way (dense or scipy linear algebra, no loops where numpy has an opera
 that the tests can check the compiled kernels against an independent implementation.
 """
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
 
 from . import _kernels as K
@@ -76,19 +75,6 @@ def stage_solve(V, G, edges, cond, P, osm_conserved, green, sigma, RV, RG):
     J = jacobian(V, G, edges, cond, P, osm_conserved, green)
     k = np.linalg.solve(sigma * np.eye(2 * n) - J, np.r_[RV, RG])
     return k[:n], k[n:]
-
-
-def chain_tridiagonal_solve(s, cond, b):
-    """Solve ``(diag(s) - L) x = b`` on a chain with scipy's banded solver."""
-    n = s.size
-    diag = s.copy()
-    diag[:-1] += cond
-    diag[1:] += cond
-    ab = np.zeros((3, n))
-    ab[0, 1:] = -cond
-    ab[1] = diag
-    ab[2, :-1] = -cond
-    return scipy.linalg.solve_banded((1, 1), ab, b)
 
 
 def error_norm(err_V, err_G, V0, G0, V1, G1, rtol, atol):

@@ -1,6 +1,6 @@
 """``cellnet bench``: a quick version of the benchmark suite that prints the ratios.
 
-Measures, in one run on this machine (DESIGN.md §4 protocol: one warm-up, best of several):
+Measures, in one run on this machine (the protocol of :doc:`/conventions`: one warm-up, best of several):
 
 1. the memory bandwidth of a streaming triad kernel ``a = b + s c`` (the physical limit);
 2. the chain of the issue benchmark (stiffness step, ``L_h/l = 100``, grown over one ``tau``)

@@ -13,7 +13,7 @@ Sec. "The hydromechanical basis of cell growth"):
     \qquad\text{(eqn ortega: wall creep plus elasticity)},
 
 with the ramp :math:`(x)_+ = \max(x, 0)` (the paper prints
-:math:`\max(x, \cdot)`; this is the corrected form, see DESIGN §2.6).
+:math:`\max(x, \cdot)`; this is the corrected form, see :doc:`/theory/errata`).
 In steady growth (:math:`\dot p = 0`, eqn lockhart-pressure)
 
 .. math::

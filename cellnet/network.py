@@ -1,7 +1,7 @@
 """Cell networks: the geometry and topology of a tissue of cells exchanging water.
 
 A :class:`CellNetwork` is an undirected graph whose nodes are cells and whose edges are the
-walls between neighbouring cells. It carries only geometry; the physics (DESIGN §2.2) lives in
+walls between neighbouring cells. It carries only geometry; the physics (:doc:`/theory/network`) lives in
 :mod:`cellnet.tissue`, which turns a wall's area ``A_ij`` and a permeability ``kappa_ij`` into
 the wall conductance ``c_ij = kappa_ij A_ij``.
 

@@ -1287,7 +1287,7 @@ def output_times_of(scene: dict) -> np.ndarray:
 def summarise(scene: dict, tissue, result) -> dict:
     """Cells per ``L_h``, pressure drop across the step and transition length of a chain run.
 
-    Definitions (DESIGN.md §2.6): ``Delta p`` is the difference of the plateau pressures far
+    Definitions (see :doc:`/theory/errata`): ``Delta p`` is the difference of the plateau pressures far
     left and far right of the step (means over the outer quarters of each side); the
     transition length is ``L_c = -Delta p / (2 p'(0))`` with ``p'(0)`` the pressure gradient
     across the step (cell-centre difference of the two cells beside it), a length.

@@ -1,4 +1,4 @@
-"""One HDF5 file per run (DESIGN.md §4), readable with plain h5py.
+"""One HDF5 file per run (see :doc:`/conventions`), readable with plain h5py.
 
 Layout::
 

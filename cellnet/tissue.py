@@ -1,4 +1,4 @@
-"""The network model of Lockhart cells (DESIGN.md §2.2): parameters, validation, runs.
+"""The network model of Lockhart cells (:doc:`/theory/network`): parameters, validation, runs.
 
 Cell ``i`` has volume ``V_i``, grown volume ``G_i``, stretch ``a_i = V_i/G_i``, strain
 ``eps_i = a_i - 1``, turgor ``p_i = E_i eps_i`` and water potential ``psi_i = p_i - pi_i``:
@@ -140,7 +140,7 @@ def _warm_up(chain: bool) -> float:
 
 
 class Tissue:
-    """A network of Lockhart cells exchanging water (DESIGN.md §2.2).
+    """A network of Lockhart cells exchanging water (see :doc:`/theory/network`).
 
     Parameters
     ----------

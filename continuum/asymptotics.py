@@ -19,7 +19,7 @@ are solved to first order in the softening ``eta``:
   no flux at the apex, ``eps* >= p*``, a growth zone ``[0, Sigma)`` followed by a purely elastic
   zone.  See :func:`tip_growth_asymptotic` and :func:`tip_growth_large_k`.
 
-Errata of the paper used here (DESIGN.md section 2.6, re-derived below):
+Errata of the paper used here (re-derived below; see also :doc:`/theory/errata`):
 
 * eqn asymptotic-pressure is correct but its prefactor ``pi csc(pi c)/(Gamma(c/2) Gamma(1-c))``
   is ``0 * inf`` at integer ``c`` (the figure's own parameters give ``c = 80`` and ``c = 144``);

@@ -54,8 +54,9 @@ with an exact (complex-step) Jacobian, and double the number of nodes until the 
 Chebyshev coefficients of ``u`` and ``p`` are below ``tol`` (the tolerance control).  The
 pressure is an unknown of the collocation (not the closed form), so the parabola is a check.
 
-Apparent axial modulus (eqn effective-stiffness, corrected as in DESIGN section 2.6)
------------------------------------------------------------------------------------
+Apparent axial modulus (eqn effective-stiffness, corrected)
+-----------------------------------------------------------
+The paper's incremental moduli lack the stretch factors (see :doc:`/theory/errata`).
 For an incremental incompressible axial stretch ``hat alpha_z``, ``hat alpha_r = hat
 alpha_theta = hat alpha_z^(-1/2)``, so the incremental moduli carry the stretch factors
 
@@ -93,7 +94,7 @@ from cellnet.validation import scalar as _scalar
 from numpy.polynomial import chebyshev as _C
 
 __all__ = ["Cylinder", "SteadyCylinder", "CylinderMap", "steady_map", "neo_hookean_stress",
-           "incremental_moduli", "cheb"]
+           "incremental_moduli", "cheb", "chebyshev_coefficients"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -143,13 +144,26 @@ def cheb(N):
     return s, D, w, Itail, V
 
 
-def _coef(f):
+def chebyshev_coefficients(f):
+    """Chebyshev coefficients of the interpolant through nodal values ``f``.
+
+    Parameters
+    ----------
+    f : (N + 1,) array_like
+        Values at the ``N + 1`` nodes of :func:`cheb` (``s`` from 0 to 1).
+
+    Returns
+    -------
+    (N + 1,) ndarray
+        Coefficients ``c`` in ``x = 2 s - 1``: evaluate the interpolant with
+        ``numpy.polynomial.chebyshev.chebval(2 * s - 1, c)``.
+    """
     N = np.shape(f)[0] - 1
     return np.linalg.solve(cheb(N)[4], f)
 
 
 def _tail(f):
-    a = np.abs(_coef(np.asarray(f, dtype=float)))
+    a = np.abs(chebyshev_coefficients(np.asarray(f, dtype=float)))
     return float(max(a[-1], a[-2]) / max(a.max(), 1e-300))
 
 
@@ -166,7 +180,7 @@ def neo_hookean_stress(alpha_i, J, mu=1.0, lam=1.0):
 
 
 def incremental_moduli(alpha_r, alpha_theta, alpha_z, mu=1.0, lam=1.0):
-    """Corrected incremental moduli ``(cal T_r, cal T_theta, cal T_z)`` (DESIGN section 2.6).
+    """Corrected incremental moduli ``(cal T_r, cal T_theta, cal T_z)`` (see :doc:`/theory/errata`).
 
     ``cal T_i = alpha_z dt_i/dalpha_z - (alpha_r dt_i/dalpha_r + alpha_theta dt_i/dalpha_theta)/2``
     evaluated from the general derivative
@@ -313,8 +327,8 @@ class SteadyCylinder:
         q = self.params
         s = np.clip((R / self.A) ** 2, 0.0, 1.0)
         x = 2.0 * s - 1.0
-        cu = _coef(self.nodes_u)
-        cp = _coef(self.nodes_p)
+        cu = chebyshev_coefficients(self.nodes_u)
+        cp = chebyshev_coefficients(self.nodes_p)
         u = _C.chebval(x, cu)
         us = 2.0 * _C.chebval(x, _C.chebder(cu))
         p = _C.chebval(x, cp)
@@ -417,8 +431,8 @@ class Cylinder:
     def _resample(x, N_old, N_new):
         s_new = cheb(N_new)[0]
         xx = 2 * s_new - 1
-        u = _C.chebval(xx, _coef(x[: N_old + 1]))
-        p = _C.chebval(xx, _coef(x[N_old + 1: 2 * N_old + 2]))
+        u = _C.chebval(xx, chebyshev_coefficients(x[: N_old + 1]))
+        p = _C.chebval(xx, chebyshev_coefficients(x[N_old + 1: 2 * N_old + 2]))
         return np.concatenate([u, p, [x[-1]]])
 
     def steady(self, *, tol=1e-10, N=None, n_points=101, guess=None, max_N=256):
@@ -663,7 +677,7 @@ def steady_map(A_values, dtau_values, *, processes=None, tol=1e-8, **params):
 # (t_theta - t_r)/s is replaced by its limit d(t_theta - t_r)/ds (series at the axis; with
 # gamma_r = gamma_theta on the axis, t_theta = t_r there).
 # The radial growth law is gdot_r/g_r = (alpha_r^2 - alpha*^2)_+ / (2 tau_r) (the paper's closed
-# system omits the factor 1/(2 tau_r), DESIGN section 2.6).
+# system omits the factor 1/(2 tau_r); docs/theory/errata.rst).
 
 
 @dataclasses.dataclass
@@ -839,7 +853,7 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
     else:
         raise ValueError("initial must be 'steady', 'uniform' or a SteadyCylinder")
     if st is not None:
-        u = _C.chebval(2 * s - 1, _coef(st.nodes_u))
+        u = _C.chebval(2 * s - 1, chebyshev_coefficients(st.nodes_u))
         if abs(st.A - cyl.A) > 1e-12 * cyl.A:
             raise ValueError("initial: the steady state must have the same radius A")
         az = np.sqrt(st.params["alpha_star"] ** 2 + 2.0 * (1.0 + st.dtau * s) * st.zeta_dot)

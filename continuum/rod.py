@@ -42,7 +42,7 @@ limit is eqn dirichlet either way.)
 Relation with cellnet
 ---------------------
 A cell-centred finite-volume rod of spacing ``h`` *is* a chain of Lockhart cells of length
-``h`` (DESIGN.md §2.3): ``E_i = f_i``, ``tau = 1``, ``eps*``, bulk ``k``, ``psi* = p*``, wall
+``h`` (see :doc:`/theory/rod`): ``E_i = f_i``, ``tau = 1``, ``eps*``, bulk ``k``, ``psi* = p*``, wall
 conductance ``kappa_j = c_j`` (``= K/h`` on a uniform grid), end-cell outer conductance
 ``c^e = c_0, c_n`` (the boundary faces above) towards ``psi^e = psi_b``. With
 ``hydraulics="cellular"`` the conductances keep their initial values (the permeability

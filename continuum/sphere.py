@@ -79,7 +79,7 @@ Discretisation (finite volumes on the material grid)
 ``N`` material cells ``[R_{f}, R_{f+1}]`` (uniform in ``R``).  Why finite volumes rather than the
 Chebyshev collocation of :mod:`continuum.cylinder`: (i) the state is the water volume of each
 material shell, so total water changes only by the two boundary fluxes (the discrete balance is
-exact, DESIGN section 2.2) and the osmolyte amounts likewise in the transient model; (ii) each
+exact, as in the cell network, :doc:`/theory/network`) and the osmolyte amounts likewise in the transient model; (ii) each
 cell *is* a Lockhart shell exchanging water with its neighbours (the cellnet picture); (iii) there
 is no axis here (``A > 0``), so the regularity advantage of ``s = (R/A)^2`` is moot, and a
 second-order conservative scheme is robust under the non-smooth growth ramp.  Design order: 2.

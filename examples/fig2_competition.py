@@ -4,7 +4,7 @@
 p* - eps* = 0.05 (p* = 0.15, eps* = 0.1; the paper does not give eps* itself).  Coloured
 solid lines: the first-order closed form (eqn asymptotic-pressure, continuum.asymptotics);
 dashed: the K = 0 (no longitudinal flux) solution; black: the k -> 0 limit (with the missing
-factor eps*, DESIGN 2.6) and the k -> inf limit; dots: the full nonlinear steady solution
+factor eps*, docs/theory/errata.rst) and the k -> inf limit; dots: the full nonlinear steady solution
 (continuum.steady.self_similar, exact ramp) at the same eta = 0.3, for comparison.  Inset:
 transition length L_c = -Delta p/(2 p'(0)) against k (the length the text describes; the
 paper's literal -p'(0)/(2 Delta p) is its inverse over 4), closed form and full solution.

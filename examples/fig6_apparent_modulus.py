@@ -1,6 +1,6 @@
 """Fig. 6 of the paper: apparent axial modulus M_z / M_z^0 of the residually stressed stem.
 
-M_z from eqn effective-stiffness with the corrected incremental moduli (DESIGN 2.6),
+M_z from eqn effective-stiffness with the corrected incremental moduli (docs/theory/errata.rst),
 M_z^0 = 3 pi mu a^2 (current radius a).  The level set M_z = M_z^0 is drawn where it exists;
 the ratio against the reference radius, M_z/(3 pi mu A^2), is shown beside it.
 Usage: python fig6_apparent_modulus.py [--out DIR]

@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from continuum.cylinder import Cylinder, cheb, _coef
+from continuum.cylinder import Cylinder, chebyshev_coefficients
 from numpy.polynomial import chebyshev as C
 
 
@@ -37,9 +37,9 @@ def main():
         s_n = (d.R / d.R[-1]) ** 2
         Rf = np.linspace(0, 1, 60)
         x = 2 * Rf ** 2 - 1
-        rr = C.chebval(x, _coef(d.r[i]))
-        pp = C.chebval(x, _coef(d.p[i]))
-        tt = C.chebval(x, _coef(d.T_z[i]))
+        rr = C.chebval(x, chebyshev_coefficients(d.r[i]))
+        pp = C.chebval(x, chebyshev_coefficients(d.p[i]))
+        tt = C.chebval(x, chebyshev_coefficients(d.T_z[i]))
         RR, TH = np.meshgrid(rr, th)
         a.pcolormesh(-RR * np.sin(TH), RR * np.cos(TH), np.tile(pp, (th.size, 1)),
                      vmin=pmin, vmax=pmax, cmap="gray", shading="auto")

@@ -1,4 +1,4 @@
-"""homogenisation: effective permeability of periodic cell networks (DESIGN.md §2.5).
+"""homogenisation: effective permeability of periodic cell networks (:doc:`/theory/homogenisation`).
 
 ``effective_permeability`` solves the discrete periodic cell problem, ``wiener_bounds`` gives
 the arithmetic (Voigt) upper and a Reuss-type lower bound beside it, and ``lengths`` turns a

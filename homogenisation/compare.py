@@ -1,5 +1,5 @@
 r"""Validity studies: one scene run by ``cellnet`` and by the continuum closed forms
-(DESIGN §2.5, issue 5 item 5).
+(see :doc:`/theory/homogenisation`).
 
 Scene ``"competition"`` (paper Sec. 3.2), nondimensional: lengths in ``L_h = sqrt(K E0 tau)``,
 time in ``tau``, pressures in ``E0``; ``K = 1``, ``E0 = 1``, ``tau = 1``.
@@ -54,7 +54,7 @@ Measured quantities and definitions
   going left) or next to the held end (elastic). Exact discrete value
   ``q_h = arccosh(1 + m h^2/2)/h`` (the ratio ``r`` of ``r + 1/r = 2 + m h^2`` of the
   homogeneous recurrence); continuum ``sqrt(m)``; ``q_h = sqrt(m) (1 - m h^2/24 + O(h^4))``.
-* Transition length ``L_c = -Delta p/(2 p'(0))`` (the length form, DESIGN §2.6; see
+* Transition length ``L_c = -Delta p/(2 p'(0))`` (the length form, :doc:`/theory/errata`; see
   :func:`continuum.asymptotics.transition_length`); discrete ``p'(0) = (p_+ - p_-)/h``,
   the interface flux divided by ``K`` (second-order accurate: it is the midpoint sum of
   the source over the soft half).
@@ -127,10 +127,6 @@ class CompetitionScene:
     def far_pressure(self):
         """Uniform (Lockhart) pressures ``P = (k p* + eps*)/(k + 1/f)`` of the two halves."""
         return tuple((self.k * self.p_star + self.eps_star) / mm for mm in self.m)
-
-    def as_dict(self):
-        return dict(eta=self.eta, k=self.k, p_star=self.p_star, eps_star=self.eps_star,
-                    half_length=self.L)
 
 
 def instantaneous_continuum(s, scene):

@@ -1,5 +1,5 @@
 """The experimenter's permeability: impose a potential drop across a bounded tissue, divide
-flux by gradient (DESIGN §2.5, issue 5 item 2).
+flux by gradient (see :doc:`/theory/homogenisation`).
 
 Set-up (choices made here)
 --------------------------

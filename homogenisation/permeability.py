@@ -1,4 +1,4 @@
-"""Effective permeability of a periodic cell network: the discrete cell problem (DESIGN §2.5).
+"""Effective permeability of a periodic cell network: the discrete cell problem (:doc:`/theory/homogenisation`).
 
 Setting
 -------

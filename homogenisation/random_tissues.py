@@ -1,5 +1,5 @@
 """Random tissues: finite-size studies of periodic Voronoi tissues and random wall
-conductances against the effective-medium approximation (DESIGN §2.5, issue 5 item 3).
+conductances against the effective-medium approximation (see :doc:`/theory/homogenisation`).
 
 Definitions
 -----------

@@ -320,8 +320,8 @@ def test_uniform_parameter_rows_are_read_once_and_change_nothing():
 
 
 def test_chain_stages_never_produce_subnormal_numbers():
-    """A disturbance decaying along a chain without exchange used to underflow into subnormal
-    numbers that then stayed at the smallest one for the rest of the chain (each costs a
+    """A disturbance decaying along a chain without exchange would underflow into subnormal
+    numbers that stay at the smallest one for the rest of the chain (each costs a
     ~100-cycle assist on x86: 8x slower steps); the Thomas recurrences flush them to zero."""
     import cellnet
 

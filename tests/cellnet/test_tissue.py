@@ -200,7 +200,7 @@ def test_steady_state_step_in_outer_potential_is_exact_discrete_solution():
     exact = np.where(i < n0, delta * r ** (n0 - i) / (1 + r),
                      delta - delta * r ** (i - n0 + 1) / (1 + r))
     np.testing.assert_allclose(ss.water_potential, exact, atol=1e-14 + delta * r ** 60)
-    # per-cell decay rate: cosh(q h) = 1 + m h^2/2 with m h^2 = c_e/c (DESIGN §2.5)
+    # per-cell decay rate: cosh(q h) = 1 + m h^2/2 with m h^2 = c_e/c (docs/theory/homogenisation.rst)
     dev = ss.water_potential[n0:n0 + 20] - delta
     q = -np.log(dev[1:] / dev[:-1])
     np.testing.assert_allclose(np.cosh(q), 1 + c_e / (2 * c), rtol=1e-10)

@@ -182,7 +182,8 @@ def test_dynamic_with_radial_growth_fig7():
 
 
 def test_default_outputs_give_the_tested_trajectory_and_a_clean_balance():
-    """Regression: with the solver's own steps as output the run drifted (zeta_dot 22)."""
+    """Default output times: the tested trajectory (a zeta_dot that stays bounded) and a clean
+    water balance."""
     import warnings
 
     cyl = Cylinder(1.0, 1.0)

@@ -2,8 +2,7 @@
 
 Each case either converges cleanly (water balance within the stated tolerance, everything finite,
 positive lengths) or stops with an error that says what went wrong; none may return wrong
-numbers quietly. Cases where a solver currently falls short are kept as strict xfails whose
-reason is the diagnosis. The fast subset runs by default; the full grids are marked slow.
+numbers quietly. The fast subset runs by default; the full grids are marked slow.
 
 Rod units (nondimensional, paper Sec. 3): the cell size ``h`` is in units of ``L_h``, so
 ``L_h/l = 1/h``.
@@ -102,7 +101,7 @@ def test_rod_method_of_lines_agrees_at_the_extremes(h, k, method):
     np.testing.assert_allclose(res.cell_length[-1], ref.cell_length[-1], rtol=1e-5)
 
 
-# regression: was a strict xfail (fixed in Rod._finish)
+# the water-balance warning must compare against round-off, not fire on it
 def test_conservation_warning_does_not_fire_on_round_off():
     rod = step_rod(1.0, 1e4, 0.99, growth="green")
     with warnings.catch_warnings():
@@ -140,7 +139,7 @@ def test_rodas4_small_and_large_first_steps(first_step):
     np.testing.assert_allclose(res.cell_length[-1], ref.cell_length[-1], rtol=1e-6)
 
 
-# regression: was a strict xfail (the step floor now follows a requested tiny step)
+# the step-size floor follows a requested tiny first step instead of calling it a collapse
 def test_rodas4_tiny_first_step_is_not_a_collapse():
     rod = step_rod(1.0, 1.0)
     ref = run(rod, rtol=1e-8)
@@ -247,7 +246,7 @@ def test_zero_volume_frozen_conductances_stop_with_the_reason(which):
     assert _partial_is_physical(info.value)
 
 
-# "bulk p*=-0.9" was a strict xfail (BTCS said only "Newton did not converge")
+# BTCS names the physical cause (a non-positive length), not only a failed Newton iteration
 @pytest.mark.parametrize("which", ["bulk p*=-5", "dirichlet -5", "bulk p*=-0.9"])
 def test_zero_volume_btcs_stops_physical(which):
     with pytest.raises(RodIntegrationError, match="non-positive length") as info:
@@ -255,7 +254,7 @@ def test_zero_volume_btcs_stops_physical(which):
     assert _partial_is_physical(info.value)
 
 
-# regression: was a strict xfail (the rod now names the emptying cell)
+# the Rodas4 rod names the emptying cell
 @pytest.mark.parametrize("which", list(ZERO))
 def test_zero_volume_rodas4_names_the_cause(which):
     with pytest.raises(RodIntegrationError, match="zero volume") as info:
@@ -263,7 +262,7 @@ def test_zero_volume_rodas4_names_the_cause(which):
     assert _partial_is_physical(info.value)
 
 
-# regression: was a strict xfail (Rod._finish now names the emptying cell)
+# method-of-lines runs also stop at an emptying cell and name it
 @pytest.mark.parametrize("method", ["BDF", "Radau"])
 def test_zero_volume_method_of_lines_stops_physical(method):
     with pytest.raises(RodIntegrationError, match="zero volume") as info:
@@ -271,7 +270,7 @@ def test_zero_volume_method_of_lines_stops_physical(method):
     assert _partial_is_physical(info.value)
 
 
-# regression: was a strict xfail (fixed in Rod._finish)
+# LSODA either stops with a physical partial result or returns positive lengths
 def test_zero_volume_lsoda_does_not_return_negative_lengths():
     try:
         res = _zero_volume_run("bulk p*=-5", "LSODA")
@@ -347,7 +346,7 @@ def test_self_similar_thresholds_near_the_base_pressure(side, offset, k):
           f"residual={max(res.residual.values()):.2e} message={res.message!r}")
 
 
-# regression: was a strict xfail (self_similar now warns when an end is in the other regime)
+# a domain too short for the far field: self_similar warns when an end is in the other regime
 def test_self_similar_short_domain_is_not_quietly_wrong():
     s = np.linspace(-3.0, 3.0, 61)
     with warnings.catch_warnings(record=True) as w:
@@ -394,7 +393,7 @@ def test_tip_growth_grid(eta, k):
     res = solve_tip(eta, k)
     print(f"tip_growth eta={eta} k={k}: success={res.success} Sigma={res.Sigma:.4g} "
           f"v_inf={res.v_inf:.4g} residual={max(res.residual.values()):.2e}")
-    if k >= 1e2 and res.success:   # the exact k >> 1 limit of Sigma (DESIGN 2.6)
+    if k >= 1e2 and res.success:   # the exact k >> 1 limit of Sigma (docs/theory/errata.rst)
         assert res.Sigma == pytest.approx(math.log(eta * 0.1 / 0.005), rel=2e-2)
 
 
@@ -413,7 +412,7 @@ def test_tip_growth_thresholds_near_the_base_pressure(eta):
     assert not res.growing_zone and res.Sigma == 0.0 and "no growth zone" in res.message
 
 
-# eta = 0.99 was a strict xfail (Sigma < 0 with success = True): now reported as a failure
+# a vanishing growth zone: Sigma >= 0 and small, or reported as a failure (never Sigma < 0)
 @pytest.mark.parametrize("eta", [0.5, 0.99])
 def test_tip_growth_vanishing_growth_zone(eta):
     """eps* a hair below the apex strain: a tiny growth zone, Sigma >= 0 and small."""

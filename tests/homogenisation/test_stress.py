@@ -118,8 +118,8 @@ def test_lattice_grid(kind, n, seed):
     lattice_case(kind, n, seed)
 
 
-# kappa over 16 decades (decades = 8): the flux form of K was 0.65 % off; the energy form
-# effective_permeability now returns is exact to ~1e-10 (regression test).
+# kappa over up to 16 decades (decades = 8): effective_permeability's energy form of K is exact
+# to ~1e-10 there, where a flux form loses accuracy to the contrast.
 @pytest.mark.parametrize("decades", [4, 6, 8])
 def test_layered_square_lattice_is_the_harmonic_mean(decades):
     """Columns of x-walls with kappa 10^-decades ... 10^decades, y-walls uniform: K_xx is
