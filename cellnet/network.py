@@ -87,7 +87,7 @@ def _check_size(name, value, minimum=1):
 
 def _check_positive_scalar(name, value):
     """Return ``value`` as a finite float > 0 or raise ``ValueError`` naming it."""
-    if isinstance(value, (bool, np.bool_)):
+    if isinstance(value, (bool, np.bool_, str, bytes)):  # "1" is not converted (one rule)
         raise ValueError(f"{name}: must be a finite number > 0 (got {value!r})")
     try:
         fvalue = float(value)
@@ -102,8 +102,10 @@ def _check_positive_scalar(name, value):
 
 def _float_array(name, value, shape_desc, expected_shape):
     """Copy ``value`` into a float64 array of ``expected_shape`` (None entries are free)."""
+    from .validation import numeric_array  # booleans and strings refused, as everywhere
+
     try:
-        arr = np.array(value, dtype=np.float64)
+        arr = np.array(numeric_array(name, value), dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"{name}: must be an array of numbers") from None
     if arr.ndim != len(expected_shape) or any(
@@ -649,7 +651,9 @@ def chain(n, cell_length=1.0, *, periodic=False):
         image at offset +1).
     """
     n = _check_size("n", n)
-    length = np.array(cell_length, dtype=np.float64)  # a copy: it becomes read-only
+    from .validation import numeric_array
+
+    length = np.array(numeric_array("cell_length", cell_length), dtype=np.float64)  # a copy
     if length.ndim == 0:
         length = np.full(n, float(length))
     elif length.shape != (n,):

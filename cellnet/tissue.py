@@ -184,10 +184,11 @@ class Tissue:
                  kappa_outer=0.0, psi_outer=0.0, osmolytes="fixed", division=False):
         if not isinstance(network, CellNetwork):
             raise ValueError(f"network: expected a CellNetwork, got {type(network).__name__}")
-        if growth not in GROWTH_LAWS:
+        if not (isinstance(growth, str) and growth in GROWTH_LAWS):
             raise ValueError(f"growth: expected one of {GROWTH_LAWS}, got {growth!r}")
-        if osmolytes not in OSMOLYTE_MODES:
+        if not (isinstance(osmolytes, str) and osmolytes in OSMOLYTE_MODES):
             raise ValueError(f"osmolytes: expected one of {OSMOLYTE_MODES}, got {osmolytes!r}")
+        division = validation.boolean("division", division)
         self.network = network
         self.growth = growth
         self.osmolytes = osmolytes
@@ -293,17 +294,18 @@ class Tissue:
         """
         t0, t1 = validation.time_span(t_span)
         t_eval = validation.output_times(t_eval, t0, t1)
-        rtol = float(rtol)
-        if not (np.isfinite(rtol) and 1e-14 <= rtol < 1.0):
-            raise ValueError(f"rtol: must lie in [1e-14, 1), got {rtol}")
+        rtol = validation.in_range("rtol", rtol, 1e-14, 1.0)
         V, G = self._initial_state(strain0)
         if atol is None:
             atol = 1e-3 * rtol * float(np.mean(G))
-        atol = float(atol)
-        if not (np.isfinite(atol) and atol > 0):
-            raise ValueError(f"atol: must be finite and > 0, got {atol}")
-        if int(max_steps) < 1:
-            raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
+        atol = validation.positive("atol", atol)
+        max_steps = validation.integer("max_steps", max_steps, minimum=1)
+        first_step = validation.optional_positive("first_step", first_step)
+        fixed_step = validation.optional_positive("fixed_step", fixed_step)
+        checkpoint_steps = validation.integer("checkpoint_steps", checkpoint_steps, minimum=1)
+        check_conservation = validation.boolean("check_conservation", check_conservation)
+        if on_checkpoint is not None and not callable(on_checkpoint):
+            raise ValueError(f"on_checkpoint: expected a callable, got {on_checkpoint!r}")
         osm_amount = self.pi * V  # conserved osmolytes: pi0 V0
         P = self._parameter_array(osm_amount)
         cond = np.ascontiguousarray(self.conductance)
@@ -321,13 +323,8 @@ class Tissue:
         if first_step is None:
             h0 = integrate.initial_step(V, G, fV, fG, rtol, atol, t1 - t0)
         else:
-            h0 = float(first_step)
-            if not (np.isfinite(h0) and h0 > 0):
-                raise ValueError(f"first_step: must be finite and > 0, got {first_step}")
+            h0 = first_step
         if fixed_step is not None:
-            fixed_step = float(fixed_step)
-            if not (np.isfinite(fixed_step) and fixed_step > 0):
-                raise ValueError(f"fixed_step: must be finite and > 0, got {fixed_step}")
             h0 = fixed_step
         state = integrate.StepperState(t0, h0, 0, np.zeros(6))
         h_min = min(1e-13 * max(t1 - t0, abs(t1)), 0.5 * h0)  # a requested tiny step is no collapse
@@ -336,9 +333,7 @@ class Tissue:
         solver_name = "tridiagonal (compiled Thomas)" if self.is_chain else ""
         divisions = 0
         birth = G.copy()
-        if checkpoint_steps is None or int(checkpoint_steps) < 1:
-            raise ValueError(f"checkpoint_steps: must be >= 1, got {checkpoint_steps}")
-        every = int(checkpoint_steps) if checkpoint is not None else 0
+        every = checkpoint_steps if checkpoint is not None else 0
         fingerprint = self._fingerprint(t0, t1, t_eval, rtol, atol, fixed_step, strain0)
         if restart is not None:
             V, G, P, cond, birth, state, rows, divisions, total0 = _load_restart(
@@ -446,8 +441,9 @@ class Tissue:
         grown_volume : (n,) array, optional
             Fixed grown volumes (volume); default ``network.volume``.
         tol : float
-            Convergence threshold on the Newton update, relative to the volumes.
+            Convergence threshold on the Newton update, relative to the volumes, ``> 0``.
         max_iterations : int
+            Newton iterations allowed, ``>= 1``.
 
         Returns
         -------
@@ -463,6 +459,8 @@ class Tissue:
         import scipy.sparse as sp
         import scipy.sparse.linalg as spla
 
+        tol = validation.positive("tol", tol)
+        max_iterations = validation.integer("max_iterations", max_iterations, minimum=1)
         if not self.has_exchange:
             raise ValueError("steady_state: needs exchange with the outside (k > 0 or "
                              "kappa_outer > 0 on some outer wall); a closed network has no "

@@ -87,6 +87,7 @@ import time as _time
 
 import numpy as np
 
+from cellnet import validation as _v
 from cellnet.validation import nonnegative as _nonneg
 from cellnet.validation import positive as _positive
 from cellnet.validation import positive_or_inf as _positive_or_inf
@@ -446,7 +447,7 @@ class Cylinder:
         N : int, optional
             Fix the number of Chebyshev intervals (no adaptivity).
         n_points : int
-            Number of output points, uniform in ``R`` from 0 to ``A``.
+            Number of output points, uniform in ``R`` from 0 to ``A`` (``>= 2``).
         guess : SteadyCylinder, optional
             A neighbouring solution used as initial guess (continuation).
 
@@ -460,7 +461,12 @@ class Cylinder:
         (no steady elongation exists: the walls are below the growth threshold).
         """
         tol = _positive("tol", tol)
-        N0 = 16 if N is None else int(N)
+        N = None if N is None else _v.integer("N", N, minimum=2)
+        n_points = _v.integer("n_points", n_points, minimum=2)
+        max_N = _v.integer("max_N", max_N, minimum=2)
+        if guess is not None and not isinstance(guess, SteadyCylinder):
+            raise ValueError(f"guess: expected a SteadyCylinder, got {type(guess).__name__}")
+        N0 = 16 if N is None else N
         if guess is not None:
             x0 = self._resample(np.concatenate([guess.nodes_u, guess.nodes_p, [guess.zeta_dot]]),
                                 guess.N, N0)
@@ -732,6 +738,10 @@ class DynamicCylinder:
         return float(np.max(np.abs(self.water - self.water[0] - flow)) / self.water[0])
 
 
+#: Largest number of Chebyshev intervals :meth:`Cylinder.simulate` accepts (see its ``N``).
+MAX_DYNAMIC_N = 19
+
+
 class _DynamicModel:
     def __init__(self, cyl, N):
         self.c = cyl
@@ -835,13 +845,20 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
     from .rod import Progress
 
     report = Progress(progress)
-    N = int(N)
-    if N < 4:
-        raise ValueError(f"N must be >= 4, got {N}")
-    from cellnet import validation
-
-    t0, t1 = validation.time_span(t_span)
-    t_eval = validation.output_times(t_eval, t0, t1, default=201)
+    N = _v.integer("N", N, minimum=4)
+    if N > MAX_DYNAMIC_N:
+        raise ValueError(
+            f"N must be <= {MAX_DYNAMIC_N} for Cylinder.simulate, got {N}: the right-hand "
+            "side solves the two algebraic constraints (surface stress, free end caps) by a "
+            "nested Newton at every call and the implicit integrator differentiates it "
+            "numerically, so from N = 20 on the runs drift to wrong states (large water-"
+            "balance errors) or the dense numerical Jacobian stalls (N = 100 ran past 60 s); "
+            f"N = 12 is converged for the paper's runs")
+    t0, t1 = _v.time_span(t_span)
+    t_eval = _v.output_times(t_eval, t0, t1, default=201)
+    rtol = _v.in_range("rtol", rtol, 1e-13, 1.0)
+    atol = _positive("atol", atol)
+    _v.choice("method", method, ("BDF", "Radau"))
     m = _DynamicModel(cyl, N)
     s = m.s
     if isinstance(initial, SteadyCylinder):
@@ -971,9 +988,11 @@ def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, init
         Time interval (``tau0``).
     N : int
         Chebyshev intervals of the material grid ``s = (R/A)^2`` (spectral convergence).
-        Known limitation: with ``N >= 20`` the nested algebraic solves inside the BDF
-        right-hand side become unreliable (wrong end states, large water-balance errors);
-        the default 12 is converged for the Fig. 7 runs.
+        ``4 <= N <= 19`` (``MAX_DYNAMIC_N``); a larger ``N`` is refused with the reason: the
+        nested algebraic solves inside the implicit right-hand side become unreliable from
+        ``N = 20`` on (wrong end states, large water-balance errors) and the numerical
+        Jacobian of that right-hand side stalls at larger ``N``. The default 12 is converged
+        for the Fig. 7 runs.
     t_eval : array_like, optional
         Output times (default: 201 uniform times). The post-processing follows the algebraic
         branch through the dense output between them, so coarse output times are safe.
