@@ -16,6 +16,9 @@ _PUBLIC = {
     "chain_permeability": "lengths",
     "cells_per_hydromechanical_length": "lengths",
     "paper_parameter_estimate": "lengths",
+    "anisotropy": "lengths",
+    "cell_size": "lengths",
+    "PrincipalLengths": "lengths",
     "measured_permeability": "measured",
     "measure_permeability": "measured",
     "voronoi_finite_size": "random_tissues",
@@ -31,6 +34,7 @@ _PUBLIC = {
     "bcc_lattice": "lattices",
     "move_nodes": "lattices",
     "LATTICE_PREFACTORS": "lattices",
+    "prefactor_per_cell_size": "lattices",
 }
 
 __all__ = sorted(_PUBLIC)

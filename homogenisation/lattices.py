@@ -20,6 +20,13 @@ running bond ``b x c``        ``diag(b (1 + b/(4c)), c)``                ``c`` (
 BCC / truncated octahedra     ``a (3 sqrt(3) + 2)/8 I``                  ``a`` (cube side)
 ============================  =========================================  ====================
 
+The ``l`` column is each builder's own length, the one its closed form is simplest in. The
+package's one cell size is ``l = (mean cell volume)^(1/dim)``
+(:func:`homogenisation.cell_size`); :func:`prefactor_per_cell_size` gives every prefactor
+in that ``l`` (rectangular: ``sqrt(a b)``, triangular: ``(sqrt(3)/4)^(1/2) s``, brick:
+``sqrt(b c)``, BCC: ``a / 2^(1/3)``). "Anisotropy" is ``K_max / K_min`` everywhere
+(:func:`homogenisation.anisotropy`).
+
 A general identity behind the isotropic cases: for a Voronoi cell whose wall centroids sit
 at the bond midpoints, ``sum_walls A_b |d_b| n_b (x) n_b = |period| I`` per period
 (divergence theorem), so with one uniform centre distance ``l`` and a vanishing corrector
@@ -37,7 +44,7 @@ import math
 import numpy as np
 
 __all__ = ["rectangular_lattice", "triangular_cell_lattice", "brick_lattice",
-           "bcc_lattice", "move_nodes", "LATTICE_PREFACTORS"]
+           "bcc_lattice", "move_nodes", "LATTICE_PREFACTORS", "prefactor_per_cell_size"]
 
 
 def _reps(reps, dim):
@@ -50,7 +57,9 @@ def _reps(reps, dim):
 
 
 def _positive(name, x):
-    x = float(x)
+    from cellnet.validation import scalar
+
+    x = scalar(name, x)
     if not (math.isfinite(x) and x > 0):
         raise ValueError(f"{name}: must be finite and > 0, got {x}")
     return x
@@ -97,8 +106,9 @@ def rectangular_lattice(a=1.0, b=1.0, reps=(1, 1)):
     Walls: the x-wall (normal x) has length ``b``, centre distance ``a``; the y-wall length
     ``a``, distance ``b``. Cell area ``a b``. With ``chi = 0``:
     ``K = (kappa/(a b)) (b a^2 e_x e_x + a b^2 e_y e_y) = kappa diag(a, b)``, i.e.
-    ``K/(kappa a) = diag(1, b/a)`` (``l = a``) and the anisotropy ``K_xx/K_yy = a/b``
-    (the aspect ratio: flux is easier along the long side, which has fewer walls per length).
+    ``K/(kappa a) = diag(1, b/a)`` (``l = a``) and the anisotropy
+    ``K_max/K_min = max(a, b)/min(a, b)`` (the aspect ratio; ``K_xx/K_yy = a/b``: flux is
+    easier along the long side, which has fewer walls per length).
     """
     a, b = _positive("a", a), _positive("b", b)
     reps = _reps(reps, 2)
@@ -147,8 +157,9 @@ def brick_lattice(length=2.0, height=1.0, reps=(1, 1)):
           = kappa diag(b (1 + b/(4 c)), c).
 
     ``K/(kappa c) = diag((b/c)(1 + b/(4c)), 1)`` with ``l = c`` (brick height); anisotropy
-    ``K_xx/K_yy = (b/c)(1 + b/(4c))`` (``5/4`` for square bricks ``b = c``: the half walls
-    also carry x-flux, because the offset bonds have an x-component ``b/2``).
+    ``K_max/K_min = K_xx/K_yy = (b/c)(1 + b/(4c))`` when that exceeds 1 (``5/4`` for square
+    bricks ``b = c``: the half walls also carry x-flux, because the offset bonds have an
+    x-component ``b/2``).
     """
     b, c = _positive("length", length), _positive("height", height)
     reps = _reps(reps, 2)
@@ -221,6 +232,40 @@ LATTICE_PREFACTORS = {
         [(length / height) * (1.0 + length / (4.0 * height)), 1.0]), "c (brick height)"),
     "bcc": (lambda a=1.0: (3.0 * math.sqrt(3.0) + 2.0) / 8.0 * np.eye(3), "a (cube side)"),
 }
+
+
+#: ``name -> builder's own length l_b`` and cell volume, for :func:`prefactor_per_cell_size`.
+_OWN_LENGTH = {
+    "rectangular": lambda a=1.0, b=1.0: (a, a * b, 2),
+    "triangular_cells": lambda side=1.0: (side / math.sqrt(3.0), math.sqrt(3.0) / 4 * side ** 2,
+                                          2),
+    "brick": lambda length=2.0, height=1.0: (height, length * height, 2),
+    "bcc": lambda a=1.0: (a, a ** 3 / 2.0, 3),
+}
+
+
+def prefactor_per_cell_size(name, **params):
+    """Closed-form ``K/(kappa l)`` of a lattice with the package's one cell size ``l``.
+
+    ``l = (cell volume)^(1/dim)`` (:func:`homogenisation.cell_size`), not the builder's own
+    length of :data:`LATTICE_PREFACTORS` (the two differ by ``l_b / l``).
+
+    Parameters
+    ----------
+    name : {"rectangular", "triangular_cells", "brick", "bcc"}
+    **params
+        The builder's parameters (``a``, ``b``; ``side``; ``length``, ``height``; ``a``).
+
+    Returns
+    -------
+    ndarray (dim, dim)
+    """
+    if name not in LATTICE_PREFACTORS:
+        raise ValueError(f"name: expected one of {sorted(LATTICE_PREFACTORS)}, got {name!r}")
+    for key, value in params.items():
+        _positive(key, value)
+    own, volume, dim = _OWN_LENGTH[name](**params)
+    return LATTICE_PREFACTORS[name][0](**params) * own / volume ** (1.0 / dim)
 
 
 def move_nodes(network, displacement):

@@ -7,8 +7,9 @@ Definitions
   (2D, unit thickness). Every Voronoi result is the dimensionless prefactor
   ``K/(kappa l)`` of the isotropic part ``K_iso = trace(K)/2`` of the cell-problem tensor
   (:func:`homogenisation.effective_permeability`); the anisotropy
-  ``(lambda_max - lambda_min)/(lambda_max + lambda_min)`` of each sample is reported beside
-  it (it vanishes as the sample grows, the ensemble being isotropic).
+  ``K_max / K_min`` of each sample (:func:`homogenisation.anisotropy`, the package's one
+  definition) is reported beside it (it tends to 1 as the sample grows, the ensemble being
+  isotropic).
 * **Confidence interval**: over ``n_seeds`` independent tissues (seeds ``0..n_seeds-1``
   offset by ``seed0``), mean ``+- t_{0.975, n-1} s / sqrt(n)`` (Student t, ``s`` the sample
   standard deviation): a 95% interval for the ensemble mean at that size. It shrinks like
@@ -78,8 +79,9 @@ def confidence_interval(values, confidence=0.95):
 
 
 def _iso_aniso(K):
-    w = np.linalg.eigvalsh(K)
-    return float(np.trace(K) / K.shape[0]), float((w[-1] - w[0]) / (w[-1] + w[0]))
+    from .lengths import anisotropy
+
+    return float(np.trace(K) / K.shape[0]), anisotropy(K)
 
 
 def voronoi_finite_size(n_cells, n_seeds=8, *, lloyd_iterations=0, kappa=1.0, seed0=0,
@@ -106,11 +108,13 @@ def voronoi_finite_size(n_cells, n_seeds=8, *, lloyd_iterations=0, kappa=1.0, se
     -------
     list of dict
         One row per size: ``n_cells``, ``l``, ``n_seeds``, ``mean``, ``ci`` (half-width),
-        ``std``, ``lower``/``upper`` (the interval), ``anisotropy`` (mean), ``voigt`` (mean
+        ``std``, ``lower``/``upper`` (the interval), ``anisotropy`` (mean ``K_max/K_min``),
+        ``definitions`` (of ``l`` and of the anisotropy, in words), ``voigt`` (mean
         upper bound / (kappa l)) and ``values`` (the per-seed prefactors).
     """
     import cellnet
 
+    from .lengths import ANISOTROPY_DEFINITION, CELL_SIZE_DEFINITION
     from .permeability import effective_permeability, wiener_bounds
 
     rows = []
@@ -131,7 +135,8 @@ def voronoi_finite_size(n_cells, n_seeds=8, *, lloyd_iterations=0, kappa=1.0, se
         mean, ci, std = confidence_interval(vals, confidence)
         row = dict(n_cells=n, l=l, n_seeds=int(n_seeds), lloyd_iterations=int(lloyd_iterations),
                    mean=mean, ci=ci, std=std, lower=mean - ci, upper=mean + ci,
-                   anisotropy=float(np.mean(anis)), values=np.array(vals))
+                   anisotropy=float(np.mean(anis)), values=np.array(vals),
+                   definitions=dict(l=CELL_SIZE_DEFINITION, anisotropy=ANISOTROPY_DEFINITION))
         if with_bounds:
             row["voigt"] = float(np.mean(voigt))
         rows.append(row)
