@@ -9,7 +9,8 @@ factor eps*, docs/theory/errata.rst) and the k -> inf limit; dots: the full nonl
 transition length L_c = -Delta p/(2 p'(0)) against k (the length the text describes; the
 paper's literal -p'(0)/(2 Delta p) is its inverse over 4), closed form and full solution.
 
-Usage: python examples/fig2_competition.py [--out DIR]   (default examples/output/)
+Usage: python examples/fig2_competition.py [--out DIR] [--quick]   (default examples/output/;
+--quick: fewer full solutions in the inset, as the tests run it)
 """
 import argparse
 import os
@@ -35,11 +36,14 @@ def full_transition_length(k):
     return -(r.p[0] - r.p[-1]) / (2.0 * r.pressure_gradient(0.0))
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    """Draw the figure; return its key numbers (a flat dict, checked by the tests)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                   "output"))
-    args = ap.parse_args()
+    ap.add_argument("--quick", action="store_true", help="fewer full solutions in the inset")
+    args = ap.parse_args(argv)
+    numbers = {}
     os.makedirs(args.out, exist_ok=True)
     par = dict(eta=ETA, p_star=P_STAR, eps_star=EPS_STAR)
     s = np.linspace(-6.0, 6.0, 1201)
@@ -58,10 +62,14 @@ def main():
         sf = np.linspace(-6.0, 6.0, 49)
         ax[0].plot(sf, full.pressure(sf) / P_STAR, "o", ms=3, color=c, mfc="none")
         ax[1].plot(sf, full.velocity_gradient(sf), "o", ms=3, color=c, mfc="none")
-        print(f"k = {k:g}: max |p_full - p_asym| = "
-              f"{np.max(np.abs(full.pressure(s) - p)):.3e} (Delta p = "
-              f"{A.pressure_drop(k=k, **par):.3e}); full-solution residual "
-              f"{max(full.residual.values()):.1e}; threshold crossings {full.crossings}")
+        gap = float(np.max(np.abs(full.pressure(s) - p)))
+        drop = float(A.pressure_drop(k=k, **par))
+        residual = max(full.residual.values())
+        print(f"k = {k:g}: max |p_full - p_asym| = {gap:.3e} (Delta p = {drop:.3e}); "
+              f"full-solution residual {residual:.1e}; threshold crossings {full.crossings}")
+        numbers.update({f"k={k:g} max|p_full-p_asym|": gap, f"k={k:g} Delta p": drop,
+                        f"k={k:g} p_full(0)": float(full.pressure(np.array([0.0]))[0]),
+                        f"k={k:g} residual_error": float(residual)})
     # limits
     p0k = A.competition_small_k(s, eta=ETA, eps_star=EPS_STAR)
     ax[0].plot(s, p0k / P_STAR, "k-", lw=1.2, label=r"$k\to 0$")
@@ -83,8 +91,13 @@ def main():
     kk = np.logspace(-2, 2, 81)
     Lc = [A.transition_length(k=k, p_star=P_STAR, eps_star=EPS_STAR) for k in kk]
     ins.semilogx(kk, Lc, "k-", lw=1)
-    kf = np.array([0.1, 0.3, 1.0, 3.0, 10.0, 30.0])
-    ins.semilogx(kf, [full_transition_length(k) for k in kf], "ko", ms=3, mfc="none")
+    kf = np.array([0.3, 3.0] if args.quick else [0.1, 0.3, 1.0, 3.0, 10.0, 30.0])
+    Lc_full = [full_transition_length(k) for k in kf]
+    ins.semilogx(kf, Lc_full, "ko", ms=3, mfc="none")
+    for k, L in zip(kf, Lc_full):
+        numbers[f"k={k:g} L_c full"] = float(L)
+        numbers[f"k={k:g} L_c closed form"] = float(
+            A.transition_length(k=k, p_star=P_STAR, eps_star=EPS_STAR))
     ins.set_xlabel("k", fontsize=7, labelpad=0); ins.set_ylabel(r"$L_c$", fontsize=8)
     ins.tick_params(labelsize=7)
     fig.suptitle(rf"Hydraulic competition, $\eta$ = {ETA}, $p^*-\epsilon^*$ = "
@@ -92,7 +105,9 @@ def main():
     fig.tight_layout()
     path = os.path.join(args.out, "fig2_competition.png")
     fig.savefig(path, dpi=110)
+    plt.close(fig)
     print("wrote", path)
+    return numbers
 
 
 if __name__ == "__main__":

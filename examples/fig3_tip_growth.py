@@ -12,7 +12,8 @@ k -> inf (p = p*); dashed grey: the threshold, p = eps* f(s) in (a) and eps = ep
 Inset: tip velocity v_inf = v(Sigma) against k (first order, full, and the k >> 1 limits: the
 paper's first-order formula and the exact p = p* value).
 
-Usage: python examples/fig3_tip_growth.py [--out DIR]   (default examples/output/)
+Usage: python examples/fig3_tip_growth.py [--out DIR] [--quick]   (default examples/output/;
+--quick: a coarser k sweep in the inset, as the tests run it)
 """
 import argparse
 import os
@@ -40,11 +41,14 @@ def coloured(ax, s, y, growing, **kw):
         ax.plot(s, yy, color=col, **kw)
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    """Draw the figure; return its key numbers (a flat dict, checked by the tests)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                   "output"))
-    args = ap.parse_args()
+    ap.add_argument("--quick", action="store_true", help="a coarser k sweep in the inset")
+    args = ap.parse_args(argv)
+    numbers = {}
     os.makedirs(args.out, exist_ok=True)
     eta, sigma, es, ps = PAR["eta"], PAR["sigma"], PAR["eps_star"], PAR["p_star"]
     s = np.linspace(0.0, 8.0, 1601)
@@ -66,6 +70,12 @@ def main():
         print(f"k = {k:g}: Sigma first order {a.Sigma:.5f} (consistent={a.consistent}), full "
               f"{full.Sigma:.5f}; v_inf first order {a.v_inf:.5f}, full {full.v_inf:.5f}, "
               f"full v_far {full.v_far:.5f}; residual {max(full.residual.values()):.1e}")
+        numbers.update({f"k={k:g} Sigma first order": float(a.Sigma),
+                        f"k={k:g} Sigma full": float(full.Sigma),
+                        f"k={k:g} v_inf first order": float(a.v_inf),
+                        f"k={k:g} v_inf full": float(full.v_inf),
+                        f"k={k:g} v_far full": float(full.v_far),
+                        f"k={k:g} residual_error": float(max(full.residual.values()))})
     # limits
     p0 = es * (1.0 - eta)
     for y, lab in ((np.full_like(s, p0), r"$k\to 0$"), (np.full_like(s, ps), r"$k\to\infty$")):
@@ -88,18 +98,20 @@ def main():
     ax[1].legend(loc="upper right", fontsize=7)
     # inset: v_inf(k)
     ins = ax[0].inset_axes([0.42, 0.085, 0.55, 0.24])
-    kk = np.logspace(-2, 3, 41)
+    kk = np.logspace(-2, 3, 11 if args.quick else 41)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         va = [tip_growth(k=k, **PAR).v_inf for k in kk]
         vl = [tip_growth(k=k, threshold="linear", **PAR).v_inf for k in kk]
-        kf = np.logspace(-2, 3, 16)
+        kf = np.logspace(-2, 3, 4 if args.quick else 16)
         vf = [tip_growth(k=k, method="full", **PAR).v_inf for k in kf]
     ins.semilogx(kk, va, "k-", lw=1, label="first order")
     ins.semilogx(kk, vl, "k--", lw=0.8, label="first order, linear thr.")
     ins.semilogx(kf, vf, "ko", ms=3, mfc="none", label="full")
     _, v1 = A.tip_growth_large_k(**PAR)
     _, vx = A.tip_growth_large_k(exact=True, **PAR)
+    numbers.update({"v_inf k>>1 paper": float(v1), "v_inf k>>1 exact": float(vx),
+                    f"k={kf[-1]:g} v_inf full": float(vf[-1])})
     ins.axhline(v1, color="tab:red", lw=0.8, ls="-.", label=r"$k\gg1$ (paper)")
     ins.axhline(vx, color="tab:purple", lw=0.8, ls=":", label=r"$k\gg1$ ($p=p^*$ exact)")
     ins.set_xlabel("k", fontsize=7, labelpad=0); ins.set_ylabel(r"$v_\infty$", fontsize=8)
@@ -110,7 +122,9 @@ def main():
     fig.tight_layout()
     path = os.path.join(args.out, "fig3_tip_growth.png")
     fig.savefig(path, dpi=110)
+    plt.close(fig)
     print("wrote", path)
+    return numbers
 
 
 if __name__ == "__main__":

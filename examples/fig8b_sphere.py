@@ -16,7 +16,8 @@ the figure prints the sign of the outer-face flow.
 Left: cross-sections (half shells, to scale) coloured by turgor p at four times.  Middle: p
 against the current radius r at increasing times.  Right: turgor at the outer (and inner) cell
 and the osmotic pressure at the outer face against time.
-Usage: python fig8b_sphere.py [--out DIR] [--N 24] [--t1 80]
+Usage: python fig8b_sphere.py [--out DIR] [--N 24] [--t1 80] [--quick]   (--quick: N = 8 cells,
+t in [0, 20], as the tests run it)
 """
 import argparse
 import os
@@ -30,26 +31,35 @@ from matplotlib import cm, colors  # noqa: E402
 from continuum.sphere import Sphere  # noqa: E402
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    """Draw the figure; return its key numbers (a flat dict, checked by the tests)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                   "output"))
-    ap.add_argument("--N", type=int, default=24)
-    ap.add_argument("--t1", type=float, default=80.0)
-    args = ap.parse_args()
+    ap.add_argument("--N", type=int, default=24, help="material cells")
+    ap.add_argument("--t1", type=float, default=80.0, help="end time (tau)")
+    ap.add_argument("--quick", action="store_true", help="N = 8 cells, t in [0, 20]")
+    args = ap.parse_args(argv)
+    N, t1 = (8, 20.0) if args.quick else (args.N, args.t1)
     os.makedirs(args.out, exist_ok=True)
     sph = Sphere(0.03, 0.1, pi_a=0.2, psi_a=0.0, k_b=0.5, psi_ev=0.0, alpha_star=1.0, lam=1.0,
                  D=1.0)
-    t = np.linspace(0.0, args.t1, 81)
-    res = sph.simulate((0.0, args.t1), N=args.N, t_eval=t)
+    t = np.linspace(0.0, t1, 81)
+    res = sph.simulate((0.0, t1), N=N, t_eval=t)
     flow_out = np.gradient(res.water_out, res.t)
-    print(f"{sph}\nN = {args.N}: {res.stats['nfev']} rhs evaluations, "
+    print(f"{sph}\nN = {N}: {res.stats['nfev']} rhs evaluations, "
           f"{res.stats['elapsed']:.1f} s")
     print(f"b: {res.outer_radius[0]:.4f} -> {res.outer_radius[-1]:.4f}; outer p: "
           f"{res.outer_pressure[0]:.4f} -> {res.outer_pressure[-1]:.4f}")
     print(f"water balance error {res.water_balance_error():.1e}; osmolyte balance error "
           f"(quasi-steady defect) {res.osmolyte_balance_error():.1e}")
     print(f"outer-face outflow at t1: {flow_out[-1]:+.3e} (negative: uptake)")
+    numbers = {"b(0)": float(res.outer_radius[0]), "b(t1)": float(res.outer_radius[-1]),
+               "outer p(0)": float(res.outer_pressure[0]),
+               "outer p(t1)": float(res.outer_pressure[-1]),
+               "inner p(t1)": float(res.p[-1, 0]), "outer pi(t1)": float(res.pi[-1, -1]),
+               "outer-face outflow(t1)": float(flow_out[-1]),
+               "water_balance_error": float(res.water_balance_error())}
 
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.6), gridspec_kw=dict(width_ratios=[1.2, 1, 1]))
     norm = colors.Normalize(res.p.min(), res.p.max())
@@ -92,7 +102,9 @@ def main():
     fig.tight_layout()
     path = os.path.join(args.out, "fig8b_sphere.png")
     fig.savefig(path, dpi=130)
+    plt.close(fig)
     print("wrote", path)
+    return numbers
 
 
 if __name__ == "__main__":
