@@ -24,6 +24,9 @@ _PUBLIC = {
     "SteadyState": "tissue",
     "IntegrationError": "tissue",
     "ConservationWarning": "tissue",
+    "VertexTissue": "vertex",
+    "VertexResult": "vertex",
+    "LossOfStability": "vertex",
     "save_result": "storage",
     "load_result": "storage",
 }

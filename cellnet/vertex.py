@@ -1,0 +1,1044 @@
+"""A 2D vertex model of a growing tissue whose walls are shared and elastic.
+
+The network model (:class:`cellnet.Tissue`) gives every cell its own grown volume and turgor
+``p = E (V/G - 1)``; here the walls are shared, so a cell's pressure depends on its
+neighbours. Cells are prisms of unit thickness: areas are volumes, wall lengths are wall areas.
+
+The model
+---------
+State: vertex positions ``x_a``, the rest length ``L_w`` of every wall and the water volume
+``V_i`` of every cell (osmolyte amounts are constant when conserved).
+
+- Walls are elastic: strain ``e_w = l_w(x)/L_w - 1``, tension ``T_w = Y_w e_w`` (``Y_w`` a
+  modulus per unit thickness, force/length), energy ``W = sum_w Y_w L_w e_w^2 / 2``.
+- Mechanics is quasi-static and water is incompressible: ``x`` and the pressures ``p_i``
+  satisfy ``dW/dx - sum_i p_i dA_i/dx = 0`` at every vertex and ``A_i(x) = V_i``; the pressures
+  are the Lagrange multipliers of the area constraints, so ``p_i = dW_eq/dV_i`` at fixed rest
+  lengths. The three rigid motions are removed by two linear constraints on the vertex
+  centroid and one on the rotation relative to the initial configuration (their multipliers
+  vanish at equilibrium, the internal forces having no net force or torque).
+- Water: ``dV_i/dt = sum_j kappa_w l_w (psi_j - psi_i) + sum_outer kappa_out,i l_w
+  (psi_out,i - psi_i) + k_i V_i (psi*_i - psi_i)``, ``psi = p - pi``, through the *current*
+  wall lengths ``l_w``.
+- Growth: ``dL_w/dt = (L_w/tau_w) max(e_w - e*_w, 0)`` (Lockhart's law on the wall strain),
+  an exact ramp.
+
+It is an index-1 differential-algebraic system ``M y' = F(y)``: differential ``(V, L)``,
+algebraic ``(x, p)``, whose algebraic Jacobian ``[[H, -B^T], [B, 0]]`` (``H`` the Hessian of
+``W - p.A``, ``B = dA/dx``) is nonsingular while every wall is in tension. It is integrated as
+such by Rodas4 with the singular mass matrix (the tableau of :mod:`cellnet._kernels`, shared
+with the network model), one sparse LU factorisation (SuperLU) of the whole Jacobian per step,
+the analytic Jacobian assembled by the compiled kernels of :mod:`cellnet._vertex_kernels`. No
+Newton iteration sits inside the time step; Newton is used only for the consistent initial
+state and to put each output exactly on the equilibrium manifold.
+
+Stability
+---------
+A polygon of elastic walls with a fixed area is a mechanism at zero tension (an isolated
+hexagon keeps two shear modes), so a run starts pressurised: rest lengths ``l/(1 + strain0)``
+below the geometry's wall lengths. A wall whose tension vanishes (buckling: the model does not
+hold walls in compression), a cell that folds over, or a singular Jacobian stops the run with
+:class:`cellnet.IntegrationError` naming the wall or cell and the time; ``.partial`` holds the
+outputs computed before.
+
+Mapping to the network model
+----------------------------
+A regular honeycomb of side ``a`` carries the wall stress ``T/(sqrt(3) a)`` (isotropic), equal
+to the turgor inside: ``T = sqrt(3) a p`` and, for small strains, ``p = Y eps_A/(2 sqrt(3) a)``
+with the areal strain ``eps_A``. A uniform honeycomb thus behaves as the network model with
+``E = Y/(2 sqrt(3) a)``, ``tau = tau_w`` and ``eps* = 2 e*``, up to terms of the order of the
+strain (:func:`network_parameters`). Its outer walls carry half the tension of the inner ones
+(they bound one cell, an inner wall two), so a free honeycomb stays regular when the outer
+walls have half the modulus of the inner ones (``outer_wall_factor=0.5``).
+
+Units: any consistent set (reference: um, s, MPa). ``Y`` in force per unit thickness
+(pressure x length), pressures in pressure, ``tau`` in time, ``kappa`` in length/(time
+pressure) per unit wall area (here per unit wall length, unit thickness), ``k`` in
+1/(time pressure).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from . import _kernels as RK
+from . import _vertex_kernels as VK
+from . import validation
+from .tissue import IntegrationError
+
+OSMOLYTE_MODES = ("fixed", "conserved")
+
+
+# -- the cell complex ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Complex:
+    """The arrays of a 2D cell complex the model needs, checked once."""
+
+    vertices: np.ndarray       # (nv, 2)
+    wall_vertices: np.ndarray  # (nw, 2) int
+    wall_cells: np.ndarray     # (nw, 2) int, -1 = outside
+    ptr: np.ndarray            # (nc + 1,) start of each cell's cycle in cyc
+    cyc: np.ndarray            # counter-clockwise vertex cycles, concatenated
+    cyc_walls: np.ndarray      # wall j of a cell joins cyc[j] and cyc[j + 1]
+
+    @property
+    def n_vertices(self):
+        return self.vertices.shape[0]
+
+    @property
+    def n_walls(self):
+        return self.wall_vertices.shape[0]
+
+    @property
+    def n_cells(self):
+        return self.ptr.size - 1
+
+
+def _as_complex(geometry):
+    """Accept a ``CellComplex`` (or a ``CellNetwork`` carrying one) and check it."""
+    name = "geometry"
+    if hasattr(geometry, "edges") and not hasattr(geometry, "wall_vertices"):  # a network
+        if getattr(geometry, "geometry", None) is None:
+            raise ValueError(f"{name}: this CellNetwork has no cell complex (built from a "
+                             "graph); the vertex model needs vertices and walls")
+        geometry = geometry.geometry
+    for attr in ("vertices", "wall_vertices", "wall_cells", "cell_vertices", "cell_walls"):
+        if not hasattr(geometry, attr):
+            raise ValueError(f"{name}: expected a 2D cell complex (cellnet.CellComplex), "
+                             f"missing {attr!r}")
+    if getattr(geometry, "dim", 2) != 2:
+        raise ValueError(f"{name}: the vertex model is 2D, got dim={geometry.dim}")
+    if getattr(geometry, "periodic", False):
+        raise ValueError(f"{name}: periodic complexes are not supported (the box would be a "
+                         "mechanical unknown); use a bounded tissue")
+    X = np.array(geometry.vertices, dtype=float)
+    wv = np.array(geometry.wall_vertices, dtype=np.int64)
+    wc = np.array(geometry.wall_cells, dtype=np.int64)
+    if X.ndim != 2 or X.shape[1] != 2 or not np.all(np.isfinite(X)):
+        raise ValueError(f"{name}: vertices must be a finite (nv, 2) array, got shape {X.shape}")
+    nv = X.shape[0]
+    if wv.ndim != 2 or wv.shape[1] != 2 or wc.shape != wv.shape:
+        raise ValueError(f"{name}: wall_vertices and wall_cells must both be (nw, 2), got "
+                         f"{wv.shape} and {wc.shape}")
+    cells_v = [np.asarray(c, dtype=np.int64) for c in geometry.cell_vertices]
+    cells_w = [np.asarray(c, dtype=np.int64) for c in geometry.cell_walls]
+    nc, nw = len(cells_v), wv.shape[0]
+    if nc == 0:
+        raise ValueError(f"{name}: has no cells")
+    if len(cells_w) != nc:
+        raise ValueError(f"{name}: cell_vertices and cell_walls list different numbers of "
+                         f"cells ({nc} and {len(cells_w)})")
+    if wv.size and (wv.min() < 0 or wv.max() >= nv):
+        raise ValueError(f"{name}: wall_vertices refers to a vertex outside 0..{nv - 1}")
+    if wc.size and (wc.min() < -1 or wc.max() >= nc):
+        raise ValueError(f"{name}: wall_cells refers to a cell outside -1..{nc - 1}")
+    if np.any(wv[:, 0] == wv[:, 1]):
+        raise ValueError(f"{name}: wall {int(np.flatnonzero(wv[:, 0] == wv[:, 1])[0])} joins "
+                         "a vertex to itself")
+    for i, (cv, cw) in enumerate(zip(cells_v, cells_w)):
+        if cv.size < 3 or cw.size != cv.size:
+            raise ValueError(f"{name}: cell {i} needs a cycle of >= 3 vertices and as many "
+                             f"walls (got {cv.size} and {cw.size})")
+        if cw.min() < 0 or cw.max() >= nw:
+            raise ValueError(f"{name}: cell {i} lists a wall outside 0..{nw - 1}")
+        ends = np.sort(np.stack([cv, np.roll(cv, -1)], axis=1), axis=1)
+        if not np.array_equal(np.sort(wv[cw], axis=1), ends):
+            raise ValueError(f"{name}: cell {i}: wall j must join cell_vertices[j] and [j+1]")
+        if not np.all((wc[cw] == i).any(axis=1)):
+            raise ValueError(f"{name}: cell {i} lists a wall whose wall_cells omit it")
+        rel = X[cv] - X[cv[0]]
+        area = 0.5 * np.sum(rel[:, 0] * np.roll(rel[:, 1], -1) - np.roll(rel[:, 0], -1)
+                            * rel[:, 1])
+        if not area > 0:
+            raise ValueError(f"{name}: cell {i} has area {area:.3g}: its vertex cycle must be "
+                             "counter-clockwise")
+    ptr = np.zeros(nc + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([c.size for c in cells_v])
+    X.setflags(write=False)
+    return _Complex(X, wv, wc, ptr, np.concatenate(cells_v), np.concatenate(cells_w))
+
+
+def _cell_centroids(X, ptr, cyc):
+    """Area centroids of the cells, ``(nc, 2)``."""
+    nc = ptr.size - 1
+    out = np.empty((nc, 2))
+    for i in range(nc):
+        P = X[cyc[ptr[i]:ptr[i + 1]]]
+        Q = np.roll(P, -1, axis=0)
+        o = P[0]
+        cr = (P[:, 0] - o[0]) * (Q[:, 1] - o[1]) - (Q[:, 0] - o[0]) * (P[:, 1] - o[1])
+        A = 0.5 * cr.sum()
+        out[i] = o + ((P - o + Q - o) * cr[:, None]).sum(axis=0) / (6.0 * A)
+    return out
+
+
+# -- results -------------------------------------------------------------------------------
+@dataclass
+class VertexResult:
+    """Trajectory of a :meth:`VertexTissue.simulate` run (time-first arrays).
+
+    Attributes
+    ----------
+    t : ndarray (n_t,)
+        Output times (time).
+    vertices : ndarray (n_t, n_vertices, 2)
+        Vertex positions (length), on the equilibrium manifold (Newton-polished).
+    volume, pressure, water_potential, osmotic_pressure : ndarray (n_t, n_cells)
+        Water volumes (length^2, unit thickness) and pressures (pressure).
+    rest_length, wall_length, wall_strain, tension : ndarray (n_t, n_walls)
+        Rest lengths and current lengths (length), elastic strains ``l/L - 1`` (-) and
+        tensions ``Y e`` (force per unit thickness).
+    stats : dict
+        ``steps``, ``rejected_steps``, ``factorisations``, ``linear_solves``,
+        ``rhs_evaluations``, ``jacobian_evaluations``, ``newton_iterations`` (initial state
+        and output polishing), ``exchanged_volume``, ``water_balance_error`` (relative),
+        ``equilibrium_residual`` (largest scaled residual at an output, after polishing),
+        ``step_residual`` (largest scaled residual of the integrator's own state after an
+        accepted step: the DAE's local error in the constraints), ``method``, ``linear_solver``, ``compile_seconds``,
+        ``run_seconds``, ``unknowns``.
+    success : bool
+    message : str
+    """
+
+    t: np.ndarray
+    vertices: np.ndarray
+    volume: np.ndarray
+    pressure: np.ndarray
+    water_potential: np.ndarray
+    osmotic_pressure: np.ndarray
+    rest_length: np.ndarray
+    wall_length: np.ndarray
+    wall_strain: np.ndarray
+    tension: np.ndarray
+    stats: dict = field(default_factory=dict)
+    success: bool = True
+    message: str = ""
+
+
+class LossOfStability(IntegrationError):
+    """The tissue left the stable regime: a wall lost its tension, a cell folded, or the
+    equilibrium Jacobian became singular. ``.partial`` holds the result so far."""
+
+
+_COMPILED = {}
+
+
+def _warm_up():
+    """Compile (or load from the numba cache) the kernels once per process; return seconds."""
+    if "vertex" in _COMPILED:
+        return 0.0
+    start = time.perf_counter()
+    square = _SimpleComplex([[0, 0], [1, 0], [1, 1], [0, 1]], [[0, 1], [1, 2], [2, 3], [3, 0]],
+                            [[0, -1]] * 4, [[0, 1, 2, 3]], [[0, 1, 2, 3]])
+    VertexTissue(square, k=1.0, psi_star=1.0).simulate((0.0, 1e-2), t_eval=[1e-2],
+                                                       _warm=True)
+    _COMPILED["vertex"] = time.perf_counter() - start
+    return _COMPILED["vertex"]
+
+
+class _SimpleComplex:
+    """A minimal cell complex (the fields the model reads)."""
+
+    dim = 2
+    periodic = False
+    box = None
+
+    def __init__(self, vertices, wall_vertices, wall_cells, cell_vertices, cell_walls):
+        self.vertices = np.asarray(vertices, dtype=float)
+        self.wall_vertices = np.asarray(wall_vertices, dtype=np.int64)
+        self.wall_cells = np.asarray(wall_cells, dtype=np.int64)
+        self.cell_vertices = [np.asarray(c, dtype=np.int64) for c in cell_vertices]
+        self.cell_walls = [np.asarray(c, dtype=np.int64) for c in cell_walls]
+
+
+def network_parameters(Y, tau, e_star, side):
+    """Network-model parameters equivalent to a uniform honeycomb of side ``side``.
+
+    Returns ``dict(E=Y/(2 sqrt(3) side), tau=tau, eps_star=2 e_star)`` (valid to first order
+    in the strain; see the module notes).
+    """
+    return dict(E=Y / (2.0 * np.sqrt(3.0) * side), tau=tau, eps_star=2.0 * e_star)
+
+
+# -- the model -----------------------------------------------------------------------------
+class VertexTissue:
+    """A 2D vertex tissue with shared elastic walls exchanging water (see the module notes).
+
+    Parameters
+    ----------
+    geometry : CellComplex or CellNetwork
+        A 2D bounded cell complex (``vertices``, ``wall_vertices``, ``wall_cells``,
+        ``cell_vertices`` counter-clockwise, ``cell_walls``), or a network carrying one as
+        ``.geometry``. Its cell areas are the initial water volumes.
+    Y : float, array or callable
+        Wall modulus (force per unit thickness), ``> 0``. Per wall ``(n_walls,)``, per cell
+        ``(n_cells,)`` (an inner wall takes the mean of its two cells, an outer wall its
+        cell's value), or a callable of wall midpoints ``(n_walls, 2) -> (n_walls,)``.
+    tau : float, array or callable
+        Wall synthesis time (time), ``> 0``, ``inf`` for no growth; per wall, per cell (an
+        inner wall takes the mean of the two rates ``1/tau``) or a callable of wall midpoints.
+    e_star : float, array or callable
+        Wall strain threshold of growth (-), ``>= 0``; per wall, per cell (mean) or callable.
+    kappa : float, array or callable
+        Conductance of an inner wall per unit length (length/(time pressure)), ``>= 0``; per
+        wall ``(n_walls,)`` (values on outer walls are not used) or a callable of midpoints.
+    kappa_outer : float, array or callable
+        Conductance per unit length of a cell's outer walls to the outside, ``>= 0``, per cell
+        ``(n_cells,)`` or a callable of cell centroids (as ``Tissue``).
+    psi_outer : float, array or callable
+        Water potential outside (pressure), per cell.
+    k : float, array or callable
+        Bulk (vascular) exchange rate (1/(time pressure)), ``>= 0``, per cell.
+    psi_star : float, array or callable
+        Water potential of the bulk source (pressure), per cell.
+    pi : float, array or callable
+        Osmotic pressure (pressure), ``>= 0``, per cell; with ``osmolytes="conserved"`` the
+        initial one, ``pi_i = n_i / V_i`` after.
+    osmolytes : {"fixed", "conserved"}
+    outer_wall_factor : float
+        Multiplies ``Y`` on the outer walls (``> 0``); ``0.5`` makes a free regular honeycomb
+        an exact equilibrium (an outer wall is one cell's wall, an inner wall two).
+    """
+
+    def __init__(self, geometry, *, Y=1.0, tau=1.0, e_star=0.0, kappa=1.0, kappa_outer=0.0,
+                 psi_outer=0.0, k=0.0, psi_star=0.0, pi=0.0, osmolytes="fixed",
+                 outer_wall_factor=1.0):
+        if osmolytes not in OSMOLYTE_MODES:
+            raise ValueError(f"osmolytes: expected one of {OSMOLYTE_MODES}, got {osmolytes!r}")
+        cx = _as_complex(geometry)
+        self.complex = cx
+        self.osmolytes = osmolytes
+        nc, nw = cx.n_cells, cx.n_walls
+        X = cx.vertices
+        self.cell_centroid = _cell_centroids(X, cx.ptr, cx.cyc)
+        self.wall_midpoint = 0.5 * (X[cx.wall_vertices[:, 0]] + X[cx.wall_vertices[:, 1]])
+        self.inner = (cx.wall_cells >= 0).all(axis=1)
+        factor = validation.positive("outer_wall_factor", outer_wall_factor)
+        self.Y = self._per_wall("Y", Y, lower=0.0, strict=True)
+        self.Y = np.where(self.inner, self.Y, factor * self.Y)
+        self.tau = self._per_wall("tau", tau, lower=0.0, strict=True, allow_inf=True,
+                                  transform=lambda v: 1.0 / v)
+        self.e_star = self._per_wall("e_star", e_star, lower=0.0)
+        cells = self.cell_centroid
+        if callable(kappa):
+            self.kappa = validation.per_item("kappa", kappa, nw, self.wall_midpoint, lower=0.0)
+        else:
+            self.kappa = validation.per_item("kappa", kappa, nw, None, lower=0.0)
+        self.kappa_outer = validation.per_item("kappa_outer", kappa_outer, nc, cells, lower=0.0)
+        self.psi_outer = validation.per_item("psi_outer", psi_outer, nc, cells)
+        self.k = validation.per_item("k", k, nc, cells, lower=0.0)
+        self.psi_star = validation.per_item("psi_star", psi_star, nc, cells)
+        self.pi = validation.per_item("pi", pi, nc, cells, lower=0.0,
+                                      strict=(osmolytes == "conserved"))
+        own = np.where(cx.wall_cells[:, 0] >= 0, cx.wall_cells[:, 0], cx.wall_cells[:, 1])
+        # per-wall conductance per unit length and outside potential, as the kernels take them
+        self._cw = np.where(self.inner, self.kappa, self.kappa_outer[own])
+        self._psiw = np.where(self.inner, 0.0, self.psi_outer[own])
+        self.volume = np.bincount(np.repeat(np.arange(nc), np.diff(cx.ptr)),
+                                  _corner_cross(X, cx.ptr, cx.cyc), minlength=nc) * 0.5
+        self._pattern = None
+
+    def _per_wall(self, name, value, *, lower, strict=False, allow_inf=False,
+                  transform=None):
+        """A wall parameter from a scalar, a per-wall or per-cell array, or a callable."""
+        cx = self.complex
+        nw, nc = cx.n_walls, cx.n_cells
+        if callable(value):
+            return validation.per_item(name, value, nw, self.wall_midpoint, lower=lower,
+                                       strict=strict, allow_inf=allow_inf)
+        arr = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else None
+        if arr is not None and arr.ndim == 1 and arr.size == nc and nc != nw:
+            per_cell = validation.per_item(name, arr, nc, None, lower=lower, strict=strict,
+                                           allow_inf=allow_inf)
+            t = transform or (lambda v: v)
+            wc = cx.wall_cells
+            a = t(per_cell[np.maximum(wc, 0)])
+            both = (wc >= 0).all(axis=1)
+            own = np.where(wc[:, 0] >= 0, a[:, 0], a[:, 1])
+            mixed = np.where(both, 0.5 * (a[:, 0] + a[:, 1]), own)
+            with np.errstate(divide="ignore"):  # a zero rate is an infinite time
+                return 1.0 / mixed if transform is not None else mixed
+        if arr is not None and arr.ndim == 1 and arr.size == nc == nw:
+            raise ValueError(f"{name}: an array of length {nc} is ambiguous here (as many "
+                             "walls as cells); give a callable or a per-wall array via "
+                             "np.broadcast_to")
+        return validation.per_item(name, value, nw, None, lower=lower, strict=strict,
+                                   allow_inf=allow_inf)
+
+    # -- assembly ---------------------------------------------------------------------------
+    def _args(self, osm):
+        cx = self.complex
+        return (cx.n_vertices, cx.n_cells, cx.wall_vertices, cx.wall_cells, cx.ptr, cx.cyc,
+                self.Y, 1.0 / self.tau, self.e_star, self._cw, self._psiw, self.k,
+                self.psi_star, osm, self.osmolytes == "conserved")
+
+    def _setup(self, X_ref, osm):
+        """Arrays of one run: the rigid-motion constraint and the Jacobian's CSC pattern."""
+        cx = self.complex
+        nv, nc, nw = cx.n_vertices, cx.n_cells, cx.n_walls
+        centre = X_ref.mean(axis=0)
+        rot = np.ascontiguousarray(np.stack([-(X_ref[:, 1] - centre[1]),
+                                             X_ref[:, 0] - centre[0]], axis=1))
+        r0 = np.array([X_ref[:, 0].sum(), X_ref[:, 1].sum(), float((rot * X_ref).sum())])
+        return _Assembly(self._args(osm), rot, r0, nv, nc, nw, cx.cyc.size)
+
+    def _osmolyte_values(self, V):
+        return self.pi * V if self.osmolytes == "conserved" else self.pi.copy()
+
+    # -- equilibrium ------------------------------------------------------------------------
+    def equilibrium(self, V, L, *, x0=None, tol=1e-11, max_iterations=50):
+        """Vertex positions and pressures in equilibrium with volumes ``V`` and rest lengths ``L``.
+
+        Parameters
+        ----------
+        V : (n_cells,) array
+            Water volumes (length^2).
+        L : (n_walls,) array
+            Rest lengths (length).
+        x0 : (n_vertices, 2) array, optional
+            Starting positions; default the geometry's vertices. The rigid motion is fixed by
+            the starting positions (same centroid, no rotation relative to them).
+        tol : float
+            Convergence threshold on the scaled residual.
+
+        Returns
+        -------
+        positions : ndarray (n_vertices, 2)
+        pressures : ndarray (n_cells,)
+
+        Raises
+        ------
+        LossOfStability
+            When Newton's method fails: no equilibrium with every wall in tension nearby.
+        """
+        cx = self.complex
+        nc, nw, nv = cx.n_cells, cx.n_walls, cx.n_vertices
+        V = validation.per_item("V", V, nc, None, lower=0.0, strict=True)
+        L = validation.per_item("L", L, nw, None, lower=0.0, strict=True)
+        X0 = cx.vertices if x0 is None else np.asarray(x0, dtype=float)
+        if X0.shape != (nv, 2) or not np.all(np.isfinite(X0)):
+            raise ValueError(f"x0: expected a finite ({nv}, 2) array, got shape {X0.shape}")
+        asm = self._setup(X0, self._osmolyte_values(V))
+        y = asm.state(X0, np.zeros(nc), V, L)
+        y[asm.oP:asm.oP + nc] = _pressure_guess(asm, y)
+        _newton(asm, y, tol=tol, max_iterations=max_iterations, t=None, where="equilibrium")
+        return y[:2 * nv].reshape(nv, 2).copy(), y[asm.oP:asm.oP + nc].copy()
+
+    # -- runs ---------------------------------------------------------------------------------
+    def simulate(self, t_span, *, strain0=0.05, t_eval=None, rtol=1e-6, atol=None,
+                 max_steps=100_000, first_step=None, fixed_step=None, callbacks=None,
+                 _warm=False):
+        """Integrate the tissue with Rodas4 on the index-1 DAE.
+
+        Parameters
+        ----------
+        t_span : (float, float)
+            Start and end time (time).
+        strain0 : float or (n_walls,) array
+            Initial wall strain: rest lengths are ``l/(1 + strain0)`` of the geometry's wall
+            lengths, the water volumes the geometry's cell areas; the initial positions and
+            pressures are then solved for (consistent initial state). ``> 0`` in practice: at
+            zero tension a tissue is a mechanism.
+        t_eval : array, optional
+            Sorted output times inside ``t_span``; default 101 uniform times.
+        rtol, atol : float
+            Relative and absolute (volume) tolerances of the local error, max norm. ``atol``
+            defaults to ``1e-3 rtol`` times the mean cell volume; rest lengths and positions use
+            the matching length ``atol sqrt(...)`` floor, positions are measured against the
+            mean wall length (so the control is invariant under rigid motions).
+        max_steps : int
+            Accepted steps allowed.
+        first_step : float, optional
+            First step size (time); default Hairer's estimate on ``(V, L)``.
+        fixed_step : float, optional
+            Steps of exactly this size without error control (convergence studies).
+        callbacks : sequence of callables, optional
+            Each called as ``cb(t, state)`` at every output time, ``state`` a dict of the
+            current arrays (``vertices``, ``volume``, ``pressure``, ``rest_length``,
+            ``wall_strain``; read only). One that raises stops the run with
+            :class:`IntegrationError` (the exception chained) carrying the partial result.
+
+        Returns
+        -------
+        VertexResult
+
+        Raises
+        ------
+        LossOfStability
+            A wall lost its tension, a cell folded over or the Jacobian became singular; the
+            message names the wall or cell and the time.
+        IntegrationError
+            Step-size collapse, too many steps, or a callback that raised.
+        """
+        t0, t1 = validation.time_span(t_span)
+        t_eval = validation.output_times(t_eval, t0, t1)
+        rtol = float(rtol)
+        if not (np.isfinite(rtol) and 1e-14 <= rtol < 1.0):
+            raise ValueError(f"rtol: must lie in [1e-14, 1), got {rtol}")
+        cx = self.complex
+        nv, nc, nw = cx.n_vertices, cx.n_cells, cx.n_walls
+        strain = validation.per_item("strain0", strain0, nw, None, lower=-1.0, strict=True)
+        V0 = self.volume.copy()
+        if atol is None:
+            atol = 1e-3 * rtol * float(np.mean(V0))
+        atol = float(atol)
+        if not (np.isfinite(atol) and atol > 0):
+            raise ValueError(f"atol: must be finite and > 0, got {atol}")
+        if int(max_steps) < 1:
+            raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
+        if callbacks is None:
+            callbacks = ()
+        callbacks = tuple(callbacks)
+        for i, cb in enumerate(callbacks):
+            if not callable(cb):
+                raise ValueError(f"callbacks: item {i} is not callable ({cb!r})")
+        if fixed_step is not None:
+            fixed_step = validation.positive("fixed_step", fixed_step)
+        if first_step is not None:
+            first_step = validation.positive("first_step", first_step)
+
+        compile_seconds = 0.0 if _warm else _warm_up()
+        start = time.perf_counter()
+        X = cx.vertices
+        l0 = np.hypot(*(X[cx.wall_vertices[:, 1]] - X[cx.wall_vertices[:, 0]]).T)
+        L0 = l0 / (1.0 + strain)
+        asm = self._setup(X, self._osmolyte_values(V0))
+        y = asm.state(X, np.zeros(nc), V0, L0)
+        y[asm.oP:asm.oP + nc] = _pressure_guess(asm, y)
+        counters = dict(steps=0, rejected_steps=0, factorisations=0, linear_solves=0,
+                        rhs_evaluations=0, jacobian_evaluations=0, newton_iterations=0)
+        rec = _Recorder(self, asm, t_eval)
+        try:
+            counters["newton_iterations"] += _newton(asm, y, tol=1e-11, max_iterations=50,
+                                                     t=t0, where="initial equilibrium")
+            problem = _instability(asm, y)
+            if problem is not None:
+                raise LossOfStability(f"initial equilibrium at t={t0:.6g}: {problem}")
+        except LossOfStability as exc:
+            exc.partial = rec.result(counters, {}, success=False, message=str(exc))
+            raise
+        stepper = _Rodas(asm, y, rtol=rtol, atol=atol, counters=counters)
+        total0 = float(y[asm.oV:asm.oV + nc].sum())
+        extra = dict(compile_seconds=compile_seconds, method="Rodas4 (index-1 DAE, singular "
+                     "mass matrix)", linear_solver="sparse LU (SuperLU) of the full Jacobian",
+                     unknowns=asm.N, rtol=rtol, atol=atol)
+
+        def fail(exc_type, message, cause=None):
+            extra.update(run_seconds=time.perf_counter() - start)
+            extra.update(stepper.balance(total0))
+            res = rec.result(counters, extra, success=False, message=message)
+            err = exc_type(message, partial=res)
+            if cause is not None:
+                raise err from cause
+            raise err
+
+        t = t0
+        # outputs at the start
+        while rec.i_out < t_eval.size and t_eval[rec.i_out] <= t:
+            rec.record_exact(t, y, counters, callbacks, fail)
+        h = first_step if first_step is not None else stepper.initial_step(t1 - t0)
+        if fixed_step is not None:
+            h = fixed_step
+        h_min = min(1e-13 * max(t1 - t0, abs(t1)), 0.5 * h)
+        last_rejected = False
+        while t < t1:
+            if counters["steps"] >= max_steps:
+                fail(IntegrationError, f"integration stopped at t={t:.6g}: max_steps="
+                     f"{max_steps} reached")
+            if h < h_min:
+                fail(IntegrationError, f"integration stopped at t={t:.6g}: step size "
+                     f"collapsed below {h_min:.3g}; {_diagnose(asm, stepper.y)}")
+            final = t + h >= t1
+            if final:
+                h = t1 - t
+            try:
+                ok, err, y_new = stepper.try_step(h)
+            except _SingularJacobian:
+                fail(LossOfStability, f"singular Jacobian at t={t:.6g}: "
+                     f"{_diagnose(asm, stepper.y)}")
+            accepted, h_next = RK.step_decision(h, err, ok, last_rejected,
+                                                fixed_step or 0.0)
+            if not accepted:
+                counters["rejected_steps"] += 1
+                h = h_next
+                last_rejected = True
+                continue
+            t_new = t1 if final else t + h
+            problem = _instability(asm, y_new)
+            if problem is not None:
+                # confirm on the exact equilibrium of the new (V, L) before stopping
+                try:
+                    z = y_new.copy()
+                    counters["newton_iterations"] += _newton(asm, z, tol=1e-11,
+                                                             max_iterations=20, t=t_new,
+                                                             where="step check")
+                    problem = _instability(asm, z)
+                except LossOfStability as exc:
+                    problem = str(exc)
+                if problem is not None:
+                    fail(LossOfStability, f"loss of stability at t={t_new:.6g}: {problem}")
+            stepper.accept(y_new)
+            counters["steps"] += 1
+            while rec.i_out < t_eval.size and t_eval[rec.i_out] <= t_new:
+                rec.record_interpolated(t, t_new, stepper, counters, callbacks, fail)
+            t, h = t_new, h_next
+            last_rejected = False
+        extra.update(run_seconds=time.perf_counter() - start)
+        extra.update(stepper.balance(total0))
+        return rec.result(counters, extra, success=True, message="reached the end of t_span")
+
+
+def _corner_cross(X, ptr, cyc):
+    """Shoelace terms of every corner, relative to each cell's first vertex."""
+    nc = ptr.size - 1
+    m = np.diff(ptr)
+    cell = np.repeat(np.arange(nc), m)
+    local = np.arange(cyc.size) - ptr[cell]
+    nxt = cyc[ptr[cell] + (local + 1) % m[cell]]
+    o = X[cyc[ptr[:-1]]][cell]
+    a, b = X[cyc] - o, X[nxt] - o
+    return a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]
+
+
+class _SingularJacobian(Exception):
+    pass
+
+
+class _Assembly:
+    """Residual and sparse Jacobian of one run, with the CSC pattern computed once."""
+
+    def __init__(self, args, rot, r0, nv, nc, nw, n_corners):
+        self.args = args
+        self.rot, self.r0 = rot, r0
+        self.nv, self.nc, self.nw = nv, nc, nw
+        self.oP, self.oM, self.oV, self.oL = (int(v) for v in VK.offsets(nv, nc))
+        self.N = self.oL + nw
+        self.na = self.oV  # algebraic unknowns come first
+        self.F = np.empty(self.N)
+        self.psi = np.empty(nc)
+        self.dpsi = np.empty(nc)
+        nt = VK.n_triplets(nv, nc, nw, n_corners)
+        self.rows = np.empty(nt, dtype=np.int64)
+        self.cols = np.empty(nt, dtype=np.int64)
+        self.vals = np.empty(nt)
+        self.mass = np.empty(nt)
+        self._map = None
+
+    def state(self, X, p, V, L):
+        y = np.zeros(self.N)
+        y[:2 * self.nv] = X.ravel()
+        y[self.oP:self.oP + self.nc] = p
+        y[self.oV:self.oV + self.nc] = V
+        y[self.oL:] = L
+        return y
+
+    def residual(self, y, out=None):
+        """``(F, exchange rate)``; ``F`` is a fresh array unless ``out`` is given."""
+        out = np.empty(self.N) if out is None else out
+        ex = VK.residual(y, *self.args, self.rot, self.r0, out, self.psi, self.dpsi)
+        return out, ex
+
+    def jacobian(self, y):
+        """``(J, M)`` in one CSC pattern (``M`` the mass matrix, data only changes in ``J``)."""
+        VK.jacobian_triplets(y, *self.args, self.rot, self.rows, self.cols, self.vals,
+                             self.mass, self.psi, self.dpsi)
+        if self._map is None:
+            key = self.cols * self.N + self.rows
+            uniq, inv = np.unique(key, return_inverse=True)
+            self._map = inv
+            self._indices = (uniq % self.N).astype(np.int32)
+            self._indptr = np.searchsorted(uniq // self.N, np.arange(self.N + 1)).astype(
+                np.int32)
+            self._nnz = uniq.size
+            self._mass_data = np.bincount(inv, weights=self.mass, minlength=uniq.size)
+        data = np.bincount(self._map, weights=self.vals, minlength=self._nnz)
+        return data
+
+    def matrix(self, data):
+        return sp.csc_matrix((data, self._indices, self._indptr), shape=(self.N, self.N))
+
+    def scales(self, y):
+        """Scales of the residual rows (force, area, rigid) for convergence tests."""
+        e = np.empty(self.nw)
+        VK.wall_strain(y, self.nv, self.nc, self.args[2], e)
+        T = np.abs(self.args[6] * e)
+        f = max(float(T.max()), 1e-300)
+        V = y[self.oV:self.oV + self.nc]
+        return f, V
+
+    def scaled_residual(self, y, F=None):
+        """Largest residual of the algebraic equations, forces relative to the largest tension
+        and areas relative to the cell's volume (dimensionless)."""
+        if F is None:
+            F, _ = self.residual(y)
+        f, V = self.scales(y)
+        r_force = np.max(np.abs(F[:2 * self.nv])) / f
+        r_area = np.max(np.abs(F[self.oP:self.oP + self.nc]) / V)
+        size = np.sqrt(np.mean(V)) * max(self.nv, 1)
+        r_rigid = np.max(np.abs(F[self.oM:self.oM + 2])) / size
+        r_rot = abs(F[self.oM + 2]) / (size * max(np.abs(self.rot).max(), 1e-300))
+        return float(max(r_force, r_area, r_rigid, r_rot))
+
+
+def _pressure_guess(asm, y):
+    """Least-squares pressures balancing the wall tensions at the given positions."""
+    F, _ = asm.residual(y)
+    data = asm.jacobian(y)
+    J = asm.matrix(data).tocsr()
+    B_T = J[:2 * asm.nv, asm.oP:asm.oP + asm.nc]
+    # forces = elastic + B^T p: choose p minimising |elastic + B^T p|
+    elastic = F[:2 * asm.nv] - B_T @ y[asm.oP:asm.oP + asm.nc]
+    p = spla.lsqr(B_T, -elastic, atol=1e-14, btol=1e-14)[0]
+    return p
+
+
+def _newton(asm, y, *, tol, max_iterations, t, where):
+    """Solve the algebraic equations for ``(x, p, mu)`` at fixed ``(V, L)``, in place.
+
+    Damped Newton (halving until the scaled residual decreases). Returns the iterations.
+    """
+    na = asm.na
+    r = asm.scaled_residual(y)
+    when = "" if t is None else f" at t={t:.6g}"
+    for it in range(1, max_iterations + 1):
+        if r < tol:
+            return it - 1
+        F, _ = asm.residual(y)
+        J = asm.matrix(asm.jacobian(y))[:na, :na].tocsc()
+        try:
+            dz = spla.splu(J).solve(-F[:na])
+        except RuntimeError:
+            raise LossOfStability(f"{where}{when}: singular equilibrium Jacobian; "
+                                  f"{_diagnose(asm, y)}") from None
+        if not np.all(np.isfinite(dz)):
+            raise LossOfStability(f"{where}{when}: singular equilibrium Jacobian; "
+                                  f"{_diagnose(asm, y)}")
+        step = 1.0
+        while True:
+            z = y.copy()
+            z[:na] += step * dz
+            rz = asm.scaled_residual(z) if _geometry_ok(asm, z) else np.inf
+            if rz < r or step < 1e-3:
+                break
+            step *= 0.5
+        if not np.isfinite(rz):
+            raise LossOfStability(f"{where}{when}: Newton left the admissible shapes; "
+                                  f"{_diagnose(asm, y)}")
+        y[:na] = z[:na]
+        r = rz
+    if r < tol:
+        return max_iterations
+    raise LossOfStability(f"{where}{when}: Newton did not converge in {max_iterations} "
+                          f"iterations (scaled residual {r:.3e}); {_diagnose(asm, y)}")
+
+
+def _geometry_ok(asm, y):
+    X = y[:2 * asm.nv]
+    if not np.all(np.isfinite(X)):
+        return False
+    wv = asm.args[2]
+    d = X.reshape(-1, 2)[wv[:, 1]] - X.reshape(-1, 2)[wv[:, 0]]
+    return bool(np.all(np.hypot(d[:, 0], d[:, 1]) > 0))
+
+
+def _wall_text(asm, w):
+    wv, wc = asm.args[2], asm.args[3]
+    cells = [int(c) for c in wc[w] if c >= 0]
+    between = (f"between cells {cells[0]} and {cells[1]}" if len(cells) == 2
+               else f"outer wall of cell {cells[0]}")
+    return f"wall {w} (vertices {wv[w, 0]}-{wv[w, 1]}, {between})"
+
+
+def _instability(asm, y):
+    """A sentence naming what makes ``y`` unstable (a slack wall, a folded cell), or None."""
+    e = np.empty(asm.nw)
+    VK.wall_strain(y, asm.nv, asm.nc, asm.args[2], e)
+    w = int(np.argmin(e))
+    if not e[w] > 0:
+        return (f"{_wall_text(asm, w)} lost its tension (strain {e[w]:.3g}): the walls "
+                "of this model bear no compression")
+    cell, worst = VK.worst_corner(y, asm.args[4], asm.args[5])
+    if not worst > 0:
+        return f"cell {cell} folded over (a corner triangle of signed area {worst:.3g} " \
+               "relative to the cell)"
+    return None
+
+
+def _diagnose(asm, y):
+    """What the state looks like where a run or a solve stopped."""
+    problem = _instability(asm, y)
+    if problem is not None:
+        return problem
+    e = np.empty(asm.nw)
+    VK.wall_strain(y, asm.nv, asm.nc, asm.args[2], e)
+    w = int(np.argmin(e))
+    return (f"every wall is in tension (least strained: {_wall_text(asm, w)}, strain "
+            f"{e[w]:.3g}); the equilibrium is near a bifurcation")
+
+
+class _Rodas:
+    """Rodas4 steps of ``M y' = F(y)`` with the full sparse Jacobian (one LU per step)."""
+
+    def __init__(self, asm, y, *, rtol, atol, counters):
+        self.asm = asm
+        self.y = y.copy()
+        self.rtol, self.atol = rtol, atol
+        self.c = counters
+        self.F0, self.ex0 = asm.residual(self.y)
+        self.c["rhs_evaluations"] += 1
+        self.data = None  # Jacobian at self.y, reused after a rejection
+        self.exchanged = 0.0
+        nc, nw = asm.nc, asm.nw
+        V, L = y[asm.oV:asm.oV + nc], y[asm.oL:]
+        self.length = float(np.mean(L))
+        # floors of the error scale: volumes atol, lengths the matching length, pressures
+        # 1e-3 rtol of the initial pressure scale, positions rtol of the mean wall length
+        self.atol_L = atol * self.length / float(np.mean(V))
+        self.atol_p = None
+        self.diff = np.zeros(asm.N, dtype=bool)
+        self.diff[asm.oV:] = True
+        self.step_residual = 0.0
+
+    def initial_step(self, span):
+        a = self.asm
+        d = self.diff
+        scale = self._scale(self.y, self.y)
+        d0 = np.max(np.abs(self.y[d]) / scale[d])
+        d1 = np.max(np.abs(self.F0[d]) / scale[d])
+        if d1 <= 1e-300:
+            return 0.1 * span
+        return float(min(0.1 * span, 0.01 * d0 / d1))
+
+    def _scale(self, y0, y1):
+        a = self.asm
+        s = np.empty(a.N)
+        nc = a.nc
+        p0 = np.abs(y0[a.oP:a.oP + nc])
+        if self.atol_p is None:
+            self.atol_p = 1e-3 * max(float(p0.max()), 1e-300)
+        s[:2 * a.nv] = self.rtol * self.length + self.atol_L
+        s[a.oP:a.oP + nc] = self.atol_p + self.rtol * np.maximum(p0, np.abs(y1[a.oP:a.oP + nc]))
+        s[a.oM:a.oM + 3] = np.inf  # multipliers of the rigid constraints: zero, not controlled
+        s[a.oV:a.oV + nc] = self.atol + self.rtol * np.maximum(
+            np.abs(y0[a.oV:a.oV + nc]), np.abs(y1[a.oV:a.oV + nc]))
+        s[a.oL:] = self.atol_L + self.rtol * np.maximum(np.abs(y0[a.oL:]), np.abs(y1[a.oL:]))
+        return s
+
+    def try_step(self, h):
+        """One Rodas4 step of size ``h`` from ``self.y``: ``(physical, err, y1)``."""
+        a = self.asm
+        A, C, Mw, gamma = RK.RODAS_A, RK.RODAS_C, RK.RODAS_M, RK.RODAS_GAMMA
+        ns = Mw.size
+        y0 = self.y
+        if self.data is None:
+            self.data = a.jacobian(y0)
+            self.c["jacobian_evaluations"] += 1
+            # gradient of the exchange rate: the column sums of the water rows
+            J = a.matrix(self.data)
+            self.grad_ex = np.asarray(J[a.oV:a.oV + a.nc].sum(axis=0)).ravel()
+        sigma = 1.0 / (h * gamma)
+        S = a.matrix(sigma * a._mass_data - self.data)
+        try:
+            lu = spla.splu(S)
+        except RuntimeError:
+            raise _SingularJacobian() from None
+        self.c["factorisations"] += 1
+        K = np.empty((ns, a.N))
+        ex = np.empty(ns)
+        d = self.diff
+        for s in range(ns):
+            if s == 0:
+                R = self.F0.copy()
+                ex[0] = self.ex0
+            else:
+                Y = y0 + A[s, :s] @ K[:s]
+                if not _admissible(a, Y):
+                    return False, np.inf, None
+                R, ex[s] = a.residual(Y)
+                self.c["rhs_evaluations"] += 1
+                R[d] += ((C[s, :s] / h) @ K[:s])[d]
+            K[s] = lu.solve(R)
+            self.c["linear_solves"] += 1
+        if not np.all(np.isfinite(K)):
+            return False, np.inf, None
+        y1 = y0 + Mw @ K
+        if not _admissible(a, y1):
+            return False, np.inf, None
+        err = float(np.max(np.abs(K[ns - 1]) / self._scale(y0, y1)))
+        # water exchanged in this step, from the stage recursion of the summed water rows:
+        # sigma sum(K_V,s) = E(Y_s) + grad E . K_s + sum_j C_sj sum(K_V,j) / h
+        sums = np.empty(ns)
+        for s in range(ns):
+            sums[s] = (ex[s] + self.grad_ex @ K[s] + (C[s, :s] / h) @ sums[:s]) / sigma
+        self._pending_exchange = float(Mw @ sums)
+        self.h = h
+        return True, err, y1
+
+    def accept(self, y1):
+        a = self.asm
+        self.y_prev, self.F_prev = self.y, self.F0
+        self.y = y1
+        self.F0, self.ex0 = a.residual(y1)
+        self.c["rhs_evaluations"] += 1
+        self.step_residual = max(self.step_residual, a.scaled_residual(y1, self.F0))
+        self.data = None
+        self.exchanged += self._pending_exchange
+
+    def balance(self, total0):
+        a = self.asm
+        total = float(self.y[a.oV:a.oV + a.nc].sum())
+        return dict(exchanged_volume=self.exchanged, step_residual=self.step_residual,
+                    water_balance_error=(total - total0 - self.exchanged) / total0)
+
+
+def _admissible(asm, y):
+    """Positive volumes and rest lengths, finite values."""
+    if not np.all(np.isfinite(y[asm.oV:])):
+        return False
+    return bool(np.all(y[asm.oV:] > 0.0) and _geometry_ok(asm, y))
+
+
+class _Recorder:
+    """Output rows (Newton-polished onto the equilibrium manifold) and the callbacks."""
+
+    def __init__(self, model, asm, t_eval):
+        self.model, self.asm, self.t_eval = model, asm, t_eval
+        self.i_out = 0
+        self.rows = []
+        self.residual = 0.0
+
+    def _emit(self, t, y, counters, callbacks, fail):
+        a = self.asm
+        z = y.copy()
+        try:
+            counters["newton_iterations"] += _newton(a, z, tol=1e-11, max_iterations=20,
+                                                     t=t, where="output equilibrium")
+        except LossOfStability as exc:
+            fail(LossOfStability, str(exc))
+        self.residual = max(self.residual, a.scaled_residual(z))
+        self.rows.append((t, z))
+        self.i_out += 1
+        if callbacks:
+            state = self._state(z)
+            for cb in callbacks:
+                try:
+                    cb(t, state)
+                except Exception as exc:  # the callback asked to stop: keep what we have
+                    fail(IntegrationError, f"callback {cb!r} raised at t={t:.6g}: {exc!r}",
+                         cause=exc)
+
+    def record_exact(self, t, y, counters, callbacks, fail):
+        self._emit(t, y, counters, callbacks, fail)
+
+    def record_interpolated(self, t0, t1, stepper, counters, callbacks, fail):
+        """Output inside the last step: Hermite for ``(V, L)``, then exact equilibrium."""
+        a = self.asm
+        t = self.t_eval[self.i_out]
+        y0, y1 = stepper.y_prev, stepper.y
+        if t == t1:
+            z = y1.copy()
+        else:
+            th = (t - t0) / (t1 - t0)
+            z = (1.0 - th) * y0 + th * y1  # algebraic start: linear, then Newton
+            out = np.empty(a.N - a.oV)
+            RK.hermite(t0, t1, y0[a.oV:], stepper.F_prev[a.oV:], y1[a.oV:],
+                       stepper.F0[a.oV:], t, out)
+            z[a.oV:] = out
+        self._emit(t, z, counters, callbacks, fail)
+
+    def _state(self, z):
+        a = self.asm
+        nv, nc = a.nv, a.nc
+        e = np.empty(a.nw)
+        VK.wall_strain(z, nv, nc, a.args[2], e)
+        state = dict(vertices=z[:2 * nv].reshape(nv, 2), volume=z[a.oV:a.oV + nc],
+                     pressure=z[a.oP:a.oP + nc], rest_length=z[a.oL:], wall_strain=e)
+        for v in state.values():
+            v.setflags(write=False)
+        return state
+
+    def result(self, counters, extra, *, success, message):
+        a = self.asm
+        m = self.model
+        nv, nc, nw = a.nv, a.nc, a.nw
+        n_t = len(self.rows)
+        Z = np.array([z for _, z in self.rows]).reshape(n_t, a.N)
+        t = np.array([t for t, _ in self.rows], dtype=float)
+        X = Z[:, :2 * nv].reshape(n_t, nv, 2)
+        p = Z[:, a.oP:a.oP + nc]
+        V = Z[:, a.oV:a.oV + nc]
+        L = Z[:, a.oL:]
+        wv = m.complex.wall_vertices
+        d = X[:, wv[:, 1]] - X[:, wv[:, 0]]
+        length = np.hypot(d[..., 0], d[..., 1])
+        strain = length / L - 1.0
+        osm = a.args[13]
+        pi = osm / V if m.osmolytes == "conserved" else np.broadcast_to(osm, V.shape).copy()
+        stats = dict(counters)
+        stats.update(extra)
+        stats.update(equilibrium_residual=self.residual)
+        return VertexResult(t=t, vertices=X, volume=V, pressure=p, water_potential=p - pi,
+                            osmotic_pressure=pi, rest_length=L, wall_length=length,
+                            wall_strain=strain, tension=m.Y * strain, stats=stats,
+                            success=success, message=message)
+
+
+# -- small complexes built here until the shared cell-complex builders cover these cases ----
+def _complex_from_polygons(polygons, tol=1e-9):
+    """A cell complex from counter-clockwise polygons (``(m_i, 2)`` arrays) that share
+    vertices exactly where they touch (coordinates matched to ``tol`` times the size)."""
+    allpts = np.concatenate(polygons)
+    scale = tol * max(float(np.ptp(allpts)), 1.0)
+    keys, vertices = {}, []
+    cell_vertices = []
+    for P in polygons:
+        ids = []
+        for x, y in P:
+            key = (round(x / scale), round(y / scale))
+            if key not in keys:
+                keys[key] = len(vertices)
+                vertices.append((x, y))
+            ids.append(keys[key])
+        cell_vertices.append(np.array(ids, dtype=np.int64))
+    walls, wall_cells, cell_walls = {}, [], []
+    for i, cv in enumerate(cell_vertices):
+        ws = []
+        for a, b in zip(cv, np.roll(cv, -1)):
+            key = (min(a, b), max(a, b))
+            if key not in walls:
+                walls[key] = len(walls)
+                wall_cells.append([i, -1])
+            else:
+                wall_cells[walls[key]][1] = i
+            ws.append(walls[key])
+        cell_walls.append(np.array(ws, dtype=np.int64))
+    wall_vertices = np.array(list(walls), dtype=np.int64).reshape(-1, 2)
+    return _SimpleComplex(np.array(vertices), wall_vertices, np.array(wall_cells),
+                          cell_vertices, cell_walls)
+
+
+def _regular_polygon_complex(n, side=1.0, centre=(0.0, 0.0)):
+    """One regular ``n``-gon of side ``side``."""
+    R = side / (2.0 * np.sin(np.pi / n))
+    th = 2.0 * np.pi * np.arange(n) / n
+    return _complex_from_polygons([np.stack([centre[0] + R * np.cos(th),
+                                             centre[1] + R * np.sin(th)], axis=1)])
+
+
+def _honeycomb_complex(nx, ny, side=1.0):
+    """``nx`` by ``ny`` regular hexagons of side ``side`` (pointy-top, odd rows shifted),
+    laid out as :func:`cellnet.hex_lattice` with spacing ``sqrt(3) side``."""
+    d = np.sqrt(3.0) * side
+    h = 1.5 * side
+    th = np.deg2rad(30.0 + 60.0 * np.arange(6))
+    hexagon = side * np.stack([np.cos(th), np.sin(th)], axis=1)
+    polys = []
+    for r in range(ny):
+        for c in range(nx):
+            centre = np.array([(c + 0.5 + 0.5 * (r % 2)) * d, (r + 0.5) * h])
+            polys.append(centre + hexagon)
+    return _complex_from_polygons(polys)
