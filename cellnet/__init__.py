@@ -13,6 +13,7 @@ _PUBLIC = {
     "LockhartCell": "cell",
     "CellResult": "cell",
     "CellNetwork": "network",
+    "CellComplex": "geometry",
     "chain": "network",
     "square_lattice": "network",
     "hex_lattice": "network",

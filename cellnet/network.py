@@ -47,6 +47,8 @@ Every constructor and builder checks its input before doing any work and raises
 
 from __future__ import annotations
 
+import functools
+import itertools
 import numbers
 import operator
 
@@ -220,6 +222,27 @@ def _find_duplicate(n, edges, offset, use_offset):
     return int(walls[0]), int(walls[1])
 
 
+def _check_geometry(geometry, n, dim, periodic, edges, offset):
+    """Raise unless ``geometry`` is None or a cell complex whose cells and first walls are the
+    network's."""
+    if geometry is None:
+        return
+    from .geometry import CellComplex
+
+    if not isinstance(geometry, CellComplex):
+        raise ValueError(f"geometry: must be a cellnet.CellComplex or None "
+                         f"(got {type(geometry).__name__})")
+    if geometry.n_cells != n or geometry.dim != dim or geometry.periodic != periodic:
+        raise ValueError(f"geometry: {geometry!r} does not match the network (n_cells {n}, "
+                         f"dim {dim}, periodic {periodic})")
+    m = edges.shape[0]
+    wc, wo = geometry.wall_cells, geometry.wall_offset
+    if (np.count_nonzero(wc[:, 1] >= 0) != m or not np.array_equal(wc[:m], edges)
+            or not np.array_equal(wo[:m], offset)):
+        raise ValueError("geometry: its inner walls are not the network's edges (same order, "
+                         "orientation and offsets)")
+
+
 # ----------------------------------------------------------------------------------------------
 # the network
 # ----------------------------------------------------------------------------------------------
@@ -255,6 +278,9 @@ class CellNetwork:
         Integer image offsets: the neighbour ``edges[b, 1]`` of ``edges[b, 0]`` sits at
         ``position[j] + offset[b] @ lattice_vectors``. Default zeros; must be zero when not
         periodic.
+    geometry : cellnet.CellComplex, optional
+        The cell complex the network describes (its first ``m`` walls are ``edges`` with
+        ``offset``, in order); available as :attr:`geometry`. Default None.
 
     Raises
     ------
@@ -270,7 +296,7 @@ class CellNetwork:
     """
 
     def __init__(self, volume, position, edges, wall_area, distance, outer_area=None,
-                 periodic=False, lattice_vectors=None, offset=None):
+                 periodic=False, lattice_vectors=None, offset=None, *, geometry=None):
         # -- cells
         volume = _float_array("volume", volume, "(n,)", (None,))
         n = volume.shape[0]
@@ -359,11 +385,12 @@ class CellNetwork:
             if ncomp > 1:
                 raise ValueError(f"network: is disconnected ({ncomp} components)")
 
+        _check_geometry(geometry, n, dim, periodic, edges, offset)
         self._store(volume, position, edges, wall_area, distance, outer_area, periodic,
-                    lattice_vectors, offset)
+                    lattice_vectors, offset, geometry)
 
     def _store(self, volume, position, edges, wall_area, distance, outer_area, periodic,
-               lattice_vectors, offset):
+               lattice_vectors, offset, geometry=None):
         for arr in (volume, position, edges, wall_area, distance, outer_area, offset):
             arr.setflags(write=False)
         if lattice_vectors is not None:
@@ -377,10 +404,11 @@ class CellNetwork:
         self._periodic = periodic
         self._lattice_vectors = lattice_vectors
         self._offset = offset
+        self._geometry = geometry
 
     @classmethod
     def _trusted(cls, volume, position, edges, wall_area, distance, outer_area, periodic,
-                 lattice_vectors, offset):
+                 lattice_vectors, offset, geometry=None):
         """Wrap arrays that are valid by construction (the lattice builders), skipping the
         O(m log m) checks; the arrays must be fresh (they are made read-only, not copied)."""
         self = object.__new__(cls)
@@ -390,7 +418,7 @@ class CellNetwork:
                     np.ascontiguousarray(distance, f8), np.ascontiguousarray(outer_area, f8),
                     bool(periodic),
                     None if lattice_vectors is None else np.array(lattice_vectors, f8),
-                    np.ascontiguousarray(offset, i8))
+                    np.ascontiguousarray(offset, i8), geometry)
         return self
 
     def __reduce__(self):
@@ -399,7 +427,7 @@ class CellNetwork:
                                        np.array(self._edges), np.array(self._wall_area),
                                        np.array(self._distance), np.array(self._outer_area),
                                        self._periodic, self._lattice_vectors,
-                                       np.array(self._offset)))
+                                       np.array(self._offset), self._geometry))
 
     # -- stored arrays -------------------------------------------------------------------------
     @property
@@ -446,6 +474,21 @@ class CellNetwork:
     def offset(self):
         """(m, dim) int64: periodic image offset of ``edges[:, 1]`` seen from ``edges[:, 0]``."""
         return self._offset
+
+    @property
+    def geometry(self):
+        """:class:`cellnet.CellComplex` the network was built from, or None (graph only).
+
+        Its walls ``0..m-1`` are this network's walls in the same order and orientation; its
+        outer walls follow. Networks made by :func:`from_networkx` or the constructor carry
+        none unless ``geometry`` is passed.
+        """
+        g = self._geometry
+        if g is not None and not hasattr(g, "dim"):
+            # a lattice builds its complex on first use (a million-cell lattice needs none)
+            g = g()._aligned(self._edges, self._offset)
+            self._geometry = g
+        return g
 
     @property
     def n_cells(self):
@@ -696,8 +739,12 @@ def _grid_network(sizes, spacing, periodic):
     face = spacing ** (dim - 1)
     outer = np.zeros(n) if periodic else _outer_from_degree(n, edges, 2 * dim, face)
     lattice = np.diag(np.asarray(sizes, dtype=np.float64) * spacing) if periodic else None
+    from .geometry import grid_complex
+
     return CellNetwork._trusted(np.full(n, spacing ** dim), position, edges, np.full(m, face),
-                                np.full(m, spacing), outer, periodic, lattice, offset)
+                                np.full(m, spacing), outer, periodic, lattice, offset,
+                                functools.partial(grid_complex, tuple(sizes), spacing,
+                                                  periodic))
 
 
 def square_lattice(nx, ny, spacing=1.0, periodic=False):
@@ -808,9 +855,12 @@ def hex_lattice(nx, ny, spacing=1.0, periodic=False):
     m = edges.shape[0]
     outer = np.zeros(n) if periodic else _outer_from_degree(n, edges, 6, side)
     lattice = np.array([[nx * d, 0.0], [0.0, ny * h]]) if periodic else None
+    from .geometry import hex_complex
+
     return CellNetwork._trusted(np.full(n, np.sqrt(3.0) / 2.0 * d * d), position, edges,
                                 np.full(m, side), np.full(m, d), outer, periodic, lattice,
-                                offset)
+                                offset, functools.partial(hex_complex, position.copy(), d,
+                                                          periodic, np.array([nx * d, ny * h])))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -821,98 +871,118 @@ def _surround(points, box, periodic, margin):
     """Points of the kept copy plus the images (periodic) or mirrors (bounded) that lie within
     ``margin`` of the box (all of them when ``margin`` is None).
 
-    Returns ``pts`` (N, 2), ``cell`` (N,) the original index of each point, ``shift`` (N, 2)
-    its periodic image offset (bounded: zeros) and ``kept`` (N,) True for the original points,
-    which come first, in order.
+    Returns ``pts`` (N, dim), ``cell`` (N,) the original index of each point, ``shift``
+    (N, dim) its periodic image offset (bounded: zeros) and ``kept`` (N,) True for the
+    original points, which come first, in order.
     """
-    n = points.shape[0]
-    Lx, Ly = box
+    n, dim = points.shape
+    box = np.asarray(box, dtype=np.float64)
     idx = np.arange(n, dtype=np.int64)
-    pts, cell, shift, kept = [points], [idx], [np.zeros((n, 2), dtype=np.int64)], [
+    pts, cell, shift, kept = [points], [idx], [np.zeros((n, dim), dtype=np.int64)], [
         np.ones(n, dtype=bool)]
     if periodic:
-        images = [(sx, sy) for sx in (-1, 0, 1) for sy in (-1, 0, 1) if (sx, sy) != (0, 0)]
-        for sx, sy in images:
-            q = points + np.array([sx * Lx, sy * Ly])
+        images = [s for s in itertools.product((-1, 0, 1), repeat=dim) if any(s)]
+        for s in images:
+            q = points + np.array(s) * box
             sel = slice(None) if margin is None else (
-                (q[:, 0] >= -margin) & (q[:, 0] <= Lx + margin)
-                & (q[:, 1] >= -margin) & (q[:, 1] <= Ly + margin))
+                np.all((q >= -margin) & (q <= box + margin), axis=1))
             pts.append(q[sel])
             cell.append(idx[sel])
-            shift.append(np.broadcast_to(np.array([sx, sy]), (pts[-1].shape[0], 2)))
+            shift.append(np.broadcast_to(np.array(s), (pts[-1].shape[0], dim)))
     else:
-        x, y = points[:, 0], points[:, 1]
-        mirrors = [(np.stack([-x, y], axis=1), x),
-                   (np.stack([2 * Lx - x, y], axis=1), Lx - x),
-                   (np.stack([x, -y], axis=1), y),
-                   (np.stack([x, 2 * Ly - y], axis=1), Ly - y)]
-        for q, gap in mirrors:
-            sel = slice(None) if margin is None else (gap <= margin)
-            pts.append(q[sel])
-            cell.append(idx[sel])
-            shift.append(np.zeros((pts[-1].shape[0], 2), dtype=np.int64))
+        for d in range(dim):
+            x = points[:, d]
+            for mirrored, gap in ((-x, x), (2 * box[d] - x, box[d] - x)):
+                q = points.copy()
+                q[:, d] = mirrored
+                sel = slice(None) if margin is None else (gap <= margin)
+                pts.append(q[sel])
+                cell.append(idx[sel])
+                shift.append(np.zeros((pts[-1].shape[0], dim), dtype=np.int64))
     kept += [np.zeros(c.shape[0], dtype=bool) for c in cell[1:]]
     return (np.concatenate(pts), np.concatenate(cell), np.concatenate(shift),
             np.concatenate(kept))
 
 
 def _voronoi_cells(points, box, periodic):
-    """Voronoi cells of ``points`` in the rectangle ``[0, Lx] x [0, Ly]``.
+    """Voronoi cells of ``points`` in the box ``[0, L_1] x ... x [0, L_dim]`` (dim 2 or 3).
 
-    Bounded: the cells are clipped to the box by mirroring the points across its four sides.
-    Periodic: the points are tiled 3 x 3 and the cells of the central copy are kept. Only the
-    images (mirrors) within a margin of the box enter Qhull; the margin is accepted when every
-    vertex ``v`` of every kept cell has its empty circle (radius ``|v - p|``) inside the
-    covered region, which makes the kept cells exact, and is doubled otherwise (up to the full
-    3 x 3 tiling / full mirrors, exact for any number of points).
+    Bounded: the cells are clipped to the box by mirroring the points across its sides (for
+    a point inside the box its mirror is never nearer than the point itself, so the mirrors
+    add exactly the box's planes). Periodic: the points are tiled 3^dim times and the cells of
+    the central copy are kept. Only the images (mirrors) within a margin of the box enter
+    Qhull; the margin is accepted when every vertex ``v`` of every kept cell has its empty
+    sphere (radius ``|v - p|``) inside the covered region, which makes the kept cells exact,
+    and is doubled otherwise (up to the full tiling / full mirrors, exact for any number of
+    points).
 
     Returns
     -------
     dict
-        ``edges`` (m, 2), ``offset`` (m, 2), ``wall_area`` (m,) ridge lengths, ``distance``
-        (m,), ``ridge_vertices`` (m, 2, 2) the ridge end points in the frame of
+        ``faces``: for each kept cell, each of its Voronoi facets as an occurrence
+        ``(cell, coordinates in the cell's frame, outward normal)``; the lists ``cell``,
+        ``coords``, ``normal`` (input of :func:`cellnet.geometry.assemble`). Facets between a
+        cell and another cell's mirror (zero area, at box corners and edges) are left out.
+        2D also: ``edges`` (m, 2), ``offset`` (m, 2), ``wall_area`` (m,) ridge lengths,
+        ``distance`` (m,), ``ridge_vertices`` (m, 2, 2) the ridge end points in the frame of
         ``edges[:, 0]``, ``volume`` (n,) cell areas, ``centroid`` (n, 2) cell centroids (in
-        the frame of the generator: may lie outside the box when periodic), ``outer_area``
-        (n,) length of each cell's boundary on the box.
+        the frame of the generator), ``outer_area`` (n,) length of each cell's boundary on
+        the box, computed from the ridges directly (fans of triangles from the generators).
     """
-    n = points.shape[0]
-    Lx, Ly = box
-    margin = 6.0 * np.sqrt(Lx * Ly / n)  # a few cell sizes: enough for random points
-    while True:
-        full = margin >= max(Lx, Ly)
-        pts, cell, shift, kept = _surround(points, box, periodic, None if full else margin)
-        import scipy.spatial
+    n, dim = points.shape
+    box = np.asarray(box, dtype=np.float64)
+    margin = 6.0 * (np.prod(box) / n) ** (1.0 / dim)  # a few cell sizes: enough for random points
+    import scipy.spatial
 
+    while True:
+        full = margin >= box.max()
+        pts, cell, shift, kept = _surround(points, box, periodic, None if full else margin)
         vor = scipy.spatial.Voronoi(pts)
         rp = np.asarray(vor.ridge_points, dtype=np.int64)
         a, b = rp[:, 0], rp[:, 1]
         a_in, b_in = kept[a], kept[b]
         touch = a_in | b_in
         a, b, a_in, b_in = a[touch], b[touch], a_in[touch], b_in[touch]
-        rv = np.array(vor.ridge_vertices, dtype=np.int64).reshape(-1, 2)[touch]
-        if np.any(rv < 0):
+        ridges = [vor.ridge_vertices[k] for k in np.flatnonzero(touch)]
+        sizes = np.array([len(r) for r in ridges], dtype=np.int64)
+        flat = np.array([v for r in ridges for v in r], dtype=np.int64)
+        if np.any(flat < 0):
             ok = False
+        elif full:
+            ok = True
         else:
-            V = vor.vertices
-            v1, v2 = V[rv[:, 0]], V[rv[:, 1]]
-            if full:
-                ok = True
-            else:
-                c = np.where(a_in, a, b)
-                p = pts[c]
-                # the images / mirrors reach at most one period beyond the box
-                reach = np.minimum(margin, [Lx, Ly])
-                lo, hi = -reach, np.array([Lx, Ly]) + reach
-                ok = True
-                for v in (v1, v2):
-                    r = np.linalg.norm(v - p, axis=1)[:, None]
-                    ok &= bool(np.all(v - r >= lo) and np.all(v + r <= hi))
+            c = np.repeat(np.where(a_in, a, b), sizes)
+            p = pts[c]
+            v = vor.vertices[flat]
+            # the images / mirrors reach at most one period beyond the box
+            reach = np.minimum(margin, box)
+            lo, hi = -reach, box + reach
+            r = np.linalg.norm(v - p, axis=1)[:, None]
+            ok = bool(np.all(v - r >= lo) and np.all(v + r <= hi))
         if ok:
             break
         if full:  # pragma: no cover - the full tiling / mirroring always bounds the kept cells
             raise RuntimeError("voronoi: unbounded cell in the kept copy")
         margin *= 2.0
 
+    V = vor.vertices
+    ptr = np.concatenate([[0], np.cumsum(sizes)])
+    occ_cell, occ_coords, occ_normal = [], [], []
+    for k in range(len(ridges)):
+        for this, other, this_in, other_in in ((a[k], b[k], a_in[k], b_in[k]),
+                                               (b[k], a[k], b_in[k], a_in[k])):
+            if not this_in:
+                continue
+            if not periodic and not other_in and cell[other] != cell[this]:
+                continue  # a cell against another cell's mirror: zero area
+            occ_cell.append(int(cell[this]))
+            occ_coords.append(V[flat[ptr[k]:ptr[k + 1]]])
+            occ_normal.append(pts[other] - pts[this])
+    out = {"faces": {"cell": occ_cell, "coords": occ_coords, "normal": occ_normal}}
+    if dim != 2:
+        return out
+
+    v1, v2 = V[flat[0::2]], V[flat[1::2]]
     ia, ib = cell[a], cell[b]
     length = np.linalg.norm(v2 - v1, axis=1)
 
@@ -930,7 +1000,7 @@ def _voronoi_cells(points, box, periodic):
             mom[:, k] += np.bincount(idx, weights=tri * cen[:, k], minlength=n)
     centroid = mom / area[:, None]  # in the frame of the generator
 
-    tiny = length <= 1e-12 * np.sqrt(Lx * Ly / n)
+    tiny = length <= 1e-12 * np.sqrt(np.prod(box) / n)
     outer = np.zeros(n)
     both = a_in & b_in
     if periodic:
@@ -955,9 +1025,9 @@ def _voronoi_cells(points, box, periodic):
         e, o = _canonical(np.stack([ia[keep], ib[keep]], axis=1),
                           np.zeros((int(keep.sum()), 2), dtype=np.int64))
     x1, x2 = v1[keep], v2[keep]
-    bond = points[e[:, 1]] + o @ np.diag([Lx, Ly]) - points[e[:, 0]]
+    bond = points[e[:, 1]] + o @ np.diag(box) - points[e[:, 0]]
     # (central-central ridges flipped by _canonical have offset 0: one common frame)
-    return {
+    out.update({
         "edges": e,
         "offset": o,
         "wall_area": length[keep],
@@ -966,64 +1036,161 @@ def _voronoi_cells(points, box, periodic):
         "volume": area,
         "centroid": centroid,
         "outer_area": outer,
-    }
+    })
+    return out
 
 
-def voronoi_tissue(n_cells, *, box=(1.0, 1.0), seed=0, lloyd_iterations=0, periodic=True):
-    """A 2D tissue of Voronoi cells of uniformly random points in a rectangle.
+def _voronoi_complex(points, box, periodic):
+    """The :class:`~cellnet.geometry.CellComplex` of the Voronoi cells of ``points``."""
+    from .geometry import assemble
+
+    n, dim = points.shape
+    faces = _voronoi_cells(points, box, periodic)["faces"]
+    scale = (np.prod(box) / n) ** (1.0 / dim)
+    return assemble(n, faces["cell"], faces["coords"], points, periodic=periodic,
+                    box=np.asarray(box, dtype=np.float64), tol=1e-10 * scale,
+                    normals=faces["normal"])
+
+
+def _network_from_complex(cx, position, lattice_vectors=None):
+    """A :class:`CellNetwork` whose volumes, wall areas and outer areas are those of the cell
+    complex ``cx`` and whose distances join the ``position`` of the cells across each wall."""
+    inner = cx.wall_cells[:, 1] >= 0
+    edges = cx.wall_cells[inner]
+    offset = cx.wall_offset[inner]
+    area = cx.wall_areas()
+    bond = position[edges[:, 1]] - position[edges[:, 0]]
+    if cx.periodic:
+        lv = np.diag(cx.box) if lattice_vectors is None else lattice_vectors
+        bond = bond + offset @ lv
+    return CellNetwork(cx.cell_volumes(), position, edges, area[inner],
+                       np.linalg.norm(bond, axis=1), outer_area=cx.outer_areas(),
+                       periodic=cx.periodic,
+                       lattice_vectors=(np.diag(cx.box) if lattice_vectors is None
+                                        else lattice_vectors) if cx.periodic else None,
+                       offset=offset, geometry=cx)
+
+
+def voronoi_tissue(n_cells, *, box=(1.0, 1.0), seed=0, lloyd_iterations=0, periodic=True,
+                   points=None, affine=None):
+    """A 2D or 3D tissue of Voronoi cells of random (or given) generator points in a box.
 
     Parameters
     ----------
-    n_cells : int
-        Number of cells, >= 1.
-    box : (float, float)
-        Side lengths ``(Lx, Ly)`` of the rectangle ``[0, Lx] x [0, Ly]``, ``[L]``.
+    n_cells : int or None
+        Number of cells, >= 1 (None when ``points`` is given: its length).
+    box : sequence of 2 or 3 floats
+        Side lengths ``(L_1, ..., L_dim)`` of the box ``[0, L_1] x ... x [0, L_dim]``, ``[L]``;
+        its length sets the dimension.
     seed : int, numpy.random.Generator or None
         Passed to :func:`numpy.random.default_rng`; the generators are
-        ``rng.uniform(size=(n_cells, 2)) * box``. The same seed gives the same tissue.
+        ``rng.uniform(size=(n_cells, dim)) * box``. The same seed gives the same tissue.
+        Unused when ``points`` is given.
     lloyd_iterations : int
         Number of Lloyd relaxation steps (>= 0): each replaces every generator by the centroid
         of its cell (periodic: wrapped back into the box). More steps give more regular cells.
     periodic : bool
-        Periodic Voronoi tessellation of the torus (lattice vectors ``diag(Lx, Ly)``, no
-        outer walls); otherwise the cells are clipped to the box and ``outer_area`` is the
-        length of each cell's boundary on the box sides.
+        Periodic Voronoi tessellation of the torus (lattice vectors ``diag(box)``, no outer
+        walls); otherwise the cells are clipped to the box and ``outer_area`` is the area of
+        each cell's boundary on the box sides.
+    points : array_like, shape (n, dim), optional
+        Given generator points inside the box (periodic: in ``[0, L)``), distinct, instead of
+        random ones.
+    affine : array_like, shape (dim, dim), optional
+        A linear map ``A`` applied to the finished tissue (generators, vertices, volumes, wall
+        areas, distances): its cells are the Voronoi cells of the mapped generators ``A x`` in
+        the stretched metric ``|A^-1 (x - y)|``, e.g. ``diag(3, 1)`` for cells elongated
+        three times along x. Lloyd iterations happen in that metric too (an affine map keeps
+        centroids). Must be non-singular; diagonal when periodic (periods ``A box``).
 
     Returns
     -------
     CellNetwork
-        ``dim == 2``; ``position`` = generators, ``volume`` = polygon areas (unit thickness;
-        they sum to ``Lx Ly``), ``wall_area`` = ridge lengths, ``distance`` = distance between
-        the generators across each ridge (through the offset). Ridges shorter than
-        ``1e-12 sqrt(Lx Ly / n_cells)`` (degenerate vertices) are dropped.
+        ``dim = len(box)``; ``position`` = generators, ``volume`` = cell areas (2D, unit
+        thickness) or volumes (3D), summing to the box's, ``wall_area`` = facet lengths /
+        areas, ``distance`` = distance between the generators across each facet (through the
+        offset), ``outer_area`` = area on the box sides; all computed from the cell complex
+        attached as ``geometry``. Vertices closer than ``1e-10 (|box| / n_cells)^(1/dim)``
+        (degenerate Voronoi vertices) are merged, which drops the facets that vanish.
     """
-    n = _check_size("n_cells", n_cells)
     try:
         box_arr = np.array(box, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"box: must be two finite lengths > 0 (got {box!r})") from None
-    if box_arr.shape != (2,) or not (np.isfinite(box_arr).all() and (box_arr > 0).all()):
-        raise ValueError(f"box: must be two finite lengths > 0 (got {box!r})")
+        raise ValueError(f"box: must be two finite lengths > 0 (2D) or three (3D) "
+                         f"(got {box!r})") from None
+    if box_arr.shape not in ((2,), (3,)) or not (np.isfinite(box_arr).all()
+                                                and (box_arr > 0).all()):
+        raise ValueError(f"box: must be two finite lengths > 0 (2D) or three (3D) "
+                         f"(got {box!r})")
+    dim = box_arr.shape[0]
+    if points is None:
+        n = _check_size("n_cells", n_cells)
+    else:
+        points = _float_array("points", points, f"(n, {dim})", (None, dim))
+        if n_cells is not None and _check_size("n_cells", n_cells) != points.shape[0]:
+            raise ValueError(f"n_cells: {n_cells} but points has {points.shape[0]} rows")
+        n = points.shape[0]
+        if n == 0:
+            raise ValueError("points: must hold at least one point")
+        inside = np.isfinite(points).all(axis=1) & np.all(points >= 0, axis=1) & (
+            np.all(points < box_arr, axis=1) if periodic else np.all(points <= box_arr, axis=1))
+        if not inside.all():
+            k = int(np.argmin(inside))
+            raise ValueError(f"points: must lie in the box {box_arr.tolist()} (got "
+                             f"{points[k].tolist()} at point {k})")
+        if n > 1:
+            import scipy.spatial
+
+            tree = scipy.spatial.cKDTree(points, boxsize=box_arr if periodic else None)
+            close = tree.query_pairs(1e-9 * (np.prod(box_arr) / n) ** (1.0 / dim),
+                                     output_type="ndarray")
+            if close.shape[0]:
+                raise ValueError(f"points: points {int(close[0, 0])} and {int(close[0, 1])} "
+                                 f"coincide")
     lloyd_iterations = _check_size("lloyd_iterations", lloyd_iterations, minimum=0)
     periodic = bool(periodic)
-    try:
-        rng = np.random.default_rng(seed)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"seed: not a valid seed ({exc})") from None
+    if affine is not None:
+        A = _float_array("affine", affine, f"({dim}, {dim})", (dim, dim))
+        if not np.isfinite(A).all() or abs(np.linalg.det(A)) <= 1e-12 * np.abs(A).max() ** dim:
+            raise ValueError(f"affine: must be a finite non-singular matrix (got {A.tolist()})")
+        if periodic and np.any(A != np.diag(np.diag(A))):
+            raise ValueError("affine: must be diagonal for a periodic tissue (the periods stay "
+                             "along the axes)")
+    if points is None:
+        try:
+            rng = np.random.default_rng(seed)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"seed: not a valid seed ({exc})") from None
+        points = rng.uniform(size=(n, dim)) * box_arr
 
-    Lx, Ly = float(box_arr[0]), float(box_arr[1])
-    points = rng.uniform(size=(n, 2)) * box_arr
     for _ in range(lloyd_iterations):
-        cells = _voronoi_cells(points, (Lx, Ly), periodic)
-        points = cells["centroid"]
+        points = _voronoi_complex(points, box_arr, periodic).cell_centroids()
         if periodic:
             points = np.mod(points, box_arr)
             points[points >= box_arr] = 0.0  # mod can round up to the period
-    cells = _voronoi_cells(points, (Lx, Ly), periodic)
-    return CellNetwork(cells["volume"], points, cells["edges"], cells["wall_area"],
-                       cells["distance"], outer_area=cells["outer_area"], periodic=periodic,
-                       lattice_vectors=np.diag([Lx, Ly]) if periodic else None,
-                       offset=cells["offset"])
+    cx = _voronoi_complex(points, box_arr, periodic)
+    if affine is not None:
+        cx = _mapped_complex(cx, A)
+        points = points @ A.T
+    return _network_from_complex(cx, points)
+
+
+def _mapped_complex(cx, A):
+    """The complex ``cx`` mapped by ``x -> A x`` (diagonal ``A`` when periodic)."""
+    from .geometry import CellComplex
+
+    wv = [np.array(v) for v in (cx.wall_vertices if cx.dim == 3 else list(cx.wall_vertices))]
+    wvo = list(cx.wall_vertex_offset)
+    if np.linalg.det(A) < 0:  # a reflection reverses every orientation
+        wv = [v[::-1] for v in wv]
+        wvo = [np.asarray(o)[::-1] for o in wvo]
+    box = None
+    if cx.box is not None and np.all(A == np.diag(np.diag(A))):
+        box = np.abs(np.diag(A)) * cx.box
+    if cx.periodic and np.any(np.diag(A) < 0):
+        raise ValueError("affine: must have a positive diagonal for a periodic tissue")
+    return CellComplex(cx.vertices @ A.T, wv, cx.wall_cells, cx.n_cells, periodic=cx.periodic,
+                       box=box, wall_offset=cx.wall_offset, wall_vertex_offset=wvo)
 
 
 # ----------------------------------------------------------------------------------------------
