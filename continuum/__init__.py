@@ -31,6 +31,10 @@ _PUBLIC = {
     # Sec. 3: steady self-similar solutions and tip growth (direct BVP solves)
     "self_similar": "steady",
     "tip_growth": "steady",
+    # 2D/3D domains: the hydraulic continuum on triangle/tetrahedron meshes
+    "HydraulicField": "field",
+    "FieldResult": "field",
+    "FieldSteadyState": "field",
     # Sec. 5: the hollow sphere
     "Sphere": "sphere",
     # Sec. 3.3: tip growth closed forms

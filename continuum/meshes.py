@@ -1,0 +1,223 @@
+"""Triangle and tetrahedron meshes for :class:`continuum.field.HydraulicField`.
+
+The field solver works on linear (P1) simplex meshes of scikit-fem (``skfem.MeshTri``,
+``skfem.MeshTet``): this module turns what a user has into one and names the boundary parts
+the boundary conditions refer to.
+
+- :func:`as_mesh`: a scikit-fem simplex mesh as is; a ``meshio.Mesh`` or a mesh file in any
+  format meshio reads (Gmsh ``.msh``, ``.vtu``, ``.xdmf``, ...), whose tagged line/triangle
+  cell sets become named boundary parts (scikit-fem's ``from_meshio``); or a pair
+  ``(points (n, dim), simplices (m, dim + 1))``.
+- :func:`rectangle`, :func:`box`, :func:`disc`: generated meshes (scikit-fem's generators)
+  with the boundary parts ``left``/``right``/``bottom``/``top`` (and ``front``/``back`` in
+  3D) or ``rim``.
+- :func:`with_parts`: add boundary parts chosen by a predicate on facet midpoints.
+- :func:`mesh_size`: the longest edge ``h`` (the mesh size of convergence studies).
+
+Written here by hand (nothing in scikit-fem or meshio does it): the validation of what is
+given (simplices only, positive volumes) with errors naming the argument.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+__all__ = ["as_mesh", "rectangle", "box", "disc", "with_parts", "mesh_size",
+           "element_volumes"]
+
+
+def _skfem():
+    import skfem
+
+    return skfem
+
+
+def as_mesh(mesh, *, name="mesh"):
+    """A scikit-fem triangle (2D) or tetrahedron (3D) mesh from what the user gives.
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTri, skfem.MeshTet, meshio.Mesh, str, os.PathLike or (points, cells)
+        A scikit-fem linear simplex mesh (returned unchanged), a meshio mesh or a file meshio
+        can read (its triangles or tetrahedra; tagged facet sets become boundary parts), or
+        ``(points (n, dim), cells (m, dim + 1) int)`` with ``dim`` 2 or 3.
+
+    Returns
+    -------
+    skfem.MeshTri or skfem.MeshTet
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` when the input is no simplex mesh, has the wrong shapes, unused or
+        out-of-range vertex indices, or degenerate elements.
+    """
+    skfem = _skfem()
+    if isinstance(mesh, (skfem.MeshTri1, skfem.MeshTet1)):
+        out = mesh
+    elif isinstance(mesh, skfem.Mesh):
+        raise ValueError(f"{name}: expected a linear triangle or tetrahedron mesh, got a "
+                         f"{type(mesh).__name__}")
+    elif isinstance(mesh, (str, os.PathLike)):
+        import meshio
+
+        try:
+            m = meshio.read(os.fspath(mesh))
+        except Exception as exc:  # meshio raises many types; say which file failed
+            raise ValueError(f"{name}: meshio could not read {os.fspath(mesh)!r}: {exc}") from exc
+        out = _from_meshio(m, name)
+    elif type(mesh).__name__ == "Mesh" and hasattr(mesh, "cells_dict"):
+        out = _from_meshio(mesh, name)
+    elif isinstance(mesh, (tuple, list)) and len(mesh) == 2:
+        points = np.asarray(mesh[0], dtype=float)
+        cells = np.asarray(mesh[1])
+        if points.ndim != 2 or points.shape[1] not in (2, 3):
+            raise ValueError(f"{name}: points must have shape (n, 2) or (n, 3), got "
+                             f"{points.shape}")
+        dim = points.shape[1]
+        if (cells.ndim != 2 or cells.shape[1] != dim + 1
+                or not np.issubdtype(cells.dtype, np.integer)):
+            raise ValueError(f"{name}: cells must be an integer array of shape (m, {dim + 1}) "
+                             f"for {dim}D points, got {cells.shape} {cells.dtype}")
+        if cells.size and (cells.min() < 0 or cells.max() >= points.shape[0]):
+            raise ValueError(f"{name}: cell vertex indices must lie in [0, {points.shape[0]})")
+        cls = skfem.MeshTri if dim == 2 else skfem.MeshTet
+        out = cls(np.ascontiguousarray(points.T), np.ascontiguousarray(cells.T, dtype=np.int64))
+    else:
+        raise ValueError(f"{name}: expected a scikit-fem MeshTri/MeshTet, a meshio.Mesh, a mesh "
+                         f"file or (points, cells), got {type(mesh).__name__}")
+    _check(out, name)
+    return out
+
+
+def _from_meshio(m, name):
+    from skfem.io.meshio import from_meshio
+
+    kinds = set(m.cells_dict)
+    if not ({"triangle", "tetra"} & kinds):
+        raise ValueError(f"{name}: the meshio mesh has no triangles or tetrahedra (cells: "
+                         f"{sorted(kinds)}); only linear simplex meshes are supported")
+    force = "tetra" if "tetra" in kinds else "triangle"
+    return from_meshio(m, force_meshio_type=force)
+
+
+def element_volumes(mesh):
+    """Areas (2D) or volumes (3D) of the elements, signed by orientation (length^dim)."""
+    p, t = mesh.p, mesh.t
+    d = p.shape[0]
+    edges = np.stack([p[:, t[k]] - p[:, t[0]] for k in range(1, d + 1)], axis=-1)  # (d, m, d)
+    det = np.linalg.det(np.moveaxis(edges, 0, 1))  # (m, d, d) rows = coordinates
+    return det / (2.0 if d == 2 else 6.0)
+
+
+def _check(mesh, name):
+    if mesh.nelements == 0:
+        raise ValueError(f"{name}: the mesh has no elements")
+    if not np.all(np.isfinite(mesh.p)):
+        raise ValueError(f"{name}: vertex coordinates must be finite")
+    vol = np.abs(element_volumes(mesh))
+    scale = mesh_size(mesh) ** mesh.dim()
+    bad = vol <= 1e-12 * scale
+    if bad.any():
+        raise ValueError(f"{name}: element {int(np.flatnonzero(bad)[0])} is degenerate "
+                         f"(volume {vol[bad][0]:.3g})")
+    used = np.zeros(mesh.nvertices, dtype=bool)
+    used[mesh.t.ravel()] = True
+    if not used.all():
+        raise ValueError(f"{name}: vertex {int(np.flatnonzero(~used)[0])} belongs to no "
+                         "element (remove unused vertices, e.g. mesh.remove_unused_nodes())")
+
+
+def mesh_size(mesh):
+    """The longest element edge (length)."""
+    p, t = mesh.p, mesh.t
+    n = t.shape[0]
+    h = 0.0
+    for a in range(n):
+        for b in range(a + 1, n):
+            h = max(h, float(np.max(np.linalg.norm(p[:, t[a]] - p[:, t[b]], axis=0))))
+    return h
+
+
+def with_parts(mesh, **parts):
+    """The mesh with extra named boundary parts: ``name=predicate(x)`` on facet midpoints.
+
+    ``predicate`` receives the midpoints as an array ``(dim, n_facets)`` (scikit-fem's
+    convention) and returns a boolean array; only boundary facets are considered.
+    """
+    return mesh.with_boundaries(dict(parts))
+
+
+def rectangle(x, y, *, diagonal="alternate"):
+    """A triangle mesh of the rectangle spanned by the sorted grid lines ``x`` and ``y``.
+
+    Every grid rectangle is cut into two right triangles; ``diagonal="alternate"`` flips
+    the cut in a checkerboard (no preferred direction), ``"uniform"`` cuts all the same way
+    (the P1 stiffness is then exactly the five-point stencil). Boundary parts ``left``,
+    ``right``, ``bottom``, ``top``.
+    """
+    skfem = _skfem()
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    for nm, g in (("x", x), ("y", y)):
+        if g.ndim != 1 or g.size < 2 or np.any(np.diff(g) <= 0) or not np.all(np.isfinite(g)):
+            raise ValueError(f"{nm}: grid lines must be a finite increasing 1D array of >= 2")
+    if diagonal not in ("alternate", "uniform"):
+        raise ValueError(f"diagonal: expected 'alternate' or 'uniform', got {diagonal!r}")
+    nx, ny = x.size, y.size
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    points = np.stack([X.ravel(), Y.ravel()])
+    idx = np.arange(nx * ny).reshape(nx, ny)
+    a = idx[:-1, :-1].ravel()
+    b = idx[1:, :-1].ravel()
+    c = idx[1:, 1:].ravel()
+    d = idx[:-1, 1:].ravel()
+    flip = np.zeros(a.size, dtype=bool)
+    if diagonal == "alternate":
+        I, J = np.meshgrid(np.arange(nx - 1), np.arange(ny - 1), indexing="ij")
+        flip = ((I + J) % 2 == 1).ravel()
+    t1 = np.where(flip, np.stack([a, b, d]), np.stack([a, b, c]))
+    t2 = np.where(flip, np.stack([b, c, d]), np.stack([a, c, d]))
+    mesh = skfem.MeshTri(points, np.hstack([t1, t2]))
+    return _box_parts(mesh, [(x[0], x[-1]), (y[0], y[-1])])
+
+
+def box(x, y, z):
+    """A tetrahedron mesh of the box spanned by the grid lines ``x``, ``y``, ``z``
+    (scikit-fem's ``MeshTet.init_tensor``); boundary parts ``left``/``right`` (x),
+    ``bottom``/``top`` (y), ``front``/``back`` (z)."""
+    skfem = _skfem()
+    grids = [np.asarray(g, float) for g in (x, y, z)]
+    for nm, g in zip("xyz", grids):
+        if g.ndim != 1 or g.size < 2 or np.any(np.diff(g) <= 0) or not np.all(np.isfinite(g)):
+            raise ValueError(f"{nm}: grid lines must be a finite increasing 1D array of >= 2")
+    mesh = skfem.MeshTet.init_tensor(*grids)
+    return _box_parts(mesh, [(g[0], g[-1]) for g in grids])
+
+
+def _box_parts(mesh, bounds):
+    names = [("left", "right"), ("bottom", "top"), ("front", "back")]
+    parts = {}
+    for axis, (lo, hi) in enumerate(bounds):
+        tol = 1e-10 * (hi - lo)
+        parts[names[axis][0]] = lambda x, a=axis, v=lo, e=tol: np.abs(x[a] - v) < e
+        parts[names[axis][1]] = lambda x, a=axis, v=hi, e=tol: np.abs(x[a] - v) < e
+    return mesh.with_boundaries(parts)
+
+
+def disc(radius=1.0, *, refinements=4, centre=(0.0, 0.0)):
+    """A triangle mesh of the disc ``|x - centre| < radius`` with the boundary part ``rim``.
+
+    scikit-fem's ``MeshTri.init_circle`` (boundary vertices on the circle after each
+    refinement); ``refinements`` halvings of the mesh size (``h ~ radius 2^-refinements``).
+    """
+    skfem = _skfem()
+    r = float(radius)
+    if not (np.isfinite(r) and r > 0):
+        raise ValueError(f"radius: must be finite and > 0, got {radius!r}")
+    if isinstance(refinements, bool) or int(refinements) != refinements or refinements < 0:
+        raise ValueError(f"refinements: must be an integer >= 0, got {refinements!r}")
+    mesh = skfem.MeshTri.init_circle(int(refinements))
+    mesh = mesh.scaled(r).translated(tuple(float(c) for c in centre))
+    return mesh.with_boundaries({"rim": lambda x: np.full(x.shape[1], True)})
