@@ -3,6 +3,7 @@
 The fast subset runs by default; the full grid is marked slow.
 """
 import itertools
+import math
 import warnings
 
 import numpy as np
@@ -25,12 +26,60 @@ def assert_clean(res):
     assert abs(res.stats["water_balance_error"]) < 1e-10
 
 
-def run_case(lh, k, T=1.0, **kw):
+def radau_reference(tissue, strain0, T):
+    """The chain's volumes and grown volumes at ``T`` by scipy's Radau at rtol 1e-11.
+
+    An independent solution: the right-hand side is written here from the model's equations
+    (``p = E (V/G - 1)``, ``pi = 0``, wall flux ``kappa A (psi_j - psi_i)``, bulk supply
+    ``k V (psi* - psi)``, growth ``G g(V/G)``), not taken from cellnet's kernels, and the
+    integrator is another method (5th-order implicit Runge-Kutta, own step control).
+    """
+    from scipy.integrate import solve_ivp
+
+    n = tissue.network.n_cells
+    E, k, psi_star, eps_star = tissue.E, tissue.k, tissue.psi_star, tissue.eps_star
+    inv_tau = 1.0 / tissue.tau
+    cond = tissue.conductance
+    green = tissue.growth == "green"
+
+    def rhs(t, y):
+        V, G = y[:n], y[n:]
+        a = V / G
+        psi = E * (a - 1.0)
+        dV = k * V * (psi_star - psi)
+        flux = cond * (psi[1:] - psi[:-1])  # into cell i from cell i + 1
+        dV[:-1] += flux
+        dV[1:] -= flux
+        if green:
+            g = np.maximum(a * a - (1.0 + eps_star) ** 2, 0.0) * 0.5 * inv_tau
+        else:
+            g = np.maximum(a - 1.0 - eps_star, 0.0) * inv_tau
+        return np.concatenate([dV, G * g])
+
+    G0 = np.asarray(tissue.network.volume, float)
+    y0 = np.concatenate([G0 * (1.0 + strain0), G0])
+    sol = solve_ivp(rhs, (0.0, T), y0, method="Radau", rtol=1e-11, atol=1e-14 * G0.mean(),
+                    t_eval=[T])
+    assert sol.success, sol.message
+    return sol.y[:n, -1], sol.y[n:, -1]
+
+
+#: What the default tolerance (rtol 1e-6 local error) must give against the tight Radau
+#: reference after one tau: relative error of every cell's volume and grown volume
+#: (measured at most 6.4e-8 over the FAST corners, both growth laws).
+REFERENCE_TOL = 1e-6
+
+
+def run_case(lh, k, T=1.0, check_reference=False, **kw):
+    tissue = step_chain(lh=lh, k=k, **kw)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a conservation warning fails the case
-        res = step_chain(lh=lh, k=k, **kw).simulate((0.0, T), strain0=0.03, t_eval=[0.0, T],
-                                                    rtol=1e-6)
+        res = tissue.simulate((0.0, T), strain0=0.03, t_eval=[0.0, T], rtol=1e-6)
     assert_clean(res)
+    if check_reference:  # not only clean: right, against an independent solution
+        V_ref, G_ref = radau_reference(tissue, 0.03, T)
+        np.testing.assert_allclose(res.volume[-1], V_ref, rtol=REFERENCE_TOL)
+        np.testing.assert_allclose(res.grown_volume[-1], G_ref, rtol=REFERENCE_TOL)
     return res
 
 
@@ -40,14 +89,28 @@ FULL = list(itertools.product([0.01, 0.1, 1.0, 10.0, 100.0, 1000.0], [0.0, 1e-2,
 
 @pytest.mark.parametrize("lh,k", FAST)
 def test_stiffness_and_supply_extremes(lh, k):
-    run_case(lh, k)
+    run_case(lh, k, check_reference=True)
+
+
+@pytest.mark.parametrize("growth", ["linear", "green"])
+def test_reference_sees_a_wrong_answer(growth):
+    """The Radau reference is sharp enough to catch a 1e-4 error that conserves water."""
+    tissue = step_chain(growth=growth)
+    res = tissue.simulate((0.0, 1.0), strain0=0.03, t_eval=[0.0, 1.0], rtol=1e-6)
+    V_ref, G_ref = radau_reference(tissue, 0.03, 1.0)
+    np.testing.assert_allclose(res.volume[-1], V_ref, rtol=REFERENCE_TOL)
+    wrong = tissue.simulate((0.0, 1.0 + 1e-3), strain0=0.03, t_eval=[0.0, 1.0 + 1e-3])
+    with pytest.raises(AssertionError):
+        np.testing.assert_allclose(wrong.grown_volume[-1], G_ref, rtol=REFERENCE_TOL)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("lh,k", FULL)
 def test_stiffness_and_supply_grid(lh, k):
-    run_case(lh, k)
-    run_case(lh, k, growth="green")
+    # every grid point against the independent reference (the full grid is the subsample
+    # of the slow run; the default run checks the FAST corners)
+    run_case(lh, k, check_reference=True)
+    run_case(lh, k, growth="green", check_reference=True)
 
 
 @pytest.mark.parametrize("offset", [-1e-9, 1e-9])
@@ -61,6 +124,35 @@ def test_threshold_just_around_the_base_pressure(offset):
 def test_long_horizon_hundred_tau():
     res = run_case(10.0, 1.0, T=100.0)
     assert res.stats["steps"] < 2000
+
+
+def lockhart_closed_form(t, a0, E, k, psi_star, eps_star):
+    """Stretch and log grown volume of one Lockhart cell under bulk supply (tau = 1, active).
+
+    ``d ln V/dt = k (psi* - E (a - 1))`` and ``d ln G/dt = a - 1 - eps*`` give the logistic
+    ``a' = a (c - b a)``, ``c = k psi* + k E + 1 + eps*``, ``b = k E + 1``, so
+    ``a(t) = c a0 e^{ct} / (c + b a0 (e^{ct} - 1))`` and
+    ``ln G(t)/G0 = (1/b) ln((c + b a0 (e^{ct} - 1))/c) - (1 + eps*) t``.
+    """
+    c, b = k * psi_star + k * E + 1.0 + eps_star, k * E + 1.0
+    log_den = c * t + math.log(b * a0) + math.log1p((c - b * a0) * math.exp(-c * t) / (b * a0))
+    a = c * a0 * math.exp(c * t - log_den)
+    return a, (log_den - math.log(c)) / b - (1.0 + eps_star) * t
+
+
+@pytest.mark.parametrize("T", [1.0, 100.0])
+@pytest.mark.parametrize("k", [1e-2, 1.0, 1e2])
+def test_uniform_chain_against_the_closed_form(T, k):
+    """A uniform chain is n identical Lockhart cells (no wall flux): the logistic closed form,
+    including 100 tau of growth by a factor up to e^96."""
+    E, psi_star, eps_star, a0 = 1.0, 0.05, 0.01, 1.03
+    tissue = cellnet.Tissue(cellnet.chain(8), E=E, kappa=100.0, k=k, psi_star=psi_star,
+                            eps_star=eps_star)
+    res = tissue.simulate((0.0, T), strain0=a0 - 1.0, t_eval=[0.0, T], rtol=1e-6)
+    a, log_g = lockhart_closed_form(T, a0, E, k, psi_star, eps_star)
+    np.testing.assert_allclose(res.volume[-1] / res.grown_volume[-1], a, rtol=1e-6)
+    # log of the grown volume (absolute: measured at most 3.6e-7 after 100 tau)
+    np.testing.assert_allclose(np.log(res.grown_volume[-1]), log_g, rtol=0, atol=2e-6)
 
 
 @pytest.mark.parametrize("first_step", [1e-14, 10.0])

@@ -71,14 +71,73 @@ FAST = [(100.0, 1.0, 0.5, "linear"), (0.001, 1.0, 0.5, "linear"), (1.0, 0.0, 0.9
 FULL = list(itertools.product(H_ALL, K_ALL, ETA_ALL, ["linear", "green"]))
 
 
+def radau_rod(h, k, eta, growth, T=1.0, n=40, strain0=STRAIN0):
+    """Cell and grown lengths of :func:`step_rod` at ``T`` by scipy's Radau at rtol 1e-11.
+
+    Independent of the rod's code: the right-hand side is written here from the equations of
+    :mod:`continuum.rod` (``K = 1``, ``p_i = f_i (l_i/g_i - 1)``, face flux
+    ``c_j (p_left - p_right)`` with ``c_j = 2/(l_left + l_right)`` of the current lengths, no
+    flux at the ends, bulk ``k l_i (p* - p_i)``, growth ``g_i (eps_i - eps*)_+`` or
+    ``g_i (alpha_i^2 - (1 + eps*)^2)_+/2``), and the integrator is another method.
+    """
+    from scipy.integrate import solve_ivp
+
+    S0 = -0.5 * h * n + (np.arange(n) + 0.5) * h
+    f = np.where(S0 >= 0.0, 1.0 - eta, 1.0)
+
+    def rhs(t, y):
+        l, g = y[:n], y[n:]
+        a = l / g
+        p = f * (a - 1.0)
+        c = 2.0 / (l[:-1] + l[1:])
+        flux = c * (p[:-1] - p[1:])  # from cell j to cell j + 1
+        dl = k * l * (P_STAR - p)
+        dl[:-1] -= flux
+        dl[1:] += flux
+        if growth == "green":
+            rate = np.maximum(a * a - (1.0 + EPS_STAR) ** 2, 0.0) * 0.5
+        else:
+            rate = np.maximum(a - 1.0 - EPS_STAR, 0.0)
+        return np.concatenate([dl, g * rate])
+
+    y0 = np.concatenate([np.full(n, h * (1.0 + strain0)), np.full(n, h)])
+    sol = solve_ivp(rhs, (0.0, T), y0, method="Radau", rtol=1e-11, atol=1e-14 * h,
+                    t_eval=[T])
+    assert sol.success, sol.message
+    return sol.y[:n, -1], sol.y[n:, -1]
+
+
+#: Relative error of every cell and grown length after one tau that the default rtol 1e-6
+#: must meet against the independent Radau solution, per e-fold of growth: a local error
+#: control keeps the error of ``ln g`` at about rtol per e-fold (measured at most 8e-8 on
+#: the FAST cases with under one e-fold, 1.5e-6 with 16.4 e-folds at k = 1e4, eta = 0.99).
+ROD_REFERENCE_TOL = 1e-6
+
+
+def reference_tol(g_ref, g0):
+    return ROD_REFERENCE_TOL * (1.0 + float(np.max(np.log(g_ref / g0))))
+
+
 def rod_case(h, k, eta, growth):
     rod = step_rod(h, k, eta, growth=growth)
     res = run(rod)
-    # not quietly wrong: the default tolerance agrees with a tight reference
-    ref = run(rod, rtol=1e-10)
-    np.testing.assert_allclose(res.cell_length[-1], ref.cell_length[-1], rtol=1e-4)
-    np.testing.assert_allclose(res.grown_length[-1], ref.grown_length[-1], rtol=1e-4)
+    # not quietly wrong: the default tolerance agrees with an independent solution
+    l_ref, g_ref = radau_rod(h, k, eta, growth)
+    tol = reference_tol(g_ref, h)
+    np.testing.assert_allclose(res.cell_length[-1], l_ref, rtol=tol)
+    np.testing.assert_allclose(res.grown_length[-1], g_ref, rtol=tol)
     return res
+
+
+def test_rod_reference_sees_a_wrong_answer():
+    """A wrong softening (eta 0.5 instead of 0.5 + 1e-4) conserves water, passes every
+    cleanliness check, and is caught by the independent reference."""
+    l_ref, _ = radau_rod(1.0, 1.0, 0.5, "linear")
+    np.testing.assert_allclose(run(step_rod(1.0, 1.0, 0.5)).cell_length[-1], l_ref,
+                               rtol=ROD_REFERENCE_TOL)
+    with pytest.raises(AssertionError):
+        np.testing.assert_allclose(run(step_rod(1.0, 1.0, 0.5 + 1e-4)).cell_length[-1], l_ref,
+                                   rtol=ROD_REFERENCE_TOL)
 
 
 @pytest.mark.parametrize("h,k,eta,growth", FAST)

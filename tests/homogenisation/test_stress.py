@@ -55,6 +55,42 @@ def check_K(net, kappa):
     return K
 
 
+def dense_cell_problem(net, kappa):
+    """``K`` of a periodic network by a dense solve written here, independent of the package.
+
+    For each unit macroscopic gradient ``e`` the potential is ``psi_i = -x_i . e + u_i`` with
+    ``u`` periodic; wall ``b`` from cell ``i`` to the image of ``j`` (bond vector ``w_b``)
+    carries ``q_b = g_b (w_b . e + u_i - u_j)``; water balance in every cell fixes ``u`` (a
+    dense least-squares solve of the singular Laplacian), and ``K e`` is the mean flux
+    density ``sum_b q_b w_b / |period|``.
+    """
+    n = net.n_cells
+    g = np.broadcast_to(np.asarray(kappa, dtype=float), (net.n_walls,)) * net.wall_area
+    i, j = net.edges[:, 0], net.edges[:, 1]
+    w = net.position[j] + net.offset @ net.lattice_vectors - net.position[i]
+    lap = np.zeros((n, n))
+    np.add.at(lap, (i, i), g)
+    np.add.at(lap, (j, j), g)
+    np.add.at(lap, (i, j), -g)
+    np.add.at(lap, (j, i), -g)
+    K = np.empty((net.dim, net.dim))
+    for k in range(net.dim):
+        drive = g * w[:, k]
+        rhs = np.zeros(n)
+        np.add.at(rhs, i, -drive)
+        np.add.at(rhs, j, drive)
+        u = np.linalg.lstsq(lap, rhs, rcond=None)[0]
+        q = g * (w[:, k] + u[i] - u[j])
+        K[:, k] = q @ w / abs(np.linalg.det(net.lattice_vectors))
+    return K
+
+
+#: Agreement with the dense solve, relative to max |K|, for wall permeabilities within two
+#: decades (measured at most 2.8e-15 on the FAST tissues, whose areas spread over > 100x,
+#: and on the 20 x 20 lattices).
+DENSE_TOL = 1e-11
+
+
 # -- uneven Voronoi tissues --------------------------------------------------------------------
 
 VOR_FAST = [(200, 0, 1e-2), (200, 1, 1e-4)]
@@ -67,8 +103,14 @@ def voronoi_case(n, seed, spread):
     np.testing.assert_allclose(net.volume.sum(), 1.0, rtol=1e-10)
     K1 = check_K(net, 1.0)
     assert np.linalg.eigvalsh(K1).min() > 0
+    # not only consistent: right, against an independent solution
+    np.testing.assert_allclose(K1, dense_cell_problem(net, 1.0), rtol=0,
+                               atol=DENSE_TOL * np.max(np.abs(K1)))
     check_K(net, log_uniform_kappa(net, seed))
-    check_K(net, np.random.default_rng(seed).uniform(0.5, 2.0, net.n_walls))
+    kappa = np.random.default_rng(seed).uniform(0.5, 2.0, net.n_walls)
+    K = check_K(net, kappa)
+    np.testing.assert_allclose(K, dense_cell_problem(net, kappa), rtol=0,
+                               atol=DENSE_TOL * np.max(np.abs(K)))
 
 
 @pytest.mark.parametrize("n,seed,spread", VOR_FAST)
@@ -91,6 +133,11 @@ def lattice_case(kind, n, seed):
     net = LATTICES[kind](n, n, periodic=True)
     rng = np.random.default_rng(seed)
     check_K(net, log_uniform_kappa(net, seed))
+    if n <= 30:  # the dense reference, on wall permeabilities over two decades
+        kappa = log_uniform_kappa(net, seed, -1.0, 1.0)
+        K = effective_permeability(net, kappa)
+        np.testing.assert_allclose(K, dense_cell_problem(net, kappa), rtol=0,
+                                   atol=DENSE_TOL * np.max(np.abs(K)))
     # binary contrast 1e-8 / 1e8 at the bond-percolation threshold (p = 1/2). On the 100 x 100
     # square lattice (seed 0) the cell problem loses accuracy and effective_permeability stops
     # with 'asymmetry 4.353e-08 relative to max |K| = 7.864e-07 ... not solved accurately':
@@ -116,6 +163,17 @@ def test_lattice_with_extreme_conductances(kind, n):
                                                                [0, 1])))
 def test_lattice_grid(kind, n, seed):
     lattice_case(kind, n, seed)
+
+
+def test_dense_reference_sees_a_wrong_answer():
+    """A K that is wrong by 1e-6 but symmetric, PSD and inside the bounds is caught."""
+    net = clustered_tissue(200, 0)
+    K = effective_permeability(net, 1.0)
+    np.testing.assert_allclose(K, dense_cell_problem(net, 1.0), rtol=0,
+                               atol=DENSE_TOL * np.max(np.abs(K)))
+    with pytest.raises(AssertionError):
+        np.testing.assert_allclose(K * (1 + 1e-6), dense_cell_problem(net, 1.0), rtol=0,
+                                   atol=DENSE_TOL * np.max(np.abs(K)))
 
 
 # kappa over up to 16 decades (decades = 8): effective_permeability's energy form of K is exact
