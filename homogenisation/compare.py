@@ -84,7 +84,7 @@ import numpy as np
 __all__ = ["CompetitionScene", "instantaneous_continuum", "discrete_decay_rate",
            "competition_chain", "elastic_decay", "competition_study", "run_validity_study",
            "fitted_order", "SCENES", "tip_chain", "tip_study", "disc_network", "disc_cells",
-           "disc_study"]
+           "disc_study", "tissue_study", "column_meanings", "summary_lines", "STUDY_HELP"]
 
 
 class CompetitionScene:
@@ -775,6 +775,333 @@ def disc_study(ratios=(1 / 4, 1 / 8, 1 / 16, 1 / 32, 1 / 64), *, radius=None, q=
     return rows, orders
 
 
+# ==============================================================================================
+# Scene "tissue": the user's own tissue and stiffness field against the 1D continuum
+# ==============================================================================================
+
+TISSUE_DOC = r"""
+Scene ``"tissue"``: any :class:`cellnet.Tissue` (the user's network, stiffness field and
+parameters) against the continuum along one axis.
+
+* **Discrete**: the instantaneous growing-regime problem of the competition scene on the
+  user's tissue, with its own conductances: ``sum_j c_ij (p_j - p_i) + k_i G_i (psi*_i -
+  p_i) - G_i (p_i/E_i - eps*_i)/tau_i = 0`` (``pi = 0``, so ``psi = p``; grown volumes
+  ``G = network.volume``).
+* **Continuum**: ``K p'' + k (p* - p) - (p/E(s) - eps*)/tau = 0`` on the tissue's extent
+  along ``axis`` with no-flux ends, ``K`` the tissue's permeability along the axis (default:
+  :func:`homogenisation.measure_permeability`'s ``K_interior`` of the same network and
+  walls), ``E(s)`` the user's field (``stiffness``, a callable of the axis coordinate;
+  default: the cells' values, each cell's ``E`` on the slab of the axis nearest its centre,
+  so a step that follows cell walls stays on the walls). ``k``, ``psi*``, ``eps*`` and
+  ``tau`` must be uniform. It is solved numerically on a fine cell-centred grid
+  (``n_continuum`` points, second order) and checked against a grid twice as coarse:
+  ``continuum_resolution_error`` is reported beside the error it is a reference for.
+* **Error**: ``err_max = max_i |p_i - p(s_i)| / Delta p`` with ``Delta p = max p - min p``
+  of the continuum (the pressure drop across the tissue), and the RMS over the cells.
+  ``L_h = sqrt(K E tau)`` is reported with the *mean* of the cells' ``E`` (``L_h_E_min``,
+  ``L_h_E_max`` with the extremes), in units of the cell size ``l = (mean cell
+  volume)^(1/dim)``: ``cells_per_L_h = L_h / l``.
+"""
+
+
+def _continuum_profile(a, b, n, K, k, p_star, eps_star, tau, stiffness):
+    """Cell-centred finite-volume solution of ``K p'' + k(p* - p) - (p/E - eps*)/tau = 0``."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    dx = (b - a) / n
+    s = a + (np.arange(n) + 0.5) * dx
+    E = np.asarray(stiffness(s), dtype=float) * np.ones(n)
+    c = K / dx ** 2
+    main = np.full(n, 2.0 * c)
+    main[0] = main[-1] = c  # no flux at both ends
+    A = sp.diags([main + k + 1.0 / (E * tau), -c * np.ones(n - 1), -c * np.ones(n - 1)],
+                 [0, 1, -1], format="csc")
+    return s, spla.spsolve(A, np.full(n, k * p_star + eps_star / tau))
+
+
+def tissue_study(tissue, *, axis=0, K=None, stiffness=None, n_continuum=8000):
+    """The user's tissue against the 1D continuum (see ``TISSUE_DOC``).
+
+    Parameters
+    ----------
+    tissue : cellnet.Tissue
+        Any bounded network and parameters; ``k``, ``psi_star``, ``eps_star``, ``tau``
+        uniform, ``tau`` finite, ``pi = 0``, no outer-wall exchange (the continuum has
+        no-flux ends).
+    axis : int
+        Direction along which the stiffness varies (the continuum coordinate ``s``).
+    K : float, optional
+        Permeability along ``axis`` ([L]^2/([T][P])); default: measured on the tissue.
+    stiffness : callable, optional
+        ``E(s)`` of the continuum; default: each cell's ``E`` on its slab of the axis.
+    n_continuum : int
+        Points of the continuum grid (>= 100).
+
+    Returns
+    -------
+    dict
+        ``err_max``, ``err_rms`` (relative to ``Delta_p``), ``Delta_p``, ``K``,
+        ``K_source``, ``L_h`` (with the mean ``E``), ``L_h_E_min``, ``L_h_E_max``, ``l``,
+        ``cells_per_L_h``, ``n_cells``, ``continuum_resolution_error``, ``s``, ``p``,
+        ``p_continuum`` (at the cell centres), ``definitions``.
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    from cellnet import Tissue
+    from cellnet import validation
+
+    from .lengths import CELL_SIZE_DEFINITION, cell_size
+
+    if not isinstance(tissue, Tissue):
+        raise ValueError(f"tissue: expected a cellnet.Tissue, got {type(tissue).__name__}")
+    net = tissue.network
+    axis = validation.integer("axis", axis, minimum=0, maximum=net.dim - 1)
+    n_continuum = validation.integer("n_continuum", n_continuum, minimum=100)
+    if net.periodic:
+        raise ValueError("tissue: the network must be bounded (the continuum has no-flux ends)")
+    uniform = {}
+    for name in ("k", "psi_star", "eps_star", "tau"):
+        v = getattr(tissue, name)
+        if not np.allclose(v, v[0], rtol=1e-12, atol=0.0):
+            raise ValueError(f"tissue: {name} must be uniform for the 1D continuum")
+        uniform[name] = float(v[0])
+    if not np.isfinite(uniform["tau"]):
+        raise ValueError("tissue: tau must be finite (the growing regime is compared)")
+    if np.any(tissue.pi != 0):
+        raise ValueError("tissue: pi must be 0 (psi = p in the compared problem)")
+    if np.any(tissue.kappa_outer * net.outer_area > 0):
+        raise ValueError("tissue: kappa_outer must be 0 (the continuum has no-flux ends)")
+    if uniform["k"] <= 0:
+        raise ValueError("tissue: k must be > 0 (the bulk supply sets the pressure)")
+    x = net.position[:, axis]
+    l = cell_size(net)
+    a, b = float(x.min() - 0.5 * l), float(x.max() + 0.5 * l)
+    if K is None:
+        from .measured import measure_permeability
+
+        K = measure_permeability(net, kappa=tissue.kappa, direction=axis)["K_interior"]
+        K_source = "measured on the tissue (measure_permeability, K_interior)"
+    else:
+        K = validation.positive("K", K)
+        K_source = "given"
+    if stiffness is None:
+        order = np.argsort(x)
+        xs, Es = x[order], tissue.E[order]
+
+        def stiffness(s):
+            idx = np.clip(np.searchsorted(xs, s), 1, xs.size - 1)
+            nearer_left = (s - xs[idx - 1]) <= (xs[idx] - s)
+            return np.where(nearer_left, Es[idx - 1], Es[idx])
+    elif not callable(stiffness):
+        raise ValueError(f"stiffness: expected a callable E(s), got {stiffness!r}")
+    k, p_star, eps_star, tau = (uniform[n] for n in ("k", "psi_star", "eps_star", "tau"))
+    # discrete instantaneous problem with the tissue's own conductances
+    G = np.asarray(net.volume, dtype=float)
+    A = (net.laplacian(tissue.conductance)
+         - sp.diags(G * (tissue.k + 1.0 / (tissue.E * tissue.tau)))).tocsc()
+    p = spla.spsolve(A, -G * (tissue.k * tissue.psi_star + tissue.eps_star / tissue.tau))
+    s_fine, p_fine = _continuum_profile(a, b, n_continuum, K, k, p_star, eps_star, tau,
+                                        stiffness)
+    s_half, p_half = _continuum_profile(a, b, n_continuum // 2, K, k, p_star, eps_star, tau,
+                                        stiffness)
+    pc = np.interp(x, s_fine, p_fine)
+    drop = float(p_fine.max() - p_fine.min())
+    if drop <= 0:
+        raise ValueError("tissue: the continuum pressure is uniform (no stiffness variation "
+                         "along the axis): there is no pressure drop to measure errors by")
+    err = np.abs(p - pc) / drop
+    resolution = float(np.max(np.abs(np.interp(x, s_half, p_half) - pc)) / drop)
+    E_mean = float(np.mean(tissue.E))
+    L_h = math.sqrt(K * E_mean * tau)
+    return dict(scene="tissue", n_cells=int(net.n_cells), dim=int(net.dim), axis=axis,
+                err_max=float(err.max()), err_rms=float(np.sqrt(np.mean(err ** 2))),
+                Delta_p=drop, K=float(K), K_source=K_source, L_h=L_h,
+                L_h_E_min=math.sqrt(K * float(tissue.E.min()) * tau),
+                L_h_E_max=math.sqrt(K * float(tissue.E.max()) * tau), l=l,
+                cells_per_L_h=L_h / l, continuum_resolution_error=resolution,
+                s=x, p=p, p_continuum=pc,
+                definitions=dict(l=CELL_SIZE_DEFINITION,
+                                 L_h="sqrt(K E tau) with the mean of the cells' E and K "
+                                     + K_source))
+
+
+# ==============================================================================================
+# What the stored columns mean, and the answer in words
+# ==============================================================================================
+
+_COMMON_COLUMNS = {
+    "scene": "validity study the row belongs to",
+    "eta": "softening of the soft side: E = E0 (1 - eta) there (-)",
+    "k": "bulk exchange rate (1/tau)",
+    "p_star": "water potential of the bulk source (E0)",
+    "eps_star": "strain threshold of growth (-)",
+    "half_length": "half length L of the rod [-L, L] (L_h)",
+    "h": "cell length l in units of L_h (h = l/L_h)",
+    "cells_per_L_h": "cells per hydromechanical length, L_h/l = 1/h (-)",
+    "n_cells": "number of cells of the discrete tissue",
+}
+
+COMPETITION_COLUMNS = dict(_COMMON_COLUMNS, **{
+    "err_max": "max over cells of |p_i - p(s_i)|, relative to the pressure drop Delta p "
+               "(continuum, exact), step on a cell wall (-)",
+    "err_rms": "RMS over cells of |p_i - p(s_i)| / Delta p, step on a cell wall (-)",
+    "err_max_centre": "err_max with the step through a cell centre (-)",
+    "q_minus": "decay rate of the pressure disturbance on the stiff side, cells (1/L_h)",
+    "q_plus": "decay rate on the soft side, cells (1/L_h)",
+    "q_minus_exact": "exact discrete decay rate arccosh(1 + m h^2/2)/h, stiff side (1/L_h)",
+    "q_plus_exact": "exact discrete decay rate, soft side (1/L_h)",
+    "q_minus_cont": "continuum decay rate sqrt(m), stiff side (1/L_h)",
+    "q_plus_cont": "continuum decay rate sqrt(m), soft side (1/L_h)",
+    "q_el_tissue": "elastic regime: decay rate of Tissue.steady_state (1/L_h)",
+    "q_el_linear": "elastic regime: decay rate of the linearised chain (1/L_h)",
+    "q_el_exact": "elastic regime: exact discrete decay rate (1/L_h)",
+    "q_el_cont": "elastic regime: continuum decay rate sqrt(k) (1/L_h)",
+    "L_c": "transition length -Delta p/(2 p'(0)), cells (L_h)",
+    "L_c_cont": "transition length, continuum (L_h)",
+    "L_c_asym": "transition length, first-order asymptotics (L_h)",
+    "Delta_p_cont": "pressure drop P- - P+ across the step, continuum (E0)",
+    "Delta_p_asym": "pressure drop, first-order asymptotics (E0)",
+    "jump": "growth-rate jump at the step, cells (1/tau)",
+    "jump_cells": "difference of the growth rates of the two cells beside the step (1/tau)",
+    "jump_cont": "growth-rate jump, continuum (1/tau)",
+    "jump_asym": "growth-rate jump, first-order asymptotics (1/tau)",
+    "amplification": "growth-rate jump over its value without water flux, cells (-)",
+    "amplification_cont": "the same, continuum (-)",
+    "amplification_asym": "the same, asymptotics 1 + 1/k (-)",
+    "max_p_asym_err": "max |p_continuum - p_asymptotic| / Delta p (-)",
+    "min_growth_excess": "min over cells of p/E - eps* (negative: that cell shrinks) (-)",
+    "step_uniformity": "elastic regime: max |p - p*| of a stiffness step alone (E0)",
+})
+
+TIP_COLUMNS = dict(_COMMON_COLUMNS, **{
+    "eta": "softening at the apex: E = E0 (1 - eta exp(-s/sigma)) (-)",
+    "sigma": "decay length of the softening (L_h)",
+    "s_max": "length of the chain and of the continuum domain (L_h)",
+    "err_p": "max over cells of |p_i - p(s_i)| / max |p - p*| (continuum) (-)",
+    "err_p_rms": "RMS of the same over the growth zone and five decay lengths (-)",
+    "Sigma": "length of the growth zone, cells (L_h)",
+    "Sigma_cont": "length of the growth zone, continuum (L_h)",
+    "err_Sigma": "|Sigma - Sigma_cont| / Sigma_cont (-)",
+    "v_inf": "velocity at the end of the growth zone, cells (L_h/tau)",
+    "v_inf_cont": "the same, continuum (L_h/tau)",
+    "err_v_inf": "|v_inf - v_inf_cont| / v_inf_cont (-)",
+    "v_far": "flux of grown material at the base, cells (L_h/tau)",
+    "v_far_cont": "the same, continuum (L_h/tau)",
+    "err_v_far": "|v_far - v_far_cont| / v_far_cont (-)",
+    "newton_iterations": "Newton iterations of the discrete solve",
+    "residual": "final residual of the discrete solve",
+})
+
+DISC_COLUMNS = {
+    "scene": "validity study the row belongs to",
+    "rim": "how the rim is cut: 'cut' (walls cut by the circle) or 'wall' (whole cells)",
+    "radius": "disc radius a (L_h)",
+    "q": "uniform sink zeta_dot - xi_f of the stem (1/tau)",
+    "p_a": "pressure at the rim (mu)",
+    "l_over_a": "cell size over the disc radius, l/a (-)",
+    "l": "cell spacing (L_h)",
+    "n_cells": "number of cells of the disc",
+    "K_eff": "permeability of the periodic hexagonal lattice at that spacing (L_h^2/(tau mu))",
+    "err_p": "max over cells of |p_i - p(r_i)| relative to the pressure drop q a^2/(4 K) (-)",
+    "err_rms": "RMS of the same (-)",
+    "err_centre": "the same at the centre cell (-)",
+    "flux_balance": "water taken up at the rim over the water consumed inside (1: balanced)",
+    "stem_parabola_err": "max |p - parabola| of the steady stem itself (mu)",
+}
+
+TISSUE_COLUMNS = {
+    "scene": "validity study the row belongs to",
+    "n_cells": "number of cells of the tissue", "dim": "dimension of the tissue",
+    "axis": "axis along which the stiffness varies",
+    "err_max": "max over cells of |p_i - p(s_i)| / Delta p (continuum) (-)",
+    "err_rms": "RMS of the same (-)",
+    "Delta_p": "pressure drop max p - min p of the continuum (pressure)",
+    "K": "permeability along the axis used by the continuum ([L]^2/([T][P]))",
+    "K_source": "where K came from", "L_h": "sqrt(K E tau) with the mean E ([L])",
+    "L_h_E_min": "sqrt(K E tau) with the smallest E ([L])",
+    "L_h_E_max": "sqrt(K E tau) with the largest E ([L])",
+    "l": "cell size (mean cell volume)^(1/dim) ([L])",
+    "cells_per_L_h": "L_h / l (-)",
+    "continuum_resolution_error": "change of the continuum reference on a grid twice as "
+                                  "coarse, relative to Delta p (-)",
+}
+
+_STUDY_COLUMNS = {"competition": COMPETITION_COLUMNS, "tip": TIP_COLUMNS,
+                  "disc": DISC_COLUMNS, "tissue": TISSUE_COLUMNS}
+
+
+def column_meanings(name, keys):
+    """What each stored column of study ``name`` means, with its unit, for the given keys.
+
+    ``order_X`` is the fitted order of ``X`` against ``h`` (least-squares slope of ``log X``
+    against ``log h`` over the three finest resolutions), ``order_all_X`` over all of them.
+    """
+    table = _STUDY_COLUMNS.get(name, {})
+    out = {}
+    for key in keys:
+        if key.startswith("order_all_"):
+            base = key[len("order_all_"):]
+            out[key] = f"fitted order of {base} against the cell size, all resolutions (-)"
+        elif key.startswith("order_"):
+            base = key[len("order_"):]
+            out[key] = f"fitted order of {base} against the cell size, three finest (-)"
+        else:
+            out[key] = table.get(key, _COMMON_COLUMNS.get(key, f"see help(homogenisation."
+                                                                f"compare), study {name!r}"))
+    return out
+
+
+def _percent(x):
+    return f"{100.0 * x:.2g} %" if x >= 1e-4 else f"{100.0 * x:.1e} %"
+
+
+def summary_lines(report):
+    """The answer of a validity study in plain words and units, one line per cell size.
+
+    E.g. ``"eta = 0.3, L_h/l = 4 (128 cells): max error 1.1 % of the pressure drop (RMS
+    0.3 %); step through cell centres: 12 %"``, then the fitted order per series.
+    """
+    name, rows, orders = report["name"], report["rows"], report["orders"]
+    lines = []
+    if name == "competition":
+        for r in rows:
+            line = (f"eta = {r['eta']:g}, L_h/l = {r['cells_per_L_h']:.3g} ({r['n_cells']} "
+                    f"cells): max error {_percent(r['err_max'])} of the pressure drop "
+                    f"(RMS {_percent(r['err_rms'])})")
+            if "err_max_centre" in r:
+                line += f"; step through cell centres: {_percent(r['err_max_centre'])}"
+            lines.append(line)
+        for o in orders:
+            lines.append(f"eta = {o['eta']:g}: the max error falls like (l/L_h)^"
+                         f"{o['order_err_max']:.2f} (three finest cell sizes)")
+    elif name == "tip":
+        for r in rows:
+            lines.append(f"L_h/l = {r['cells_per_L_h']:.3g} ({r['n_cells']} cells): max "
+                         f"pressure error {_percent(r['err_p'])} of max|p - p*|, growth-zone "
+                         f"length off by {_percent(r['err_Sigma'])}, v_inf by "
+                         f"{_percent(r['err_v_inf'])}")
+        for o in orders:
+            lines.append(f"the pressure error falls like (l/L_h)^{o['order_err_p']:.2f}")
+    elif name == "disc":
+        for r in rows:
+            lines.append(f"rim {r['rim']}, a/l = {1.0 / r['l_over_a']:.3g} ({r['n_cells']} "
+                         f"cells): max error {_percent(r['err_p'])} of the pressure drop "
+                         f"q a^2/4K (centre {_percent(r['err_centre'])})")
+        for o in orders:
+            lines.append(f"rim {o['rim']}: the max error falls like (l/a)^"
+                         f"{o['order_err_p']:.2f}")
+    elif name == "tissue":
+        for r in rows:
+            lines.append(f"L_h/l = {r['cells_per_L_h']:.3g} ({r['n_cells']} cells, L_h with "
+                         f"the mean E and K {r['K_source']}): max error "
+                         f"{_percent(r['err_max'])} of the pressure drop (RMS "
+                         f"{_percent(r['err_rms'])}; continuum reference resolved to "
+                         f"{_percent(r['continuum_resolution_error'])})")
+    return lines
+
+
 def _write_csv(path, rows):
     keys = []
     for r in rows:
@@ -853,7 +1180,19 @@ def _figures(out_dir, rows, orders, etas, hs, params):
     return files
 
 
-SCENES = ("competition", "tip", "disc")
+SCENES = ("competition", "tip", "disc", "tissue")
+
+#: One line per study: what it compares and the knobs ``run_validity_study`` takes.
+STUDY_HELP = {
+    "competition": "stiffness step on a chain vs the exact continuum (paper Sec. 3.2); "
+                   "knobs: etas, hs, k, p_star, eps_star, half_length",
+    "tip": "apical growth zone on chains vs continuum.tip_growth (Sec. 3.3); knobs: hs, k, "
+           "eta, sigma, eps_star, p_star, s_max",
+    "disc": "2D disc of cells fed at its rim vs the stem's parabola (Sec. 4); knobs: "
+            "ratios, radius, q, p_a, cylinder, rims",
+    "tissue": "your own cellnet.Tissue (network and stiffness field) vs the 1D continuum "
+              "along an axis; knobs: tissue (required), axis, K, stiffness, n_continuum",
+}
 
 
 def _extra_figures(out_dir, name, rows, orders):
@@ -917,9 +1256,47 @@ def _run_extra(name, out_dir, quick, params):
     _write_csv(files[0], rows)
     _write_csv(files[1], orders)
     files += _extra_figures(out_dir, name, rows, orders)
-    return dict(name=name, parameters={k: (list(v) if isinstance(v, tuple) else v)
-                                       for k, v in p.items()},
-                rows=rows, orders=orders, files=files)
+    return _finish_report(out_dir, dict(name=name, parameters={
+        k: (list(v) if isinstance(v, tuple) else v) for k, v in p.items()},
+        rows=rows, orders=orders, files=files))
+
+
+def _finish_report(out_dir, report):
+    """Add the column meanings and the plain-words summary, and write them beside the tables."""
+    keys = []
+    for r in report["rows"] + report["orders"]:
+        keys += [k for k in r if k not in keys]
+    report["columns"] = column_meanings(report["name"], keys)
+    report["summary"] = summary_lines(report)
+    name = report["name"]
+    path = os.path.join(out_dir, f"{name}_columns.csv")
+    _write_csv(path, [dict(column=k, meaning=v) for k, v in report["columns"].items()])
+    text = os.path.join(out_dir, f"{name}_summary.txt")
+    with open(text + ".tmp", "w") as fh:
+        fh.write("\n".join(report["summary"]) + "\n")
+    os.replace(text + ".tmp", text)
+    report["files"] += [path, text]
+    return report
+
+
+def _run_tissue(out_dir, params):
+    known = {"tissue", "axis", "K", "stiffness", "n_continuum"}
+    unknown = set(params) - known
+    if unknown:
+        raise ValueError(f"params: unknown {sorted(unknown)} (known: {sorted(known)})")
+    if "tissue" not in params:
+        raise ValueError("tissue: the 'tissue' study needs tissue=cellnet.Tissue(...)")
+    res = tissue_study(**params)
+    row = {k: v for k, v in res.items() if np.ndim(v) == 0 and not isinstance(v, dict)}
+    os.makedirs(out_dir, exist_ok=True)
+    files = [os.path.join(out_dir, "tissue_table.csv"),
+             os.path.join(out_dir, "tissue_profile.csv")]
+    _write_csv(files[0], [row])
+    _write_csv(files[1], [dict(s=a, p_cells=b, p_continuum=c)
+                          for a, b, c in zip(res["s"], res["p"], res["p_continuum"])])
+    parameters = {k: v for k, v in params.items() if k in ("axis", "K", "n_continuum")}
+    return _finish_report(out_dir, dict(name="tissue", parameters=parameters, rows=[row],
+                                        orders=[], files=files, profile=res))
 
 
 def run_validity_study(name="competition", out_dir=".", quick=False, **params):
@@ -927,8 +1304,10 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
 
     Parameters
     ----------
-    name : {"competition", "tip", "disc"}
-        The scene. ``"tip"`` (:func:`tip_study`, see ``TIP_DOC``; ``**params``: ``hs, k,
+    name : {"competition", "tip", "disc", "tissue"}
+        The scene (one line each in ``STUDY_HELP``). ``"tissue"`` (:func:`tissue_study`,
+        see ``TISSUE_DOC``; ``**params``: ``tissue`` (required), ``axis, K, stiffness,
+        n_continuum``) writes ``tissue_table.csv`` and ``tissue_profile.csv``. ``"tip"`` (:func:`tip_study`, see ``TIP_DOC``; ``**params``: ``hs, k,
         eta, sigma, eps_star, p_star, s_max``; quick: ``h = 1, 0.5, 0.25``) and ``"disc"``
         (:func:`disc_study`, see ``DISC_DOC``; ``**params``: ``ratios, radius, q, p_a,
         cylinder, rims``; quick: ``l/a = 1/4, 1/8, 1/16``) write ``<name>_table.csv``,
@@ -945,15 +1324,21 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
         ``etas``, ``hs``, ``k``, ``p_star``, ``eps_star``, ``half_length`` overriding the
         defaults of :func:`competition_study` (``k = 1``, ``p* = eps* = 0.1``, ``L = 16``).
 
+    Every study also writes ``<name>_columns.csv`` (each stored column's meaning and unit)
+    and ``<name>_summary.txt`` (the answer in words, :func:`summary_lines`).
+
     Returns
     -------
     dict
-        ``name``, ``parameters``, ``rows`` (the table), ``orders``, ``files``.
+        ``name``, ``parameters``, ``rows`` (the table), ``orders``, ``files``, ``columns``
+        (column -> meaning), ``summary`` (lines in plain words).
     """
     if name not in SCENES:
         raise ValueError(f"name: unknown validity study {name!r} (available: {SCENES})")
     if name in ("tip", "disc"):
         return _run_extra(name, out_dir, quick, params)
+    if name == "tissue":
+        return _run_tissue(out_dir, params)
     defaults = dict(etas=(0.05, 0.3), hs=(2.0, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), k=1.0, p_star=0.1,
                     eps_star=0.1, half_length=16.0)
     if quick:
@@ -971,10 +1356,10 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
     _write_csv(files[0], rows)
     _write_csv(files[1], orders)
     files += _figures(out_dir, rows, orders, tuple(p["etas"]), tuple(p["hs"]), p)
-    return dict(name=name, parameters={k: (list(v) if isinstance(v, tuple) else v)
-                                       for k, v in p.items()},
-                rows=rows, orders=orders, files=files)
+    return _finish_report(out_dir, dict(name=name, parameters={
+        k: (list(v) if isinstance(v, tuple) else v) for k, v in p.items()},
+        rows=rows, orders=orders, files=files))
 
 
 if __doc__ is not None:  # the tip and disc scenes are documented in the module docstring too
-    __doc__ += TIP_DOC + DISC_DOC
+    __doc__ += TIP_DOC + DISC_DOC + TISSUE_DOC
