@@ -6,7 +6,7 @@ The continuum limit of a network of Lockhart cells (cells mechanically independe
 moving between neighbours) on a domain ``Omega`` in *material* coordinates ``X``. Per unit
 reference volume: the water volume ``v`` (the current volume of the material around ``X``),
 the grown volume ``g``, the stretch ``a = v/g``, the strain ``eps = a - 1``, the turgor
-``p = E eps``, the water potential ``psi = p - pi`` (``pi`` the osmotic pressure, fixed), and
+``p = E eps``, the water potential ``psi = p - pi`` (``pi`` the osmotic pressure, fixed), and::
 
     dv/dt = div(K grad psi) + k v (psi* - psi)                          (water)
     dg/dt = g (eps - eps*)_+ / tau                  (growth="linear")

@@ -12,7 +12,7 @@ current length ``l_i`` (volume per unit cross-section) and its grown length ``g_
 elastic stretch is ``alpha_i = l_i/g_i``, the strain ``eps_i = alpha_i - 1``, the pressure
 ``p_i = f_i eps_i`` (Hooke, ``f_i = f(S0_i)`` at the cell centre) and, with a uniform osmotic
 pressure, ``psi_i = p_i`` (every water potential below is measured in pressure units relative
-to that uniform osmotic offset). The equations are
+to that uniform osmotic offset). The equations are::
 
     dl_i/dt = F_{i-1/2} - F_{i+1/2} + k_i l_i (p*_i - psi_i)       (mass, eqn balance-1d-mass)
     dg_i/dt = g_i (eps_i - eps*)_+           (growth="linear")

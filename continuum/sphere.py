@@ -75,7 +75,7 @@ uniform isotropic swelling ``r = alpha0 R`` with ``mu (alpha0^2 - 1)/alpha0^3 +
 lam (alpha0^3 - 1) = pi_a + psi_a``.
 
 Discretisation (finite volumes on the material grid)
----------------------------------------------------
+----------------------------------------------------
 ``N`` material cells ``[R_{f}, R_{f+1}]`` (uniform in ``R``).  Why finite volumes rather than the
 Chebyshev collocation of :mod:`continuum.cylinder`: (i) the state is the water volume of each
 material shell, so total water changes only by the two boundary fluxes (the discrete balance is

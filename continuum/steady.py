@@ -55,7 +55,7 @@ coefficients ``v``, ``f_e``)
     dp'' - (v/f_e) dp' - (k + g/f_e) dp = 0,
 
 whose modes ``exp(lambda s)`` have ``lambda^2 - w lambda - m = 0``, ``w = v/f_e``,
-``m = k + g/f_e``.  The bounded solution keeps only the decaying one:
+``m = k + g/f_e``.  The bounded solution keeps only the decaying one::
 
     right end:  p' = lambda_- (p - p_b),  lambda_- = (w - sqrt(w^2 + 4 m))/2 < 0,
     left end:   p' = lambda_+ (p - p_b),  lambda_+ = (w + sqrt(w^2 + 4 m))/2 > 0,

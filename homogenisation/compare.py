@@ -26,7 +26,7 @@ Two regimes, each solved directly (no time stepping):
   model linearised about ``V = G`` (small strains: the volume factor ``1 + eps`` of the
   exchange and growth terms is dropped, consistently with the linearised continuum). The
   continuum problem ``p'' - (k + 1/f) p = -(k p* + eps*)``, ``p'(+-L) = 0``, ``p``, ``p'``
-  continuous at 0, has the exact solution (:func:`instantaneous_continuum`)
+  continuous at 0, has the exact solution (:func:`instantaneous_continuum`)::
 
       p = P_- + B_- cosh(q_-(s + L))/cosh(q_- L)   (s < 0),
       p = P_+ + B_+ cosh(q_+(L - s))/cosh(q_+ L)   (s > 0),
@@ -397,7 +397,7 @@ centres ``s_i = (i + 1/2) h``, each with the constant stiffness ``f_i = f(s_i)``
 its centre and strain ``eps_i = p_i/f_i``). Unknowns: the cell pressures ``p_i`` and the face
 fluxes of grown material ``u_{i+1/2}``. Using ``(v e^{-eps})' = (eps - eps*)_+ e^{-eps}``
 (equivalent to the growth equation of the linear kinematics; ``v e^{-eps}`` is the flux of
-grown material, continuous across stiffness jumps exactly as in ``continuum.steady``):
+grown material, continuous across stiffness jumps exactly as in ``continuum.steady``)::
 
     water, cell i:   v_{i+1/2} - v_{i-1/2} = F_{i+1/2} - F_{i-1/2} + h k (p* - p_i),
                      F_{i+1/2} = (p_{i+1} - p_i)/h  (the cellnet wall flux, kappa = K/h, A = 1),

@@ -31,7 +31,7 @@ Set-up (choices made here)
 Estimates
 ---------
 ``K_interior`` (the primary estimate): in the *band* of cells whose centres lie in the
-central fraction ``band`` of the span between the two bath layers,
+central fraction ``band`` of the span between the two bath layers::
 
     J = (1/|B|) sum_b w_b q_b d_b,          w_b = (1[i in B] + 1[j in B]) / 2,
 

@@ -13,7 +13,7 @@ with a periodic corrector ``chi`` (n, dim) solving, at every cell,
 
     sum over the walls of the cell  g_b (d_b + chi_j - chi_i) = 0      (one equation per dim),
 
-and the mean flux per unit area is ``J = K G`` with
+and the mean flux per unit area is ``J = K G`` with::
 
     K = (1/|cell|) sum_b g_b (d_b + chi_j - chi_i) (x) d_b,   |cell| = |det(lattice_vectors)|
 
