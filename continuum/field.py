@@ -84,6 +84,7 @@ from .meshes import as_mesh, mesh_size
 __all__ = ["HydraulicField", "FieldResult", "FieldSteadyState", "GROWTH_LAWS"]
 
 GROWTH_LAWS = ("linear", "green")
+METHODS = ("rodas4", "BDF", "Radau")
 NODAL_PARAMETERS = ("E", "tau", "eps_star", "k", "psi_star", "pi")
 
 
@@ -514,8 +515,8 @@ class HydraulicField:
     # -- runs -------------------------------------------------------------------------------
     def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
                  max_steps=10**6, first_step=None, fixed_step=None, callbacks=None,
-                 check_conservation=True):
-        """Integrate the semi-discrete field with cellnet's network Rodas4 loop.
+                 check_conservation=True, method="rodas4"):
+        """Integrate the semi-discrete field (cellnet's network Rodas4 loop by default).
 
         Parameters
         ----------
@@ -541,6 +542,12 @@ class HydraulicField:
         check_conservation : bool
             Warn (:class:`cellnet.tissue.ConservationWarning`) if the water balance of the
             free nodes is off by more than ``1e-9`` relative.
+        method : {"rodas4", "BDF", "Radau"}
+            ``"rodas4"``: cellnet's compiled-kernel Rosenbrock loop (default). ``"BDF"`` /
+            ``"Radau"``: :func:`scipy.integrate.solve_ivp` on the same semi-discretisation
+            with its exact sparse Jacobian (:meth:`semi_discretisation`), an independent
+            integrator for checks and benchmarks; callbacks then see the outputs after the
+            solve, and ``fixed_step``/``max_steps`` do not apply.
 
         Returns
         -------
@@ -572,6 +579,11 @@ class HydraulicField:
             fixed_step = validation.positive("fixed_step", fixed_step)
         if first_step is not None:
             first_step = validation.positive("first_step", first_step)
+        if method not in METHODS:
+            raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+        if method != "rodas4":
+            return self._solve_ivp(V_all, G_all, t0, t1, t_eval, method, rtol, atol,
+                                   first_step, callbacks, check_conservation)
 
         compile_seconds = _warm_up()
         start = time.perf_counter()
@@ -647,6 +659,93 @@ class HydraulicField:
         if check_conservation and abs(balance) > 1e-9:
             warnings.warn(f"water balance violated: relative error {balance:.3e} at t={t1}",
                           ConservationWarning, stacklevel=2)
+        return result
+
+    # -- the method of lines with scipy ----------------------------------------------------------
+    def semi_discretisation(self):
+        """The free nodes' ODE system as plain callables, for other integrators.
+
+        Returns
+        -------
+        fun : callable ``fun(t, y) -> dy/dt``
+            ``y = [V (n_free), G (n_free), Q]``: nodal volumes, grown volumes and the water
+            ``Q`` taken up from outside (its rate is the sum of the exchange terms), so that
+            ``sum(V) - Q`` is a linear invariant.
+        jac : callable ``jac(t, y) -> scipy.sparse.csc_matrix``
+            The exact Jacobian ``[[L W_V + D_V, L W_G + D_G, 0], [g_V, g_G, 0], [d_V, d_G,
+            0]]`` (``L`` the conductance Laplacian, ``W`` the derivatives of ``psi``, ``D``
+            those of the exchange terms, ``g`` those of the growth law), from cellnet's
+            kernels.
+        """
+        f = self.free
+        n = f.size
+        P = self._parameter_array()
+        green = self.growth == "green"
+        edges, cond, lap = self.edges, self.conductance, self._laplacian
+        fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
+        jd = np.empty((6, n))
+
+        def fun(t, y):
+            q = CK.network_rhs(y[:n], y[n:2 * n], edges, cond, P, False, green, fV, fG, psi)
+            return np.concatenate([fV, fG, [q]])
+
+        def jac(t, y):
+            CK.jacobian_diagonals(y[:n], y[n:2 * n], P, False, green, jd)
+            zero = sp.csr_matrix((1, 1))
+            return sp.bmat([[lap @ sp.diags(jd[0]) + sp.diags(jd[2]),
+                             lap @ sp.diags(jd[1]) + sp.diags(jd[3]), None],
+                            [sp.diags(jd[4]), sp.diags(jd[5]), None],
+                            [sp.csr_matrix(jd[2][None, :]), sp.csr_matrix(jd[3][None, :]),
+                             zero]], format="csc")
+
+        return fun, jac
+
+    def _solve_ivp(self, V_all, G_all, t0, t1, t_eval, method, rtol, atol, first_step,
+                   callbacks, check_conservation):
+        from scipy.integrate import solve_ivp
+
+        f = self.free
+        n = f.size
+        fun, jac = self.semi_discretisation()
+        y0 = np.concatenate([V_all[f], G_all[f], [0.0]])
+        start = time.perf_counter()
+        kw = {} if first_step is None else dict(first_step=first_step)
+        sol = solve_ivp(fun, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol,
+                        atol=np.concatenate([np.full(2 * n, atol), [atol * n]]), jac=jac,
+                        **kw)
+        run_seconds = time.perf_counter() - start
+        m = sol.y.shape[1]
+        out_V, out_G = sol.y[:n].T, sol.y[n:2 * n].T
+        rates = self._dirichlet_growth_rate()
+        V_end, Q = sol.y[:n, -1], float(sol.y[-1, -1])
+        total0 = float(y0[:n].sum())
+        balance = (float(V_end.sum()) - total0 - Q) / total0
+        stats = dict(steps=-1, rejected_steps=-1, linear_solves=int(sol.nlu),
+                     rhs_evaluations=int(sol.nfev), jacobian_evaluations=int(sol.njev),
+                     exchanged_volume=Q, water_balance_error=balance,
+                     method=f"scipy solve_ivp {method}", linear_solver="SuperLU (scipy)",
+                     n_free=int(n), n_nodes=self.n_nodes, compile_seconds=0.0,
+                     run_seconds=run_seconds, rtol=rtol, atol=atol)
+        result = self._assemble_result(t_eval[:m], out_V, out_G, G_all, rates, t0, stats)
+        for r in range(m):
+            snapshot = self._snapshot(result.volume[r].copy(), result.grown_volume[r].copy())
+            try:
+                for cb in callbacks:
+                    cb(float(result.t[r]), snapshot)
+            except Exception as exc:
+                partial = self._assemble_result(t_eval[:r], out_V[:r], out_G[:r], G_all,
+                                                rates, t0, stats)
+                partial.success = False
+                partial.message = f"stopped by a callback at t={result.t[r]:.6g}: {exc!r}"
+                raise IntegrationError(partial.message, partial=partial) from exc
+        if not sol.success:
+            result.success = False
+            result.message = f"solve_ivp ({method}) failed: {sol.message}"
+            raise IntegrationError(result.message, partial=result)
+        result.message = "reached the end of t_span"
+        if check_conservation and abs(balance) > 1e-9:
+            warnings.warn(f"water balance violated: relative error {balance:.3e} at t={t1}",
+                          ConservationWarning, stacklevel=3)
         return result
 
     def _snapshot(self, V, G):

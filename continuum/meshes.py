@@ -11,6 +11,8 @@ the boundary conditions refer to.
 - :func:`rectangle`, :func:`box`, :func:`disc`: generated meshes (scikit-fem's generators)
   with the boundary parts ``left``/``right``/``bottom``/``top`` (and ``front``/``back`` in
   3D) or ``rim``.
+- :func:`from_cell_complex`: the outline of a bounded tissue (a ``cellnet.CellComplex``),
+  each cell cut into simplices around its centroid, so that elements nest in cells.
 - :func:`with_parts`: add boundary parts chosen by a predicate on facet midpoints.
 - :func:`mesh_size`: the longest edge ``h`` (the mesh size of convergence studies).
 
@@ -24,7 +26,7 @@ import os
 import numpy as np
 
 __all__ = ["as_mesh", "rectangle", "box", "disc", "with_parts", "mesh_size",
-           "element_volumes"]
+           "element_volumes", "from_cell_complex"]
 
 
 def _skfem():
@@ -221,3 +223,89 @@ def disc(radius=1.0, *, refinements=4, centre=(0.0, 0.0)):
     mesh = skfem.MeshTri.init_circle(int(refinements))
     mesh = mesh.scaled(r).translated(tuple(float(c) for c in centre))
     return mesh.with_boundaries({"rim": lambda x: np.full(x.shape[1], True)})
+
+
+def from_cell_complex(geometry, *, refinements=0):
+    """A simplex mesh of the region a bounded tissue occupies (the union of its cells).
+
+    2D: each cell polygon is cut into triangles joining its vertex centroid to its walls;
+    3D: each face polygon into triangles around the face's vertex centroid, and each cell
+    into tetrahedra joining its vertex centroid to those triangles. Shared walls/faces are cut
+    the same way from both sides, so the mesh is conforming, and every element lies in one
+    cell (``element_cell`` gives which). Vertex centroids keep this valid for convex cells
+    (lattices, Voronoi); a non-star-shaped cell raises ``ValueError``. ``refinements``
+    halvings follow (scikit-fem's ``refined``).
+
+    Parameters
+    ----------
+    geometry : cellnet.CellComplex or cellnet.CellNetwork
+        A bounded (non-periodic) 2D or 3D cell complex, or a network carrying one.
+    refinements : int
+        Uniform refinements after the cut.
+
+    Returns
+    -------
+    mesh : skfem.MeshTri or skfem.MeshTet
+        With the boundary part ``outline`` (the outer walls).
+    element_cell : ndarray of int (n_elements,)
+        The cell each element lies in.
+    """
+    skfem = _skfem()
+    geo = getattr(geometry, "geometry", geometry)
+    if geo is None or not hasattr(geo, "cell_walls"):
+        raise ValueError("geometry: expected a cellnet.CellComplex or a CellNetwork that "
+                         "carries one (network.geometry is None for graph-only networks)")
+    if geo.periodic:
+        raise ValueError("geometry: a periodic complex has no outline; build the tissue with "
+                         "periodic=False")
+    if isinstance(refinements, bool) or int(refinements) != refinements or refinements < 0:
+        raise ValueError(f"refinements: must be an integer >= 0, got {refinements!r}")
+    verts = np.asarray(geo.vertices, dtype=float)
+    nv = verts.shape[0]
+    points = [verts]
+    simplices, owner = [], []
+    if geo.dim == 2:
+        centres = np.array([verts[c].mean(axis=0) for c in geo.cell_vertices])
+        points.append(centres)
+        for c, cyc in enumerate(geo.cell_vertices):
+            k = cyc.size
+            for j in range(k):
+                simplices.append((nv + c, cyc[j], cyc[(j + 1) % k]))
+                owner.append(c)
+    else:
+        faces = geo.face_vertices
+        face_centre = np.array([verts[f].mean(axis=0) for f in faces])
+        cell_centre = np.array([verts[np.unique(np.concatenate([faces[f] for f in cf]))]
+                                .mean(axis=0) for cf in geo.cell_faces])
+        nf = len(faces)
+        points += [face_centre, cell_centre]
+        for c, cf in enumerate(geo.cell_faces):
+            for f in cf:
+                poly = faces[f]
+                k = poly.size
+                for j in range(k):
+                    simplices.append((nv + nf + c, nv + f, poly[j], poly[(j + 1) % k]))
+                    owner.append(c)
+    p = np.vstack(points)
+    t = np.array(simplices, dtype=np.int64)
+    owner = np.array(owner, dtype=np.int64)
+    d = geo.dim
+    edges = np.stack([p[t[:, k]] - p[t[:, 0]] for k in range(1, d + 1)], axis=1)
+    det = np.linalg.det(edges)
+    scale = np.max(np.abs(det))
+    if np.any(np.abs(det) <= 1e-12 * scale):
+        bad = int(owner[np.argmin(np.abs(det))])
+        raise ValueError(f"geometry: cell {bad} is not star-shaped about its vertex centroid "
+                         "(a degenerate simplex); cannot cut it")
+    used = np.zeros(p.shape[0], dtype=bool)
+    used[t.ravel()] = True
+    renum = np.cumsum(used) - 1
+    cls = skfem.MeshTri if d == 2 else skfem.MeshTet
+    mesh = cls(np.ascontiguousarray(p[used].T), np.ascontiguousarray(renum[t].T))
+    if refinements:
+        coarse = mesh
+        mesh = mesh.refined(int(refinements))
+        centroids = mesh.p[:, mesh.t].mean(axis=1)  # each lies inside its parent element
+        owner = owner[coarse.element_finder()(*centroids)]
+    mesh = mesh.with_boundaries({"outline": lambda x: np.full(x.shape[1], True)})
+    return mesh, owner

@@ -350,3 +350,31 @@ def test_bad_meshes_are_refused_by_name():
         f.steady_state()
     with pytest.raises(ValueError, match="rtol"):
         f.simulate((0, 1), rtol=2.0)
+
+
+def test_scipy_bdf_on_the_same_semi_discretisation_agrees():
+    """An independent integrator (scipy BDF with the exact sparse Jacobian) gives the same
+    trajectory and its own water ledger closes too."""
+    mesh = meshes.rectangle(np.linspace(0, 2, 13), np.linspace(0, 1, 7))
+    f = HydraulicField(mesh, E=lambda x: 1.0 + 0.5 * (x[:, 0] > 1.0), tau=1.0, eps_star=0.02,
+                       K=np.array([[1.0, 0.3], [0.3, 0.5]]), k=0.5, psi_star=0.1,
+                       boundary={"left": ("robin", 2.0, 0.2), "top": ("dirichlet", 0.05)})
+    a = f.simulate((0, 2), strain0=0.01, rtol=1e-9, t_eval=[0, 1, 2])
+    b = f.simulate((0, 2), strain0=0.01, rtol=1e-9, t_eval=[0, 1, 2], method="BDF")
+    assert np.max(np.abs(a.pressure - b.pressure)) < 1e-6
+    assert abs(b.stats["water_balance_error"]) < 1e-10
+    with pytest.raises(ValueError, match="method"):
+        f.simulate((0, 1), method="euler")
+
+
+def test_field_on_a_tissue_outline():
+    """The continuum runs on the outline of a bounded hexagonal tissue cut from its cells."""
+    import cellnet
+
+    net = cellnet.hex_lattice(4, 4, spacing=0.5)
+    mesh, _ = meshes.from_cell_complex(net, refinements=1)
+    f = HydraulicField(mesh, tau=np.inf, boundary={"outline": ("dirichlet", 0.1)}, k=1.0,
+                       psi_star=0.1)
+    st = f.steady_state()
+    assert np.allclose(st.water_potential, 0.1, atol=1e-13)  # uniform: exact
+    assert f.node_volume.sum() == pytest.approx(net.volume.sum(), rel=1e-12)
