@@ -28,6 +28,7 @@ _PUBLIC = {
     "run_validity_study": "compare",
     "tip_study": "compare",
     "disc_study": "compare",
+    "field_validity_study": "field_validity",
     "rectangular_lattice": "lattices",
     "triangular_cell_lattice": "lattices",
     "brick_lattice": "lattices",

@@ -1,0 +1,327 @@
+r"""Validity of the 2D/3D continuum: a tissue of cells against :class:`continuum.HydraulicField`.
+
+The question a user asks of a real tissue: *does the continuum with the homogenised
+permeability describe it at this ``l/L_h``?* Both models run on one scene and the error
+norms of pressure and growth are reported against ``l/L_h``, with fitted orders.
+
+Scene ``"soft-patch"`` (nondimensional: ``E0 = tau = 1``, lengths in ``L_h``)
+-------------------------------------------------------------------------------
+The square ``[0, X]^2`` (``X = 4``; 3D: the cube ``[0, X]^3``), closed outer walls (no flux in
+both models, so the boundary conditions agree exactly), water supplied in the bulk at the
+rate ``k (psi* - psi)`` (``k = 1``, ``psi* = 0.15``), growth above ``eps* = 0.1`` (linear law),
+and a smooth soft patch ``E(x) = 1 - eta exp(-|x - c|^2/(2 w^2))`` (``eta = 0.3``,
+``w = 0.6``, ``c`` the centre). The patch grows faster, takes more water and pulls it from
+its surroundings over the hydraulic length: a pressure dip of width ``~ L_h`` and a growth
+bump. Start at the uniform strain ``0.15``; compare at ``t = 1``.
+
+Tissues (``kind``), each with cell size ``l = (mean cell volume)^(1/dim)``
+--------------------------------------------------------------------------
+- ``"rectangle"``: ``a x b`` rectangular cells elongated along x (``a/b = aspect``),
+  ``a = l sqrt(aspect)``; ``K = kappa diag(a, b)``
+  (:func:`homogenisation.lattices.rectangular_lattice`).
+- ``"hex"``: regular hexagons (:func:`cellnet.hex_lattice`, centre distance ``s``); the
+  bounded patch's outline is jagged, so the continuum runs on the outline itself
+  (:func:`continuum.meshes.from_cell_complex`). ``K`` isotropic.
+- ``"voronoi"``: a bounded Voronoi tissue of the box (Lloyd-relaxed twice), stretched by
+  ``diag(sqrt(aspect), 1/sqrt(aspect))`` (cells elongated along x); ``K`` the mean of
+  :func:`homogenisation.effective_permeability` over periodic samples of the same statistics
+  (``k_samples`` seeds of 400 cells); several seeds of the tissue.
+- ``"cubic"``: 3D cubic cells (:func:`cellnet.cubic_lattice`), ``K = kappa l I``.
+
+The wall permeability is ``kappa = 1/l``, so ``K`` (in units of ``L_h^2/(tau E0)``) is a fixed
+tensor with ``det K = 1`` for the rectangles (``L_h = (det K)^(1/(2 dim)) sqrt(E tau) = 1``):
+only the cell size changes along a study, and the continuum is solved once per scene.
+
+Measured (``err_*`` relative to the continuum's range over the domain, at the cell
+positions, the network's ``position``): ``err_p`` (max) and ``err_p_rms`` of the turgor,
+``err_g``/``err_g_rms`` of the grown volume per cell volume ``G/G0``. The continuum
+reference is Richardson-extrapolated from two nested meshes (P1, second order), with
+``continuum_err_p`` its own estimated error; it is kept well below the tissue errors.
+With ``isotropic=True`` the continuum uses ``K = kappa l I`` (the cell-size guess that
+ignores the cell shape) instead: for elongated cells that error does not shrink with ``l``.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+__all__ = ["SOFT_PATCH", "rectangle_tissue", "tissue_network", "tissue_permeability",
+           "continuum_reference", "compare_tissue", "field_validity_study"]
+
+#: The default scene (see the module docstring).
+SOFT_PATCH = dict(side=4.0, eta=0.3, width=0.6, k=1.0, psi_star=0.15, eps_star=0.1,
+                  strain0=0.15, t_end=1.0)
+KINDS = ("rectangle", "hex", "voronoi", "cubic")
+
+
+def _stiffness(scene, dim):
+    c = np.full(dim, scene["side"] / 2.0)
+
+    def E(x):
+        r2 = np.sum((np.asarray(x)[:, :dim] - c) ** 2, axis=1)
+        return 1.0 - scene["eta"] * np.exp(-r2 / (2.0 * scene["width"] ** 2))
+
+    return E
+
+
+def rectangle_tissue(nx, ny, a, b):
+    """A bounded ``nx x ny`` patch of ``a x b`` rectangular cells (a ``cellnet.CellNetwork``).
+
+    Walls between x-neighbours have length ``b`` and centre distance ``a``, between
+    y-neighbours length ``a`` and distance ``b``; outer areas accordingly.
+    """
+    import cellnet
+
+    sq = cellnet.square_lattice(nx, ny)  # its walls and cell numbering
+    e = sq.edges
+    pos = np.stack([(np.arange(nx * ny) % nx + 0.5) * a,
+                    (np.arange(nx * ny) // nx + 0.5) * b], axis=1)
+    along_x = np.abs(pos[e[:, 1], 0] - pos[e[:, 0], 0]) > 0.5 * a
+    area = np.where(along_x, b, a)
+    dist = np.where(along_x, a, b)
+    ix, iy = np.arange(nx * ny) % nx, np.arange(nx * ny) // nx
+    outer = (b * ((ix == 0).astype(float) + (ix == nx - 1)) +
+             a * ((iy == 0).astype(float) + (iy == ny - 1)))
+    return cellnet.CellNetwork(np.full(nx * ny, a * b), pos, e, area, dist, outer)
+
+
+def tissue_network(kind, l, *, scene=SOFT_PATCH, aspect=4.0, seed=0):
+    """The bounded tissue of ``kind`` with cell size ``l`` filling the scene's domain."""
+    import cellnet
+
+    X = scene["side"]
+    if kind == "rectangle":
+        a, b = l * np.sqrt(aspect), l / np.sqrt(aspect)
+        nx, ny = int(round(X / a)), int(round(X / b))
+        if abs(nx * a - X) > 1e-9 * X or abs(ny * b - X) > 1e-9 * X:
+            raise ValueError(f"l: {l} with aspect {aspect} does not tile the side {X}")
+        return rectangle_tissue(nx, ny, a, b)
+    if kind == "hex":
+        s = l * (2.0 / np.sqrt(3.0)) ** 0.5  # hexagon area sqrt(3)/2 s^2 = l^2
+        n = int(round(X / s))
+        return cellnet.hex_lattice(n, int(round(X / (s * np.sqrt(3) / 2))), spacing=s)
+    if kind == "voronoi":
+        r = np.sqrt(aspect)
+        n = int(round(X * X / (l * l)))
+        return cellnet.voronoi_tissue(n, box=(X / r, X * r), seed=seed, lloyd_iterations=2,
+                                      periodic=False, affine=np.diag([r, 1.0 / r]))
+    if kind == "cubic":
+        n = int(round(X / l))
+        return cellnet.cubic_lattice(n, n, n, spacing=X / n)
+    raise ValueError(f"kind: expected one of {KINDS}, got {kind!r}")
+
+
+def tissue_permeability(kind, *, aspect=4.0, k_samples=3):
+    """``K / (kappa l)`` of the kind's periodic cell problem (dimensionless tensor).
+
+    With ``kappa = 1/l`` this is ``K`` in the study's units. Voronoi: the mean over
+    ``k_samples`` periodic tissues of 400 cells (and the spread as ``K_spread``).
+    """
+    import cellnet
+    from homogenisation.lattices import rectangular_lattice
+    from homogenisation.permeability import effective_permeability
+
+    if kind == "rectangle":
+        a, b = np.sqrt(aspect), 1.0 / np.sqrt(aspect)  # l = 1
+        return effective_permeability(rectangular_lattice(a, b), kappa=1.0), 0.0
+    if kind == "hex":
+        s = (2.0 / np.sqrt(3.0)) ** 0.5
+        K = effective_permeability(cellnet.hex_lattice(1, 2, spacing=s, periodic=True),
+                                   kappa=1.0)
+        return K, 0.0
+    if kind == "voronoi":
+        r = np.sqrt(aspect)
+        Ks = []
+        for seed in range(k_samples):
+            net = cellnet.voronoi_tissue(400, box=(20.0 / r, 20.0 * r), seed=1000 + seed,
+                                         lloyd_iterations=2, periodic=True,
+                                         affine=np.diag([r, 1.0 / r]))
+            l = float(np.mean(net.volume)) ** 0.5
+            Ks.append(effective_permeability(net, kappa=1.0 / l))
+        Ks = np.array(Ks)
+        return Ks.mean(axis=0), float(np.max(np.abs(Ks - Ks.mean(axis=0))))
+    if kind == "cubic":
+        return effective_permeability(cellnet.cubic_lattice(1, 1, 1, periodic=True),
+                                      kappa=1.0), 0.0
+    raise ValueError(f"kind: expected one of {KINDS}, got {kind!r}")
+
+
+def _run_field(mesh, K, scene, dim, rtol):
+    from continuum.field import HydraulicField
+
+    f = HydraulicField(mesh, E=_stiffness(scene, dim), tau=1.0, eps_star=scene["eps_star"],
+                       K=K, k=scene["k"], psi_star=scene["psi_star"])
+    res = f.simulate((0.0, scene["t_end"]), strain0=scene["strain0"], rtol=rtol,
+                     t_eval=[scene["t_end"]])
+    return f, res
+
+
+def continuum_reference(K, *, scene=SOFT_PATCH, dim=2, n=48, mesh=None, rtol=1e-8):
+    """The continuum at ``t_end`` on two nested meshes, Richardson-extrapolated.
+
+    Parameters
+    ----------
+    K : (dim, dim) array
+        Permeability.
+    n : int
+        Grid cells per side of the coarse box mesh (the fine one has ``2 n``).
+    mesh : skfem mesh, optional
+        A coarse mesh of the outline instead of the box (refined once for the fine one).
+
+    Returns
+    -------
+    dict
+        ``probe(points) -> (p, g)``: extrapolated pressure and grown volume per reference
+        volume at points ``(N, dim)``; ``err_p``/``err_g``: estimated errors of the
+        extrapolated values (the coarse-fine difference over 3, a bound for the fine
+        mesh's error); ``p_range``/``g_range``; ``n_nodes`` (fine); ``seconds``.
+    """
+    from skfem import Basis, ElementTetP1, ElementTriP1
+
+    from continuum import meshes
+
+    start = time.perf_counter()
+    X = scene["side"]
+    if mesh is None:
+        g = np.linspace(0.0, X, n + 1)
+        coarse = meshes.rectangle(g, g) if dim == 2 else meshes.box(g, g, g)
+    else:
+        coarse = mesh
+    fine = coarse.refined()
+    out = []
+    for m in (coarse, fine):
+        f, res = _run_field(m, K, scene, dim, rtol)
+        basis = Basis(m, ElementTriP1() if dim == 2 else ElementTetP1())
+        out.append((basis, res.pressure[-1], res.growth[-1], f))
+
+    def probe_one(k, points):
+        basis, p, g, _ = out[k]
+        P = basis.probes(np.asarray(points, float).T)
+        return P @ p, P @ g
+
+    fb, fp, fg, ff = out[1]
+    probe_nodes = ff.x
+    pc, gc = probe_one(0, probe_nodes)
+    err_p = float(np.max(np.abs(fp - pc))) / 3.0
+    err_g = float(np.max(np.abs(fg - gc))) / 3.0
+
+    def probe(points):
+        p1, g1 = probe_one(1, points)
+        p0, g0 = probe_one(0, points)
+        return (4.0 * p1 - p0) / 3.0, (4.0 * g1 - g0) / 3.0
+
+    return dict(probe=probe, err_p=err_p, err_g=err_g,
+                p_range=float(np.ptp(fp)), g_range=float(np.ptp(fg)),
+                n_nodes=ff.n_nodes, seconds=time.perf_counter() - start)
+
+
+def _run_tissue(net, scene, rtol):
+    import cellnet
+
+    l = float(np.mean(net.volume)) ** (1.0 / net.dim)
+    tissue = cellnet.Tissue(net, E=_stiffness(scene, net.dim), tau=1.0,
+                            eps_star=scene["eps_star"], kappa=1.0 / l, k=scene["k"],
+                            psi_star=scene["psi_star"])
+    res = tissue.simulate((0.0, scene["t_end"]), strain0=scene["strain0"], rtol=rtol,
+                          t_eval=[scene["t_end"]])
+    return l, res.pressure[-1], res.grown_volume[-1] / net.volume, res.stats
+
+
+def compare_tissue(net, reference, *, scene=SOFT_PATCH, rtol=1e-8):
+    """Errors of one tissue against a :func:`continuum_reference` (see the module notes)."""
+    start = time.perf_counter()
+    l, p, g, stats = _run_tissue(net, scene, rtol)
+    pc, gc = reference["probe"](net.position)
+    dp, dg = np.abs(p - pc), np.abs(g - gc)
+    return dict(l=l, n_cells=net.n_cells,
+                err_p=float(dp.max()) / reference["p_range"],
+                err_p_rms=float(np.sqrt(np.mean(dp ** 2))) / reference["p_range"],
+                err_g=float(dg.max()) / reference["g_range"],
+                err_g_rms=float(np.sqrt(np.mean(dg ** 2))) / reference["g_range"],
+                water_balance_error=stats["water_balance_error"],
+                tissue_seconds=time.perf_counter() - start)
+
+
+def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16), *,
+                         aspect=4.0, seeds=(0,), isotropic=False, scene=None, n=48,
+                         rtol=1e-8, hex_refinements=2):
+    """Tissue against continuum over cell sizes ``l/L_h`` in ``ratios`` (see the module).
+
+    Parameters
+    ----------
+    kind : {"rectangle", "hex", "voronoi", "cubic"}
+    ratios : sequence of float
+        ``l/L_h`` values (``L_h = 1``).
+    aspect : float
+        Cell elongation along x (rectangle, voronoi).
+    seeds : sequence of int
+        Tissue seeds (voronoi); one row per seed and ratio.
+    isotropic : bool
+        Run the continuum with ``K = kappa l I`` instead of the cell problem's tensor.
+    scene : dict, optional
+        Overrides of :data:`SOFT_PATCH`.
+    n : int
+        Coarse continuum grid cells per side (box outlines).
+    hex_refinements : int
+        Refinements of the hex outline mesh (cut from the coarsest tissue) for the coarse
+        continuum.
+
+    Returns
+    -------
+    (rows, summary)
+        ``rows``: one dict per tissue with ``kind``, ``l_over_Lh``, ``seed``, ``n_cells``,
+        the errors of :func:`compare_tissue`, ``K`` (as a list), ``continuum_err_p``;
+        ``summary``: ``order_err_p``, ``order_err_g`` (and the rms ones) fitted over the
+        three finest ratios on the seed-mean errors, ``K``, ``K_spread`` (voronoi: over the
+        periodic samples), ``anisotropy``, ``isotropic``.
+    """
+    from homogenisation.compare import fitted_order
+
+    if kind not in KINDS:
+        raise ValueError(f"kind: expected one of {KINDS}, got {kind!r}")
+    sc = dict(SOFT_PATCH)
+    if scene:
+        unknown = set(scene) - set(sc)
+        if unknown:
+            raise ValueError(f"scene: unknown keys {sorted(unknown)}")
+        sc.update(scene)
+    dim = 3 if kind == "cubic" else 2
+    K, spread = tissue_permeability(kind, aspect=aspect)
+    if isotropic:
+        K = np.eye(dim)  # kappa l I with kappa = 1/l
+    ref_cache = {}
+    rows = []
+    for ratio in ratios:
+        for seed in (seeds if kind == "voronoi" else (0,)):
+            net = tissue_network(kind, ratio, scene=sc, aspect=aspect, seed=seed)
+            # hex: the continuum runs on this tissue's own (jagged) outline, cut from its
+            # cells and refined to about the mesh size of the coarsest tissue's
+            key = ratio if kind == "hex" else "box"
+            if key not in ref_cache:
+                mesh = None
+                if kind == "hex":
+                    from continuum import meshes
+
+                    r = max(0, hex_refinements - int(round(np.log2(max(ratios) / ratio))))
+                    mesh, _ = meshes.from_cell_complex(net, refinements=r)
+                ref_cache[key] = continuum_reference(K, scene=sc, dim=dim, n=n, mesh=mesh,
+                                                     rtol=rtol)
+            ref = ref_cache[key]
+            row = dict(kind=kind, l_over_Lh=ratio, seed=seed, aspect=aspect,
+                       isotropic=isotropic)
+            row.update(compare_tissue(net, ref, scene=sc, rtol=rtol))
+            row.update(K=np.asarray(K).tolist(), continuum_err_p=ref["err_p"] / ref["p_range"],
+                       continuum_err_g=ref["err_g"] / ref["g_range"],
+                       continuum_nodes=ref["n_nodes"])
+            rows.append(row)
+    summary = dict(kind=kind, aspect=aspect, isotropic=isotropic, K=np.asarray(K).tolist(),
+                   K_spread=spread, anisotropy=float(np.ptp(np.linalg.eigvalsh(K)) /
+                                                    np.min(np.linalg.eigvalsh(K)) + 1.0))
+    for key in ("err_p", "err_p_rms", "err_g", "err_g_rms"):
+        means = [np.mean([r[key] for r in rows if r["l_over_Lh"] == ratio]) for ratio in ratios]
+        summary[f"mean_{key}"] = [float(m) for m in means]
+        summary[f"order_{key}"] = fitted_order(list(ratios), means, last=3)
+    summary["ratios"] = list(ratios)
+    return rows, summary
+
