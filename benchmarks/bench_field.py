@@ -1,0 +1,181 @@
+"""Work-precision of the 2D hydraulic field (``continuum.HydraulicField``).
+
+One semi-discretisation (P1 triangles, lumped mass) for every method, so the error measured
+is the time-integration error: the max over nodes of ``|p(t_end) - p_ref(t_end)|`` (units
+``E0``) against Rodas4 at ``rtol = 1e-10`` (``--ref-rtol``). Methods:
+
+- ``rodas4``: cellnet's network Rodas4 loop (``HydraulicField.simulate``), rtol 1e-3 ... 1e-8;
+- ``BDF``: ``scipy.integrate.solve_ivp`` on the same system with its exact sparse Jacobian
+  (``HydraulicField.semi_discretisation``), rtol 1e-3 ... 1e-7.
+
+(tolerance lists and the reference tolerance: ``--rodas4``, ``--bdf``, ``--ref-rtol``).
+
+The problem (nondimensional: ``E0 = tau = 1``, lengths in ``L_h`` of ``K = 1``): the square
+``[0, 4]^2``, a smooth soft patch ``E = 1 - 0.3 exp(-|x - c|^2 / 0.5)`` at the centre, an
+anisotropic ``K = [[1.5, 0.3], [0.3, 0.7]]`` (negative "conductances" on some edges), bulk
+exchange ``k = 1`` towards ``psi* = 0.15``, growth threshold ``eps* = 0.1``, a Robin wall on the
+left (``k_out = 1``, ``psi_out = 0.2``), no flux elsewhere; start at strain 0.1, run one
+``tau``. Sizes: ``--n`` nodes (default 1e5; a grid of ``ceil(sqrt(n))^2`` nodes).
+
+One warm-up run (compiles the kernels), then the best of ``--repeat`` timings.
+Writes ``benchmarks/results/field_workprecision.csv``, ``field_workprecision.json``
+(machine, versions, setup, run time at error 1e-6 and the ratio) and
+``field_workprecision.png``.
+
+Run: ``python benchmarks/bench_field.py [--n 100000] [--quick] [--repeat 1]``.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # both sides on one core (see benchmarks/README.md)
+
+import numpy as np  # noqa: E402
+
+from continuum import meshes  # noqa: E402
+from continuum.field import HydraulicField  # noqa: E402
+
+OUT = Path(__file__).resolve().parent / "results"
+TARGET = 1e-6
+PROBLEM = dict(side=4.0, eta=0.3, width2=0.5, K=[[1.5, 0.3], [0.3, 0.7]], k=1.0,
+               psi_star=0.15, eps_star=0.1, k_out=1.0, psi_out=0.2, strain0=0.1, t_end=1.0)
+
+
+def build(n_nodes):
+    P = PROBLEM
+    m = int(np.ceil(np.sqrt(n_nodes)))
+    g = np.linspace(0.0, P["side"], m)
+    mesh = meshes.rectangle(g, g)
+    c = P["side"] / 2
+
+    def stiffness(x):
+        return 1.0 - P["eta"] * np.exp(-((x[:, 0] - c) ** 2 + (x[:, 1] - c) ** 2) / P["width2"])
+
+    return HydraulicField(mesh, E=stiffness, tau=1.0, eps_star=P["eps_star"],
+                          K=np.array(P["K"]), k=P["k"], psi_star=P["psi_star"],
+                          boundary={"left": ("robin", P["k_out"], P["psi_out"])})
+
+
+def run(field, method, rtol):
+    return field.simulate((0.0, PROBLEM["t_end"]), strain0=PROBLEM["strain0"], rtol=rtol,
+                          t_eval=[PROBLEM["t_end"]], method=method)
+
+
+def timed(fn, repeat):
+    best, out = np.inf, None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, out
+
+
+def at_target(errors, seconds, target=TARGET):
+    """Run time at ``target`` error: log-log interpolation between bracketing runs."""
+    e, s = np.log(np.asarray(errors)), np.log(np.asarray(seconds))
+    order = np.argsort(e)
+    e, s = e[order], s[order]
+    if not (e[0] <= np.log(target) <= e[-1]):
+        return float("nan")
+    return float(np.exp(np.interp(np.log(target), e, s)))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=100_000, help="number of mesh nodes")
+    ap.add_argument("--quick", action="store_true", help="1e4 nodes, three tolerances")
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--out", default=str(OUT))
+    ap.add_argument("--ref-rtol", type=float, default=1e-10, help="reference tolerance")
+    ap.add_argument("--rodas4", default="1e-3,1e-4,1e-5,1e-6,1e-7,1e-8", help="rtols")
+    ap.add_argument("--bdf", default="1e-3,1e-4,1e-5,1e-6,1e-7", help="rtols")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    n = 10_000 if args.quick else args.n
+    t_setup = time.perf_counter()
+    field = build(n)
+    t_setup = time.perf_counter() - t_setup
+    rtols = {"rodas4": [float(x) for x in args.rodas4.split(",")],
+             "BDF": [float(x) for x in args.bdf.split(",")]}
+    if args.quick:
+        rtols = {"rodas4": [1e-4, 1e-6, 1e-8], "BDF": [1e-4, 1e-6]}
+    run(field, "rodas4", 1e-3)  # warm-up: compile / load the kernels
+    t_ref = time.perf_counter()
+    ref = run(field, "rodas4", args.ref_rtol)
+    t_ref = time.perf_counter() - t_ref
+    rows = []
+    for method, tols in rtols.items():
+        for rtol in tols:
+            seconds, res = timed(lambda: run(field, method, rtol), args.repeat)
+            err = float(np.max(np.abs(res.pressure[-1] - ref.pressure[-1])))
+            st = res.stats
+            rows.append(dict(method=method, n_nodes=field.n_nodes, rtol=rtol, error=err,
+                             run_seconds=seconds, steps=st["steps"],
+                             rejected=st["rejected_steps"], nfev=st["rhs_evaluations"],
+                             njev=st["jacobian_evaluations"], nlu=st["linear_solves"],
+                             water_balance_error=st["water_balance_error"],
+                             linear_solver=st["linear_solver"]))
+            print(f"{method:7s} rtol={rtol:.0e} err={err:.3e} t={seconds:8.2f}s "
+                  f"steps={st['steps']} balance={st['water_balance_error']:.1e}", flush=True)
+    with open(out / "field_workprecision.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    summary = {}
+    for method in rtols:
+        sub = [r for r in rows if r["method"] == method]
+        summary[method] = at_target([r["error"] for r in sub], [r["run_seconds"] for r in sub])
+    ratio = summary["BDF"] / summary["rodas4"]
+    at_1e6 = {m: next((r for r in rows if r["method"] == m and r["rtol"] == 1e-6), None)
+              for m in rtols}
+    import numba
+    import scipy
+    import skfem
+
+    meta = dict(machine=dict(platform=platform.platform(), cpu_count=os.cpu_count(),
+                             processor=platform.processor(),
+                             loadavg=os.getloadavg() if hasattr(os, "getloadavg") else None),
+                versions=dict(numpy=np.__version__, scipy=scipy.__version__,
+                              numba=numba.__version__, skfem=skfem.__version__),
+                date=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+                problem=PROBLEM, n_nodes=field.n_nodes, n_free=int(field.free.size),
+                h=field.h, setup_seconds=t_setup, reference_seconds=t_ref,
+                reference_rtol=args.ref_rtol,
+                reference_steps=ref.stats["steps"],
+                seconds_at_error_1e6=summary, bdf_over_rodas4_at_error_1e6=ratio,
+                runs_at_rtol_1e6={m: (r and dict(error=r["error"], seconds=r["run_seconds"]))
+                                   for m, r in at_1e6.items()})
+    (out / "field_workprecision.json").write_text(json.dumps(meta, indent=2, default=str))
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        for method, mk in (("rodas4", "o-"), ("BDF", "s--")):
+            sub = [r for r in rows if r["method"] == method]
+            ax.loglog([r["run_seconds"] for r in sub], [r["error"] for r in sub], mk,
+                      label=method)
+        ax.set_xlabel("run time (s)")
+        ax.set_ylabel("max |p - p_ref| at t = tau (E0)")
+        ax.set_title(f"2D field, {field.n_nodes} nodes, one tau")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(out / "field_workprecision.png", dpi=120)
+    except ImportError:
+        pass
+    print(json.dumps(dict(seconds_at_error_1e6=summary, ratio=ratio), indent=1))
+    return meta
+
+
+if __name__ == "__main__":
+    main()
