@@ -1,0 +1,436 @@
+"""The ``cellnet`` command.
+
+``cellnet run [SCENE] [-o FILE] [--checkpoint-every N] [--restart CKPT] [-q]``
+    Run a scene (a built-in name or a TOML file; default: the built-in ``default`` chain),
+    print a summary, write the HDF5 file and a PNG figure next to it.
+    ``--checkpoint-every N`` writes ``FILE.ckpt.h5`` every ``N`` accepted steps (chain and
+    network models; atomically replaced, with the scene in ``FILE.ckpt.json``);
+    ``--restart FILE.ckpt.h5`` continues such a run bit for bit (the scene is read from the
+    ``.json`` beside the checkpoint unless given). The checkpoint is removed once the result
+    file is written. ``cellnet run --list`` lists the built-in scenes.
+``cellnet sweep SCENE [-o FILE] [--address ADDR] [--workers N]``
+    Run the parameter grid of the scene's ``[sweep]`` table on Dask (a local cluster by
+    default) and gather the points into one HDF5 file; failed points are recorded.
+``cellnet compare [STUDY] [-o DIR] [--quick]``
+    A discrete-vs-continuum validity study (``homogenisation.compare``): tables and figures
+    of error norms against ``l/L_h`` with fitted orders, decay rates and transition lengths.
+``cellnet plot FILE [-o PNG]``
+    Standard figures of a stored run: profiles at six times and the space-time map of the
+    pressure (chains, rods), the pressure on the cells (2D tissues), the stress profiles and
+    maps (cylinder; profiles over time and the elongation rate for a dynamic one), the
+    steady competition and tip-growth profiles (self-similar, tip), the turgor profiles and
+    radii of the hollow sphere (sphere), the convergence table (comparison).
+``cellnet info``
+    Versions, numba threading layer and cache location.
+``cellnet bench [ARGS...]``
+    The benchmarks of ``cellnet.bench`` (when that module is installed).
+
+A progress line over simulated time goes to stderr during chain, network, rod, sphere and
+dynamic cylinder runs when stderr is a terminal (``--progress`` forces it, ``-q`` silences
+everything but errors; steady solutions and studies have none). Chain and network runs drive
+it by the integrator's checkpoint callback, the continuum models by the ``progress`` argument
+of their ``simulate`` methods; the result is the same with and without it.
+
+Exit codes: 0 success, 2 bad scene or arguments (nothing written), 3 numerical failure (the
+partial result is still written), 1 anything else.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_NUMERICAL = 0, 1, 2, 3
+PROGRESS_STEPS = 200  # accepted steps between progress updates when not checkpointing
+
+
+class ProgressLine:
+    """A one-line progress bar over simulated time on ``stream`` (stderr).
+
+    Parameters
+    ----------
+    t_end : float
+        The end of the simulated time span (the model's time unit).
+    stream : file, optional
+        Default ``sys.stderr``.
+    width : int
+        Characters of the bar.
+
+    Calling it with a simulated time ``t`` redraws the line (at most once per percent);
+    :meth:`close` ends the line.
+    """
+
+    def __init__(self, t_end, stream=None, width=30):
+        self.t_end, self.stream, self.width = float(t_end), stream or sys.stderr, width
+        self.shown, self.percent = False, -1
+
+    def __call__(self, t):
+        frac = min(max(t / self.t_end, 0.0), 1.0) if self.t_end > 0 else 1.0
+        k = int(round(frac * self.width))
+        percent = int(100 * frac)
+        if self.shown and percent == self.percent and frac < 1.0:
+            return  # redraw once per percent: some models report every solver step
+        self.percent = percent
+        self.stream.write(f"\r[{'#' * k}{'.' * (self.width - k)}] t = {t:.4g} / "
+                          f"{self.t_end:.4g} ({100 * frac:3.0f}%)")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self):
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _sidecar(checkpoint):
+    base = checkpoint[:-3] if checkpoint.endswith(".h5") else checkpoint
+    return base + ".json"
+
+
+def _write_json_atomic(path, data):
+    import tempfile
+
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=folder)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(data, fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def _list_scenes():
+    from .builtin import BUILTIN_SCENES
+
+    for name, sc in BUILTIN_SCENES.items():
+        model = sc.get("model", "chain")
+        print(f"{name:22s} {model:13s} {sc['description']}")
+    return EXIT_OK
+
+
+def _read_run_scene(args, scenes):
+    """The scene, its model object and the checkpoint sidecar (or None) of ``cellnet run``."""
+    if args.checkpoint_every is not None and args.checkpoint_every < 1:
+        raise scenes.SceneError("--checkpoint-every", f"expected an integer >= 1, got "
+                                                      f"{args.checkpoint_every}")
+    side = None
+    if args.restart is not None:
+        if not os.path.exists(args.restart):
+            raise scenes.SceneError("--restart", f"no checkpoint {args.restart!r}")
+        if os.path.exists(_sidecar(args.restart)):
+            with open(_sidecar(args.restart)) as fh:
+                side = json.load(fh)
+    if args.scene is None and side is not None:
+        scene = scenes.validate_scene(side["scene"])
+    else:
+        scene = scenes.load_scene(args.scene or "default")
+    return scene, scenes.prepare(scene), side
+
+
+def _output_and_checkpoint(args, scene, side):
+    """The output file and the checkpoint file (or None), or an error message."""
+    from .registry import adapter
+
+    out = args.output or (side["output"] if side else None) or f"{scene['name']}.h5"
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        return out, None, f"output folder {folder} does not exist"
+    if (args.checkpoint_every or args.restart) and \
+            not getattr(adapter(scene["model"]), "CHECKPOINTS", False):
+        return out, None, (f"checkpoints are available for chain and network models, not "
+                           f"{scene['model']!r}")
+    every = args.checkpoint_every or (side or {}).get("checkpoint_steps")
+    checkpoint = None
+    if every:
+        checkpoint = args.restart or os.path.splitext(out)[0] + ".ckpt.h5"
+        _write_json_atomic(_sidecar(checkpoint), {"scene": scene, "output": os.path.abspath(
+            out), "checkpoint_steps": int(every)})
+    return out, (checkpoint, every), None
+
+
+def _compute_with_progress(args, scenes, scene, prepared, out, checkpointing):
+    """Run the scene with the progress line (and its private checkpoint) when shown."""
+    from .registry import adapter
+
+    checkpoint, every = checkpointing
+    t_end = scenes.simulated_time(scene)
+    show = not args.quiet and (args.progress or sys.stderr.isatty()) and t_end is not None
+    progress = ProgressLine(t_end) if show else None
+    progress_file = None
+    tissue_model = getattr(adapter(scene["model"]), "CHECKPOINTS", False)
+    if progress is not None and checkpoint is None and tissue_model:  # a private checkpoint
+        progress_file = os.path.join(os.path.dirname(os.path.abspath(out)),
+                                     f".{os.path.basename(out)}.progress.h5")
+    try:
+        return scenes.compute(scene, prepared=prepared, checkpoint=checkpoint or progress_file,
+                              checkpoint_steps=int(every or PROGRESS_STEPS),
+                              restart=args.restart, progress=progress,
+                              out_dir=os.path.splitext(out)[0] + "_study")
+    finally:
+        if progress is not None:
+            progress.close()
+        if progress_file and os.path.exists(progress_file):
+            os.remove(progress_file)
+
+
+def _store_and_report(args, scenes, scene, outcome, out, checkpoint):
+    """Write the result (and figure), remove a spent checkpoint, print the summary."""
+    from .plots import plot_file
+    from .registry import adapter
+
+    if not outcome.ok:
+        print(f"cellnet run: {outcome.message}", file=sys.stderr)
+    scenes.save_outcome(out, scene, outcome)
+    if outcome.ok and checkpoint is not None:  # the result is complete: the checkpoint is spent
+        for path in (checkpoint, _sidecar(checkpoint)):
+            if os.path.exists(path):
+                os.remove(path)
+    png = os.path.splitext(out)[0] + ".png"
+    plotted = False
+    if not args.no_plot:
+        plot_run = getattr(adapter(scene["model"]), "plot_run", None)
+        plotted = plot_run(png, scene, outcome) if plot_run is not None else None
+        if plotted is None:
+            plotted = plot_file(out, png)
+    if not args.quiet:
+        print(f"scene            {scene['name']}: {scene['description']}")
+        for line in scenes.summary_lines(scene, outcome):
+            print(line)
+        print(f"wrote            {out}" + (f", {png}" if plotted else ""))
+    if args.json:
+        print(json.dumps(outcome.summary))
+    return EXIT_OK if outcome.ok else EXIT_NUMERICAL
+
+
+def cmd_run(args) -> int:
+    """``cellnet run``: validate, run, store, plot and summarise one scene."""
+    from . import scene as scenes
+
+    if args.list:
+        return _list_scenes()
+    try:
+        scene, prepared, side = _read_run_scene(args, scenes)
+    except (ValueError, OSError) as exc:
+        print(f"cellnet run: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out, checkpointing, problem = _output_and_checkpoint(args, scene, side)
+    if problem:
+        print(f"cellnet run: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        outcome = _compute_with_progress(args, scenes, scene, prepared, out, checkpointing)
+    except scenes.SceneError as exc:
+        print(f"cellnet run: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return _store_and_report(args, scenes, scene, outcome, out, checkpointing[0])
+
+
+def cmd_sweep(args) -> int:
+    from . import scene as scenes
+
+    try:
+        scene = scenes.load_scene(args.scene)
+        if not scene.get("sweep"):
+            raise scenes.SceneError("sweep", "the scene has no [sweep] table")
+        n_points = len(scenes.expand_sweep(scene))
+    except (ValueError, OSError) as exc:
+        print(f"cellnet sweep: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        from .sweep import run_sweep
+    except ImportError as exc:
+        print(f"cellnet sweep: needs dask.distributed ({exc}); pip install 'cellnet[sweep]'",
+              file=sys.stderr)
+        return EXIT_ERROR
+    out = args.output or f"{scene['name']}_sweep.h5"
+
+    def progress(done, total):
+        if not args.quiet:
+            print(f"\r{done}/{total} points", end="", file=sys.stderr, flush=True)
+
+    results = run_sweep(scene, out, address=args.address, n_workers=args.workers,
+                        progress=progress)
+    failed = [i for i, r in enumerate(results) if not r["ok"]]
+    if not args.quiet:
+        print(f"\n{n_points} points, {len(failed)} failed; wrote {out}")
+        for i in failed:
+            print(f"  point {i}: {results[i]['error']}")
+    return EXIT_OK if not failed else EXIT_NUMERICAL
+
+
+def cmd_compare(args) -> int:
+    from homogenisation.compare import SCENES, run_validity_study  # lazy: optional layer
+
+    if args.study not in SCENES:
+        print(f"cellnet compare: unknown study {args.study!r} (available: "
+              f"{', '.join(SCENES)})", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    report = run_validity_study(args.study, out_dir=args.output, quick=args.quick)
+    if not args.quiet:
+        variable = "l/a (cell size over disc radius)" if args.study == "disc" else "l/L_h"
+        for row in report["orders"]:
+            shown = ", ".join(f"{k[len('order_'):]} {v:.2f}" for k, v in row.items()
+                              if k.startswith("order_") and not k.startswith("order_all"))
+            label = "".join(f"{key} = {row[key]}: " for key in ("eta", "rim")
+                            if row.get(key) is not None)
+            print(f"{label}fitted orders in {variable}: {shown}")
+        print("wrote " + ", ".join(str(f) for f in report["files"]))
+    return EXIT_OK
+
+
+def cmd_plot(args) -> int:
+    import h5py
+
+    from .plots import plot_file
+
+    try:
+        h5py.File(args.file, "r").close()
+    except OSError as exc:
+        print(f"cellnet plot: cannot read {args.file}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = args.output or os.path.splitext(args.file)[0] + "_plot.png"
+    if not plot_file(args.file, out):
+        print(f"cellnet plot: nothing to draw in {args.file}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if not args.quiet:
+        print(f"wrote {out}")
+    return EXIT_OK
+
+
+def cmd_info(args) -> int:
+    import h5py
+    import numba
+    import numpy
+    import scipy
+
+    from cellnet import __version__
+
+    print(f"cellnet {__version__}")
+    print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}, "
+          f"scipy {scipy.__version__}, numba {numba.__version__}, h5py {h5py.__version__}")
+    try:
+        import dask
+        import distributed
+
+        print(f"dask {dask.__version__}, distributed {distributed.__version__}")
+    except ImportError:
+        print("dask.distributed not installed (cellnet sweep unavailable)")
+    try:
+        from numba.np.ufunc import parallel
+
+        layer = parallel._get_threading_layer() if hasattr(parallel, "_get_threading_layer") \
+            else numba.config.THREADING_LAYER
+    except Exception:  # the layer is only known once a parallel kernel has run
+        layer = numba.config.THREADING_LAYER
+    print(f"numba threading layer {layer}, threads {numba.config.NUMBA_NUM_THREADS}")
+    package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # cellnet/
+    cache = numba.config.CACHE_DIR or os.path.join(package, "__pycache__")
+    print(f"numba cache {cache}")
+    return EXIT_OK
+
+
+def cmd_bench(args) -> int:
+    import importlib
+    import importlib.util
+
+    if importlib.util.find_spec("cellnet.bench") is None:
+        print("cellnet bench: the benchmark module cellnet/bench.py is not installed in this "
+              "checkout", file=sys.stderr)
+        return EXIT_ERROR
+    bench = importlib.import_module("cellnet.bench")
+    rc = bench.main(list(args.args))
+    return int(rc or 0)
+
+
+def _add_run_parser(sub):
+    run = sub.add_parser("run", help="run a scene (default: the built-in default scene)")
+    run.add_argument("scene", nargs="?", default=None,
+                     help="built-in scene name or TOML file (default: default)")
+    run.add_argument("-o", "--output", help="HDF5 output file (default: SCENE.h5)")
+    run.add_argument("--list", action="store_true", help="list the built-in scenes")
+    run.add_argument("--no-plot", action="store_true", help="do not write the PNG figure")
+    run.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    run.add_argument("--checkpoint-every", type=int, metavar="N",
+                     help="write FILE.ckpt.h5 every N accepted steps")
+    run.add_argument("--restart", metavar="CKPT", help="continue from a checkpoint")
+    run.add_argument("--progress", action="store_true",
+                     help="show the progress line even when stderr is not a terminal")
+
+
+def _parser():
+    """The argument parser of the ``cellnet`` command."""
+    parser = argparse.ArgumentParser(prog="cellnet", description=__doc__.splitlines()[0],
+                                     epilog="exit codes: 0 ok, 2 bad input, 3 numerical "
+                                            "failure (partial output written), 1 other")
+    sub = parser.add_subparsers(dest="command")
+    _add_run_parser(sub)
+    sweep = sub.add_parser("sweep", help="run a scene's parameter grid on Dask")
+    sweep.add_argument("scene", help="built-in scene name or TOML file with a [sweep] table")
+    sweep.add_argument("-o", "--output", help="HDF5 output (default: NAME_sweep.h5)")
+    sweep.add_argument("--address", help="scheduler address of an existing Dask cluster")
+    sweep.add_argument("--workers", type=int, default=2, help="local cluster workers")
+    sweep.add_argument("-q", "--quiet", action="store_true")
+    compare = sub.add_parser("compare", help="discrete-vs-continuum validity study")
+    compare.add_argument("study", nargs="?", default="competition",
+                         help="validity study (default: %(default)s)")
+    compare.add_argument("-o", "--output", default=".", help="output folder")
+    compare.add_argument("--quick", action="store_true", help="fewer resolutions")
+    compare.add_argument("-q", "--quiet", action="store_true")
+    plot = sub.add_parser("plot", help="standard figures of a stored run")
+    plot.add_argument("file", help="HDF5 file written by cellnet run")
+    plot.add_argument("-o", "--output", help="PNG file (default: FILE_plot.png)")
+    plot.add_argument("-q", "--quiet", action="store_true")
+    sub.add_parser("info", help="versions, threading layer, numba cache location")
+    bench = sub.add_parser("bench", help="benchmarks (cellnet.bench), arguments passed on")
+    bench.add_argument("args", nargs=argparse.REMAINDER)
+    return parser
+
+
+_HANDLERS = {"run": cmd_run, "sweep": cmd_sweep, "compare": cmd_compare, "plot": cmd_plot,
+             "info": cmd_info, "bench": cmd_bench}
+
+
+def main(argv=None) -> int:
+    """The ``cellnet`` command; returns the exit code (module docstring)."""
+    parser = _parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["bench"]:
+        # everything after "bench" is the benchmark's own (argparse's REMAINDER would refuse
+        # a first argument that looks like an option, e.g. ``cellnet bench --n 1000``)
+        try:
+            return cmd_bench(argparse.Namespace(command="bench", args=argv[1:]))
+        except SystemExit as exc:  # the benchmark's argparse: --help (0) or bad arguments (2)
+            return int(exc.code or 0)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or bad arguments (2)
+        return int(exc.code or 0)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        return _HANDLERS[args.command](args)
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:  # noqa: BLE001 - the documented catch-all exit code
+        print(f"cellnet {args.command}: unexpected error: {type(exc).__name__}: {exc}",
+              file=sys.stderr)
+        if os.environ.get("CELLNET_DEBUG"):
+            raise
+        return EXIT_ERROR
+
+
+def plot_file(path, png) -> bool:
+    """Draw the standard figure of a stored run (:func:`cellnet.app.plots.plot_file`)."""
+    from .plots import plot_file as draw
+
+    return draw(path, png)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,141 @@
+"""What the chain and network adapters share: runs of :class:`cellnet.Tissue`, their files,
+summaries and figures."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..outcome import Outcome
+from ..schema import SceneError, model_error, output_times_of
+
+TISSUE_FIELDS = ("volume", "grown_volume", "pressure", "water_potential", "osmotic_pressure")
+CHECKPOINTS = True  # chain and network runs take --checkpoint-every and --restart
+
+
+def simulated_time(scene):
+    """The end of the simulated time span (``run.t_end``)."""
+    return scene["run"]["t_end"]
+
+
+def _checkpoint_time(path):
+    import json
+
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return float(json.loads(f.attrs["checkpoint"])["t"])
+
+
+def _simulate_kwargs(scene, context):
+    r = scene["run"]
+    kwargs = dict(strain0=r["strain0"], t_eval=output_times_of(scene), rtol=r["rtol"])
+    if context.checkpoint is not None:
+        kwargs.update(checkpoint=context.checkpoint, checkpoint_steps=context.checkpoint_steps)
+        if context.progress is not None:
+            progress = context.progress
+            kwargs["on_checkpoint"] = lambda path: progress(_checkpoint_time(path))
+    return kwargs
+
+
+def run(scene, tissue, context):
+    """Simulate ``tissue`` as the scene says: ``(result, ok, message)``.
+
+    A numerical failure gives the partial result (``ok`` False); a bad restart file or a
+    model argument raises :class:`SceneError`.
+    """
+    from cellnet.tissue import IntegrationError
+
+    kwargs = _simulate_kwargs(scene, context)
+    try:
+        result = tissue.simulate((0.0, scene["run"]["t_end"]), restart=context.restart,
+                                 **kwargs)
+    except IntegrationError as exc:
+        return exc.partial, False, str(exc)
+    except ValueError as exc:
+        if str(exc).startswith("restart"):
+            raise SceneError("restart", str(exc).partition(": ")[2]) from exc
+        raise model_error(exc) from exc
+    return result, True, "reached the end of t_span"
+
+
+def summarise_network(tissue, result) -> dict:
+    """Scalars of a network run at its last output time."""
+    if len(result.t) == 0:
+        return {"t_end": float("nan"), "n_cells": int(tissue.network.n_cells)}
+    p = np.asarray(result.pressure[-1])
+    V = np.asarray(result.volume[-1])
+    V0 = np.asarray(result.volume[0])
+    return {"t_end": float(result.t[-1]), "n_cells": int(p.size),
+            "mean_pressure": float(p.mean()), "min_pressure": float(p.min()),
+            "max_pressure": float(p.max()), "volume_ratio": float(V.sum() / V0.sum()),
+            "divisions": int(result.stats.get("divisions", 0)),
+            "water_balance_error": float(result.stats.get("water_balance_error", 0.0))}
+
+
+def compute(scene, tissue, context):
+    """Run a network scene: an :class:`Outcome` with the network summary."""
+    result, ok, message = run(scene, tissue, context)
+    return Outcome(scene["model"], ok, message, summarise_network(tissue, result), result,
+                   tissue)
+
+
+def save(path, scene, stored, outcome):
+    """Write the run with :func:`cellnet.app.storage.save_result` (only the asked fields)."""
+    from .. import storage
+
+    return storage.save_result(path, outcome.result, network=outcome.tissue.network,
+                               scene=stored, fields=scene["output"]["fields"],
+                               model=outcome.model)
+
+
+def final_profiles(result) -> dict:
+    """The last stored pressure and volume of each cell (sweeps)."""
+    return {"pressure": np.asarray(result.pressure[-1], dtype=float),
+            "volume": np.asarray(result.volume[-1], dtype=float)}
+
+
+def _plot_line(plt, data, t, name):
+    """Profiles at six times and the space-time map of ``name`` along a chain."""
+    from ..plots import six_times
+
+    p = data[name]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    if "volume" in data:
+        V = data["volume"]
+        x = np.nancumsum(V, axis=1) - 0.5 * V  # current cell centres
+        xlabel = "position"
+    else:
+        x = np.broadcast_to(np.arange(p.shape[1]), p.shape)
+        xlabel = "cell index"
+    for i in six_times(t.size):
+        ax1.plot(x[i], p[i], label=f"t = {t[i]:.3g}")
+    ax1.set(xlabel=xlabel, ylabel=name)
+    ax1.legend(fontsize=8)
+    mesh = ax2.pcolormesh(np.arange(p.shape[1]), t, p, shading="auto")
+    ax2.set(xlabel="cell index", ylabel="time", title=name)
+    fig.colorbar(mesh, ax=ax2)
+    return fig
+
+
+def plot(data, png) -> bool:
+    """The pressure (or the first stored field) along a chain, or on the cells of a 2D/3D
+    tissue at the last time."""
+    from ..plots import pyplot, save_figure
+
+    if "t" not in data or data["t"].size == 0:
+        return False
+    t = data["t"]
+    name = next((n for n in ("pressure", "water_potential", "volume", "grown_volume",
+                             "osmotic_pressure") if n in data), None)
+    if name is None:
+        return False
+    plt = pyplot()
+    pos = data.get("network/position")
+    if (pos.shape[1] if pos is not None else 1) == 1:
+        fig = _plot_line(plt, data, t, name)
+    else:
+        fig, ax = plt.subplots(figsize=(6, 5), constrained_layout=True)
+        last = data[name][-1][: pos.shape[0]]
+        sc = ax.scatter(pos[:, 0], pos[:, 1], c=last, s=20)
+        ax.set(aspect="equal", title=f"{name} at t = {t[-1]:.3g}")
+        fig.colorbar(sc, ax=ax)
+    return save_figure(fig, png)

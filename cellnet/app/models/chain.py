@@ -1,0 +1,154 @@
+"""Adapter of ``model = "chain"``: the competition problem of paper Sec. 3.2 on a chain of
+cells (:class:`cellnet.Tissue` on :func:`cellnet.chain`), with a stiffness step.
+
+``kappa`` follows from ``L_h = sqrt(K E tau)`` with the chain permeability ``K = kappa l``
+(``l`` the cell length): ``kappa = (lh_over_l l)^2 / (l E tau)``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..builtin import DEFAULT_SCENE
+from ..outcome import Outcome
+from ..schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, SceneError, boolean, choice,
+                      number, output_table, run_table)
+from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, final_profiles, plot, run, save,
+                      simulated_time, summarise_network)
+
+__all__ = ["SCHEMA", "DEFAULTS", "CHECKPOINTS", "build", "compute", "save", "plot",
+           "plot_run", "final_profiles", "simulated_time", "summary_lines", "summarise"]
+
+SCHEMA = {
+    "chain": {"n": (AT_LEAST_2, 400), "cell_length": (number(*POSITIVE), 1.0)},
+    "parameters": {"E": (number(*POSITIVE), 1.0),
+                   "eta": (number("in [0, 1)", lambda x: 0 <= x < 1), 0.3),
+                   "step_position": (number("in (0, 1)", lambda x: 0 < x < 1), 0.5),
+                   "tau": (number(*POSITIVE), 1.0),
+                   "eps_star": (number(*NONNEGATIVE), 0.0),
+                   "lh_over_l": (number(*POSITIVE), 10.0),
+                   "k": (number(*NONNEGATIVE), 1.0),
+                   "psi_star": (number(), 0.05),
+                   "pi": (number(*NONNEGATIVE), 0.0),
+                   "growth": (choice("linear", "green"), "linear")},
+    "physics": {"osmolytes": (choice("fixed", "conserved"), "fixed"),
+                "division": (boolean(), False)},
+    "run": run_table(t_end=3.0, n_output=61, strain0=0.025),
+    "output": output_table(TISSUE_FIELDS),
+}
+DEFAULTS = DEFAULT_SCENE  # the default scene's values are the chain's defaults
+
+
+def cross_check(given, out):
+    """Conserved osmolytes need a positive osmotic pressure."""
+    if out["physics"]["osmolytes"] == "conserved" and out["parameters"]["pi"] <= 0:
+        raise SceneError("parameters.pi", "expected > 0 with physics.osmolytes = "
+                                          "'conserved'")
+
+
+def build_network(scene):
+    """The :func:`cellnet.chain` of the scene."""
+    from cellnet import network as nw
+
+    c = scene["chain"]
+    return nw.chain(c["n"], c["cell_length"])
+
+
+def build(scene):
+    """The :class:`cellnet.Tissue`: the step in ``E`` at ``step_position``, ``kappa`` from
+    ``lh_over_l``."""
+    from cellnet.tissue import Tissue
+
+    net = build_network(scene)
+    p, c, phys = scene["parameters"], scene["chain"], scene.get("physics", {})
+    l = c["cell_length"]
+    x = net.position[:, 0]
+    x_step = p["step_position"] * c["n"] * l
+    E = np.where(x < x_step, p["E"], p["E"] * (1.0 - p["eta"]))
+    kappa = (p["lh_over_l"] * l) ** 2 / (l * p["E"] * p["tau"])
+    return Tissue(net, E=E, tau=p["tau"], eps_star=p["eps_star"], kappa=kappa, k=p["k"],
+                  psi_star=p["psi_star"], pi=p["pi"], growth=p["growth"],
+                  osmolytes=phys.get("osmolytes", "fixed"),
+                  division=phys.get("division", False))
+
+
+def summarise(scene: dict, tissue, result) -> dict:
+    """Cells per ``L_h``, pressure drop across the step and transition length of a chain run.
+
+    Definitions (see :doc:`/theory/errata`): ``Delta p`` is the difference of the plateau pressures far left and far right of the
+    step (means over the outer quarters of each side); the transition length is
+    ``L_c = -Delta p / (2 p'(0))`` with ``p'(0)`` the pressure gradient across the step
+    (cell-centre difference of the two cells beside it), a length. ``L_h`` uses the left
+    (stiff) modulus ``E`` and ``K = mean(kappa) l`` with ``l`` the current mean cell length.
+    """
+    p = scene["parameters"]
+    pressure = np.asarray(result.pressure[-1])
+    V = np.asarray(result.volume[-1])
+    n = pressure.size
+    centres = np.cumsum(V) - 0.5 * V  # current cell centres (unit cross-section)
+    i_step = int(np.argmax(tissue.E < p["E"]))  # first softened cell
+    left = pressure[: max(i_step // 4, 1)]
+    right = pressure[n - max((n - i_step) // 4, 1):]
+    delta_p = float(left.mean() - right.mean())
+    slope = (pressure[i_step] - pressure[i_step - 1]) / (centres[i_step] - centres[i_step - 1])
+    l_now = float(V.mean())
+    K = float(tissue.kappa.mean()) * l_now
+    L_h = float(np.sqrt(K * p["E"] * p["tau"]))
+    L_c = float(-delta_p / (2.0 * slope)) if slope != 0 else float("inf")
+    return {"cells_per_L_h": L_h / l_now, "L_h": L_h, "pressure_drop": delta_p,
+            "transition_length": L_c, "transition_length_cells": L_c / l_now,
+            "transition_length_over_L_h": L_c / L_h, "t_end": float(result.t[-1]),
+            "n_cells": int(n)}
+
+
+def compute(scene, tissue, context):
+    """Run the chain: the competition summary (:func:`summarise`), or the network one with
+    division or without any output."""
+    result, ok, message = run(scene, tissue, context)
+    if not tissue.division and len(result.t):
+        summary = summarise(scene, tissue, result)
+    else:
+        summary = summarise_network(tissue, result)
+    return Outcome("chain", ok, message, summary, result, tissue)
+
+
+def summary_lines(scene, outcome):
+    """The classic chain report: cells per ``L_h``, pressure drop, transition length."""
+    from ..outcome import generic_summary_lines
+
+    s = outcome.summary
+    if "cells_per_L_h" not in s:
+        return generic_summary_lines(outcome)
+    st = outcome.result.stats
+    return [f"cells per L_h    {s['cells_per_L_h']:.4g}",
+            f"pressure drop    {s['pressure_drop']:.6g} across the stiffness step",
+            f"transition len.  {s['transition_length']:.4g} "
+            f"({s['transition_length_cells']:.3g} cells, "
+            f"{s['transition_length_over_L_h']:.3g} L_h), L_c = -dp / (2 p'(0))",
+            f"integration      {st['steps']} steps ({st['rejected_steps']} rejected), "
+            f"{st['run_seconds']:.3g} s run, {st['compile_seconds']:.3g} s "
+            f"compile/cache load, water balance {st['water_balance_error']:.1e}"]
+
+
+def plot_run(png, scene, outcome):
+    """Pressure and growth-rate profiles at six times (position in ``L_h``); None (the
+    stored-file figure instead) without the competition summary."""
+    from ..plots import pyplot, save_figure, six_times
+
+    summary, result, tissue = outcome.summary, outcome.result, outcome.tissue
+    if "cells_per_L_h" not in summary:
+        return None
+    fig, (ax1, ax2) = pyplot().subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    for i in six_times(len(result.t)):
+        V = np.asarray(result.volume[i])
+        x = (np.cumsum(V) - 0.5 * V) / (summary["L_h"] if summary["L_h"] else 1.0)
+        ax1.plot(x, result.pressure[i], label=f"t = {result.t[i]:.3g}")
+        strain = np.asarray(result.volume[i]) / np.asarray(result.grown_volume[i]) - 1.0
+        growth = np.maximum(strain - tissue.eps_star, 0.0) / tissue.tau
+        ax2.plot(x, growth, label=f"t = {result.t[i]:.3g}")
+    ax1.set_xlabel("position / L_h")
+    ax1.set_ylabel("turgor pressure p")
+    ax1.set_title(f"{scene['name']}: {summary['cells_per_L_h']:.3g} cells per L_h")
+    ax2.set_xlabel("position / L_h")
+    ax2.set_ylabel("growth rate (eps - eps*)_+ / tau")
+    ax1.legend(fontsize=8)
+    return save_figure(fig, png)

@@ -1,0 +1,120 @@
+"""Adapter of ``model = "network"``: any cellnet geometry (square, hex, cubic, Voronoi,
+chain) and the full :class:`cellnet.Tissue`, parameters as numbers, per-cell lists or fields.
+"""
+from __future__ import annotations
+
+from ..schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, field_value,
+                      integer, is_number, make_field, model_error, number, numbers,
+                      output_table, run_table)
+from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, compute, final_profiles, plot, save,
+                      simulated_time)
+
+__all__ = ["SCHEMA", "CHECKPOINTS", "build", "compute", "save", "plot", "final_profiles",
+           "simulated_time", "NETWORK_KINDS"]
+
+NETWORK_KINDS = ("square", "hex", "cubic", "voronoi", "chain")
+KIND_KEYS = {
+    "square": ("nx", "ny", "spacing", "periodic"),
+    "hex": ("nx", "ny", "spacing", "periodic"),
+    "cubic": ("nx", "ny", "nz", "spacing", "periodic"),
+    "voronoi": ("n", "box", "seed", "lloyd_iterations", "periodic"),
+    "chain": ("n", "spacing", "periodic"),
+}
+_AT_LEAST_1 = integer("an integer >= 1", lambda x: x >= 1)
+_NONNEG_INT = integer("an integer >= 0", lambda x: x >= 0)
+
+SCHEMA = {
+    "network": {"kind": (choice(*NETWORK_KINDS), "square"),
+                "nx": (_AT_LEAST_1, 10), "ny": (_AT_LEAST_1, 10), "nz": (_AT_LEAST_1, 4),
+                "n": (integer("an integer >= 2", lambda x: x >= 2), 50),
+                "spacing": (number(*POSITIVE), 1.0),
+                "periodic": (boolean(), False),
+                "box": (numbers("a list of 2 numbers > 0", lambda x: x > 0, length=2),
+                        [7.0, 7.0]),
+                "seed": (_NONNEG_INT, 0),
+                "lloyd_iterations": (_NONNEG_INT, 0)},
+    "parameters": {"E": (field_value(*POSITIVE), 1.0),
+                   "tau": (field_value("> 0 (inf: no growth)", lambda x: x > 0,
+                                       allow_inf=True), 1.0),
+                   "eps_star": (field_value(*NONNEGATIVE), 0.0),
+                   "kappa": (field_value(*NONNEGATIVE), 1.0),
+                   "k": (field_value(*NONNEGATIVE), 0.0),
+                   "psi_star": (field_value(), 0.0),
+                   "pi": (field_value(*NONNEGATIVE), 0.0),
+                   "kappa_outer": (field_value(*NONNEGATIVE), 0.0),
+                   "psi_outer": (field_value(), 0.0)},
+    "physics": {"growth": (choice("linear", "green"), "linear"),
+                "osmolytes": (choice("fixed", "conserved"), "fixed"),
+                "division": (boolean(), False)},
+    "run": run_table(t_end=1.0, n_output=11, strain0=0.02),
+    "output": output_table(TISSUE_FIELDS),
+}
+
+
+def _check_kind_keys(given, out):
+    """Keep only the keys of the network's kind (refusing others that were given)."""
+    net = out["network"]
+    kind = net["kind"]
+    for sub in given.get("network", {}):
+        if sub != "kind" and sub not in KIND_KEYS[kind]:
+            raise SceneError(f"network.{sub}", f"not used by kind {kind!r} (its keys: "
+                                               f"{', '.join(('kind',) + KIND_KEYS[kind])})")
+    out["network"] = {k: v for k, v in net.items()  # the completed table: its keys only
+                      if k == "kind" or k in KIND_KEYS[kind]}
+    return net
+
+
+def cross_check(given, out):
+    """Kind keys, division on open chains only, field axes within the network's dimension,
+    a positive ``pi`` with conserved osmolytes."""
+    net = _check_kind_keys(given, out)
+    kind = net["kind"]
+    if out["physics"]["division"] and (kind != "chain" or net["periodic"]):
+        raise SceneError("physics.division", "expected false unless network.kind = "
+                                             "'chain' (division is implemented for open "
+                                             "chains only)")
+    dim = {"chain": 1, "cubic": 3}.get(kind, 2)
+    for sub, v in out["parameters"].items():
+        if isinstance(v, dict) and v.get("axis", 0) >= dim:
+            raise SceneError(f"parameters.{sub}.axis", f"expected an axis < {dim} (the "
+                                                       f"{kind} network is {dim}-D), got "
+                                                       f"{v['axis']}")
+    if out["physics"]["osmolytes"] == "conserved":
+        pi = out["parameters"]["pi"]
+        if is_number(pi) and pi <= 0:
+            raise SceneError("parameters.pi", "expected > 0 with physics.osmolytes = "
+                                              "'conserved'")
+
+
+def build_network(scene):
+    """The :class:`cellnet.CellNetwork` of the scene's ``[network]`` table."""
+    from cellnet import network as nw
+
+    n = scene["network"]
+    kind = n["kind"]
+    if kind == "square":
+        return nw.square_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
+    if kind == "hex":
+        return nw.hex_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
+    if kind == "cubic":
+        return nw.cubic_lattice(n["nx"], n["ny"], n["nz"], n["spacing"],
+                                periodic=n["periodic"])
+    if kind == "voronoi":
+        return nw.voronoi_tissue(n["n"], box=tuple(n["box"]), seed=n["seed"],
+                                 lloyd_iterations=n["lloyd_iterations"],
+                                 periodic=n["periodic"])
+    return nw.chain(n["n"], n["spacing"], periodic=n["periodic"])
+
+
+def build(scene):
+    """The :class:`cellnet.Tissue` with the scene's parameters and fields."""
+    from cellnet.tissue import Tissue
+
+    net = build_network(scene)
+    p, phys = scene["parameters"], scene["physics"]
+    try:
+        return Tissue(net, **{k: make_field(v) for k, v in p.items()},
+                      growth=phys["growth"], osmolytes=phys["osmolytes"],
+                      division=phys["division"])
+    except ValueError as exc:
+        raise model_error(exc) from exc

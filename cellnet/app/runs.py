@@ -1,0 +1,61 @@
+"""Running a validated scene, storing its outcome and summarising it, for every model
+through its adapter (:mod:`cellnet.app.registry`)."""
+from __future__ import annotations
+
+from .outcome import Outcome, RunContext, generic_summary_lines
+from .registry import adapter
+from .validate import prepare
+
+
+def simulated_time(scene: dict):
+    """The end of the simulated time span of a scene's run (for a progress line), or None
+    for the models without one (steady solutions, validity studies)."""
+    return adapter(scene["model"]).simulated_time(scene)
+
+
+def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100,
+            restart=None, progress=None, out_dir=None) -> Outcome:
+    """Run a validated scene; nothing is written except checkpoints (and, for a comparison,
+    its tables and figures in ``out_dir``).
+
+    Parameters
+    ----------
+    prepared : object, optional
+        The result of :func:`cellnet.app.validate.prepare` (built again when omitted).
+    checkpoint, checkpoint_steps, restart
+        Passed to :meth:`cellnet.Tissue.simulate` (chain and network models).
+    progress : callable, optional
+        ``progress(t)`` with the simulated time: chain and network runs at each checkpoint
+        (so only with ``checkpoint``); dynamic rod, dynamic cylinder and sphere runs as
+        their ``simulate`` methods report it. The result is the same with and without it.
+        Steady models take none.
+    out_dir : str, optional
+        Folder of a validity study's tables and figures (default: the current folder).
+    """
+    if prepared is None:
+        prepared = prepare(scene)
+    context = RunContext(checkpoint=checkpoint, checkpoint_steps=checkpoint_steps,
+                         restart=restart, progress=progress, out_dir=out_dir or ".")
+    return adapter(scene["model"]).compute(scene, prepared, context)
+
+
+def save_outcome(path, scene: dict, outcome: Outcome):
+    """Write an :class:`Outcome` to one HDF5 file (atomically), storing only the requested
+    fields at the requested times."""
+    from . import storage
+
+    ad = adapter(outcome.model)
+    stored = dict(scene, summary=outcome.summary)
+    if hasattr(ad, "save"):
+        return ad.save(path, scene, stored, outcome)
+    datasets, groups = ad.datasets(scene, outcome, stored)
+    return storage.save_datasets(path, datasets, scene=stored, model=outcome.model,
+                                 success=outcome.ok, message=outcome.message, groups=groups)
+
+
+def summary_lines(scene: dict, outcome: Outcome) -> list:
+    """Human-readable lines of a run's summary (the chain keeps its classic report)."""
+    ad = adapter(outcome.model)
+    if hasattr(ad, "summary_lines"):
+        return ad.summary_lines(scene, outcome)
+    return generic_summary_lines(outcome)

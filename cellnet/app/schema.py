@@ -1,0 +1,330 @@
+"""The vocabulary of scene schemas: value checkers, fields, and the scene error.
+
+A model's adapter describes its scene as ``table -> key -> (checker, default)``. A checker
+takes ``(key, value)`` and returns the normalised value or raises :class:`SceneError` naming
+the key (``table.key``) and what was expected; a default ``None`` means "absent unless
+given". The checkers here are the ones every adapter shares; :func:`make_field` turns a
+validated field table into the callable a model takes.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class SceneError(ValueError):
+    """A scene key is unknown, misplaced, or has a bad value.
+
+    Attributes
+    ----------
+    key : str
+        The offending key, ``table.key`` (``table`` alone for a table, ``scene`` for the
+        scene as a whole).
+    message : str
+        What was expected (and what was found).
+    line : int or None
+        The key's line in the TOML file, when the scene was read from a file.
+    """
+
+    def __init__(self, key, message=None, line=None):
+        if message is None:  # one string "key: message"
+            key, _, message = str(key).partition(": ")
+        self.key, self.message, self.line = key, message, line
+        where = f" (line {line})" if line else ""
+        super().__init__(f"{key}{where}: {message}")
+
+
+def is_number(v):
+    """True for an int or float that is not a bool."""
+    return not isinstance(v, bool) and isinstance(v, (int, float))
+
+
+def bad(key, expected, v):
+    """Raise the :class:`SceneError` "expected ``expected``, got ``v``" on ``key``."""
+    raise SceneError(key, f"expected {expected}, got {v!r}")
+
+
+def number(expected="a finite number", ok=lambda x: True, allow_inf=False):
+    """A checker of one number (``allow_inf``: also +-inf) satisfying ``ok``."""
+    what = expected if expected.startswith("a") else f"a number {expected}"
+
+    def check(key, v):
+        if not is_number(v) or math.isnan(v) or (math.isinf(v) and not allow_inf):
+            bad(key, what, v)
+        if not ok(float(v)):
+            bad(key, what, v)
+        return float(v)
+    check.expected = expected
+    return check
+
+
+def integer(expected="an integer", ok=lambda x: True):
+    """A checker of one integer (not a bool) satisfying ``ok``."""
+    def check(key, v):
+        if isinstance(v, bool) or not isinstance(v, int) or not ok(v):
+            bad(key, expected, v)
+        return int(v)
+    return check
+
+
+def boolean():
+    """A checker of ``true`` or ``false``."""
+    def check(key, v):
+        if not isinstance(v, bool):
+            bad(key, "true or false", v)
+        return v
+    return check
+
+
+def choice(*options):
+    """A checker of one of ``options``."""
+    def check(key, v):
+        if v not in options:
+            bad(key, "one of " + ", ".join(repr(o) for o in options), v)
+        return v
+    return check
+
+
+def numbers(expected="a non-empty list of finite numbers", ok=lambda x: True, length=None):
+    """A checker of a non-empty list of finite numbers (of ``length`` when given)."""
+    def check(key, v):
+        if not isinstance(v, list) or not v or (length is not None and len(v) != length):
+            bad(key, expected, v)
+        out = []
+        for i, x in enumerate(v):
+            if not is_number(x) or not math.isfinite(x) or not ok(float(x)):
+                bad(f"{key}[{i}]", expected.replace("a non-empty list of", "").strip()
+                    or "a finite number", x)
+            out.append(float(x))
+        return out
+    return check
+
+
+#: field tables: their keys and defaults (``None``: required)
+FIELD_KEYS = {
+    "step": {"axis": 0, "at": None, "left": None, "right": None},
+    "exponential": {"axis": 0, "origin": 0.0, "base": None, "amplitude": None,
+                    "length": None},
+    "random": {"low": None, "high": None, "seed": 0},
+}
+
+
+def _field_table(key, v, expected, ok, one_dimensional):
+    """The validated field table ``v`` (``{type = ...}``) of the parameter ``key``."""
+    kind = v.get("type")
+    if kind not in FIELD_KEYS:
+        raise SceneError(f"{key}.type", f"expected one of {sorted(FIELD_KEYS)}, got {kind!r}")
+    spec = FIELD_KEYS[kind]
+    out = {"type": kind}
+    for sub, x in v.items():
+        if sub == "type":
+            continue
+        if sub not in spec:
+            raise SceneError(f"{key}.{sub}", f"unknown key of a {kind!r} field "
+                                             f"(expected {sorted(spec)})")
+        if sub in ("axis", "seed"):
+            out[sub] = integer("an integer >= 0", lambda a: a >= 0)(f"{key}.{sub}", x)
+        else:
+            out[sub] = number()(f"{key}.{sub}", x)
+    for sub, default in spec.items():
+        if sub not in out:
+            if default is None:
+                raise SceneError(f"{key}.{sub}", f"missing (a {kind!r} field needs "
+                                                 f"{sorted(spec)})")
+            out[sub] = default
+    if one_dimensional and out.get("axis", 0) != 0:
+        raise SceneError(f"{key}.axis", f"expected 0 (a rod has one axis), got {out['axis']}")
+    if kind == "exponential" and out["length"] == 0:
+        raise SceneError(f"{key}.length", "expected a nonzero number, got 0")
+    if kind == "random" and not out["low"] <= out["high"]:
+        raise SceneError(f"{key}.high", f"expected >= low ({out['low']}), got {out['high']}")
+    for sub in ("left", "right", "low", "high"):  # exponentials: checked on use
+        if sub in out and not ok(out[sub]):
+            raise SceneError(f"{key}.{sub}", f"expected a number {expected}, got "
+                                             f"{out[sub]!r}")
+    return out
+
+
+def _per_cell_list(key, v, what, expected, ok, allow_inf):
+    """The validated per-cell list ``v`` of the parameter ``key``."""
+    if not v:
+        bad(key, what, v)
+    out = []
+    for i, x in enumerate(v):
+        if not is_number(x) or math.isnan(x) or (math.isinf(x) and not allow_inf) \
+                or not ok(float(x)):
+            bad(f"{key}[{i}]", f"a number {expected}".strip(), x)
+        out.append(float(x))
+    return out
+
+
+def field_value(expected="", ok=lambda x: True, allow_inf=False, one_dimensional=False):
+    """A checker of a number, a list of numbers (per cell) or a field table ``{type = ...}``."""
+    what = f"a number{' ' + expected if expected else ''}, a per-cell list or a field table " \
+           "{type = 'step' | 'exponential' | 'random', ...}"
+    scalar = number(expected or "a finite number", ok, allow_inf)
+
+    def check(key, v):
+        if is_number(v):
+            try:
+                return scalar(key, v)
+            except SceneError:
+                bad(key, what, v)
+        if isinstance(v, list):
+            return _per_cell_list(key, v, what, expected, ok, allow_inf)
+        if isinstance(v, dict):
+            return _field_table(key, v, expected, ok, one_dimensional)
+        bad(key, what, v)
+    return check
+
+
+def boundary():
+    """A checker of a rod boundary condition: ``"no-flux"`` or a Dirichlet/Robin table."""
+    def check(key, v):
+        if v in ("no-flux",):
+            return v
+        if not isinstance(v, dict):
+            bad(key, "'no-flux', {type = 'dirichlet', psi = ...} or {type = 'robin', "
+                     "coefficient = ..., psi = ...}", v)
+        kind = v.get("type")
+        need = {"dirichlet": ("psi",), "robin": ("coefficient", "psi")}.get(kind)
+        if need is None:
+            raise SceneError(f"{key}.type", f"expected 'dirichlet' or 'robin', got {kind!r}")
+        out = {"type": kind}
+        for sub, x in v.items():
+            if sub == "type":
+                continue
+            if sub not in need:
+                raise SceneError(f"{key}.{sub}", f"unknown key of a {kind!r} boundary "
+                                                 f"condition (expected {list(need)})")
+            if sub == "coefficient":
+                out[sub] = number(">= 0", lambda c: c >= 0, allow_inf=True)(f"{key}.{sub}", x)
+            else:
+                out[sub] = number()(f"{key}.{sub}", x)
+        for sub in need:
+            if sub not in out:
+                raise SceneError(f"{key}.{sub}", f"missing (a {kind!r} condition needs "
+                                                 f"{list(need)})")
+        return out
+    return check
+
+
+def field_names(options):
+    """A checker of a non-empty list of distinct names from ``options``."""
+    def check(key, v):
+        if not isinstance(v, list) or not v or len(set(v)) != len(v):
+            bad(key, f"a non-empty list of distinct names from {list(options)}", v)
+        for i, name in enumerate(v):
+            if name not in options:
+                bad(f"{key}[{i}]", f"one of {list(options)}", name)
+        return list(v)
+    return check
+
+
+def output_times():
+    """A checker of ``[output] times``: a count >= 2 or a sorted list of times >= 0."""
+    def check(key, v):
+        if is_number(v) and isinstance(v, int):
+            if v < 2:
+                bad(key, "a count >= 2 or a non-empty sorted list of times", v)
+            return int(v)
+        out = numbers("a count >= 2 or a non-empty sorted list of times", lambda x: x >= 0)(
+            key, v)
+        if any(b < a for a, b in zip(out, out[1:])):
+            bad(key, "times sorted in increasing order", v)
+        return out
+    return check
+
+
+def optional(check):
+    """``check`` marked optional (its key stays absent unless given)."""
+    def opt(key, v):
+        return check(key, v)
+    opt.optional = True
+    return opt
+
+
+POSITIVE = ("> 0", lambda x: x > 0)
+NONNEGATIVE = (">= 0", lambda x: x >= 0)
+RTOL = number("in [1e-14, 1)", lambda x: 1e-14 <= x < 1)
+STRAIN = number("> -1", lambda x: x > -1)
+AT_LEAST_2 = integer("an integer >= 2", lambda x: x >= 2)
+POSITIVE_LIST = numbers("a non-empty list of numbers > 0", lambda x: x > 0)
+SOLVER_TOL = number("in [1e-14, 1e-2)", lambda x: 1e-14 <= x < 1e-2)
+
+
+def run_table(t_end, n_output, strain0=None):
+    """The ``[run]`` table of a time-dependent model: its keys with these defaults."""
+    table = {"t_end": (number(*POSITIVE), t_end), "n_output": (AT_LEAST_2, n_output),
+             "rtol": (RTOL, 1e-6)}
+    if strain0 is not None:
+        table["strain0"] = (STRAIN, strain0)
+    return table
+
+
+def output_table(names, default=None):
+    """The ``[output]`` table: the stored ``fields`` (of ``names``) and ``times``."""
+    return {"fields": (field_names(names), list(default or names)),
+            "times": (optional(output_times()), None)}
+
+
+def output_times_of(scene: dict) -> np.ndarray:
+    """The output times of a scene: ``[output] times`` (a count or a list), else
+    ``run.n_output`` uniform times on ``[0, run.t_end]``."""
+    r = scene["run"]
+    times = (scene.get("output") or {}).get("times")
+    if times is None:
+        times = r["n_output"]
+    if isinstance(times, int):
+        return np.linspace(0.0, r["t_end"], times)
+    return np.asarray(times, dtype=float)
+
+
+def _coordinate(positions, axis):
+    pos = np.asarray(positions, dtype=float)
+    return pos if pos.ndim == 1 else pos[:, axis]
+
+
+def make_field(spec):
+    """A callable of positions ``(n, dim)`` (or material coordinates ``(n,)``) from a field
+    table; a number or a list passes through as an array.
+
+    Fields: ``step`` (``left`` where ``x[axis] < at``, else ``right``; ``f.interfaces`` holds
+    ``(at,)``), ``exponential`` (``base + amplitude exp(-(x[axis] - origin)/length)``) and
+    ``random`` (uniform on ``[low, high)``, reproducible through ``seed``).
+    """
+    if not isinstance(spec, dict):
+        return np.asarray(spec, dtype=float) if isinstance(spec, list) else spec
+    kind = spec["type"]
+    if kind == "step":
+        def f(pos):
+            return np.where(_coordinate(pos, spec["axis"]) < spec["at"], spec["left"],
+                            spec["right"])
+        f.interfaces = (spec["at"],)
+    elif kind == "exponential":
+        def f(pos):
+            x = _coordinate(pos, spec["axis"])
+            return spec["base"] + spec["amplitude"] * np.exp(-(x - spec["origin"])
+                                                             / spec["length"])
+    else:
+        def f(pos):
+            n = np.asarray(pos).shape[0]
+            return np.random.default_rng(spec["seed"]).uniform(spec["low"], spec["high"], n)
+    f.spec = spec
+    return f
+
+
+_PHYSICS_KEYS = {"growth", "osmolytes", "division"}
+
+
+def model_error(exc, table="parameters"):
+    """A model constructor's ``ValueError("name: ...")`` as a SceneError on ``table.name``."""
+    name, _, message = str(exc).partition(": ")
+    if name in _PHYSICS_KEYS:
+        table = "physics"
+    if name in ("strain0", "rtol"):
+        table = "run"
+    if name == "t_eval":
+        return SceneError("output.times", message)
+    return SceneError(f"{table}.{name}" if message else table, message or str(exc))

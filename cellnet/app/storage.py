@@ -1,0 +1,224 @@
+"""Run storage: one HDF5 file per run (see :doc:`/conventions`), readable with plain h5py.
+
+Layout::
+
+    /t                 (n_t,)            time, resizable along time
+    /volume            (n_t, n_cells)    cell volumes                      } resizable along
+    /grown_volume      (n_t, n_cells)    grown (unstressed) volumes        } time; with
+    /pressure          (n_t, n_cells)    turgor                            } division, padded
+    /water_potential   (n_t, n_cells)    p - pi                            } with NaN up to
+    /osmotic_pressure  (n_t, n_cells)    pi                                } the largest count
+    /n_cells           (n_t,)            number of cells at each time
+    /network/{volume, position, edges, wall_area, distance, outer_area}
+    attrs: model, cellnet_version, scene (JSON), stats (JSON), units, success, message,
+           fields (the stored cell fields); per dataset: units, description
+
+Only the fields a scene asks for are stored (``save_result(..., fields=[...])``); ``/t`` and
+``/n_cells`` always are. Continuum runs (rod, cylinder) and validity studies are written by
+:func:`save_datasets` with the same conventions: time-first datasets resizable along time,
+``units`` and ``description`` on every dataset, the scene and version as attributes.
+
+Writes are atomic: the file is written under a temporary name in the same folder and renamed
+over the target only once complete, so an interrupted run never leaves a truncated file where
+a finished one is expected (and an existing file survives a failed write).
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+
+import numpy as np
+
+FIELDS = {
+    "volume": ("volume", "cell volume V_i (2D: area x unit thickness)"),
+    "grown_volume": ("volume", "grown (unstressed) cell volume G_i"),
+    "pressure": ("pressure", "turgor pressure p_i = E_i (V_i/G_i - 1)"),
+    "water_potential": ("pressure", "water potential psi_i = p_i - pi_i"),
+    "osmotic_pressure": ("pressure", "osmotic pressure pi_i"),
+}
+
+
+def _padded(rows):
+    """Stack a list of 1D arrays into a NaN-padded 2D array (or pass a 2D array through)."""
+    if isinstance(rows, np.ndarray):
+        return rows
+    width = max((r.size for r in rows), default=0)
+    out = np.full((len(rows), width), np.nan)
+    for i, r in enumerate(rows):
+        out[i, :r.size] = r
+    return out
+
+
+def _json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer, np.bool_)):
+        return obj.item()
+    return repr(obj)
+
+
+@contextlib.contextmanager
+def atomic_h5(path):
+    """Open a temporary HDF5 file beside ``path``; rename it over ``path`` only on success."""
+    import h5py
+
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".h5", dir=folder)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            yield f
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def save_checkpoint(path, arrays, attrs):
+    """Write a restart checkpoint atomically: ``arrays`` as datasets, ``attrs`` as JSON."""
+    with atomic_h5(path) as f:
+        f.attrs["checkpoint"] = json.dumps(attrs, default=_json_default)
+        for name, value in arrays.items():
+            f.create_dataset(name, data=np.asarray(value))
+
+
+def load_checkpoint(path):
+    """Read a checkpoint written by :func:`save_checkpoint`: ``(arrays, attrs)``."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return ({name: f[name][...] for name in f}, json.loads(f.attrs["checkpoint"]))
+
+
+def save_result(path, result, *, network=None, scene=None, units=None, fields=None,
+                model="network"):
+    """Write a :class:`cellnet.TissueResult` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Target file (``.h5``). Its folder must exist.
+    result : TissueResult
+    network : CellNetwork, optional
+        Stored under ``/network`` when given.
+    scene : dict, optional
+        The full scene description, stored as a JSON attribute.
+    units : dict, optional
+        Names of the unit system, e.g. ``{"length": "um", "time": "s", "pressure": "MPa"}``;
+        default: nondimensional.
+    fields : sequence of str, optional
+        The cell fields to store (names of :data:`FIELDS`); default all.
+    model : str
+        Stored as the ``model`` attribute (``"chain"`` or ``"network"``).
+    """
+    from cellnet import __version__
+
+    path = os.fspath(path)
+    fields = list(FIELDS) if fields is None else list(fields)
+    unknown = [f for f in fields if f not in FIELDS]
+    if unknown:
+        raise ValueError(f"fields: unknown {unknown} (known: {list(FIELDS)})")
+    units = units or {"length": "1", "time": "1", "pressure": "1"}
+    unit_of = {"volume": f"{units['length']}^dim", "pressure": units["pressure"],
+               "time": units["time"]}
+    with atomic_h5(path) as f:
+        f.attrs["model"] = model
+        f.attrs["cellnet_version"] = __version__
+        f.attrs["fields"] = json.dumps(fields)
+        f.attrs["scene"] = json.dumps(scene or {}, default=_json_default)
+        f.attrs["stats"] = json.dumps(result.stats, default=_json_default)
+        f.attrs["success"] = bool(result.success)
+        f.attrs["message"] = result.message
+        f.attrs["units"] = json.dumps(units)
+        d = f.create_dataset("t", data=np.asarray(result.t), maxshape=(None,), chunks=True)
+        d.attrs.update(units=unit_of["time"], description="output time")
+        d = f.create_dataset("n_cells", data=np.asarray(result.n_cells), maxshape=(None,),
+                             chunks=True)
+        d.attrs.update(units="1", description="number of cells at each output time")
+        width = network.n_cells if network is not None else 0
+        for name in fields:
+            kind, description = FIELDS[name]
+            data = _padded(getattr(result, name))
+            if data.size == 0:  # a run that stopped before its first output
+                data = np.zeros((0, max(data.shape[1] if data.ndim == 2 else 0, width, 1)))
+            d = f.create_dataset(name, data=data, maxshape=(None, data.shape[1]),
+                                 chunks=True, compression="gzip", compression_opts=4)
+            d.attrs.update(units=unit_of[kind], description=description)
+        if network is not None:
+            g = f.create_group("network")
+            g.attrs["periodic"] = bool(network.periodic)
+            for name in ("volume", "position", "edges", "wall_area", "distance",
+                         "outer_area"):
+                g.create_dataset(name, data=np.asarray(getattr(network, name)))
+    return path
+
+
+def load_result(path):
+    """Read a file written by :func:`save_result` back into a :class:`cellnet.TissueResult`.
+
+    Runs with a changing cell count (division) come back as lists of per-time arrays with the
+    NaN padding removed; fields that were not stored come back as ``None``.
+    """
+    import h5py
+
+    from cellnet.tissue import TissueResult
+
+    with h5py.File(path, "r") as f:
+        n_cells = f["n_cells"][...]
+        stored = {name: f[name][...] for name in FIELDS if name in f}
+        widths = {v.shape[1] for v in stored.values()}
+        ragged = n_cells.size > 0 and (np.any(n_cells != n_cells[0])
+                                       or any(w != n_cells[0] for w in widths))
+        if ragged:
+            stored = {k: [row[:m] for row, m in zip(v, n_cells)] for k, v in stored.items()}
+        fields = {name: stored.get(name) for name in FIELDS}  # None: not stored
+        return TissueResult(t=f["t"][...], n_cells=n_cells,
+                            stats=json.loads(f.attrs["stats"]),
+                            success=bool(f.attrs["success"]), message=str(f.attrs["message"]),
+                            **fields)
+
+
+def save_datasets(path, datasets, *, scene=None, model="", success=True, message="",
+                  groups=None):
+    """Write named arrays to one HDF5 file atomically (continuum runs, studies).
+
+    Parameters
+    ----------
+    datasets : dict
+        ``name -> (array, units, description, time_first)``; ``name`` may contain ``/``
+        (groups). Time-first arrays are resizable along their first axis.
+    scene : dict, optional
+        Stored as JSON in the ``scene`` attribute.
+    model : str
+        The ``model`` attribute.
+    groups : dict, optional
+        ``group -> {name: scalar}``: scalars stored as 0-d datasets (and as group attributes).
+    """
+    from cellnet import __version__
+
+    path = os.fspath(path)
+    with atomic_h5(path) as f:
+        f.attrs["model"] = model
+        f.attrs["cellnet_version"] = __version__
+        f.attrs["scene"] = json.dumps(scene or {}, default=_json_default)
+        f.attrs["success"] = bool(success)
+        f.attrs["message"] = message
+        for name, (data, units, description, time_first) in datasets.items():
+            data = np.asarray(data)
+            kw = {}
+            if time_first and data.ndim >= 1:
+                kw = dict(maxshape=(None,) + data.shape[1:], chunks=True)
+                if data.ndim == 2 and data.size:
+                    kw.update(compression="gzip", compression_opts=4)
+            d = f.create_dataset(name, data=data, **kw)
+            d.attrs.update(units=units, description=description)
+        for group, values in (groups or {}).items():
+            g = f.require_group(group)
+            for k, v in values.items():
+                g.create_dataset(k, data=v)
+                g.attrs[k] = v
+    return path
