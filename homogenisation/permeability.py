@@ -152,7 +152,7 @@ def effective_permeability(network, kappa=1.0, *, return_corrector=False):
     # Energy form K = (1/|cell|) sum_b g_b w_b (x) w_b: equal to the flux form
     # sum_b g_b w_b (x) d_b at the exact corrector (the cell equations make the difference
     # vanish) but symmetric by construction and only quadratically sensitive to the
-    # corrector's round-off: measured, with kappa over 16 decades the flux form was 0.65 % off
+    # corrector's round-off: measured with kappa over 16 decades, the flux form is 0.65 % off
     # the exact series value, the energy form 1.5e-10.
     _symmetrise((w.T * g) @ d / vol, "effective_permeability")  # accuracy check (flux form)
     K = (w.T * g) @ w / vol

@@ -111,7 +111,7 @@ def test_cylinder_steady_arguments(kwargs, match):
 
 
 def test_cylinder_simulate_refuses_large_N_with_the_reason():
-    # refused at once (it used to run past 60 s in scipy's numerical Jacobian)
+    # refused at once with the reason: a large N would run past 60 s (scipy's numerical Jacobian)
     with pytest.raises(ValueError, match=r"N must be <= 19 .*nested Newton"):
         Cylinder(1.0, 0.5).simulate((0.0, 1.0), N=100)
 

@@ -76,7 +76,7 @@ def test_tensor_principal_lengths_and_directions():
 
 
 def test_diagonal_tensor_from_the_issue():
-    # hydromechanical_length(K, 20, 100) with a 2x2 K used to raise "K: must be > 0"
+    # a 2x2 diagonal K: principal lengths sqrt(K_i E tau) along the coordinate axes
     res = hydromechanical_length(np.diag([2.0, 0.5]), 20, 100)
     np.testing.assert_allclose(res.lengths, [np.sqrt(4000.0), np.sqrt(1000.0)], rtol=1e-14)
     np.testing.assert_allclose(np.abs(res.directions), np.eye(2), atol=0)
