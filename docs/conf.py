@@ -62,7 +62,7 @@ class BuiltinScenes(Directive):
     """``.. cellnet-scenes::``: a table of the built-in scenes (``cellnet run --list``)."""
 
     def run(self):
-        from cellnet.scene import BUILTIN_SCENES
+        from cellnet.app.builtin import BUILTIN_SCENES
 
         lines = [".. list-table::", "   :header-rows: 1", "   :widths: 20 12 68", "",
                  "   * - name", "     - model", "     - what it runs"]
@@ -81,7 +81,7 @@ class CommandHelp(Directive):
     optional_arguments = 1
 
     def run(self):
-        from cellnet.cli import main
+        from cellnet.app.cli import main
 
         argv = ([self.arguments[0]] if self.arguments else []) + ["--help"]
         out = io.StringIO()
