@@ -1,6 +1,7 @@
 """The documentation in docs/ stays in step with the code (the Sphinx build itself runs in CI).
 
 * every public name of the three packages has an entry in the API reference;
+* every example script has a page in the gallery (``docs/examples/``);
 * every documentation page the code cites (``:doc:`/theory/rod``` in docstrings,
   ``docs/theory/rod.rst`` in comments) exists;
 * nothing in the repository cites a file outside it (the design notes of the project's
@@ -29,6 +30,14 @@ def test_every_public_name_is_in_the_api_reference(package):
     missing = sorted(set(module._PUBLIC) - documented)
     assert not missing, (f"add these public names of {package} to docs/api/{package}.rst "
                          f"(autoclass/autofunction/autodata): {missing}")
+
+
+def test_every_example_has_a_gallery_page():
+    scripts = sorted(p.stem for p in (ROOT / "examples").glob("*.py"))
+    pages = sorted(p.stem for p in (DOCS / "examples").glob("*.rst") if p.stem != "index")
+    assert scripts == pages, "add a page per example in docs/examples/ (and to its index)"
+    index = (DOCS / "examples" / "index.rst").read_text()
+    assert all(f"   {name}" in index for name in scripts)
 
 
 def test_cited_documentation_pages_exist():

@@ -11,7 +11,9 @@ resolution so that one example takes a few seconds. The numbers are compared wit
   ten times the measured value, since these sit at the level of round-off or tolerance.
 
 After a deliberate change of results, check the new numbers and store them again with
-``python tests/test_examples.py --store`` (runs every example in quick mode).
+``python tests/test_examples.py --store [NAME ...]`` (runs those examples, default all, in
+quick mode). A new example needs ``main(argv) -> dict`` and ``--quick``, an entry in
+``FIGURES`` below, its stored numbers, and a page in ``docs/examples/``.
 The full-resolution runs are the slow tests.
 """
 import importlib.util
@@ -65,8 +67,10 @@ def stored_numbers():
 
 def test_every_example_is_tested():
     scripts = sorted(p.stem for p in EXAMPLES.glob("*.py"))
-    assert scripts == sorted(FIGURES)
-    assert sorted(stored_numbers()) == sorted(FIGURES)
+    assert scripts == sorted(FIGURES), ("every example needs an entry in FIGURES of "
+                                        "tests/test_examples.py (see its docstring)")
+    assert sorted(stored_numbers()) == sorted(FIGURES), (
+        "store the quick-mode numbers: python tests/test_examples.py --store NAME")
 
 
 @pytest.mark.parametrize("name", sorted(FIGURES))
@@ -94,10 +98,11 @@ def test_example_full_resolution_runs(name, tmp_path):
         assert numbers[key] <= bound, f"{name}: {key} = {numbers[key]:.3e}"
 
 
-def store(out):
-    """Run every example in quick mode and write the reference numbers."""
-    table = {}
-    for name in sorted(FIGURES):
+def store(out, names):
+    """Run the examples ``names`` in quick mode and write their reference numbers."""
+    table = stored_numbers() if STORED.exists() else {}
+    table = {name: table[name] for name in table if name in FIGURES}
+    for name in names:
         numbers = run_example(name, out)
         table[name] = {k: ({"max": float(f"{10 * max(v, 1e-15):.1e}")} if k.endswith("_error")
                            else v) for k, v in numbers.items()}
@@ -108,8 +113,8 @@ def store(out):
 if __name__ == "__main__":
     import tempfile
 
-    if sys.argv[1:] != ["--store"]:
-        sys.exit("usage: python tests/test_examples.py --store")
+    if sys.argv[1:2] != ["--store"] or not set(sys.argv[2:]) <= set(FIGURES):
+        sys.exit(f"usage: python tests/test_examples.py --store [NAME ...], NAME in {sorted(FIGURES)}")
     sys.path.insert(0, str(ROOT))
     with tempfile.TemporaryDirectory() as tmp:
-        store(tmp)
+        store(tmp, sys.argv[2:] or sorted(FIGURES))
