@@ -13,9 +13,14 @@ block                 size        meaning
 ====================  ==========  =======================================================
 
 and ``F`` has the same layout: the net force on each vertex ``-dW/dx + sum_i p_i dA_i/dx +
-R^T mu``, the area constraints ``A_i(x) - V_i``, the rigid-motion constraints ``R x - r0``,
+C^T mu``, the area constraints ``A_i(x) - V_i``, the rigid-motion constraints ``C x - r0``,
 the water fluxes ``dV_i/dt`` and the wall growth ``dL_w/dt``. The mass matrix is the identity
 on ``(V, L)`` and zero on ``(x, p, mu)``.
+
+The rigid motions are removed by three sparse linear constraints ``C x = r0`` (pinning one
+vertex and the direction of a second: dense constraints such as a fixed centroid would make
+the sparse LU fill in); ``C`` is given as ``cidx`` (3, 2) indices into ``x`` and ``cval`` (3, 2)
+coefficients.
 
 The Jacobian is written as COO triplets in a fixed order (:func:`jacobian_triplets` writes the
 row and column indices too, so that the pattern and the values can never disagree); the caller
@@ -31,13 +36,13 @@ from numba import njit
 WALL_TRIPLETS = 41
 CORNER_TRIPLETS = 8
 CELL_TRIPLETS = 3
-VERTEX_TRIPLETS = 8
+CONSTRAINT_TRIPLETS = 12
 
 
 def n_triplets(nv, nc, nw, n_corners):
     """Length of the triplet arrays of :func:`jacobian_triplets` (mass entries included)."""
     return (WALL_TRIPLETS * nw + CORNER_TRIPLETS * n_corners + CELL_TRIPLETS * nc
-            + VERTEX_TRIPLETS * nv + nc + nw)
+            + CONSTRAINT_TRIPLETS + nc + nw)
 
 
 @njit(cache=True)
@@ -66,7 +71,7 @@ def water_potential(y, nv, nc, osm, conserved, psi, dpsi_dV):
 
 @njit(cache=True)
 def residual(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb, psistar, osm,
-             conserved, rot, r0, F, psi, dpsi_dV):
+             conserved, cidx, cval, r0, F, psi, dpsi_dV):
     """Evaluate ``F(y)`` into ``F``; return the water taken up from outside per unit time.
 
     Parameters are per wall (``Yw`` modulus, ``itau`` 1/tau, ``estar`` threshold, ``cw``
@@ -127,21 +132,12 @@ def residual(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb, psistar
         q = kb[i] * V * (psistar[i] - psi[i])
         F[oV + i] += q
         exchange += q
-    mu0 = y[oM]
-    mu1 = y[oM + 1]
-    mu2 = y[oM + 2]
-    sx = 0.0
-    sy = 0.0
-    sr = 0.0
-    for a in range(nv):
-        F[2 * a] += mu0 + mu2 * rot[a, 0]
-        F[2 * a + 1] += mu1 + mu2 * rot[a, 1]
-        sx += y[2 * a]
-        sy += y[2 * a + 1]
-        sr += rot[a, 0] * y[2 * a] + rot[a, 1] * y[2 * a + 1]
-    F[oM] = sx - r0[0]
-    F[oM + 1] = sy - r0[1]
-    F[oM + 2] = sr - r0[2]
+    for r in range(3):
+        s = -r0[r]
+        for c in range(2):
+            F[cidx[r, c]] += cval[r, c] * y[oM + r]
+            s += cval[r, c] * y[cidx[r, c]]
+        F[oM + r] = s
     return exchange
 
 
@@ -155,7 +151,7 @@ def _put(rows, cols, vals, k, r, c, v):
 
 @njit(cache=True)
 def jacobian_triplets(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb, psistar,
-                      osm, conserved, rot, rows, cols, vals, mass, psi, dpsi_dV):
+                      osm, conserved, cidx, cval, rows, cols, vals, mass, psi, dpsi_dV):
     """The Jacobian ``dF/dy`` as triplets ``(rows, cols, vals)``; ``mass`` the mass matrix's.
 
     Duplicates are meant to be summed. The order and count of triplets depend only on the
@@ -259,15 +255,10 @@ def jacobian_triplets(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb
         k = _put(rows, cols, vals, k, oV + i, oP + i, -kb[i] * V)
         k = _put(rows, cols, vals, k, oV + i, oV + i,
                  kb[i] * (psistar[i] - psi[i]) - kb[i] * V * dpsi_dV[i])
-    for a in range(nv):
-        k = _put(rows, cols, vals, k, 2 * a, oM, 1.0)
-        k = _put(rows, cols, vals, k, 2 * a + 1, oM + 1, 1.0)
-        k = _put(rows, cols, vals, k, 2 * a, oM + 2, rot[a, 0])
-        k = _put(rows, cols, vals, k, 2 * a + 1, oM + 2, rot[a, 1])
-        k = _put(rows, cols, vals, k, oM, 2 * a, 1.0)
-        k = _put(rows, cols, vals, k, oM + 1, 2 * a + 1, 1.0)
-        k = _put(rows, cols, vals, k, oM + 2, 2 * a, rot[a, 0])
-        k = _put(rows, cols, vals, k, oM + 2, 2 * a + 1, rot[a, 1])
+    for r in range(3):
+        for c in range(2):
+            k = _put(rows, cols, vals, k, cidx[r, c], oM + r, cval[r, c])
+            k = _put(rows, cols, vals, k, oM + r, cidx[r, c], cval[r, c])
     for k0 in range(k):
         mass[k0] = 0.0
     for i in range(nc + nw):

@@ -30,7 +30,7 @@ def _corners(ptr, cyc):
 
 
 def residual(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb, psistar, osm,
-             conserved, rot, r0):
+             conserved, cidx, cval, r0):
     """``(F, exchange)`` as :func:`cellnet._vertex_kernels.residual`."""
     nw = wv.shape[0]
     X, p, mu, V, L = _split(y, nv, nc, nw)
@@ -46,7 +46,8 @@ def residual(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb, psistar
     cell, a, b, z = _corners(ptr, cyc)
     grad = 0.5 * np.stack([X[b, 1] - X[z, 1], X[z, 0] - X[b, 0]], axis=1)  # dA/dx_a
     np.add.at(force, a, p[cell, None] * grad)
-    force += mu[:2] + mu[2] * rot
+    force = force.ravel()
+    np.add.at(force, cidx.ravel(), (cval * mu[:, None]).ravel())
     first = X[cyc[ptr[:-1]]]
     rel_a, rel_b = X[a] - first[cell], X[b] - first[cell]
     area = 0.5 * np.bincount(cell, rel_a[:, 0] * rel_b[:, 1] - rel_b[:, 0] * rel_a[:, 1],
@@ -63,13 +64,13 @@ def residual(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb, psistar
     q_bulk = kb * V * (psistar - psi)
     dV += q_bulk
     dL = itau * np.maximum(l - L * (1.0 + estar), 0.0)
-    F = np.concatenate([force.ravel(), area - V, [X[:, 0].sum() - r0[0], X[:, 1].sum() - r0[1],
-                        (rot * X).sum() - r0[2]], dV, dL])
+    constraint = (cval * y[cidx]).sum(axis=1) - r0
+    F = np.concatenate([force, area - V, constraint, dV, dL])
     return F, float(q_out.sum() + q_bulk.sum())
 
 
 def jacobian(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb, psistar, osm,
-             conserved, rot):
+             conserved, cidx, cval):
     """``dF/dy`` as a scipy CSR matrix."""
     nw = wv.shape[0]
     N = y.size
@@ -143,10 +144,8 @@ def jacobian(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb, psistar
     add(2 * a + 1, 2 * b, -0.5 * pc)
     add(2 * b, 2 * a + 1, -0.5 * pc)
     # rigid-motion constraints and their multipliers
-    va = np.arange(nv)
-    for r, col, v in ((2 * va, oM, 1.0), (2 * va + 1, oM + 1, 1.0), (2 * va, oM + 2, rot[:, 0]),
-                      (2 * va + 1, oM + 2, rot[:, 1])):
-        add(r, col, v)
-        add(col, r, v)
+    mrow = oM + np.arange(3)[:, None]
+    add(cidx, mrow, cval)
+    add(mrow, cidx, cval)
     return sp.coo_matrix((np.concatenate(D), (np.concatenate(R), np.concatenate(C))),
                          shape=(N, N)).tocsr()

@@ -380,11 +380,20 @@ class VertexTissue:
         """Arrays of one run: the rigid-motion constraint and the Jacobian's CSC pattern."""
         cx = self.complex
         nv, nc, nw = cx.n_vertices, cx.n_cells, cx.n_walls
+        # pin the vertex nearest the centroid and the direction of the one farthest from it
+        # (sparse constraints keep the LU's fill low); outputs are then moved back rigidly
+        # onto the reference (:func:`_align`), so the choice never shows
         centre = X_ref.mean(axis=0)
-        rot = np.ascontiguousarray(np.stack([-(X_ref[:, 1] - centre[1]),
-                                             X_ref[:, 0] - centre[0]], axis=1))
-        r0 = np.array([X_ref[:, 0].sum(), X_ref[:, 1].sum(), float((rot * X_ref).sum())])
-        return _Assembly(self._args(osm), rot, r0, nv, nc, nw, cx.cyc.size)
+        a0 = int(np.argmin(np.hypot(*(X_ref - centre).T)))
+        a1 = int(np.argmax(np.hypot(*(X_ref - X_ref[a0]).T)))
+        d = X_ref[a1] - X_ref[a0]
+        n = np.array([-d[1], d[0]]) / np.hypot(*d)
+        cidx = np.array([[2 * a0, 2 * a0], [2 * a0 + 1, 2 * a0 + 1], [2 * a1, 2 * a1 + 1]],
+                        dtype=np.int64)
+        cval = np.array([[1.0, 0.0], [0.0, 1.0], [n[0], n[1]]])
+        r0 = np.array([X_ref[a0, 0], X_ref[a0, 1], float(n @ X_ref[a1])])
+        return _Assembly(self._args(osm), cidx, cval, r0, nv, nc, nw, cx.cyc.size,
+                         X_ref.copy())
 
     def _osmolyte_values(self, V):
         return self.pi * V if self.osmolytes == "conserved" else self.pi.copy()
@@ -400,8 +409,8 @@ class VertexTissue:
         L : (n_walls,) array
             Rest lengths (length).
         x0 : (n_vertices, 2) array, optional
-            Starting positions; default the geometry's vertices. The rigid motion is fixed by
-            the starting positions (same centroid, no rotation relative to them).
+            Starting positions; default the geometry's vertices. The result is placed
+            rigidly onto them: the same vertex centroid, the best-fitting rotation.
         tol : float
             Convergence threshold on the scaled residual.
 
@@ -426,7 +435,7 @@ class VertexTissue:
         y = asm.state(X0, np.zeros(nc), V, L)
         y[asm.oP:asm.oP + nc] = _pressure_guess(asm, y)
         _newton(asm, y, tol=tol, max_iterations=max_iterations, t=None, where="equilibrium")
-        return y[:2 * nv].reshape(nv, 2).copy(), y[asm.oP:asm.oP + nc].copy()
+        return asm.aligned(y), y[asm.oP:asm.oP + nc].copy()
 
     # -- runs ---------------------------------------------------------------------------------
     def simulate(self, t_span, *, strain0=0.05, t_eval=None, rtol=1e-6, atol=None,
@@ -611,9 +620,11 @@ class _SingularJacobian(Exception):
 class _Assembly:
     """Residual and sparse Jacobian of one run, with the CSC pattern computed once."""
 
-    def __init__(self, args, rot, r0, nv, nc, nw, n_corners):
+    def __init__(self, args, cidx, cval, r0, nv, nc, nw, n_corners, X_ref):
         self.args = args
-        self.rot, self.r0 = rot, r0
+        self.cidx, self.cval, self.r0 = cidx, cval, r0
+        self.X_ref = X_ref
+        self.length = float(np.mean(np.hypot(*(X_ref[args[2][:, 1]] - X_ref[args[2][:, 0]]).T)))
         self.nv, self.nc, self.nw = nv, nc, nw
         self.oP, self.oM, self.oV, self.oL = (int(v) for v in VK.offsets(nv, nc))
         self.N = self.oL + nw
@@ -639,12 +650,12 @@ class _Assembly:
     def residual(self, y, out=None):
         """``(F, exchange rate)``; ``F`` is a fresh array unless ``out`` is given."""
         out = np.empty(self.N) if out is None else out
-        ex = VK.residual(y, *self.args, self.rot, self.r0, out, self.psi, self.dpsi)
+        ex = VK.residual(y, *self.args, self.cidx, self.cval, self.r0, out, self.psi, self.dpsi)
         return out, ex
 
     def jacobian(self, y):
         """``(J, M)`` in one CSC pattern (``M`` the mass matrix, data only changes in ``J``)."""
-        VK.jacobian_triplets(y, *self.args, self.rot, self.rows, self.cols, self.vals,
+        VK.jacobian_triplets(y, *self.args, self.cidx, self.cval, self.rows, self.cols, self.vals,
                              self.mass, self.psi, self.dpsi)
         if self._map is None:
             key = self.cols * self.N + self.rows
@@ -678,10 +689,32 @@ class _Assembly:
         f, V = self.scales(y)
         r_force = np.max(np.abs(F[:2 * self.nv])) / f
         r_area = np.max(np.abs(F[self.oP:self.oP + self.nc]) / V)
-        size = np.sqrt(np.mean(V)) * max(self.nv, 1)
-        r_rigid = np.max(np.abs(F[self.oM:self.oM + 2])) / size
-        r_rot = abs(F[self.oM + 2]) / (size * max(np.abs(self.rot).max(), 1e-300))
-        return float(max(r_force, r_area, r_rigid, r_rot))
+        r_rigid = np.max(np.abs(F[self.oM:self.oM + 3])) / self.length
+        return float(max(r_force, r_area, r_rigid))
+
+    def aligned(self, y):
+        """Vertex positions of ``y`` moved rigidly onto the reference configuration: the
+        same vertex centroid and the rotation that best fits it (Procrustes), ``(nv, 2)``."""
+        return _align(y[:2 * self.nv].reshape(self.nv, 2), self.X_ref)
+
+
+def _factor(M):
+    """Sparse LU of a KKT-type matrix (zero diagonal blocks): minimum-degree ordering on
+    ``A^T + A`` with threshold pivoting, which keeps the fill near 60 per unknown on
+    honeycombs where the default column ordering gives twice that."""
+    return spla.splu(M.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1)
+
+
+def _align(X, X_ref):
+    """``X`` translated and rotated onto ``X_ref``: equal centroids and
+    ``sum_a (X_ref,a - c_ref) x R (X_a - c) = 0`` (the least-squares rotation)."""
+    c, c_ref = X.mean(axis=0), X_ref.mean(axis=0)
+    d, r = X - c, X_ref - c_ref
+    cross = float(np.sum(r[:, 0] * d[:, 1] - r[:, 1] * d[:, 0]))
+    dot = float(np.sum(r * d))
+    th = np.arctan2(-cross, dot)
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    return c_ref + d @ R.T
 
 
 def _pressure_guess(asm, y):
@@ -710,7 +743,7 @@ def _newton(asm, y, *, tol, max_iterations, t, where):
         F, _ = asm.residual(y)
         J = asm.matrix(asm.jacobian(y))[:na, :na].tocsc()
         try:
-            dz = spla.splu(J).solve(-F[:na])
+            dz = _factor(J).solve(-F[:na])
         except RuntimeError:
             raise LossOfStability(f"{where}{when}: singular equilibrium Jacobian; "
                                   f"{_diagnose(asm, y)}") from None
@@ -843,7 +876,7 @@ class _Rodas:
         sigma = 1.0 / (h * gamma)
         S = a.matrix(sigma * a._mass_data - self.data)
         try:
-            lu = spla.splu(S)
+            lu = _factor(S)
         except RuntimeError:
             raise _SingularJacobian() from None
         self.c["factorisations"] += 1
@@ -868,7 +901,13 @@ class _Rodas:
         y1 = y0 + Mw @ K
         if not _admissible(a, y1):
             return False, np.inf, None
-        err = float(np.max(np.abs(K[ns - 1]) / self._scale(y0, y1)))
+        scaled = np.abs(K[ns - 1]) / self._scale(y0, y1)
+        # positions: the length of each vertex's error vector, so that the control does not
+        # depend on the orientation of the tissue
+        ex_v = K[ns - 1, :2 * a.nv].reshape(a.nv, 2)
+        scaled[:2 * a.nv] = np.repeat(np.hypot(ex_v[:, 0], ex_v[:, 1]), 2) / (
+            self.rtol * self.length + self.atol_L)
+        err = float(np.max(scaled))
         # water exchanged in this step, from the stage recursion of the summed water rows:
         # sigma sum(K_V,s) = E(Y_s) + grad E . K_s + sum_j C_sj sum(K_V,j) / h
         sums = np.empty(ns)
@@ -920,6 +959,7 @@ class _Recorder:
         except LossOfStability as exc:
             fail(LossOfStability, str(exc))
         self.residual = max(self.residual, a.scaled_residual(z))
+        z[:2 * a.nv] = a.aligned(z).ravel()
         self.rows.append((t, z))
         self.i_out += 1
         if callbacks:

@@ -52,11 +52,11 @@ def test_residual_and_jacobian_match_numpy_twin(osmolytes):
     model = wavy_model(osmolytes)
     asm, y = random_state(model)
     F, ex = asm.residual(y)
-    F_ref, ex_ref = ref.residual(y, *asm.args, asm.rot, asm.r0)
+    F_ref, ex_ref = ref.residual(y, *asm.args, asm.cidx, asm.cval, asm.r0)
     np.testing.assert_allclose(F, F_ref, rtol=1e-12, atol=1e-13)
     assert ex == pytest.approx(ex_ref, rel=1e-12)
     J = asm.matrix(asm.jacobian(y)).toarray()
-    J_ref = ref.jacobian(y, *asm.args, asm.rot).toarray()
+    J_ref = ref.jacobian(y, *asm.args, asm.cidx, asm.cval).toarray()
     np.testing.assert_allclose(J, J_ref, rtol=1e-12, atol=1e-12)
 
 
@@ -194,7 +194,7 @@ def test_water_balance_to_round_off_and_equilibrium_at_every_output():
     for i in range(res.t.size):
         y = asm.state(res.vertices[i], res.pressure[i], res.volume[i], res.rest_length[i])
         y[asm.oM:asm.oM + 3] = 0.0
-        F, _ = ref.residual(y, *asm.args, asm.rot, asm.r0)
+        F, _ = ref.residual(y, *asm.args, asm.cidx, asm.cval, asm.r0)
         T = np.abs(res.tension[i]).max()
         assert np.abs(F[:2 * cx.n_vertices]).max() < 1e-10 * T
         assert np.all(np.abs(F[asm.oP:asm.oP + cx.n_cells]) < 1e-10 * res.volume[i])
@@ -268,7 +268,7 @@ def test_invariant_under_rigid_motion():
     run = dict(t_span=(0.0, 1.0), t_eval=[0.0, 1.0], strain0=0.05, rtol=1e-8)
     res = VertexTissue(cx, **kw).simulate(**run)
     res2 = VertexTissue(moved, **kw).simulate(**run)
-    np.testing.assert_allclose(res2.pressure, res.pressure, rtol=1e-9)
+    np.testing.assert_allclose(res2.pressure, res.pressure, rtol=1e-10)
     np.testing.assert_allclose(res2.vertices, res.vertices @ Rm.T + [5.0, -3.0], atol=1e-9)
     assert res2.stats["steps"] == res.stats["steps"]
 
