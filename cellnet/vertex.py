@@ -202,6 +202,8 @@ class VertexResult:
         ``run_seconds``, ``unknowns``.
     success : bool
     message : str
+    cell_vertices : list of int arrays
+        Each cell's counter-clockwise vertex cycle (indices into ``vertices``).
     """
 
     t: np.ndarray
@@ -217,6 +219,13 @@ class VertexResult:
     stats: dict = field(default_factory=dict)
     success: bool = True
     message: str = ""
+    cell_vertices: list = field(default_factory=list)
+
+    def polygons(self, i):
+        """The cells at output ``i`` as a list of ``(m_c, 2)`` vertex arrays (for drawing,
+        e.g. with ``matplotlib.collections.PolyCollection``)."""
+        X = self.vertices[i]
+        return [X[c] for c in self.cell_vertices]
 
 
 class LossOfStability(IntegrationError):
@@ -232,27 +241,12 @@ def _warm_up():
     if "vertex" in _COMPILED:
         return 0.0
     start = time.perf_counter()
-    square = _SimpleComplex([[0, 0], [1, 0], [1, 1], [0, 1]], [[0, 1], [1, 2], [2, 3], [3, 0]],
-                            [[0, -1]] * 4, [[0, 1, 2, 3]], [[0, 1, 2, 3]])
+    square = _complex_from_polygons([np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0],
+                                               [0.0, 1.0]])])
     VertexTissue(square, k=1.0, psi_star=1.0).simulate((0.0, 1e-2), t_eval=[1e-2],
                                                        _warm=True)
     _COMPILED["vertex"] = time.perf_counter() - start
     return _COMPILED["vertex"]
-
-
-class _SimpleComplex:
-    """A minimal cell complex (the fields the model reads)."""
-
-    dim = 2
-    periodic = False
-    box = None
-
-    def __init__(self, vertices, wall_vertices, wall_cells, cell_vertices, cell_walls):
-        self.vertices = np.asarray(vertices, dtype=float)
-        self.wall_vertices = np.asarray(wall_vertices, dtype=np.int64)
-        self.wall_cells = np.asarray(wall_cells, dtype=np.int64)
-        self.cell_vertices = [np.asarray(c, dtype=np.int64) for c in cell_vertices]
-        self.cell_walls = [np.asarray(c, dtype=np.int64) for c in cell_walls]
 
 
 def network_parameters(Y, tau, e_star, side):
@@ -1024,13 +1018,18 @@ class _Recorder:
         return VertexResult(t=t, vertices=X, volume=V, pressure=p, water_potential=p - pi,
                             osmotic_pressure=pi, rest_length=L, wall_length=length,
                             wall_strain=strain, tension=m.Y * strain, stats=stats,
-                            success=success, message=message)
+                            success=success, message=message,
+                            cell_vertices=[cx_c for cx_c in np.split(m.complex.cyc,
+                                                                     m.complex.ptr[1:-1])])
 
 
 # -- small complexes built here until the shared cell-complex builders cover these cases ----
 def _complex_from_polygons(polygons, tol=1e-9):
-    """A cell complex from counter-clockwise polygons (``(m_i, 2)`` arrays) that share
-    vertices exactly where they touch (coordinates matched to ``tol`` times the size)."""
+    """A :class:`cellnet.CellComplex` from counter-clockwise polygons (``(m_i, 2)`` arrays)
+    that share vertices exactly where they touch (coordinates matched to ``tol`` times the
+    size)."""
+    from .geometry import CellComplex
+
     allpts = np.concatenate(polygons)
     scale = tol * max(float(np.ptp(allpts)), 1.0)
     keys, vertices = {}, []
@@ -1043,22 +1042,18 @@ def _complex_from_polygons(polygons, tol=1e-9):
                 keys[key] = len(vertices)
                 vertices.append((x, y))
             ids.append(keys[key])
-        cell_vertices.append(np.array(ids, dtype=np.int64))
-    walls, wall_cells, cell_walls = {}, [], []
+        cell_vertices.append(ids)
+    walls, wall_vertices, wall_cells = {}, [], []
     for i, cv in enumerate(cell_vertices):
-        ws = []
         for a, b in zip(cv, np.roll(cv, -1)):
             key = (min(a, b), max(a, b))
-            if key not in walls:
+            if key not in walls:  # oriented counter-clockwise around its first cell
                 walls[key] = len(walls)
+                wall_vertices.append((a, b))
                 wall_cells.append([i, -1])
             else:
                 wall_cells[walls[key]][1] = i
-            ws.append(walls[key])
-        cell_walls.append(np.array(ws, dtype=np.int64))
-    wall_vertices = np.array(list(walls), dtype=np.int64).reshape(-1, 2)
-    return _SimpleComplex(np.array(vertices), wall_vertices, np.array(wall_cells),
-                          cell_vertices, cell_walls)
+    return CellComplex(np.array(vertices), wall_vertices, wall_cells, len(polygons))
 
 
 def _regular_polygon_complex(n, side=1.0, centre=(0.0, 0.0)):
@@ -1067,18 +1062,3 @@ def _regular_polygon_complex(n, side=1.0, centre=(0.0, 0.0)):
     th = 2.0 * np.pi * np.arange(n) / n
     return _complex_from_polygons([np.stack([centre[0] + R * np.cos(th),
                                              centre[1] + R * np.sin(th)], axis=1)])
-
-
-def _honeycomb_complex(nx, ny, side=1.0):
-    """``nx`` by ``ny`` regular hexagons of side ``side`` (pointy-top, odd rows shifted),
-    laid out as :func:`cellnet.hex_lattice` with spacing ``sqrt(3) side``."""
-    d = np.sqrt(3.0) * side
-    h = 1.5 * side
-    th = np.deg2rad(30.0 + 60.0 * np.arange(6))
-    hexagon = side * np.stack([np.cos(th), np.sin(th)], axis=1)
-    polys = []
-    for r in range(ny):
-        for c in range(nx):
-            centre = np.array([(c + 0.5 + 0.5 * (r % 2)) * d, (r + 0.5) * h])
-            polys.append(centre + hexagon)
-    return _complex_from_polygons(polys)

@@ -2,19 +2,21 @@
 regular polygon against its two-ODE reduction, a honeycomb against the network model,
 water balance, equilibrium at every output, pressures as energy derivatives, invariance,
 temporal order, loss of stability and bad input."""
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 import cellnet
-from cellnet import _vertex_kernels as VK
 from cellnet import _vertex_reference as ref
 from cellnet import vertex as vx
 from cellnet.vertex import LossOfStability, VertexTissue
 
 
 def honeycomb(nx=3, ny=3, side=1.0):
-    return vx._honeycomb_complex(nx, ny, side)
+    """The cell complex of a bounded hexagonal tissue of wall length ``side``."""
+    return cellnet.hex_lattice(nx, ny, spacing=np.sqrt(3.0) * side).geometry
 
 
 def ref_args(model, asm):
@@ -228,20 +230,18 @@ def test_pressures_are_energy_derivatives_at_fixed_rest_lengths():
 # -- invariance ----------------------------------------------------------------------------------
 
 def permuted(cx, seed=1):
+    """The same complex with vertices, walls and cells renumbered (and inner walls turned)."""
     rng = np.random.default_rng(seed)
-    nv, nw, nc = cx.vertices.shape[0], cx.wall_vertices.shape[0], len(cx.cell_vertices)
+    nv, nw, nc = cx.vertices.shape[0], cx.wall_vertices.shape[0], cx.n_cells
     pv, pw, pc = rng.permutation(nv), rng.permutation(nw), rng.permutation(nc)
-    iv, iw, ic = np.argsort(pv), np.argsort(pw), np.argsort(pc)  # old -> new
+    iv, ic = np.argsort(pv), np.argsort(pc)  # old -> new
+    wv = iv[cx.wall_vertices[pw]]
     wc = cx.wall_cells[pw]
-    wc = np.where(wc >= 0, ic[np.maximum(wc, 0)], -1)[:, ::-1]
-    cells_v, cells_w = [], []
-    for old in pc:
-        shift = rng.integers(len(cx.cell_vertices[old]))  # start the cycle elsewhere
-        cells_v.append(np.roll(iv[cx.cell_vertices[old]], -shift))
-        cells_w.append(np.roll(iw[cx.cell_walls[old]], -shift))
-    new = vx._SimpleComplex(cx.vertices[pv], iv[cx.wall_vertices[pw]][:, ::-1], wc, cells_v,
-                            cells_w)
-    return new, pv, pw, pc
+    wc = np.where(wc >= 0, ic[np.maximum(wc, 0)], -1)
+    turn = wc[:, 1] >= 0  # an inner wall seen from its other cell: reversed
+    wv[turn] = wv[turn, ::-1]
+    wc[turn] = wc[turn, ::-1]
+    return cellnet.CellComplex(cx.vertices[pv], wv, wc, nc), pv, pw, pc
 
 
 def test_invariant_under_relabelling():
@@ -262,8 +262,8 @@ def test_invariant_under_rigid_motion():
     cx = honeycomb(3, 2)
     th = 0.7
     Rm = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-    moved = vx._SimpleComplex(cx.vertices @ Rm.T + [5.0, -3.0], cx.wall_vertices,
-                              cx.wall_cells, cx.cell_vertices, cx.cell_walls)
+    moved = cellnet.CellComplex(cx.vertices @ Rm.T + [5.0, -3.0], cx.wall_vertices,
+                                cx.wall_cells, cx.n_cells)
     kw = dict(Y=np.linspace(1.0, 1.6, 6), e_star=0.01, kappa_outer=0.3, k=0.2, psi_star=0.05)
     run = dict(t_span=(0.0, 1.0), t_eval=[0.0, 1.0], strain0=0.05, rtol=1e-8)
     res = VertexTissue(cx, **kw).simulate(**run)
@@ -341,8 +341,10 @@ def test_bad_parameters_are_named(kw, match):
 
 def test_bad_geometry_is_named():
     cx = honeycomb(2, 1)
-    cw = vx._SimpleComplex(cx.vertices, cx.wall_vertices, cx.wall_cells,
-                           [c[::-1] for c in cx.cell_vertices], cx.cell_walls)
+    cw = SimpleNamespace(dim=2, periodic=False, vertices=cx.vertices,
+                         wall_vertices=cx.wall_vertices, wall_cells=cx.wall_cells,
+                         cell_vertices=[c[::-1] for c in cx.cell_vertices],
+                         cell_walls=[np.roll(w[::-1], -1) for w in cx.cell_walls])
     with pytest.raises(ValueError, match="^geometry:"):
         VertexTissue(cw)
     with pytest.raises(ValueError, match="^geometry: this CellNetwork has no cell complex"):
