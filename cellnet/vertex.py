@@ -32,6 +32,10 @@ the analytic Jacobian assembled by the compiled kernels of :mod:`cellnet._vertex
 Newton iteration sits inside the time step; Newton is used only for the consistent initial
 state and to put each output exactly on the equilibrium manifold.
 
+Division
+--------
+Optional (``division=True``): Errera's rule, see :class:`VertexTissue`.
+
 Stability
 ---------
 A polygon of elastic walls with a fixed area is a mechanism at zero tension (an isolated
@@ -203,7 +207,11 @@ class VertexResult:
     success : bool
     message : str
     cell_vertices : list of int arrays
-        Each cell's counter-clockwise vertex cycle (indices into ``vertices``).
+        Each cell's counter-clockwise vertex cycle (indices into ``vertices``); after
+        divisions, one such list per output time.
+    n_cells : ndarray (n_t,) of int
+        Number of cells at each output (changes with division; the fields are then lists of
+        per-output arrays, as in :class:`cellnet.TissueResult`).
     """
 
     t: np.ndarray
@@ -220,12 +228,19 @@ class VertexResult:
     success: bool = True
     message: str = ""
     cell_vertices: list = field(default_factory=list)
+    n_cells: np.ndarray = None
+
+    @property
+    def divided(self):
+        """True when cells divided during the run (the fields are then per-output lists)."""
+        return isinstance(self.volume, list)
 
     def polygons(self, i):
         """The cells at output ``i`` as a list of ``(m_c, 2)`` vertex arrays (for drawing,
         e.g. with ``matplotlib.collections.PolyCollection``)."""
         X = self.vertices[i]
-        return [X[c] for c in self.cell_vertices]
+        cycles = self.cell_vertices[i] if self.divided else self.cell_vertices
+        return [X[c] for c in cycles]
 
 
 class LossOfStability(IntegrationError):
@@ -296,45 +311,82 @@ class VertexTissue:
     outer_wall_factor : float
         Multiplies ``Y`` on the outer walls (``> 0``); ``0.5`` makes a free regular honeycomb
         an exact equilibrium (an outer wall is one cell's wall, an inner wall two).
+    division : bool
+        A cell whose water volume reaches twice its birth volume (the initial one, or its
+        volume when it was born) divides at the end of that step by the shortest straight cut
+        through its area centroid (Errera's rule, :func:`errera_cut`). The two walls the cut
+        crosses are split at the new vertices (each piece keeps the wall's parameters and its
+        strain); the new wall between the daughters gets the mean modulus, growth rate
+        ``1/tau``, threshold and conductance of the mother's walls, and their mean strain.
+        Water and conserved osmolytes are shared in proportion to the daughters' areas (the
+        total is unchanged); the daughters inherit the mother's per-cell parameters; the
+        equilibrium is solved again before the run goes on. Results then hold one array per
+        output time (:attr:`VertexResult.divided`).
     """
 
     def __init__(self, geometry, *, Y=1.0, tau=1.0, e_star=0.0, kappa=1.0, kappa_outer=0.0,
                  psi_outer=0.0, k=0.0, psi_star=0.0, pi=0.0, osmolytes="fixed",
-                 outer_wall_factor=1.0):
+                 outer_wall_factor=1.0, division=False):
         if osmolytes not in OSMOLYTE_MODES:
             raise ValueError(f"osmolytes: expected one of {OSMOLYTE_MODES}, got {osmolytes!r}")
+        if not isinstance(division, (bool, np.bool_)):
+            raise ValueError(f"division: expected True or False, got {division!r}")
         cx = _as_complex(geometry)
         self.complex = cx
-        self.osmolytes = osmolytes
         nc, nw = cx.n_cells, cx.n_walls
+        X = cx.vertices
+        self._geometry_arrays()
+        factor = validation.positive("outer_wall_factor", outer_wall_factor)
+        Yw = self._per_wall("Y", Y, lower=0.0, strict=True)
+        per_wall = dict(
+            Y=np.where(self.inner, Yw, factor * Yw),
+            tau=self._per_wall("tau", tau, lower=0.0, strict=True, allow_inf=True,
+                               transform=lambda v: 1.0 / v),
+            e_star=self._per_wall("e_star", e_star, lower=0.0),
+            kappa=validation.per_item("kappa", kappa, nw,
+                                      self.wall_midpoint if callable(kappa) else None,
+                                      lower=0.0))
+        cells = self.cell_centroid
+        per_cell = dict(
+            kappa_outer=validation.per_item("kappa_outer", kappa_outer, nc, cells, lower=0.0),
+            psi_outer=validation.per_item("psi_outer", psi_outer, nc, cells),
+            k=validation.per_item("k", k, nc, cells, lower=0.0),
+            psi_star=validation.per_item("psi_star", psi_star, nc, cells),
+            pi=validation.per_item("pi", pi, nc, cells, lower=0.0,
+                                   strict=(osmolytes == "conserved")))
+        self.division = bool(division)
+        self._build(cx, osmolytes=osmolytes, outer_wall_factor=factor, per_wall=per_wall,
+                    per_cell=per_cell)
+
+    def _geometry_arrays(self):
+        cx = self.complex
         X = cx.vertices
         self.cell_centroid = _cell_centroids(X, cx.ptr, cx.cyc)
         self.wall_midpoint = 0.5 * (X[cx.wall_vertices[:, 0]] + X[cx.wall_vertices[:, 1]])
         self.inner = (cx.wall_cells >= 0).all(axis=1)
-        factor = validation.positive("outer_wall_factor", outer_wall_factor)
-        self.Y = self._per_wall("Y", Y, lower=0.0, strict=True)
-        self.Y = np.where(self.inner, self.Y, factor * self.Y)
-        self.tau = self._per_wall("tau", tau, lower=0.0, strict=True, allow_inf=True,
-                                  transform=lambda v: 1.0 / v)
-        self.e_star = self._per_wall("e_star", e_star, lower=0.0)
-        cells = self.cell_centroid
-        if callable(kappa):
-            self.kappa = validation.per_item("kappa", kappa, nw, self.wall_midpoint, lower=0.0)
-        else:
-            self.kappa = validation.per_item("kappa", kappa, nw, None, lower=0.0)
-        self.kappa_outer = validation.per_item("kappa_outer", kappa_outer, nc, cells, lower=0.0)
-        self.psi_outer = validation.per_item("psi_outer", psi_outer, nc, cells)
-        self.k = validation.per_item("k", k, nc, cells, lower=0.0)
-        self.psi_star = validation.per_item("psi_star", psi_star, nc, cells)
-        self.pi = validation.per_item("pi", pi, nc, cells, lower=0.0,
-                                      strict=(osmolytes == "conserved"))
+
+    def _build(self, cx, *, osmolytes, outer_wall_factor, per_wall, per_cell):
+        """Set the model's arrays from checked per-wall and per-cell values (also used for
+        the tissue after a division, without checking again)."""
+        if getattr(self, "complex", None) is not cx:
+            self.complex = cx if isinstance(cx, _Complex) else _as_complex(cx)
+            self._geometry_arrays()
+            self.division = True
+        cx = self.complex
+        nc = cx.n_cells
+        self.osmolytes = osmolytes
+        self.outer_wall_factor = outer_wall_factor
+        for key, value in per_wall.items():
+            setattr(self, key, np.ascontiguousarray(value, dtype=float))
+        for key, value in per_cell.items():
+            setattr(self, key, np.ascontiguousarray(value, dtype=float))
         own = np.where(cx.wall_cells[:, 0] >= 0, cx.wall_cells[:, 0], cx.wall_cells[:, 1])
         # per-wall conductance per unit length and outside potential, as the kernels take them
         self._cw = np.where(self.inner, self.kappa, self.kappa_outer[own])
         self._psiw = np.where(self.inner, 0.0, self.psi_outer[own])
         self.volume = np.bincount(np.repeat(np.arange(nc), np.diff(cx.ptr)),
-                                  _corner_cross(X, cx.ptr, cx.cyc), minlength=nc) * 0.5
-        self._pattern = None
+                                  _corner_cross(cx.vertices, cx.ptr, cx.cyc),
+                                  minlength=nc) * 0.5
 
     def _per_wall(self, name, value, *, lower, strict=False, allow_inf=False,
                   transform=None):
@@ -509,11 +561,13 @@ class VertexTissue:
         X = cx.vertices
         l0 = np.hypot(*(X[cx.wall_vertices[:, 1]] - X[cx.wall_vertices[:, 0]]).T)
         L0 = l0 / (1.0 + strain)
-        asm = self._setup(X, self._osmolyte_values(V0))
+        osm = self._osmolyte_values(V0)
+        asm = self._setup(X, osm)
         y = asm.state(X, np.zeros(nc), V0, L0)
         y[asm.oP:asm.oP + nc] = _pressure_guess(asm, y)
         counters = dict(steps=0, rejected_steps=0, factorisations=0, linear_solves=0,
-                        rhs_evaluations=0, jacobian_evaluations=0, newton_iterations=0)
+                        rhs_evaluations=0, jacobian_evaluations=0, newton_iterations=0,
+                        divisions=0)
         rec = _Recorder(self, asm, t_eval)
         try:
             counters["newton_iterations"] += _newton(asm, y, tol=1e-11, max_iterations=50,
@@ -526,13 +580,24 @@ class VertexTissue:
             raise
         stepper = _Rodas(asm, y, rtol=rtol, atol=atol, counters=counters)
         total0 = float(y[asm.oV:asm.oV + nc].sum())
+        model, birth = self, V0.copy()
+        ledger = dict(exchanged=0.0, step_residual=0.0)  # of the segments before divisions
+
+        def balance():
+            b = stepper.balance(total0)
+            b["exchanged_volume"] += ledger["exchanged"]
+            b["step_residual"] = max(b["step_residual"], ledger["step_residual"])
+            a = stepper.asm
+            total = float(stepper.y[a.oV:a.oV + a.nc].sum())
+            b["water_balance_error"] = (total - total0 - b["exchanged_volume"]) / total0
+            return b
         extra = dict(compile_seconds=compile_seconds, method="Rodas4 (index-1 DAE, singular "
                      "mass matrix)", linear_solver="sparse LU (SuperLU) of the full Jacobian",
                      unknowns=asm.N, rtol=rtol, atol=atol)
 
         def fail(exc_type, message, cause=None):
             extra.update(run_seconds=time.perf_counter() - start)
-            extra.update(stepper.balance(total0))
+            extra.update(balance())
             res = rec.result(counters, extra, success=False, message=message)
             err = exc_type(message, partial=res)
             if cause is not None:
@@ -590,8 +655,24 @@ class VertexTissue:
                 rec.record_interpolated(t, t_new, stepper, counters, callbacks, fail)
             t, h = t_new, h_next
             last_rejected = False
+            if self.division and t < t1:
+                V_now = stepper.y[asm.oV:asm.oV + asm.nc]
+                due = np.flatnonzero(V_now >= 2.0 * birth)
+                if due.size:
+                    ledger["exchanged"] += stepper.exchanged
+                    ledger["step_residual"] = max(ledger["step_residual"],
+                                                  stepper.step_residual)
+                    try:
+                        model, asm, y, osm, birth = _divide_cells(model, asm, stepper.y, osm,
+                                                                  birth, due, t)
+                    except LossOfStability as exc:
+                        fail(LossOfStability, str(exc))
+                    counters["divisions"] += int(due.size)
+                    stepper = _Rodas(asm, y, rtol=rtol, atol=atol, counters=counters)
+                    rec.set_segment(model, asm)
         extra.update(run_seconds=time.perf_counter() - start)
-        extra.update(stepper.balance(total0))
+        extra.update(balance())
+        extra.update(unknowns=asm.N)
         return rec.result(counters, extra, success=True, message="reached the end of t_span")
 
 
@@ -939,10 +1020,17 @@ class _Recorder:
     """Output rows (Newton-polished onto the equilibrium manifold) and the callbacks."""
 
     def __init__(self, model, asm, t_eval):
-        self.model, self.asm, self.t_eval = model, asm, t_eval
+        self.t_eval = t_eval
+        self.segments = []
+        self.set_segment(model, asm)
         self.i_out = 0
         self.rows = []
         self.residual = 0.0
+
+    def set_segment(self, model, asm):
+        """Outputs from now on belong to this tissue (a new one after each division)."""
+        self.model, self.asm = model, asm
+        self.segments.append((model, asm))
 
     def _emit(self, t, y, counters, callbacks, fail):
         a = self.asm
@@ -954,7 +1042,7 @@ class _Recorder:
             fail(LossOfStability, str(exc))
         self.residual = max(self.residual, a.scaled_residual(z))
         z[:2 * a.nv] = a.aligned(z).ravel()
-        self.rows.append((t, z))
+        self.rows.append((t, z, len(self.segments) - 1))
         self.i_out += 1
         if callbacks:
             state = self._state(z)
@@ -995,13 +1083,12 @@ class _Recorder:
             v.setflags(write=False)
         return state
 
-    def result(self, counters, extra, *, success, message):
-        a = self.asm
-        m = self.model
-        nv, nc, nw = a.nv, a.nc, a.nw
-        n_t = len(self.rows)
-        Z = np.array([z for _, z in self.rows]).reshape(n_t, a.N)
-        t = np.array([t for t, _ in self.rows], dtype=float)
+    def _arrays(self, rows, seg):
+        """Time-first arrays of the rows of one segment (one topology)."""
+        m, a = self.segments[seg]
+        nv, nc = a.nv, a.nc
+        n_t = len(rows)
+        Z = np.array([z for _, z, _ in rows]).reshape(n_t, a.N)
         X = Z[:, :2 * nv].reshape(n_t, nv, 2)
         p = Z[:, a.oP:a.oP + nc]
         V = Z[:, a.oV:a.oV + nc]
@@ -1012,15 +1099,31 @@ class _Recorder:
         strain = length / L - 1.0
         osm = a.args[13]
         pi = osm / V if m.osmolytes == "conserved" else np.broadcast_to(osm, V.shape).copy()
+        return dict(vertices=X, volume=V, pressure=p, water_potential=p - pi,
+                    osmotic_pressure=pi, rest_length=L, wall_length=length,
+                    wall_strain=strain, tension=m.Y * strain)
+
+    def result(self, counters, extra, *, success, message):
+        t = np.array([r[0] for r in self.rows], dtype=float)
+        used = sorted({r[2] for r in self.rows}) or [len(self.segments) - 1]
+        cycles = [np.split(m.complex.cyc, m.complex.ptr[1:-1]) for m, _ in self.segments]
         stats = dict(counters)
         stats.update(extra)
         stats.update(equilibrium_residual=self.residual)
-        return VertexResult(t=t, vertices=X, volume=V, pressure=p, water_potential=p - pi,
-                            osmotic_pressure=pi, rest_length=L, wall_length=length,
-                            wall_strain=strain, tension=m.Y * strain, stats=stats,
-                            success=success, message=message,
-                            cell_vertices=[cx_c for cx_c in np.split(m.complex.cyc,
-                                                                     m.complex.ptr[1:-1])])
+        if len(used) == 1:
+            fields = self._arrays(self.rows, used[0])
+            topo = cycles[used[0]]
+            n_cells = np.full(t.size, self.segments[used[0]][1].nc, dtype=np.int64)
+        else:  # cells divided: one array per output time, and each output's cycles
+            fields = {}
+            for seg in used:
+                part = self._arrays([r for r in self.rows if r[2] == seg], seg)
+                for key, arr in part.items():
+                    fields.setdefault(key, []).extend(list(arr))
+            topo = [cycles[r[2]] for r in self.rows]
+            n_cells = np.array([self.segments[r[2]][1].nc for r in self.rows], dtype=np.int64)
+        return VertexResult(t=t, **fields, stats=stats, success=success, message=message,
+                            cell_vertices=topo, n_cells=n_cells)
 
 
 # -- small complexes built here until the shared cell-complex builders cover these cases ----
@@ -1062,3 +1165,186 @@ def _regular_polygon_complex(n, side=1.0, centre=(0.0, 0.0)):
     th = 2.0 * np.pi * np.arange(n) / n
     return _complex_from_polygons([np.stack([centre[0] + R * np.cos(th),
                                              centre[1] + R * np.sin(th)], axis=1)])
+
+
+# -- division (Errera's rule) -----------------------------------------------------------------
+def _divide_cells(model, asm, y, osm, birth, cells, t):
+    """Divide ``cells`` (indices in ``model``) one after the other; return the new tissue,
+    its assembly, its consistent state (equilibrium re-solved), osmolytes and birth volumes.
+
+    The state is first moved rigidly onto the output frame, which the new tissue then uses as
+    its reference, so that the outputs stay continuous across the division.
+    """
+    y = y.copy()
+    y[:2 * asm.nv] = asm.aligned(y).ravel()
+    for i in cells:
+        model, (X, p, V, L), osm, birth = _divide_cell(model, y, osm, birth, int(i))
+        asm = model._setup(X, osm)
+        y = asm.state(X, p, V, L)
+    _newton(asm, y, tol=1e-11, max_iterations=50, t=t, where="equilibrium after division")
+    problem = _instability(asm, y)
+    if problem is not None:
+        raise LossOfStability(f"after dividing cell(s) {list(map(int, cells))} at "
+                              f"t={t:.6g}: {problem}")
+    return model, asm, y, osm, birth
+
+
+def _chord(P, c, theta):
+    """Where the line through ``c`` in direction ``theta`` leaves the polygon ``P`` (ccw).
+
+    Returns ``(length, (j_plus, lam_plus), (j_minus, lam_minus))``: the chord length and, on
+    each side, the edge ``j`` (from ``P[j]`` to ``P[j+1]``) it crosses and the fraction along
+    it; ``None`` when the line passes within ``1e-6`` of a vertex (a degenerate cut).
+    """
+    u = np.array([np.cos(theta), np.sin(theta)])
+    Q = np.roll(P, -1, axis=0)
+    E = Q - P
+    # solve c + s u = P + lam E for (s, lam)
+    det = E[:, 0] * u[1] - E[:, 1] * u[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = P - c
+        s = (E[:, 0] * rel[:, 1] - E[:, 1] * rel[:, 0]) / det
+        lam = (u[0] * rel[:, 1] - u[1] * rel[:, 0]) / det
+    ok = np.isfinite(s) & (lam >= 0.0) & (lam < 1.0)
+    plus = np.flatnonzero(ok & (s > 0))
+    minus = np.flatnonzero(ok & (s < 0))
+    if plus.size == 0 or minus.size == 0:
+        return None
+    jp = plus[np.argmin(s[plus])]
+    jm = minus[np.argmax(s[minus])]
+    if min(lam[jp], 1 - lam[jp], lam[jm], 1 - lam[jm]) < 1e-6:
+        return None
+    return s[jp] - s[jm], (int(jp), float(lam[jp])), (int(jm), float(lam[jm]))
+
+
+def errera_cut(P):
+    """The shortest straight cut through the area centroid of the polygon ``P`` (ccw,
+    ``(m, 2)``): ``(length, (j1, lam1), (j2, lam2))`` as :func:`_chord` (the cut runs from
+    edge ``j2`` to edge ``j1``). Searched on 360 directions, then refined by golden section."""
+    c = _cell_centroids(P, np.array([0, len(P)]), np.arange(len(P)))[0]
+    thetas = np.linspace(0.0, np.pi, 360, endpoint=False)
+    best = None
+    for th in thetas:
+        r = _chord(P, c, th)
+        if r is not None and (best is None or r[0] < best[1][0]):
+            best = (th, r)
+    th0 = best[0]
+    lo, hi = th0 - np.pi / 360, th0 + np.pi / 360
+    g = (np.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(40):
+        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
+        ra, rb = _chord(P, c, a), _chord(P, c, b)
+        if ra is None or rb is None:
+            break
+        if ra[0] < rb[0]:
+            hi = b
+        else:
+            lo = a
+    r = _chord(P, c, 0.5 * (lo + hi))
+    return r if r is not None and r[0] <= best[1][0] else best[1]
+
+
+def _divide_cell(model, y, osm, birth, i):
+    """Split cell ``i`` of ``model`` (state ``y``) by :func:`errera_cut`.
+
+    Returns ``(new_model, y_new, osm_new, birth_new)``. The cut adds two vertices on the
+    walls it crosses, splitting each into two pieces that keep its parameters and share its
+    rest length in proportion to their lengths (same strain); the new wall between the
+    daughters gets the mean parameters of the mother's walls and the mean strain of them.
+    Water (and conserved osmolytes) are shared in proportion to the daughters' areas, so the
+    total is unchanged; the daughters' birth volumes are their volumes. The vertex positions
+    are not moved: the caller re-solves the equilibrium.
+    """
+    from .geometry import CellComplex
+
+    cx = model.complex
+    nv, nc, nw = cx.n_vertices, cx.n_cells, cx.n_walls
+    oP, oM, oV, oL = (int(v) for v in VK.offsets(nv, nc))
+    X = y[:2 * nv].reshape(nv, 2)
+    L = y[oL:]
+    cyc = cx.cyc[cx.ptr[i]:cx.ptr[i + 1]]
+    cw = cx.cyc_walls[cx.ptr[i]:cx.ptr[i + 1]]
+    m = cyc.size
+    P = X[cyc]
+    _, (j1, lam1), (j2, lam2) = errera_cut(P)
+    P1 = P[j1] + lam1 * (P[(j1 + 1) % m] - P[j1])
+    P2 = P[j2] + lam2 * (P[(j2 + 1) % m] - P[j2])
+    n1, n2 = nv, nv + 1
+    d_a, d_b = i, nc  # daughter A keeps the label: it runs n1 -> cyc[j1+1] ... cyc[j2] -> n2
+    in_a = np.zeros(m, dtype=bool)  # walls of the mother (by position) that go to A
+    k = (j1 + 1) % m
+    while k != j2:
+        in_a[k] = True
+        k = (k + 1) % m
+    wv = [tuple(v) for v in cx.wall_vertices]
+    wc = cx.wall_cells.copy()
+    strain = np.empty(nw)
+    VK.wall_strain(y, nv, nc, cx.wall_vertices, strain)
+    Lw = L.copy()
+    per_wall = dict(Y=model.Y.copy(), tau=model.tau.copy(), e_star=model.e_star.copy(),
+                    kappa=model.kappa.copy())
+    new_L, new_par, new_wv, new_wc = [], {key: [] for key in per_wall}, [], []
+
+    def relabel(w, cell):
+        wc[w] = np.where(wc[w] == i, cell, wc[w])
+
+    for pos in range(m):
+        w = cw[pos]
+        if pos not in (j1, j2):
+            relabel(w, d_a if in_a[pos] else d_b)
+    for pos, nn, lam in ((j1, n1, lam1), (j2, n2, lam2)):
+        w = cw[pos]
+        a, b = wv[w]
+        start = cyc[pos]  # the mother's walk along this wall goes start -> end
+        frac = lam if a == start else 1.0 - lam  # fraction from a to the new vertex
+        # A holds the half touching cyc[j1+1] (after n1) or cyc[j2] (before n2)
+        a_side_vertex = cyc[(pos + 1) % m] if pos == j1 else cyc[pos]
+        piece_a_cell = d_a if a == a_side_vertex else d_b   # the piece (a, nn)
+        piece_b_cell = d_b if piece_a_cell == d_a else d_a  # the piece (nn, b)
+        cells = wc[w].copy()
+        wv[w] = (a, nn)
+        Lw_w = L[w]
+        Lw[w] = Lw_w * frac
+        wc[w] = np.where(cells == i, piece_a_cell, cells)
+        new_wv.append((nn, b))
+        new_wc.append(np.where(cells == i, piece_b_cell, cells))
+        new_L.append(Lw_w * (1.0 - frac))
+        for key, arr in per_wall.items():
+            new_par[key].append(arr[w])
+    # the new wall, counter-clockwise around A: n2 -> n1
+    outer = ~model.inner[cw]
+    Yw = np.where(outer, per_wall["Y"][cw] / model.outer_wall_factor, per_wall["Y"][cw])
+    new_wv.append((n2, n1))
+    new_wc.append(np.array([d_a, d_b]))
+    length = float(np.hypot(*(P2 - P1)))
+    new_L.append(length / (1.0 + float(np.mean(strain[cw]))))
+    new_par["Y"].append(float(np.mean(Yw)))
+    new_par["tau"].append(float(1.0 / np.mean(1.0 / per_wall["tau"][cw])))
+    new_par["e_star"].append(float(np.mean(per_wall["e_star"][cw])))
+    new_par["kappa"].append(float(np.mean(per_wall["kappa"][cw])))
+    X_new = np.vstack([X, P1, P2])
+    complex_new = CellComplex(X_new, wv + new_wv, np.vstack([wc, np.array(new_wc)]), nc + 1)
+    child = VertexTissue.__new__(VertexTissue)
+    per_cell = dict(kappa_outer=model.kappa_outer, psi_outer=model.psi_outer, k=model.k,
+                    psi_star=model.psi_star, pi=model.pi)
+    walls = {key: np.concatenate([per_wall[key], new_par[key]]) for key in per_wall}
+    child._build(complex_new, osmolytes=model.osmolytes,
+                 outer_wall_factor=model.outer_wall_factor,
+                 per_wall=walls, per_cell={key: np.append(v, v[i]) for key, v in
+                                          per_cell.items()})
+    # state of the child: positions, pressures (the mother's for both), volumes, rest lengths
+    A = child.volume
+    V = y[oV:oV + nc]
+    share = A[d_a] / (A[d_a] + A[d_b])
+    V_new = np.append(V, 0.0)
+    V_new[d_a], V_new[d_b] = V[i] * share, V[i] - V[i] * share
+    osm_new = np.append(osm, 0.0)
+    if model.osmolytes == "conserved":
+        osm_new[d_a], osm_new[d_b] = osm[i] * share, osm[i] - osm[i] * share
+    else:
+        osm_new[d_b] = osm[i]
+    birth_new = np.append(birth, 0.0)
+    birth_new[d_a], birth_new[d_b] = V_new[d_a], V_new[d_b]
+    p_new = np.append(y[oP:oP + nc], y[oP + i])
+    L_new = np.concatenate([Lw, new_L])
+    return child, (X_new, p_new, V_new, L_new), osm_new, birth_new

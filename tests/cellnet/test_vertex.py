@@ -360,3 +360,66 @@ def test_bad_run_arguments_are_named(kw, match):
     args.update(kw)
     with pytest.raises(ValueError, match=match):
         VertexTissue(honeycomb(2, 2)).simulate(**args)
+
+
+# -- division (Errera's rule) ------------------------------------------------------------------
+
+def test_errera_cut_is_the_shortest_chord_through_the_centroid():
+    side = 1.3
+    cx = vx._regular_polygon_complex(6, side)
+    length, (j1, lam1), (j2, lam2) = vx.errera_cut(cx.vertices[cx.cell_vertices[0]])
+    assert length == pytest.approx(np.sqrt(3.0) * side, rel=1e-9)  # between opposite edges
+    assert lam1 == pytest.approx(0.5, abs=1e-6) and lam2 == pytest.approx(0.5, abs=1e-6)
+    rect = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 1.0], [0.0, 1.0]])
+    length, _, _ = vx.errera_cut(rect)
+    assert length == pytest.approx(1.0, rel=1e-9)
+
+
+def test_division_conserves_water_osmolytes_and_rest_lengths():
+    model = VertexTissue(honeycomb(2, 2), Y=np.array([1.0, 1.5, 2.0, 1.2]), k=1.0,
+                         psi_star=0.05, pi=0.2, osmolytes="conserved", division=True)
+    asm, y = random_state(model, seed=3)
+    vx._newton(asm, y, tol=1e-12, max_iterations=30, t=None, where="test")
+    osm = model._osmolyte_values(model.volume)
+    birth = model.volume.copy()
+    nc, nw = model.complex.n_cells, model.complex.n_walls
+    strain = np.empty(nw)
+    vx.VK.wall_strain(y, asm.nv, nc, model.complex.wall_vertices, strain)
+    i = 1
+    child, (X, p, V, L), osm2, birth2 = vx._divide_cell(model, y, osm, birth, i)
+    V0 = y[asm.oV:asm.oV + nc]
+    assert child.complex.n_cells == nc + 1 and child.complex.n_walls == nw + 3
+    assert V.sum() == pytest.approx(V0.sum(), rel=1e-15)
+    assert osm2.sum() == pytest.approx(osm.sum(), rel=1e-15)
+    np.testing.assert_allclose(V, child.volume, rtol=1e-9)  # water = the daughters' areas
+    np.testing.assert_allclose(osm2[[i, nc]] / V[[i, nc]], osm[i] / V0[i], rtol=1e-12)
+    # every old wall keeps its strain (split walls: both pieces), the new one gets the mean
+    wv = child.complex.wall_vertices
+    e = np.hypot(*(X[wv[:, 1]] - X[wv[:, 0]]).T) / L - 1.0
+    old = np.arange(nw)
+    mother_walls = model.complex.cyc_walls[model.complex.ptr[i]:model.complex.ptr[i + 1]]
+    np.testing.assert_allclose(e[old], strain, rtol=1e-9)
+    split = np.flatnonzero(L[:nw] != y[asm.oL:])  # the two walls the cut crosses
+    assert split.size == 2 and np.all(np.isin(split, mother_walls))
+    np.testing.assert_allclose(np.sort(e[nw:nw + 2]), np.sort(strain[split]), rtol=1e-9)
+    assert e[-1] == pytest.approx(strain[mother_walls].mean(), rel=1e-12)
+    assert L[:nw].sum() + L[nw:nw + 2].sum() == pytest.approx(y[asm.oL:].sum(), rel=1e-14)
+
+
+def test_dividing_tissue_keeps_its_water_balance_and_equilibrium():
+    model = VertexTissue(honeycomb(2, 2), Y=np.linspace(1.0, 2.0, 4), k=2.0, psi_star=0.3,
+                         tau=0.5, kappa=0.5, kappa_outer=0.2, psi_outer=0.1, division=True)
+    res = model.simulate((0.0, 3.0), strain0=0.05, t_eval=np.linspace(0.0, 3.0, 13))
+    assert res.divided and res.stats["divisions"] >= 4
+    assert np.all(np.diff(res.n_cells) >= 0) and res.n_cells[-1] == 4 + res.stats["divisions"]
+    assert abs(res.stats["water_balance_error"]) < 1e-13
+    assert res.stats["equilibrium_residual"] < 1e-10
+    assert all(np.all(e > 0) for e in res.wall_strain)
+    for i in range(res.t.size):
+        assert len(res.polygons(i)) == res.n_cells[i] == res.volume[i].size
+        areas = [0.5 * np.sum(P[:, 0] * np.roll(P[:, 1], -1) - np.roll(P[:, 0], -1) * P[:, 1])
+                 for P in res.polygons(i)]
+        np.testing.assert_allclose(areas, res.volume[i], rtol=1e-9)
+    # no cell much beyond twice its birth size: the largest is below twice the initial one
+    # plus what one step adds
+    assert max(v.max() for v in res.volume) < 2.2 * model.volume.max()
