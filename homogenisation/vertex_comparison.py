@@ -1,0 +1,273 @@
+"""Where mechanical coupling changes the hydraulics: vertex model, network model, continuum.
+
+The same honeycomb scene runs in three models:
+
+* the vertex model (:class:`cellnet.VertexTissue`): walls shared and elastic, pressures the
+  multipliers of the area constraints;
+* the network model (:class:`cellnet.Tissue`) on the same lattice with the mapped parameters
+  ``E = Y/(2 sqrt(3) a)``, ``tau = tau_w``, ``eps* = 2 e*`` (each cell its own grown volume);
+* the continuum (the 1D competition problem of :mod:`homogenisation.compare`, exact, for the
+  stiffness step across a strip).
+
+Units: wall side ``a = 1`` (centre distance ``l = sqrt(3)``), ``Y = 1`` in the stiff tissue,
+``tau = 1``. The network modulus is then ``E0 = 1/(2 sqrt(3))``; pressures are reported in
+units of ``E0``. Water comes from a uniform bulk source ``k (psi* - psi)`` with
+``k E0 tau = 1`` and ``psi* = 0.1 E0``; no water crosses the outer walls (their modulus is half
+the inner one, which keeps a uniform free honeycomb regular). The hydraulic length is
+``L_h = sqrt(K E0 tau)`` with the hexagonal lattice's ``K = kappa l``; ``L_h/l`` is set
+through ``kappa``.
+
+Scenes (each over ``t_end`` with outputs every ``tau/4``):
+
+(a) *Stiffness step* in a strip of ``nx x ny`` cells: ``Y`` drops by ``eta`` for ``x > x_mid``.
+    Measured: the pressure drop ``Delta p`` between the far halves, the slope at the step from
+    a straight-line fit of the cell pressures within one ``l`` of it, and the transition
+    length ``L_c = -Delta p/(2 p'(0))`` in units of ``L_h``; the continuum's ``L_c`` is the
+    exact instantaneous value (``homogenisation.compare.instantaneous_continuum``).
+(b) *Soft patch*: the cells within ``r_patch`` of the centre have ``Y`` reduced by
+    ``eta``. Measured: the relative area gain of the patch over ``t_end`` minus that of the
+    far tissue (the patch's *excess growth*) in each model, and for isolated Lockhart cells
+    (network with ``kappa = 0``).
+(c) *Fast-growing region*: the cells within ``r_patch`` of the centre have ``tau`` divided by
+    4 and no threshold. Measured: the relative area gain of each cell against its distance
+    from the centre; the deepest deficit of the ring around the region relative to the far
+    tissue (``inhibition``; negative: the neighbours grow less) and where it sits.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+SQ3 = math.sqrt(3.0)
+E0 = 1.0 / (2.0 * SQ3)   # network modulus of the stiff tissue (Y = 1, a = 1)
+CENTRE = SQ3             # centre distance l of the honeycomb of side 1
+STRAIN0 = 0.05           # initial wall strain (areal strain (1 + s)^2 - 1)
+E_STAR = 0.01            # wall threshold (network eps* = 0.02)
+PSI_STAR = 0.1 * E0      # bulk source potential
+K_BULK = 1.0 / E0        # k E0 tau = 1
+
+
+def kappa_for(lh_over_l):
+    """``kappa`` giving ``L_h/l`` on the honeycomb (``K = kappa l``, ``L_h^2 = K E0 tau``)."""
+    return (lh_over_l * CENTRE) ** 2 / (CENTRE * E0)
+
+
+def _models(nx, ny, lh_over_l, *, Y_cell, tau_cell, e_star_cell):
+    import cellnet
+    from cellnet import vertex as vx
+
+    net_geo = cellnet.hex_lattice(nx, ny, spacing=CENTRE)
+    kappa = kappa_for(lh_over_l)
+    vt = vx.VertexTissue(net_geo, Y=Y_cell, tau=tau_cell, e_star=e_star_cell, kappa=kappa,
+                         k=K_BULK, psi_star=PSI_STAR, outer_wall_factor=0.5)
+    # the network's grown volumes are the vertex tissue's rest areas
+    net = cellnet.hex_lattice(nx, ny, spacing=CENTRE / (1.0 + STRAIN0))
+    mapped = dict(E=Y_cell / (2.0 * SQ3), tau=tau_cell, eps_star=2.0 * e_star_cell)
+    tissue = cellnet.Tissue(net, kappa=kappa, k=K_BULK, psi_star=PSI_STAR, **mapped)
+    isolated = cellnet.Tissue(net, kappa=0.0, k=K_BULK, psi_star=PSI_STAR, **mapped)
+    return vt, tissue, isolated, net_geo.position
+
+
+def _run(vt, tissue, isolated, t_end, rtol):
+    t_eval = np.linspace(0.0, t_end, int(round(4 * t_end)) + 1)
+    start = time.perf_counter()
+    rv = vt.simulate((0.0, t_end), strain0=STRAIN0, t_eval=t_eval, rtol=rtol)
+    sec_v = time.perf_counter() - start
+    eps_A0 = (1.0 + STRAIN0) ** 2 - 1.0
+    rn = tissue.simulate((0.0, t_end), strain0=eps_A0, t_eval=t_eval, rtol=rtol)
+    ri = isolated.simulate((0.0, t_end), strain0=eps_A0, t_eval=t_eval, rtol=rtol)
+    return rv, rn, ri, sec_v
+
+
+def stiffness_step(lh_over_l, *, nx=40, ny=4, eta=0.3, t_end=3.0, rtol=1e-6):
+    """Scene (a): ``(row, profiles)``, the row with the transition lengths (units ``L_h``)
+    and the pressure drops (units ``E0``) of the three models."""
+    from .compare import CompetitionScene, instantaneous_continuum
+
+    x_mid = 0.5 * CENTRE * (nx + 0.5)
+
+    def Y(m):
+        return np.where(m[:, 0] > x_mid, 1.0 - eta, 1.0)
+
+    import cellnet
+    pos = cellnet.hex_lattice(nx, ny, spacing=CENTRE).position
+    Yc = Y(pos)
+    vt, tissue, isolated, pos = _models(nx, ny, lh_over_l, Y_cell=Yc, tau_cell=1.0,
+                                        e_star_cell=E_STAR)
+    rv, rn, _, sec = _run(vt, tissue, isolated, t_end, rtol)
+    L_h = lh_over_l * CENTRE
+    x = pos[:, 0] - x_mid
+    out = dict(lh_over_l=lh_over_l, seconds_vertex=sec)
+    for name, p in (("vertex", rv.pressure[-1]), ("network", rn.pressure[-1])):
+        far = 0.25 * (x.max() - x.min())
+        dP = p[x < -far].mean() - p[x > far].mean()
+        near = np.abs(x) <= CENTRE
+        slope = np.polyfit(x[near], p[near], 1)[0]
+        out[f"L_c_{name}"] = float(-dP / (2.0 * slope) / L_h)
+        out[f"Delta_p_{name}"] = float(dP / E0)
+    scene = CompetitionScene(eta=eta, k=K_BULK * E0, p_star=PSI_STAR / E0,
+                             eps_star=2.0 * E_STAR, half_length=0.5 * nx * CENTRE / L_h)
+    cont = instantaneous_continuum(np.array([0.0]), scene)
+    out["L_c_continuum"] = float(cont["L_c"])
+    out["Delta_p_continuum"] = float(cont["Delta_p"])
+    s_grid = np.linspace(x.min(), x.max(), 400) / L_h
+    far = 0.25 * (x.max() - x.min())
+
+    def normalised(p, xs, cut):  # 1 on the stiff far side, 0 on the soft far side
+        lo, hi = p[xs > cut].mean(), p[xs < -cut].mean()
+        return (p - lo) / (hi - lo)
+
+    profile = dict(x=x / L_h, p_vertex=normalised(rv.pressure[-1], x, far),
+                   p_network=normalised(rn.pressure[-1], x, far), s=s_grid,
+                   p_continuum=normalised(instantaneous_continuum(s_grid, scene)["p"],
+                                          s_grid, far / L_h))
+    return out, profile
+
+
+def _radial(pos, nx, ny):
+    c = pos.mean(axis=0)
+    return np.hypot(*(pos - c).T)
+
+
+def soft_patch(lh_over_l, *, n=14, eta=0.5, r_patch=2.2, t_end=2.0, rtol=1e-6):
+    """Scene (b): ``(row, extra)``, the row with the excess relative area gain of the patch
+    in each model."""
+    import cellnet
+    pos = cellnet.hex_lattice(n, n, spacing=CENTRE).position
+    r = _radial(pos, n, n) / CENTRE
+    patch = r <= r_patch
+    far = r >= min(r_patch + 3.0, r.max() - 1.0)
+    Yc = np.where(patch, 1.0 - eta, 1.0)
+    vt, tissue, isolated, _ = _models(n, n, lh_over_l, Y_cell=Yc, tau_cell=1.0,
+                                      e_star_cell=E_STAR)
+    rv, rn, ri, sec = _run(vt, tissue, isolated, t_end, rtol)
+    out = dict(lh_over_l=lh_over_l, seconds_vertex=sec, patch_cells=int(patch.sum()))
+    gains = {}
+    for name, res in (("vertex", rv), ("network", rn), ("isolated", ri)):
+        gain = res.volume[-1] / res.volume[0] - 1.0
+        gains[name] = gain
+        out[f"excess_{name}"] = float(gain[patch].mean() - gain[far].mean())
+        out[f"far_gain_{name}"] = float(gain[far].mean())
+    return out, dict(result=rv, gains=gains, patch=patch)
+
+
+def fast_region(lh_over_l, *, n=14, speed=4.0, r_patch=1.5, t_end=2.0, rtol=1e-6):
+    """Scene (c): ``(row, extra)``, the row with the inhibition of the neighbours and its
+    range (units ``l``) in each model."""
+    import cellnet
+    pos = cellnet.hex_lattice(n, n, spacing=CENTRE).position
+    r = _radial(pos, n, n) / CENTRE
+    fast = r <= r_patch
+    tau_c = np.where(fast, 1.0 / speed, 1.0)
+    e_c = np.where(fast, 0.0, E_STAR)
+    vt, tissue, isolated, _ = _models(n, n, lh_over_l, Y_cell=np.ones(n * n), tau_cell=tau_c,
+                                      e_star_cell=e_c)
+    rv, rn, ri, sec = _run(vt, tissue, isolated, t_end, rtol)
+    out = dict(lh_over_l=lh_over_l, seconds_vertex=sec, fast_cells=int(fast.sum()))
+    rels = {}
+    far = r >= r.max() - 2.0
+    ring = (~fast) & (r <= r_patch + 4.0)
+    for name, res in (("vertex", rv), ("network", rn), ("isolated", ri)):
+        gain = res.volume[-1] / res.volume[0] - 1.0
+        rel = gain / gain[far].mean() - 1.0
+        i = np.flatnonzero(ring)[np.argmin(rel[ring])]
+        out[f"inhibition_{name}"] = float(rel[i])
+        out[f"inhibition_distance_{name}"] = float(r[i])
+        out[f"fast_gain_{name}"] = float(gain[fast].mean())
+        # e-folding range of the deficit: deficit-weighted mean distance beyond the region
+        d = np.where(-rel[~fast] > 1e-9, -rel[~fast], 0.0)  # round-off is no deficit
+        out[f"inhibition_range_{name}"] = (float(np.sum(d * (r[~fast] - r_patch)) / d.sum())
+                                           if d.sum() > 0 else 0.0)
+        rels[name] = rel
+    return out, dict(r=r, rel=rels, fast=fast)
+
+
+def run_study(lh_values=(0.5, 1.0, 2.0), *, quick=False, out_dir=None):
+    """All three scenes for each ``L_h/l``.
+
+    Returns ``dict(step=[...], patch=[...], fast=[...], files=[...])``: one row (dict of
+    numbers, see the scene functions) per ``L_h/l``. With ``out_dir``, writes
+    ``vertex_comparison_{step,patch,fast}.csv`` and ``vertex_comparison.png`` there (the
+    profiles of the ``L_h/l = 1`` runs, or the first value when 1 is not among them).
+    ``quick`` runs one ``L_h/l`` on smaller tissues over one ``tau``.
+    """
+    if quick:
+        lh_values = lh_values[:1]
+        kw_a, kw_bc = dict(nx=16, ny=2, t_end=1.0), dict(n=8, t_end=1.0)
+    else:
+        kw_a, kw_bc = {}, {}
+    show = 1.0 if 1.0 in lh_values else lh_values[0]
+    rows = dict(step=[], patch=[], fast=[])
+    shown = {}
+    for v in lh_values:
+        for key, fn, kw in (("step", stiffness_step, kw_a), ("patch", soft_patch, kw_bc),
+                            ("fast", fast_region, kw_bc)):
+            row, extra = fn(v, **kw)
+            rows[key].append(row)
+            if v == show:
+                shown[key] = extra
+    files = []
+    if out_dir is not None:
+        import csv
+        import os
+
+        os.makedirs(out_dir, exist_ok=True)
+        for key, table in rows.items():
+            path = os.path.join(out_dir, f"vertex_comparison_{key}.csv")
+            with open(path, "w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=list(table[0]))
+                w.writeheader()
+                w.writerows(table)
+            files.append(path)
+        path = os.path.join(out_dir, "vertex_comparison.png")
+        _figure(path, shown, show)
+        files.append(path)
+    rows["files"] = files
+    return rows
+
+
+def _figure(path, shown, lh):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    a = shown["step"]
+    ax = axes[0]
+    ax.plot(a["s"], a["p_continuum"], "k-", label="continuum (exact, instantaneous)")
+    ax.plot(a["x"], a["p_network"], "s", ms=3, mfc="none", label="network model")
+    ax.plot(a["x"], a["p_vertex"], "o", ms=3, label="vertex model")
+    ax.set_xlabel("x / L_h (step at 0)")
+    ax.set_ylabel("(p - p_soft) / (p_stiff - p_soft)")
+    ax.set_title(f"(a) stiffness step, L_h/l = {lh:g}")
+    ax.legend(fontsize=8)
+    b = shown["patch"]
+    ax = axes[1]
+    res = b["result"]
+    gain = b["gains"]["vertex"]
+    pc = PolyCollection(res.polygons(-1), array=gain, cmap="viridis", edgecolors="k",
+                        linewidths=0.3)
+    ax.add_collection(pc)
+    ax.autoscale_view()
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    fig.colorbar(pc, ax=ax, shrink=0.8, label="relative area gain (vertex model)")
+    ax.set_title("(b) soft patch: deformed cells at t_end")
+    c = shown["fast"]
+    ax = axes[2]
+    for name, m in (("vertex", "o"), ("network", "s"), ("isolated", "x")):
+        sel = ~c["fast"]
+        ax.plot(c["r"][sel], c["rel"][name][sel], m, ms=3, mfc="none" if m == "s" else None,
+                label=f"{name}")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("distance from the centre / l")
+    ax.set_ylabel("area gain relative to far tissue - 1")
+    ax.set_title("(c) around a fast-growing region")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
