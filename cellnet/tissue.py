@@ -19,6 +19,7 @@ length/(time pressure) (per unit wall area), ``k`` in 1/(time pressure).
 """
 from __future__ import annotations
 
+import functools
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -26,24 +27,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _kernels as K
-from . import integrate, validation
+from . import integrate, trackers, validation
+from ._files import padded_rows
+from .errors import ConservationWarning, IntegrationError
 from .validation import per_item as _as_values
 from .network import CellNetwork
 
 GROWTH_LAWS = ("linear", "green")
 OSMOLYTE_MODES = ("fixed", "conserved")
-
-
-class IntegrationError(RuntimeError):
-    """A run stopped for a numerical reason; ``.partial`` holds what was computed so far."""
-
-    def __init__(self, message, partial=None):
-        super().__init__(message)
-        self.partial = partial
-
-
-class ConservationWarning(RuntimeWarning):
-    """The water balance of a finished run is off by more than round-off."""
 
 
 def _is_chain(network: CellNetwork) -> bool:
@@ -248,7 +239,7 @@ class Tissue:
     def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
                  max_steps=10**6, first_step=None, fixed_step=None,
                  check_conservation=True, checkpoint=None, checkpoint_steps=100,
-                 restart=None, on_checkpoint=None):
+                 restart=None, on_checkpoint=None, callbacks=None):
         """Integrate the network with the adaptive Rodas4 scheme.
 
         Parameters
@@ -271,7 +262,8 @@ class Tissue:
             studies); the last step is shortened to hit ``t_span[1]``.
         checkpoint : str or os.PathLike, optional
             Write a restart checkpoint (HDF5, atomically replaced) to this file every
-            ``checkpoint_steps`` accepted steps.
+            ``checkpoint_steps`` accepted steps (a :class:`cellnet.trackers.CheckpointTracker`
+            added to ``callbacks``).
         checkpoint_steps : int
             Accepted steps between checkpoints.
         restart : str or os.PathLike, optional
@@ -282,6 +274,12 @@ class Tissue:
         check_conservation : bool
             Warn (:class:`ConservationWarning`) if the final water balance is off by more than
             ``1e-9`` relative.
+        callbacks : sequence of callable, optional
+            Trackers (:mod:`cellnet.trackers`), each called as ``cb(t, state)`` at every output
+            time (``state``: ``kind = "output"``, ``volume``, ``grown_volume``, ``steps``)
+            and at pauses of the loop every ``steps`` accepted steps (the smallest ``steps``
+            attribute among them; ``kind = "pause"``, also ``checkpoint``, a function
+            returning the restart record). Pauses change no result bit.
 
         Returns
         -------
@@ -290,7 +288,9 @@ class Tissue:
         Raises
         ------
         IntegrationError
-            On a step-size collapse or too many steps, with ``.partial`` the result so far.
+            On a step-size collapse or too many steps, with ``.partial`` the result so far;
+            also when a callback raises (chained to its exception), ``.partial`` the result
+            up to the last output time it was called at.
         """
         t0, t1 = validation.time_span(t_span)
         t_eval = validation.output_times(t_eval, t0, t1)
@@ -306,6 +306,10 @@ class Tissue:
         check_conservation = validation.boolean("check_conservation", check_conservation)
         if on_checkpoint is not None and not callable(on_checkpoint):
             raise ValueError(f"on_checkpoint: expected a callable, got {on_checkpoint!r}")
+        callbacks = trackers.checked_callbacks(callbacks)
+        if checkpoint is not None:
+            callbacks.append(trackers.CheckpointTracker(checkpoint, checkpoint_steps,
+                                                        on_checkpoint))
         osm_amount = self.pi * V  # conserved osmolytes: pi0 V0
         P = self._parameter_array(osm_amount)
         cond = np.ascontiguousarray(self.conductance)
@@ -333,12 +337,13 @@ class Tissue:
         solver_name = "tridiagonal (compiled Thomas)" if self.is_chain else ""
         divisions = 0
         birth = G.copy()
-        every = checkpoint_steps if checkpoint is not None else 0
+        failure = None  # (exception of a callback, rows kept)
         fingerprint = self._fingerprint(t0, t1, t_eval, rtol, atol, fixed_step, strain0)
         if restart is not None:
             V, G, P, cond, birth, state, rows, divisions, total0 = _load_restart(
                 restart, fingerprint)
         while True:
+            every = trackers.pause_steps(callbacks)  # a progress tracker adapts its steps
             first = state.i_out
             sub_t = t_eval[first:]  # the kernel fills rows for the outputs still to come
             out_V = np.empty((sub_t.size, V.size))
@@ -363,16 +368,21 @@ class Tissue:
             # modified) by a division, so the rows stay valid at no extra memory per output
             osm_row, E_row = P[K.P_OSM], P[K.P_E]
             rows.extend((out_V[r], out_G[r], osm_row, E_row) for r in range(local.i_out))
+            failure = _notify_outputs(callbacks, t_eval, first, out_V, out_G, local.i_out,
+                                      state)
+            if failure is None and status == K.STATUS_CHECKPOINT:
+                record = functools.partial(_restart_record, fingerprint, V, G, P, cond,
+                                           birth, state, rows, divisions, total0)
+                exc = trackers.notify(callbacks, state.t, _pause_state(V, G, state, record))
+                failure = None if exc is None else (exc, len(rows))
+            if failure is not None:
+                break
             if status == K.STATUS_DIVISION:
                 V, G, P, cond, birth, n_div = _divide_chain(V, G, P, cond, birth,
                                                              osm_conserved)
                 divisions += n_div
                 continue
             if status == K.STATUS_CHECKPOINT:
-                _save_restart(checkpoint, fingerprint, V, G, P, cond, birth, state, rows,
-                              divisions, total0)
-                if on_checkpoint is not None:
-                    on_checkpoint(checkpoint)
                 continue
             break
         run_seconds = time.perf_counter() - start
@@ -384,6 +394,10 @@ class Tissue:
                      divisions=divisions, method="Rodas4",
                      linear_solver=solver_name, compile_seconds=compile_seconds,
                      run_seconds=run_seconds, rtol=rtol, atol=atol)
+        if failure is not None:
+            exc, kept = failure
+            result = self._assemble(t_eval, rows[:kept], stats)
+            raise trackers.stopped(exc, result.t[-1] if kept else state.t, result) from exc
         result = self._assemble(t_eval, rows, stats)
         if status != K.STATUS_DONE:
             reason = {K.STATUS_STEP_COLLAPSE: f"step size collapsed below {h_min:.3g}",
@@ -504,23 +518,41 @@ class Tissue:
                            residual=float(np.max(np.abs(fV))))
 
 
-def _save_restart(path, fingerprint, V, G, P, cond, birth, state, rows, divisions, total0):
-    """Everything :func:`_load_restart` needs to continue a run exactly where it stopped."""
-    from .storage import _padded, save_checkpoint
+def _notify_outputs(callbacks, t_eval, first, out_V, out_G, n_new, state):
+    """Call the callbacks at the ``n_new`` output times of a segment that starts at output
+    ``first``; ``(exception, rows kept)`` of a callback that raised, or None."""
+    if not callbacks:
+        return None
+    steps = int(state.counters[0])
+    for r in range(n_new):
+        exc = trackers.notify(callbacks, float(t_eval[first + r]),
+                              {"kind": "output", "volume": out_V[r], "grown_volume": out_G[r],
+                               "steps": steps})
+        if exc is not None:
+            return exc, first + r + 1
+    return None
 
+
+def _pause_state(V, G, state, record):
+    """The ``state`` of a pause: current arrays, accepted steps, the restart record."""
+    return {"kind": "pause", "volume": V, "grown_volume": G,
+            "steps": int(state.counters[0]), "checkpoint": record}
+
+
+def _restart_record(fingerprint, V, G, P, cond, birth, state, rows, divisions, total0):
+    """Everything :func:`_load_restart` needs to continue a run exactly where it stopped:
+    ``(arrays, attributes)`` for :func:`cellnet.trackers.save_checkpoint`."""
     arrays = dict(V=V, G=G, P=P, cond=cond, birth=birth, counters=state.counters,
                   n_rows=np.array([r[0].size for r in rows], dtype=np.int64))
     for k, name in enumerate(("rows_V", "rows_G", "rows_osm", "rows_E")):
-        arrays[name] = _padded([r[k] for r in rows]) if rows else np.zeros((0, V.size))
+        arrays[name] = padded_rows([r[k] for r in rows]) if rows else np.zeros((0, V.size))
     attrs = dict(fingerprint=fingerprint, t=state.t, h=state.h, i_out=state.i_out,
                  divisions=divisions, total0=total0)
-    save_checkpoint(path, arrays, attrs)
+    return arrays, attrs
 
 
 def _load_restart(path, fingerprint):
-    from .storage import load_checkpoint
-
-    arrays, attrs = load_checkpoint(path)
+    arrays, attrs = trackers.load_checkpoint(path)
     if attrs["fingerprint"] != fingerprint:
         raise ValueError(f"restart: {path} was written by a run with other parameters or "
                          "arguments; it cannot be continued by this one")

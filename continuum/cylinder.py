@@ -839,12 +839,15 @@ class _DynamicModel:
 
 
 def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
-              method="BDF", progress=None):
+              method="BDF", progress=None, callbacks=None):
     from scipy.integrate import solve_ivp
+
+    from cellnet import trackers
 
     from .rod import Progress
 
     report = Progress(progress)
+    callbacks = trackers.checked_callbacks(callbacks)
     N = _v.integer("N", N, minimum=4)
     if N > MAX_DYNAMIC_N:
         raise ValueError(
@@ -953,6 +956,7 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
         sc["influx"][i] = np.pi * A * A * np.exp(lq[-1]) * dq[-1]
         fine.append((sol.t[i], sc["water"][i], sc["influx"][i]))
         report(sol.t[i])
+        _notify_output(callbacks, sol, i, Rn, out, sc, N)
     if sol.status == 0:
         report(t1)
     stats = dict(N=N, nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_unknowns=ny,
@@ -978,8 +982,27 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
     return result
 
 
+def _notify_output(callbacks, sol, i, R, out, sc, N):
+    """Call the callbacks at output ``i`` (its profiles and scalars as ``state``); a callback
+    that raises stops the run with the rows up to ``i`` (:class:`cellnet.IntegrationError`)."""
+    from cellnet import trackers
+
+    if not callbacks:
+        return
+    state = {"kind": "output", **{k: v[i] for k, v in out.items()},
+             **{k: v[i] for k, v in sc.items()}}
+    exc = trackers.notify(callbacks, float(sol.t[i]), state)
+    if exc is not None:
+        stats = dict(N=N, nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu,
+                     message="stopped by a callback")
+        partial = DynamicCylinder(t=sol.t[:i + 1], R=R, stats=stats,
+                                  **{k: v[:i + 1] for k, v in out.items()},
+                                  **{k: v[:i + 1] for k, v in sc.items()})
+        raise trackers.stopped(exc, float(sol.t[i]), partial) from exc
+
+
 def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
-                  method="BDF", progress=None):
+                  method="BDF", progress=None, callbacks=None):
     """Dynamic regime (Sec. 4.3.2, Fig. 7): radial, hoop and axial growth.
 
     Parameters
@@ -1010,6 +1033,11 @@ def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, init
         post-processing along the algebraic branch, most of the work: measured 1.07 s of
         1.31 s for Fig. 7; none during the integration that precedes it), and
         ``t_span[1]`` at the end. The result is bit for bit the same as without it.
+    callbacks : sequence of callable, optional
+        Trackers (:mod:`cellnet.trackers`), each called as ``cb(t, state)`` at every output
+        time once its row is computed (``state``: ``kind = "output"``, the profiles ``r, p,
+        t_r, ...`` and scalars ``a, zeta, zeta_dot, ...`` there); no pauses. A callback that
+        raises stops the run: :class:`cellnet.IntegrationError` with the rows so far.
 
     Returns
     -------
@@ -1017,7 +1045,7 @@ def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, init
     ``tau_theta * tau_z(R)`` (Fig. 7: ``tau_r = tau_theta = 10``); ``inf`` switches off.
     """
     return _simulate(self, t_span, N=N, t_eval=t_eval, rtol=rtol, atol=atol, initial=initial,
-                     method=method, progress=progress)
+                     method=method, progress=progress, callbacks=callbacks)
 
 
 Cylinder.simulate = _cyl_simulate

@@ -1402,7 +1402,7 @@ class Rod:
         import tempfile
 
         import cellnet
-        from cellnet.storage import load_checkpoint
+        from cellnet.trackers import load_checkpoint
 
         tissue = self.to_tissue()
         eps0 = V / G - 1.0

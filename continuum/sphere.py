@@ -507,6 +507,68 @@ class SphereSteady:
     state: np.ndarray
 
 
+class _StepWatch:
+    """The ``solve_ivp`` event of a sphere run: the progress report and the callbacks'
+    pauses at every accepted step, and the callbacks at the output times afterwards.
+
+    The event never changes sign (so the integration is the same as without it) unless a
+    callback raised: from then on it is negative after the last good time, a terminal
+    event, and the integration stops there.
+    """
+
+    def __init__(self, report, callbacks):
+        self.report, self.callbacks = report, callbacks
+        self.failure, self.t_ok = None, -np.inf
+
+    def __bool__(self):
+        return bool(self.report) or bool(self.callbacks)
+
+    def event(self):
+        from cellnet import trackers
+
+        def watch(t, y):
+            if self.failure is not None:
+                return 1.0 if t <= self.t_ok else -1.0
+            self.report(t)
+            exc = trackers.notify(self.callbacks, t, {"kind": "pause", "y": y})
+            if exc is None:
+                self.t_ok = t
+                return 1.0
+            self.failure = (exc, t)
+            if self.t_ok == -np.inf:  # the first call: let the event change sign after it
+                self.t_ok = t
+                return 1.0
+            return -1.0
+        watch.terminal = bool(self.callbacks)
+        return watch
+
+    def outputs(self, result):
+        """Call the callbacks at the output times of ``result``; raise the
+        :class:`cellnet.IntegrationError` of a callback that raised (here or at a pause)."""
+        from cellnet import trackers
+
+        for i, t in enumerate(result.t if self.callbacks else ()):
+            state = {"kind": "output", **{k: getattr(result, k)[i] for k in _TIME_FIRST}}
+            exc = trackers.notify(self.callbacks, float(t), state)
+            if exc is not None:
+                raise trackers.stopped(exc, float(t), _first_rows(result, i + 1)) from exc
+        if self.failure is not None:
+            exc, t = self.failure
+            raise trackers.stopped(exc, float(t), result) from exc
+        return result
+
+
+_TIME_FIRST = ("r", "r_faces", "p", "pi", "psi", "t_r", "t_theta", "T_r", "T_theta",
+               "alpha_r", "alpha_theta", "gamma_r", "gamma_theta", "inner_radius",
+               "outer_radius", "volume", "water_in", "water_out", "osmolytes", "osmolyte_in")
+
+
+def _first_rows(result, n):
+    """``result`` cut to its first ``n`` output times."""
+    return dataclasses.replace(result, t=result.t[:n],
+                               **{k: getattr(result, k)[:n] for k in _TIME_FIRST})
+
+
 @dataclasses.dataclass
 class SphereResult:
     """Time-dependent hollow sphere.  Arrays are time-first ``(n_t, N)`` at cell centres.
@@ -730,7 +792,7 @@ class Sphere:
 
     # ------------------------------------------------------------------ dynamics
     def simulate(self, t_span, *, t_eval=None, rtol=1e-6, atol=None, N=32, initial="elastic",
-                 method="BDF", progress=None):
+                 method="BDF", progress=None, callbacks=None):
         """Grow the shell (Fig. 8(b)).
 
         Parameters
@@ -755,6 +817,13 @@ class Sphere:
             ``progress(t)`` with the simulated time (``tau``), strictly increasing: ``t0``,
             then after every accepted step of the integrator (an event that never fires, so
             the result is bit for bit the same as without it), ending at ``t_span[1]``.
+        callbacks : sequence of callable, optional
+            Trackers (:mod:`cellnet.trackers`), each called as ``cb(t, state)`` at every
+            accepted step of the integrator (a pause: ``kind = "pause"``, ``y`` the
+            integrator's state vector) and, once the run is packaged, at every output time
+            (``kind = "output"``, the profiles and radii there). A callback that raises
+            stops the run: :class:`cellnet.IntegrationError` with the outputs up to the last
+            one before it. The result is bit for bit the same as without them.
 
         Returns
         -------
@@ -762,9 +831,11 @@ class Sphere:
         """
         from scipy.integrate import solve_ivp
 
+        from cellnet import trackers
+
         from .rod import Progress
 
-        report = Progress(progress)
+        watch = _StepWatch(Progress(progress), trackers.checked_callbacks(callbacks))
         N = _grid_size(N)
         try:
             t0, t1 = (float(v) for v in t_span)
@@ -801,11 +872,11 @@ class Sphere:
         import time as _time
         tic = _time.perf_counter()
         sol = solve_ivp(m.rhs, (t0, t1), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
-                        **({"events": report.event()} if report else {}))
+                        **({"events": watch.event()} if watch else {}))
         elapsed = _time.perf_counter() - tic
         if sol.status < 0:
             raise RuntimeError(f"sphere: integration failed: {sol.message}")
-        return self._package(m, sol, elapsed)
+        return watch.outputs(self._package(m, sol, elapsed))
 
     def _package(self, m, sol, elapsed):
         N = m.N

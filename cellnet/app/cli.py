@@ -26,10 +26,12 @@
     The benchmarks of ``cellnet.bench`` (when that module is installed).
 
 A progress line over simulated time goes to stderr during chain, network, rod, sphere and
-dynamic cylinder runs when stderr is a terminal (``--progress`` forces it, ``-q`` silences
-everything but errors; steady solutions and studies have none). Chain and network runs drive
-it by the integrator's checkpoint callback, the continuum models by the ``progress`` argument
-of their ``simulate`` methods; the result is the same with and without it.
+dynamic cylinder runs when stderr is a terminal and the run takes more than
+``PROGRESS_DELAY`` seconds (``--progress`` shows it at once, also when stderr is not a
+terminal; ``-q`` silences everything but errors; steady solutions and studies have none).
+It is a :class:`cellnet.trackers.ProgressTracker` given to the model's ``simulate`` (the
+rod's ``progress`` argument), and checkpoints are a
+:class:`cellnet.trackers.CheckpointTracker`; the result is the same with and without them.
 
 Exit codes: 0 success, 2 bad scene or arguments (nothing written), 3 numerical failure (the
 partial result is still written), 1 anything else.
@@ -42,45 +44,9 @@ import os
 import sys
 
 EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_NUMERICAL = 0, 1, 2, 3
-PROGRESS_STEPS = 200  # accepted steps between progress updates when not checkpointing
-
-
-class ProgressLine:
-    """A one-line progress bar over simulated time on ``stream`` (stderr).
-
-    Parameters
-    ----------
-    t_end : float
-        The end of the simulated time span (the model's time unit).
-    stream : file, optional
-        Default ``sys.stderr``.
-    width : int
-        Characters of the bar.
-
-    Calling it with a simulated time ``t`` redraws the line (at most once per percent);
-    :meth:`close` ends the line.
-    """
-
-    def __init__(self, t_end, stream=None, width=30):
-        self.t_end, self.stream, self.width = float(t_end), stream or sys.stderr, width
-        self.shown, self.percent = False, -1
-
-    def __call__(self, t):
-        frac = min(max(t / self.t_end, 0.0), 1.0) if self.t_end > 0 else 1.0
-        k = int(round(frac * self.width))
-        percent = int(100 * frac)
-        if self.shown and percent == self.percent and frac < 1.0:
-            return  # redraw once per percent: some models report every solver step
-        self.percent = percent
-        self.stream.write(f"\r[{'#' * k}{'.' * (self.width - k)}] t = {t:.4g} / "
-                          f"{self.t_end:.4g} ({100 * frac:3.0f}%)")
-        self.stream.flush()
-        self.shown = True
-
-    def close(self):
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
+#: wall-clock seconds before the progress line appears on a terminal (without --progress):
+#: runs that take less show none
+PROGRESS_DELAY = 3.0
 
 
 def _sidecar(checkpoint):
@@ -152,29 +118,34 @@ def _output_and_checkpoint(args, scene, side):
     return out, (checkpoint, every), None
 
 
-def _compute_with_progress(args, scenes, scene, prepared, out, checkpointing):
-    """Run the scene with the progress line (and its private checkpoint) when shown."""
-    from .registry import adapter
+def _trackers(args, scene, checkpointing):
+    """The progress line (or None) and the checkpoint tracker (or None) of a run."""
+    from cellnet.trackers import CheckpointTracker, ProgressTracker
+
+    from . import scene as scenes
 
     checkpoint, every = checkpointing
     t_end = scenes.simulated_time(scene)
-    show = not args.quiet and (args.progress or sys.stderr.isatty()) and t_end is not None
-    progress = ProgressLine(t_end) if show else None
-    progress_file = None
-    tissue_model = getattr(adapter(scene["model"]), "CHECKPOINTS", False)
-    if progress is not None and checkpoint is None and tissue_model:  # a private checkpoint
-        progress_file = os.path.join(os.path.dirname(os.path.abspath(out)),
-                                     f".{os.path.basename(out)}.progress.h5")
+    progress = None
+    if not args.quiet and t_end is not None and (args.progress or sys.stderr.isatty()):
+        progress = ProgressTracker(t_end, delay=0.0 if args.progress else PROGRESS_DELAY)
+    saver = CheckpointTracker(checkpoint, int(every)) if checkpoint is not None else None
+    return progress, saver
+
+
+def _compute_with_progress(args, scenes, scene, prepared, out, checkpointing):
+    """Run the scene with its trackers: the progress line, the checkpoints."""
+    progress, saver = _trackers(args, scene, checkpointing)
     try:
-        return scenes.compute(scene, prepared=prepared, checkpoint=checkpoint or progress_file,
-                              checkpoint_steps=int(every or PROGRESS_STEPS),
-                              restart=args.restart, progress=progress,
-                              out_dir=os.path.splitext(out)[0] + "_study")
+        outcome = scenes.compute(scene, prepared=prepared, restart=args.restart,
+                                 progress=progress, callbacks=[saver] if saver else None,
+                                 out_dir=os.path.splitext(out)[0] + "_study")
+        if progress is not None and outcome.ok:
+            progress(progress.t_end)  # the line ends at 100 % (outputs may end earlier)
+        return outcome
     finally:
         if progress is not None:
             progress.close()
-        if progress_file and os.path.exists(progress_file):
-            os.remove(progress_file)
 
 
 def _store_and_report(args, scenes, scene, outcome, out, checkpoint):

@@ -43,20 +43,19 @@ class RunContext:
 
     Attributes
     ----------
-    checkpoint : str, optional
-        Checkpoint file of chain and network runs.
-    checkpoint_steps : int
-        Accepted steps between checkpoints.
+    callbacks : list
+        Trackers (:mod:`cellnet.trackers`) for the models' ``simulate(callbacks=...)``:
+        progress, checkpoints.
     restart : str, optional
-        Checkpoint to continue from.
+        Checkpoint to continue from (chain and network runs).
     progress : callable, optional
-        ``progress(t)`` with the simulated time (models that report one).
+        ``progress(t)`` with the simulated time, for models that take a ``progress``
+        argument instead of callbacks (the rod).
     out_dir : str
         Folder of the tables and figures of a validity study.
     """
 
-    checkpoint: object = None
-    checkpoint_steps: int = 100
+    callbacks: list = field(default_factory=list)
     restart: object = None
     progress: object = None
     out_dir: str = "."

@@ -13,8 +13,21 @@ def simulated_time(scene: dict):
     return adapter(scene["model"]).simulated_time(scene)
 
 
+def _callbacks(callbacks, progress, checkpoint, checkpoint_steps):
+    """The trackers of a run: the given ones, the progress (as a callback), a checkpoint."""
+    from cellnet.trackers import CheckpointTracker, checked_callbacks
+
+    out = checked_callbacks(callbacks)
+    if progress is not None and progress not in out:
+        takes_state = hasattr(progress, "steps")  # a tracker: progress(t, state)
+        out.append(progress if takes_state else (lambda t, state: progress(t)))
+    if checkpoint is not None:
+        out.append(CheckpointTracker(checkpoint, checkpoint_steps))
+    return out
+
+
 def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100,
-            restart=None, progress=None, out_dir=None) -> Outcome:
+            restart=None, progress=None, out_dir=None, callbacks=None) -> Outcome:
     """Run a validated scene; nothing is written except checkpoints (and, for a comparison,
     its tables and figures in ``out_dir``).
 
@@ -22,19 +35,25 @@ def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100
     ----------
     prepared : object, optional
         The result of :func:`cellnet.app.validate.prepare` (built again when omitted).
-    checkpoint, checkpoint_steps, restart
-        Passed to :meth:`cellnet.Tissue.simulate` (chain and network models).
+    checkpoint, checkpoint_steps
+        A :class:`cellnet.trackers.CheckpointTracker` writing ``checkpoint`` every
+        ``checkpoint_steps`` accepted steps (chain and network models).
+    restart : str, optional
+        Continue a chain or network run from its checkpoint.
     progress : callable, optional
-        ``progress(t)`` with the simulated time: chain and network runs at each checkpoint
-        (so only with ``checkpoint``); dynamic rod, dynamic cylinder and sphere runs as
-        their ``simulate`` methods report it. The result is the same with and without it.
-        Steady models take none.
+        ``progress(t)`` with the simulated time (a :class:`cellnet.trackers.ProgressTracker`
+        or any callable): at the output times and pauses of chain, network, sphere and
+        dynamic cylinder runs, as the rod reports it. The result is the same with and
+        without it. Steady models take none.
     out_dir : str, optional
         Folder of a validity study's tables and figures (default: the current folder).
+    callbacks : sequence of callable, optional
+        More trackers (``cb(t, state)``, :mod:`cellnet.trackers`).
     """
     if prepared is None:
         prepared = prepare(scene)
-    context = RunContext(checkpoint=checkpoint, checkpoint_steps=checkpoint_steps,
+    context = RunContext(callbacks=_callbacks(callbacks, progress, checkpoint,
+                                              checkpoint_steps),
                          restart=restart, progress=progress, out_dir=out_dir or ".")
     return adapter(scene["model"]).compute(scene, prepared, context)
 

@@ -24,12 +24,13 @@ a finished one is expected (and an existing file survives a failed write).
 """
 from __future__ import annotations
 
-import contextlib
 import json
 import os
-import tempfile
 
 import numpy as np
+
+from cellnet._files import atomic_h5, json_default as _json_default, padded_rows as _padded
+from cellnet.trackers import load_checkpoint, save_checkpoint
 
 FIELDS = {
     "volume": ("volume", "cell volume V_i (2D: area x unit thickness)"),
@@ -39,59 +40,8 @@ FIELDS = {
     "osmotic_pressure": ("pressure", "osmotic pressure pi_i"),
 }
 
-
-def _padded(rows):
-    """Stack a list of 1D arrays into a NaN-padded 2D array (or pass a 2D array through)."""
-    if isinstance(rows, np.ndarray):
-        return rows
-    width = max((r.size for r in rows), default=0)
-    out = np.full((len(rows), width), np.nan)
-    for i, r in enumerate(rows):
-        out[i, :r.size] = r
-    return out
-
-
-def _json_default(obj):
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer, np.bool_)):
-        return obj.item()
-    return repr(obj)
-
-
-@contextlib.contextmanager
-def atomic_h5(path):
-    """Open a temporary HDF5 file beside ``path``; rename it over ``path`` only on success."""
-    import h5py
-
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".h5", dir=folder)
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as f:
-            yield f
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
-
-
-def save_checkpoint(path, arrays, attrs):
-    """Write a restart checkpoint atomically: ``arrays`` as datasets, ``attrs`` as JSON."""
-    with atomic_h5(path) as f:
-        f.attrs["checkpoint"] = json.dumps(attrs, default=_json_default)
-        for name, value in arrays.items():
-            f.create_dataset(name, data=np.asarray(value))
-
-
-def load_checkpoint(path):
-    """Read a checkpoint written by :func:`save_checkpoint`: ``(arrays, attrs)``."""
-    import h5py
-
-    with h5py.File(path, "r") as f:
-        return ({name: f[name][...] for name in f}, json.loads(f.attrs["checkpoint"]))
+__all__ = ["FIELDS", "atomic_h5", "save_result", "load_result", "save_datasets",
+           "save_checkpoint", "load_checkpoint"]
 
 
 def save_result(path, result, *, network=None, scene=None, units=None, fields=None,

@@ -16,26 +16,6 @@ def simulated_time(scene):
     return scene["run"]["t_end"]
 
 
-def _checkpoint_time(path):
-    import json
-
-    import h5py
-
-    with h5py.File(path, "r") as f:
-        return float(json.loads(f.attrs["checkpoint"])["t"])
-
-
-def _simulate_kwargs(scene, context):
-    r = scene["run"]
-    kwargs = dict(strain0=r["strain0"], t_eval=output_times_of(scene), rtol=r["rtol"])
-    if context.checkpoint is not None:
-        kwargs.update(checkpoint=context.checkpoint, checkpoint_steps=context.checkpoint_steps)
-        if context.progress is not None:
-            progress = context.progress
-            kwargs["on_checkpoint"] = lambda path: progress(_checkpoint_time(path))
-    return kwargs
-
-
 def run(scene, tissue, context):
     """Simulate ``tissue`` as the scene says: ``(result, ok, message)``.
 
@@ -44,10 +24,11 @@ def run(scene, tissue, context):
     """
     from cellnet.tissue import IntegrationError
 
-    kwargs = _simulate_kwargs(scene, context)
+    r = scene["run"]
     try:
-        result = tissue.simulate((0.0, scene["run"]["t_end"]), restart=context.restart,
-                                 **kwargs)
+        result = tissue.simulate((0.0, r["t_end"]), strain0=r["strain0"],
+                                 t_eval=output_times_of(scene), rtol=r["rtol"],
+                                 restart=context.restart, callbacks=context.callbacks)
     except IntegrationError as exc:
         return exc.partial, False, str(exc)
     except ValueError as exc:

@@ -160,17 +160,22 @@ def _compute_steady(scene, cyl):
     return Outcome("cylinder", True, "steady solution found", summary, st, extra=extra)
 
 
-def _compute_dynamic(scene, cyl, progress):
+def _compute_dynamic(scene, cyl, callbacks):
+    from cellnet.errors import IntegrationError
+
     c = scene["cylinder"]
     times = np.linspace(0.0, c["t_end"], output_count(c))
+    stop = None
     try:
         res, warned = caught(lambda: cyl.simulate((0.0, c["t_end"]), N=c["N"], t_eval=times,
-                                                  rtol=c["rtol"], progress=progress))
+                                                  rtol=c["rtol"], callbacks=callbacks))
+    except IntegrationError as exc:  # stopped by a tracker: the rows so far
+        res, warned, stop = exc.partial, [], str(exc)
     except SOLVE_ERRORS as exc:
         return Outcome("cylinder", False, f"dynamic run failed: {exc}", {}, None)
-    ok = len(res.t) == len(times) and not warned
-    message = "; ".join(warned) or ("reached the end of t_span" if ok else
-                                    str(res.stats.get("message", "stopped early")))
+    ok = stop is None and len(res.t) == len(times) and not warned
+    message = stop or "; ".join(warned) or ("reached the end of t_span" if ok else
+                                            str(res.stats.get("message", "stopped early")))
     summary = {"t_end": float(res.t[-1]), "a0": float(res.a[0]), "a": float(res.a[-1]),
                "zeta_dot": float(res.zeta_dot[-1]), "zeta": float(res.zeta[-1]),
                "mean_pressure": float(res.mean_pressure[-1]),
@@ -183,7 +188,7 @@ def compute(scene, cyl, context):
     """The steady solution (and map), or the dynamic run; a failed solve gives a failed
     outcome with the reason."""
     if scene["cylinder"]["dynamic"]:
-        return _compute_dynamic(scene, cyl, context.progress)
+        return _compute_dynamic(scene, cyl, context.callbacks)
     return _compute_steady(scene, cyl)
 
 

@@ -71,17 +71,23 @@ def build(scene):
 
 def compute(scene, sph, context):
     """Run the shell; a RuntimeWarning of the run (water balance) makes it a failure."""
+    from cellnet.errors import IntegrationError
+
     c, r = scene["sphere"], scene["run"]
     times = output_times_of(scene)
+    stop = None
     try:
         res, warned = caught(lambda: sph.simulate((0.0, r["t_end"]), t_eval=times,
                                                   rtol=r["rtol"], N=c["N"],
                                                   initial=c["initial"], method=c["method"],
-                                                  progress=context.progress))
+                                                  callbacks=context.callbacks))
+    except IntegrationError as exc:  # stopped by a tracker: the outputs so far
+        res, warned, stop = exc.partial, [], str(exc)
     except SOLVE_ERRORS as exc:
         return Outcome("sphere", False, f"sphere run failed: {exc}", {}, None)
-    ok = len(res.t) == len(times) and not warned
-    message = "; ".join(warned) or ("reached the end of t_span" if ok else "stopped early")
+    ok = stop is None and len(res.t) == len(times) and not warned
+    message = stop or "; ".join(warned) or ("reached the end of t_span" if ok else
+                                            "stopped early")
     summary = {"t_end": float(res.t[-1]), "outer_radius0": float(res.outer_radius[0]),
                "outer_radius": float(res.outer_radius[-1]),
                "inner_radius": float(res.inner_radius[-1]),
