@@ -70,9 +70,13 @@ def imports_of(module, path, known):
                 out.extend((alias.name, nested) for alias in child.names)
             elif isinstance(child, ast.ImportFrom):
                 base = _resolve(module, child, is_package)
-                for alias in child.names:  # "from pkg import submodule" names the submodule
+                targets = []  # one per module named ("from pkg import submodule": that one)
+                for alias in child.names:
                     sub = f"{base}.{alias.name}"
-                    out.append((sub if sub in known else base, nested))
+                    target = sub if sub in known else base
+                    if target not in targets:
+                        targets.append(target)
+                out.extend((target, nested) for target in targets)
             visit(child, nested)
 
     visit(tree, False)
@@ -123,6 +127,7 @@ def build_graphs(root, packages):
     modules = nx.DiGraph()
     modules.add_nodes_from(m for m in known if m not in alias)
     edges, lazy = Counter(), Counter()
+    statements = Counter()  # project imports: all, inside functions
     for module, path in known.items():
         if module in alias:
             continue
@@ -130,12 +135,14 @@ def build_graphs(root, packages):
             target = alias.get(target, target)
             if target == module:
                 continue
+            statements["all"] += 1
+            statements["inside functions"] += in_function
             modules.add_edge(module, target)
             key = (package_of(module), package_of(target))
             if key[0] != key[1]:
                 edges[key] += 1
                 lazy[key] += in_function
-    return modules, edges, lazy
+    return modules, edges, lazy, statements
 
 
 def main(argv=None):
@@ -145,7 +152,7 @@ def main(argv=None):
         os.path.abspath(__file__))), help="the checkout (default: this one)")
     parser.add_argument("--modules", action="store_true", help="also list module edges")
     args = parser.parse_args(argv)
-    modules, edges, lazy = build_graphs(args.root, args.packages)
+    modules, edges, lazy, statements = build_graphs(args.root, args.packages)
     print("package edges (import statements, of which inside functions):")
     for (a, b), n in sorted(edges.items()):
         print(f"  {a} -> {b}: {n} ({lazy[(a, b)]} inside functions)")
@@ -165,7 +172,9 @@ def main(argv=None):
         print("module edges:")
         for a, b in sorted(modules.edges):
             print(f"  {a} -> {b}")
-    print(f"{modules.number_of_nodes()} modules, {modules.number_of_edges()} module edges")
+    print(f"{modules.number_of_nodes()} modules, {modules.number_of_edges()} module edges, "
+          f"{statements['all']} project import statements ({statements['inside functions']} "
+          f"inside functions)")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,11 @@ def pyplot():
     return plt
 
 
+def two_panels(height=4.2):
+    """A figure of two panels side by side: ``(fig, (ax1, ax2))``."""
+    return pyplot().subplots(1, 2, figsize=(11, height), constrained_layout=True)
+
+
 def six_times(n_times):
     """Indices of (at most) six output times spread over ``n_times``, for profile plots."""
     return np.unique(np.linspace(0, n_times - 1, 6).astype(int))

@@ -5,8 +5,8 @@ model; the models themselves never import the application layer. Adapters are im
 only when their model is used, so a chain run loads the chain adapter and, through it, only
 the chain kernels (no continuum, no homogenisation).
 
-Adding a model (developer note)
--------------------------------
+**Adding a model** (a note for developers):
+
 1. Write the adapter, e.g. ``cellnet/app/models/vertex.py``, importing the model lazily
    (inside the functions), never at module level::
 

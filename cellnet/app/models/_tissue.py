@@ -74,12 +74,12 @@ def final_profiles(result) -> dict:
             "volume": np.asarray(result.volume[-1], dtype=float)}
 
 
-def _plot_line(plt, data, t, name):
+def _plot_line(data, t, name):
     """Profiles at six times and the space-time map of ``name`` along a chain."""
-    from ..plots import six_times
+    from ..plots import six_times, two_panels
 
     p = data[name]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    fig, (ax1, ax2) = two_panels(4)
     if "volume" in data:
         V = data["volume"]
         x = np.nancumsum(V, axis=1) - 0.5 * V  # current cell centres
@@ -109,12 +109,11 @@ def plot(data, png) -> bool:
                              "osmotic_pressure") if n in data), None)
     if name is None:
         return False
-    plt = pyplot()
     pos = data.get("network/position")
     if (pos.shape[1] if pos is not None else 1) == 1:
-        fig = _plot_line(plt, data, t, name)
+        fig = _plot_line(data, t, name)
     else:
-        fig, ax = plt.subplots(figsize=(6, 5), constrained_layout=True)
+        fig, ax = pyplot().subplots(figsize=(6, 5), constrained_layout=True)
         last = data[name][-1][: pos.shape[0]]
         sc = ax.scatter(pos[:, 0], pos[:, 1], c=last, s=20)
         ax.set(aspect="equal", title=f"{name} at t = {t[-1]:.3g}")

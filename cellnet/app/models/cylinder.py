@@ -253,12 +253,12 @@ def final_profiles(result):
 
 
 def _plot_dynamic(data, png):
-    from ..plots import pyplot, save_figure, six_times
+    from ..plots import save_figure, six_times, two_panels
 
     t = data["t"]
     if t.size == 0 or "p" not in data:
         return False
-    fig, (ax1, ax2) = pyplot().subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    fig, (ax1, ax2) = two_panels()
     x = data["r"] if "r" in data else np.broadcast_to(data["R"], data["p"].shape)
     for i in six_times(t.size):
         line, = ax1.plot(x[i], data["p"][i], label=f"t = {t[i]:.3g}")

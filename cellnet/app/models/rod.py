@@ -120,7 +120,7 @@ def final_profiles(result):
 
 def plot(data, png):
     """Profiles at six times and the space-time map of ``p`` (or ``eps``, ``v``)."""
-    from ..plots import pyplot, save_figure, six_times
+    from ..plots import save_figure, six_times, two_panels
 
     if "t" not in data or data["t"].size == 0:
         return False
@@ -129,7 +129,7 @@ def plot(data, png):
     if yname is None:
         return False
     y = data[yname]
-    fig, (ax1, ax2) = pyplot().subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    fig, (ax1, ax2) = two_panels(4)
     x = data["s"] if "s" in data else np.broadcast_to(data["S0"], y.shape)
     for i in six_times(t.size):
         ax1.plot(x[i], y[i], label=f"t = {t[i]:.3g}")

@@ -95,11 +95,11 @@ def datasets(scene, outcome, stored):
 
 def plot(data, png):
     """Pressure (full solid, first order dashed) and expansion rate near the step."""
-    from ..plots import pyplot, save_figure
+    from ..plots import save_figure, two_panels
 
     if "k" not in data:
         return False
-    fig, (ax1, ax2) = pyplot().subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    fig, (ax1, ax2) = two_panels()
     for i, k in enumerate(data["k"]):
         s = data[f"k{i}/s"]
         line, = ax1.plot(s, data[f"k{i}/p"], label=f"k = {k:g}")

@@ -124,12 +124,12 @@ def final_profiles(result):
 
 def plot(data, png):
     """Turgor profiles at six times and the inner and outer radii over time."""
-    from ..plots import pyplot, save_figure, six_times
+    from ..plots import save_figure, six_times, two_panels
 
     if "t" not in data or data["t"].size == 0 or "p" not in data:
         return False
     t = data["t"]
-    fig, (ax1, ax2) = pyplot().subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    fig, (ax1, ax2) = two_panels()
     x = data["r"] if "r" in data else np.broadcast_to(data["R"], data["p"].shape)
     for i in six_times(t.size):
         ax1.plot(x[i], data["p"][i], "o-", ms=2, label=f"t = {t[i]:.3g}")

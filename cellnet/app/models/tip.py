@@ -86,11 +86,11 @@ def datasets(scene, outcome, stored):
 
 def plot(data, png):
     """Pressure and strain from the apex, full (solid) and first order (dashed)."""
-    from ..plots import pyplot, save_figure
+    from ..plots import save_figure, two_panels
 
     if "k" not in data:
         return False
-    fig, (ax1, ax2) = pyplot().subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    fig, (ax1, ax2) = two_panels()
     for i, k in enumerate(data["k"]):
         line, = ax1.plot(data[f"k{i}/full/s"], data[f"k{i}/full/p"], label=f"k = {k:g}")
         ax1.plot(data[f"k{i}/asymptotic/s"], data[f"k{i}/asymptotic/p"], "--",
