@@ -2,6 +2,8 @@
 nondimensional (lengths in ``L_h``, time in ``tau``, pressure in ``E0``)."""
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 
 from ..outcome import Outcome
@@ -86,15 +88,20 @@ def _summary(res):
 
 
 def compute(scene, rod, context):
-    """Run the rod; a numerical failure keeps the partial result."""
+    """Run the rod; a numerical failure keeps the partial result. The trackers go to
+    ``Rod.simulate(callbacks=...)`` where it takes them, else the progress line to its
+    ``progress`` argument."""
     from continuum.rod import RodIntegrationError
 
     r = scene["run"]
     ok, message = True, "reached the end of t_span"
+    if "callbacks" in inspect.signature(rod.simulate).parameters:
+        follow = {"callbacks": context.callbacks}  # the progress tracker is among them
+    else:
+        follow = {"progress": context.progress}
     try:
         res = rod.simulate((0.0, r["t_end"]), strain0=r["strain0"], rtol=r["rtol"],
-                           t_eval=output_times_of(scene), method=r["method"],
-                           progress=context.progress)
+                           t_eval=output_times_of(scene), method=r["method"], **follow)
     except RodIntegrationError as exc:
         res, ok, message = exc.partial, False, str(exc)
     return Outcome("rod", ok, message, _summary(res), res)
