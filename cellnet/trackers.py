@@ -140,8 +140,8 @@ class ProgressTracker:
         self._adapt(state, now)
         frac = self.fraction(t)
         percent = int(100 * frac)
-        if now - self._started < self.delay and frac < 1.0:
-            return
+        if now - self._started < self.delay:
+            return  # a run that ends within the delay shows nothing
         if self.shown and percent == self.percent:
             return  # redraw once per percent: some models report every solver step
         self.percent = percent

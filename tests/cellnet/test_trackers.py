@@ -129,7 +129,8 @@ def test_progress_tracker_draws_once_per_percent_and_adapts_its_pauses():
     assert bar.steps >= 1
     quiet = trackers.ProgressTracker(2.0, stream=io.StringIO(), delay=60.0)
     quiet(1.0)
-    assert not quiet.shown  # within its delay: nothing drawn
+    quiet(2.0)
+    assert not quiet.shown  # within its delay nothing is drawn, not even the end
 
 
 def test_progress_tracker_shows_network_and_long_chain_runs(tmp_path, capsys):
