@@ -38,8 +38,13 @@ right-hand side at the accepted state. A parameter row equal in every cell is re
 index (:func:`parameter_steps`), and the exchange terms are skipped when no cell exchanges
 water with the outside (:func:`has_exchange`).
 """
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
+from numba.extending import overload
+
+from ._ldl import ldl_refactor, ldl_solve
 
 # Floating-point licences for the hot sweeps: reassociation lets reductions vectorise;
 # NaN/inf semantics are kept (no "nnan"/"ninf") so that the finiteness checks stay valid.
@@ -90,12 +95,23 @@ RODAS_ERROR_ORDER = 3  # order of the embedded solution; the controller uses 1/(
 # of any volume in any unit system.
 FLUSH_TINY = 1e-280
 
+# entries of the counters array of the time loops (COUNTER_NAMES in cellnet.integrate)
+C_STEPS = 0        # accepted steps
+C_REJECTED = 1     # rejected steps (error too large, non-physical stage, bad coefficients)
+C_SOLVES = 2       # stage solves
+C_RHS = 3          # right-hand side evaluations
+C_JACOBIANS = 4    # Jacobian evaluations (one per tried step)
+C_EXCHANGED = 5    # water taken up from the outside so far (volume), the ledger
+N_COUNTERS = 6
+
 # status codes of the compiled time loop
 STATUS_DONE = 0
 STATUS_DIVISION = 1      # a cell reached twice its birth size: the caller divides it
 STATUS_STEP_COLLAPSE = 2  # the step size fell below the floor
 STATUS_MAX_STEPS = 3
 STATUS_CHECKPOINT = 4      # checkpoint_steps accepted steps done: the caller saves a checkpoint
+STATUS_NOT_FINITE = 5      # an accepted step's exchange flux or ledger overflowed: the state
+                           # has left the finite floats (the step is not taken)
 
 
 @njit(cache=True)
@@ -596,6 +612,11 @@ def combine_stages(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1
     localised at one interface of a long chain is not diluted by the number of cells.
     Returns ``(physical, err)``: ``physical`` is False when some new volume is not positive
     or not finite.
+
+    The new grown volume is kept at or above the old one: ``dG/dt = G g(a)`` with ``g >= 0``
+    never shrinks it, but a step across the growth threshold mixes stages above and below it
+    and the combination can come out below ``G`` by the local error; the output would then
+    show a decrease the growth law forbids. The error estimate is unchanged.
     """
     ns = M.size
     physical = True
@@ -612,6 +633,8 @@ def combine_stages(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1
             for j in range(ns):
                 v1 += M[j] * KV[j, i]
                 g1 += M[j] * KG[j, i]
+        if g1 < G[i]:
+            g1 = G[i]  # the growth law never shrinks G (see the docstring)
         V1[i] = v1
         G1[i] = g1
         if not (v1 > 0.0 and g1 > 0.0 and np.isfinite(v1) and np.isfinite(g1)):
@@ -625,31 +648,118 @@ def combine_stages(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1
     return physical, worst
 
 
+# ------------------------------------------------------------------------------------------
+# The one Rodas4 time loop and the problems it advances
+# ------------------------------------------------------------------------------------------
+
+#: Chain problem: the arrays :func:`chain_setup` and :func:`chain_stage` work on.
+ChainProblem = namedtuple("ChainProblem", [
+    "cond", "P", "pstep", "osm_conserved", "green", "exchange", "jac", "coef", "diag_inv",
+    "upper", "Q", "x", "psi"])
+
+#: General network problem: walls listed in ``edges``, stage systems solved by the sparse
+#: LDL^T of :mod:`cellnet._ldl` (ordering and symbolic analysis done once, by the caller).
+NetworkProblem = namedtuple("NetworkProblem", [
+    "edges", "cond", "P", "osm_conserved", "green", "jac", "coef", "psi", "RV", "RG", "Q",
+    "b", "x", "perm", "Ap", "Ai", "Ax", "diag_pos", "degree", "Lp", "Li", "Lx", "Rp", "Rc",
+    "Rpos", "D", "Dinv", "fwork", "work", "pivot"])
+
+
+def problem_rhs(problem, V, G, fV, fG):
+    """``f(V, G)`` into ``fV, fG``; returns the exchange flux (compiled: see the overload)."""
+    raise NotImplementedError("compiled only")
+
+
+def problem_setup(problem, V, G, sigma):
+    """Jacobian and factorisation of one step; False to shorten it (compiled only)."""
+    raise NotImplementedError("compiled only")
+
+
+def problem_stage(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG, keep_stage):
+    """One stage solve: ``(ok, exchange flux, exchange part of J K_s)`` (compiled only)."""
+    raise NotImplementedError("compiled only")
+
+
+def _is(problem, cls):
+    return getattr(problem, "instance_class", None) is cls
+
+
+@overload(problem_rhs, jit_options={"cache": True})
+def _problem_rhs(problem, V, G, fV, fG):
+    if _is(problem, ChainProblem):
+        def impl(problem, V, G, fV, fG):
+            return chain_rhs(V, G, problem.cond, problem.P, problem.osm_conserved,
+                             problem.green, fV, fG, problem.psi)
+        return impl
+    if _is(problem, NetworkProblem):
+        def impl(problem, V, G, fV, fG):
+            return network_rhs(V, G, problem.edges, problem.cond, problem.P,
+                               problem.osm_conserved, problem.green, fV, fG, problem.psi)
+        return impl
+    return None
+
+
+@overload(problem_setup, jit_options={"cache": True})
+def _problem_setup(problem, V, G, sigma):
+    if _is(problem, ChainProblem):
+        def impl(problem, V, G, sigma):
+            p = problem
+            return chain_setup(V, G, p.cond, p.P, p.pstep, p.osm_conserved, p.green,
+                               p.exchange, sigma, p.jac, p.coef, p.diag_inv, p.upper)
+        return impl
+    if _is(problem, NetworkProblem):
+        def impl(problem, V, G, sigma):
+            return network_setup(problem, V, G, sigma)
+        return impl
+    return None
+
+
+@overload(problem_stage, jit_options={"cache": True})
+def _problem_stage(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG, keep_stage):
+    if _is(problem, ChainProblem):
+        def impl(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG, keep_stage):
+            p = problem
+            return chain_stage(s, V, G, KV, KG, fV0, fG0, p.cond, p.P, p.pstep,
+                               p.osm_conserved, p.green, p.exchange, p.jac, p.coef,
+                               p.diag_inv, p.upper, A, C, h, p.Q, p.x, YV, YG, keep_stage)
+        return impl
+    if _is(problem, NetworkProblem):
+        def impl(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG, keep_stage):
+            return network_stage(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG)
+        return impl
+    return None
+
+
 @njit(cache=True)
-def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol, h_min,
-                    t_eval, i_out, out_V, out_G, birth_G, divide, max_steps, counters,
-                    A, C, M, gamma, fixed_step, checkpoint_steps):
-    """The whole adaptive Rodas4 time loop on a chain, compiled.
+def rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out, out_V,
+                    out_G, birth_G, divide, max_steps, counters, A, C, M, gamma, fixed_step,
+                    checkpoint_steps):
+    """The adaptive Rodas4 time loop, compiled, for any problem with a stage solver.
+
+    The tableau ``A, C, M, gamma``, the error control (:func:`combine_stages`), the step
+    decision (:func:`step_decision`), the dense output (:func:`hermite`) and the water
+    ledger are written once here; the model supplies, through ``problem`` (a
+    :data:`ChainProblem` or :data:`NetworkProblem`), its right-hand side
+    (:func:`problem_rhs`), its per-step Jacobian and factorisation (:func:`problem_setup`)
+    and its stage solve (:func:`problem_stage`). numba compiles one specialisation per
+    problem type, so a chain run compiles nothing of the network path.
 
     Advances ``V, G`` (modified in place) from ``t`` towards ``t_end``, writing the state at
     ``t_eval[i_out:]`` into ``out_V, out_G`` rows ``i_out...`` by Hermite interpolation.
-    A step is one fused setup sweep (:func:`chain_setup`), two sweeps per stage
-    (:func:`chain_stage`), one combination sweep (:func:`combine_stages`) and, once accepted,
-    one right-hand side at the new state; the exchange terms are skipped when no cell
-    exchanges water with the outside (:func:`has_exchange`).
 
     Parameters
     ----------
-    counters : (6,) float array
-        Accumulated in place: steps, rejected steps, linear solves, rhs evaluations,
-        Jacobian evaluations, water exchanged with the outside (volume).
+    counters : (N_COUNTERS,) float array
+        Accumulated in place, indexed by the ``C_*`` constants: steps, rejected steps,
+        linear solves, rhs evaluations, Jacobian evaluations, water exchanged with the
+        outside (volume).
     fixed_step : float
         When > 0, steps of exactly this size with no error control (for convergence
         studies); otherwise adaptive.
     checkpoint_steps : int
         When > 0, return ``STATUS_CHECKPOINT`` after every accepted step whose global count
-        ``counters[0]`` is a multiple of it. The state at such a return (``V, G, t, h`` and
-        the counters, right after an accepted step) is all a restart needs to continue
+        ``counters[C_STEPS]`` is a multiple of it. The state at such a return (``V, G, t, h``
+        and the counters, right after an accepted step) is all a restart needs to continue
         bit for bit.
     birth_G, divide :
         With ``divide`` true the loop returns ``STATUS_DIVISION`` after the first accepted
@@ -659,6 +769,9 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     -------
     status, t, h, i_out
         Status code (``STATUS_*``), time reached, next step size, next output index.
+        ``STATUS_NOT_FINITE``: the step from ``t`` would have made the exchange flux or the
+        water ledger overflow (the state has left the finite floats); ``V, G`` hold the
+        last good state, at ``t``.
 
     Notes
     -----
@@ -683,22 +796,13 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     fG0 = np.empty(n)
     fV1 = np.empty(n)
     fG1 = np.empty(n)
-    psi = np.empty(n)
-    Q = np.empty(n)
-    x = np.empty(n)
     YV = np.empty(n)
     YG = np.empty(n)
-    jac = np.empty((3, n))
-    coef = np.empty((3, n))
-    diag_inv = np.empty(n)
-    upper = np.empty(max(n - 1, 1))
     kQ = np.empty(ns)
-    exchange = has_exchange(P)
-    pstep = parameter_steps(P)
     stiffly = stiffly_accurate_tableau(A, M)
 
-    ex0 = chain_rhs(Vc, Gc, cond, P, osm_conserved, green, fV0, fG0, psi)
-    counters[3] += 1
+    ex0 = problem_rhs(problem, Vc, Gc, fV0, fG0)
+    counters[C_RHS] += 1
     last_rejected = False
     steps = 0
     status = STATUS_DONE
@@ -719,23 +823,20 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
         if final:
             h = t_end - t
         sigma = 1.0 / (h * gamma)
-        counters[4] += 1
-        if not chain_setup(Vc, Gc, cond, P, pstep, osm_conserved, green, exchange, sigma,
-                           jac, coef, diag_inv, upper):
+        counters[C_JACOBIANS] += 1
+        if not problem_setup(problem, Vc, Gc, sigma):
             h *= 0.25
             last_rejected = True
-            counters[1] += 1
+            counters[C_REJECTED] += 1
             continue
         physical = True
         total_q = 0.0
         for s in range(ns):
-            physical, flux, lin = chain_stage(
-                s, Vc, Gc, KV, KG, fV0, fG0, cond, P, pstep, osm_conserved, green,
-                exchange, jac, coef, diag_inv, upper, A, C, h, Q, x, YV, YG,
-                stiffly and s == ns - 1)
-            counters[2] += 1
+            physical, flux, lin = problem_stage(problem, s, Vc, Gc, KV, KG, fV0, fG0, A, C,
+                                                h, YV, YG, stiffly and s == ns - 1)
+            counters[C_SOLVES] += 1
             if s > 0:
-                counters[3] += 1
+                counters[C_RHS] += 1
             if not physical:
                 break
             rq = ex0 if s == 0 else flux
@@ -751,16 +852,23 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
         if not accepted:
             h = h_new
             last_rejected = True
-            counters[1] += 1
+            counters[C_REJECTED] += 1
             continue
         # accepted
         t_new = t_end if final else t + h
-        counters[5] += total_q
-        ex0 = chain_rhs(V1, G1, cond, P, osm_conserved, green, fV1, fG1, psi)
-        counters[3] += 1
+        ex1 = problem_rhs(problem, V1, G1, fV1, fG1)
+        counters[C_RHS] += 1
+        if not (np.isfinite(ex1) and np.isfinite(total_q + counters[C_EXCHANGED])):
+            # volumes near the largest float: the exchange sum overflows first (two scalar
+            # checks per step, no sweep); the last good state is kept
+            status = STATUS_NOT_FINITE
+            break
+        ex0 = ex1
+        counters[C_EXCHANGED] += total_q
         while i_out < n_out and t_eval[i_out] <= t_new:
             hermite(t, t_new, Vc, fV0, V1, fV1, t_eval[i_out], out_V[i_out])
             hermite(t, t_new, Gc, fG0, G1, fG1, t_eval[i_out], out_G[i_out])
+            monotone_between(Gc, G1, out_G[i_out])
             i_out += 1
         Vc, V1 = V1, Vc
         Gc, G1 = G1, Gc
@@ -769,7 +877,7 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
         t = t_new
         h = h_new
         steps += 1
-        counters[0] += 1
+        counters[C_STEPS] += 1
         last_rejected = False
         if divide:
             hit = False
@@ -779,12 +887,158 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
             if hit:
                 status = STATUS_DIVISION
                 break
-        if checkpoint_steps > 0 and int(counters[0]) % checkpoint_steps == 0 and t < t_end:
+        if (checkpoint_steps > 0 and int(counters[C_STEPS]) % checkpoint_steps == 0
+                and t < t_end):
             status = STATUS_CHECKPOINT
             break
     V[:] = Vc
     G[:] = Gc
     return status, t, h, i_out
+
+
+@njit(cache=True)
+def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol, h_min,
+                    t_eval, i_out, out_V, out_G, birth_G, divide, max_steps, counters,
+                    A, C, M, gamma, fixed_step, checkpoint_steps):
+    """The whole adaptive Rodas4 time loop on a chain, compiled.
+
+    :func:`rodas_integrate` with a :data:`ChainProblem`: a step is one fused setup sweep
+    (:func:`chain_setup`), two sweeps per stage (:func:`chain_stage`), one combination sweep
+    (:func:`combine_stages`) and, once accepted, one right-hand side at the new state; the
+    exchange terms are skipped when no cell exchanges water with the outside
+    (:func:`has_exchange`). Arguments and returns as :func:`rodas_integrate` (``cond`` has
+    ``n - 1`` entries: wall ``b`` joins cells ``b`` and ``b + 1``).
+    """
+    n = V.size
+    problem = ChainProblem(cond, P, parameter_steps(P), osm_conserved, green, has_exchange(P),
+                           np.empty((3, n)), np.empty((3, n)), np.empty(n),
+                           np.empty(max(n - 1, 1)), np.empty(n), np.empty(n), np.empty(n))
+    return rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out,
+                           out_V, out_G, birth_G, divide, max_steps, counters, A, C, M, gamma,
+                           fixed_step, checkpoint_steps)
+
+
+@njit(cache=True)
+def monotone_between(G0, G1, out):
+    """Clip an interpolated grown volume into ``[min(G0, G1), max(G0, G1)]`` per cell.
+
+    The growth law never shrinks ``G``; the cubic Hermite interpolant between two
+    non-decreasing end values can still dip below the earlier one by the local error, which
+    the output would then show as a decrease. Clipping keeps the interpolant within the
+    interpolation error (the end values are untouched) and the output monotone.
+    """
+    for i in range(out.size):
+        lo = G0[i]
+        hi = G1[i]
+        if lo > hi:
+            lo, hi = hi, lo
+        if out[i] < lo:
+            out[i] = lo
+        elif out[i] > hi:
+            out[i] = hi
+
+
+@njit(cache=True)
+def network_setup(p, V, G, sigma):
+    """Jacobian pieces, stage coefficients and the numeric LDL^T of ``diag(s) - L``.
+
+    The ordering and the symbolic analysis are the caller's (:class:`cellnet._ldl.StageMatrix`,
+    once per topology); here only the diagonal changes. Returns False when some ``s <= 0``
+    or ``W <= 0`` or a pivot is not positive (the caller shortens the step); the failing
+    permuted column is left in ``p.pivot[0]``.
+    """
+    jacobian_diagonals(V, G, p.P, p.osm_conserved, p.green, p.jac)
+    if not stage_coefficients(p.jac, sigma, p.coef):
+        return False
+    for i in range(V.size):
+        p.Ax[p.diag_pos[i]] = p.coef[3, i] + p.degree[i]
+    bad = ldl_refactor(V.size, p.Ap, p.Ai, p.Ax, p.Lp, p.Li, p.Lx, p.Rp, p.Rc, p.Rpos, p.D,
+                       p.Dinv, p.fwork)
+    p.pivot[0] = bad
+    return bad < 0
+
+
+@njit(cache=True)
+def network_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
+    """One Rodas4 stage on a general network with the factors of :func:`network_setup`.
+
+    Stage value ``Y_s = y0 + sum_j A_sj K_j`` (kept in ``YV, YG``), right-hand side
+    ``R_s = f(Y_s) + sum_j C_sj K_j / h`` (stage 0: ``f(y0)``), reduction to
+    ``(diag(s) - L) x = R_V + dG Q + L (wG Q)``, the triangular solves, and back
+    substitution into ``KV[s], KG[s]``. Returns ``(ok, exchange flux at Y_s, exchange part of
+    J K_s)`` like :func:`chain_stage`; ``ok`` is False for a non-positive stage volume.
+    """
+    n = V.size
+    RV = p.RV
+    RG = p.RG
+    flux = 0.0
+    if s == 0:
+        for i in range(n):
+            RV[i] = fV0[i]
+            RG[i] = fG0[i]
+    else:
+        for i in range(n):
+            yv = V[i]
+            yg = G[i]
+            for k in range(s):
+                yv += A[s, k] * KV[k, i]
+                yg += A[s, k] * KG[k, i]
+            if not (yv > 0.0 and yg > 0.0):
+                return False, 0.0, 0.0
+            YV[i] = yv
+            YG[i] = yg
+        flux = network_rhs(YV, YG, p.edges, p.cond, p.P, p.osm_conserved, p.green, RV, RG,
+                           p.psi)
+        inv_h = 1.0 / h
+        for i in range(n):
+            rv = RV[i]
+            rg = RG[i]
+            for k in range(s):
+                rv += C[s, k] * inv_h * KV[k, i]
+                rg += C[s, k] * inv_h * KG[k, i]
+            RV[i] = rv
+            RG[i] = rg
+    jac = p.jac
+    coef = p.coef
+    Q = p.Q
+    b = p.b
+    stage_rhs_reduce(jac, coef, RV, RG, Q, b)
+    # b += L (wG Q), L the conductance Laplacian (rows sum to zero)
+    for e in range(p.edges.shape[0]):
+        i = p.edges[e, 0]
+        j = p.edges[e, 1]
+        f = p.cond[e] * (jac[1, j] * Q[j] - jac[1, i] * Q[i])
+        b[i] += f
+        b[j] -= f
+    ldl_solve(n, p.Lp, p.Li, p.Lx, p.Dinv, p.perm, b, p.x, p.work)
+    stage_back_substitute(coef, Q, p.x, KV[s], KG[s])
+    lin = 0.0
+    for i in range(n):
+        lin += jac[2, i] * KV[s, i] + jac[3, i] * KG[s, i]
+    return True, flux, lin
+
+
+@njit(cache=True)
+def network_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, h, rtol, atol,
+                      h_min, t_eval, i_out, out_V, out_G, max_steps, counters, A, C, M, gamma,
+                      fixed_step, checkpoint_steps, perm, Ap, Ai, Ax, diag_pos, degree, Lp,
+                      Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, work, pivot):
+    """The Rodas4 time loop on a general network, compiled (:func:`rodas_integrate`).
+
+    ``perm ... work`` are :attr:`cellnet._ldl.StageMatrix.arrays` (the ordering and symbolic
+    analysis of ``diag(s) - L`` for this topology); ``pivot`` (1,) int receives the last
+    failing permuted column of a factorisation (``-1`` if none). Arguments and returns
+    otherwise as :func:`rodas_integrate`.
+    """
+    n = V.size
+    problem = NetworkProblem(edges, cond, P, osm_conserved, green, np.empty((6, n)),
+                             np.empty((4, n)), np.empty(n), np.empty(n), np.empty(n),
+                             np.empty(n), np.empty(n), np.empty(n), perm, Ap, Ai, Ax,
+                             diag_pos, degree, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, work,
+                             pivot)
+    return rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out,
+                           out_V, out_G, V, False, max_steps, counters, A, C, M, gamma,
+                           fixed_step, checkpoint_steps)
 
 
 @njit(cache=True)

@@ -88,3 +88,15 @@ def hermite(t0, t1, y0, f0, y1, f1, t):
     from scipy.interpolate import CubicHermiteSpline
 
     return CubicHermiteSpline([t0, t1], np.vstack([y0, y1]), np.vstack([f0, f1]))(t)
+
+
+def ldl_factor_dense(A):
+    """Unit lower ``L`` and ``D`` with ``A = L diag(D) L^T`` from scipy's Cholesky factor.
+
+    ``A`` dense symmetric positive definite; ``L = C / diag(C)`` and ``D = diag(C)^2`` for
+    ``A = C C^T``: the twin of :func:`cellnet._ldl.ldl_refactor` (which stores ``L``'s
+    strictly lower part in CSC).
+    """
+    C = scipy.linalg.cholesky(np.asarray(A, dtype=float), lower=True)
+    d = np.diag(C)
+    return C / d, d * d

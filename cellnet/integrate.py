@@ -19,6 +19,7 @@ reporting.
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,21 +27,29 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import _kernels as K
+from . import _ldl
 
-#: Sparse LU (SuperLU) or CG preconditioned by smoothed-aggregation AMG (pyamg): the per-step
-#: crossovers measured by ``benchmarks/bench_lattice.py`` (benchmarks/README.md, lattice
-#: section; one BLAS thread). On 2D square lattices LU is faster up to about 2e6 cells (fill
-#: ~80 per cell); on 3D cubic lattices AMG wins from about 3e3 cells (LU 26x slower at 1e5).
+#: Stage solvers of a general network. The default is the compiled loop
+#: (:func:`cellnet._kernels.network_integrate`) with a sparse LDL^T whose nested-dissection
+#: ordering and symbolic analysis are done once per topology and whose numeric factorisation
+#: is redone every step (:mod:`cellnet._ldl`); above the sizes below, CG preconditioned by
+#: smoothed-aggregation AMG (pyamg, hierarchy reused) in the Python loop is cheaper. The
+#: numbers are the crossovers measured by ``benchmarks/bench_network.py`` (benchmarks/README.md,
+#: network section) on 2D/3D, bounded/periodic lattices and Voronoi tissues.
 AMG_THRESHOLD_2D = 1_500_000
 AMG_THRESHOLD_3D = 3_000
 #: When set (an int), one threshold for every dimension and no fill fallback: tests and
-#: benchmarks force a path with it (0: always AMG; a huge number: always LU).
+#: benchmarks force a path with it (0: always AMG; a huge number: always the direct solver).
 AMG_THRESHOLD = None
-#: Fallback for networks whose LU fills in more than a lattice of their dimension would
-#: (irregular graphs, thick 2D networks): a run whose first factorisation holds more than this
-#: many nonzeros per cell goes on with AMG (at the 3D crossover the fill is 100-150 per cell,
-#: 2D lattices stay below 85 up to 2e6 cells).
+#: Direct-solver guard for graphs that fill in more than a lattice of their dimension would:
+#: a network whose LDL^T (known from the symbolic analysis, before any factorisation) holds
+#: more than this many nonzeros per cell runs with AMG instead, when it has more than
+#: ``AMG_THRESHOLD_3D`` cells.
 LU_FILL_LIMIT = 150
+#: ``None`` (the rule of :func:`stage_solver`) or one of ``"ldl"``, ``"superlu"``, ``"amg"``
+#: to force a path (benchmarks compare them; ``"superlu"`` is the former per-step SuperLU
+#: factorisation with a fresh MMD ordering, in the Python loop).
+FORCE_SOLVER = None
 
 
 def uses_amg(n, dim):
@@ -48,6 +57,46 @@ def uses_amg(n, dim):
     if AMG_THRESHOLD is not None:
         return n > AMG_THRESHOLD
     return n > (AMG_THRESHOLD_3D if dim >= 3 else AMG_THRESHOLD_2D)
+
+
+def stage_solver(n, dim, fill=None):
+    """The stage solver a network of ``n`` cells in ``dim`` dimensions runs with.
+
+    The one place the choice is made. Returns ``"ldl"`` (compiled loop, sparse LDL^T
+    refactorised numerically each step), ``"amg"`` (AMG-preconditioned CG) or
+    ``"superlu"`` (only when forced by :data:`FORCE_SOLVER`). ``fill`` (nonzeros of the
+    factor per cell, from the symbolic analysis), when given, applies the
+    :data:`LU_FILL_LIMIT` guard.
+    """
+    if FORCE_SOLVER is not None:
+        return FORCE_SOLVER
+    if uses_amg(n, dim):
+        return "amg"
+    if (fill is not None and AMG_THRESHOLD is None and n > AMG_THRESHOLD_3D
+            and fill > LU_FILL_LIMIT):
+        return "amg"
+    return "ldl"
+
+
+def water_balance(total0, total1, exchanged):
+    """The relative water-balance error of a run and the volume it is relative to.
+
+    ``error = (total1 - total0 - exchanged) / scale`` with ``scale = total0 + |exchanged|``:
+    the water initially present plus the net water exchanged with the outside, i.e. what
+    actually moved, so that a run whose volume grows by orders of magnitude is not judged
+    by the round-off of its final volume against its initial one. Returns
+    ``(error, scale)``; ``error`` is NaN when any input is not finite (the caller fails).
+    """
+    scale = abs(total0) + abs(exchanged)
+    if not (np.isfinite(total0) and np.isfinite(total1) and np.isfinite(exchanged)
+            and scale > 0):
+        return float("nan"), float(scale)
+    return float((total1 - total0 - exchanged) / scale), float(scale)
+
+
+#: Stated in ``stats['water_balance_definition']``.
+WATER_BALANCE_DEFINITION = ("(final total volume - initial total volume - exchanged volume) "
+                            "/ (initial total volume + |exchanged volume|)")
 
 COUNTER_NAMES = ("steps", "rejected_steps", "linear_solves", "rhs_evaluations",
                  "jacobian_evaluations")
@@ -187,15 +236,73 @@ class _SparseStageSolver:
         return amg if self.use_amg else "sparse LU (SuperLU)"
 
 
+_ANALYSED = {}  # the last topology's StageMatrix, keyed by a digest of its walls
+
+
+def stage_matrix(edges, cond, n):
+    """The ordered and analysed stage matrix of a topology (:class:`cellnet._ldl.StageMatrix`).
+
+    Computed once per topology: a run continued after a checkpoint, or a second run on the
+    same network, reuses the last one (the key is a digest of ``edges`` and ``cond``).
+    """
+    digest = hashlib.blake2b(np.ascontiguousarray(edges).tobytes(), digest_size=16)
+    digest.update(np.ascontiguousarray(cond, dtype=np.float64).tobytes())
+    key = (int(n), digest.hexdigest())
+    matrix = _ANALYSED.get(key)
+    if matrix is None:
+        _ANALYSED.clear()
+        matrix = _ldl.StageMatrix(edges, cond, n)
+        _ANALYSED[key] = matrix
+    return matrix
+
+
 def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rtol, atol,
                 h_min, t_eval, out_V, out_G, max_steps, solver=None, fixed_step=0.0,
                 checkpoint_steps=0, dim=2):
-    """Advance a general network with the Rodas4 loop (Python loop, compiled kernels).
+    """Advance a general network with the Rodas4 loop.
 
-    Mirrors :func:`cellnet._kernels.chain_integrate` step for step; the stage systems are
-    solved by sparse LU or AMG-preconditioned CG (:func:`uses_amg`, ``dim`` the network's
-    dimension). Returns a ``STATUS_*`` code and updates ``V, G`` and ``state`` in place;
-    ``state.linear_solver`` names the solver that ran.
+    The stage solver is chosen by :func:`stage_solver` (``dim`` the network's dimension):
+    by default the whole loop runs compiled (:func:`cellnet._kernels.network_integrate`)
+    with the sparse LDL^T of :func:`stage_matrix`; AMG-preconditioned CG (large 3D
+    networks, or a factor that would fill in too much) and the forced SuperLU reference run
+    in :func:`_run_network_python`, as does an explicitly passed ``solver``. Returns a
+    ``STATUS_*`` code and updates ``V, G`` and ``state`` in place; ``state.linear_solver``
+    names the solver that ran.
+    """
+    n = V.size
+    run = dict(rtol=rtol, atol=atol, h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G,
+               max_steps=max_steps, fixed_step=fixed_step, checkpoint_steps=checkpoint_steps)
+    choice = stage_solver(n, dim)
+    if solver is None and choice == "ldl":
+        matrix = stage_matrix(edges, cond, n)
+        choice = stage_solver(n, dim, matrix.fill)
+    if solver is not None or choice != "ldl":
+        if solver is None:
+            solver = _SparseStageSolver(edges, cond, n, dim)
+            solver.use_amg = choice == "amg"
+        return _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state,
+                                   solver=solver, **run)
+    pivot = np.full(1, -1, dtype=np.int64)
+    status, t, h, i_out = K.network_integrate(
+        V, G, np.ascontiguousarray(edges, dtype=np.int64), cond, P, osm_conserved, green,
+        state.t, t_end, state.h, rtol, atol, h_min, t_eval, state.i_out, out_V, out_G,
+        max_steps, state.counters, K.RODAS_A, K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA,
+        float(fixed_step), int(checkpoint_steps), *matrix.arrays, pivot)
+    state.t, state.h, state.i_out = t, h, i_out
+    state.linear_solver = (f"sparse LU, symmetric (LDL^T: nested dissection once, numeric "
+                           f"refactorisation each step; fill {matrix.fill:.0f} per cell)")
+    return status
+
+
+def _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rtol, atol,
+                h_min, t_eval, out_V, out_G, max_steps, solver=None, fixed_step=0.0,
+                checkpoint_steps=0, dim=2):
+    """The Rodas4 loop in Python around compiled kernels, for the AMG and SuperLU solvers.
+
+    Mirrors :func:`cellnet._kernels.rodas_integrate` step for step with a
+    :class:`_SparseStageSolver` (AMG-preconditioned CG, or the former per-step SuperLU
+    factorisation kept as the benchmarks' reference). Returns a ``STATUS_*`` code and updates
+    ``V, G`` and ``state`` in place; ``state.linear_solver`` names the solver that ran.
     """
     n = V.size
     A, C, M, gamma = K.RODAS_A, K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA
@@ -273,14 +380,19 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
             counters[1] += 1
             continue
         t_new = t_end if final else t + h
-        counters[5] += K._stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma,
-                                         osm_conserved)
+        dq = K._stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma,
+                               osm_conserved)
         fV, fG = np.empty(n), np.empty(n)
-        K.network_rhs(V1, G1, edges, cond, P, osm_conserved, green, fV, fG, psi)
+        ex1 = K.network_rhs(V1, G1, edges, cond, P, osm_conserved, green, fV, fG, psi)
         counters[3] += 1
+        if not (np.isfinite(ex1) and np.isfinite(dq + counters[5])):
+            status = K.STATUS_NOT_FINITE  # as in the compiled loop: last good state kept
+            break
+        counters[5] += dq
         while state.i_out < t_eval.size and t_eval[state.i_out] <= t_new:
             K.hermite(t, t_new, V, fV0, V1, fV, t_eval[state.i_out], out_V[state.i_out])
             K.hermite(t, t_new, G, fG0, G1, fG, t_eval[state.i_out], out_G[state.i_out])
+            K.monotone_between(G, G1, out_G[state.i_out])
             state.i_out += 1
         V[:] = V1
         G[:] = G1

@@ -1,0 +1,506 @@
+"""General networks (2D/3D, lattices and Voronoi tissues): stage solvers and whole runs.
+
+Three studies, peers side by side in the same run (the machine is shared: compare ratios):
+
+1. ``solvers``: the per-step cost of the Rodas4 stage matrix ``diag(s) - L`` (one numeric
+   factorisation and six solves; hydraulically stiff, ``kappa = 100``, ``h = 1e-2 tau``)
+   for every candidate, on square/cubic lattices and Voronoi tissues, bounded and periodic:
+
+   - ``superlu_mmd``: ``scipy.sparse.linalg.splu`` with ``MMD_AT_PLUS_A`` at every step
+     (the former integrator; the ordering is recomputed each time);
+   - ``superlu_colamd``: ``splu`` with ``COLAMD`` (an unsymmetric ordering, cheaper to compute);
+   - ``superlu_nd``: ``splu`` on the matrix permuted once by METIS nested dissection,
+     ``NATURAL`` ordering, no pivoting (scipy with a fixed permutation);
+   - ``qdldl``: the ``qdldl`` package (AMD once, ``update`` refactorises numerically);
+   - ``ldl_nd``: :mod:`cellnet._ldl` (METIS nested dissection and symbolic analysis once,
+     compiled numeric refactorisation and solves; what the integrator uses);
+   - ``amg``: CG preconditioned by a reused smoothed-aggregation hierarchy (pyamg), six
+     solves to the integrator's 1e-12.
+
+   scikit-sparse (CHOLMOD) is not a candidate: it builds from source only and needs the
+   SuiteSparse headers from the system (``pip install scikit-sparse`` fails on a clean
+   machine without apt), which CI does not have.
+2. ``runs``: one ``tau`` of the network model at rtol 1e-6 (stiffness step, ``kappa = 100``,
+   ``k = 1``) on periodic 2D Voronoi tissues (1e3 ... 1e5 cells) and 3D networks (cubic
+   lattices, 3D Voronoi), each in its own subprocess (its peak RSS is its own): wall time,
+   steps, cost per cell per step against a chain's, peak RSS per cell, the per-step split
+   (ordering + symbolic analysis once; numeric factorisation, solves, right-hand sides and
+   the rest per step), and the former SuperLU path on the same tissue where affordable.
+3. ``workprecision``: error against run time on a periodic Voronoi tissue of 2 000 cells,
+   rtol 1e-3 ... 1e-8, for the compiled LDL^T loop, the former SuperLU loop, and scipy's
+   BDF and Radau with the analytic sparse Jacobian; the reference is the compiled loop at
+   rtol 1e-11 (checked against Radau at rtol 1e-10 in the table).
+
+3D Voronoi networks are built here from ``scipy.spatial.Voronoi`` of uniform points in a
+unit cube with their mirror images across the six faces (so every real cell is bounded):
+walls are the ridges between real points, the wall area is the mean ``(1/n)^(2/3)`` and the
+volume ``1/n`` (the solver cost depends on the pattern, not these values).
+
+    OPENBLAS_NUM_THREADS=1 nice -n 19 python benchmarks/bench_network.py            # all
+    ... python benchmarks/bench_network.py --quick                                  # smoke
+    ... python benchmarks/bench_network.py --only solvers|runs|workprecision
+
+Writes ``benchmarks/results/network_solvers.csv``, ``network_runs.csv``,
+``network_workprecision.csv`` and ``network.json`` (machine, versions, load averages).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+RESULTS = os.path.join(HERE, "results")
+STEP_H = 1e-2
+KAPPA = 100.0
+
+
+# ----------------------------------------------------------------------------------------------
+# networks
+# ----------------------------------------------------------------------------------------------
+
+def voronoi_3d(n, seed=0):
+    """A bounded 3D Voronoi network of ``n`` cells in the unit cube (see the module text)."""
+    import cellnet
+    from scipy.spatial import Voronoi
+
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(size=(n, 3))
+    mirrors = [pts]
+    for axis in range(3):
+        for side in (0.0, 1.0):
+            m = pts.copy()
+            m[:, axis] = 2.0 * side - m[:, axis]
+            mirrors.append(m)
+    vor = Voronoi(np.concatenate(mirrors))
+    rp = vor.ridge_points
+    keep = (rp[:, 0] < n) & (rp[:, 1] < n)
+    edges = np.sort(rp[keep], axis=1)
+    edges = np.unique(edges, axis=0)
+    d = np.linalg.norm(pts[edges[:, 0]] - pts[edges[:, 1]], axis=1)
+    area = np.full(edges.shape[0], (1.0 / n) ** (2.0 / 3.0))
+    return cellnet.CellNetwork(np.full(n, 1.0 / n), pts, edges, area, d)
+
+
+def build_network(kind, n):
+    """``kind`` in square, square_periodic, voronoi, voronoi_periodic, cubic, cubic_periodic,
+    voronoi3d; ``n`` the approximate number of cells."""
+    import cellnet
+
+    if kind.startswith("square"):
+        side = max(2, int(round(n ** 0.5)))
+        return cellnet.square_lattice(side, side, periodic=kind.endswith("periodic"))
+    if kind.startswith("cubic"):
+        side = max(2, int(round(n ** (1.0 / 3.0))))
+        return cellnet.cubic_lattice(side, side, side, periodic=kind.endswith("periodic"))
+    if kind == "voronoi3d":
+        return voronoi_3d(n)
+    side = float(np.sqrt(n))
+    return cellnet.voronoi_tissue(n, box=(side, side), seed=1,
+                                  periodic=kind.endswith("periodic"))
+
+
+def stage_matrix_parts(net):
+    """Wall conductances and the diagonal shift ``s`` of a stiff step (``h = 1e-2``)."""
+    cond = KAPPA * net.wall_area
+    rng = np.random.default_rng(0)
+    s = (1.0 / (STEP_H * 0.25)) * (1.0 + 0.1 * rng.uniform(size=net.n_cells))
+    return cond, s
+
+
+# ----------------------------------------------------------------------------------------------
+# 1. stage solvers
+# ----------------------------------------------------------------------------------------------
+
+def _best(fn, repeats=3):
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def solver_case(kind, n, candidates, budget_s):
+    """Per-step cost of each candidate on one network (this process)."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    from cellnet import _ldl
+
+    t = time.perf_counter()
+    net = build_network(kind, n)
+    build_s = time.perf_counter() - t
+    n = net.n_cells
+    cond, s = stage_matrix_parts(net)
+    e = net.edges
+    off = sp.coo_matrix((np.r_[cond, cond], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])),
+                        shape=(n, n)).tocsr()
+    A = (sp.diags(s + np.asarray(off.sum(axis=1)).ravel()) - off).tocsc()
+    rng = np.random.default_rng(1)
+    B = rng.uniform(size=(6, n))
+    rows = []
+    ref = None
+    for name in candidates:
+        row = dict(kind=kind, n=n, dim=net.dim, nnz_per_row=A.nnz / n, candidate=name,
+                   build_s=build_s)
+        try:
+            if name == "ldl_nd":
+                _ldl.StageMatrix(np.array([[0, 1], [1, 2]]), np.ones(2), 3).factor(np.ones(3))
+                t = time.perf_counter()
+                M = _ldl.StageMatrix(e, cond, n)
+                row["analyse_s"] = time.perf_counter() - t
+                row["factor_s"] = _best(lambda: M.factor(s))
+                row["solves_s"] = _best(lambda: [M.solve(b) for b in B])
+                X = np.array([M.solve(b) for b in B])
+                row["fill_per_cell"] = M.fill
+            elif name.startswith("superlu"):
+                if name == "superlu_nd":
+                    t = time.perf_counter()
+                    perm = _ldl.fill_reducing_order(A)
+                    Ap = A[perm][:, perm].tocsc()
+                    row["analyse_s"] = time.perf_counter() - t
+                    opts = dict(permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                                options=dict(SymmetricMode=True))
+                    mat = Ap
+                else:
+                    row["analyse_s"] = 0.0
+                    opts = dict(permc_spec="MMD_AT_PLUS_A" if name == "superlu_mmd"
+                                else "COLAMD")
+                    mat = A
+                    perm = None
+                t = time.perf_counter()
+                lu = spla.splu(mat, **opts)
+                once = time.perf_counter() - t
+                row["factor_s"] = once if once > 0.2 * budget_s else min(
+                    once, _best(lambda: spla.splu(mat, **opts), 2))
+                if perm is None:
+                    row["solves_s"] = _best(lambda: [lu.solve(b) for b in B])
+                    X = np.array([lu.solve(b) for b in B])
+                else:
+                    inv = np.empty(n, dtype=np.int64)
+                    inv[perm] = np.arange(n)
+                    row["solves_s"] = _best(lambda: [lu.solve(b[perm])[inv] for b in B])
+                    X = np.array([lu.solve(b[perm])[inv] for b in B])
+                row["fill_per_cell"] = (lu.L.nnz + lu.U.nnz - n) / n
+            elif name == "qdldl":
+                import qdldl
+
+                t = time.perf_counter()
+                q = qdldl.Solver(A)
+                row["analyse_s"] = time.perf_counter() - t
+                row["factor_s"] = _best(lambda: q.update(A))
+                row["solves_s"] = _best(lambda: [q.solve(b) for b in B])
+                X = np.array([q.solve(b) for b in B])
+            elif name == "amg":
+                import pyamg
+
+                csr = A.tocsr()
+                t = time.perf_counter()
+                ml = pyamg.smoothed_aggregation_solver(csr, symmetry="symmetric")
+                pre = ml.aspreconditioner(cycle="V")
+                row["analyse_s"] = time.perf_counter() - t
+                row["factor_s"] = 0.0  # hierarchy reused: the integrator rebuilds it rarely
+
+                def solves():
+                    out = []
+                    for b in B:
+                        x, info = spla.cg(csr, b, rtol=1e-12, atol=0.0, M=pre, maxiter=500)
+                        out.append(x)
+                    return np.array(out)
+
+                row["solves_s"] = _best(solves, 2)
+                X = solves()
+            else:
+                raise ValueError(name)
+            row["step_s"] = row["factor_s"] + row["solves_s"]
+            row["step_us_per_cell"] = 1e6 * row["step_s"] / n
+            resid = np.abs(A @ X.T - B.T).max() / np.abs(B).max()
+            row["residual"] = float(resid)
+            if ref is None:
+                ref = row["step_s"]
+        except Exception as exc:  # recorded, not hidden: a failing candidate is a result
+            row["error"] = f"{type(exc).__name__}: {exc}"
+        rows.append(row)
+    return rows
+
+
+SOLVER_CASES = [  # (kind, n, candidates)
+    *[(k, n, ["superlu_mmd", "superlu_colamd", "superlu_nd", "qdldl", "ldl_nd", "amg"])
+      for k in ("square", "square_periodic", "voronoi", "voronoi_periodic", "cubic",
+                "cubic_periodic", "voronoi3d") for n in (1_000, 10_000)],
+    *[(k, 100_000, ["superlu_colamd", "superlu_nd", "qdldl", "ldl_nd", "amg"])
+      for k in ("square_periodic", "voronoi_periodic", "cubic", "voronoi3d")],
+    ("voronoi_periodic", 1_000_000, ["ldl_nd", "amg"]),
+    ("square", 1_000_000, ["ldl_nd", "amg"]),
+    ("cubic", 300_000, ["ldl_nd", "amg"]),
+]
+QUICK_SOLVER_CASES = [("voronoi_periodic", 2_000, ["superlu_mmd", "qdldl", "ldl_nd", "amg"]),
+                      ("cubic", 2_000, ["superlu_mmd", "ldl_nd", "amg"])]
+
+
+# ----------------------------------------------------------------------------------------------
+# 2. runs
+# ----------------------------------------------------------------------------------------------
+
+def make_tissue(net):
+    import cellnet
+
+    x = net.position[:, 0]
+    mid = 0.5 * (x.min() + x.max())
+    return cellnet.Tissue(net, E=np.where(x < mid, 1.0, 0.7), kappa=KAPPA, k=1.0,
+                          psi_star=0.05, eps_star=0.01, tau=1.0)
+
+
+def run_case(kind, n, solver, rtol=1e-6, t_end=1.0):
+    """One tau on one network in this process; returns a row (wall time, steps, RSS...)."""
+    import cellnet
+    from cellnet import _kernels as K
+    from cellnet import _ldl, integrate
+
+    net = build_network(kind, n)
+    n = net.n_cells
+    tissue = make_tissue(net)
+    integrate.FORCE_SOLVER = solver
+    tissue.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3], check_conservation=False)
+    integrate._ANALYSED.clear()
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t = time.perf_counter()
+    res = tissue.simulate((0.0, t_end), strain0=0.02, rtol=rtol, t_eval=[0.0, t_end])
+    wall = time.perf_counter() - t
+    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    st = res.stats
+    row = dict(kind=kind, n=n, dim=net.dim, solver=solver, rtol=rtol, wall_s=wall,
+               steps=st["steps"], rejected=st["rejected_steps"],
+               us_per_cell_step=1e6 * wall / (n * max(st["steps"] + st["rejected_steps"], 1)),
+               peak_rss_mib=rss1 / 1024.0, rss_growth_mib=(rss1 - rss0) / 1024.0,
+               peak_rss_kib_per_cell=rss1 / n, water_balance=st["water_balance_error"],
+               linear_solver=st["linear_solver"])
+    if solver == "ldl":
+        # the per-step split, from the kernels at the end state of this run
+        V = res.volume[-1].copy()
+        G = res.grown_volume[-1].copy()
+        P = tissue._parameter_array(tissue.pi * V)
+        cond = tissue.conductance
+        t = time.perf_counter()
+        M = _ldl.StageMatrix(net.edges, cond, n)
+        row["analyse_once_s"] = time.perf_counter() - t
+        jac = np.empty((6, n))
+        coef = np.empty((4, n))
+        sigma = 1.0 / (STEP_H * K.RODAS_GAMMA)
+        K.jacobian_diagonals(V, G, P, False, False, jac)
+        K.stage_coefficients(jac, sigma, coef)
+        row["factor_s"] = _best(lambda: M.factor(coef[3]))
+        b = np.random.default_rng(0).uniform(size=n)
+        row["solve_s"] = _best(lambda: M.solve(b))
+        fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
+        edges = np.ascontiguousarray(net.edges)
+        row["rhs_s"] = _best(lambda: K.network_rhs(V, G, edges, cond, P, False, False, fV, fG,
+                                                   psi))
+        tried = st["steps"] + st["rejected_steps"]
+        accounted = tried * (row["factor_s"] + 6 * row["solve_s"]) + st["rhs_evaluations"] * row[
+            "rhs_s"] + row["analyse_once_s"]
+        row["split_factor"] = tried * row["factor_s"] / wall
+        row["split_solves"] = tried * 6 * row["solve_s"] / wall
+        row["split_rhs"] = st["rhs_evaluations"] * row["rhs_s"] / wall
+        row["split_analysis"] = row["analyse_once_s"] / wall
+        row["split_rest"] = max(0.0, 1.0 - accounted / wall)
+        row["fill_per_cell"] = M.fill
+    return row
+
+
+def chain_cost(n=100_000):
+    """Cost per cell per tried step of a chain, same model and tolerance (this process)."""
+    import cellnet
+
+    tissue = cellnet.Tissue(cellnet.chain(n), E=1.0, kappa=KAPPA, k=1.0, psi_star=0.05,
+                            eps_star=0.01)
+    tissue.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3])
+    t = time.perf_counter()
+    res = tissue.simulate((0.0, 1.0), strain0=0.02, rtol=1e-6, t_eval=[0.0, 1.0])
+    wall = time.perf_counter() - t
+    tried = res.stats["steps"] + res.stats["rejected_steps"]
+    return dict(kind="chain", n=n, dim=1, solver="thomas", rtol=1e-6, wall_s=wall,
+                steps=res.stats["steps"], rejected=res.stats["rejected_steps"],
+                us_per_cell_step=1e6 * wall / (n * tried),
+                peak_rss_kib_per_cell=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / n)
+
+
+RUN_CASES = [("voronoi_periodic", 1_000, "superlu"), ("voronoi_periodic", 1_000, "ldl"),
+             ("voronoi_periodic", 10_000, "superlu"), ("voronoi_periodic", 10_000, "ldl"),
+             ("voronoi_periodic", 100_000, "ldl"), ("voronoi_periodic", 100_000, "amg"),
+             ("cubic", 10_000, "ldl"), ("cubic", 10_000, "amg"),
+             ("voronoi3d", 10_000, "ldl"), ("voronoi3d", 10_000, "amg"),
+             ("voronoi3d", 100_000, "amg"), ("cubic", 100_000, "amg")]
+QUICK_RUN_CASES = [("voronoi_periodic", 1_000, "superlu"), ("voronoi_periodic", 1_000, "ldl"),
+                   ("cubic", 1_000, "ldl")]
+
+
+# ----------------------------------------------------------------------------------------------
+# 3. work-precision
+# ----------------------------------------------------------------------------------------------
+
+def scipy_run(tissue, method, rtol, t_end, strain0):
+    """scipy ``solve_ivp`` (BDF/Radau) with the analytic sparse Jacobian of the model."""
+    import scipy.sparse as sp
+    from scipy.integrate import solve_ivp
+    from cellnet import _kernels as K
+
+    net = tissue.network
+    n = net.n_cells
+    G0 = np.array(net.volume, dtype=float)
+    V0 = G0 * (1.0 + strain0)
+    P = tissue._parameter_array(tissue.pi * V0)
+    edges = np.ascontiguousarray(net.edges)
+    cond = tissue.conductance
+    e = net.edges
+    lap = sp.coo_matrix((np.r_[cond, cond], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])),
+                        shape=(n, n)).tocsr()
+    lap = (lap - sp.diags(np.asarray(lap.sum(axis=1)).ravel())).tocsr()
+    fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
+    jac = np.empty((6, n))
+
+    def f(t, y):
+        K.network_rhs(y[:n], y[n:], edges, cond, P, False, False, fV, fG, psi)
+        return np.concatenate([fV, fG])
+
+    def J(t, y):
+        K.jacobian_diagonals(y[:n], y[n:], P, False, False, jac)
+        jvv = lap @ sp.diags(jac[0]) + sp.diags(jac[2])
+        jvg = lap @ sp.diags(jac[1]) + sp.diags(jac[3])
+        return sp.bmat([[jvv, jvg], [sp.diags(jac[4]), sp.diags(jac[5])]], format="csc")
+
+    atol = 1e-3 * rtol * float(np.mean(G0))
+    t = time.perf_counter()
+    sol = solve_ivp(f, (0.0, t_end), np.concatenate([V0, G0]), method=method, rtol=rtol,
+                    atol=atol, jac=J, t_eval=[t_end])
+    wall = time.perf_counter() - t
+    return sol.y[:n, -1], wall, int(sol.nfev), int(sol.njev), sol.success
+
+
+def workprecision(n=2_000, quick=False):
+    from cellnet import integrate
+
+    net = build_network("voronoi_periodic", n)
+    tissue = make_tissue(net)
+    t_end, strain0 = 1.0, 0.02
+    run = dict(strain0=strain0, t_eval=[t_end], check_conservation=False)
+    integrate.FORCE_SOLVER = "ldl"
+    tissue.simulate((0.0, 1e-3), **{**run, "t_eval": [1e-3]})
+    ref = tissue.simulate((0.0, t_end), rtol=1e-11, **run).volume[-1]
+    rows = []
+    ref_radau = None
+    if not quick:
+        v, wall, *_ = scipy_run(tissue, "Radau", 1e-10, t_end, strain0)
+        ref_radau = float(np.max(np.abs(v - ref) / np.abs(ref)))
+    rtols = [1e-3, 1e-5] if quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
+    for rtol in rtols:
+        for solver in ("ldl", "superlu"):
+            integrate.FORCE_SOLVER = solver
+            t = time.perf_counter()
+            res = tissue.simulate((0.0, t_end), rtol=rtol, **run)
+            wall = time.perf_counter() - t
+            err = float(np.max(np.abs(res.volume[-1] - ref) / np.abs(ref)))
+            rows.append(dict(n=net.n_cells, method=f"Rodas4 + {solver}", rtol=rtol,
+                             wall_s=wall, error=err, steps=res.stats["steps"],
+                             reference_vs_radau=ref_radau))
+        for method in ("BDF", "Radau"):
+            if quick and method == "BDF":
+                continue
+            v, wall, nfev, njev, ok = scipy_run(tissue, method, rtol, t_end, strain0)
+            err = float(np.max(np.abs(v - ref) / np.abs(ref)))
+            rows.append(dict(n=net.n_cells, method=f"scipy {method} (analytic sparse J)",
+                             rtol=rtol, wall_s=wall, error=err, steps=nfev,
+                             reference_vs_radau=ref_radau))
+    integrate.FORCE_SOLVER = None
+    return rows
+
+
+# ----------------------------------------------------------------------------------------------
+# driver
+# ----------------------------------------------------------------------------------------------
+
+def _subprocess(call, timeout):
+    code = ("import json, sys; sys.path.insert(0, %r); import bench_network as B; "
+            "print('ROW' + json.dumps(%s))" % (HERE, call))
+    try:
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"error": f"timed out after {timeout} s"}
+    for line in out.stdout.splitlines():
+        if line.startswith("ROW"):
+            return json.loads(line[3:])
+    return {"error": out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "no row"}
+
+
+def write_csv(path, rows):
+    keys = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--only", choices=("solvers", "runs", "workprecision"))
+    ap.add_argument("--timeout", type=float, default=240.0, help="per subprocess, seconds")
+    args = ap.parse_args()
+    os.makedirs(RESULTS, exist_ok=True)
+    suffix = "_quick" if args.quick else ""
+    meta = dict(machine=platform.platform(), python=sys.version.split()[0],
+                load_before=os.getloadavg(), cpu_count=os.cpu_count())
+    if args.only in (None, "solvers"):
+        rows = []
+        for kind, n, cands in (QUICK_SOLVER_CASES if args.quick else SOLVER_CASES):
+            res = _subprocess(f"B.solver_case({kind!r}, {n}, {cands!r}, {args.timeout})",
+                              args.timeout)
+            got = res if isinstance(res, list) else [dict(kind=kind, n=n, **res)]
+            for r in got:
+                print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()
+                       if k in ("kind", "n", "candidate", "analyse_s", "factor_s",
+                                "solves_s", "fill_per_cell", "residual", "error")},
+                      flush=True)
+            rows += got
+        write_csv(os.path.join(RESULTS, f"network_solvers{suffix}.csv"), rows)
+    if args.only in (None, "runs"):
+        rows = [_subprocess("B.chain_cost()", args.timeout)]
+        for kind, n, solver in (QUICK_RUN_CASES if args.quick else RUN_CASES):
+            r = _subprocess(f"B.run_case({kind!r}, {n}, {solver!r})", args.timeout)
+            r.setdefault("kind", kind)
+            r.setdefault("solver", solver)
+            r.setdefault("n", n)
+            rows.append(r)
+            print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()},
+                  flush=True)
+        chain = rows[0].get("us_per_cell_step")
+        for r in rows:
+            if chain and "us_per_cell_step" in r:
+                r["vs_chain"] = r["us_per_cell_step"] / chain
+        write_csv(os.path.join(RESULTS, f"network_runs{suffix}.csv"), rows)
+    if args.only in (None, "workprecision"):
+        rows = workprecision(quick=args.quick)
+        for r in rows:
+            print(r, flush=True)
+        write_csv(os.path.join(RESULTS, f"network_workprecision{suffix}.csv"), rows)
+    meta["load_after"] = os.getloadavg()
+    with open(os.path.join(RESULTS, f"network{suffix}.json"), "w") as fh:
+        json.dump(meta, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
