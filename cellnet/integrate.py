@@ -6,13 +6,19 @@ linearly implicit (one factorisation per step, six solves, no Newton iteration),
 linear water invariant to round-off, and handles ``L_h/l`` from 0.01 (non-stiff) to 1000
 (hydraulic rate ``10^6`` times the growth rate).
 
-Two paths solve the stage systems ``(diag(s) - L) x = b`` (see :mod:`cellnet._kernels`):
+The stage systems ``(diag(s) - L) x = b`` (see :mod:`cellnet._kernels`) are solved
 
-- chains: the whole time loop runs compiled (:func:`cellnet._kernels.chain_integrate`) with
-  an O(n) tridiagonal solve;
-- any other network: the loop runs here in Python around compiled kernels, with a sparse LU
-  factorisation (SuperLU) per step for moderate sizes, or conjugate gradients preconditioned
-  by smoothed-aggregation algebraic multigrid (pyamg) for large ones.
+- on chains by an O(n) tridiagonal (Thomas) solve;
+- on any other network by a sparse LDL^T whose fill-reducing ordering (METIS nested
+  dissection) and symbolic analysis are done once per topology, and whose numeric
+  factorisation is redone each step (:mod:`cellnet._ldl`);
+- on large 3D networks (or graphs whose factor would fill in too much) by conjugate
+  gradients preconditioned by smoothed-aggregation algebraic multigrid (pyamg).
+
+The chain and the LDL^T network run the same compiled time loop,
+:func:`cellnet._kernels.rodas_integrate`, each with its own stage solver; the AMG path (and the
+former per-step SuperLU factorisation, kept as a benchmark reference) run a Python loop
+around compiled kernels. :func:`stage_solver` is the one place the choice is made.
 
 Both return the same status codes; the caller (``Tissue.simulate``) handles division and
 reporting.
@@ -176,6 +182,7 @@ class _SparseStageSolver:
         self.use_amg = uses_amg(n, dim)
         self.lu_fill = None  # nonzeros of L + U per cell, once factorised
         self.switched = False
+        self.guarded_fill = None  # set when the LDL^T's fill sent this network to AMG
         self._solve = None
         self._amg = None
         self._amg_scale = 1.0
@@ -231,6 +238,9 @@ class _SparseStageSolver:
     def name(self):
         """The linear solver, for ``stats['linear_solver']``."""
         amg = "CG + smoothed-aggregation AMG (pyamg)"
+        if self.guarded_fill is not None:
+            return (f"{amg}: the sparse LDL^T would fill {self.guarded_fill:.0f} per cell "
+                    f"(over LU_FILL_LIMIT={LU_FILL_LIMIT})")
         if self.switched:
             return f"sparse LU (fill {self.lu_fill:.0f} per cell), then {amg}"
         return amg if self.use_amg else "sparse LU (SuperLU)"
@@ -273,6 +283,7 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
     run = dict(rtol=rtol, atol=atol, h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G,
                max_steps=max_steps, fixed_step=fixed_step, checkpoint_steps=checkpoint_steps)
     choice = stage_solver(n, dim)
+    matrix = None
     if solver is None and choice == "ldl":
         matrix = stage_matrix(edges, cond, n)
         choice = stage_solver(n, dim, matrix.fill)
@@ -280,6 +291,8 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
         if solver is None:
             solver = _SparseStageSolver(edges, cond, n, dim)
             solver.use_amg = choice == "amg"
+            if choice == "amg" and matrix is not None:
+                solver.guarded_fill = matrix.fill
         return _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state,
                                    solver=solver, **run)
     pivot = np.full(1, -1, dtype=np.int64)

@@ -62,7 +62,9 @@ class TissueResult:
     stats : dict
         ``steps``, ``rejected_steps``, ``linear_solves``, ``rhs_evaluations``,
         ``jacobian_evaluations``, ``divisions``, ``exchanged_volume`` (water taken up from
-        the outside, volume), ``water_balance_error`` (relative), ``method``,
+        the outside, volume), ``water_balance_error`` (relative to
+        ``water_balance_scale``, the initial total volume plus the absolute exchanged
+        volume; the formula in ``water_balance_definition``), ``method``,
         ``linear_solver``, ``compile_seconds``, ``run_seconds``.
     success : bool
     message : str
@@ -388,9 +390,15 @@ class Tissue:
         run_seconds = time.perf_counter() - start
         stats = dict(zip(integrate.COUNTER_NAMES, (int(c) for c in state.counters[:5])))
         exchanged = float(state.counters[5])
-        balance = (float(V.sum()) - total0 - exchanged) / total0
+        with np.errstate(over="ignore", invalid="ignore"):
+            balance, balance_scale = integrate.water_balance(total0, float(V.sum()),
+                                                             exchanged)
+        if status == K.STATUS_DONE and not np.isfinite(balance):
+            status = K.STATUS_NOT_FINITE  # e.g. the total volume overflows
         stats.update(newton_iterations=0,  # Rosenbrock: linearly implicit, no Newton
                      exchanged_volume=exchanged, water_balance_error=balance,
+                     water_balance_scale=balance_scale,
+                     water_balance_definition=integrate.WATER_BALANCE_DEFINITION,
                      divisions=divisions, method="Rodas4",
                      linear_solver=solver_name, compile_seconds=compile_seconds,
                      run_seconds=run_seconds, rtol=rtol, atol=atol)
@@ -401,8 +409,12 @@ class Tissue:
         result = self._assemble(t_eval, rows, stats)
         if status != K.STATUS_DONE:
             reason = {K.STATUS_STEP_COLLAPSE: f"step size collapsed below {h_min:.3g}",
-                      K.STATUS_MAX_STEPS: f"max_steps={max_steps} reached"}[status]
-            reason += "; " + _diagnose(V, G, P, osm_conserved)
+                      K.STATUS_MAX_STEPS: f"max_steps={max_steps} reached",
+                      K.STATUS_NOT_FINITE: "the state left the finite floats (exchange "
+                      "flux, water ledger or total volume overflowed); the last good state "
+                      "is kept"}[status]
+            if status != K.STATUS_NOT_FINITE:
+                reason += "; " + _diagnose(V, G, P, osm_conserved)
             result.success = False
             result.message = f"integration stopped at t={state.t:.6g}: {reason}"
             raise IntegrationError(result.message, partial=result)
