@@ -602,7 +602,8 @@ def stiffly_accurate_tableau(A, M):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def combine_stages(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1):
+def combine_stages(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1,
+                   monotone_G=False):
     """The new state ``y1 = y0 + sum_j M_j K_j`` and the scaled max-norm of the error estimate.
 
     For a stiffly accurate tableau ``y1 = Y_last + K_last`` from the kept last stage value,
@@ -613,7 +614,8 @@ def combine_stages(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1
     Returns ``(physical, err)``: ``physical`` is False when some new volume is not positive
     or not finite.
 
-    The new grown volume is kept at or above the old one: ``dG/dt = G g(a)`` with ``g >= 0``
+    With ``monotone_G`` (the time loops) the new grown volume is kept at or above the old
+    one: ``dG/dt = G g(a)`` with ``g >= 0``
     never shrinks it, but a step across the growth threshold mixes stages above and below it
     and the combination can come out below ``G`` by the local error; the output would then
     show a decrease the growth law forbids. The error estimate is unchanged.
@@ -633,7 +635,7 @@ def combine_stages(V, G, KV, KG, M, YV, YG, stiffly_accurate, rtol, atol, V1, G1
             for j in range(ns):
                 v1 += M[j] * KV[j, i]
                 g1 += M[j] * KG[j, i]
-        if g1 < G[i]:
+        if monotone_G and g1 < G[i]:
             g1 = G[i]  # the growth law never shrinks G (see the docstring)
         V1[i] = v1
         G1[i] = g1
@@ -847,7 +849,7 @@ def rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out
         err = 0.0
         if physical:
             physical, err = combine_stages(Vc, Gc, KV, KG, M, YV, YG, stiffly, rtol, atol,
-                                          V1, G1)
+                                          V1, G1, True)
         accepted, h_new = step_decision(h, err, physical, last_rejected, fixed_step)
         if not accepted:
             h = h_new

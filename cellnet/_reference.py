@@ -5,6 +5,7 @@ vectorised way (dense or scipy linear algebra, no loops where numpy has an opera
 that the tests can check the compiled kernels against an independent implementation.
 """
 import numpy as np
+import scipy.linalg
 import scipy.sparse as sp
 
 from . import _kernels as K

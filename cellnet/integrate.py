@@ -385,7 +385,8 @@ def _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state
             counters[2] += 1
         err = 0.0
         if physical:
-            physical, err = K.combine_stages(V, G, KV, KG, M, V, G, False, rtol, atol, V1, G1)
+            physical, err = K.combine_stages(V, G, KV, KG, M, V, G, False, rtol, atol, V1, G1,
+                                             True)
         accepted, h_new = K.step_decision(h, err, physical, last_rejected, fixed_step)
         if not accepted:
             h = h_new
