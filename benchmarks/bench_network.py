@@ -31,10 +31,11 @@ Three studies, peers side by side in the same run (the machine is shared: compar
    BDF and Radau with the analytic sparse Jacobian; the reference is the compiled loop at
    rtol 1e-11 (checked against Radau at rtol 1e-10 in the table).
 
-3D Voronoi networks are built here from ``scipy.spatial.Voronoi`` of uniform points in a
-unit cube with their mirror images across the six faces (so every real cell is bounded):
-walls are the ridges between real points, the wall area is the mean ``(1/n)^(2/3)`` and the
-volume ``1/n`` (the solver cost depends on the pattern, not these values).
+3D Voronoi networks are built here (the geometry module has no 3D Voronoi tissue yet): the
+Delaunay edges of uniform points in a unit cube are the walls, the wall area is the mean
+``(1/n)^(2/3)`` and the volume ``1/n`` (the solver cost depends on the pattern, not these
+values; near the box faces a Delaunay edge can join two cells whose clipped Voronoi cells
+do not touch, a few percent of the walls).
 
     OPENBLAS_NUM_THREADS=1 nice -n 19 python benchmarks/bench_network.py            # all
     ... python benchmarks/bench_network.py --quick                                  # smoke
@@ -71,23 +72,20 @@ KAPPA = 100.0
 # ----------------------------------------------------------------------------------------------
 
 def voronoi_3d(n, seed=0):
-    """A bounded 3D Voronoi network of ``n`` cells in the unit cube (see the module text)."""
+    """A bounded 3D Voronoi network of ``n`` cells in the unit cube (see the module text).
+
+    Two cells share a wall when their generators share a Delaunay edge (the Voronoi
+    neighbours, computed through ``scipy.spatial.Delaunay``, which is ~10x faster than
+    ``Voronoi`` with mirrored points at 1e4 cells and gives the same pattern inside).
+    """
     import cellnet
-    from scipy.spatial import Voronoi
+    from scipy.spatial import Delaunay
 
     rng = np.random.default_rng(seed)
     pts = rng.uniform(size=(n, 3))
-    mirrors = [pts]
-    for axis in range(3):
-        for side in (0.0, 1.0):
-            m = pts.copy()
-            m[:, axis] = 2.0 * side - m[:, axis]
-            mirrors.append(m)
-    vor = Voronoi(np.concatenate(mirrors))
-    rp = vor.ridge_points
-    keep = (rp[:, 0] < n) & (rp[:, 1] < n)
-    edges = np.sort(rp[keep], axis=1)
-    edges = np.unique(edges, axis=0)
+    simplices = Delaunay(pts).simplices
+    pairs = np.concatenate([simplices[:, [a, b]] for a in range(4) for b in range(a + 1, 4)])
+    edges = np.unique(np.sort(pairs, axis=1), axis=0)
     d = np.linalg.norm(pts[edges[:, 0]] - pts[edges[:, 1]], axis=1)
     area = np.full(edges.shape[0], (1.0 / n) ** (2.0 / 3.0))
     return cellnet.CellNetwork(np.full(n, 1.0 / n), pts, edges, area, d)
@@ -240,10 +238,11 @@ SOLVER_CASES = [  # (kind, n, candidates)
       for k in ("square", "square_periodic", "voronoi", "voronoi_periodic", "cubic",
                 "cubic_periodic", "voronoi3d") for n in (1_000, 10_000)],
     *[(k, 100_000, ["superlu_colamd", "superlu_nd", "qdldl", "ldl_nd", "amg"])
-      for k in ("square_periodic", "voronoi_periodic", "cubic", "voronoi3d")],
+      for k in ("square_periodic", "voronoi_periodic")],
+    *[(k, 100_000, ["ldl_nd", "amg"]) for k in ("cubic", "voronoi3d")],
     ("voronoi_periodic", 1_000_000, ["ldl_nd", "amg"]),
-    ("square", 1_000_000, ["ldl_nd", "amg"]),
-    ("cubic", 300_000, ["ldl_nd", "amg"]),
+    ("cubic", 3_000, ["superlu_mmd", "ldl_nd", "amg"]),
+    ("voronoi3d", 3_000, ["superlu_mmd", "ldl_nd", "amg"]),
 ]
 QUICK_SOLVER_CASES = [("voronoi_periodic", 2_000, ["superlu_mmd", "qdldl", "ldl_nd", "amg"]),
                       ("cubic", 2_000, ["superlu_mmd", "ldl_nd", "amg"])]
@@ -467,9 +466,12 @@ def main():
     if args.only in (None, "solvers"):
         rows = []
         for kind, n, cands in (QUICK_SOLVER_CASES if args.quick else SOLVER_CASES):
-            res = _subprocess(f"B.solver_case({kind!r}, {n}, {cands!r}, {args.timeout})",
-                              args.timeout)
-            got = res if isinstance(res, list) else [dict(kind=kind, n=n, **res)]
+            got = []
+            for cand in cands:  # one subprocess each: a slow candidate times out alone
+                res = _subprocess(f"B.solver_case({kind!r}, {n}, {[cand]!r}, "
+                                  f"{args.timeout})", args.timeout)
+                got += res if isinstance(res, list) else [dict(kind=kind, n=n,
+                                                               candidate=cand, **res)]
             for r in got:
                 print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()
                        if k in ("kind", "n", "candidate", "analyse_s", "factor_s",
