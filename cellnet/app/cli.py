@@ -50,11 +50,13 @@ PROGRESS_DELAY = 3.0
 
 
 def _sidecar(checkpoint):
+    """The JSON file beside a checkpoint: the scene, the output file, the step count."""
     base = checkpoint[:-3] if checkpoint.endswith(".h5") else checkpoint
     return base + ".json"
 
 
 def _write_json_atomic(path, data):
+    """Write ``data`` as JSON to ``path`` atomically (temporary file, then rename)."""
     import tempfile
 
     folder = os.path.dirname(os.path.abspath(path))
@@ -70,6 +72,7 @@ def _write_json_atomic(path, data):
 
 
 def _list_scenes():
+    """``cellnet run --list``: one line per built-in scene."""
     from .builtin import BUILTIN_SCENES
 
     for name, sc in BUILTIN_SCENES.items():
@@ -201,6 +204,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    """``cellnet sweep``: the scene's ``[sweep]`` grid on Dask, gathered into one file."""
     from . import scene as scenes
 
     try:
@@ -234,6 +238,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    """``cellnet compare``: one discrete-vs-continuum validity study."""
     from homogenisation.compare import SCENES, run_validity_study  # lazy: optional layer
 
     if args.study not in SCENES:
@@ -254,6 +259,7 @@ def cmd_compare(args) -> int:
 
 
 def cmd_plot(args) -> int:
+    """``cellnet plot``: the standard figure of a stored run."""
     import h5py
 
     from .plots import plot_file
@@ -273,6 +279,7 @@ def cmd_plot(args) -> int:
 
 
 def cmd_info(args) -> int:
+    """``cellnet info``: versions, numba threading layer and cache location."""
     import h5py
     import numba
     import numpy
@@ -305,6 +312,7 @@ def cmd_info(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    """``cellnet bench``: the quick benchmarks of :mod:`cellnet.bench`."""
     import importlib
     import importlib.util
 
@@ -318,6 +326,7 @@ def cmd_bench(args) -> int:
 
 
 def _add_run_parser(sub):
+    """The options of ``cellnet run``."""
     run = sub.add_parser("run", help="run a scene (default: the built-in default scene)")
     run.add_argument("scene", nargs="?", default=None,
                      help="built-in scene name or TOML file (default: default)")

@@ -96,6 +96,7 @@ def padded_stack(arrays):
 
 
 def _failed(error):
+    """The result of a point that failed with ``error``."""
     return {"ok": False, "error": error, "summary": {}, "profiles": {}}
 
 

@@ -20,6 +20,7 @@ _TOP_LEVEL_TEXT = ("name", "description", "source")
 
 
 def _model_of(scene):
+    """The scene's model name (default ``chain``), checked against the registry."""
     model = scene.get("model", "chain")
     if model not in MODELS:
         raise SceneError("model", f"expected one of {', '.join(map(repr, MODELS))}, got "
@@ -66,6 +67,7 @@ def _fill_given(schema, scene, out):
 
 
 def _output_times_within_run(out):
+    """Listed output times end within ``run.t_end``."""
     run = out.get("run")
     times = (out.get("output") or {}).get("times")
     if isinstance(times, list) and run and times[-1] > run["t_end"]:

@@ -74,8 +74,9 @@ def build(scene):
 def summarise(scene: dict, tissue, result) -> dict:
     """Cells per ``L_h``, pressure drop across the step and transition length of a chain run.
 
-    Definitions (see :doc:`/theory/errata`): ``Delta p`` is the difference of the plateau pressures far left and far right of the
-    step (means over the outer quarters of each side); the transition length is
+    Definitions (see :doc:`/theory/errata`): ``Delta p`` is the difference of the plateau
+    pressures far left and far right of the step (means over the outer quarters of each
+    side); the transition length is
     ``L_c = -Delta p / (2 p'(0))`` with ``p'(0)`` the pressure gradient across the step
     (cell-centre difference of the two cells beside it), a length. ``L_h`` uses the left
     (stiff) modulus ``E`` and ``K = mean(kappa) l`` with ``l`` the current mean cell length.

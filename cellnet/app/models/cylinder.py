@@ -71,6 +71,7 @@ def output_count(c):
 
 
 def _check_dynamic(out):
+    """A dynamic stem: no map, the dynamic defaults, output times close enough."""
     c = out["cylinder"]
     if "map" in out:
         raise SceneError("map", "expected no [map] with cylinder.dynamic = true (the map is "
@@ -136,6 +137,7 @@ def build(scene):
 
 
 def _steady_map(scene):
+    """The :func:`continuum.steady_map` of the scene's ``[map]`` grid."""
     from continuum.cylinder import steady_map
 
     c, m = scene["cylinder"], scene["map"]
@@ -145,6 +147,7 @@ def _steady_map(scene):
 
 
 def _compute_steady(scene, cyl):
+    """The steady solution, its scalars and (with ``[map]``) the map."""
     c = scene["cylinder"]
     try:
         st = cyl.steady(tol=c["tol"], n_points=c["n_points"])
@@ -161,6 +164,7 @@ def _compute_steady(scene, cyl):
 
 
 def _compute_dynamic(scene, cyl, callbacks):
+    """The growing stem; a RuntimeWarning of the run makes it a failure."""
     from cellnet.errors import IntegrationError
 
     c = scene["cylinder"]
@@ -193,6 +197,7 @@ def compute(scene, cyl, context):
 
 
 def _dynamic_datasets(res, fields):
+    """Datasets of a dynamic stem: profiles (time, node) and scalars over time."""
     out = {"t": (res.t, "tau0", "output time", True)}
     for name in fields:
         units, desc = _DESCRIPTIONS[name]
@@ -213,6 +218,7 @@ def _dynamic_datasets(res, fields):
 
 
 def _map_datasets(cmap):
+    """Datasets of a steady map over ``(dtau, A)``."""
     out = {"map/A_values": (cmap.A_values, "L_h", "reference radii", False),
            "map/dtau_values": (cmap.dtau_values, "tau0", "axial growth-time increments",
                                False)}
@@ -253,6 +259,7 @@ def final_profiles(result):
 
 
 def _plot_dynamic(data, png):
+    """Turgor and ``T_z`` profiles at six times, and the elongation rate."""
     from ..plots import save_figure, six_times, two_panels
 
     t = data["t"]
@@ -273,6 +280,7 @@ def _plot_dynamic(data, png):
 
 
 def _plot_steady(data, png):
+    """Stress profiles of the steady stem (and its two maps)."""
     from ..plots import pyplot, save_figure
 
     n_panels = 3 if "map/zeta_dot" in data else 1

@@ -48,6 +48,7 @@ def simulated_time(scene):
 
 
 def _boundary(spec):
+    """A validated boundary table as :class:`continuum.Rod` takes it."""
     if spec == "no-flux":
         return "no-flux"
     if spec["type"] == "dirichlet":
@@ -77,6 +78,7 @@ def build(scene):
 
 
 def _summary(res):
+    """Scalars of a rod run at its last output time (NaN without one)."""
     summary = {"t_end": float(res.t[-1]) if res is not None and len(res.t) else float("nan")}
     if res is not None and len(res.t):
         p = res.p[-1]

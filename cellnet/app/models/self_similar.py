@@ -42,6 +42,7 @@ def cross_check(given, out):
 
 
 def _solve(c, k):
+    """The full steady solution at ``k``, its closed form on the same nodes, warnings."""
     from continuum.asymptotics import competition_asymptotic
     from continuum.rod import step_stiffness
     from continuum.steady import self_similar
