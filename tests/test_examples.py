@@ -93,8 +93,10 @@ def test_example_full_resolution_runs(name, tmp_path):
     numbers = run_example(name, tmp_path, quick=False)
     for key, value in numbers.items():
         assert math.isfinite(value), f"{name}: {key} = {value}"
-    bounds = {k: v["max"] for k, v in stored_numbers()[name].items() if isinstance(v, dict)}
-    for key, bound in bounds.items():   # the full runs are at least as accurate
+    # errors at most the quick run's bound, or round-off accumulated over the longer run
+    bounds = {k: max(v["max"], 1e-9) for k, v in stored_numbers()[name].items()
+              if isinstance(v, dict)}
+    for key, bound in bounds.items():
         assert numbers[key] <= bound, f"{name}: {key} = {numbers[key]:.3e}"
 
 
