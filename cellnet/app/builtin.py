@@ -28,6 +28,18 @@ BUILTIN_SCENES = {
         "physics": {"division": True},
         "run": {"t_end": 4.0, "n_output": 9, "strain0": 0.1},
     },
+    "vertex-step": {
+        "name": "vertex-step", "model": "vertex",
+        "description": "vertex model: 12 x 6 hexagonal cells with shared elastic walls, the "
+                       "wall modulus halving at x = 6, bulk supply (k = 1, psi* = 0.05): the "
+                       "soft half swells, its walls pull on the stiff ones",
+        "network": {"kind": "hex", "nx": 12, "ny": 6},
+        "parameters": {"Y": {"type": "step", "axis": 0, "at": 6.0, "left": 1.0,
+                             "right": 0.5},
+                       "e_star": 0.01, "kappa": 1.0, "k": 1.0, "psi_star": 0.05},
+        "physics": {"outer_wall_factor": 0.5},
+        "run": {"t_end": 1.0, "n_output": 5, "strain0": 0.05},
+    },
     "lattice-rim": {
         "name": "lattice-rim", "model": "network",
         "description": "20 x 20 square lattice fed only through its rim (kappa_outer = 2, "

@@ -67,6 +67,7 @@ ADAPTERS = {
     "self-similar": "cellnet.app.models.self_similar",
     "tip": "cellnet.app.models.tip",
     "sphere": "cellnet.app.models.sphere",
+    "vertex": "cellnet.app.models.vertex",
 }
 
 MODELS = tuple(ADAPTERS)

@@ -26,6 +26,8 @@ EXPECTED_DATASETS = {
             "v_far_full", "k0", "k1", "k2"},
     "sphere": {"t", "R", "r", "p", "pi", "psi", "T_r", "T_theta", "inner_radius",
                "outer_radius", "volume", "water_in", "water_out", "scalars"},
+    "vertex": {"t", "n_cells", "vertices", "volume", "pressure", "wall_strain",
+               "cell_vertices", "scalars"},
 }
 DYNAMIC_CYLINDER_DATASETS = {"t", "R", "r", "p", "T_z", "a", "zeta_dot", "mean_pressure",
                              "central_pressure", "scalars"}

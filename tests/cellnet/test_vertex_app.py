@@ -1,0 +1,65 @@
+"""The vertex model's scene adapter: validation, a run stored and read back, its figure,
+division stored with padded arrays, bad scenes named."""
+import h5py
+import numpy as np
+import pytest
+
+from cellnet import scene as scenes
+from cellnet.app.plots import plot_file
+from cellnet.scene import SceneError
+
+
+def small(**over):
+    sc = {"model": "vertex", "network": {"kind": "hex", "nx": 4, "ny": 3},
+          "parameters": {"Y": {"type": "step", "axis": 0, "at": 2.0, "left": 1.0,
+                               "right": 0.6}, "k": 1.0, "psi_star": 0.05, "e_star": 0.01},
+          "run": {"t_end": 0.5, "n_output": 3, "strain0": 0.05}}
+    for key, value in over.items():
+        sc.setdefault(key, {}).update(value)
+    return scenes.validate_scene(sc)
+
+
+def test_vertex_scene_runs_and_stores_its_cells(tmp_path):
+    sc = small()
+    outcome = scenes.compute(sc)
+    assert outcome.ok and outcome.summary["n_cells"] == 12
+    assert abs(outcome.summary["water_balance_error"]) < 1e-12
+    path = tmp_path / "v.h5"
+    scenes.save_outcome(path, sc, outcome)
+    res = outcome.result
+    with h5py.File(path, "r") as f:
+        np.testing.assert_array_equal(f["vertices"][...], res.vertices)
+        np.testing.assert_array_equal(f["pressure"][...], res.pressure)
+        assert f["pressure"].attrs["units"] == "pressure"
+        cyc = f["cell_vertices"][...]
+        assert [list(r[r >= 0]) for r in cyc] == [list(c) for c in res.cell_vertices]
+    assert plot_file(path, tmp_path / "v.png")
+    assert (tmp_path / "v.png").stat().st_size > 5_000
+
+
+def test_dividing_vertex_scene_pads_its_arrays(tmp_path):
+    sc = small(parameters={"k": 2.0, "psi_star": 0.3, "tau": 0.5},
+               physics={"division": True}, run={"t_end": 1.5, "n_output": 4})
+    outcome = scenes.compute(sc)
+    assert outcome.ok and outcome.summary["divisions"] > 0
+    path = tmp_path / "d.h5"
+    scenes.save_outcome(path, sc, outcome)
+    with h5py.File(path, "r") as f:
+        n = f["n_cells"][...]
+        V = f["volume"][...]
+        assert n[-1] > n[0] and V.shape == (4, n.max())
+        for i in range(4):
+            assert np.all(np.isfinite(V[i, :n[i]])) and np.all(np.isnan(V[i, n[i]:]))
+    assert plot_file(path, tmp_path / "d.png")
+
+
+@pytest.mark.parametrize("over,key", [
+    (dict(network={"periodic": True, "ny": 4}), "network.periodic"),
+    (dict(network={"kind": "chain"}), "network.kind"),
+    (dict(run={"strain0": 0.0}), "run.strain0"),
+    (dict(parameters={"Y": -1.0}), "parameters.Y"),
+])
+def test_bad_vertex_scenes_are_named(over, key):
+    with pytest.raises(SceneError) as info:
+        small(**over)
+    assert key in str(info.value)
