@@ -20,10 +20,16 @@ through ``kappa``.
 Scenes (each over ``t_end`` with outputs every ``tau/4``):
 
 (a) *Stiffness step* in a strip of ``nx x ny`` cells: ``Y`` drops by ``eta`` for ``x > x_mid``.
-    Measured: the pressure drop ``Delta p`` between the far halves, the slope at the step from
-    a straight-line fit of the cell pressures within one ``l`` of it, and the transition
-    length ``L_c = -Delta p/(2 p'(0))`` in units of ``L_h``; the continuum's ``L_c`` is the
-    exact instantaneous value (``homogenisation.compare.instantaneous_continuum``).
+    Measured: the pressure drop ``Delta p`` between the far quarters of the strip, and the
+    width of the transition ``W = int (1 - phi) dx (x < 0) + int phi dx (x > 0)`` of the
+    normalised profile ``phi = (p - p_soft)/(p_stiff - p_soft)`` (each model's own far
+    values), in units of ``L_h``: a sum over cells weighted by their areas for the two cell
+    models, a quadrature of the exact instantaneous profile for the continuum
+    (``homogenisation.compare.instantaneous_continuum``; for its two exponentials
+    ``W = (q_+/q_- + q_-/q_+)/(q_- + q_+)``). An integral measure is used because the
+    interface of a honeycomb strip zigzags by half a cell spacing, so a slope at the step taken
+    from the nearest cells is not a property of the profile at ``L_h/l`` of order one. The
+    continuum's ``L_c = -Delta p/(2 p'(0))`` is listed beside it.
 (b) *Soft patch*: the cells within ``r_patch`` of the centre have ``Y`` reduced by
     ``eta``. Measured: the relative area gain of the patch over ``t_end`` minus that of the
     far tissue (the patch's *excess growth*) in each model, and for isolated Lockhart cells
@@ -99,30 +105,36 @@ def stiffness_step(lh_over_l, *, nx=40, ny=4, eta=0.3, t_end=3.0, rtol=1e-6):
     rv, rn, _, sec = _run(vt, tissue, isolated, t_end, rtol)
     L_h = lh_over_l * CENTRE
     x = pos[:, 0] - x_mid
-    out = dict(lh_over_l=lh_over_l, seconds_vertex=sec)
-    for name, p in (("vertex", rv.pressure[-1]), ("network", rn.pressure[-1])):
-        far = 0.25 * (x.max() - x.min())
-        dP = p[x < -far].mean() - p[x > far].mean()
-        near = np.abs(x) <= CENTRE
-        slope = np.polyfit(x[near], p[near], 1)[0]
-        out[f"L_c_{name}"] = float(-dP / (2.0 * slope) / L_h)
-        out[f"Delta_p_{name}"] = float(dP / E0)
-    scene = CompetitionScene(eta=eta, k=K_BULK * E0, p_star=PSI_STAR / E0,
-                             eps_star=2.0 * E_STAR, half_length=0.5 * nx * CENTRE / L_h)
-    cont = instantaneous_continuum(np.array([0.0]), scene)
-    out["L_c_continuum"] = float(cont["L_c"])
-    out["Delta_p_continuum"] = float(cont["Delta_p"])
-    s_grid = np.linspace(x.min(), x.max(), 400) / L_h
     far = 0.25 * (x.max() - x.min())
 
-    def normalised(p, xs, cut):  # 1 on the stiff far side, 0 on the soft far side
-        lo, hi = p[xs > cut].mean(), p[xs < -cut].mean()
-        return (p - lo) / (hi - lo)
+    def normalised(p, xs):  # 1 on the stiff far side, 0 on the soft far side
+        lo, hi = p[xs > far].mean(), p[xs < -far].mean()
+        return (p - lo) / (hi - lo), hi - lo
 
-    profile = dict(x=x / L_h, p_vertex=normalised(rv.pressure[-1], x, far),
-                   p_network=normalised(rn.pressure[-1], x, far), s=s_grid,
-                   p_continuum=normalised(instantaneous_continuum(s_grid, scene)["p"],
-                                          s_grid, far / L_h))
+    def width(phi, xs, weights):  # integral of the departure from the far values
+        dev = np.where(xs < 0, 1.0 - phi, phi)
+        return float(np.sum(dev * weights))
+
+    out = dict(lh_over_l=lh_over_l, seconds_vertex=sec)
+    strip_width = float(vt.volume.sum()) / (x.max() - x.min() + CENTRE)
+    profile = dict(x=x / L_h)
+    for name, res in (("vertex", rv), ("network", rn)):
+        phi, dP = normalised(res.pressure[-1], x)
+        # cell areas at the end, per unit strip width: the integral as a sum over cells
+        out[f"W_{name}"] = width(phi, x, res.volume[-1] / res.volume[-1].sum()
+                                 * (x.max() - x.min() + CENTRE)) / L_h
+        out[f"Delta_p_{name}"] = float(dP / E0)
+        profile[f"p_{name}"] = phi
+    scene = CompetitionScene(eta=eta, k=K_BULK * E0, p_star=PSI_STAR / E0,
+                             eps_star=2.0 * E_STAR, half_length=0.5 * nx * CENTRE / L_h)
+    s_grid = np.linspace(-scene.L, scene.L, 200001)
+    cont = instantaneous_continuum(s_grid, scene)
+    phi_c = (cont["p"] - cont["p"][-1]) / (cont["p"][0] - cont["p"][-1])
+    dev = np.where(s_grid < 0, 1.0 - phi_c, phi_c)
+    out["W_continuum"] = float(np.sum(0.5 * (dev[1:] + dev[:-1]) * np.diff(s_grid)))
+    out["L_c_continuum"] = float(cont["L_c"])
+    out["Delta_p_continuum"] = float(cont["Delta_p"])
+    profile.update(s=s_grid, p_continuum=phi_c)
     return out, profile
 
 

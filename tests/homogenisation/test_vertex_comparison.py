@@ -27,6 +27,9 @@ def test_continuum_column_is_the_closed_form(study):
                              half_length=0.5 * 16 * C.CENTRE / (lh * C.CENTRE))
     cont = instantaneous_continuum(np.array([0.0]), scene)
     assert row["L_c_continuum"] == pytest.approx(cont["L_c"], rel=1e-12)
+    # the width of two exponentials, q = sqrt(k + 1/f) on either side (the quadrature)
+    qm, qp = np.sqrt(1.0 + 1.0), np.sqrt(1.0 + 1.0 / 0.7)
+    assert row["W_continuum"] == pytest.approx((qp / qm + qm / qp) / (qm + qp), rel=1e-4)
     # the step's pressure drop: the vertex model and the mapped network agree to O(strain)
     assert row["Delta_p_vertex"] == pytest.approx(row["Delta_p_network"], rel=0.1)
 
