@@ -4,6 +4,7 @@
 * every example script has a page in the gallery (``docs/examples/``);
 * every documentation page the code cites (``:doc:`/theory/rod``` in docstrings,
   ``docs/theory/rod.rst`` in comments) exists;
+* the code of the Python guide runs;
 * nothing in the repository cites a file outside it (the design notes of the project's
   workspace are not part of a clone).
 """
@@ -60,3 +61,20 @@ def test_nothing_cites_a_file_outside_the_repository():
                  if pattern.search(path.read_text(errors="replace"))]
     assert not offenders, f"cite the docs/ pages instead of files outside the repository: " \
                           f"{offenders}"
+
+
+def test_the_python_guide_runs():
+    """The code blocks of docs/guide/python.rst, run in order as one script."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    text = (DOCS / "guide" / "python.rst").read_text()
+    blocks = re.findall(r"\.\. code-block:: python\n\n((?:   .*\n|\n)+)", text)
+    assert len(blocks) >= 4
+    code = "".join(re.sub(r"^   ", "", block, flags=re.M) for block in blocks)
+    namespace = {}
+    exec(compile(code, "docs/guide/python.rst", "exec"), namespace)
+    assert namespace["res"].pressure.shape == (11, 1000)
+    assert abs(namespace["res"].stats["water_balance_error"]) < 1e-12
+    assert 0.0 < namespace["steady"].pressure.min() < namespace["steady"].pressure.max() < 0.1
+    assert abs(namespace["K"] - __import__("numpy").eye(2)).max() < 1e-12
