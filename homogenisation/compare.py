@@ -1180,7 +1180,7 @@ def _figures(out_dir, rows, orders, etas, hs, params):
     return files
 
 
-SCENES = ("competition", "tip", "disc", "tissue")
+SCENES = ("competition", "tip", "disc", "tissue", "vertex")
 
 #: One line per study: what it compares and the knobs ``run_validity_study`` takes.
 STUDY_HELP = {
@@ -1192,6 +1192,9 @@ STUDY_HELP = {
             "ratios, radius, q, p_a, cylinder, rims",
     "tissue": "your own cellnet.Tissue (network and stiffness field) vs the 1D continuum "
               "along an axis; knobs: tissue (required), axis, K, stiffness, n_continuum",
+    "vertex": "one honeycomb in the vertex model, the mapped network model and the "
+              "continuum (stiffness step, soft patch, fast-growing region; "
+              "homogenisation.vertex_comparison); knobs: lh_values",
 }
 
 
@@ -1339,6 +1342,10 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
         return _run_extra(name, out_dir, quick, params)
     if name == "tissue":
         return _run_tissue(out_dir, params)
+    if name == "vertex":
+        from .vertex_comparison import validity_report
+
+        return validity_report(out_dir=out_dir, quick=quick, **params)
     defaults = dict(etas=(0.05, 0.3), hs=(2.0, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), k=1.0, p_star=0.1,
                     eps_star=0.1, half_length=16.0)
     if quick:

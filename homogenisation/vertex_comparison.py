@@ -283,3 +283,46 @@ def _figure(path, shown, lh):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def summary_words(rows):
+    """The study's answer in plain words: one line per scene and ``L_h/l``."""
+    lines = []
+    for r in rows["step"]:
+        lines.append(
+            f"stiffness step, L_h/l = {r['lh_over_l']:g}: transition width "
+            f"{r['W_vertex']:.2f} L_h (vertex), {r['W_network']:.2f} L_h (network), "
+            f"{r['W_continuum']:.2f} L_h (continuum); pressure drop {r['Delta_p_vertex']:.4f}"
+            f" / {r['Delta_p_network']:.4f} / {r['Delta_p_continuum']:.4f} E0")
+    for r in rows["patch"]:
+        ratio = r["excess_vertex"] / r["excess_network"]
+        lines.append(
+            f"soft patch, L_h/l = {r['lh_over_l']:g}: excess area gain "
+            f"{r['excess_vertex']:.3f} (vertex) vs {r['excess_network']:.3f} (network) vs "
+            f"{r['excess_isolated']:.3f} (isolated cells): shared walls make the patch grow "
+            f"{100 * (1 - ratio):.0f} % less than the network model says")
+    for r in rows["fast"]:
+        lines.append(
+            f"fast region, L_h/l = {r['lh_over_l']:g}: deepest deficit of the neighbours "
+            f"{100 * r['inhibition_vertex']:.0f} % at {r['inhibition_distance_vertex']:.1f} "
+            f"l (vertex) vs {100 * r['inhibition_network']:.0f} % at "
+            f"{r['inhibition_distance_network']:.1f} l (network)")
+    return lines
+
+
+def validity_report(out_dir=".", quick=False, **params):
+    """The study in the form of :func:`homogenisation.compare.run_validity_study`'s report
+    (``name``, ``rows``, ``orders`` (none: nothing is fitted), ``files``, ``summary``), for
+    ``cellnet compare vertex``; ``params``: ``lh_values``. Also writes
+    ``vertex_comparison_summary.txt``."""
+    import os
+
+    rows = run_study(tuple(params.get("lh_values", (0.5, 1.0, 2.0))), quick=quick,
+                     out_dir=out_dir)
+    words = summary_words(rows)
+    path = os.path.join(out_dir, "vertex_comparison_summary.txt")
+    with open(path, "w") as f:
+        f.write("\n".join(words) + "\n")
+    flat = [dict(scene=key, **r) for key in ("step", "patch", "fast") for r in rows[key]]
+    return dict(name="vertex", parameters=dict(quick=quick, **params), rows=flat, orders=[],
+                files=rows["files"] + [path], summary=words, columns={})

@@ -254,6 +254,9 @@ def cmd_compare(args) -> int:
             label = "".join(f"{key} = {row[key]}: " for key in ("eta", "rim")
                             if row.get(key) is not None)
             print(f"{label}fitted orders in {variable}: {shown}")
+        if not report["orders"]:  # a study without fitted orders answers in words
+            for line in report.get("summary", []):
+                print(line)
         print("wrote " + ", ".join(str(f) for f in report["files"]))
     return EXIT_OK
 

@@ -40,3 +40,12 @@ def test_isolated_cells_feel_no_neighbour_and_far_tissue_agrees(study):
     patch = study["patch"][0]
     # far from the patch the tissue is uniform: vertex and mapped network agree to O(strain)
     assert patch["far_gain_vertex"] == pytest.approx(patch["far_gain_network"], rel=0.1)
+
+
+def test_cellnet_compare_vertex_answers_in_words(tmp_path, capsys):
+    from cellnet.cli import EXIT_OK, main
+
+    assert main(["compare", "vertex", "--quick", "-o", str(tmp_path)]) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "soft patch" in out and "less than the network model" in out
+    assert (tmp_path / "vertex_comparison_summary.txt").read_text().count("\n") == 3
