@@ -20,6 +20,7 @@ _PUBLIC = {
     "cubic_lattice": "network",
     "voronoi_tissue": "network",
     "from_networkx": "network",
+    "from_label_image": "label_image",
     "Tissue": "tissue",
     "TissueResult": "tissue",
     "SteadyState": "tissue",

@@ -3,9 +3,10 @@ conductances against the effective-medium approximation (see :doc:`/theory/homog
 
 Definitions
 -----------
-* **Cell length** of a Voronoi tissue: ``l = sqrt(mean cell area) = sqrt(Lx Ly / n_cells)``
-  (2D, unit thickness). Every Voronoi result is the dimensionless prefactor
-  ``K/(kappa l)`` of the isotropic part ``K_iso = trace(K)/2`` of the cell-problem tensor
+* **Cell length** of a Voronoi tissue: ``l = (mean cell volume)^(1/dim)``, i.e.
+  ``sqrt(Lx Ly / n_cells)`` in 2D (unit thickness) and ``(Lx Ly Lz / n_cells)^(1/3)`` in 3D.
+  Every Voronoi result is the dimensionless prefactor
+  ``K/(kappa l)`` of the isotropic part ``K_iso = trace(K)/dim`` of the cell-problem tensor
   (:func:`homogenisation.effective_permeability`); the anisotropy
   ``K_max / K_min`` of each sample (:func:`homogenisation.anisotropy`, the package's one
   definition) is reported beside it (it tends to 1 as the sample grows, the ensemble being
@@ -85,14 +86,14 @@ def _iso_aniso(K):
 
 
 def voronoi_finite_size(n_cells, n_seeds=8, *, lloyd_iterations=0, kappa=1.0, seed0=0,
-                        confidence=0.95, with_bounds=True):
+                        confidence=0.95, with_bounds=True, dim=2):
     """Finite-size study of ``K/(kappa l)`` for periodic Voronoi tissues.
 
     Parameters
     ----------
     n_cells : sequence of int
-        Numbers of cells per period (the period is the unit square, so
-        ``l = sqrt(1/n_cells)``).
+        Numbers of cells per period (the period is the unit square or cube, so
+        ``l = (1/n_cells)^(1/dim)``).
     n_seeds : int
         Independent tissues per size (seeds ``seed0 + 0 .. n_seeds - 1``).
     lloyd_iterations : int
@@ -103,11 +104,13 @@ def voronoi_finite_size(n_cells, n_seeds=8, *, lloyd_iterations=0, kappa=1.0, se
         Level of the interval (default 95%).
     with_bounds : bool
         Also report the mean Wiener bounds (uniform kappa: the upper (Voigt) bound).
+    dim : int
+        2 (unit square, cells of unit thickness) or 3 (unit cube).
 
     Returns
     -------
     list of dict
-        One row per size: ``n_cells``, ``l``, ``n_seeds``, ``mean``, ``ci`` (half-width),
+        One row per size: ``n_cells``, ``dim``, ``l``, ``n_seeds``, ``mean``, ``ci`` (half-width),
         ``std``, ``lower``/``upper`` (the interval), ``anisotropy`` (mean ``K_max/K_min``),
         ``definitions`` (of ``l`` and of the anisotropy, in words), ``voigt`` (mean
         upper bound / (kappa l)) and ``values`` (the per-seed prefactors).
@@ -117,13 +120,15 @@ def voronoi_finite_size(n_cells, n_seeds=8, *, lloyd_iterations=0, kappa=1.0, se
     from .lengths import ANISOTROPY_DEFINITION, CELL_SIZE_DEFINITION
     from .permeability import effective_permeability, wiener_bounds
 
+    if dim not in (2, 3):
+        raise ValueError(f"dim: must be 2 or 3 (got {dim!r})")
     rows = []
     for n in n_cells:
         n = int(n)
-        l = math.sqrt(1.0 / n)
+        l = (1.0 / n) ** (1.0 / dim)
         vals, anis, voigt = [], [], []
         for s in range(int(n_seeds)):
-            net = cellnet.voronoi_tissue(n, box=(1.0, 1.0), seed=seed0 + s,
+            net = cellnet.voronoi_tissue(n, box=(1.0,) * dim, seed=seed0 + s,
                                          lloyd_iterations=lloyd_iterations, periodic=True)
             K = effective_permeability(net, kappa)
             iso, an = _iso_aniso(K)
@@ -131,9 +136,9 @@ def voronoi_finite_size(n_cells, n_seeds=8, *, lloyd_iterations=0, kappa=1.0, se
             anis.append(an)
             if with_bounds:
                 _, up = wiener_bounds(net, kappa)
-                voigt.append(np.trace(up) / 2.0 / (kappa * l))
+                voigt.append(np.trace(up) / dim / (kappa * l))
         mean, ci, std = confidence_interval(vals, confidence)
-        row = dict(n_cells=n, l=l, n_seeds=int(n_seeds), lloyd_iterations=int(lloyd_iterations),
+        row = dict(n_cells=n, dim=dim, l=l, n_seeds=int(n_seeds), lloyd_iterations=int(lloyd_iterations),
                    mean=mean, ci=ci, std=std, lower=mean - ci, upper=mean + ci,
                    anisotropy=float(np.mean(anis)), values=np.array(vals),
                    definitions=dict(l=CELL_SIZE_DEFINITION, anisotropy=ANISOTROPY_DEFINITION))

@@ -231,3 +231,79 @@ def test_complex_rejects_open_cells():
     ok = CellComplex(v, [[0, 1], [1, 2], [2, 3], [3, 0]], [[0, -1]] * 4, 1)
     assert ok.cell_volumes()[0] == pytest.approx(1.0)
     assert ok.euler_characteristic() == 1
+
+
+# ------------------------------------------------------------- given generators, affine map
+
+def test_given_points_are_the_random_ones_when_equal():
+    pts = np.random.default_rng(5).uniform(size=(40, 2)) * (2.0, 1.0)
+    a = cellnet.voronoi_tissue(40, box=(2.0, 1.0), seed=5, periodic=False)
+    b = cellnet.voronoi_tissue(None, box=(2.0, 1.0), points=pts, periodic=False)
+    np.testing.assert_array_equal(a.edges, b.edges)
+    np.testing.assert_array_equal(a.volume, b.volume)
+
+
+def test_cubic_generators_give_cubic_cells():
+    # Voronoi cells of a cubic grid of generators are the cubes of cubic_lattice
+    s = 0.25
+    g = (np.arange(4) + 0.5) * s
+    pts = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    for periodic in (True, False):
+        net = cellnet.voronoi_tissue(None, box=(1.0, 1.0, 1.0), points=pts, periodic=periodic)
+        np.testing.assert_allclose(net.volume, s ** 3, rtol=1e-12)
+        assert net.n_walls == cellnet.cubic_lattice(4, 4, 4, periodic=periodic).n_walls
+        np.testing.assert_allclose(net.wall_area, s * s, rtol=1e-10)
+        assert net.geometry.euler_characteristic() == (0 if periodic else 1)
+
+
+@pytest.mark.parametrize("periodic", [True, False])
+def test_affine_map_stretches_the_tissue(periodic):
+    A = np.diag([3.0, 0.5])
+    pts = np.random.default_rng(1).uniform(size=(60, 2))
+    ref = cellnet.voronoi_tissue(None, points=pts, periodic=periodic)
+    net = cellnet.voronoi_tissue(None, points=pts, periodic=periodic, affine=A)
+    np.testing.assert_allclose(net.position, pts @ A.T)
+    np.testing.assert_allclose(net.volume, 1.5 * ref.volume, rtol=1e-12)
+    np.testing.assert_array_equal(net.edges, ref.edges)
+    g, h = net.geometry, ref.geometry
+    for w in range(net.n_walls):
+        np.testing.assert_allclose(g.wall_coordinates(w), h.wall_coordinates(w) @ A.T,
+                                   atol=1e-12)
+    assert net.volume.sum() == pytest.approx(1.5, rel=1e-12)
+    if periodic:
+        np.testing.assert_allclose(net.lattice_vectors, A)
+        assert g.euler_characteristic() == 0
+    else:
+        assert net.outer_area.sum() == pytest.approx(2 * (3.0 + 0.5), rel=1e-12)
+
+
+def test_lloyd_in_the_stretched_metric():
+    # Lloyd steps of the stretched tissue move the generators to the centroids of the
+    # stretched cells, which are the images of the unstretched cells' centroids
+    A = np.array([[2.0, 0.6], [0.0, 1.0]])
+    pts = np.random.default_rng(2).uniform(size=(50, 2))
+    ref = cellnet.voronoi_tissue(None, points=pts, periodic=False, lloyd_iterations=3)
+    net = cellnet.voronoi_tissue(None, points=pts, periodic=False, lloyd_iterations=3,
+                                 affine=A)
+    np.testing.assert_allclose(net.position, ref.position @ A.T, atol=1e-12)
+    # a fixed point of Lloyd in the stretched metric: generators near their cells' centroids
+    moved = np.linalg.norm(net.geometry.cell_centroids() - net.position, axis=1)
+    first = cellnet.voronoi_tissue(None, points=pts, periodic=False, affine=A)
+    moved0 = np.linalg.norm(first.geometry.cell_centroids() - first.position, axis=1)
+    assert moved.mean() < 0.5 * moved0.mean()
+    assert net.volume.sum() == pytest.approx(abs(np.linalg.det(A)), rel=1e-12)
+
+
+@pytest.mark.parametrize("kwargs, msg", [
+    (dict(n_cells=None, points=[[0.5, 0.5], [1.5, 0.5]]), "^points: must lie in the box"),
+    (dict(n_cells=None, points=[[0.5, 0.5], [0.5, 0.5]]), "^points: points 0 and 1 coincide"),
+    (dict(n_cells=3, points=[[0.5, 0.5], [0.2, 0.5]]), "^n_cells: 3 but points has 2 rows"),
+    (dict(n_cells=None, points=[[0.5, 0.5, 0.5]]), r"^points: expected shape \(n, 2\)"),
+    (dict(n_cells=4, affine=[[1.0, 2.0], [0.5, 1.0]]), "^affine: must be a finite non-singular"),
+    (dict(n_cells=4, affine=[[1.0, 0.2], [0.0, 1.0]]), "^affine: must be diagonal"),
+    (dict(n_cells=4, affine=[[1.0, 0.0]]), r"^affine: expected shape \(2, 2\)"),
+])
+def test_voronoi_given_points_validation(kwargs, msg):
+    n = kwargs.pop("n_cells")
+    with pytest.raises(ValueError, match=msg):
+        cellnet.voronoi_tissue(n, **kwargs)

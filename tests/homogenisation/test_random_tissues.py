@@ -59,3 +59,14 @@ def test_voronoi_ci_shrinks_with_size():
     poisson = voronoi_finite_size([144], 6)[0]
     lloyd = voronoi_finite_size([144], 6, lloyd_iterations=5)[0]
     assert 1.0 < lloyd["mean"] < poisson["mean"] < 1.2
+
+
+def test_voronoi_3d_prefactor_rows():
+    rows = voronoi_finite_size([20, 80], 3, dim=3)
+    for r in rows:
+        assert r["dim"] == 3
+        assert abs(r["l"] - r["n_cells"] ** (-1 / 3)) < 1e-15
+        assert 1.0 < r["mean"] < r["voigt"]
+    assert rows[1]["ci"] < rows[0]["ci"]
+    with pytest.raises(ValueError, match="^dim: must be 2 or 3"):
+        voronoi_finite_size([20], 2, dim=1)

@@ -1,0 +1,390 @@
+"""Cell networks from segmented label images (2D or 3D), as segmentation tools write them.
+
+A label image holds one integer label per pixel/voxel: every cell its own label, the outside
+the ``background`` label. :func:`from_label_image` turns it into a :class:`cellnet.CellNetwork`:
+
+Cells
+    The distinct labels other than ``background``, in increasing order: cell ``k`` is the
+    ``k``-th smallest label (the labels need not be contiguous; ``cell_labels`` returns them).
+    Volume: voxel count times the voxel volume ``prod(spacing)``. Position: the centroid of the
+    voxel centres, voxel ``(i_0, i_1, ...)`` having its centre at ``(i + 1/2) * spacing`` (the
+    image's corner at the origin).
+Walls between two cells
+    The voxel faces between the two labels. Counting them overestimates an oblique wall's
+    area: a plane with unit normal ``n`` is cut by ``A |n_d|`` of faces normal to axis ``d``,
+    so the count is ``A ||n||_1`` (up to ``sqrt(dim)`` times too much). The default estimator
+    (``wall_area="vector"``) sums the faces with their orientation instead (``+`` when the
+    first cell lies on the low side along ``d``, ``-`` otherwise): each axis gives the signed
+    projected area ``S_d = A n_d`` of the wall, exactly for a plane apart from the wall's rim,
+    and the area is ``|S|``. It has no staircase bias for flat walls (an error of order one
+    voxel times the wall's perimeter remains) and underestimates a curved wall by the
+    difference between its area and its vector area (second order in the wall's curvature
+    times its size: small for the nearly flat walls between cells). ``wall_area="count"`` gives
+    the plain face count for comparison.
+Outer walls
+    Faces on the image border are counted (they are axis-aligned, so the count is exact).
+    Faces against the background (a curved outer surface, for which a vector area would be
+    wrong) are weighted by ``|n_d|``, with ``n`` the unit normal of the background's indicator
+    smoothed by a Gaussian of ``smoothing`` voxels: a surface element ``dA`` has ``dA |n_d|`` of
+    faces normal to ``d``, so the weights sum to ``dA sum_d n_d^2 = dA``.
+Distances
+    Between the centroids of the two cells (through the periodic image for ``periodic``).
+
+Hand-written here: the face bookkeeping (a vectorised comparison of each voxel with its
+neighbour along each axis, grouped by label pair with :func:`numpy.unique`), the oriented
+(vector-area) sum and the periodic offsets. scikit-image does the connected components
+(:func:`skimage.measure.label`, used to find cells in several pieces); scipy.ndimage the
+Gaussian-derivative normals. scikit-image's region adjacency graphs and marching
+squares/cubes were not used: the former counts boundary pixels (the staircase bias), and a
+per-label marching-cubes surface of a binary image keeps a few percent of that bias and costs
+one surface per cell.
+"""
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+__all__ = ["from_label_image", "cell_labels"]
+
+
+def _check_labels(labels):
+    arr = np.asarray(labels)
+    if arr.dtype.kind not in "iu" or arr.dtype == np.bool_:
+        raise ValueError(f"labels: must be an array of integers (got dtype {arr.dtype})")
+    if arr.ndim not in (2, 3):
+        raise ValueError(f"labels: must be a 2D or 3D array (got {arr.ndim} dimensions, "
+                         f"shape {arr.shape})")
+    if min(arr.shape) < 1:
+        raise ValueError(f"labels: is empty (shape {arr.shape})")
+    return arr
+
+
+def _check_spacing(spacing, dim):
+    try:
+        s = np.array(spacing, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"spacing: must be a length > 0 or {dim} of them "
+                         f"(got {spacing!r})") from None
+    if s.ndim == 0:
+        s = np.full(dim, float(s))
+    if s.shape != (dim,) or not (np.isfinite(s).all() and (s > 0).all()):
+        raise ValueError(f"spacing: must be a length > 0 or {dim} of them (got {spacing!r})")
+    return s
+
+
+def cell_labels(labels, background=0):
+    """The labels of the cells of a label image, in the order of the network's cells."""
+    arr = _check_labels(labels)
+    u = np.unique(arr)
+    return u if background is None else u[u != background]
+
+
+def _pieces(idx, n, periodic):
+    """Number of connected pieces of every cell (full connectivity; across the image's
+    sides too when periodic); ``idx`` holds the cell index per voxel, -1 for background."""
+    import scipy.sparse
+    import scipy.sparse.csgraph
+    import skimage.measure
+
+    if periodic:
+        # label the image padded with one layer of its periodic images; pieces that meet
+        # across a side share the original voxels of the padding
+        pad = np.pad(idx, 1, mode="wrap")
+        origin = np.pad(np.arange(idx.size).reshape(idx.shape), 1, mode="wrap").ravel()
+        comp_p = skimage.measure.label(pad + 1, background=0, connectivity=idx.ndim)
+        interior = (slice(1, -1),) * idx.ndim
+        comp_in = comp_p[interior].ravel()
+        ncomp = int(comp_p.max()) + 1
+        g = scipy.sparse.coo_matrix((np.ones(origin.size), (comp_p.ravel(), comp_in[origin])),
+                                    shape=(ncomp, ncomp))
+        _, parent = scipy.sparse.csgraph.connected_components(g, directed=False)
+        comp = comp_in.reshape(idx.shape)
+    else:
+        comp = skimage.measure.label(idx + 1, background=0, connectivity=idx.ndim)
+        ncomp = int(comp.max()) + 1
+        parent = np.arange(ncomp)
+    # each component has one cell: count the (merged) components of every cell
+    cell_of = np.full(ncomp, -1, dtype=np.int64)
+    cell_of[comp.ravel()] = idx.ravel()
+    real = cell_of >= 0  # not the background (component 0) nor padding-only pieces
+    pairs = np.unique(cell_of[real] * ncomp + parent[real])
+    return np.bincount(pairs // ncomp, minlength=n)
+
+
+def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
+                     wall_area="vector", smoothing=1.5):
+    """A :class:`cellnet.CellNetwork` from a 2D or 3D label image (see the module notes).
+
+    Parameters
+    ----------
+    labels : array_like of int, shape (n_0, n_1) or (n_0, n_1, n_2)
+        One label per pixel / voxel; axis ``d`` of the array is coordinate ``d``.
+    spacing : float or sequence of float
+        Voxel size along each axis, ``[L]`` (anisotropic voxels: one length per axis).
+    background : int or None
+        The label of the outside (not a cell); None when every label is a cell.
+    periodic : bool
+        The image is one period of a periodic tissue: walls join cells across opposite sides
+        (with image offsets) and there are no outer walls. Lattice vectors
+        ``diag(shape * spacing)``.
+    wall_area : {"vector", "count"}
+        Estimator of the area of a wall between two cells: the oriented face sum (default,
+        no staircase bias for flat walls) or the plain face count (biased, for comparison).
+    smoothing : float
+        Width, in voxels, of the Gaussian whose derivative gives the normals of the outer
+        surface against the background (> 0).
+
+    Returns
+    -------
+    CellNetwork
+        ``dim = labels.ndim``; 2D cells have unit thickness (volume = area, wall area =
+        length). No :attr:`~cellnet.CellNetwork.geometry` (a voxel image is not a polygonal
+        complex).
+
+    Raises
+    ------
+    ValueError
+        ``labels`` not integer, not 2D/3D, with no cell or a single one, a cell in several
+        pieces (its label named), or a cell that touches no other cell (named);
+        ``spacing``, ``background``, ``wall_area`` or ``smoothing`` invalid.
+    """
+    arr = _check_labels(labels)
+    dim = arr.ndim
+    h = _check_spacing(spacing, dim)
+    if background is not None and (isinstance(background, bool)
+                                   or not isinstance(background, numbers.Integral)):
+        raise ValueError(f"background: must be an integer label or None (got {background!r})")
+    if wall_area not in ("vector", "count"):
+        raise ValueError(f"wall_area: must be 'vector' or 'count' (got {wall_area!r})")
+    if isinstance(smoothing, bool) or not isinstance(smoothing, numbers.Real) \
+            or not (np.isfinite(smoothing) and smoothing > 0):
+        raise ValueError(f"smoothing: must be a number of voxels > 0 (got {smoothing!r})")
+    periodic = bool(periodic)
+    if periodic and background is not None and np.any(arr == background):
+        raise ValueError("labels: a periodic image cannot contain background")
+
+    cells = cell_labels(arr, background)
+    n = cells.size
+    if n == 0:
+        raise ValueError("labels: holds no cell (every voxel is background)")
+    if n == 1:
+        raise ValueError(f"labels: holds a single cell (label {int(cells[0])}); a network "
+                         f"needs two or more")
+    # cell index per voxel (-1: background)
+    idx = np.searchsorted(cells, arr)
+    if background is not None:
+        idx = np.where(arr == background, -1, idx)
+    idx = idx.astype(np.int64)
+    cnt = _pieces(idx, n, periodic)
+    if np.any(cnt > 1):
+        bad = np.flatnonzero(cnt > 1)
+        raise ValueError(f"labels: cell {int(cells[bad[0]])} is in {int(cnt[bad[0]])} separate "
+                         f"pieces" + (f" (and {bad.size - 1} more cells)" if bad.size > 1 else ""))
+    flat = idx.ravel()
+    inside = flat >= 0
+    counts = np.bincount(flat[inside], minlength=n).astype(np.float64)
+    volume = counts * float(np.prod(h))
+    shape = np.array(arr.shape)
+    box = shape * h
+
+    # centroids (periodic: each voxel taken at its image nearest the cell's circular mean
+    # position, so that a cell crossing a side is not torn apart)
+    w = flat[inside]
+    centroid = np.empty((n, dim))
+    for d in range(dim):
+        shp = [1] * dim
+        shp[d] = arr.shape[d]
+        xd = np.broadcast_to(((np.arange(arr.shape[d]) + 0.5) * h[d]).reshape(shp),
+                             arr.shape).ravel()[inside]
+        if periodic:
+            ang = 2.0 * np.pi * xd / box[d]
+            ref = np.arctan2(np.bincount(w, weights=np.sin(ang), minlength=n),
+                             np.bincount(w, weights=np.cos(ang), minlength=n))
+            ref = ref * box[d] / (2.0 * np.pi)
+            xd = xd - np.rint((xd - ref[w]) / box[d]) * box[d]
+            lo_d = np.full(n, np.inf)
+            hi_d = np.full(n, -np.inf)
+            np.minimum.at(lo_d, w, xd)
+            np.maximum.at(hi_d, w, xd)
+            wide = hi_d - lo_d >= box[d] - 2.5 * h[d]
+            if np.any(wide):
+                raise ValueError(f"labels: cell {int(cells[np.argmax(wide)])} wraps around the "
+                                 f"whole periodic image along axis {d}; a periodic image "
+                                 f"needs cells smaller than its period")
+        centroid[:, d] = np.bincount(w, weights=xd, minlength=n) / counts
+    del w
+
+    # faces along each axis between a voxel and its +d neighbour
+    keys, areas_v, areas_c, offs = [], [], [], []
+    outer = np.zeros(n)
+    face_area = np.array([np.prod(np.delete(h, d)) for d in range(dim)])
+    normals = None
+    for d in range(dim):
+        a = idx
+        b = np.roll(idx, -1, axis=d)
+        if not periodic:
+            sl = [slice(None)] * dim
+            sl[d] = slice(0, -1)
+            a, b = a[tuple(sl)], b[tuple(sl)]
+        diff = a != b
+        pa, pb = a[diff], b[diff]
+        both = (pa >= 0) & (pb >= 0)
+        bgf = (pa < 0) ^ (pb < 0)
+        pos = np.argwhere(diff) if periodic else None
+        # cell-cell faces: orient from the smaller cell index to the larger
+        fa, fb = pa[both], pb[both]
+        sign = np.where(fa < fb, 1.0, -1.0)
+        lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
+        if periodic:
+            # image offset of the high cell seen from the low one, from the face's voxels
+            xa = (pos[both] + 0.5) * h
+            xb = xa.copy()
+            xb[:, d] += h[d]
+            xlo = np.where((fa < fb)[:, None], xa, xb)
+            xhi = np.where((fa < fb)[:, None], xb, xa)
+            klo = np.rint((centroid[lo] - xlo) / box)
+            xhi = xhi + klo * box
+            off = np.rint((xhi - centroid[hi]) / box).astype(np.int64)
+            if off.size and np.abs(off).max() > 1:
+                raise ValueError("labels: a cell reaches beyond the neighbouring period "
+                                 "(periodic images need cells smaller than half the image)")
+        else:
+            off = np.zeros((lo.size, dim), dtype=np.int64)
+        e = np.zeros((lo.size, dim))
+        e[:, d] = sign * face_area[d]
+        # one int64 key per (lo, hi, offset): offsets are -1, 0 or +1
+        code = np.zeros(lo.size, dtype=np.int64)
+        for k in range(dim):
+            code = code * 3 + (off[:, k] + 1)
+        keys.append((lo * n + hi) * 3 ** dim + code)
+        areas_v.append(e)
+        areas_c.append(np.full(lo.size, face_area[d]))
+        # faces against the background, weighted by |n_d| of the smoothed background
+        if np.any(bgf):
+            if normals is None:
+                normals = _background_normals(idx < 0, h, smoothing)
+            p = np.argwhere((a < 0) != (b < 0))  # same order as bgf within diff
+            q = p.copy()
+            q[:, d] += 1
+            nv = 0.5 * (normals[(slice(None),) + tuple(p.T)]
+                        + normals[(slice(None),) + tuple(q.T)])
+            norm = np.linalg.norm(nv, axis=0)
+            w = np.where(norm > 0, np.abs(nv[d]) / np.where(norm > 0, norm, 1.0), 1.0)
+            owner = np.where(pa[bgf] >= 0, pa[bgf], pb[bgf])
+            outer += np.bincount(owner, weights=w * face_area[d], minlength=n)
+        if not periodic:
+            # faces on the image border (exact: axis-aligned)
+            for end in (0, -1):
+                side = np.take(idx, end, axis=d).ravel()
+                side = side[side >= 0]
+                outer += np.bincount(side, minlength=n) * face_area[d]
+
+    key = np.concatenate(keys)
+    vec = np.concatenate(areas_v)
+    cnt_area = np.concatenate(areas_c)
+    uniq, inv = np.unique(key, return_inverse=True)
+    inv = inv.ravel()
+    m = uniq.shape[0]
+    code = uniq % 3 ** dim
+    pair = uniq // 3 ** dim
+    offset = np.zeros((m, dim), dtype=np.int64)
+    for k in range(dim - 1, -1, -1):
+        offset[:, k] = code % 3 - 1
+        code //= 3
+    edges = np.stack([pair // n, pair % n], axis=1)
+    if wall_area == "vector":
+        S = np.stack([np.bincount(inv, weights=vec[:, k], minlength=m) for k in range(dim)],
+                     axis=1)
+        area = np.linalg.norm(S, axis=1)
+        # a wall whose faces cancel (a patch folded back on itself): keep its count
+        tiny = area <= 1e-12 * np.bincount(inv, weights=cnt_area, minlength=m)
+        area[tiny] = np.bincount(inv, weights=cnt_area, minlength=m)[tiny]
+    else:
+        area = np.bincount(inv, weights=cnt_area, minlength=m)
+
+    deg = np.bincount(edges.ravel(), minlength=n)
+    if np.any(deg == 0):
+        k = int(np.argmin(deg))
+        raise ValueError(f"labels: cell {int(cells[k])} touches no other cell")
+    position = centroid
+    if periodic:
+        position = np.mod(centroid, box)
+        position[position >= box] = 0.0
+        # the offsets above refer to the unwrapped centroids; move them to the wrapped ones
+        shift = np.rint((centroid - position) / box).astype(np.int64)
+        offset = offset + shift[edges[:, 1]] - shift[edges[:, 0]]
+    bond = position[edges[:, 1]] - position[edges[:, 0]]
+    if periodic:
+        bond = bond + offset * box
+    distance = np.linalg.norm(bond, axis=1)
+
+    import scipy.sparse
+    import scipy.sparse.csgraph
+
+    adj = scipy.sparse.coo_matrix((np.ones(m), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    ncomp, comp = scipy.sparse.csgraph.connected_components(adj, directed=False)
+    if ncomp > 1:
+        sizes = np.bincount(comp)
+        small = int(np.argmin(sizes))
+        members = cells[comp == small][:5].tolist()
+        raise ValueError(f"labels: the cells form {ncomp} groups that touch each other "
+                         f"nowhere (e.g. labels {members} touch none of the others)")
+
+    from .network import CellNetwork, _canonical
+
+    edges, offset = _canonical(edges, offset)
+    return CellNetwork(volume, position, edges, area, distance,
+                       outer_area=None if periodic else outer, periodic=periodic,
+                       lattice_vectors=np.diag(box) if periodic else None, offset=offset)
+
+
+def _background_normals(bg, h, smoothing):
+    """Unit-free normals ``grad(G * 1_background)`` at every voxel, shape (dim, ...)."""
+    import scipy.ndimage
+
+    f = bg.astype(np.float64)
+    out = np.empty((bg.ndim,) + bg.shape)
+    for d in range(bg.ndim):
+        order = [0] * bg.ndim
+        order[d] = 1
+        out[d] = scipy.ndimage.gaussian_filter(f, smoothing, order=order, mode="nearest") / h[d]
+    return out
+
+
+def voronoi_label_image(points, box, shape, *, periodic=False, first_label=1):
+    """Rasterise the Voronoi tessellation of ``points`` in ``box`` into a label image.
+
+    Voxel ``i`` (centre ``(i + 1/2) box / shape``) gets the label ``first_label + k`` of its
+    nearest generator ``k`` (periodic: nearest image), so the image is the tessellation of
+    :func:`cellnet.voronoi_tissue` with the same points sampled at the voxel centres.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, dim)
+        Generators inside the box, ``[L]``.
+    box : sequence of dim floats
+        Side lengths, ``[L]``.
+    shape : sequence of dim ints
+        Voxels along each axis (spacing ``box / shape``).
+
+    Returns
+    -------
+    ndarray of int32, shape ``shape``
+    """
+    import scipy.spatial
+
+    pts = np.asarray(points, dtype=np.float64)
+    box = np.asarray(box, dtype=np.float64)
+    shape = tuple(int(s) for s in shape)
+    h = box / np.array(shape)
+    axes = [(np.arange(s) + 0.5) * h[d] for d, s in enumerate(shape)]
+    tree = scipy.spatial.cKDTree(pts, boxsize=box if periodic else None)
+    out = np.empty(shape, dtype=np.int32)
+    # slab by slab along axis 0 to bound memory
+    rest = np.stack(np.meshgrid(*axes[1:], indexing="ij"), axis=-1).reshape(-1, len(shape) - 1)
+    for i, x0 in enumerate(axes[0]):
+        q = np.column_stack([np.full(rest.shape[0], x0), rest])
+        _, k = tree.query(q, workers=-1)
+        out[i] = (k + first_label).reshape(shape[1:])
+    return out
