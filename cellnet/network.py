@@ -584,8 +584,8 @@ class CellNetwork:
         ``dim`` floats) and ``outer_area`` (float). Edges carry ``wall_area``, ``distance``,
         ``offset`` (tuple of ``dim`` ints, for the edge read from the smaller node to the
         larger) and ``wall`` (the wall's index in :attr:`edges`, used by :func:`from_networkx`
-        to restore the order). Graph attributes: ``periodic`` and ``lattice_vectors`` (tuple
-        of row tuples, or None).
+        to restore the order). Graph attributes: ``periodic``, ``dim`` and ``lattice_vectors``
+        (tuple of row tuples, or None).
 
         Returns
         -------
@@ -601,6 +601,7 @@ class CellNetwork:
 
         G = networkx.MultiGraph() if multi else networkx.Graph()
         G.graph["periodic"] = self._periodic
+        G.graph["dim"] = self.dim
         G.graph["lattice_vectors"] = (None if self._lattice_vectors is None else
                                       tuple(tuple(r) for r in self._lattice_vectors.tolist()))
         vol = self._volume.tolist()
@@ -1197,7 +1198,10 @@ def _mapped_complex(cx, A):
 # networkx
 # ----------------------------------------------------------------------------------------------
 
-def from_networkx(graph):
+_EDGE_NAMES = ("wall_area", "distance", "offset", "wall", "kappa", "conductance")
+
+
+def from_networkx(graph, *, dim=None, ignore=(), return_kappa=False):
     """Build a :class:`CellNetwork` from an undirected networkx graph.
 
     Parameters
@@ -1215,25 +1219,48 @@ def from_networkx(graph):
           the offset), ``[L]``;
         * edge ``offset`` (default zeros), ``dim`` integers for the edge read from the node
           that comes first in the sorted order to the other one (for a self-loop, as stored);
-        * edge ``wall`` (optional): when every edge has one and they are ``0..m-1``, walls are
-          listed in that order (otherwise sorted by their two node indices, parallel
-          edges of a MultiGraph in ``graph.edges`` order);
-        * graph ``periodic`` (default False) and ``lattice_vectors`` (required when periodic,
-          ignored otherwise).
+        * edge ``wall`` (optional): the wall's index. When every edge has one and they are
+          ``0..m-1`` the walls are listed in that order; a partial or repeated set is an
+          error. Without them the walls are sorted by their two node indices (parallel edges
+          of a MultiGraph in ``graph.edges`` order), and a ``UserWarning`` says so when that
+          differs from the order of ``graph.edges`` (an array of per-wall values kept in
+          edge order would land on the wrong walls);
+        * edge ``kappa`` (wall permeability per unit area, ``[L]/([T][P])``) or
+          ``conductance`` (``kappa * wall_area``, ``[L]^dim/([T][P])``): per-wall values that
+          travel with their walls, returned with ``return_kappa=True``;
+        * graph ``periodic`` (default False), ``dim`` (optional, as the argument) and
+          ``lattice_vectors`` (required when periodic, ignored otherwise).
 
+        Any other edge attribute is refused by name (a misspelled ``area`` would otherwise
+        leave every wall at area 1), unless listed in ``ignore``.
         :meth:`CellNetwork.to_networkx` writes exactly these names.
+    dim : int, optional
+        Spatial dimension. Positions with more coordinates are accepted only if the extra
+        ones are zero on every node (dropped). Default: the graph's ``dim`` attribute, else
+        the length of the positions, except that positions whose last coordinate is zero on
+        every node are refused (a 2D network stored with ``z = 0`` would silently become 3D):
+        pass ``dim`` then.
+    ignore : sequence of str
+        Edge attribute names to ignore.
+    return_kappa : bool
+        Also return the per-wall permeability from the edges' ``kappa`` or ``conductance``
+        (every edge must carry one of them).
 
     Returns
     -------
-    CellNetwork
-        Walls oriented from the smaller to the larger node index.
+    CellNetwork, or (CellNetwork, ndarray of shape (m,)) with ``return_kappa``
+        Walls oriented from the smaller to the larger node index; the kappa array is in the
+        network's wall order.
     """
+    import warnings
+
     import networkx
 
     if not isinstance(graph, networkx.Graph):
         raise ValueError(f"graph: must be a networkx graph (got {type(graph).__name__})")
     if graph.is_directed():
         raise ValueError("graph: must be undirected")
+    ignore = set(ignore)
     try:
         nodes = sorted(graph.nodes)
     except TypeError:
@@ -1242,6 +1269,10 @@ def from_networkx(graph):
     if n == 0:
         raise ValueError("network: has no cells")
     index = {u: k for k, u in enumerate(nodes)}
+    if dim is None:
+        dim = graph.graph.get("dim", None)
+    if dim is not None:
+        dim = _check_size("dim", dim)
 
     volume = np.empty(n)
     outer = np.zeros(n)
@@ -1259,12 +1290,27 @@ def from_networkx(graph):
                 raise ValueError(f"{name}: must be a number (got {data.get(name)!r} on node "
                                  f"{u!r})") from None
         pos_list.append(np.atleast_1d(np.asarray(data["position"], dtype=np.float64)))
-    dim = pos_list[0].shape[0]
+    ncoord = pos_list[0].shape[0]
     for k, p in enumerate(pos_list):
-        if p.shape != (dim,):
-            raise ValueError(f"position: expected {dim} coordinates on every node "
+        if p.shape != (ncoord,):
+            raise ValueError(f"position: expected {ncoord} coordinates on every node "
                              f"(got shape {p.shape} on node {nodes[k]!r})")
-    position = np.array(pos_list).reshape(n, dim)
+    position = np.array(pos_list).reshape(n, ncoord)
+    if dim is None:
+        if ncoord > 1 and n > 1 and not position[:, -1].any():
+            raise ValueError(f"position: coordinate {ncoord - 1} is zero on every node; pass "
+                             f"dim={ncoord - 1} to read a {ncoord - 1}D network (dropping it) "
+                             f"or dim={ncoord} to keep it")
+        dim = ncoord
+    elif ncoord < dim:
+        raise ValueError(f"position: {ncoord} coordinates on the nodes for dim={dim}")
+    elif ncoord > dim:
+        extra = position[:, dim:]
+        if extra.any():
+            k = int(np.argmax(extra.any(axis=1)))
+            raise ValueError(f"position: dim={dim} but node {nodes[k]!r} has a non-zero "
+                             f"coordinate beyond the first {dim} ({position[k].tolist()})")
+        position = np.ascontiguousarray(position[:, :dim])
 
     periodic = bool(graph.graph.get("periodic", False))
     lattice = graph.graph.get("lattice_vectors", None)
@@ -1275,18 +1321,38 @@ def from_networkx(graph):
 
     rows = []
     for u, v, data in graph.edges(data=True):
+        unknown = set(data) - set(_EDGE_NAMES) - ignore
+        if unknown:
+            name = sorted(unknown)[0]
+            raise ValueError(f"{name}: unknown edge attribute (on the edge {u!r}-{v!r}); known "
+                             f"are {', '.join(_EDGE_NAMES)} (pass ignore=[{name!r}] to skip "
+                             f"it)")
+        if "kappa" in data and "conductance" in data:
+            raise ValueError(f"kappa: the edge {u!r}-{v!r} carries both kappa and conductance")
         iu, iv = index[u], index[v]
         if iu > iv:
             iu, iv = iv, iu
         rows.append((iu, iv, data.get("wall_area", 1.0), data.get("distance", None),
-                     data.get("offset", None), data.get("wall", None)))
+                     data.get("offset", None), data.get("wall", None),
+                     data.get("kappa", None), data.get("conductance", None), (u, v)))
     m = len(rows)
     walls = [r[5] for r in rows]
-    if m and all(isinstance(w, numbers.Integral) for w in walls) \
-            and sorted(walls) == list(range(m)):
+    given = [w is not None for w in walls]
+    if any(given):
+        if not all(given) or not all(isinstance(w, numbers.Integral) for w in walls) \
+                or sorted(walls) != list(range(m)):
+            raise ValueError("wall: when given, every edge needs one and they must be the "
+                             f"integers 0..{m - 1}, each once")
         rows.sort(key=lambda r: r[5])
     else:
-        rows.sort(key=lambda r: (r[0], r[1]))  # stable: parallel edges keep graph order
+        order = sorted(range(m), key=lambda b: (rows[b][0], rows[b][1]))  # stable
+        if order != list(range(m)) and not return_kappa:
+            warnings.warn("from_networkx: the walls are sorted by their two cells, which is not "
+                          "the order of graph.edges; per-wall values kept in edge order would "
+                          "land on the wrong walls (give each edge a 'wall' index, or carry "
+                          "them on the edges as 'kappa' or 'conductance')", UserWarning,
+                          stacklevel=2)
+        rows = [rows[b] for b in order]
     edges = np.array([(r[0], r[1]) for r in rows], dtype=np.int64).reshape(m, 2)
     try:
         wall_area = np.array([r[2] for r in rows], dtype=np.float64)
@@ -1318,5 +1384,28 @@ def from_networkx(graph):
             except (TypeError, ValueError):
                 raise ValueError(f"distance: must be a number (got {r[3]!r} at wall {b})") \
                     from None
-    return CellNetwork(volume, position, edges, wall_area, distance, outer_area=outer,
-                       periodic=periodic, lattice_vectors=lattice, offset=offset)
+    net = CellNetwork(volume, position, edges, wall_area, distance, outer_area=outer,
+                      periodic=periodic, lattice_vectors=lattice, offset=offset)
+    carried = [r[6] is not None or r[7] is not None for r in rows]
+    if not return_kappa:
+        if any(carried):
+            raise ValueError("kappa: the graph's edges carry kappa or conductance; pass "
+                             "return_kappa=True to receive them in the network's wall order")
+        return net
+    kappa = np.empty(m)
+    for b, r in enumerate(rows):
+        try:
+            if r[6] is not None:
+                kappa[b] = r[6]
+            elif r[7] is not None:
+                kappa[b] = float(r[7]) / net.wall_area[b]
+            else:
+                raise ValueError(f"kappa: missing on the edge {r[8][0]!r}-{r[8][1]!r} (give "
+                                 f"every edge kappa or conductance)")
+        except (TypeError, ValueError) as exc:
+            if str(exc).startswith("kappa: missing"):
+                raise
+            raise ValueError(f"kappa: must be a number (on the edge {r[8][0]!r}-{r[8][1]!r})") \
+                from None
+    _check_values("kappa", kappa, "wall", positive=False)
+    return net, kappa

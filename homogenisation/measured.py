@@ -6,27 +6,25 @@ Set-up (choices made here)
 * The sample is a bounded (non-periodic) :class:`cellnet.CellNetwork`. Direction ``d``
   (``direction``) is the axis of the imposed drop.
 * **Baths.** The cells whose centre lies within ``face_depth`` of the smallest (largest)
-  centre coordinate along ``d`` form the ``-`` (``+``) bath layer. Each bath cell exchanges
-  water with a reservoir of potential ``+dpsi/2`` (the ``-`` face, low ``x``) or ``-dpsi/2``
-  (the ``+`` face) through the tissue's bulk exchange ``k_i V_i (psi*_i - psi_i)``, with a
-  rate ``k_i`` chosen ``pin_strength`` times larger than the cell's total wall conductance
-  divided by its volume; elsewhere ``k = 0`` and there is no outer exchange (no-flux sides).
-  The bulk exchange is used rather than the outer-wall exchange because it needs no
-  boundary-face bookkeeping (corner cells of a lattice, Voronoi cells touching two sides).
-  The finite ``pin_strength`` only makes the bath cells' potentials differ from the
-  reservoirs' by a relative ``O(1/pin_strength)``; the *interior* estimate below uses only
-  the computed potentials and fluxes, so it does not depend on that correction at all, and
-  the two-point estimate uses the computed bath-cell potentials, not the reservoir values.
-* **Run.** ``cellnet.Tissue(network, E=E, tau=inf, kappa=kappa, k=k_pin, psi_star=...)``
-  ``.steady_state()``: the purely elastic steady state at fixed grown volume (growth off).
-  ``pi = 0`` so ``psi = p``; ``dpsi`` is kept small against ``E`` (default
-  ``1e-3 E``) so the volumes barely change (the volume factor of the bulk exchange only
-  touches the bath cells).
+  centre coordinate along ``d`` form the ``-`` (``+``) bath layer, or the two sets of cells
+  given as ``face_cells``. Their potentials are held at ``+dpsi/2`` (the ``-`` face, low
+  ``x``) and ``-dpsi/2`` (the ``+`` face); every other cell conserves water,
+  ``sum_j g_ij (psi_j - psi_i) = 0``, and the sides are no-flux.
+* **Solve** (``boundary="dirichlet"``, default): exactly that linear problem, one sparse LU
+  of the free cells' block of the Laplacian. ``boundary="pin"`` instead runs the tissue
+  model: each bath cell exchanges with its reservoir through the bulk exchange
+  ``k_i V_i (psi*_i - psi_i)`` with ``k_i`` ``pin_strength`` times its total wall
+  conductance over its volume, ``cellnet.Tissue(network, E=E, tau=inf, kappa=kappa,
+  k=k_pin, psi_star=...).steady_state()`` (growth off, ``pi = 0`` so ``psi = p``, ``dpsi``
+  small against ``E``); the bath potentials then differ from the reservoirs' by a relative
+  ``O(1/pin_strength)`` (about 1e-7 at the default).
 * **Wall fluxes** ``q_b = g_b (psi_i - psi_j)`` from ``i = edges[b, 0]`` to ``j``, with
-  ``g_b = kappa_b A_b``. The total flux ``Q`` is the water taken up from the ``+dpsi/2``
-  reservoir; by conservation it equals the flux through every cut of the sample, and the
-  flux through the mid cross-section (the walls whose bond crosses the plane half-way
-  between the baths) is reported beside it (``Q_mid``).
+  ``g_b = kappa_b A_b``. The total flux ``Q`` is the sum of the wall fluxes out of the
+  ``-`` bath cells into the others; by conservation it equals the flux through every cut of
+  the sample, and the flux through the mid cross-section (the walls whose bond crosses the
+  plane half-way between the baths) is reported beside it (``Q_mid``). No flux is computed
+  as a rate times a potential difference at a pinned cell (``k V (psi* - psi)``: a tiny
+  difference times a huge rate, which loses most digits).
 
 Estimates
 ---------
@@ -74,8 +72,42 @@ def _kappa_array(network, kappa):
     return k
 
 
+def _face_mask(name, cells, n):
+    arr = np.asarray(cells)
+    if arr.dtype == bool:
+        if arr.shape != (n,):
+            raise ValueError(f"{name}: a boolean mask must have shape ({n},), got {arr.shape}")
+        mask = arr.copy()
+    else:
+        if arr.dtype.kind not in "iu" or arr.ndim != 1:
+            raise ValueError(f"{name}: must be cell indices or a boolean mask of the cells")
+        if arr.size and (arr.min() < 0 or arr.max() >= n):
+            raise ValueError(f"{name}: cell index out of range 0..{n - 1}")
+        mask = np.zeros(n, dtype=bool)
+        mask[arr] = True
+    if not mask.any():
+        raise ValueError(f"{name}: holds no cell")
+    return mask
+
+
+def _dirichlet_potential(network, g, fixed, value):
+    """Solve ``sum_j g_ij (psi_j - psi_i) = 0`` on the free cells with ``psi = value`` on the
+    ``fixed`` cells (one sparse LU of the free block of the Laplacian)."""
+    import scipy.sparse.linalg
+
+    L = network.laplacian(g).tocsr()
+    free = ~fixed
+    psi = np.where(fixed, value, 0.0)
+    if free.any():
+        A = L[free][:, free].tocsc()
+        rhs = -(L[free][:, fixed] @ value[fixed])
+        psi[free] = scipy.sparse.linalg.splu(A).solve(rhs)
+    return psi
+
+
 def measure_permeability(network, *, kappa=1.0, direction=0, dpsi=1e-3, E=1.0,
-                         face_depth=None, band=0.5, pin_strength=1e6):
+                         face_depth=None, band=0.5, pin_strength=1e6, boundary="dirichlet",
+                         face_cells=None):
     """Measure ``K_dd`` of one bounded network by imposing a potential drop along ``direction``.
 
     Parameters
@@ -97,15 +129,42 @@ def measure_permeability(network, *, kappa=1.0, direction=0, dpsi=1e-3, E=1.0,
     band : float in (0, 1]
         Central fraction of the span between the bath layers used by the interior estimate.
     pin_strength : float
-        Bath exchange conductance relative to the cell's total wall conductance.
+        Bath exchange conductance relative to the cell's total wall conductance (only for
+        ``boundary="pin"``).
+    boundary : {"dirichlet", "pin"}
+        ``"dirichlet"`` (default): the bath cells' potentials are held exactly at
+        ``+-dpsi/2`` and the rest solves ``sum_j g_ij (psi_j - psi_i) = 0`` directly (one
+        sparse LU); ``"pin"``: the bath cells exchange with reservoirs through the bulk
+        exchange of :class:`cellnet.Tissue` (``k = pin_strength`` times their wall
+        conductance), the elastic steady state of the tissue model, whose bath potentials
+        differ from the reservoirs by a relative ``O(1/pin_strength)``.
+    face_cells : (array_like, array_like), optional
+        The ``-`` (``+dpsi/2``) and ``+`` (``-dpsi/2``) bath cells, as index arrays or boolean
+        masks, instead of the layers found by ``face_depth`` (e.g. the cells of a label
+        image touching two opposite sides).
 
     Returns
     -------
     dict
-        ``K_interior``, ``K_two_point`` (``[L]^2/([T][P])``), ``J`` (band flux density
-        vector), ``G`` (band gradient), ``Q`` (total flux from the ``+dpsi/2`` reservoir),
-        ``Q_mid`` (flux through the mid cross-section), ``n_cells``, ``n_band``, ``n_bath``
-        (two ints), ``steady_state`` (the :class:`cellnet.SteadyState`).
+        ``K`` (= ``K_interior``, the estimate to report), ``K_interior``, ``K_two_point``
+        (``[L]^2/([T][P])``), ``J`` (band flux density vector), ``G`` (band gradient),
+        ``Q`` (total flux leaving the ``-`` bath cells through their walls to the other
+        cells), ``Q_mid`` (flux through the mid cross-section; equal to ``Q`` by
+        conservation), ``water_potential`` (n,), ``n_cells``, ``n_band``, ``n_bath`` (two
+        ints), ``steady_state`` (the :class:`cellnet.SteadyState` for ``"pin"``, None for
+        ``"dirichlet"``). Every flux is a sum of wall fluxes ``g_b (psi_i - psi_j)``.
+
+    Notes
+    -----
+    Which estimate to report: ``K_interior``. It measures flux density and gradient in the
+    core of the sample, away from the baths, so it estimates the tissue's bulk
+    (homogenised) permeability, the ``K`` of the continuum; on a lattice it is exact at every
+    size and on irregular tissues it converges fast with the sample. ``K_two_point`` is what
+    a bath-to-bath experiment would read on this finite sample: it adds the contact
+    resistance of the two faces (cells cut by the faces, walls missing along them), an
+    ``O(l/L)`` error for a sample of length ``L`` (e.g. exactly ``1/(2n)`` across a hexagonal
+    patch of ``n`` rows), so two estimates 8 % apart on a small sample say that the sample is
+    too short for its two-point value, not that ``K`` is uncertain.
     """
     from cellnet.tissue import Tissue
 
@@ -117,28 +176,47 @@ def measure_permeability(network, *, kappa=1.0, direction=0, dpsi=1e-3, E=1.0,
         raise ValueError(f"direction: must be in 0..{dim - 1}, got {direction}")
     if not (0 < band <= 1):
         raise ValueError(f"band: must lie in (0, 1], got {band}")
+    if boundary not in ("dirichlet", "pin"):
+        raise ValueError(f"boundary: must be 'dirichlet' or 'pin' (got {boundary!r})")
     n = network.n_cells
     x = network.position[:, d]
     vol = np.asarray(network.volume, dtype=float)
     l = float(np.mean(vol)) ** (1.0 / dim)
-    if face_depth is None:
-        face_depth = 0.75 * l
-    lo = x <= x.min() + face_depth
-    hi = x >= x.max() - face_depth
-    if np.any(lo & hi):
-        raise ValueError("face_depth: the two bath layers overlap (sample too thin)")
+    if face_cells is not None:
+        try:
+            lo_cells, hi_cells = face_cells
+        except (TypeError, ValueError):
+            raise ValueError("face_cells: must be a pair (cells of the - face, cells of the + "
+                             "face)") from None
+        lo = _face_mask("face_cells[0]", lo_cells, n)
+        hi = _face_mask("face_cells[1]", hi_cells, n)
+        if np.any(lo & hi):
+            raise ValueError(f"face_cells: cell {int(np.argmax(lo & hi))} is in both faces")
+    else:
+        if face_depth is None:
+            face_depth = 0.75 * l
+        lo = x <= x.min() + face_depth
+        hi = x >= x.max() - face_depth
+        if np.any(lo & hi):
+            raise ValueError("face_depth: the two bath layers overlap (sample too thin)")
     kap = _kappa_array(network, kappa)
     g = kap * network.wall_area
     i, j = network.edges[:, 0], network.edges[:, 1]
-    cell_cond = np.bincount(i, weights=g, minlength=n) + np.bincount(j, weights=g, minlength=n)
-    k_pin = np.where(lo | hi, pin_strength * cell_cond / vol, 0.0)
     psi_star = np.where(lo, 0.5 * dpsi, np.where(hi, -0.5 * dpsi, 0.0))
-    tissue = Tissue(network, E=E, tau=np.inf, kappa=kap, k=k_pin, psi_star=psi_star)
-    ss = tissue.steady_state()
-    psi = ss.water_potential
+    if boundary == "dirichlet":
+        ss = None
+        psi = _dirichlet_potential(network, g, lo | hi, psi_star)
+    else:
+        cell_cond = (np.bincount(i, weights=g, minlength=n)
+                     + np.bincount(j, weights=g, minlength=n))
+        k_pin = np.where(lo | hi, pin_strength * cell_cond / vol, 0.0)
+        tissue = Tissue(network, E=E, tau=np.inf, kappa=kap, k=k_pin, psi_star=psi_star)
+        ss = tissue.steady_state()
+        psi = ss.water_potential
     q = g * (psi[i] - psi[j])                      # flux from i to j across wall b
-    inflow = k_pin * ss.volume * (psi_star - psi)
-    Q = float(inflow[lo].sum())
+    # what leaves the - bath cells through their walls (a sum of wall fluxes: never the
+    # difference of a huge pin rate times a tiny potential difference)
+    Q = float(q[lo[i] & ~lo[j]].sum() - q[lo[j] & ~lo[i]].sum())
 
     # interior band
     x_lo, x_hi = x[lo].max(), x[hi].min()
@@ -171,8 +249,8 @@ def measure_permeability(network, *, kappa=1.0, direction=0, dpsi=1e-3, E=1.0,
     vol_between = vol[~lo & ~hi].sum() + 0.5 * vol[lo | hi].sum()
     A = vol_between / L
     K_2p = Q_mid * L / (A * dps)
-    return dict(K_interior=float(K_int), K_two_point=float(K_2p), J=J, G=G, Q=Q,
-                Q_mid=Q_mid, n_cells=n, n_band=int(inb.sum()),
+    return dict(K=float(K_int), K_interior=float(K_int), K_two_point=float(K_2p), J=J, G=G,
+                Q=Q, Q_mid=Q_mid, water_potential=psi, n_cells=n, n_band=int(inb.sum()),
                 n_bath=(int(lo.sum()), int(hi.sum())), steady_state=ss)
 
 

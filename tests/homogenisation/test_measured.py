@@ -66,3 +66,56 @@ def test_bad_input():
         measure_permeability(cellnet.square_lattice(4, 4), direction=2)
     with pytest.raises(ValueError, match="overlap"):
         measure_permeability(cellnet.square_lattice(1, 4))
+
+
+def test_dirichlet_faces_are_exact():
+    net = cellnet.voronoi_tissue(80, box=(4.0, 2.0), seed=3, periodic=False)
+    res = measure_permeability(net, kappa=2.0, dpsi=0.2)
+    psi = res["water_potential"]
+    x = net.position[:, 0]
+    lo, hi = x <= x.min() + 0.75 * np.sqrt(0.1), x >= x.max() - 0.75 * np.sqrt(0.1)
+    np.testing.assert_array_equal(psi[lo], 0.1)
+    np.testing.assert_array_equal(psi[hi], -0.1)
+    # independent check: the same Dirichlet problem solved densely
+    L = net.laplacian(2.0 * net.wall_area).toarray()
+    free = ~(lo | hi)
+    fixed_val = np.where(lo, 0.1, -0.1)
+    dense = np.linalg.solve(L[np.ix_(free, free)], -L[np.ix_(free, ~free)] @ fixed_val[~free])
+    np.testing.assert_allclose(psi[free], dense, rtol=1e-12, atol=1e-15)
+    # conservation: the flux out of the - face crosses the mid-plane
+    assert res["Q_mid"] == pytest.approx(res["Q"], rel=1e-12)
+    assert res["K"] == res["K_interior"] and res["steady_state"] is None
+
+
+def test_square_lattice_dirichlet_to_round_off():
+    net = cellnet.square_lattice(9, 6, 2.0)
+    res = measure_permeability(net, kappa=0.5)
+    assert res["K_interior"] == pytest.approx(1.0, rel=1e-12)   # K = kappa * side
+    assert res["K_two_point"] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_pin_flux_from_the_walls_even_at_a_huge_pin():
+    # Q was k V (psi* - psi) at the bath cells: a tiny difference times a huge rate
+    net = cellnet.hex_lattice(8, 8)
+    exact = measure_permeability(net)
+    for pin in (1e6, 1e12):
+        res = measure_permeability(net, boundary="pin", pin_strength=pin)
+        assert res["Q"] == pytest.approx(res["Q_mid"], rel=1e-10)
+        assert res["K_interior"] == pytest.approx(exact["K_interior"], rel=1e-5)
+        assert res["steady_state"] is not None
+
+
+def test_given_face_sets():
+    net = cellnet.square_lattice(6, 5)
+    default = measure_permeability(net, direction=1)
+    y = net.position[:, 1]
+    lo, hi = np.flatnonzero(y < 1), y > 4
+    given = measure_permeability(net, direction=1, face_cells=(lo, hi))
+    assert given["K_interior"] == default["K_interior"]
+    assert given["n_bath"] == (6, 6)
+    with pytest.raises(ValueError, match=r"^face_cells: cell 0 is in both faces"):
+        measure_permeability(net, face_cells=([0, 1], [0, 7]))
+    with pytest.raises(ValueError, match=r"^face_cells\[1\]: holds no cell"):
+        measure_permeability(net, face_cells=([0, 1], np.zeros(30, dtype=bool)))
+    with pytest.raises(ValueError, match="^boundary: must be"):
+        measure_permeability(net, boundary="robin")
