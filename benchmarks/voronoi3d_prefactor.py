@@ -4,7 +4,8 @@
 ``trace(K)/3`` of the cell-problem tensor of each periodic tissue with uniform wall
 permeability ``kappa``; the interval is the 95% Student-t interval of the mean over
 ``n_seeds`` tissues (seeds 0..n_seeds-1). Poisson-Voronoi (no Lloyd step) and Lloyd-relaxed
-(5 steps) tissues; the 2D values at the same sizes are written beside them.
+(5 steps, up to 200 cells in 3D) tissues; the 2D values at the same sizes are written
+beside them.
 
 Run: ``python benchmarks/voronoi3d_prefactor.py [--quick]``; writes
 ``benchmarks/results/voronoi_prefactor.csv``.
@@ -31,7 +32,9 @@ def main(argv=None):
     for dim in (3, 2):
         for lloyd in (0, 5):
             t0 = time.perf_counter()
-            for r in voronoi_finite_size(sizes, n_seeds, dim=dim, lloyd_iterations=lloyd):
+            # Lloyd steps cost one tessellation each: the relaxed 3D tissues stop at 200 cells
+            use = [s for s in sizes if s <= 200] if (lloyd and dim == 3) else sizes
+            for r in voronoi_finite_size(use, n_seeds, dim=dim, lloyd_iterations=lloyd):
                 rows.append(dict(dim=dim, lloyd_iterations=lloyd, n_cells=r["n_cells"],
                                  l=r["l"], n_seeds=r["n_seeds"], mean=r["mean"], ci95=r["ci"],
                                  std=r["std"], anisotropy=r["anisotropy"], voigt=r["voigt"]))

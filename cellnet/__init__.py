@@ -21,6 +21,8 @@ _PUBLIC = {
     "voronoi_tissue": "network",
     "from_networkx": "network",
     "from_label_image": "label_image",
+    "draw_tissue": "drawing",
+    "write_vtk": "export",
     "Tissue": "tissue",
     "TissueResult": "tissue",
     "SteadyState": "tissue",
