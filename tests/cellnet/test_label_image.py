@@ -161,3 +161,18 @@ def test_two_groups_that_never_touch():
     lab[6:8, 0:4], lab[6:8, 4:8] = 3, 4
     with pytest.raises(ValueError, match=r"^labels: the cells form 2 groups"):
         cellnet.from_label_image(lab)
+
+
+def test_shipped_meristem_image_is_reproducible_and_loads():
+    from cellnet.data import make_meristem, meristem_image
+
+    labels, spacing = meristem_image()
+    np.testing.assert_array_equal(make_meristem.make(), labels)
+    net = cellnet.from_label_image(labels, spacing=spacing)
+    assert net.n_cells == 148 and net.dim == 2
+    # the dome's outline: a half ellipse of semi-axes 26 and 30 um on a 52 um base
+    a, b = make_meristem.SEMI_AXES
+    h = 3 * (a - b) ** 2 / (a + b) ** 2
+    half_perimeter = np.pi * (a + b) * (1 + h / (10 + np.sqrt(4 - 3 * h))) / 2
+    assert net.outer_area.sum() == pytest.approx(half_perimeter + 2 * a, rel=0.02)
+    assert net.volume.sum() == pytest.approx(np.pi * a * b / 2, rel=0.01)
