@@ -60,6 +60,28 @@ BUILTIN_SCENES = {
                        "kappa": 10.0, "k": 1.0, "psi_star": 0.05},
         "run": {"t_end": 2.0, "n_output": 11, "strain0": 0.02},
     },
+    "voronoi-3d": {
+        "name": "voronoi-3d", "model": "network",
+        "description": "bounded 3D Voronoi tissue of 200 cells (2 Lloyd iterations) in a 6 x 6 "
+                       "x 6 box, stiffness step at x = 3, bulk supply",
+        "network": {"kind": "voronoi", "n": 200, "box": [6.0, 6.0, 6.0], "seed": 1,
+                    "lloyd_iterations": 2},
+        "parameters": {"E": {"type": "step", "axis": 0, "at": 3.0, "left": 1.0,
+                             "right": 0.6},
+                       "kappa": 10.0, "k": 1.0, "psi_star": 0.05},
+        "run": {"t_end": 1.0, "n_output": 6, "strain0": 0.02},
+    },
+    "meristem": {
+        "name": "meristem", "model": "network",
+        "description": "the shipped synthetic meristem-like label image (148 cells, um): "
+                       "water supplied through the dome's outer wall, softer cells at the "
+                       "summit",
+        "network": {"kind": "label_image", "path": "builtin:meristem"},
+        "parameters": {"E": {"type": "step", "axis": 1, "at": 20.0, "left": 1.0,
+                             "right": 0.6},
+                       "kappa": 2.0, "kappa_outer": 0.5, "psi_outer": 0.05},
+        "run": {"t_end": 1.0, "n_output": 6, "strain0": 0.02},
+    },
     "hex-gradient": {
         "name": "hex-gradient", "model": "network",
         "description": "16 x 16 hexagonal lattice, stiffness decaying exponentially along x, "

@@ -1,5 +1,12 @@
-"""Adapter of ``model = "network"``: any cellnet geometry (square, hex, cubic, Voronoi,
-chain) and the full :class:`cellnet.Tissue`, parameters as numbers, per-cell lists or fields.
+"""Adapter of ``model = "network"``: any cellnet geometry (square, hex, cubic, Voronoi in 2D
+or 3D, chain, a segmented label image) and the full :class:`cellnet.Tissue`, parameters as
+numbers, per-cell lists or fields.
+
+``kind = "label_image"`` reads ``path``: a ``.npy`` array, a ``.npz`` with ``labels`` (and
+optionally ``spacing``), a ``.tif``/``.tiff`` stack (tifffile), or ``"builtin:meristem"`` for
+the synthetic meristem-like image shipped with the package; relative paths are relative to the
+working directory. ``spacing`` (a length or one per axis) overrides the file's unless left at
+its default 1.
 """
 from __future__ import annotations
 
@@ -12,25 +19,41 @@ from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, compute, final_profiles, plot,
 __all__ = ["SCHEMA", "CHECKPOINTS", "build", "compute", "save", "plot", "final_profiles",
            "simulated_time", "NETWORK_KINDS"]
 
-NETWORK_KINDS = ("square", "hex", "cubic", "voronoi", "chain")
+NETWORK_KINDS = ("square", "hex", "cubic", "voronoi", "chain", "label_image")
 KIND_KEYS = {
     "square": ("nx", "ny", "spacing", "periodic"),
     "hex": ("nx", "ny", "spacing", "periodic"),
     "cubic": ("nx", "ny", "nz", "spacing", "periodic"),
     "voronoi": ("n", "box", "seed", "lloyd_iterations", "periodic"),
     "chain": ("n", "spacing", "periodic"),
+    "label_image": ("path", "spacing", "background"),
 }
 _AT_LEAST_1 = integer("an integer >= 1", lambda x: x >= 1)
+
+
+def _text(key, v):
+    if not isinstance(v, str) or not v:
+        raise SceneError(key, f"expected a non-empty string (a file path), got {v!r}")
+    return v
+
+
+def _spacing(key, v):
+    """A length > 0 or a list of them (one per image axis)."""
+    if isinstance(v, list):
+        return numbers("a list of numbers > 0", lambda x: x > 0)(key, v)
+    return number(*POSITIVE)(key, v)
 _NONNEG_INT = integer("an integer >= 0", lambda x: x >= 0)
 
 SCHEMA = {
     "network": {"kind": (choice(*NETWORK_KINDS), "square"),
                 "nx": (_AT_LEAST_1, 10), "ny": (_AT_LEAST_1, 10), "nz": (_AT_LEAST_1, 4),
                 "n": (integer("an integer >= 2", lambda x: x >= 2), 50),
-                "spacing": (number(*POSITIVE), 1.0),
+                "spacing": (_spacing, 1.0),
                 "periodic": (boolean(), False),
-                "box": (numbers("a list of 2 numbers > 0", lambda x: x > 0, length=2),
+                "box": (numbers("a list of 2 or 3 numbers > 0 (2D or 3D)", lambda x: x > 0),
                         [7.0, 7.0]),
+                "path": (_text, None),
+                "background": (integer(), 0),
                 "seed": (_NONNEG_INT, 0),
                 "lloyd_iterations": (_NONNEG_INT, 0)},
     "parameters": {"E": (field_value(*POSITIVE), 1.0),
@@ -73,7 +96,17 @@ def cross_check(given, out):
         raise SceneError("physics.division", "expected false unless network.kind = "
                                              "'chain' (division is implemented for open "
                                              "chains only)")
-    dim = {"chain": 1, "cubic": 3}.get(kind, 2)
+    if kind != "label_image" and isinstance(net.get("spacing"), list):
+        raise SceneError("network.spacing", f"expected a number for kind {kind!r}")
+    if kind == "voronoi" and len(net["box"]) not in (2, 3):
+        raise SceneError("network.box", f"expected 2 or 3 numbers (a 2D or 3D tissue), got "
+                                        f"{len(net['box'])}")
+    if kind == "label_image" and "path" not in net:
+        raise SceneError("network.path", "required for kind 'label_image' (a .npy, .npz or "
+                                         ".tif file, or 'builtin:meristem')")
+    dim = {"chain": 1, "cubic": 3, "label_image": 3}.get(kind, 2)
+    if kind == "voronoi":
+        dim = len(net["box"])
     for sub, v in out["parameters"].items():
         if isinstance(v, dict) and v.get("axis", 0) >= dim:
             raise SceneError(f"parameters.{sub}.axis", f"expected an axis < {dim} (the "
@@ -103,7 +136,47 @@ def build_network(scene):
         return nw.voronoi_tissue(n["n"], box=tuple(n["box"]), seed=n["seed"],
                                  lloyd_iterations=n["lloyd_iterations"],
                                  periodic=n["periodic"])
+    if kind == "label_image":
+        from cellnet.label_image import from_label_image
+
+        labels, file_spacing = read_label_image(n["path"])
+        spacing = n["spacing"]
+        if file_spacing is not None and spacing == 1.0:
+            spacing = file_spacing  # the default spacing defers to the file's
+        try:
+            return from_label_image(labels, spacing=spacing, background=n["background"])
+        except ValueError as exc:
+            raise SceneError("network.path", f"{n['path']}: {exc}") from exc
     return nw.chain(n["n"], n["spacing"], periodic=n["periodic"])
+
+
+def read_label_image(path):
+    """``(labels, spacing or None)`` from a label-image file (see the module notes)."""
+    import pathlib
+
+    import numpy as np
+
+    if path == "builtin:meristem":
+        from cellnet.data import meristem_image
+
+        return meristem_image()
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise SceneError("network.path", f"no such file: {path}")
+    suffix = p.suffix.lower()
+    if suffix == ".npy":
+        return np.load(p), None
+    if suffix == ".npz":
+        with np.load(p) as d:
+            if "labels" not in d:
+                raise SceneError("network.path", f"{path}: expected an array 'labels' "
+                                                 f"(found {sorted(d.files)})")
+            return d["labels"], (d["spacing"] if "spacing" in d else None)
+    if suffix in (".tif", ".tiff"):
+        import tifffile
+
+        return tifffile.imread(p), None
+    raise SceneError("network.path", f"expected a .npy, .npz or .tif file, got {path}")
 
 
 def build(scene):
