@@ -13,6 +13,11 @@ Layout::
     attrs: model, cellnet_version, scene (JSON), stats (JSON), units, success, message,
            fields (the stored cell fields); per dataset: units, description
 
+Network runs also carry netCDF-4 dimensions (HDF5 dimension scales ``/time``, ``/cell`` and,
+in ``/network``, ``cell``, ``wall``, ``axis``, ``side``) attached to the axes above, so
+``xarray.open_dataset(path, engine="h5netcdf")`` opens them with named dimensions and the
+units in each variable's attributes (``group="network"`` for the geometry).
+
 Only the fields a scene asks for are stored (``save_result(..., fields=[...])``); ``/t`` and
 ``/n_cells`` always are. Continuum runs (rod, cylinder) and validity studies are written by
 :func:`save_datasets` with the same conventions: time-first datasets resizable along time,
@@ -90,6 +95,11 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
                              chunks=True)
         d.attrs.update(units="1", description="number of cells at each output time")
         width = network.n_cells if network is not None else 0
+        time = _scale(f, "time", np.asarray(result.t), unit_of["time"], "output time",
+                      resizable=True)
+        for d in (f["t"], f["n_cells"]):
+            d.dims[0].attach_scale(time)
+        cell = None
         for name in fields:
             kind, description = FIELDS[name]
             data = _padded(getattr(result, name))
@@ -98,13 +108,36 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
             d = f.create_dataset(name, data=data, maxshape=(None, data.shape[1]),
                                  chunks=True, compression="gzip", compression_opts=4)
             d.attrs.update(units=unit_of[kind], description=description)
+            if cell is None:
+                cell = _scale(f, "cell", np.arange(data.shape[1]), "1", "cell index")
+            d.dims[0].attach_scale(time)
+            if data.shape[1] == cell.shape[0]:
+                d.dims[1].attach_scale(cell)
         if network is not None:
             g = f.create_group("network")
             g.attrs["periodic"] = bool(network.periodic)
+            gcell = _scale(g, "cell", np.arange(network.n_cells), "1", "cell index")
+            wall = _scale(g, "wall", np.arange(network.n_walls), "1", "wall index")
+            axis = _scale(g, "axis", np.arange(network.dim), "1", "coordinate axis")
+            side = _scale(g, "side", np.arange(2), "1", "the two cells of a wall")
+            dims = {"volume": (gcell,), "position": (gcell, axis), "edges": (wall, side),
+                    "wall_area": (wall,), "distance": (wall,), "outer_area": (gcell,)}
             for name in ("volume", "position", "edges", "wall_area", "distance",
                          "outer_area"):
-                g.create_dataset(name, data=np.asarray(getattr(network, name)))
+                d = g.create_dataset(name, data=np.asarray(getattr(network, name)))
+                for k, sc in enumerate(dims[name]):
+                    d.dims[k].attach_scale(sc)
     return path
+
+
+def _scale(group, name, values, units, description, resizable=False):
+    """A netCDF-4 dimension (an HDF5 dimension scale named ``name``): xarray's h5netcdf
+    engine then labels the axes attached to it."""
+    kw = dict(maxshape=(None,), chunks=True) if resizable else {}
+    d = group.create_dataset(name, data=values, **kw)
+    d.make_scale(name)
+    d.attrs.update(units=units, description=description)
+    return d
 
 
 def load_result(path):

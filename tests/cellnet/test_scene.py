@@ -295,7 +295,8 @@ def test_storage_follows_output_fields_and_times(tmp_path):
         "times = [0.0, 0.25, 1.0]\n", "times = 41\n"))
     assert main(["run", str(scene_file), "-o", str(full), "-q", "--no-plot"]) == EXIT_OK
     with h5py.File(few, "r") as f, h5py.File(full, "r") as g:
-        assert set(f) == {"t", "n_cells", "pressure", "network"}
+        # (time and cell: the netCDF dimension scales every network run carries)
+        assert set(f) == {"t", "n_cells", "pressure", "network", "time", "cell"}
         np.testing.assert_array_equal(f["t"][...], [0.0, 0.25, 1.0])
         assert set(scenes.TISSUE_FIELDS) <= set(g) and g["t"].shape == (41,)
         np.testing.assert_allclose(f["pressure"][-1], g["pressure"][-1], rtol=1e-5)
