@@ -10,6 +10,7 @@ Layout::
     /osmotic_pressure  (n_t, n_cells)    pi                                } the largest count
     /n_cells           (n_t,)            number of cells at each time
     /network/{volume, position, edges, wall_area, distance, outer_area}
+    /network/{cell_polygon_points, cell_polygon_start}   2D tissues with a cell complex
     attrs: model, cellnet_version, scene (JSON), stats (JSON), units, success, message,
            fields (the stored cell fields); per dataset: units, description
 
@@ -127,7 +128,28 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
                 d = g.create_dataset(name, data=np.asarray(getattr(network, name)))
                 for k, sc in enumerate(dims[name]):
                     d.dims[k].attach_scale(sc)
+            if network.dim == 2 and network.geometry is not None:
+                _store_polygons(g, network, axis)
     return path
+
+
+def _store_polygons(g, network, axis):
+    """The 2D cells as polygons (so that a run can be drawn as its cells): the vertices of
+    cell ``c`` are ``cell_polygon_points[cell_polygon_start[c]:cell_polygon_start[c + 1]]``,
+    counter-clockwise, in the cell's frame."""
+    from cellnet.drawing import cell_polygons
+
+    polys = cell_polygons(network)
+    start = np.concatenate([[0], np.cumsum([len(q) for q in polys])])
+    pts = _scale(g, "polygon_point", np.arange(start[-1]), "1", "polygon vertex index")
+    bound = _scale(g, "cell_bound", np.arange(start.size), "1", "cell boundary index")
+    d = g.create_dataset("cell_polygon_points", data=np.concatenate(polys))
+    d.attrs.update(description="vertices of the cell polygons, counter-clockwise")
+    d.dims[0].attach_scale(pts)
+    d.dims[1].attach_scale(axis)
+    d = g.create_dataset("cell_polygon_start", data=start)
+    d.attrs.update(description="first vertex of each cell's polygon (and the total)")
+    d.dims[0].attach_scale(bound)
 
 
 def _scale(group, name, values, units, description, resizable=False):

@@ -115,7 +115,19 @@ def plot(data, png) -> bool:
     else:
         fig, ax = pyplot().subplots(figsize=(6, 5), constrained_layout=True)
         last = data[name][-1][: pos.shape[0]]
-        sc = ax.scatter(pos[:, 0], pos[:, 1], c=last, s=20)
-        ax.set(aspect="equal", title=f"{name} at t = {t[-1]:.3g}")
-        fig.colorbar(sc, ax=ax)
+        if "network/cell_polygon_points" in data and last.size + 1 == \
+                data["network/cell_polygon_start"].size:
+            # the tissue drawn as its cells
+            from matplotlib.collections import PolyCollection
+
+            p, s = data["network/cell_polygon_points"], data["network/cell_polygon_start"]
+            sc = PolyCollection([p[s[c]:s[c + 1]] for c in range(last.size)],
+                                edgecolors="k", linewidths=0.3)
+            sc.set_array(last)
+            ax.add_collection(sc)
+            ax.autoscale_view()
+        else:
+            sc = ax.scatter(pos[:, 0], pos[:, 1], c=last, s=20)
+        ax.set(aspect="equal", title=f"{name} at t = {t[-1]:.3g}", xlabel="x", ylabel="y")
+        fig.colorbar(sc, ax=ax, label=name)
     return save_figure(fig, png)
