@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["draw_tissue", "cell_polygons"]
+__all__ = ["draw_tissue", "draw_tissue_series", "draw_label_image", "cell_polygons"]
 
 
 def cell_polygons(network):
@@ -90,8 +90,104 @@ def draw_tissue(network, values=None, *, ax=None, label=None, units=None, cmap="
     ax.set_ylabel("y" + suffix)
     coll.colorbar = None
     if values is not None and colorbar:
-        text = label or ""
-        if units:
-            text = f"{text} [{units}]".strip()
-        coll.colorbar = ax.figure.colorbar(coll, ax=ax, label=text)
+        coll.colorbar = ax.figure.colorbar(coll, ax=ax, label=_colorbar_label(label, units))
     return coll
+
+
+def _colorbar_label(label, units):
+    text = label or ""
+    if units:
+        text = f"{text} [{units}]".strip()
+    return text
+
+
+def draw_tissue_series(network, values, times, *, ncols=3, label=None, units=None,
+                       time_unit=None, cmap="viridis", length_unit=None):
+    """A grid of panels, one per output time, of a 2D tissue drawn as its cells.
+
+    Parameters
+    ----------
+    network : cellnet.CellNetwork
+        2D, with a cell complex.
+    values : array_like, shape (n_times, n_cells)
+        The field at each time (time-first, as in run results).
+    times : array_like, shape (n_times,)
+        The times, written in each panel's title (``t = ... time_unit``).
+    ncols : int
+        Panels per row.
+    label, units, cmap, length_unit
+        As for :func:`draw_tissue`; one colour range and one colour bar for all panels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    v = np.asarray(values, dtype=np.float64)
+    t = np.asarray(times, dtype=np.float64).ravel()
+    if v.ndim != 2 or v.shape != (t.size, network.n_cells):
+        raise ValueError(f"values: expected shape ({t.size}, {network.n_cells}) for "
+                         f"{t.size} times, got {v.shape}")
+    ncols = max(1, min(int(ncols), t.size))
+    nrows = -(-t.size // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols + 1.0, 3.0 * nrows),
+                             squeeze=False, constrained_layout=True)
+    lo, hi = float(np.nanmin(v)), float(np.nanmax(v))
+    coll = None
+    for k, ax in enumerate(axes.ravel()):
+        if k >= t.size:
+            ax.set_axis_off()
+            continue
+        coll = draw_tissue(network, v[k], ax=ax, cmap=cmap, vmin=lo, vmax=hi, colorbar=False,
+                           length_unit=length_unit)
+        ax.set_title(f"t = {t[k]:.3g}" + (f" {time_unit}" if time_unit else ""))
+    fig.colorbar(coll, ax=axes.ravel().tolist(), label=_colorbar_label(label, units))
+    return fig
+
+
+def draw_label_image(labels, values, *, spacing=1.0, background=0, ax=None, label=None,
+                     units=None, cmap="viridis", length_unit=None):
+    """Draw a 2D label image with each cell's pixels coloured by its value.
+
+    For tissues read by :func:`cellnet.from_label_image`, which have no polygons: cell ``k``
+    is the ``k``-th smallest label (as there), the background is left blank.
+
+    Parameters
+    ----------
+    labels : array_like of int, shape (n_x, n_y)
+        The label image (axis 0 is x).
+    values : array_like, shape (n_cells,)
+        One value per cell.
+    spacing : float or (float, float)
+        Pixel size, ``[L]``.
+
+    Returns
+    -------
+    matplotlib.image.AxesImage
+    """
+    from .label_image import _check_spacing, cell_labels
+
+    arr = np.asarray(labels)
+    if arr.ndim != 2:
+        raise ValueError(f"labels: draw_label_image draws 2D images (got {arr.ndim}D)")
+    cells = cell_labels(arr, background)
+    v = np.asarray(values, dtype=np.float64)
+    if v.shape != (cells.size,):
+        raise ValueError(f"values: expected shape ({cells.size},), one per cell, got {v.shape}")
+    h = _check_spacing(spacing, 2)
+    idx = np.searchsorted(cells, arr)
+    img = v[np.minimum(idx, cells.size - 1)]
+    if background is not None:
+        img = np.where(arr == background, np.nan, img)
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots()
+    im = ax.imshow(img.T, origin="lower", cmap=cmap, interpolation="nearest",
+                   extent=(0.0, arr.shape[0] * h[0], 0.0, arr.shape[1] * h[1]))
+    suffix = f" [{length_unit}]" if length_unit else ""
+    ax.set_xlabel("x" + suffix)
+    ax.set_ylabel("y" + suffix)
+    im.colorbar = ax.figure.colorbar(im, ax=ax, label=_colorbar_label(label, units))
+    return im

@@ -108,3 +108,48 @@ def test_vtk_time_series(tmp_path):
     assert sorted(got) == sorted(p[2])
     with pytest.raises(ValueError, match="^fields: 'pressure' must have shape"):
         write_vtk(tmp_path / "bad.pvd", net, {"pressure": p[:2]}, times=t)
+
+
+def test_draw_tissue_series_one_panel_per_time():
+    import matplotlib.pyplot as plt
+
+    from cellnet.drawing import draw_tissue_series
+
+    net = cellnet.voronoi_tissue(20, seed=1)
+    t = np.array([0.0, 0.5, 1.0, 2.0])
+    v = np.outer(1 + t, np.arange(net.n_cells))
+    fig = draw_tissue_series(net, v, t, ncols=3, label="pressure", units="MPa", time_unit="s")
+    panels = [ax for ax in fig.axes if ax.collections and ax.get_label() != "<colorbar>"]
+    assert len(panels) == 4
+    assert [ax.get_title() for ax in panels] == ["t = 0 s", "t = 0.5 s", "t = 1 s", "t = 2 s"]
+    # one colour range for all panels, one labelled colour bar
+    assert {ax.collections[0].get_clim() for ax in panels} == {(0.0, 3.0 * 19)}
+    bars = [ax for ax in fig.axes if ax.get_ylabel() == "pressure [MPa]"]
+    assert len(bars) == 1
+    plt.close(fig)
+    with pytest.raises(ValueError, match="^values: expected shape"):
+        draw_tissue_series(net, v[:2], t)
+
+
+def test_draw_label_image_colours_each_cell():
+    import matplotlib.pyplot as plt
+
+    from cellnet.data import meristem_image
+    from cellnet.drawing import draw_label_image
+
+    labels, spacing = meristem_image()
+    net = cellnet.from_label_image(labels, spacing=spacing)
+    values = np.arange(net.n_cells, dtype=float)
+    im = draw_label_image(labels, values, spacing=spacing, label="cell", units="1",
+                          length_unit="um")
+    img = im.get_array()
+    blank = np.ma.getmaskarray(img) | np.isnan(np.ma.getdata(img))
+    np.testing.assert_array_equal(blank, labels.T == 0)  # the background is left blank
+    img = np.ma.getdata(img)
+    # every cell's pixels carry its value (cells in increasing label order)
+    lab = np.sort(np.unique(labels[labels > 0]))
+    k = 17
+    np.testing.assert_array_equal(img[labels.T == lab[k]], k)
+    assert im.colorbar.ax.get_ylabel() == "cell [1]"
+    assert im.get_extent() == [0.0, 60.0, 0.0, 40.0]
+    plt.close(im.axes.figure)
