@@ -271,7 +271,8 @@ def run_case(kind, n, solver, rtol=1e-6, t_end=1.0):
     n = net.n_cells
     tissue = make_tissue(net)
     integrate.FORCE_SOLVER = solver
-    tissue.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3], check_conservation=False)
+    small = make_tissue(build_network(kind, 200))  # compile / load the kernels, not timed
+    small.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3], check_conservation=False)
     integrate._ANALYSED.clear()
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t = time.perf_counter()
@@ -336,11 +337,11 @@ def chain_cost(n=100_000):
 
 
 RUN_CASES = [("voronoi_periodic", 1_000, "superlu"), ("voronoi_periodic", 1_000, "ldl"),
-             ("voronoi_periodic", 10_000, "superlu"), ("voronoi_periodic", 10_000, "ldl"),
-             ("voronoi_periodic", 100_000, "ldl"), ("voronoi_periodic", 100_000, "amg"),
+             ("voronoi_periodic", 10_000, "ldl"), ("voronoi_periodic", 10_000, "superlu"),
+             ("voronoi_periodic", 100_000, "ldl"),
              ("cubic", 10_000, "ldl"), ("cubic", 10_000, "amg"),
              ("voronoi3d", 10_000, "ldl"), ("voronoi3d", 10_000, "amg"),
-             ("voronoi3d", 100_000, "amg"), ("cubic", 100_000, "amg")]
+             ("voronoi_periodic", 100_000, "amg"), ("voronoi3d", 100_000, "amg")]
 QUICK_RUN_CASES = [("voronoi_periodic", 1_000, "superlu"), ("voronoi_periodic", 1_000, "ldl"),
                    ("cubic", 1_000, "ldl")]
 

@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import solve_banded
 
-from . import rod as R
+from . import _rod_kernels as RK
+from . import _rod_numpy as RN
 
 
 def _newton_step(V0, G0, dt, P, bc, eulerian, c0, green, tol, max_iter):
@@ -24,20 +25,20 @@ def _newton_step(V0, G0, dt, P, bc, eulerian, c0, green, tol, max_iter):
     n = V.size
     ab = np.zeros((3, n))
     for it in range(1, max_iter + 1):
-        fV, fG, _ = R.rhs_numpy(V, G, P, bc, eulerian, c0, green)
+        fV, fG, _ = RN.rhs_numpy(V, G, P, bc, eulerian, c0, green)
         rV = V - V0 - dt * fV
         rG = G - G0 - dt * fG
-        J = R.jacobian_numpy(V, G, P, bc, eulerian, c0, green)
+        J = RN.jacobian_numpy(V, G, P, bc, eulerian, c0, green)
         # (I - dt J) d = -r ; eliminate dG = (-rG + dt gV dV)/(1 - dt gG)
-        den = 1.0 - dt * J[R.GR_G]
-        mm = dt * J[R.GR_V] / den
+        den = 1.0 - dt * J[RK.GR_G]
+        mm = dt * J[RK.GR_V] / den
         qg = -rG / den
-        ab[1] = 1.0 - dt * (J[R.J_D] + J[R.G_D] * mm)
-        ab[0, 1:] = -dt * (J[R.J_U, :-1] + J[R.G_U, :-1] * mm[1:])
-        ab[2, :-1] = -dt * (J[R.J_L, 1:] + J[R.G_L, 1:] * mm[:-1])
-        b = -rV + dt * J[R.G_D] * qg
-        b[1:] += dt * J[R.G_L, 1:] * qg[:-1]
-        b[:-1] += dt * J[R.G_U, :-1] * qg[1:]
+        ab[1] = 1.0 - dt * (J[RK.J_D] + J[RK.G_D] * mm)
+        ab[0, 1:] = -dt * (J[RK.J_U, :-1] + J[RK.G_U, :-1] * mm[1:])
+        ab[2, :-1] = -dt * (J[RK.J_L, 1:] + J[RK.G_L, 1:] * mm[:-1])
+        b = -rV + dt * J[RK.G_D] * qg
+        b[1:] += dt * J[RK.G_L, 1:] * qg[:-1]
+        b[:-1] += dt * J[RK.G_U, :-1] * qg[1:]
         dV = solve_banded((1, 1), ab, b)
         dG = qg + mm * dV
         V += dV
@@ -86,7 +87,7 @@ def integrate(V, G, P, bc, eulerian, c0, green, t0, t1, dt, t_eval, *, newton_to
                 status += (f"; cell {i} is driven towards zero volume (non-positive length "
                            f"ahead, l/g = {stretch[i]:.3g})")
             break
-        _, _, q = R.rhs_numpy(V1, G1, P, bc, eulerian, c0, green)
+        _, _, q = RN.rhs_numpy(V1, G1, P, bc, eulerian, c0, green)
         counters[0] += 1
         counters[2] += its
         counters[3] += its + 1

@@ -104,29 +104,24 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
-
 from cellnet import _kernels as CK
-from cellnet import validation
+from cellnet import trackers, validation
+from cellnet.errors import IntegrationError
+
+# the rod by concern: compiled kernels, their numpy twins, stiffness fields and boundary
+# conditions; every name stays importable from continuum.rod
+from ._rod_kernels import (DQ_G, DQ_V, G_D, G_L, G_U, GR_G, GR_V, J_D, J_L, J_U, N_JAC,
+    N_ROWS, R_E, R_EPSSTAR, R_INVTAU, R_K, R_KB, R_PSTAR, rod_conductances, rod_factor,
+    rod_integrate, rod_jacobian, rod_rhs, rod_solve)  # noqa: F401
+from ._rod_numpy import (_water_numpy, conductances_numpy, growth_numpy, jacobian_numpy,
+    jacobian_sparse, rhs_numpy)  # noqa: F401
+from ._rod_fields import (_check_eta, _Field, _parse_bc, dirichlet, exponential_stiffness,
+    hormone_concentration, hormone_stiffness, no_flux, robin, step_stiffness)  # noqa: F401
 
 GROWTH_LAWS = ("linear", "green")
 HYDRAULICS = ("eulerian", "cellular")
 METHODS = ("rodas4", "btcs", "BDF", "Radau", "LSODA")
 PROGRESS_STEPS = 100  # accepted steps between progress reports of the compiled loops
-
-# rows of the per-cell parameter array
-R_E = 0        # stiffness f (units E0)
-R_K = 1        # permeability K (units K0)
-R_KB = 2       # bulk exchange rate k (1/tau)
-R_PSTAR = 3    # bulk source potential p* (E0)
-R_EPSSTAR = 4  # strain threshold eps* (-)
-R_INVTAU = 5   # 1/tau (1 in the paper's units)
-N_ROWS = 6
-# rows of the boundary array bc (3, 2): [resistance 1/kr, open (0/1), psi_b], column 0 = left
-# rows of the Jacobian array (10, n)
-J_L, J_D, J_U, G_L, G_D, G_U, GR_V, GR_G, DQ_V, DQ_G = range(10)
-N_JAC = 10
-
 
 class Progress:
     """A ``progress(t)`` callable that forwards only strictly increasing times.
@@ -165,459 +160,51 @@ class Progress:
         return report
 
 
-class RodIntegrationError(RuntimeError):
-    """The rod's integration stopped; ``.partial`` holds the result up to there."""
-
-    def __init__(self, message, partial=None):
-        super().__init__(message)
-        self.partial = partial
+#: The rod's integration stopped; ``.partial`` holds the result up to there. The same class
+#: as :class:`cellnet.IntegrationError` (one error for every model; the name is kept).
+RodIntegrationError = IntegrationError
 
 
-# ------------------------------------------------------------------------------------------
-# compiled kernels
-# ------------------------------------------------------------------------------------------
+class _Trackers:
+    """The rod's side of the tracker interface (:mod:`cellnet.trackers`).
 
-@njit(cache=True)
-def rod_conductances(V, P, bc, eulerian, c0, cond):
-    """Face conductances ``cond`` (n+1,): face ``j`` lies between cells ``j-1`` and ``j``.
-
-    ``eulerian``: ``c_j = 1/(l_{j-1}/(2K_{j-1}) + l_j/(2K_j))`` (boundary faces: one half cell in
-    series with the Robin resistance, zero when closed); otherwise ``cond = c0`` (frozen).
+    Outputs are reported in order once their rows are computed, with ``state`` holding
+    ``length``/``grown_length`` (also as ``volume``/``grown_volume``, the names every model
+    shares) and ``steps``; the compiled loop's pauses (every ``steps`` accepted steps asked
+    for by the callbacks) are reported as ``kind == "pause"``. The first exception a
+    callback raises is kept in :attr:`failure` with the number of rows reported before it.
     """
-    n = V.size
-    if not eulerian:
-        for j in range(n + 1):
-            cond[j] = c0[j]
-        return
-    for j in range(1, n):
-        cond[j] = 1.0 / (0.5 * V[j - 1] / P[R_K, j - 1] + 0.5 * V[j] / P[R_K, j])
-    cond[0] = bc[1, 0] / (bc[0, 0] + 0.5 * V[0] / P[R_K, 0]) if bc[1, 0] > 0 else 0.0
-    cond[n] = (bc[1, 1] / (bc[0, 1] + 0.5 * V[n - 1] / P[R_K, n - 1])
-               if bc[1, 1] > 0 else 0.0)
 
+    def __init__(self, callbacks, t_eval):
+        self.callbacks = trackers.checked_callbacks(callbacks)
+        self.t_eval = t_eval
+        self.done = 0
+        self.failure = None
 
-@njit(cache=True)
-def rod_rhs(V, G, P, bc, eulerian, c0, green, fV, fG, psi, cond):
-    """Right-hand side ``dl/dt, dg/dt`` of the rod; returns the total inflow (length/time).
+    def __bool__(self):
+        return bool(self.callbacks)
 
-    The inflow is the bulk source plus the two boundary fluxes: ``sum(fV)`` up to round-off.
-    """
-    n = V.size
-    rod_conductances(V, P, bc, eulerian, c0, cond)
-    for i in range(n):
-        psi[i] = P[R_E, i] * (V[i] / G[i] - 1.0)
-    inflow = 0.0
-    for i in range(n):
-        q = P[R_KB, i] * V[i] * (P[R_PSTAR, i] - psi[i])
-        inflow += q
-        fV[i] = q
-        g, _ = CK.growth_rate(V[i] / G[i], P[R_EPSSTAR, i], P[R_INVTAU, i], green)
-        fG[i] = G[i] * g
-    for j in range(1, n):
-        flow = cond[j] * (psi[j - 1] - psi[j])  # from cell j-1 into cell j
-        fV[j] += flow
-        fV[j - 1] -= flow
-    qL = cond[0] * (bc[2, 0] - psi[0])
-    qR = cond[n] * (bc[2, 1] - psi[n - 1])
-    fV[0] += qL
-    fV[n - 1] += qR
-    return inflow + qL + qR
+    @property
+    def steps(self):
+        return trackers.pause_steps(self.callbacks)
 
+    def outputs(self, out_V, out_G, upto, steps):
+        while self.callbacks and self.failure is None and self.done < upto:
+            r = self.done
+            exc = trackers.notify(self.callbacks, float(self.t_eval[r]), {
+                "kind": "output", "length": out_V[r], "grown_length": out_G[r],
+                "volume": out_V[r], "grown_volume": out_G[r], "steps": steps})
+            if exc is not None:
+                self.failure = (exc, r)
+            self.done += 1
 
-@njit(cache=True)
-def rod_jacobian(V, G, P, bc, eulerian, c0, green, psi, cond, J):
-    """Exact Jacobian of :func:`rod_rhs` in banded form, ``J`` (N_JAC, n).
-
-    Rows: ``J_VV`` (lower, diagonal, upper), ``J_VG`` (lower, diagonal, upper), the growth
-    derivatives ``d(dg/dt)/dl, d(dg/dt)/dg`` (diagonal), and the derivatives of the total
-    inflow ``dq/dl, dq/dg`` (for the water ledger). ``J_VV[i, i-1]`` is stored at ``[J_L, i]``,
-    ``J_VV[i, i+1]`` at ``[J_U, i]``.
-    """
-    n = V.size
-    rod_conductances(V, P, bc, eulerian, c0, cond)
-    for r in range(N_JAC):
-        for i in range(n):
-            J[r, i] = 0.0
-    for i in range(n):
-        E = P[R_E, i]
-        a = V[i] / G[i]
-        psi[i] = E * (a - 1.0)
-    for i in range(n):
-        E = P[R_E, i]
-        a = V[i] / G[i]
-        w = E / G[i]
-        u = -E * a / G[i]
-        kb = P[R_KB, i]
-        dv = kb * (P[R_PSTAR, i] - psi[i]) - kb * V[i] * w
-        dg_ = -kb * V[i] * u
-        J[J_D, i] += dv
-        J[G_D, i] += dg_
-        J[DQ_V, i] += dv
-        J[DQ_G, i] += dg_
-        g, dg = CK.growth_rate(a, P[R_EPSSTAR, i], P[R_INVTAU, i], green)
-        J[GR_V, i] = dg
-        J[GR_G, i] = g - a * dg
-    for j in range(1, n):
-        ia = j - 1
-        ib = j
-        c = cond[j]
-        dpsi = psi[ia] - psi[ib]
-        wa = P[R_E, ia] / G[ia]
-        wb = P[R_E, ib] / G[ib]
-        ua = -P[R_E, ia] * V[ia] / (G[ia] * G[ia])
-        ub = -P[R_E, ib] * V[ib] / (G[ib] * G[ib])
-        dfa = c * wa
-        dfb = -c * wb
-        if eulerian:
-            dfa -= 0.5 * c * c / P[R_K, ia] * dpsi
-            dfb -= 0.5 * c * c / P[R_K, ib] * dpsi
-        gfa = c * ua
-        gfb = -c * ub
-        # fV[ib] += flow ; fV[ia] -= flow
-        J[J_L, ib] += dfa
-        J[J_D, ib] += dfb
-        J[J_D, ia] -= dfa
-        J[J_U, ia] -= dfb
-        J[G_L, ib] += gfa
-        J[G_D, ib] += gfb
-        J[G_D, ia] -= gfa
-        J[G_U, ia] -= gfb
-    for side in range(2):
-        i = 0 if side == 0 else n - 1
-        c = cond[0] if side == 0 else cond[n]
-        if c == 0.0:
-            continue
-        w = P[R_E, i] / G[i]
-        u = -P[R_E, i] * V[i] / (G[i] * G[i])
-        d = -c * w
-        if eulerian:
-            d -= 0.5 * c * c / P[R_K, i] * (bc[2, side] - psi[i])
-        J[J_D, i] += d
-        J[G_D, i] += -c * u
-        J[DQ_V, i] += d
-        J[DQ_G, i] += -c * u
-
-
-@njit(cache=True)
-def rod_factor(J, sigma, inv, m, Tl, piv, cp):
-    """Factorise the reduced stage matrix ``sigma - J_VV - J_VG diag(m)`` (Thomas).
-
-    ``K_G = Q + m K_V`` with ``Q = R_G inv``, ``inv = 1/(sigma - dg/dg)``,
-    ``m = (d(dg/dt)/dl) inv`` eliminates the grown lengths cell by cell. Returns False when
-    a pivot or ``inv`` is not positive (step too long): the caller shortens the step.
-    """
-    n = J.shape[1]
-    ok = True
-    for i in range(n):
-        den = sigma - J[GR_G, i]
-        inv[i] = 1.0 / den
-        m[i] = J[GR_V, i] * inv[i]
-        if not (den > 0.0):
-            ok = False
-    prev_cp = 0.0
-    for i in range(n):
-        d = sigma - J[J_D, i] - J[G_D, i] * m[i]
-        if i > 0:
-            lo = -(J[J_L, i] + J[G_L, i] * m[i - 1])
-            Tl[i] = lo
-            d -= lo * prev_cp
-        else:
-            Tl[i] = 0.0
-        if not (d > 0.0 and np.isfinite(d)):
-            ok = False
-        piv[i] = 1.0 / d
-        if i < n - 1:
-            up = -(J[J_U, i] + J[G_U, i] * m[i + 1])
-            prev_cp = up * piv[i]
-            cp[i] = prev_cp
-        else:
-            cp[i] = 0.0
-    return ok
-
-
-@njit(cache=True)
-def rod_solve(J, inv, m, Tl, piv, cp, RV, RG, Q, x, KV, KG):
-    """Solve one stage system with the factorisation of :func:`rod_factor`."""
-    n = RV.size
-    for i in range(n):
-        Q[i] = RG[i] * inv[i]
-    prev = 0.0
-    for i in range(n):
-        b = RV[i] + J[G_D, i] * Q[i]
-        if i > 0:
-            b += J[G_L, i] * Q[i - 1]
-        if i < n - 1:
-            b += J[G_U, i] * Q[i + 1]
-        if i > 0:
-            b -= Tl[i] * prev
-        prev = b * piv[i]
-        if abs(prev) < CK.FLUSH_TINY:  # no subnormal arithmetic (cellnet._kernels.FLUSH_TINY)
-            prev = 0.0
-        x[i] = prev
-    nxt = 0.0
-    for i in range(n - 1, -1, -1):
-        xi = x[i]
-        if i < n - 1:
-            xi -= cp[i] * nxt
-            if abs(xi) < CK.FLUSH_TINY:
-                xi = 0.0
-        nxt = xi
-        KV[i] = xi
-        KG[i] = Q[i] + m[i] * xi
-
-
-@njit(cache=True)
-def rod_integrate(V, G, P, bc, eulerian, c0, green, t, t_end, h, rtol, atol, h_min, t_eval,
-                  i_out, out_V, out_G, max_steps, counters, A, C, M, gamma, fixed_step):
-    """The adaptive Rodas4 time loop of the rod, compiled (sibling of ``chain_integrate``).
-
-    Advances ``V, G`` in place from ``t`` to ``t_end``; writes Hermite-interpolated states at
-    ``t_eval[i_out:]`` into ``out_V, out_G``. ``counters`` (6,) accumulates steps, rejected
-    steps, linear solves, rhs evaluations, Jacobian evaluations and the water taken up
-    (length), the latter integrated with the same Rosenbrock stages as an extra component
-    ``dQ/dt = inflow`` so that ``sum(V) - Q`` is kept to round-off. ``fixed_step > 0``: steps
-    of exactly that size, no error control. Returns ``(status, t, h, i_out)``.
-    """
-    n = V.size
-    ns = M.size
-    KV = np.empty((ns, n))
-    KG = np.empty((ns, n))
-    kQ = np.empty(ns)
-    fV0 = np.empty(n)
-    fG0 = np.empty(n)
-    fV = np.empty(n)
-    fG = np.empty(n)
-    psi = np.empty(n)
-    cond = np.empty(n + 1)
-    YV = np.empty(n)
-    YG = np.empty(n)
-    stiffly = CK.stiffly_accurate_tableau(A, M)
-    RV = np.empty(n)
-    RG = np.empty(n)
-    Q = np.empty(n)
-    x = np.empty(n)
-    J = np.empty((N_JAC, n))
-    inv = np.empty(n)
-    m = np.empty(n)
-    Tl = np.empty(n)
-    piv = np.empty(n)
-    cp = np.empty(n)
-    V1 = np.empty(n)
-    G1 = np.empty(n)
-
-    q0 = rod_rhs(V, G, P, bc, eulerian, c0, green, fV0, fG0, psi, cond)
-    counters[3] += 1
-    last_rejected = False
-    steps = 0
-    n_out = t_eval.size
-    while i_out < n_out and t_eval[i_out] <= t:
-        out_V[i_out, :] = V
-        out_G[i_out, :] = G
-        i_out += 1
-    while t < t_end:
-        if steps >= max_steps:
-            return CK.STATUS_MAX_STEPS, t, h, i_out
-        if h < h_min:
-            return CK.STATUS_STEP_COLLAPSE, t, h, i_out
-        final = t + h >= t_end
-        if final:
-            h = t_end - t
-        rod_jacobian(V, G, P, bc, eulerian, c0, green, psi, cond, J)
-        counters[4] += 1
-        sigma = 1.0 / (h * gamma)
-        if not rod_factor(J, sigma, inv, m, Tl, piv, cp):
-            h *= 0.25
-            last_rejected = True
-            counters[1] += 1
-            continue
-        finite = True
-        inv_h = 1.0 / h
-        for s in range(ns):
-            if s == 0:
-                for i in range(n):
-                    RV[i] = fV0[i]
-                    RG[i] = fG0[i]
-                rq = q0
-            else:
-                for i in range(n):
-                    yv = V[i]
-                    yg = G[i]
-                    for j in range(s):
-                        yv += A[s, j] * KV[j, i]
-                        yg += A[s, j] * KG[j, i]
-                    if not (yv > 0.0 and yg > 0.0):
-                        finite = False
-                    YV[i] = yv
-                    YG[i] = yg
-                if not finite:
-                    break
-                rq = rod_rhs(YV, YG, P, bc, eulerian, c0, green, RV, RG, psi, cond)
-                counters[3] += 1
-                for i in range(n):
-                    rv = RV[i]
-                    rg = RG[i]
-                    for j in range(s):
-                        cj = C[s, j] * inv_h
-                        rv += cj * KV[j, i]
-                        rg += cj * KG[j, i]
-                    RV[i] = rv
-                    RG[i] = rg
-                for j in range(s):
-                    rq += C[s, j] * inv_h * kQ[j]
-            rod_solve(J, inv, m, Tl, piv, cp, RV, RG, Q, x, KV[s], KG[s])
-            counters[2] += 1
-            lin = 0.0
-            for i in range(n):
-                lin += J[DQ_V, i] * KV[s, i] + J[DQ_G, i] * KG[s, i]
-            kQ[s] = (rq + lin) / sigma
-        err = 0.0
-        if finite:
-            # YV, YG hold the last stage value: cellnet's combination and error sweep
-            finite, err = CK.combine_stages(V, G, KV, KG, M, YV, YG, stiffly, rtol, atol,
-                                           V1, G1)
-        accepted, h_new = CK.step_decision(h, err, finite, last_rejected, fixed_step)
-        if not accepted:
-            h = h_new
-            last_rejected = True
-            counters[1] += 1
-            continue
-        t_new = t_end if final else t + h
-        dq = 0.0
-        for j in range(ns):
-            dq += M[j] * kQ[j]
-        counters[5] += dq
-        q0 = rod_rhs(V1, G1, P, bc, eulerian, c0, green, fV, fG, psi, cond)
-        counters[3] += 1
-        while i_out < n_out and t_eval[i_out] <= t_new:
-            CK.hermite(t, t_new, V, fV0, V1, fV, t_eval[i_out], out_V[i_out])
-            CK.hermite(t, t_new, G, fG0, G1, fG, t_eval[i_out], out_G[i_out])
-            i_out += 1
-        for i in range(n):
-            V[i] = V1[i]
-            G[i] = G1[i]
-            fV0[i] = fV[i]
-            fG0[i] = fG[i]
-        t = t_new
-        h = h_new
-        steps += 1
-        counters[0] += 1
-        last_rejected = False
-    return CK.STATUS_DONE, t, h, i_out
-
-
-# ------------------------------------------------------------------------------------------
-# plain numpy twins (reference kernels; used by the BTCS baseline and the method of lines)
-# ------------------------------------------------------------------------------------------
-
-def conductances_numpy(V, P, bc, eulerian, c0):
-    """Numpy twin of :func:`rod_conductances`; returns ``cond`` (n+1,)."""
-    if not eulerian:
-        return np.array(c0, dtype=float)
-    half = 0.5 * V / P[R_K]
-    cond = np.empty(V.size + 1)
-    cond[1:-1] = 1.0 / (half[:-1] + half[1:])
-    cond[0] = bc[1, 0] / (bc[0, 0] + half[0]) if bc[1, 0] > 0 else 0.0
-    cond[-1] = bc[1, 1] / (bc[0, 1] + half[-1]) if bc[1, 1] > 0 else 0.0
-    return cond
-
-
-def growth_numpy(a, eps_star, inv_tau, green):
-    """Numpy twin of :func:`cellnet._kernels.growth_rate` (vectorised): ``g, dg/da``."""
-    if green:
-        a_star = 1.0 + eps_star
-        x = a * a - a_star * a_star
-        on = x > 0
-        return np.where(on, 0.5 * x * inv_tau, 0.0), np.where(on, a * inv_tau, 0.0)
-    x = a - 1.0 - eps_star
-    on = x > 0
-    return np.where(on, x * inv_tau, 0.0), np.where(on, inv_tau, 0.0)
-
-
-def _water_numpy(V, G, psi, P, bc, eulerian, c0, green):
-    """The water part of the rod's right-hand side for water potentials ``psi``.
-
-    Returns ``fV, fG, flow`` (the face fluxes between cells), the end inflows ``qL, qR`` and
-    the total water inflow.
-    """
-    cond = conductances_numpy(V, P, bc, eulerian, c0)
-    bulk = P[R_KB] * V * (P[R_PSTAR] - psi)
-    flow = cond[1:-1] * (psi[:-1] - psi[1:])
-    fV = bulk.copy()
-    fV[1:] += flow
-    fV[:-1] -= flow
-    qL = cond[0] * (bc[2, 0] - psi[0])
-    qR = cond[-1] * (bc[2, 1] - psi[-1])
-    fV[0] += qL
-    fV[-1] += qR
-    g, _ = growth_numpy(V / G, P[R_EPSSTAR], P[R_INVTAU], green)
-    return fV, G * g, flow, qL, qR, float(bulk.sum() + qL + qR)
-
-
-def rhs_numpy(V, G, P, bc, eulerian, c0, green):
-    """Numpy twin of :func:`rod_rhs`: returns ``fV, fG, inflow``."""
-    psi = P[R_E] * (V / G - 1.0)
-    fV, fG, _, _, _, inflow = _water_numpy(V, G, psi, P, bc, eulerian, c0, green)
-    return fV, fG, inflow
-
-
-def jacobian_numpy(V, G, P, bc, eulerian, c0, green):
-    """Numpy twin of :func:`rod_jacobian`: the (N_JAC, n) banded array."""
-    n = V.size
-    cond = conductances_numpy(V, P, bc, eulerian, c0)
-    E, Kc = P[R_E], P[R_K]
-    a = V / G
-    psi = E * (a - 1.0)
-    w = E / G
-    u = -E * a / G
-    J = np.zeros((N_JAC, n))
-    kb = P[R_KB]
-    J[J_D] = kb * (P[R_PSTAR] - psi) - kb * V * w
-    J[G_D] = -kb * V * u
-    J[DQ_V] = J[J_D]
-    J[DQ_G] = J[G_D]
-    g, dg = growth_numpy(a, P[R_EPSSTAR], P[R_INVTAU], green)
-    J[GR_V] = dg
-    J[GR_G] = g - a * dg
-    c = cond[1:-1]
-    dpsi = psi[:-1] - psi[1:]
-    dfa = c * w[:-1]
-    dfb = -c * w[1:]
-    if eulerian:
-        dfa = dfa - 0.5 * c * c / Kc[:-1] * dpsi
-        dfb = dfb - 0.5 * c * c / Kc[1:] * dpsi
-    gfa = c * u[:-1]
-    gfb = -c * u[1:]
-    J[J_L, 1:] += dfa
-    J[J_D, 1:] += dfb
-    J[J_D, :-1] -= dfa
-    J[J_U, :-1] -= dfb
-    J[G_L, 1:] += gfa
-    J[G_D, 1:] += gfb
-    J[G_D, :-1] -= gfa
-    J[G_U, :-1] -= gfb
-    for side, i, cc in ((0, 0, cond[0]), (1, n - 1, cond[-1])):
-        if cc == 0.0:
-            continue
-        d = -cc * w[i]
-        if eulerian:
-            d -= 0.5 * cc * cc / Kc[i] * (bc[2, side] - psi[i])
-        J[J_D, i] += d
-        J[G_D, i] += -cc * u[i]
-        J[DQ_V, i] += d
-        J[DQ_G, i] += -cc * u[i]
-    return J
-
-
-def jacobian_sparse(J):
-    """Assemble the full ``(2n, 2n)`` sparse Jacobian (state ``[l, g]``) from the bands."""
-    import scipy.sparse as sp
-
-    n = J.shape[1]
-    JVV = sp.diags([J[J_L, 1:], J[J_D], J[J_U, :-1]], [-1, 0, 1], shape=(n, n))
-    JVG = sp.diags([J[G_L, 1:], J[G_D], J[G_U, :-1]], [-1, 0, 1], shape=(n, n))
-    JGV = sp.diags(J[GR_V])
-    JGG = sp.diags(J[GR_G])
-    return sp.bmat([[JVV, JVG], [JGV, JGG]], format="csc")
+    def pause(self, t, V, G, steps):
+        if self.callbacks and self.failure is None:
+            exc = trackers.notify(self.callbacks, float(t), {
+                "kind": "pause", "length": V, "grown_length": G, "volume": V,
+                "grown_volume": G, "steps": steps})
+            if exc is not None:
+                self.failure = (exc, self.done)
 
 
 # ------------------------------------------------------------------------------------------
@@ -781,201 +368,6 @@ def osmolyte_jacobian_fd(fun, y, f0, scale):
     ledger = sp.csr_matrix(np.vstack([colsum_l, colsum_n]))
     J = sp.vstack([J[:3 * n], ledger], format="csc")
     return J
-
-
-# ------------------------------------------------------------------------------------------
-# stiffness fields and boundary conditions
-# ------------------------------------------------------------------------------------------
-
-class _Field:
-    """A stiffness field: a vectorised callable of the material coordinate with interfaces."""
-
-    def __init__(self, func, interfaces=(), description=""):
-        self._func = func
-        self.interfaces = tuple(float(x) for x in interfaces)
-        self.description = description
-
-    def __call__(self, S0):
-        return self._func(np.asarray(S0, dtype=float))
-
-    def __repr__(self):
-        return f"<stiffness {self.description}>"
-
-
-def step_stiffness(eta, s0=0.0):
-    """``f = 1 - eta theta(S0 - s0)``: the competition problem (Sec. 3.2), soft for ``S0 >= s0``.
-
-    Parameters
-    ----------
-    eta : float
-        Softening, ``0 <= eta < 1``.
-    s0 : float
-        Material position of the interface (units ``L_h``); :class:`Rod` puts a face there.
-    """
-    eta = _check_eta(eta)
-    s0 = float(s0)
-    return _Field(lambda S: 1.0 - eta * (S >= s0), (s0,), f"step eta={eta} at {s0}")
-
-
-def exponential_stiffness(eta, sigma, s0=0.0):
-    """``f = 1 - eta exp(-(S0 - s0)/sigma)`` for ``S0 >= s0`` (``1 - eta`` below): Sec. 3.3.
-
-    The convection-dominated hormone profile ``rho = rho0 exp(-s/sigma)`` with
-    ``f = 1 - eta rho/rho0``; ``s0`` is the apex (a face is put there).
-    """
-    eta = _check_eta(eta)
-    sigma = float(sigma)
-    if not (np.isfinite(sigma) and sigma > 0):
-        raise ValueError(f"sigma: must be finite and > 0, got {sigma}")
-    s0 = float(s0)
-    return _Field(lambda S: 1.0 - eta * np.exp(-np.maximum(S - s0, 0.0) / sigma), (s0,),
-                  f"exponential eta={eta} sigma={sigma} from {s0}")
-
-
-def hormone_concentration(s, *, D, v_a, beta, rho0=1.0, v=None, dv=None, s_max=None,
-                          n_grid=4000):
-    r"""Steady hormone profile of Sec. 3.3: ``D rho'' - (v + v_a) rho' - (v' + beta) rho = 0``.
-
-    ``rho(0) = rho0`` at the apex, bounded as ``s -> inf``. With ``v = None`` (``v = 0``) the
-    solution is ``rho0 exp(-s/sigma_eff)``, ``1/sigma_eff = (sqrt(v_a^2 + 4 D beta) - v_a)/(2D)``,
-    which tends to ``beta/v_a`` as ``D -> 0``: the convection-dominated length is
-    ``sigma = v_a/beta`` (paper erratum: the text writes ``sigma = beta/v_a``, which is an
-    inverse length). With a velocity field ``v(s)`` (callable, ``dv`` its derivative, default
-    by finite differences) the linear problem is solved by second-order finite differences on
-    ``[0, s_max]`` with the decaying asymptotic condition at ``s_max``.
-
-    Parameters
-    ----------
-    s : array_like
-        Distance from the apex (units ``L_h``), ``>= 0``.
-    D : float
-        Diffusivity (``L_h^2/tau``), ``>= 0``.
-    v_a : float
-        Active transport velocity (``L_h/tau``), ``> 0``.
-    beta : float
-        Decay rate (``1/tau``), ``> 0``.
-    """
-    s = np.asarray(s, dtype=float)
-    D, v_a, beta = float(D), float(v_a), float(beta)
-    if not (np.isfinite(D) and D >= 0):
-        raise ValueError(f"D: must be finite and >= 0, got {D}")
-    if not (np.isfinite(v_a) and v_a > 0):
-        raise ValueError(f"v_a: must be finite and > 0, got {v_a}")
-    if not (np.isfinite(beta) and beta > 0):
-        raise ValueError(f"beta: must be finite and > 0, got {beta}")
-    if np.any(s < 0):
-        raise ValueError("s: distances from the apex must be >= 0")
-
-    def rate(vv, dvv):
-        w = vv + v_a
-        if D == 0:
-            return (dvv + beta) / w
-        return (np.sqrt(w * w + 4 * D * (dvv + beta)) - w) / (2 * D)
-
-    if v is None:
-        return rho0 * np.exp(-rate(0.0, 0.0) * s)
-    if dv is None:
-        def dv(x, _v=v):
-            e = 1e-6
-            return (_v(x + e) - _v(x - e)) / (2 * e)
-    r_inf = rate(0.0, 0.0)
-    if s_max is None:
-        s_max = float(np.max(s, initial=0.0)) + 30.0 / r_inf
-    x = np.linspace(0.0, s_max, n_grid)
-    dx = x[1] - x[0]
-    vv, dvv = np.asarray(v(x), float) + v_a, np.asarray(dv(x), float) + beta
-    if D == 0:
-        # first-order problem: rho'/rho = -(v' + beta)/(v + v_a), trapezoidal quadrature
-        from scipy.integrate import cumulative_trapezoid
-        lg = -cumulative_trapezoid(dvv / vv, x, initial=0.0)
-        return rho0 * np.exp(np.interp(s, x, lg))
-    from scipy.linalg import solve_banded
-    ab = np.zeros((3, n_grid))
-    rhs = np.zeros(n_grid)
-    ab[1] = -2 * D / dx**2 - dvv
-    ab[0, 1:] = D / dx**2 - vv[:-1] / (2 * dx)   # upper (coefficient of rho_{i+1} in row i)
-    ab[2, :-1] = D / dx**2 + vv[1:] / (2 * dx)   # lower (coefficient of rho_{i-1} in row i)
-    ab[1, 0], ab[0, 1], rhs[0] = 1.0, 0.0, rho0
-    r_end = rate(vv[-1] - v_a, dvv[-1] - beta)
-    ab[1, -1] = 1.0 / dx + r_end                  # (rho_N - rho_{N-1})/dx = -r rho_N
-    ab[2, -2] = -1.0 / dx
-    rho = solve_banded((1, 1), ab, rhs)
-    return np.interp(s, x, rho)
-
-
-def hormone_stiffness(eta, *, D=0.0, v_a=1.0, beta=1.0, rho0=1.0, v=None, s0=0.0):
-    """``f = 1 - eta rho/rho0`` with ``rho`` from :func:`hormone_concentration` (Sec. 3.3).
-
-    Evaluated on the material coordinate ``S0 - s0`` (distance from the apex at ``s0`` in the
-    initial configuration); ``1 - eta`` for ``S0 < s0``.
-    """
-    eta = _check_eta(eta)
-
-    def f(S):
-        d = np.maximum(np.asarray(S, float) - s0, 0.0)
-        return 1.0 - eta * hormone_concentration(d, D=D, v_a=v_a, beta=beta, rho0=rho0,
-                                                 v=v) / rho0
-    hormone_concentration(np.zeros(1), D=D, v_a=v_a, beta=beta, rho0=rho0, v=v)  # validate
-    return _Field(f, (float(s0),), f"hormone eta={eta} D={D} v_a={v_a} beta={beta}")
-
-
-def _check_eta(eta):
-    try:
-        eta = float(eta)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"eta: expected a number, got {eta!r}") from exc
-    if not (np.isfinite(eta) and 0.0 <= eta < 1.0):
-        raise ValueError(f"eta: must satisfy 0 <= eta < 1, got {eta}")
-    return eta
-
-
-def no_flux():
-    """Boundary condition: no water flux (``K dpsi/ds = 0``)."""
-    return ("no-flux",)
-
-
-def dirichlet(psi):
-    """Boundary condition ``psi = psi_b`` (eqn dirichlet), pressure units ``E0``."""
-    return ("dirichlet", float(psi))
-
-
-def robin(coefficient, psi):
-    """Boundary condition: inward flux ``coefficient (psi_e - psi)`` (eqn robin, sign fixed).
-
-    ``coefficient`` in ``L_h/(tau E0)``; ``inf`` is Dirichlet, ``0`` no flux.
-    """
-    return ("robin", float(coefficient), float(psi))
-
-
-def _parse_bc(name, spec):
-    """-> (resistance, open, psi_b)."""
-    if spec is None or (isinstance(spec, str) and spec.lower() in ("no-flux", "noflux",
-                                                                  "neumann")):
-        return 0.0, 0.0, 0.0
-    if isinstance(spec, str) or not isinstance(spec, (tuple, list)) or len(spec) == 0:
-        raise ValueError(f"{name}: expected 'no-flux', ('dirichlet', psi) or "
-                         f"('robin', coefficient, psi), got {spec!r}")
-    kind = str(spec[0]).lower()
-    try:
-        if kind in ("no-flux", "noflux", "neumann") and len(spec) == 1:
-            return 0.0, 0.0, 0.0
-        if kind == "dirichlet" and len(spec) == 2:
-            psi = float(spec[1])
-            if not np.isfinite(psi):
-                raise ValueError
-            return 0.0, 1.0, psi
-        if kind == "robin" and len(spec) == 3:
-            kr, psi = float(spec[1]), float(spec[2])
-            if np.isnan(kr) or kr < 0 or not np.isfinite(psi):
-                raise ValueError
-            if kr == 0:
-                return 0.0, 0.0, 0.0
-            return (0.0 if np.isinf(kr) else 1.0 / kr), 1.0, psi
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: invalid boundary condition {spec!r} (coefficient must be "
-                         ">= 0, potentials finite)") from None
-    raise ValueError(f"{name}: expected 'no-flux', ('dirichlet', psi) or "
-                     f"('robin', coefficient, psi), got {spec!r}")
 
 
 # ------------------------------------------------------------------------------------------
@@ -1195,7 +587,7 @@ class Rod:
             raise ValueError(f"reference: must lie in the rod [{faces[0]}, {faces[-1]}], got "
                              f"{reference}")
         self.reference = reference
-        P = np.empty((N_ROWS, n))
+        P = np.zeros((N_ROWS, n))  # cellnet's rows the rod does not use stay zero
         P[R_E], P[R_K], P[R_KB] = self.f, self.K, self.k
         P[R_PSTAR], P[R_EPSSTAR], P[R_INVTAU] = self.p_star, self.eps_star, 1.0
         self.P = np.ascontiguousarray(P)
@@ -1236,7 +628,8 @@ class Rod:
 
     def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
                  method=None, fixed_step=None, first_step=None, max_steps=10**6,
-                 newton_tol=1e-10, check_conservation=True, progress=None):
+                 newton_tol=1e-10, check_conservation=True, progress=None,
+                 callbacks=None):
         """Integrate the rod.
 
         Parameters
@@ -1275,6 +668,15 @@ class Rod:
             of cellnet's chain loop, written to a temporary folder), the ``solve_ivp``
             methods after every accepted step (an event that never fires), ``btcs`` at the
             start and the end only.
+        callbacks : sequence of callables, optional
+            Trackers ``cb(t, state)`` (:mod:`cellnet.trackers`): called at every output time
+            once its row is computed (``state["kind"] == "output"``, with ``length``,
+            ``grown_length`` and ``steps``) and, for ``rodas4``, at pauses of the compiled
+            loop every ``steps`` accepted steps the callbacks ask for (``kind == "pause"``;
+            the results are bit for bit those of a run without pauses). The other methods
+            report their outputs after the integration. A callback that raises stops the run:
+            :class:`cellnet.IntegrationError` from its exception, ``partial`` the result with
+            the outputs before the one whose callback raised (later rows NaN).
 
         Returns
         -------
@@ -1305,10 +707,12 @@ class Rod:
         if int(max_steps) < 1:
             raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
         V, G = self.initial_state(strain0)
+        tracked = _Trackers(callbacks, t_eval)
         report(t0)
         if self.osmolytes is not None:
-            return self._simulate_osmolytes(V, G, t0, t1, t_eval, method, rtol, atol,
-                                            first_step, check_conservation, report)
+            return self._tracked(tracked, self._simulate_osmolytes(
+                V, G, t0, t1, t_eval, method, rtol, atol, first_step, check_conservation,
+                report))
         eulerian = self.hydraulics == "eulerian"
         green = self.growth == "green"
         total0 = float(V.sum())
@@ -1326,7 +730,8 @@ class Rod:
             name = "BTCS (backward Euler + Newton, banded)"
         elif method == "rodas4" and not eulerian:
             return self._simulate_tissue(t_span, V, G, t_eval, rtol, atol, first_step,
-                                         fixed_step, max_steps, check_conservation, report)
+                                         fixed_step, max_steps, check_conservation, report,
+                                         tracked)
         elif method == "rodas4":
             compile_seconds = _warm_up()
             start = time.perf_counter()
@@ -1347,11 +752,14 @@ class Rod:
             h_min = min(1e-13 * max(t1 - t0, abs(t1)), 0.5 * h0)
             status, t_reached = self._rodas4(V, G, eulerian, green, t0, t1, h0, rtol,
                                              atol, h_min, t_eval, out_V, out_G,
-                                             int(max_steps), counters, fixed_step, report)
+                                             int(max_steps), counters, fixed_step, report,
+                                             tracked)
             status = {CK.STATUS_DONE: "", CK.STATUS_MAX_STEPS:
                       f"max_steps={max_steps} reached at t={t_reached:.6g}",
-                      CK.STATUS_STEP_COLLAPSE: f"step size collapsed at t={t_reached:.6g}"
-                      }[status]
+                      CK.STATUS_STEP_COLLAPSE: f"step size collapsed at t={t_reached:.6g}",
+                      CK.STATUS_NOT_FINITE: f"the state left the finite floats after "
+                      f"t={t_reached:.6g} (inflow or water ledger overflowed); the last good "
+                      f"state is kept"}[status]
             if status.startswith("step size collapsed"):
                 stretch = V / G  # the state where the loop stopped
                 i = int(np.argmin(stretch))
@@ -1371,10 +779,42 @@ class Rod:
                      exchanged_volume=float(counters[5]), method=name,
                      compile_seconds=compile_seconds, run_seconds=run_seconds, rtol=rtol,
                      atol=atol)
-        return self._finish(t_eval, out_V, out_G, stats, total0, status, check_conservation)
+        if tracked.failure is not None:  # stopped by a callback during the loop
+            return self._stopped(tracked, t_eval, out_V, out_G, stats, total0)
+        return self._tracked(tracked, self._finish(t_eval, out_V, out_G, stats, total0,
+                                                   status, check_conservation))
+
+    def _tracked(self, tracked, result):
+        """Report the outputs of a finished run not reported yet; a callback that raises
+        turns ``result`` into the partial result of a stopped run."""
+        if not tracked:
+            return result
+        V = np.asarray(result.cell_length)
+        ok = np.all(np.isfinite(V), axis=1)
+        upto = int(np.argmin(ok)) if not ok.all() else ok.size
+        tracked.outputs(V, np.asarray(result.grown_length), upto,
+                        int(result.stats.get("steps", 0)))
+        if tracked.failure is None:
+            return result
+        exc, kept = tracked.failure
+        for name in ("cell_length", "grown_length"):
+            arr = np.array(getattr(result, name), dtype=float)
+            arr[kept:] = np.nan
+            setattr(result, name, arr)
+        t = float(result.t[kept - 1]) if kept else float(result.t[0])
+        raise trackers.stopped(exc, t, result) from exc
+
+    def _stopped(self, tracked, t_eval, out_V, out_G, stats, total0):
+        """The partial result of a run a callback stopped; raises its IntegrationError."""
+        exc, kept = tracked.failure
+        out_V[kept:] = np.nan
+        out_G[kept:] = np.nan
+        t = float(t_eval[kept - 1]) if kept else float(t_eval[0])
+        result = self._finish(t_eval, out_V, out_G, stats, total0, "", False)
+        raise trackers.stopped(exc, t, result) from exc
 
     def _rodas4(self, V, G, eulerian, green, t0, t1, h0, rtol, atol, h_min, t_eval, out_V,
-                out_G, max_steps, counters, fixed_step, report):
+                out_G, max_steps, counters, fixed_step, report, tracked):
         """The compiled Rodas4 loop :func:`rod_integrate` from ``t0`` to ``t1``; with a
         ``report``, in pieces of ``PROGRESS_STEPS`` accepted steps.
 
@@ -1385,45 +825,53 @@ class Rod:
         evaluation per resumption is taken off the counters. Returns ``(status, t)``.
         """
         t, h, i_out = t0, h0, 0
+        every = tracked.steps or (PROGRESS_STEPS if (report or tracked) else 0)
         while True:
-            piece = min(PROGRESS_STEPS, max_steps - int(counters[0])) if report else max_steps
+            piece = min(every, max_steps - int(counters[0])) if every else max_steps
             status, t, h, i_out = rod_integrate(
                 V, G, self.P, self.bc, eulerian, self.c0, green, t, t1, h, rtol, atol,
                 h_min, t_eval, i_out, out_V, out_G, piece, counters, CK.RODAS_A,
                 CK.RODAS_C, CK.RODAS_M, CK.RODAS_GAMMA, float(fixed_step or 0.0))
             report(t)
+            tracked.outputs(out_V, out_G, i_out, int(counters[0]))
+            if status == CK.STATUS_MAX_STEPS and int(counters[0]) < max_steps:
+                tracked.pause(t, V, G, int(counters[0]))
+            if tracked.failure is not None:
+                return status, t
             if status != CK.STATUS_MAX_STEPS or int(counters[0]) >= max_steps:
                 return status, t
             counters[3] -= 1  # the entry evaluation of the resumed loop repeats the last one
 
     def _simulate_tissue(self, t_span, V, G, t_eval, rtol, atol, first_step, fixed_step,
-                         max_steps, check_conservation, report):
-        """hydraulics="cellular": cellnet's compiled chain loop on :meth:`to_tissue`."""
-        import tempfile
+                         max_steps, check_conservation, report, tracked):
+        """hydraulics="cellular": cellnet's compiled chain loop on :meth:`to_tissue`.
 
-        import cellnet
-        from cellnet.trackers import load_checkpoint
-
+        Progress is a pause callback of the tissue's loop (no file is written); the rod's
+        own callbacks are handed to the tissue as they are (its state names the rod's
+        lengths ``volume``/``grown_volume``).
+        """
         tissue = self.to_tissue()
         eps0 = V / G - 1.0
         kw = dict(strain0=eps0, t_eval=t_eval, rtol=rtol, atol=atol, max_steps=max_steps,
                   first_step=first_step, fixed_step=fixed_step, check_conservation=False)
         pauses = []
+        stop = None
 
-        def on_checkpoint(path):
-            pauses.append(path)
-            report(load_checkpoint(path)[1]["t"])
+        def progress(t, state):
+            if state["kind"] == "pause":
+                pauses.append(t)
+                report(t)
 
-        with tempfile.TemporaryDirectory(prefix="rod-progress-") as folder:
-            if report:  # cellnet's loop pauses only at checkpoints: a private one
-                kw.update(checkpoint=f"{folder}/progress.h5", checkpoint_steps=PROGRESS_STEPS,
-                          on_checkpoint=on_checkpoint)
-            try:
-                res = tissue.simulate(t_span, **kw)
-                status = ""
-                report(t_span[1])
-            except cellnet.tissue.IntegrationError as exc:
-                res, status = exc.partial, str(exc)
+        progress.steps = PROGRESS_STEPS
+        callbacks = ([progress] if report else []) + tracked.callbacks
+        try:
+            res = tissue.simulate(t_span, callbacks=callbacks, **kw)
+            status = ""
+            report(t_span[1])
+        except IntegrationError as exc:
+            res, status = exc.partial, str(exc)
+            if exc.__cause__ is not None:  # a callback stopped the run: so it stops here
+                stop = exc.__cause__
         stats = dict(res.stats)
         # the loop resumed after each pause evaluates the right-hand side it already had
         stats["rhs_evaluations"] -= len(pauses)
@@ -1432,6 +880,10 @@ class Rod:
         out_G = np.full_like(out_V, np.nan)
         out_V[:len(res.t)] = res.volume
         out_G[:len(res.t)] = res.grown_volume
+        if stop is not None:
+            result = self._finish(t_eval, out_V, out_G, stats, float(V.sum()), "", False)
+            t = float(res.t[-1]) if len(res.t) else float(t_eval[0])
+            raise trackers.stopped(stop, t, result) from stop
         return self._finish(t_eval, out_V, out_G, stats, float(V.sum()), status,
                             check_conservation)
 
@@ -1633,5 +1085,3 @@ class Rod:
             warnings.warn(f"rod osmolyte balance off by {ob:.3e} (relative)",
                           RuntimeWarning, stacklevel=3)
         return result
-
-
