@@ -1165,7 +1165,7 @@ class _Recorder:
                             cell_vertices=topo, n_cells=n_cells)
 
 
-# -- small complexes built here until the shared cell-complex builders cover these cases ----
+# -- small complexes from polygons (a single regular polygon has no lattice builder) --------
 def _complex_from_polygons(polygons, tol=1e-9):
     """A :class:`cellnet.CellComplex` from counter-clockwise polygons (``(m_i, 2)`` arrays)
     that share vertices exactly where they touch (coordinates matched to ``tol`` times the
