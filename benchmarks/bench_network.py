@@ -403,7 +403,7 @@ def workprecision(n=2_000, quick=False):
     if not quick:
         v, wall, *_ = scipy_run(tissue, "Radau", 1e-10, t_end, strain0)
         ref_radau = float(np.max(np.abs(v - ref) / np.abs(ref)))
-    rtols = [1e-3, 1e-5] if quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
+    rtols = [1e-3, 1e-5] if quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7]
     for rtol in rtols:
         for solver in ("ldl", "superlu"):
             integrate.FORCE_SOLVER = solver
