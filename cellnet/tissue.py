@@ -20,6 +20,7 @@ length/(time pressure) (per unit wall area), ``k`` in 1/(time pressure).
 from __future__ import annotations
 
 import functools
+import os
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -296,11 +297,8 @@ class Tissue:
         """
         t0, t1 = validation.time_span(t_span)
         t_eval = validation.output_times(t_eval, t0, t1)
-        rtol = validation.in_range("rtol", rtol, 1e-14, 1.0)
         V, G = self._initial_state(strain0)
-        if atol is None:
-            atol = 1e-3 * rtol * float(np.mean(G))
-        atol = validation.positive("atol", atol)
+        rtol, atol = validation.tolerances(rtol, atol, np.mean(G))
         max_steps = validation.integer("max_steps", max_steps, minimum=1)
         first_step = validation.optional_positive("first_step", first_step)
         fixed_step = validation.optional_positive("fixed_step", fixed_step)
@@ -308,6 +306,8 @@ class Tissue:
         check_conservation = validation.boolean("check_conservation", check_conservation)
         if on_checkpoint is not None and not callable(on_checkpoint):
             raise ValueError(f"on_checkpoint: expected a callable, got {on_checkpoint!r}")
+        if restart is not None and not os.path.isfile(restart):
+            raise ValueError(f"restart: no such checkpoint file {os.fspath(restart)!r}")
         callbacks = trackers.checked_callbacks(callbacks)
         if checkpoint is not None:
             callbacks.append(trackers.CheckpointTracker(checkpoint, checkpoint_steps,
@@ -564,7 +564,12 @@ def _restart_record(fingerprint, V, G, P, cond, birth, state, rows, divisions, t
 
 
 def _load_restart(path, fingerprint):
-    arrays, attrs = trackers.load_checkpoint(path)
+    try:
+        arrays, attrs = trackers.load_checkpoint(path)
+        attrs["fingerprint"], arrays["counters"]
+    except (OSError, KeyError) as exc:  # not HDF5, or HDF5 without a checkpoint's contents
+        raise ValueError(f"restart: {os.fspath(path)!r} is not a cellnet checkpoint "
+                         f"({type(exc).__name__}: {exc})") from exc
     if attrs["fingerprint"] != fingerprint:
         raise ValueError(f"restart: {path} was written by a run with other parameters or "
                          "arguments; it cannot be continued by this one")

@@ -82,8 +82,23 @@ def in_range(name, value, low, high, *, closed_high=False):
     x = scalar(name, value)
     if not (low <= x and (x <= high if closed_high else x < high)):
         bracket = "]" if closed_high else ")"
-        raise ValueError(f"{name} must lie in [{low:g}, {high:g}{bracket}, got {x:g}")
+        raise ValueError(f"{name}: must lie in [{low:g}, {high:g}{bracket}, got {x:g}")
     return x
+
+
+def tolerances(rtol, atol, volume_scale):
+    """``(rtol, atol)`` of an adaptive integrator: ``rtol`` in ``[1e-14, 1)``, ``atol > 0``.
+
+    ``atol=None`` gives ``1e-3 rtol volume_scale`` (the models' default: a thousandth of the
+    relative tolerance of a typical cell volume).
+    """
+    rtol = in_range("rtol", rtol, 1e-14, 1.0)
+    if atol is None:
+        return rtol, 1e-3 * rtol * float(volume_scale)
+    x = _real("atol", atol)
+    if not (math.isfinite(x) and x > 0):
+        raise ValueError(f"atol: must be finite and > 0, got {x}")
+    return rtol, x
 
 
 def optional_positive(name, value):

@@ -531,20 +531,12 @@ class VertexTissue:
         """
         t0, t1 = validation.time_span(t_span)
         t_eval = validation.output_times(t_eval, t0, t1)
-        rtol = float(rtol)
-        if not (np.isfinite(rtol) and 1e-14 <= rtol < 1.0):
-            raise ValueError(f"rtol: must lie in [1e-14, 1), got {rtol}")
         cx = self.complex
         nv, nc, nw = cx.n_vertices, cx.n_cells, cx.n_walls
         strain = validation.per_item("strain0", strain0, nw, None, lower=-1.0, strict=True)
         V0 = self.volume.copy()
-        if atol is None:
-            atol = 1e-3 * rtol * float(np.mean(V0))
-        atol = float(atol)
-        if not (np.isfinite(atol) and atol > 0):
-            raise ValueError(f"atol: must be finite and > 0, got {atol}")
-        if int(max_steps) < 1:
-            raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
+        rtol, atol = validation.tolerances(rtol, atol, np.mean(V0))
+        max_steps = validation.integer("max_steps", max_steps, minimum=1)
         if callbacks is None:
             callbacks = ()
         callbacks = tuple(callbacks)

@@ -560,17 +560,9 @@ class HydraulicField:
         """
         t0, t1 = validation.time_span(t_span)
         t_eval = validation.output_times(t_eval, t0, t1)
-        rtol = float(rtol)
-        if not (np.isfinite(rtol) and 1e-14 <= rtol < 1.0):
-            raise ValueError(f"rtol: must lie in [1e-14, 1), got {rtol}")
         V_all, G_all = self.initial_state(strain0)
-        if atol is None:
-            atol = 1e-3 * rtol * float(np.mean(self.node_volume))
-        atol = float(atol)
-        if not (np.isfinite(atol) and atol > 0):
-            raise ValueError(f"atol: must be finite and > 0, got {atol}")
-        if isinstance(max_steps, bool) or int(max_steps) < 1:
-            raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
+        rtol, atol = validation.tolerances(rtol, atol, np.mean(self.node_volume))
+        max_steps = validation.integer("max_steps", max_steps, minimum=1)
         callbacks = list(callbacks or [])
         for cb in callbacks:
             if not callable(cb):

@@ -692,20 +692,10 @@ class Rod:
         if self.osmolytes is not None and method not in ("BDF", "Radau"):
             raise ValueError(f"method: with osmolytes expected 'BDF' or 'Radau' (method of "
                              f"lines), got {method!r}")
-        rtol = float(rtol)
-        if not (np.isfinite(rtol) and 1e-14 <= rtol < 1.0):
-            raise ValueError(f"rtol: must lie in [1e-14, 1), got {rtol}")
-        if atol is None:
-            atol = 1e-3 * rtol * float(np.mean(self.h))
-        atol = float(atol)
-        if not (np.isfinite(atol) and atol > 0):
-            raise ValueError(f"atol: must be finite and > 0, got {atol}")
-        if fixed_step is not None:
-            fixed_step = float(fixed_step)
-            if not (np.isfinite(fixed_step) and fixed_step > 0):
-                raise ValueError(f"fixed_step: must be finite and > 0, got {fixed_step}")
-        if int(max_steps) < 1:
-            raise ValueError(f"max_steps: must be >= 1, got {max_steps}")
+        rtol, atol = validation.tolerances(rtol, atol, np.mean(self.h))
+        fixed_step = validation.optional_positive("fixed_step", fixed_step)
+        first_step = validation.optional_positive("first_step", first_step)
+        max_steps = validation.integer("max_steps", max_steps, minimum=1)
         V, G = self.initial_state(strain0)
         tracked = _Trackers(callbacks, t_eval)
         report(t0)

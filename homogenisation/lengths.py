@@ -60,6 +60,9 @@ class PrincipalLengths:
 def _tensor(K):
     """The symmetric positive definite ``(d, d)`` array ``K`` (d = 2 or 3), checked."""
     K = np.asarray(K, dtype=np.float64)
+    if not (K.ndim == 2 and K.shape[0] == K.shape[1] in (1, 2, 3)):
+        raise ValueError(f"K: a permeability tensor must be a square 1x1, 2x2 or 3x3 array, "
+                         f"got shape {K.shape}")
     if not np.isfinite(K).all():
         raise ValueError(f"K: a permeability tensor must be finite (got {K.tolist()})")
     scale = np.max(np.abs(K))

@@ -118,8 +118,58 @@ def test_cylinder_simulate_refuses_large_N_with_the_reason():
 
 @pytest.mark.parametrize("kwargs, match", [
     (dict(N=12.0), "N must be an integer"), (dict(N=3), "N must be an integer >= 4"),
-    (dict(rtol="1e-6"), "rtol must be a real number"), (dict(rtol=2.0), "rtol must lie"),
+    (dict(rtol="1e-6"), "rtol must be a real number"), (dict(rtol=2.0), "rtol: must lie"),
     (dict(atol=0.0), "atol must be > 0"), (dict(method="RK45"), "method must be one of")])
 def test_cylinder_simulate_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Cylinder(1.0, 0.5).simulate((0.0, 1.0), **kwargs)
+
+
+# -- the same rule in the other models (found by tools/campaign.py) -------------------------
+
+def test_restart_from_a_missing_or_foreign_file_says_what_it_is(tmp_path):
+    tissue = cellnet.Tissue(cellnet.chain(3))
+    with pytest.raises(ValueError, match="^restart: no such checkpoint file"):
+        tissue.simulate((0.0, 1.0), restart=str(tmp_path / "none.h5"))
+    garbage = tmp_path / "garbage.h5"
+    garbage.write_bytes(b"not hdf5 at all" * 100)
+    with pytest.raises(ValueError, match="^restart: .* is not a cellnet checkpoint"):
+        tissue.simulate((0.0, 1.0), restart=str(garbage))
+    import h5py
+
+    plain = tmp_path / "plain.h5"
+    with h5py.File(plain, "w") as f:
+        f["volume"] = np.ones(3)
+    with pytest.raises(ValueError, match="^restart: .* is not a cellnet checkpoint"):
+        tissue.simulate((0.0, 1.0), restart=str(plain))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(rtol="1e-6"), "^rtol must be a real number"), (dict(max_steps=10.5), "^max_steps"),
+    (dict(first_step=True), "^first_step"), (dict(fixed_step="0.1"), "^fixed_step")])
+def test_rod_step_controls(kwargs, match):
+    from continuum import Rod
+
+    with pytest.raises(ValueError, match=match):
+        Rod(n_cells=10).simulate((0.0, 1.0), **kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(rtol="1e-6"), "^rtol must be a real number"), (dict(max_steps=10.5), "^max_steps")])
+def test_vertex_and_field_step_controls(kwargs, match):
+    from cellnet.vertex import VertexTissue
+    from continuum.field import HydraulicField
+    from continuum.meshes import rectangle
+
+    with pytest.raises(ValueError, match=match):
+        VertexTissue(cellnet.hex_lattice(3, 3)).simulate((0.0, 0.1), **kwargs)
+    field = HydraulicField(rectangle(np.linspace(0, 1, 4), np.linspace(0, 1, 4)), k=1.0)
+    with pytest.raises(ValueError, match=match):
+        field.simulate((0.0, 0.1), **kwargs)
+
+
+def test_anisotropy_of_a_vector_is_refused_by_name():
+    from homogenisation import anisotropy
+
+    with pytest.raises(ValueError, match="^K: a permeability tensor must be a square"):
+        anisotropy([1.0, 2.0])
