@@ -18,18 +18,73 @@ def json_default(obj):
     return repr(obj)
 
 
+def temporary_prefix(path):
+    """Prefix of the temporary files that become ``path``: ``.NAME.tmp-PID-``."""
+    return f".{os.path.basename(path)}.tmp-{os.getpid()}-"
+
+
+def honour_umask(path):
+    """Give a file made by :func:`tempfile.mkstemp` (always 0600) the permissions a plain
+    ``open`` would (``0666`` less the umask), as the PNG figures beside it have."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    os.chmod(path, 0o666 & ~mask)
+
+
+def remove_stale_temporaries(path):
+    """Remove temporary files of ``path`` left by a writer that no longer runs (kill -9).
+
+    Temporaries are named ``.NAME.tmp-PID-XXXX.SUFFIX`` beside ``path``; one is stale when no
+    process ``PID`` exists. Those of live writers (concurrent runs) are left alone. Returns
+    the removed paths.
+    """
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    stem = f".{os.path.basename(path)}.tmp-"
+    removed = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return removed
+    for name in names:
+        if not name.startswith(stem):
+            continue
+        pid_text = name[len(stem):].partition("-")[0]
+        if not pid_text.isdigit():
+            continue
+        try:
+            os.kill(int(pid_text), 0)
+            continue  # its writer is alive
+        except ProcessLookupError:
+            pass
+        except (PermissionError, OverflowError):
+            continue  # another user's live process (or not a pid at all)
+        try:
+            os.remove(os.path.join(folder, name))
+            removed.append(os.path.join(folder, name))
+        except OSError:
+            pass
+    return removed
+
+
 @contextlib.contextmanager
 def atomic_h5(path):
-    """Open a temporary HDF5 file beside ``path``; rename it over ``path`` only on success."""
+    """Open a temporary HDF5 file beside ``path``; rename it over ``path`` only on success.
+
+    The temporary is ``.NAME.tmp-PID-XXXX.h5`` (found and removed by
+    :func:`remove_stale_temporaries` if its writer is killed); the file gets the permissions
+    of the umask, like any file the user creates.
+    """
     import h5py
 
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".h5", dir=folder)
+    fd, tmp = tempfile.mkstemp(prefix=temporary_prefix(path), suffix=".h5", dir=folder)
     os.close(fd)
     try:
         with h5py.File(tmp, "w") as f:
             yield f
+        honour_umask(tmp)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

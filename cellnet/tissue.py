@@ -413,7 +413,16 @@ class Tissue:
                       K.STATUS_NOT_FINITE: "the state left the finite floats (exchange "
                       "flux, water ledger or total volume overflowed); the last good state "
                       "is kept"}[status]
-            if status != K.STATUS_NOT_FINITE:
+            span = t1 - t0
+            if status == K.STATUS_NOT_FINITE:
+                pass
+            elif span > 1e12 * h0:
+                # not a stiff transient: a span that double-precision steps cannot cross
+                # (the step floor is capped at half the first step)
+                reason += (f"; t_span is {span:.3g}, {span / h0:.3g} times the first step "
+                           f"{h0:.3g}: too long to integrate (the volumes would also leave "
+                           "the floating-point range long before); shorten t_span")
+            else:
                 reason += "; " + _diagnose(V, G, P, osm_conserved)
             result.success = False
             result.message = f"integration stopped at t={state.t:.6g}: {reason}"

@@ -881,7 +881,15 @@ def tissue_study(tissue, *, axis=0, K=None, stiffness=None, n_continuum=8000):
     if K is None:
         from .measured import measure_permeability
 
-        K = measure_permeability(net, kappa=tissue.kappa, direction=axis)["K_interior"]
+        try:
+            K = measure_permeability(net, kappa=tissue.kappa, direction=axis)["K_interior"]
+        except ValueError:  # a sample a few cells thin: measure over the whole width
+            try:
+                K = measure_permeability(net, kappa=tissue.kappa, direction=axis,
+                                         band=1.0)["K_interior"]
+            except ValueError as exc:
+                raise ValueError(f"K: cannot be measured on this tissue ({exc}); give K") \
+                    from exc
         K_source = "measured on the tissue (measure_permeability, K_interior)"
     else:
         K = validation.positive("K", K)

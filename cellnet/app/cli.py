@@ -3,17 +3,24 @@
 ``cellnet run [SCENE] [-o FILE] [--checkpoint-every N] [--restart CKPT] [-q]``
     Run a scene (a built-in name or a TOML file; default: the built-in ``default`` chain),
     print a summary, write the HDF5 file and a PNG figure next to it.
-    ``--checkpoint-every N`` writes ``FILE.ckpt.h5`` every ``N`` accepted steps (chain and
-    network models; atomically replaced, with the scene in ``FILE.ckpt.json``);
-    ``--restart FILE.ckpt.h5`` continues such a run bit for bit (the scene is read from the
-    ``.json`` beside the checkpoint unless given). The checkpoint is removed once the result
-    file is written. ``cellnet run --list`` lists the built-in scenes.
+    ``--checkpoint-every N`` writes ``RUN.ckpt.h5`` for ``-o RUN.h5`` (the output name with
+    ``.h5`` replaced by ``.ckpt.h5``) every ``N`` accepted steps (chain and network models;
+    atomically replaced, with the scene in ``RUN.ckpt.json``); ``--restart RUN.ckpt.h5``
+    continues such a run bit for bit (the scene is read from the ``.json`` beside the
+    checkpoint unless given; a warning says so when the scene's TOML file has changed
+    since). A refused restart writes nothing. The checkpoint is removed once the result
+    file is written. The output is checked to be writable before any work. A comparison
+    scene also writes its tables and figures into the folder ``RUN_study/``.
+    ``cellnet run --list`` lists the built-in scenes.
 ``cellnet sweep SCENE [-o FILE] [--address ADDR] [--workers N]``
     Run the parameter grid of the scene's ``[sweep]`` table on Dask (a local cluster by
     default) and gather the points into one HDF5 file; failed points are recorded.
-``cellnet compare [STUDY] [-o DIR] [--quick]``
-    A discrete-vs-continuum validity study (``homogenisation.compare``): tables and figures
-    of error norms against ``l/L_h`` with fitted orders, decay rates and transition lengths.
+``cellnet compare [STUDY] [-o DIR] [--quick] [--h H ...] [--eta ETA ...] [--set K=V]``
+    A discrete-vs-continuum validity study (``homogenisation.compare``; ``--help`` lists the
+    studies and their knobs): the error in words for each cell size, tables (with each
+    column's meaning in ``STUDY_columns.csv``) and figures of error norms against ``l/L_h``
+    with fitted orders. ``cellnet compare tissue --tissue SCENE`` compares your own chain
+    or network scene (network and stiffness field) with the continuum.
 ``cellnet plot FILE [-o PNG]``
     Standard figures of a stored run: profiles at six times and the space-time map of the
     pressure (chains, rods), the pressure on the cells (2D tissues), the stress profiles and
@@ -59,16 +66,77 @@ def _write_json_atomic(path, data):
     """Write ``data`` as JSON to ``path`` atomically (temporary file, then rename)."""
     import tempfile
 
+    from cellnet._files import honour_umask, temporary_prefix as _temporary_prefix
+
     folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=folder)
+    fd, tmp = tempfile.mkstemp(prefix=_temporary_prefix(path), suffix=".json", dir=folder)
     try:
         with os.fdopen(fd, "w") as fh:
             json.dump(data, fh)
+        honour_umask(tmp)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+def _source_digest(path):
+    """SHA-256 of a scene file's bytes (None when it cannot be read)."""
+    import hashlib
+
+    try:
+        with open(path, "rb") as fh:
+            return hashlib.sha256(fh.read()).hexdigest()
+    except OSError:
+        return None
+
+
+def _describe_file(path):
+    """What a file given to ``--restart`` is, when it is not a checkpoint (or None if it is)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            if "checkpoint" in f.attrs:
+                return None
+            model = f.attrs.get("model")
+    except OSError:
+        return f"{path!r} is not an HDF5 file, so not a cellnet checkpoint"
+    what = (f"a cellnet result file (model {model!r})" if model is not None
+            else "an HDF5 file without a cellnet checkpoint")
+    hint = ""
+    base = os.path.splitext(path)[0]
+    if os.path.exists(base + ".ckpt.h5"):
+        hint = f"; did you mean {base + '.ckpt.h5'!r}?"
+    return (f"{path!r} is {what}, not a checkpoint (checkpoints are written by "
+            f"--checkpoint-every as RUN.ckpt.h5 for -o RUN.h5){hint}")
+
+
+def _writable_output(out):
+    """None if ``out`` can be written (its folder exists and takes a new file), else why."""
+    import tempfile
+
+    folder = os.path.dirname(os.path.abspath(out))
+    if os.path.isdir(out):
+        return f"output {out!r} is an existing folder, not a file name"
+    if not os.path.isdir(folder):
+        return f"output folder {folder} does not exist"
+    try:  # the only sure test: create (and remove) a file where the result will go
+        fd, probe = tempfile.mkstemp(prefix=_probe_prefix(out), dir=folder)
+        os.close(fd)
+        os.remove(probe)
+    except OSError as exc:
+        return f"cannot write in the output folder {folder} ({exc.strerror or exc})"
+    if os.path.exists(out) and not os.access(out, os.W_OK):
+        return f"output {out!r} exists and is not writable"
+    return None
+
+
+def _probe_prefix(out):
+    from cellnet._files import temporary_prefix
+
+    return temporary_prefix(out)
 
 
 def _list_scenes():
@@ -90,11 +158,26 @@ def _read_run_scene(args, scenes):
     if args.restart is not None:
         if not os.path.exists(args.restart):
             raise scenes.SceneError("--restart", f"no checkpoint {args.restart!r}")
+        problem = _describe_file(args.restart)
+        if problem:
+            raise scenes.SceneError("--restart", problem)
         if os.path.exists(_sidecar(args.restart)):
-            with open(_sidecar(args.restart)) as fh:
-                side = json.load(fh)
+            try:
+                with open(_sidecar(args.restart)) as fh:
+                    side = json.load(fh)
+                side["scene"]
+            except (OSError, ValueError, KeyError, TypeError) as exc:
+                raise scenes.SceneError("--restart", f"the scene file beside the checkpoint, "
+                                        f"{_sidecar(args.restart)}, is unreadable ({exc}); "
+                                        "give the scene on the command line") from exc
     if args.scene is None and side is not None:
         scene = scenes.validate_scene(side["scene"])
+        source = side.get("source")
+        if source and side.get("source_sha256") and not args.quiet \
+                and _source_digest(source) != side["source_sha256"]:
+            print(f"cellnet run: warning: {source} has changed since the checkpoint was "
+                  f"written; continuing the scene stored with it ({_sidecar(args.restart)})",
+                  file=sys.stderr)
     else:
         scene = scenes.load_scene(args.scene or "default")
     return scene, scenes.prepare(scene), side
@@ -105,9 +188,9 @@ def _output_and_checkpoint(args, scene, side):
     from .registry import adapter
 
     out = args.output or (side["output"] if side else None) or f"{scene['name']}.h5"
-    folder = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(folder):
-        return out, None, f"output folder {folder} does not exist"
+    problem = _writable_output(out)
+    if problem:
+        return out, None, problem
     if (args.checkpoint_every or args.restart) and \
             not getattr(adapter(scene["model"]), "CHECKPOINTS", False):
         return out, None, (f"checkpoints are available for chain and network models, not "
@@ -116,8 +199,13 @@ def _output_and_checkpoint(args, scene, side):
     checkpoint = None
     if every:
         checkpoint = args.restart or os.path.splitext(out)[0] + ".ckpt.h5"
-        _write_json_atomic(_sidecar(checkpoint), {"scene": scene, "output": os.path.abspath(
-            out), "checkpoint_steps": int(every)})
+        # a restart keeps the scene file beside its checkpoint as it is: if the run is
+        # refused (another scene), nothing has been overwritten
+        if args.restart is None or not os.path.exists(_sidecar(checkpoint)):
+            source = scene.get("source")
+            _write_json_atomic(_sidecar(checkpoint), {
+                "scene": scene, "output": os.path.abspath(out), "checkpoint_steps": int(every),
+                "source": source, "source_sha256": _source_digest(source) if source else None})
     return out, (checkpoint, every), None
 
 
@@ -195,6 +283,14 @@ def cmd_run(args) -> int:
     if problem:
         print(f"cellnet run: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    from .storage import remove_stale_temporaries
+
+    ckpt = checkpointing[0]
+    for target in [out] + ([ckpt, _sidecar(ckpt)] if ckpt else []):
+        for path in remove_stale_temporaries(target):
+            if not args.quiet:
+                print(f"cellnet run: removed {path}, left by an interrupted run",
+                      file=sys.stderr)
     try:
         outcome = _compute_with_progress(args, scenes, scene, prepared, out, checkpointing)
     except scenes.SceneError as exc:
@@ -237,6 +333,36 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if not failed else EXIT_NUMERICAL
 
 
+def _compare_params(args):
+    """The study's knobs given on the command line (``--h``, ``--eta``, ``--set K=V``)."""
+    params = {}
+    if args.h:
+        params["ratios" if args.study == "disc" else "hs"] = list(args.h)
+    if args.eta:
+        params["etas" if args.study == "competition" else "eta"] = (
+            list(args.eta) if args.study == "competition" else args.eta[0])
+    for item in args.set or []:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--set: expected KEY=VALUE, got {item!r}")
+        try:
+            params[key] = json.loads(text)
+        except ValueError:
+            params[key] = text
+    if args.study == "tissue":
+        if not args.tissue:
+            raise ValueError("--tissue: the 'tissue' study needs a chain or network scene "
+                             "(a built-in name or a TOML file)")
+        from .models.comparison import _tissue_of
+
+        params["tissue"] = _tissue_of({"comparison": {"tissue": args.tissue}})
+        if args.axis is not None:
+            params["axis"] = args.axis
+    elif args.tissue or args.axis is not None:
+        raise ValueError("--tissue, --axis: only for the 'tissue' study")
+    return params
+
+
 def cmd_compare(args) -> int:
     """``cellnet compare``: one discrete-vs-continuum validity study."""
     from homogenisation.compare import SCENES, run_validity_study  # lazy: optional layer
@@ -245,8 +371,20 @@ def cmd_compare(args) -> int:
         print(f"cellnet compare: unknown study {args.study!r} (available: "
               f"{', '.join(SCENES)})", file=sys.stderr)
         return EXIT_BAD_INPUT
-    report = run_validity_study(args.study, out_dir=args.output, quick=args.quick)
+    try:
+        params = _compare_params(args)
+        problem = None if os.path.isdir(args.output) or not os.path.exists(args.output) \
+            else f"output {args.output!r} exists and is not a folder"
+        if problem:
+            raise ValueError(problem)
+        report = run_validity_study(args.study, out_dir=args.output, quick=args.quick,
+                                    **params)
+    except ValueError as exc:
+        print(f"cellnet compare: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if not args.quiet:
+        for line in report.get("summary", []):
+            print(line)
         variable = "l/a (cell size over disc radius)" if args.study == "disc" else "l/L_h"
         for row in report["orders"]:
             shown = ", ".join(f"{k[len('order_'):]} {v:.2f}" for k, v in row.items()
@@ -254,9 +392,6 @@ def cmd_compare(args) -> int:
             label = "".join(f"{key} = {row[key]}: " for key in ("eta", "rim")
                             if row.get(key) is not None)
             print(f"{label}fitted orders in {variable}: {shown}")
-        if not report["orders"]:  # a study without fitted orders answers in words
-            for line in report.get("summary", []):
-                print(line)
         print("wrote " + ", ".join(str(f) for f in report["files"]))
     return EXIT_OK
 
@@ -358,11 +493,29 @@ def _parser():
     sweep.add_argument("--address", help="scheduler address of an existing Dask cluster")
     sweep.add_argument("--workers", type=int, default=2, help="local cluster workers")
     sweep.add_argument("-q", "--quiet", action="store_true")
-    compare = sub.add_parser("compare", help="discrete-vs-continuum validity study")
+    from homogenisation.compare import STUDY_HELP
+
+    compare = sub.add_parser(
+        "compare", help="discrete-vs-continuum validity study",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Discrete cells against the continuum: the error in words per cell "
+                    "size, tables (with each column's meaning in <study>_columns.csv) and "
+                    "figures in the output folder.",
+        epilog="studies:\n" + "\n".join(f"  {name:12s} {text}"
+                                         for name, text in STUDY_HELP.items()))
     compare.add_argument("study", nargs="?", default="competition",
-                         help="validity study (default: %(default)s)")
+                         help="validity study (default: %(default)s; list below)")
     compare.add_argument("-o", "--output", default=".", help="output folder")
     compare.add_argument("--quick", action="store_true", help="fewer resolutions")
+    compare.add_argument("--h", type=float, nargs="+", metavar="H",
+                         help="cell sizes l/L_h (competition, tip) or l/a (disc)")
+    compare.add_argument("--eta", type=float, nargs="+", metavar="ETA",
+                         help="softenings (competition: several; tip: one)")
+    compare.add_argument("--set", action="append", metavar="KEY=VALUE",
+                         help="any other knob of the study (JSON value), e.g. --set k=2")
+    compare.add_argument("--tissue", metavar="SCENE",
+                         help="tissue study: a chain or network scene (name or TOML file)")
+    compare.add_argument("--axis", type=int, help="tissue study: axis of the stiffness field")
     compare.add_argument("-q", "--quiet", action="store_true")
     plot = sub.add_parser("plot", help="standard figures of a stored run")
     plot.add_argument("file", help="HDF5 file written by cellnet run")

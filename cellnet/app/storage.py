@@ -11,6 +11,9 @@ Layout::
     /n_cells           (n_t,)            number of cells at each time
     /network/{volume, position, edges, wall_area, distance, outer_area}
     /network/{cell_polygon_points, cell_polygon_start}   2D tissues with a cell complex
+    /network/parameters/{E, tau, eps_star, k, psi_star, pi, kappa_outer, psi_outer}
+                       (n_cells,) and /network/parameters/kappa (n_walls,): the per-cell
+                       (per-wall) values of the tissue
     attrs: model, cellnet_version, scene (JSON), stats (JSON), units, success, message,
            fields (the stored cell fields); per dataset: units, description
 
@@ -24,9 +27,12 @@ Only the fields a scene asks for are stored (``save_result(..., fields=[...])``)
 :func:`save_datasets` with the same conventions: time-first datasets resizable along time,
 ``units`` and ``description`` on every dataset, the scene and version as attributes.
 
-Writes are atomic: the file is written under a temporary name in the same folder and renamed
-over the target only once complete, so an interrupted run never leaves a truncated file where
-a finished one is expected (and an existing file survives a failed write).
+Writes are atomic: the file is written under a temporary name in the same folder
+(``.NAME.tmp-PID-XXXX.h5``) and renamed over the target only once complete, so an
+interrupted run never leaves a truncated file where a finished one is expected (and an
+existing file survives a failed write); a temporary left by a killed writer is removed by
+the next run of the same output (:func:`remove_stale_temporaries`). Files get the
+permissions of the umask.
 """
 from __future__ import annotations
 
@@ -35,7 +41,8 @@ import os
 
 import numpy as np
 
-from cellnet._files import atomic_h5, json_default as _json_default, padded_rows as _padded
+from cellnet._files import (atomic_h5, json_default as _json_default, padded_rows as _padded,
+                            remove_stale_temporaries)
 from cellnet.trackers import load_checkpoint, save_checkpoint
 
 FIELDS = {
@@ -47,11 +54,11 @@ FIELDS = {
 }
 
 __all__ = ["FIELDS", "atomic_h5", "save_result", "load_result", "save_datasets",
-           "save_checkpoint", "load_checkpoint"]
+           "save_checkpoint", "load_checkpoint", "remove_stale_temporaries"]
 
 
 def save_result(path, result, *, network=None, scene=None, units=None, fields=None,
-                model="network"):
+                model="network", parameters=None):
     """Write a :class:`cellnet.TissueResult` to ``path`` atomically.
 
     Parameters
@@ -70,6 +77,10 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
         The cell fields to store (names of :data:`FIELDS`); default all.
     model : str
         Stored as the ``model`` attribute (``"chain"`` or ``"network"``).
+    parameters : dict, optional
+        ``name -> (array, kind, description)``: the model's per-cell (or per-wall) parameter
+        arrays, stored under ``/parameters`` (``kind`` one of ``"pressure"``, ``"time"``,
+        ``"1"``, ``"conductance"``, ``"rate"``).
     """
     from cellnet import __version__
 
@@ -114,8 +125,19 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
             d.dims[0].attach_scale(time)
             if data.shape[1] == cell.shape[0]:
                 d.dims[1].attach_scale(cell)
+        if parameters:
+            plain = all(units[k] == "1" for k in ("length", "time", "pressure"))
+            units_of = dict(unit_of, **{"1": "1", "conductance": "1" if plain else
+                                        f"{units['length']}/({units['time']} "
+                                        f"{units['pressure']})",
+                                        "rate": "1" if plain else
+                                        f"1/({units['time']} {units['pressure']})"})
+            g = f.require_group("network/parameters")
+            for name, (values, kind, description) in parameters.items():
+                d = g.create_dataset(name, data=np.asarray(values, dtype=float))
+                d.attrs.update(units=units_of[kind], description=description)
         if network is not None:
-            g = f.create_group("network")
+            g = f.require_group("network")
             g.attrs["periodic"] = bool(network.periodic)
             gcell = _scale(g, "cell", np.arange(network.n_cells), "1", "cell index")
             wall = _scale(g, "wall", np.arange(network.n_walls), "1", "wall index")

@@ -2,6 +2,8 @@
 summaries and figures."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from ..outcome import Outcome
@@ -9,6 +11,45 @@ from ..schema import SceneError, model_error, output_times_of
 
 TISSUE_FIELDS = ("volume", "grown_volume", "pressure", "water_potential", "osmotic_pressure")
 CHECKPOINTS = True  # chain and network runs take --checkpoint-every and --restart
+
+
+def _available_memory():
+    """Bytes of memory available to a new run (``MemAvailable`` on Linux), or None."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+#: Doubles per cell a run holds besides its outputs: parameters, state, Rodas4 stages,
+#: walls and (2D/3D) the sparse factorisation of the stage matrix (measured order of
+#: magnitude; an estimate to refuse what cannot fit, not a budget).
+WORKING_DOUBLES = {1: 80, 2: 400, 3: 2000}
+
+
+def check_memory(scene, n_cells, dim, key):
+    """Refuse (``SceneError`` on ``key``) a scene whose run cannot fit in memory.
+
+    The estimate is ``8 n_cells (7 n_times + w)`` bytes: the volumes and grown volumes kept
+    at each output time and the five fields assembled from them, plus ``w`` working doubles
+    per cell (:data:`WORKING_DOUBLES`).
+    """
+    n_times = len(output_times_of(scene))
+    need = 8.0 * n_cells * (7 * n_times + WORKING_DOUBLES[dim])
+    available = _available_memory()
+    if available is not None and need > available:
+        raise SceneError(key, f"the run needs about {need / 1e9:.3g} GB of memory "
+                              f"({n_cells:.3g} cells x {n_times} output times), more than "
+                              f"the {available / 1e9:.3g} GB available; use fewer cells or "
+                              "output times")
+    return need
 
 
 def simulated_time(scene):
@@ -65,7 +106,24 @@ def save(path, scene, stored, outcome):
 
     return storage.save_result(path, outcome.result, network=outcome.tissue.network,
                                scene=stored, fields=scene["output"]["fields"],
-                               model=outcome.model)
+                               model=outcome.model, parameters=tissue_parameters(
+                                   outcome.tissue))
+
+
+def tissue_parameters(tissue):
+    """The per-cell (and per-wall ``kappa``) parameter arrays of a tissue, for the file (of
+    the initial cells: with division the daughters inherit their mother's values)."""
+    return {"E": (tissue.E, "pressure", "elastic modulus E_i per cell"),
+            "tau": (tissue.tau, "time", "wall synthesis time tau_i per cell (inf: no growth)"),
+            "eps_star": (tissue.eps_star, "1", "strain threshold of growth per cell"),
+            "k": (tissue.k, "rate", "bulk exchange rate k_i per cell"),
+            "psi_star": (tissue.psi_star, "pressure", "bulk source water potential per cell"),
+            "pi": (tissue.pi, "pressure", "osmotic pressure per cell (initial if conserved)"),
+            "kappa_outer": (tissue.kappa_outer, "conductance",
+                            "outer-wall conductance per unit area per cell"),
+            "psi_outer": (tissue.psi_outer, "pressure", "water potential outside per cell"),
+            "kappa": (tissue.kappa, "conductance",
+                      "wall conductance per unit area per wall (network/edges order)")}
 
 
 def final_profiles(result) -> dict:

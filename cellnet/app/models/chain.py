@@ -12,8 +12,8 @@ from ..builtin import DEFAULT_SCENE
 from ..outcome import Outcome
 from ..schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, SceneError, boolean, choice,
                       number, output_table, run_table)
-from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, final_profiles, plot, run, save,
-                      simulated_time, summarise_network)
+from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, check_memory, final_profiles, plot, run,
+                      save, simulated_time, summarise_network)
 
 __all__ = ["SCHEMA", "DEFAULTS", "CHECKPOINTS", "build", "compute", "save", "plot",
            "plot_run", "final_profiles", "simulated_time", "summary_lines", "summarise"]
@@ -39,10 +39,22 @@ DEFAULTS = DEFAULT_SCENE  # the default scene's values are the chain's defaults
 
 
 def cross_check(given, out):
-    """Conserved osmolytes need a positive osmotic pressure."""
+    """Conserved osmolytes need a positive osmotic pressure; the run must fit in memory; a
+    scene without a description gets one of its own."""
     if out["physics"]["osmolytes"] == "conserved" and out["parameters"]["pi"] <= 0:
         raise SceneError("parameters.pi", "expected > 0 with physics.osmolytes = "
                                           "'conserved'")
+    check_memory(out, out["chain"]["n"], 1, "chain.n")
+    if "description" not in given:
+        out["description"] = describe(out)
+
+
+def describe(scene):
+    """A description of a chain scene from its own values."""
+    c, p = scene["chain"], scene["parameters"]
+    return (f"chain of {c['n']} cells with a stiffness step (eta = {p['eta']:g}) at "
+            f"{p['step_position']:g} of its length, L_h = {p['lh_over_l']:g} cells (with the "
+            f"left modulus E = {p['E']:g}), bulk water supply k = {p['k']:g}")
 
 
 def build_network(scene):
@@ -79,7 +91,11 @@ def summarise(scene: dict, tissue, result) -> dict:
     side); the transition length is
     ``L_c = -Delta p / (2 p'(0))`` with ``p'(0)`` the pressure gradient across the step
     (cell-centre difference of the two cells beside it), a length. ``L_h`` uses the left
-    (stiff) modulus ``E`` and ``K = mean(kappa) l`` with ``l`` the current mean cell length.
+    (stiff) modulus ``E`` and ``K = mean(kappa) l`` with ``l`` the current mean cell length,
+    so ``cells_per_L_h = sqrt(kappa E tau / l)`` falls below the scene's ``lh_over_l`` as the
+    cells grow (``9.478`` after the default scene's 3 tau: ``l`` grew from 1 to 1.113);
+    ``cells_per_L_h_initial`` (the scene's value) and ``cells_per_L_h_soft`` (with the soft
+    side's ``E (1 - eta)``) are reported beside it.
     """
     p = scene["parameters"]
     pressure = np.asarray(result.pressure[-1])
@@ -95,10 +111,16 @@ def summarise(scene: dict, tissue, result) -> dict:
     K = float(tissue.kappa.mean()) * l_now
     L_h = float(np.sqrt(K * p["E"] * p["tau"]))
     L_c = float(-delta_p / (2.0 * slope)) if slope != 0 else float("inf")
+    l0 = float(np.mean(tissue.network.volume))
     return {"cells_per_L_h": L_h / l_now, "L_h": L_h, "pressure_drop": delta_p,
             "transition_length": L_c, "transition_length_cells": L_c / l_now,
             "transition_length_over_L_h": L_c / L_h, "t_end": float(result.t[-1]),
-            "n_cells": int(n)}
+            "n_cells": int(n), "cell_length_now": l_now, "cell_length_initial": l0,
+            "cells_per_L_h_initial": float(np.sqrt(float(tissue.kappa.mean()) * l0 * p["E"]
+                                                   * p["tau"]) / l0),
+            "cells_per_L_h_soft": L_h * np.sqrt(1.0 - p["eta"]) / l_now,
+            "L_h_definition": "sqrt(K E tau), E = parameters.E (left, stiff side), K = "
+                              "mean(kappa) x current mean cell length"}
 
 
 def compute(scene, tissue, context):
@@ -120,7 +142,13 @@ def summary_lines(scene, outcome):
     if "cells_per_L_h" not in s:
         return generic_summary_lines(outcome)
     st = outcome.result.stats
-    return [f"cells per L_h    {s['cells_per_L_h']:.4g}",
+    why = (f"cells per L_h    {s['cells_per_L_h']:.4g} at t = {s['t_end']:.3g}: L_h = "
+           f"sqrt(K E tau) with the stiff (left) E = {scene['parameters']['E']:g} and K = "
+           f"kappa l at the current mean cell length l = {s['cell_length_now']:.4g}")
+    extra = (f"                 ({s['cells_per_L_h_initial']:.4g} at t = 0 with l = "
+             f"{s['cell_length_initial']:.4g}, as set by lh_over_l; "
+             f"{s['cells_per_L_h_soft']:.4g} with the soft side's E (1 - eta))")
+    return [why, extra,
             f"pressure drop    {s['pressure_drop']:.6g} across the stiffness step",
             f"transition len.  {s['transition_length']:.4g} "
             f"({s['transition_length_cells']:.3g} cells, "

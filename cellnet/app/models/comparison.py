@@ -8,13 +8,21 @@ import os
 import numpy as np
 
 from ..outcome import Outcome
-from ..schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, number, numbers,
-                      optional)
+from ..schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, integer, number,
+                      numbers, optional)
 
 NO_SWEEP = "not available for model 'comparison' (a validity study is its own sweep)"
 
+def _text(key, v):
+    if not isinstance(v, str) or not v:
+        raise SceneError(key, f"expected a built-in scene name or a TOML file, got {v!r}")
+    return v
+
+
+_text.optional = True
+
 SCHEMA = {
-    "comparison": {"study": (choice("competition", "tip", "disc"), "competition"),
+    "comparison": {"study": (choice("competition", "tip", "disc", "tissue"), "competition"),
                    "quick": (boolean(), True),
                    "etas": (optional(numbers("a non-empty list of numbers in [0, 1)",
                                              lambda x: 0 <= x < 1)), None),
@@ -23,17 +31,59 @@ SCHEMA = {
                    "k": (optional(number(*POSITIVE)), None),
                    "p_star": (optional(number(*NONNEGATIVE)), None),
                    "eps_star": (optional(number(*NONNEGATIVE)), None),
-                   "half_length": (optional(number(*POSITIVE)), None)},
+                   "half_length": (optional(number(*POSITIVE)), None),
+                   # study = "tissue": the user's own chain or network scene (its network
+                   # and stiffness field) against the 1D continuum along ``axis``
+                   "tissue": (_text, None),
+                   "axis": (optional(integer("an integer >= 0", lambda x: x >= 0)), None),
+                   "K": (optional(number(*POSITIVE)), None)},
 }
+
+#: The knobs each study takes from the ``[comparison]`` table.
+STUDY_KNOBS = {"competition": ("etas", "hs", "k", "p_star", "eps_star", "half_length"),
+               "tip": ("hs", "k", "p_star", "eps_star"),
+               "disc": (),
+               "tissue": ("tissue", "axis", "K")}
 
 
 def cross_check(given, out):
-    """``p* >= eps*`` when both are given."""
+    """``p* >= eps*`` when both are given; only the study's own knobs; a tissue for the
+    ``tissue`` study; a description of its own when none is given."""
     c = out["comparison"]
     if c.get("p_star") is not None and c.get("eps_star") is not None \
             and c["p_star"] < c["eps_star"]:
         raise SceneError("comparison.p_star", f"expected >= comparison.eps_star "
                                               f"({c['eps_star']}), got {c['p_star']}")
+    study = c["study"]
+    for key in (given.get("comparison") or {}):
+        if key not in ("study", "quick") + STUDY_KNOBS[study]:
+            raise SceneError(f"comparison.{key}", f"not used by study {study!r} (its keys: "
+                                                  f"{', '.join(STUDY_KNOBS[study])})")
+    if study == "tissue" and not c.get("tissue"):
+        raise SceneError("comparison.tissue", "the 'tissue' study needs a chain or network "
+                                              "scene (a built-in name or a TOML file)")
+    if "description" not in given:
+        from homogenisation.compare import STUDY_HELP
+
+        out["description"] = f"validity study '{study}': " + STUDY_HELP[study].split(";")[0]
+
+
+def _tissue_of(scene):
+    """The :class:`cellnet.Tissue` of the chain or network scene a tissue study names."""
+    from ..validate import load_scene, prepare
+
+    name = scene["comparison"]["tissue"]
+    base = os.path.dirname(scene["source"]) if scene.get("source") else "."
+    path = name if os.path.isabs(name) or not os.path.exists(os.path.join(base, name)) \
+        else os.path.join(base, name)
+    try:
+        sub = load_scene(path)
+    except SceneError as exc:
+        raise SceneError(f"comparison.tissue: {exc.key}", exc.message) from exc
+    if sub["model"] not in ("chain", "network"):
+        raise SceneError("comparison.tissue", f"expected a chain or network scene, got "
+                                              f"model {sub['model']!r}")
+    return prepare(sub)
 
 
 def simulated_time(scene):
@@ -47,8 +97,14 @@ def compute(scene, prepared, context):
 
     c = dict(scene["comparison"])
     study, quick = c.pop("study"), c.pop("quick")
-    params = {k: v for k, v in c.items() if v is not None}
-    report = run_validity_study(study, out_dir=context.out_dir, quick=quick, **params)
+    params = {k: v for k, v in c.items() if v is not None and k in STUDY_KNOBS[study]}
+    if study == "tissue":
+        params["tissue"] = _tissue_of(scene)
+        quick = False
+    try:
+        report = run_validity_study(study, out_dir=context.out_dir, quick=quick, **params)
+    except ValueError as exc:  # a tissue the study cannot compare, said by the study
+        raise SceneError("comparison", str(exc)) from exc
     summary = {}
     for row in report["orders"]:
         label = ",".join(f"{key}={row[key]}" for key in ("eta", "rim")
@@ -69,26 +125,71 @@ def datasets(scene, outcome, stored):
                 data = np.array([np.nan if v is None else v for v in values], dtype=float)
             else:
                 data = np.array([str(v) for v in values], dtype="S")
-            out[f"{group}/{col}"] = (data, "", f"{group} column {col}", False)
+            meaning = report.get("columns", {}).get(col, f"{group} column {col}")
+            out[f"{group}/{col}"] = (data, "", meaning, False)
     stored["files"] = [os.fspath(f) for f in report["files"]]
+    stored["summary_lines"] = list(report.get("summary", []))
     return out, {}
 
 
-def plot(data, png):
-    """Every error column against the cell size, log-log."""
-    from ..plots import pyplot, save_figure
+def summary_lines(scene, outcome):
+    """The study's answer in words: the error per cell size, then the fitted orders."""
+    lines = list(outcome.result.get("summary", []))
+    if outcome.result.get("files"):
+        folder = os.path.dirname(os.path.abspath(os.fspath(outcome.result["files"][0])))
+        lines.append(f"tables, figures  {folder} (column meanings in *_columns.csv)")
+    return lines
+
+
+def convergence_figure(data):
+    """The figure of a stored study: each error against the cell size on log-log axes, one
+    line per series (``eta`` of the competition, ``rim`` of the disc), labelled with the
+    series and the fitted slope over the three finest sizes. None if nothing to draw."""
+    from homogenisation.compare import fitted_order
+
+    from ..plots import pyplot
 
     xname = "h" if "table/h" in data else "l_over_a"  # disc study: l over the radius
     if f"table/{xname}" not in data:
-        return False
-    fig, ax = pyplot().subplots(figsize=(6, 4.5), constrained_layout=True)
-    h = data[f"table/{xname}"]
-    for name, values in data.items():
-        if name.startswith("table/") and "err" in name and values.dtype.kind == "f":
-            ok = np.isfinite(values) & (values > 0)
-            if ok.any():
-                ax.loglog(h[ok], values[ok], "o-", label=name[len("table/"):])
-    ax.set(xlabel="l / L_h" if xname == "h" else "l / a", ylabel="error",
-           title="discrete vs continuum")
+        return None
+    h = np.asarray(data[f"table/{xname}"], dtype=float)
+    series_key = next((k for k in ("eta", "rim") if f"table/{k}" in data), None)
+    series = data[f"table/{series_key}"] if series_key else np.zeros(h.size)
+    labels = [v.decode() if isinstance(v, bytes) else v for v in series]
+    errors = [n for n, v in data.items() if n.startswith("table/") and
+              n[len("table/"):].startswith("err") and v.dtype.kind == "f"]
+    if not errors:
+        return None
+    fig, ax = pyplot().subplots(figsize=(6.4, 4.8), constrained_layout=True)
+    for name in errors:
+        col = name[len("table/"):]
+        values = np.asarray(data[name], dtype=float)
+        for value in dict.fromkeys(labels):  # one line per series, in order of appearance
+            sel = np.array([lab == value for lab in labels])
+            sel &= np.isfinite(values) & (values > 0)
+            if sel.sum() < 1:
+                continue
+            order = np.argsort(h[sel])
+            slope = fitted_order(h[sel], values[sel])
+            series_text = f"{series_key} = {value:g}, " if series_key == "eta" else (
+                f"{series_key} = {value}, " if series_key else "")
+            ax.loglog(h[sel][order], values[sel][order], "o-",
+                      label=f"{col}: {series_text}slope {slope:.2f}")
+    study = "disc" if xname == "l_over_a" else ("tip" if "table/err_p" in data else
+                                                "competition")
+    ylabel = {"competition": "error / pressure drop across the step",
+              "disc": "error / pressure drop q a^2 / 4K",
+              "tip": "relative error (pressure: / max |p - p*|)"}[study]
+    ax.set(xlabel="cell size l / L_h" if xname == "h" else "cell size l / a", ylabel=ylabel,
+           title="discrete vs continuum (slope: fitted order, three finest sizes)")
+    ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    return save_figure(fig, png)
+    return fig
+
+
+def plot(data, png):
+    """The convergence figure (:func:`convergence_figure`) into ``png``."""
+    from ..plots import save_figure
+
+    fig = convergence_figure(data)
+    return False if fig is None else save_figure(fig, png)

@@ -10,11 +10,13 @@ its default 1.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from ..schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, field_value,
                       integer, is_number, make_field, model_error, number, numbers,
                       output_table, run_table)
-from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, compute, final_profiles, plot, save,
-                      simulated_time)
+from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, check_memory, compute, final_profiles,
+                      plot, save, simulated_time)
 
 __all__ = ["SCHEMA", "CHECKPOINTS", "build", "compute", "save", "plot", "final_profiles",
            "simulated_time", "NETWORK_KINDS"]
@@ -117,6 +119,10 @@ def cross_check(given, out):
         if is_number(pi) and pi <= 0:
             raise SceneError("parameters.pi", "expected > 0 with physics.osmolytes = "
                                               "'conserved'")
+    size_keys = {"square": ("nx", "ny"), "hex": ("nx", "ny"), "cubic": ("nx", "ny", "nz"),
+                 "voronoi": ("n",), "chain": ("n",)}[kind]
+    n_cells = float(np.prod([float(net[k]) for k in size_keys]))
+    check_memory(out, n_cells, dim, f"network.{size_keys[0]}")
 
 
 def build_network(scene):
