@@ -480,8 +480,9 @@ def _add_run_parser(sub):
                      help="show the progress line even when stderr is not a terminal")
 
 
-def _parser():
-    """The argument parser of the ``cellnet`` command."""
+def _parser(with_studies=False):
+    """The argument parser of the ``cellnet`` command (``with_studies``: list the validity
+    studies in ``cellnet compare --help``)."""
     parser = argparse.ArgumentParser(prog="cellnet", description=__doc__.splitlines()[0],
                                      epilog="exit codes: 0 ok, 2 bad input, 3 numerical "
                                             "failure (partial output written), 1 other")
@@ -493,16 +494,19 @@ def _parser():
     sweep.add_argument("--address", help="scheduler address of an existing Dask cluster")
     sweep.add_argument("--workers", type=int, default=2, help="local cluster workers")
     sweep.add_argument("-q", "--quiet", action="store_true")
-    from homogenisation.compare import STUDY_HELP
+    studies = ""
+    if with_studies:  # only for the compare command: other runs never load homogenisation
+        from homogenisation.compare import STUDY_HELP
 
+        studies = "studies:\n" + "\n".join(f"  {name:12s} {text}"
+                                            for name, text in STUDY_HELP.items())
     compare = sub.add_parser(
         "compare", help="discrete-vs-continuum validity study",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Discrete cells against the continuum: the error in words per cell "
                     "size, tables (with each column's meaning in <study>_columns.csv) and "
                     "figures in the output folder.",
-        epilog="studies:\n" + "\n".join(f"  {name:12s} {text}"
-                                         for name, text in STUDY_HELP.items()))
+        epilog=studies)
     compare.add_argument("study", nargs="?", default="competition",
                          help="validity study (default: %(default)s; list below)")
     compare.add_argument("-o", "--output", default=".", help="output folder")
@@ -533,8 +537,8 @@ _HANDLERS = {"run": cmd_run, "sweep": cmd_sweep, "compare": cmd_compare, "plot":
 
 def main(argv=None) -> int:
     """The ``cellnet`` command; returns the exit code (module docstring)."""
-    parser = _parser()
     argv = sys.argv[1:] if argv is None else list(argv)
+    parser = _parser(with_studies="compare" in argv[:1])
     if argv[:1] == ["bench"]:
         # everything after "bench" is the benchmark's own (argparse's REMAINDER would refuse
         # a first argument that looks like an option, e.g. ``cellnet bench --n 1000``)

@@ -162,10 +162,10 @@ def test_per_cell_parameters_are_stored_as_arrays(tmp_path):
     scene.write_text(SMALL)
     assert main(["run", str(scene), "-o", str(tmp_path / "s.h5"), "-q", "--no-plot"]) == 0
     with h5py.File(tmp_path / "s.h5") as f:
-        E = f["parameters/E"][...]
+        E = f["network/parameters/E"][...]
         assert E.shape == (20,) and np.all(E[:10] == 1.0) and np.allclose(E[10:], 0.7)
-        assert f["parameters/kappa"].shape == (19,)
-        assert "modulus" in f["parameters/E"].attrs["description"]
+        assert f["network/parameters/kappa"].shape == (19,)
+        assert "modulus" in f["network/parameters/E"].attrs["description"]
 
 
 def test_chain_summary_says_which_E_and_K_enter_L_h(capsys, tmp_path):

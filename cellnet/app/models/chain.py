@@ -118,9 +118,7 @@ def summarise(scene: dict, tissue, result) -> dict:
             "n_cells": int(n), "cell_length_now": l_now, "cell_length_initial": l0,
             "cells_per_L_h_initial": float(np.sqrt(float(tissue.kappa.mean()) * l0 * p["E"]
                                                    * p["tau"]) / l0),
-            "cells_per_L_h_soft": L_h * np.sqrt(1.0 - p["eta"]) / l_now,
-            "L_h_definition": "sqrt(K E tau), E = parameters.E (left, stiff side), K = "
-                              "mean(kappa) x current mean cell length"}
+            "cells_per_L_h_soft": float(L_h * np.sqrt(1.0 - p["eta"]) / l_now)}
 
 
 def compute(scene, tissue, context):
