@@ -120,9 +120,10 @@ def cross_check(given, out):
             raise SceneError("parameters.pi", "expected > 0 with physics.osmolytes = "
                                               "'conserved'")
     size_keys = {"square": ("nx", "ny"), "hex": ("nx", "ny"), "cubic": ("nx", "ny", "nz"),
-                 "voronoi": ("n",), "chain": ("n",)}[kind]
-    n_cells = float(np.prod([float(net[k]) for k in size_keys]))
-    check_memory(out, n_cells, dim, f"network.{size_keys[0]}")
+                 "voronoi": ("n",), "chain": ("n",)}.get(kind)
+    if size_keys:  # a label image's size is known only once it is read
+        n_cells = float(np.prod([float(net[k]) for k in size_keys]))
+        check_memory(out, n_cells, dim, f"network.{size_keys[0]}")
 
 
 def build_network(scene):
