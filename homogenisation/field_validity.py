@@ -325,3 +325,169 @@ def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16),
     summary["ratios"] = list(ratios)
     return rows, summary
 
+
+
+# ------------------------------------------------------------------------------------------
+# the whole study: tables and figures
+# ------------------------------------------------------------------------------------------
+
+#: What each stored column means.
+COLUMNS = {
+    "kind": "tissue: rectangle (a x b cells), hex, voronoi (bounded, stretched), cubic (3D)",
+    "l_over_Lh": "cell size l = (mean cell volume)^(1/dim) over L_h (-)",
+    "seed": "tissue seed (voronoi)",
+    "aspect": "cell elongation along x (rectangle, voronoi) (-)",
+    "isotropic": "True: continuum with K = kappa l I instead of the cell problem's tensor",
+    "l": "cell size (L_h)",
+    "n_cells": "number of cells",
+    "err_p": "max over cells |p_i - p(x_i)| / (range of p in the continuum) (-)",
+    "err_p_rms": "RMS of the same (-)",
+    "err_g": "max over cells |G_i/G0_i - g(x_i)| / (range of g) (-)",
+    "err_g_rms": "RMS of the same (-)",
+    "water_balance_error": "relative water balance of the tissue run (-)",
+    "tissue_seconds": "run time of the tissue (s)",
+    "K": "permeability tensor of the continuum (L_h^2/(tau E0))",
+    "continuum_err_p": "estimated error of the continuum reference, relative (-)",
+    "continuum_err_g": "the same for g (-)",
+    "continuum_nodes": "nodes of the finer continuum mesh",
+}
+
+STUDIES = {
+    # name: (kind, kwargs, ratios, quick ratios)
+    "rectangle": ("rectangle", dict(aspect=4.0), (1 / 2, 1 / 4, 1 / 8, 1 / 16), (1 / 2, 1 / 4)),
+    "rectangle-isotropic": ("rectangle", dict(aspect=4.0, isotropic=True),
+                            (1 / 2, 1 / 4, 1 / 8, 1 / 16), (1 / 2, 1 / 4)),
+    "hex": ("hex", {}, (1 / 2, 1 / 4, 1 / 8), (1 / 2, 1 / 4)),
+    "voronoi": ("voronoi", dict(aspect=4.0, seeds=(0, 1, 2)), (1 / 2, 1 / 4, 1 / 8, 1 / 16),
+                (1 / 2, 1 / 4)),
+    "voronoi-isotropic": ("voronoi", dict(aspect=4.0, seeds=(0, 1, 2), isotropic=True),
+                          (1 / 2, 1 / 4, 1 / 8, 1 / 16), (1 / 2, 1 / 4)),
+}
+
+
+def run_field_study(out_dir=".", quick=False, studies=None, n=None):
+    """Run the tissue-vs-field studies, write ``field_validity.csv``/``.json`` and figures.
+
+    Parameters
+    ----------
+    out_dir : str or path
+        Output folder (created).
+    quick : bool
+        Two ratios per study and a coarser continuum (a smoke run of a minute or two).
+    studies : sequence of str, optional
+        Names from :data:`STUDIES` (default all).
+    n : int, optional
+        Coarse continuum grid cells per side (default 64, quick 24).
+
+    Returns
+    -------
+    dict
+        ``rows``, ``summaries`` (one per study, with the fitted orders and the answer in
+        words), ``files``.
+    """
+    import csv
+    import json
+    from pathlib import Path
+
+    names = list(STUDIES) if studies is None else list(studies)
+    for name in names:
+        if name not in STUDIES:
+            raise ValueError(f"studies: unknown study {name!r} (available: {list(STUDIES)})")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    n = (24 if quick else 64) if n is None else int(n)
+    rows, summaries = [], []
+    for name in names:
+        kind, kw, ratios, quick_ratios = STUDIES[name]
+        r, s = field_validity_study(kind, quick_ratios if quick else ratios, n=n, **kw)
+        for row in r:
+            row["study"] = name
+        s["study"] = name
+        s["answer"] = _answer(s)
+        rows += r
+        summaries.append(s)
+    files = []
+    path = out / "field_validity.csv"
+    keys = ["study"] + [k for k in COLUMNS if k != "K"] + ["K"]
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: (json.dumps(row[k]) if k == "K" else row.get(k)) for k in keys})
+    files.append(path)
+    path = out / "field_validity.json"
+    path.write_text(json.dumps(dict(scene=SOFT_PATCH, columns=COLUMNS, summaries=summaries,
+                                    rows=rows), indent=1, default=float))
+    files.append(path)
+    files += _figures(out, rows, summaries)
+    return dict(rows=rows, summaries=summaries, files=files)
+
+
+def _answer(s):
+    e = s["mean_err_p_rms"]
+    shrink = "shrinks" if len(e) > 1 and e[-1] < 0.7 * e[0] else "does not shrink"
+    K = "K = kappa l I (cell size only)" if s["isotropic"] else "the cell problem's K"
+    return (f"{s['study']}: with {K}, the RMS pressure error {shrink} from {e[0]:.3g} to "
+            f"{e[-1]:.3g} over l/L_h = {s['ratios'][0]:.3g} ... {s['ratios'][-1]:.3g} "
+            f"(fitted order {s['order_err_p_rms']:.2f}; growth {s['order_err_g_rms']:.2f})")
+
+
+def _figures(out, rows, summaries):
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:  # plots are optional
+        return []
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for s in summaries:
+        for ax, key in zip(axes, ("mean_err_p_rms", "mean_err_g_rms")):
+            ax.loglog(s["ratios"], s[key], "o-" if not s["isotropic"] else "s--",
+                      label=s["study"])
+    for ax, what in zip(axes, ("pressure", "growth")):
+        r = np.array([1 / 2, 1 / 16])
+        ax.loglog(r, 0.02 * (r / 0.5) ** 2, "k:", label="slope 2")
+        ax.set_xlabel("l / L_h")
+        ax.set_ylabel(f"RMS {what} error (relative to its range)")
+        ax.legend(fontsize=7)
+    fig.suptitle("tissue of cells vs continuum (soft patch, t = tau)")
+    fig.tight_layout()
+    path = out / "field_validity_errors.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return [path] + _picture(out)
+
+
+def _picture(out, l=0.25):
+    """The discrete tissue's pressure beside the continuum field (elongated rectangles)."""
+    import matplotlib.pyplot as plt
+
+    scene = SOFT_PATCH
+    K, _ = tissue_permeability("rectangle", aspect=4.0)
+    net = tissue_network("rectangle", l, aspect=4.0)
+    _, p, g, _ = _run_tissue(net, scene, 1e-7)
+    from continuum import meshes
+
+    grid = np.linspace(0.0, scene["side"], 49)
+    f, res = _run_field(meshes.rectangle(grid, grid), K, scene, 2, 1e-7)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4), sharey=True)
+    a, b = l * 2.0, l / 2.0
+    nx, ny = int(round(scene["side"] / a)), int(round(scene["side"] / b))
+    vmin = min(p.min(), res.pressure[-1].min())
+    vmax = max(p.max(), res.pressure[-1].max())
+    axes[0].pcolormesh(np.arange(nx + 1) * a, np.arange(ny + 1) * b, p.reshape(ny, nx),
+                       vmin=vmin, vmax=vmax, shading="flat")
+    axes[0].set_title(f"cells {a:g} x {b:g} (l/L_h = {l:g}): turgor at t = tau")
+    tpc = axes[1].tripcolor(f.x[:, 0], f.x[:, 1], f.mesh.t.T, res.pressure[-1],
+                            vmin=vmin, vmax=vmax, shading="gouraud")
+    axes[1].set_title("continuum with the cell problem's K")
+    for ax in axes:
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (L_h)")
+    axes[0].set_ylabel("y (L_h)")
+    fig.colorbar(tpc, ax=axes, label="p (E0)")
+    path = out / "field_validity_fields.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return [path]
