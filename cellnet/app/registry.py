@@ -68,6 +68,7 @@ ADAPTERS = {
     "tip": "cellnet.app.models.tip",
     "sphere": "cellnet.app.models.sphere",
     "vertex": "cellnet.app.models.vertex",
+    "field": "cellnet.app.models.field",
 }
 
 MODELS = tuple(ADAPTERS)

@@ -1,0 +1,97 @@
+"""``model = "field"`` scenes: run, store (mesh and nodal fields), plot, errors by key."""
+import h5py
+import numpy as np
+import pytest
+
+from cellnet.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from cellnet.scene import SceneError, load_scene
+
+SCENE = '''model = "field"
+[field]
+domain = "rectangle"
+size = [4.0, 2.0]
+cells = [12, 6]
+boundary = {left = {type = "robin", coefficient = 1.0, psi = 0.2}}
+[parameters]
+E = {type = "step", axis = 0, at = 2.0, left = 1.0, right = 0.7}
+K = [[1.0, 0.2], [0.2, 0.5]]
+[run]
+t_end = 0.5
+n_output = 3
+'''
+
+
+def test_field_scene_runs_stores_the_mesh_and_plots(tmp_path):
+    scene = tmp_path / "f.toml"
+    scene.write_text(SCENE)
+    out = tmp_path / "f.h5"
+    assert main(["run", str(scene), "-o", str(out), "--no-plot", "-q"]) == EXIT_OK
+    with h5py.File(out, "r") as f:
+        points, elements = f["points"][...], f["elements"][...]
+        p = f["pressure"][...]
+        assert f["t"].shape == (3,)
+    assert points.shape == (13 * 7, 2) and elements.shape == (2 * 12 * 6, 3)
+    assert p.shape == (3, 13 * 7)
+    # the same run through the model directly
+    from continuum import meshes
+    from continuum.field import HydraulicField
+
+    mesh = meshes.rectangle(np.linspace(0, 4, 13), np.linspace(0, 2, 7))
+    field = HydraulicField(mesh, E=lambda x: np.where(x[:, 0] < 2.0, 1.0, 0.7),
+                           K=np.array([[1.0, 0.2], [0.2, 0.5]]), tau=1.0, eps_star=0.1,
+                           k=1.0, psi_star=0.15,
+                           boundary={"left": ("robin", 1.0, 0.2)})
+    res = field.simulate((0, 0.5), strain0=0.1, t_eval=[0, 0.25, 0.5])
+    assert np.allclose(p, res.pressure, atol=1e-12)
+    assert main(["plot", str(out), "-q"]) == EXIT_OK
+    assert (tmp_path / "f_plot.png").stat().st_size > 10_000
+
+
+def test_field_scene_on_a_tissue_outline_and_a_disc(tmp_path):
+    for i, body in enumerate([
+            '[field]\ndomain = "tissue"\ntissue = {kind = "hex", nx = 4, ny = 4}\n'
+            'refinements = 0\nboundary = {outline = {type = "dirichlet", psi = 0.1}}\n',
+            '[field]\ndomain = "disc"\nsize = [1.0]\ncells = [2]\n'
+            'boundary = {rim = {type = "dirichlet", psi = 0.1}}\n']):
+        scene = tmp_path / f"s{i}.toml"
+        scene.write_text('model = "field"\n' + body + '[run]\nt_end = 0.2\nn_output = 2\n')
+        assert main(["run", str(scene), "-o", str(tmp_path / f"s{i}.h5"), "--no-plot",
+                     "-q"]) == EXIT_OK
+
+
+@pytest.mark.parametrize("body, key", [
+    ('[field]\nsize = [1.0]\n', "field.size"),
+    ('[field]\ndomain = "file"\n', "field.mesh"),
+    ('[field]\nboundary = {left = {type = "dirichlet"}}\n', "field.boundary.left.psi"),
+    ('[parameters]\nK = [[1.0, 2.0]]\n', "parameters.K"),
+    ('[field]\ntissue = {kind = "blob"}\ndomain = "tissue"\n', "field.tissue"),
+])
+def test_bad_field_scenes_name_the_key(body, key, tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text('model = "field"\n' + body)
+    with pytest.raises(SceneError) as info:
+        load_scene(str(path))
+    assert info.value.key.startswith(key)
+
+
+def test_model_errors_name_the_parameter(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text('model = "field"\n[field]\nboundary = {nowhere = {type = "dirichlet", '
+                    'psi = 0.0}}\n')
+    assert main(["run", str(path), "-o", str(tmp_path / "x.h5"), "--no-plot"]) == \
+        EXIT_BAD_INPUT
+    assert "nowhere" in capsys.readouterr().err
+    path.write_text('model = "field"\n[parameters]\nK = [[1.0, 2.0], [2.0, 1.0]]\n')
+    assert main(["run", str(path), "-o", str(tmp_path / "x.h5"), "--no-plot"]) == \
+        EXIT_BAD_INPUT
+    assert "positive semi-definite" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_cellnet_compare_field_quick(tmp_path, capsys):
+    assert main(["compare", "field", "--quick", "-o", str(tmp_path)]) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "rectangle-isotropic" in out
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"field_validity.csv", "field_validity.json", "field_validity_errors.png",
+            "field_validity_fields.png"} <= names
