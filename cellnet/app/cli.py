@@ -367,9 +367,11 @@ def cmd_compare(args) -> int:
     """``cellnet compare``: one discrete-vs-continuum validity study."""
     from homogenisation.compare import SCENES, run_validity_study  # lazy: optional layer
 
+    if args.study == "field":  # 2D/3D tissues against the continuum (homogenisation.field_validity)
+        return _compare_field(args)
     if args.study not in SCENES:
         print(f"cellnet compare: unknown study {args.study!r} (available: "
-              f"{', '.join(SCENES)})", file=sys.stderr)
+              f"{', '.join(SCENES + ('field',))})", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         params = _compare_params(args)
@@ -392,6 +394,17 @@ def cmd_compare(args) -> int:
             label = "".join(f"{key} = {row[key]}: " for key in ("eta", "rim")
                             if row.get(key) is not None)
             print(f"{label}fitted orders in {variable}: {shown}")
+        print("wrote " + ", ".join(str(f) for f in report["files"]))
+    return EXIT_OK
+
+
+def _compare_field(args) -> int:
+    from homogenisation.field_validity import run_field_study
+
+    report = run_field_study(args.output, quick=args.quick)
+    if not args.quiet:
+        for s in report["summaries"]:
+            print(s["answer"])
         print("wrote " + ", ".join(str(f) for f in report["files"]))
     return EXIT_OK
 
