@@ -22,7 +22,9 @@ Writes ``benchmarks/results/field_workprecision.csv``, ``field_workprecision.jso
 (machine, versions, setup, run time at error 1e-6 and the ratio) and
 ``field_workprecision.png``.
 
-Run: ``python benchmarks/bench_field.py [--n 100000] [--quick] [--repeat 1]``.
+Run: ``python benchmarks/bench_field.py [--n 100000] [--quick] [--repeat 1]``; at large
+sizes ``--at 1e-6`` times one run of each method at that tolerance, without a reference
+(``field_timing_<n>.json``, with the two runs' largest pressure difference).
 """
 from __future__ import annotations
 
@@ -87,6 +89,51 @@ def at_target(errors, seconds, target=TARGET):
     return float(np.exp(np.interp(np.log(target), e, s)))
 
 
+def _meta(field, t_setup):
+    import numba
+    import scipy
+    import skfem
+
+    return dict(machine=dict(platform=platform.platform(), cpu_count=os.cpu_count(),
+                             processor=platform.processor(),
+                             loadavg=os.getloadavg() if hasattr(os, "getloadavg") else None),
+                versions=dict(numpy=np.__version__, scipy=scipy.__version__,
+                              numba=numba.__version__, skfem=skfem.__version__),
+                date=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+                problem=PROBLEM, n_nodes=field.n_nodes, n_free=int(field.free.size),
+                h=field.h, setup_seconds=t_setup)
+
+
+def _write_rows(path, rows):
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def timing_only(field, rtol, repeat, out, t_setup):
+    """Both methods once at one tolerance (large sizes, where a reference is too costly)."""
+    runs = {}
+    for method in ("rodas4", "BDF"):
+        seconds, res = timed(lambda: run(field, method, rtol), repeat)
+        st = res.stats
+        runs[method] = dict(seconds=seconds, steps=st["steps"], nfev=st["rhs_evaluations"],
+                            njev=st["jacobian_evaluations"], nlu=st["linear_solves"],
+                            linear_solver=st["linear_solver"],
+                            water_balance_error=st["water_balance_error"],
+                            pressure=res.pressure[-1])
+        print(f"{method:7s} rtol={rtol:.0e} t={seconds:8.2f}s steps={st['steps']}", flush=True)
+    diff = float(np.max(np.abs(runs["rodas4"].pop("pressure") - runs["BDF"].pop("pressure"))))
+    meta = _meta(field, t_setup)
+    meta.update(rtol=rtol, runs=runs, max_pressure_difference=diff,
+                bdf_over_rodas4=runs["BDF"]["seconds"] / runs["rodas4"]["seconds"])
+    path = out / f"field_timing_{field.n_nodes}.json"
+    path.write_text(json.dumps(meta, indent=2, default=str))
+    print(json.dumps({k: meta[k] for k in ("runs", "max_pressure_difference",
+                                            "bdf_over_rodas4")}, indent=1, default=str))
+    return meta
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=100_000, help="number of mesh nodes")
@@ -96,6 +143,9 @@ def main(argv=None):
     ap.add_argument("--ref-rtol", type=float, default=1e-10, help="reference tolerance")
     ap.add_argument("--rodas4", default="1e-3,1e-4,1e-5,1e-6,1e-7,1e-8", help="rtols")
     ap.add_argument("--bdf", default="1e-3,1e-4,1e-5,1e-6,1e-7", help="rtols")
+    ap.add_argument("--at", type=float, default=None,
+                    help="timing only: one run of each method at this rtol, no reference; "
+                         "writes field_timing_<n>.json with the two runs' difference")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -108,6 +158,8 @@ def main(argv=None):
     if args.quick:
         rtols = {"rodas4": [1e-4, 1e-6, 1e-8], "BDF": [1e-4, 1e-6]}
     run(field, "rodas4", 1e-3)  # warm-up: compile / load the kernels
+    if args.at is not None:
+        return timing_only(field, args.at, args.repeat, out, t_setup)
     t_ref = time.perf_counter()
     ref = run(field, "rodas4", args.ref_rtol)
     t_ref = time.perf_counter() - t_ref
@@ -125,10 +177,7 @@ def main(argv=None):
                              linear_solver=st["linear_solver"]))
             print(f"{method:7s} rtol={rtol:.0e} err={err:.3e} t={seconds:8.2f}s "
                   f"steps={st['steps']} balance={st['water_balance_error']:.1e}", flush=True)
-    with open(out / "field_workprecision.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+            _write_rows(out / "field_workprecision.csv", rows)  # kept if a later run stops
     summary = {}
     for method in rtols:
         sub = [r for r in rows if r["method"] == method]
@@ -136,23 +185,13 @@ def main(argv=None):
     ratio = summary["BDF"] / summary["rodas4"]
     at_1e6 = {m: next((r for r in rows if r["method"] == m and r["rtol"] == 1e-6), None)
               for m in rtols}
-    import numba
-    import scipy
-    import skfem
-
-    meta = dict(machine=dict(platform=platform.platform(), cpu_count=os.cpu_count(),
-                             processor=platform.processor(),
-                             loadavg=os.getloadavg() if hasattr(os, "getloadavg") else None),
-                versions=dict(numpy=np.__version__, scipy=scipy.__version__,
-                              numba=numba.__version__, skfem=skfem.__version__),
-                date=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
-                problem=PROBLEM, n_nodes=field.n_nodes, n_free=int(field.free.size),
-                h=field.h, setup_seconds=t_setup, reference_seconds=t_ref,
+    meta = _meta(field, t_setup)
+    meta.update(reference_seconds=t_ref,
                 reference_rtol=args.ref_rtol,
                 reference_steps=ref.stats["steps"],
                 seconds_at_error_1e6=summary, bdf_over_rodas4_at_error_1e6=ratio,
                 runs_at_rtol_1e6={m: (r and dict(error=r["error"], seconds=r["run_seconds"]))
-                                   for m, r in at_1e6.items()})
+                                  for m, r in at_1e6.items()})
     (out / "field_workprecision.json").write_text(json.dumps(meta, indent=2, default=str))
     try:
         import matplotlib
