@@ -592,7 +592,6 @@ class HydraulicField:
         total0 = float(V.sum())
         out_V = np.empty((t_eval.size, f.size))
         out_G = np.empty((t_eval.size, f.size))
-        solver = integrate._SparseStageSolver(self.edges, self.conductance, f.size, self.dim)
         rates = self._dirichlet_growth_rate()
         # with callbacks the loop returns after every step (a checkpoint without a file), so
         # each output reaches them when it is written; the step sequence is unchanged
@@ -605,7 +604,7 @@ class HydraulicField:
             status = integrate.run_network(
                 V, G, self.edges, self.conductance, P, False, green, t1, state, rtol=rtol,
                 atol=atol, h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G,
-                max_steps=remaining, solver=solver, fixed_step=fixed_step or 0.0,
+                max_steps=remaining, fixed_step=fixed_step or 0.0,
                 checkpoint_steps=every, dim=self.dim)
             while reported < state.i_out and failure is None:
                 Vn, Gn = self._full_state(out_V[reported], out_G[reported], G_all, rates,
