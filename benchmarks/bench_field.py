@@ -5,6 +5,8 @@ is the time-integration error: the max over nodes of ``|p(t_end) - p_ref(t_end)|
 ``E0``) against Rodas4 at ``rtol = 1e-10`` (``--ref-rtol``). Methods:
 
 - ``rodas4``: cellnet's network Rodas4 loop (``HydraulicField.simulate``), rtol 1e-3 ... 1e-8;
+- ``rodas4-superlu``: the same loop forced onto the former per-step SuperLU factorisation
+  (``cellnet.integrate.FORCE_SOLVER = "superlu"``), the previous path as a peer;
 - ``BDF``: ``scipy.integrate.solve_ivp`` on the same system with its exact sparse Jacobian
   (``HydraulicField.semi_discretisation``), rtol 1e-3 ... 1e-7.
 
@@ -66,16 +68,32 @@ def build(n_nodes):
 
 
 def run(field, method, rtol):
-    return field.simulate((0.0, PROBLEM["t_end"]), strain0=PROBLEM["strain0"], rtol=rtol,
-                          t_eval=[PROBLEM["t_end"]], method=method)
+    """``method``: ``rodas4`` (the network loop's default stage solver, the compiled LDL^T),
+    ``rodas4-superlu`` (the same loop forced onto the former per-step SuperLU path) or
+    ``BDF``."""
+    from cellnet import integrate
+
+    forced = integrate.FORCE_SOLVER
+    if method == "rodas4-superlu":
+        integrate.FORCE_SOLVER, method = "superlu", "rodas4"
+    try:
+        return field.simulate((0.0, PROBLEM["t_end"]), strain0=PROBLEM["strain0"], rtol=rtol,
+                              t_eval=[PROBLEM["t_end"]], method=method)
+    finally:
+        integrate.FORCE_SOLVER = forced
 
 
 def timed(fn, repeat):
-    best, out = np.inf, None
+    """Best wall-clock seconds of ``repeat`` calls, with the CPU seconds of that call (on a
+    loaded machine the process CPU time of these one-thread runs is the steadier number)."""
+    best, cpu, out = np.inf, np.inf, None
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - start)
+        wall = time.perf_counter() - start
+        if wall < best:
+            best, cpu = wall, time.process_time() - start_cpu
+    timed.cpu = cpu
     return best, out
 
 
@@ -111,26 +129,29 @@ def _write_rows(path, rows):
         w.writerows(rows)
 
 
-def timing_only(field, rtol, repeat, out, t_setup):
-    """Both methods once at one tolerance (large sizes, where a reference is too costly)."""
+def timing_only(field, rtol, repeat, out, t_setup, methods):
+    """Each method once at one tolerance (large sizes, where a reference is too costly)."""
     runs = {}
-    for method in ("rodas4", "BDF"):
+    for method in methods:
         seconds, res = timed(lambda: run(field, method, rtol), repeat)
         st = res.stats
-        runs[method] = dict(seconds=seconds, steps=st["steps"], nfev=st["rhs_evaluations"],
+        runs[method] = dict(seconds=seconds, cpu_seconds=timed.cpu, steps=st["steps"],
+                            nfev=st["rhs_evaluations"],
                             njev=st["jacobian_evaluations"], nlu=st["linear_solves"],
                             linear_solver=st["linear_solver"],
                             water_balance_error=st["water_balance_error"],
                             pressure=res.pressure[-1])
         print(f"{method:7s} rtol={rtol:.0e} t={seconds:8.2f}s steps={st['steps']}", flush=True)
-    diff = float(np.max(np.abs(runs["rodas4"].pop("pressure") - runs["BDF"].pop("pressure"))))
+    ref = runs["rodas4"]["pressure"]
+    diff = {m: float(np.max(np.abs(r.pop("pressure") - ref))) for m, r in runs.items()}
     meta = _meta(field, t_setup)
-    meta.update(rtol=rtol, runs=runs, max_pressure_difference=diff,
-                bdf_over_rodas4=runs["BDF"]["seconds"] / runs["rodas4"]["seconds"])
+    meta.update(rtol=rtol, runs=runs, max_pressure_difference_to_rodas4=diff,
+                seconds_over_rodas4={m: r["seconds"] / runs["rodas4"]["seconds"]
+                                     for m, r in runs.items()})
     path = out / f"field_timing_{field.n_nodes}.json"
     path.write_text(json.dumps(meta, indent=2, default=str))
-    print(json.dumps({k: meta[k] for k in ("runs", "max_pressure_difference",
-                                            "bdf_over_rodas4")}, indent=1, default=str))
+    print(json.dumps({k: meta[k] for k in ("runs", "max_pressure_difference_to_rodas4",
+                                            "seconds_over_rodas4")}, indent=1, default=str))
     return meta
 
 
@@ -143,6 +164,9 @@ def main(argv=None):
     ap.add_argument("--ref-rtol", type=float, default=1e-10, help="reference tolerance")
     ap.add_argument("--rodas4", default="1e-3,1e-4,1e-5,1e-6,1e-7,1e-8", help="rtols")
     ap.add_argument("--bdf", default="1e-3,1e-4,1e-5,1e-6,1e-7", help="rtols")
+    ap.add_argument("--superlu", default="1e-4,1e-6", help="rtols of rodas4-superlu")
+    ap.add_argument("--at-methods", default="rodas4,rodas4-superlu,BDF",
+                    help="methods of an --at run")
     ap.add_argument("--at", type=float, default=None,
                     help="timing only: one run of each method at this rtol, no reference; "
                          "writes field_timing_<n>.json with the two runs' difference")
@@ -154,12 +178,14 @@ def main(argv=None):
     field = build(n)
     t_setup = time.perf_counter() - t_setup
     rtols = {"rodas4": [float(x) for x in args.rodas4.split(",")],
+             "rodas4-superlu": [float(x) for x in args.superlu.split(",") if x],
              "BDF": [float(x) for x in args.bdf.split(",")]}
     if args.quick:
-        rtols = {"rodas4": [1e-4, 1e-6, 1e-8], "BDF": [1e-4, 1e-6]}
+        rtols = {"rodas4": [1e-4, 1e-6, 1e-8], "rodas4-superlu": [1e-6], "BDF": [1e-4, 1e-6]}
     run(field, "rodas4", 1e-3)  # warm-up: compile / load the kernels
     if args.at is not None:
-        return timing_only(field, args.at, args.repeat, out, t_setup)
+        return timing_only(field, args.at, args.repeat, out, t_setup,
+                           args.at_methods.split(","))
     t_ref = time.perf_counter()
     ref = run(field, "rodas4", args.ref_rtol)
     t_ref = time.perf_counter() - t_ref
@@ -170,19 +196,24 @@ def main(argv=None):
             err = float(np.max(np.abs(res.pressure[-1] - ref.pressure[-1])))
             st = res.stats
             rows.append(dict(method=method, n_nodes=field.n_nodes, rtol=rtol, error=err,
-                             run_seconds=seconds, steps=st["steps"],
+                             run_seconds=seconds, cpu_seconds=timed.cpu, steps=st["steps"],
                              rejected=st["rejected_steps"], nfev=st["rhs_evaluations"],
                              njev=st["jacobian_evaluations"], nlu=st["linear_solves"],
                              water_balance_error=st["water_balance_error"],
                              linear_solver=st["linear_solver"]))
             print(f"{method:7s} rtol={rtol:.0e} err={err:.3e} t={seconds:8.2f}s "
+                  f"cpu={timed.cpu:8.2f}s "
                   f"steps={st['steps']} balance={st['water_balance_error']:.1e}", flush=True)
             _write_rows(out / "field_workprecision.csv", rows)  # kept if a later run stops
     summary = {}
     for method in rtols:
         sub = [r for r in rows if r["method"] == method]
+        if len(sub) < 2:
+            continue
         summary[method] = at_target([r["error"] for r in sub], [r["run_seconds"] for r in sub])
-    ratio = summary["BDF"] / summary["rodas4"]
+        summary[f"{method} (cpu)"] = at_target([r["error"] for r in sub],
+                                               [r["cpu_seconds"] for r in sub])
+    ratio = summary.get("BDF", np.nan) / summary.get("rodas4", np.nan)
     at_1e6 = {m: next((r for r in rows if r["method"] == m and r["rtol"] == 1e-6), None)
               for m in rtols}
     meta = _meta(field, t_setup)
@@ -200,7 +231,7 @@ def main(argv=None):
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(figsize=(5.5, 4))
-        for method, mk in (("rodas4", "o-"), ("BDF", "s--")):
+        for method, mk in (("rodas4", "o-"), ("rodas4-superlu", "^:"), ("BDF", "s--")):
             sub = [r for r in rows if r["method"] == method]
             ax.loglog([r["run_seconds"] for r in sub], [r["error"] for r in sub], mk,
                       label=method)
