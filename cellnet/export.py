@@ -68,7 +68,9 @@ def tissue_mesh(network):
     if g.dim == 2:
         pts = np.column_stack([pts, np.zeros(len(pts))])
     blocks, order = [], []
-    for key in sorted(groups):
+    # blocks by increasing vertex count: meshio's VTU reader splits the cell data back in
+    # that order (a string order, polyhedron20 before polyhedron8, could not be read back)
+    for key in sorted(groups, key=lambda k: (k[0][:7], k[1])):
         members = groups[key]
         if key[0] == "polygon":
             blocks.append(("polygon", np.array([ids for _, ids in members])))

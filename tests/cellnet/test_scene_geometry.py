@@ -66,3 +66,29 @@ def test_builtin_meristem_scene():
     sc = validate_scene(scene({"kind": "label_image", "path": "builtin:meristem"}))
     net = build_network(sc)
     assert net.n_cells == 148 and net.outer_area.sum() > 100
+
+
+def test_cellnet_export_writes_the_run_for_paraview(tmp_path):
+    import h5py
+    import meshio
+
+    from cellnet.app.cli import main
+
+    scene_file = tmp_path / "v3.toml"
+    scene_file.write_text('model = "network"\n[network]\nkind = "voronoi"\nn = 12\n'
+                          'box = [2.0, 2.0, 2.0]\n[parameters]\nk = 1.0\npsi_star = 0.05\n'
+                          '[run]\nt_end = 0.5\nn_output = 3\n')
+    run = tmp_path / "v3.h5"
+    assert main(["run", str(scene_file), "-o", str(run), "-q", "--no-plot"]) == 0
+    assert main(["export", str(run), "--vtk", "-q"]) == 0
+    pvd = tmp_path / "v3.pvd"
+    assert pvd.read_text().count("<DataSet") == 3
+    with h5py.File(run, "r") as f:
+        p = f["pressure"][-1]
+    last = meshio.read(tmp_path / "v3_0002.vtu")
+    assert all(c.type.startswith("polyhedron") for c in last.cells)
+    assert sorted(np.concatenate(last.cell_data["pressure"])) == pytest.approx(sorted(p))
+    # a chain has no cells to draw
+    chain = tmp_path / "c.h5"
+    assert main(["run", "default", "-o", str(chain), "-q", "--no-plot"]) == 0
+    assert main(["export", str(chain), "-q"]) != 0
