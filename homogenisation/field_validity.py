@@ -201,10 +201,14 @@ def continuum_reference(K, *, scene=SOFT_PATCH, dim=2, n=48, mesh=None, rtol=1e-
         return P @ p, P @ g
 
     fb, fp, fg, ff = out[1]
-    probe_nodes = ff.x
-    pc, gc = probe_one(0, probe_nodes)
-    err_p = float(np.max(np.abs(fp - pc))) / 3.0
-    err_g = float(np.max(np.abs(fg - gc))) / 3.0
+    # refinement keeps the coarse vertices first: compare there (no point location, which
+    # can put a vertex on a polygonal outline just outside the mesh by round-off)
+    nc = out[0][3].n_nodes
+    if not np.allclose(ff.x[:nc], out[0][3].x):
+        raise RuntimeError("continuum_reference: the refined mesh does not start with the "
+                           "coarse vertices (scikit-fem's refined() changed its numbering)")
+    err_p = float(np.max(np.abs(fp[:nc] - out[0][1]))) / 3.0
+    err_g = float(np.max(np.abs(fg[:nc] - out[0][2]))) / 3.0
 
     def probe(points):
         p1, g1 = probe_one(1, points)
