@@ -39,6 +39,18 @@ reference is Richardson-extrapolated from two nested meshes (P1, second order), 
 ``continuum_err_p`` its own estimated error; it is kept well below the tissue errors.
 With ``isotropic=True`` the continuum uses ``K = kappa l I`` (the cell-size guess that
 ignores the cell shape) instead: for elongated cells that error does not shrink with ``l``.
+
+Measured (default scene, ``rtol = 1e-8``; RMS pressure error ``err_p_rms``)
+-------------------------------------------------------------------------
+- rectangles 4:1 (``n = 64``), ``l/L_h = 1/2 ... 1/16``: 1.1e-2, 5.0e-3, 1.2e-3, 3.1e-4,
+  fitted order 2.0 (max error 1.7, growth 1.9); with ``K = kappa l I``: 7.5e-2, 8.1e-2,
+  8.3e-2 at ``1/2 ... 1/8``, no convergence (the anisotropy is 4);
+- hexagons on their own outline (``n = 32``), ``1/2 ... 1/8``: 1.0e-2, 2.5e-3, 7.5e-4,
+  order 1.9 (max error and growth 2.0);
+- stretched bounded Voronoi tissues (aspect 4, Lloyd twice, seeds 0 and 1; ``K`` anisotropy
+  about 9.5 from three periodic samples, spread 0.08), ``1/2 ... 1/8``: 3.0e-2, 1.4e-2,
+  8.9e-3, order 0.9 (random cells: first order, the seeds agree within 15 %); with
+  ``K = kappa l I``: 0.11, 0.12, 0.12, no convergence.
 """
 from __future__ import annotations
 
