@@ -41,8 +41,11 @@ from . import _ldl
 #: is redone every step (:mod:`cellnet._ldl`); above the sizes below, CG preconditioned by
 #: smoothed-aggregation AMG (pyamg, hierarchy reused) in the Python loop is cheaper. The
 #: numbers are the crossovers measured by ``benchmarks/bench_network.py`` (benchmarks/README.md,
-#: network section) on 2D/3D, bounded/periodic lattices and Voronoi tissues.
-AMG_THRESHOLD_2D = 1_500_000
+#: network section) on 2D/3D, bounded/periodic lattices and Voronoi tissues: in 2D the LDL^T
+#: is 4-10x cheaper per step than AMG-CG at 10^4 cells and level with it at 10^5 (5.0 s
+#: against 6.1 s per step on a periodic Voronoi tissue, loaded machine), and its cost grows
+#: as n^1.5 against AMG's n; in 3D AMG-CG is 3-9x cheaper from 10^4 cells.
+AMG_THRESHOLD_2D = 150_000
 AMG_THRESHOLD_3D = 3_000
 #: When set (an int), one threshold for every dimension and no fill fallback: tests and
 #: benchmarks force a path with it (0: always AMG; a huge number: always the direct solver).

@@ -316,10 +316,11 @@ def test_voronoi_tissue_runs_on_the_sparse_path():
 
 def test_stage_solver_choice_follows_the_measured_crossovers(monkeypatch):
     """LU for 2D networks up to AMG_THRESHOLD_2D, AMG for 3D ones above AMG_THRESHOLD_3D, and
-    a run whose LU fills in beyond LU_FILL_LIMIT per cell goes on with AMG, named in stats."""
+    a network whose LU would fill in beyond LU_FILL_LIMIT per cell runs with AMG, named in
+    stats."""
     from cellnet import integrate
 
-    assert not integrate.uses_amg(10**6, 2) and integrate.uses_amg(2 * 10**6, 2)
+    assert not integrate.uses_amg(10**5, 2) and integrate.uses_amg(2 * 10**5, 2)
     assert not integrate.uses_amg(2_000, 3) and integrate.uses_amg(10**4, 3)
     cube = cellnet.Tissue(cellnet.cubic_lattice(14, 14, 14), kappa=20.0)  # 2744 cells: LU
     assert cube.simulate((0.0, 0.1), strain0=0.03, t_eval=[0.1]).stats[
