@@ -23,6 +23,7 @@ _PUBLIC = {
     "from_label_image": "label_image",
     "draw_tissue": "drawing",
     "write_vtk": "export",
+    "write_vertex_vtk": "export",
     "Tissue": "tissue",
     "TissueResult": "tissue",
     "SteadyState": "tissue",

@@ -3,7 +3,9 @@
 :func:`write_vtk` writes a tissue's cells, polygons in 2D and polyhedra in 3D, from its cell
 complex (:attr:`cellnet.CellNetwork.geometry`), with any per-cell fields as cell data. With a
 time series it writes one ``.vtu`` file per time and a ``.pvd`` collection that ParaView
-opens as one animated data set.
+opens as one animated data set; a deforming tissue (the vertex model) gives the vertex
+positions of each time as ``points`` (:func:`write_vertex_vtk` does so for a
+:class:`cellnet.VertexResult`).
 
 Periodic tissues are written in one period, each cell whole around its centre (in its own
 frame), so cells crossing a side overhang the box; vertices shared by cells in different
@@ -17,11 +19,16 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-__all__ = ["write_vtk", "tissue_mesh"]
+__all__ = ["write_vtk", "write_vertex_vtk", "tissue_mesh"]
+
+#: per-cell fields of a :class:`cellnet.VertexResult` written by :func:`write_vertex_vtk`
+VERTEX_CELL_FIELDS = ("volume", "pressure", "water_potential", "osmotic_pressure")
 
 
 def tissue_mesh(network):
     """Points and cells of a network's cell complex in meshio's form.
+
+    ``network`` is a :class:`cellnet.CellNetwork` carrying a complex, or the complex itself.
 
     Returns
     -------
@@ -33,22 +40,29 @@ def tissue_mesh(network):
     order : ndarray of int
         The cell index of each written cell, block after block (cell data follow it).
     """
-    g = getattr(network, "geometry", None)
+    pts, blocks, order, _, _ = _tissue_mesh(network)
+    return pts, blocks, order
+
+
+def _tissue_mesh(network):
+    """:func:`tissue_mesh`, and for each written point the complex's vertex it copies and
+    the period shift added to it (``points = vertices[source] + shift``)."""
+    g = network if hasattr(network, "cell_vertices") else getattr(network, "geometry", None)
     if g is None:
         raise ValueError("network: has no cell geometry (built from a graph); only networks "
                          "built from geometry can be exported as cells")
     box = g.box if g.periodic else None
     index = {}
-    points = []
+    source, shift = [], []
 
     def point(v, o):
         key = (int(v),) + tuple(int(x) for x in o)
         k = index.get(key)
         if k is None:
-            k = len(points)
+            k = len(source)
             index[key] = k
-            x = g.vertices[v] + (np.asarray(o) * box if box is not None else 0.0)
-            points.append(x)
+            source.append(int(v))
+            shift.append(np.asarray(o) * box if box is not None else np.zeros(g.dim))
         return k
 
     groups = {}
@@ -64,9 +78,9 @@ def tissue_mesh(network):
                 faces.append(np.array([point(a, b) for a, b in zip(v, o)]))
             nverts = np.unique(np.concatenate(faces)).size
             groups.setdefault((f"polyhedron{nverts}", nverts), []).append((c, faces))
-    pts = np.array(points, dtype=np.float64)
-    if g.dim == 2:
-        pts = np.column_stack([pts, np.zeros(len(pts))])
+    source = np.array(source, dtype=np.int64)
+    shift = np.array(shift, dtype=np.float64).reshape(len(source), g.dim)
+    pts = _points3(np.asarray(g.vertices, dtype=np.float64)[source] + shift)
     blocks, order = [], []
     # blocks by increasing vertex count: meshio's VTU reader splits the cell data back in
     # that order (a string order, polyhedron20 before polyhedron8, could not be read back)
@@ -77,7 +91,12 @@ def tissue_mesh(network):
         else:
             blocks.append((key[0], [faces for _, faces in members]))
         order += [c for c, _ in members]
-    return pts, blocks, np.array(order, dtype=np.int64)
+    return pts, blocks, np.array(order, dtype=np.int64), source, shift
+
+
+def _points3(x):
+    """Points as VTK wants them, 3 coordinates (2D tissues at ``z = 0``)."""
+    return x if x.shape[1] == 3 else np.column_stack([x, np.zeros(len(x))])
 
 
 def _mesh(pts, blocks, order, fields):
@@ -92,7 +111,7 @@ def _mesh(pts, blocks, order, fields):
     return meshio.Mesh(pts, [meshio.CellBlock(t, d) for t, d in blocks], cell_data=cell_data)
 
 
-def write_vtk(path, network, fields=None, *, times=None):
+def write_vtk(path, network, fields=None, *, times=None, points=None):
     """Write a tissue and its per-cell fields for ParaView.
 
     Parameters
@@ -100,12 +119,16 @@ def write_vtk(path, network, fields=None, *, times=None):
     path : str or path
         Without ``times``: the ``.vtu`` file. With ``times``: the ``.pvd`` collection; the
         frames go beside it as ``<stem>_<k>.vtu``.
-    network : cellnet.CellNetwork
-        A 2D or 3D network with a cell complex.
+    network : cellnet.CellNetwork or cellnet.CellComplex
+        A 2D or 3D network with a cell complex, or the complex itself.
     fields : dict of str -> array_like, optional
         Per-cell values, shape ``(n_cells,)``, or ``(n_times, n_cells)`` with ``times``.
     times : array_like, shape (n_times,), optional
         Output times (their unit is the caller's); one frame per time.
+    points : array_like, shape (n_times, n_vertices, dim), optional
+        With ``times``: the complex's vertex positions at each time (length), for a tissue
+        that deforms (the cells keep the complex's vertex cycles); default: its fixed
+        ``vertices`` in every frame.
 
     Returns
     -------
@@ -116,9 +139,11 @@ def write_vtk(path, network, fields=None, *, times=None):
 
     path = pathlib.Path(path)
     fields = {} if fields is None else dict(fields)
-    n = network.n_cells
-    pts, blocks, order = tissue_mesh(network)
+    pts, blocks, order, source, shift = _tissue_mesh(network)
+    n = order.size
     if times is None:
+        if points is not None:
+            raise ValueError("points: per-time vertex positions need times")
         arrays = {}
         for name, v in fields.items():
             a = np.asarray(v, dtype=np.float64)
@@ -136,11 +161,22 @@ def write_vtk(path, network, fields=None, *, times=None):
             raise ValueError(f"fields: {name!r} must have shape ({t.size}, {n}) with "
                              f"{t.size} times, got {a.shape}")
         arrays[name] = a
+    if points is not None:
+        points = np.asarray(points, dtype=np.float64)
+        nv = int(source.max()) + 1 if source.size else 0
+        if points.ndim != 3 or points.shape[0] != t.size or points.shape[1] < nv \
+                or points.shape[2] != shift.shape[1]:
+            raise ValueError(f"points: expected shape ({t.size}, n_vertices >= {nv}, "
+                             f"{shift.shape[1]}) with {t.size} times, got {points.shape}")
+        if not np.all(np.isfinite(points[:, source])):
+            k = int(np.flatnonzero(~np.isfinite(points[:, source]).all(axis=(1, 2)))[0])
+            raise ValueError(f"points: non-finite vertex positions at time index {k}")
     written = []
     entries = []
     for k, tk in enumerate(t):
         frame = path.with_name(f"{path.stem}_{k:04d}.vtu")
-        mesh = _mesh(pts, blocks, order, {name: a[k] for name, a in arrays.items()})
+        pk = pts if points is None else _points3(points[k][source] + shift)
+        mesh = _mesh(pk, blocks, order, {name: a[k] for name, a in arrays.items()})
         meshio.write(frame, mesh, file_format="vtu")
         written.append(frame)
         entries.append(f'    <DataSet timestep="{float(tk)!r}" part="0" '
@@ -152,3 +188,41 @@ def write_vtk(path, network, fields=None, *, times=None):
     os.replace(tmp, path)
     written.append(path)
     return written
+
+
+def write_vertex_vtk(path, result, geometry, fields=VERTEX_CELL_FIELDS):
+    """Write a vertex-model run for ParaView: its deforming cells over time.
+
+    One ``.vtu`` frame per output time holds the cells as polygons at that time's vertex
+    positions ``result.vertices[k]`` (length; ``z = 0``) with the chosen per-cell fields as
+    cell data; a ``.pvd`` collection at ``path`` lists the frames with their times (the
+    run's time unit), as :func:`write_vtk` does.
+
+    Parameters
+    ----------
+    path : str or path
+        The ``.pvd`` file; frames beside it as ``<stem>_<k>.vtu``.
+    result : cellnet.VertexResult
+        A run of :meth:`cellnet.VertexTissue.simulate` without divisions (the frames share
+        the complex's vertex cycles).
+    geometry : cellnet.CellComplex or cellnet.CellNetwork
+        The tissue the run was built from (its vertex numbering is the result's).
+    fields : sequence of str
+        Per-cell fields of the result to write: any of ``volume`` (length^2, unit
+        thickness), ``pressure``, ``water_potential``, ``osmotic_pressure`` (pressure).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (the ``.pvd`` last).
+    """
+    fields = list(fields)
+    for name in fields:
+        if name not in VERTEX_CELL_FIELDS:
+            raise ValueError(f"fields: {name!r} is not a per-cell field of a VertexResult; "
+                             f"expected some of {VERTEX_CELL_FIELDS}")
+    if result.divided:
+        raise ValueError("result: cells divided during the run, so the frames do not share "
+                         "one set of cells; only runs without division can be exported")
+    return write_vtk(path, geometry, {name: getattr(result, name) for name in fields},
+                     times=result.t, points=result.vertices)

@@ -430,39 +430,36 @@ def cmd_plot(args) -> int:
 
 
 def cmd_export(args) -> int:
-    """``cellnet export``: a stored network run as a ParaView time series (``.pvd`` + ``.vtu``):
-    the tissue's cells rebuilt from the scene stored in the file, the stored cell fields."""
-    import json
-
+    """``cellnet export``: a stored tissue run as a ParaView time series (``.pvd`` + ``.vtu``):
+    the model's adapter (``vtk_frames``) says what to write: the cells rebuilt from the
+    stored scene, their stored fields and, for a deforming tissue, the vertex positions."""
     import h5py
 
     from cellnet.export import write_vtk
 
-    from .models.network import build_network
-    from .storage import FIELDS
+    from .plots import read_run
+    from .registry import MODELS, adapter
 
     try:
+        model, data = read_run(args.file)
         with h5py.File(args.file, "r") as f:
-            model = f.attrs.get("model", "")
             scene = json.loads(f.attrs.get("scene", "{}"))
-            t = f["t"][...] if "t" in f else None
-            fields = {name: f[name][...] for name in FIELDS if name in f}
     except OSError as exc:
         print(f"cellnet export: cannot read {args.file}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if model != "network" or "network" not in scene or t is None:
-        print(f"cellnet export: {args.file} is not a run of model 'network' (got "
-              f"{model!r}); only tissues built from geometry can be exported", file=sys.stderr)
+    if model not in MODELS or not hasattr(adapter(model), "vtk_frames"):
+        able = [m for m in MODELS if hasattr(adapter(m), "vtk_frames")]
+        print(f"cellnet export: {args.file} is a run of model {model!r}; only runs of "
+              f"{', '.join(repr(m) for m in able)} (tissues built from geometry) can be "
+              "exported", file=sys.stderr)
         return EXIT_BAD_INPUT
-    net = build_network(scene)
-    if net.geometry is None:
-        print(f"cellnet export: the tissue of {args.file} (kind "
-              f"{scene['network'].get('kind')!r}) has no cell geometry to export",
-              file=sys.stderr)
+    try:
+        geometry, t, fields, points = adapter(model).vtk_frames(scene, data)
+    except ValueError as exc:
+        print(f"cellnet export: {args.file} cannot be exported: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    fields = {k: v for k, v in fields.items() if v.shape == (t.size, net.n_cells)}
     out = args.output or os.path.splitext(args.file)[0] + ".pvd"
-    files = write_vtk(out, net, fields, times=t)
+    files = write_vtk(out, geometry, fields, times=t, points=points)
     if not args.quiet:
         print(f"wrote {files[-1]} ({len(files) - 1} frames, fields {', '.join(fields)})")
     return EXIT_OK
@@ -577,8 +574,9 @@ def _parser(with_studies=False):
     plot.add_argument("file", help="HDF5 file written by cellnet run")
     plot.add_argument("-o", "--output", help="PNG file (default: FILE_plot.png)")
     plot.add_argument("-q", "--quiet", action="store_true")
-    export = sub.add_parser("export", help="a stored network run as a ParaView time series")
-    export.add_argument("file", help="HDF5 file written by cellnet run (model network)")
+    export = sub.add_parser("export", help="a stored tissue run as a ParaView time series")
+    export.add_argument("file", help="HDF5 file written by cellnet run (model network or "
+                                     "vertex)")
     export.add_argument("--vtk", action="store_true",
                         help="VTK unstructured grids, a .pvd of .vtu frames (the only format)")
     export.add_argument("-o", "--output", help="the .pvd file (default: FILE.pvd)")

@@ -47,7 +47,10 @@ the chain kernels (no continuum, no homogenisation).
    ``check_sweep(name, scene)`` (refuse a swept key), ``NO_SWEEP`` (a reason: the model
    cannot be swept), ``summary_lines(scene, outcome)``, ``save(path, scene, stored,
    outcome)`` (instead of ``datasets``), ``plot_run(png, scene, outcome)`` (a figure drawn
-   from the live result) and ``CHECKPOINTS = True`` (the run takes ``--checkpoint-every``).
+   from the live result), ``CHECKPOINTS = True`` (the run takes ``--checkpoint-every``) and
+   ``vtk_frames(scene, data)`` (``cellnet export --vtk``: the tissue, times, per-cell fields
+   and per-time vertex positions or None, as :func:`cellnet.write_vtk` takes them; a
+   ValueError saying why a stored run cannot be exported).
 2. Add one line to :data:`ADAPTERS` below.
 
 That is all: validation, ``cellnet run``, ``cellnet sweep``, ``cellnet plot`` and the stored

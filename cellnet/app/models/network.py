@@ -19,7 +19,7 @@ from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, check_memory, compute, final_p
                       plot, save, simulated_time)
 
 __all__ = ["SCHEMA", "CHECKPOINTS", "build", "compute", "save", "plot", "final_profiles",
-           "simulated_time", "NETWORK_KINDS"]
+           "simulated_time", "vtk_frames", "NETWORK_KINDS"]
 
 NETWORK_KINDS = ("square", "hex", "cubic", "voronoi", "chain", "label_image")
 KIND_KEYS = {
@@ -198,3 +198,21 @@ def build(scene):
                       division=phys["division"])
     except ValueError as exc:
         raise model_error(exc) from exc
+
+
+def vtk_frames(scene, data):
+    """What ``cellnet export --vtk`` writes (:func:`cellnet.write_vtk`'s arguments): the
+    tissue rebuilt from the stored scene, the output times and the stored per-cell fields;
+    fixed geometry (``points`` None). ValueError says why a run cannot be exported."""
+    from ..storage import FIELDS
+
+    if "network" not in scene or "t" not in data:
+        raise ValueError("it stores no tissue run (no scene network or no output times)")
+    net = build_network(scene)
+    if net.geometry is None:
+        raise ValueError(f"its tissue (kind {scene['network'].get('kind')!r}) has no cell "
+                         "geometry to export")
+    t = data["t"]
+    fields = {name: data[name] for name in FIELDS
+              if name in data and data[name].shape == (t.size, net.n_cells)}
+    return net, t, fields, None

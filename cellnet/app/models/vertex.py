@@ -18,7 +18,7 @@ from .network import SCHEMA as _NETWORK_SCHEMA
 from .network import _check_kind_keys, build_network
 
 __all__ = ["SCHEMA", "build", "compute", "datasets", "plot", "final_profiles",
-           "simulated_time", "cross_check"]
+           "simulated_time", "cross_check", "vtk_frames"]
 
 VERTEX_FIELDS = ("vertices", "volume", "pressure", "water_potential", "rest_length",
                  "wall_strain", "tension")
@@ -196,3 +196,27 @@ def plot(data, png):
         if values is not None:
             fig.colorbar(pc, ax=ax, shrink=0.8, label=name)
     return save_figure(fig, png)
+
+
+def vtk_frames(scene, data):
+    """What ``cellnet export --vtk`` writes (:func:`cellnet.write_vtk`'s arguments): the
+    complex rebuilt from the stored scene, the output times, the stored per-cell fields and
+    the stored vertex positions of each output (the deforming cells). ValueError says why a
+    run cannot be exported (no stored vertices, divisions, a scene that no longer rebuilds
+    the stored cells)."""
+    from cellnet.export import VERTEX_CELL_FIELDS
+
+    if "t" not in data or "vertices" not in data or "cell_vertices" not in data:
+        raise ValueError("it stores no vertex positions (add 'vertices' to output.fields)")
+    n = np.asarray(data.get("n_cells", [len(data["cell_vertices"])]))
+    if np.any(n != n[0]):
+        raise ValueError("cells divided during the run, so its outputs do not share one set "
+                         "of cells; only runs without division can be exported")
+    g = build_network(scene).geometry
+    table = np.asarray(data["cell_vertices"])
+    same = len(table) == g.n_cells and all(
+        np.array_equal(row[row >= 0], c) for row, c in zip(table, g.cell_vertices))
+    if not same:
+        raise ValueError("the stored scene does not rebuild the stored cells")
+    fields = {name: data[name] for name in VERTEX_CELL_FIELDS if name in data}
+    return g, data["t"], fields, data["vertices"]

@@ -1,0 +1,93 @@
+"""ParaView export of vertex-model runs: frames at each output's vertex positions with the
+per-cell fields, read back with meshio; ``cellnet export --vtk`` on a stored vertex run."""
+import numpy as np
+import pytest
+
+import cellnet
+from cellnet.export import tissue_mesh, write_vertex_vtk
+
+meshio = pytest.importorskip("meshio")
+
+
+@pytest.fixture(scope="module")
+def run():
+    net = cellnet.hex_lattice(3, 3)
+    Y = np.linspace(0.8, 1.2, net.n_cells)  # unequal cells: the tissue deforms
+    res = cellnet.VertexTissue(net, Y=Y, k=1.0, psi_star=0.05).simulate(
+        (0.0, 0.5), t_eval=[0.0, 0.25, 0.5])
+    return net, res
+
+
+def _cells_of(mesh):
+    """The written polygons (point arrays) and the concatenated cell data."""
+    polys = [mesh.points[ids, :2] for block in mesh.cells for ids in block.data]
+    data = {k: np.concatenate(v) for k, v in mesh.cell_data.items()}
+    return polys, data
+
+
+def test_vertex_run_frames_follow_the_vertices(tmp_path, run):
+    net, res = run
+    assert np.ptp(res.vertices[-1] - res.vertices[0]) > 1e-3  # the tissue did deform
+    files = write_vertex_vtk(tmp_path / "v.pvd", res, net.geometry)
+    assert [f.name for f in files] == ["v_0000.vtu", "v_0001.vtu", "v_0002.vtu", "v.pvd"]
+    text = files[-1].read_text()
+    assert text.count("<DataSet") == 3 and f'timestep="{float(res.t[1])!r}"' in text
+    _, _, order = tissue_mesh(net.geometry)
+    for k in range(3):
+        mesh = meshio.read(files[k])
+        assert np.all(mesh.points[:, 2] == 0.0)
+        polys, data = _cells_of(mesh)
+        assert len(polys) == net.n_cells
+        for poly, c in zip(polys, order):
+            np.testing.assert_allclose(poly, res.vertices[k][net.geometry.cell_vertices[c]],
+                                       rtol=0, atol=1e-12)
+        for name in ("volume", "pressure", "water_potential", "osmotic_pressure"):
+            np.testing.assert_allclose(data[name], getattr(res, name)[k][order], rtol=1e-14)
+
+
+def test_vertex_export_refuses_bad_arguments(tmp_path, run):
+    net, res = run
+    with pytest.raises(ValueError, match="fields: 'wall_strain'"):
+        write_vertex_vtk(tmp_path / "b.pvd", res, net.geometry, fields=["wall_strain"])
+    with pytest.raises(ValueError, match="points: expected shape"):
+        cellnet.write_vtk(tmp_path / "b.pvd", net, times=res.t, points=res.vertices[:2])
+    with pytest.raises(ValueError, match="points: per-time vertex positions need times"):
+        cellnet.write_vtk(tmp_path / "b.vtu", net, points=res.vertices)
+    assert not list(tmp_path.glob("b*"))
+
+
+def test_cellnet_export_of_a_vertex_run(tmp_path, capsys):
+    import h5py
+
+    from cellnet.app.cli import main
+
+    scene = tmp_path / "v.toml"
+    scene.write_text('model = "vertex"\n[network]\nkind = "hex"\nnx = 3\nny = 3\n'
+                     '[parameters]\nk = 1.0\npsi_star = 0.05\n[run]\nt_end = 0.5\n'
+                     'n_output = 3\n')
+    path = tmp_path / "v.h5"
+    assert main(["run", str(scene), "-o", str(path), "-q", "--no-plot"]) == 0
+    assert main(["export", str(path), "--vtk", "-q"]) == 0
+    assert (tmp_path / "v.pvd").read_text().count("<DataSet") == 3
+    with h5py.File(path, "r") as f:
+        X, p, cyc = f["vertices"][...], f["pressure"][...], f["cell_vertices"][...]
+    net = cellnet.hex_lattice(3, 3)
+    _, _, order = tissue_mesh(net.geometry)
+    for k in range(3):
+        polys, data = _cells_of(meshio.read(tmp_path / f"v_{k:04d}.vtu"))
+        for poly, c in zip(polys, order):
+            row = cyc[c]
+            np.testing.assert_allclose(poly, X[k][row[row >= 0]], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(data["pressure"], p[k][order], rtol=1e-14)
+
+    # a file that is not a run, and a run without stored vertices, are refused by name
+    bad = tmp_path / "bad.h5"
+    bad.write_text("not hdf5")
+    capsys.readouterr()
+    assert main(["export", str(bad), "--vtk", "-q"]) == 2
+    assert "cannot read" in capsys.readouterr().err
+    scene.write_text(scene.read_text() + '[output]\nfields = ["pressure"]\n')
+    assert main(["run", str(scene), "-o", str(path), "-q", "--no-plot"]) == 0
+    assert main(["export", str(path), "--vtk", "-q", "-o", str(tmp_path / "w.pvd")]) == 2
+    err = capsys.readouterr().err
+    assert "stores no vertex positions" in err and not (tmp_path / "w.pvd").exists()
