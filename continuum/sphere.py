@@ -750,6 +750,12 @@ class Sphere:
             return e["Vdot"] / (kap[:-1] + kap[1:]), e
 
         f, e = F(x)
+        if f is None:
+            raise RuntimeError(
+                f"Sphere.elastic_steady: the quasi-steady osmolyte profile of the uniform "
+                f"starting state (A={self.A}, B={self.B}, D={self.D}, N={N}) did not solve "
+                "(non-finite); the shell is too thin or too thick for this grid: change N "
+                "or the radii")
         for it in range(50):
             nf = np.max(np.abs(f))
             if nf < 1e-13 * max(1.0, abs(self.pi_a + self.psi_a), abs(self.psi_ev)):
@@ -759,6 +765,10 @@ class Sphere:
                 xk = x.copy()
                 xk[k] += scale
                 fk, _ = F(xk)
+                if fk is None:
+                    raise RuntimeError(f"Sphere.elastic_steady: Newton iteration {it} left "
+                                       "the states the model can evaluate (non-finite "
+                                       "osmolyte profile)")
                 Jm[:, k] = (fk - f) / scale
             dx = np.linalg.solve(Jm, -f)
             lam_ = 1.0

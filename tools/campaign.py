@@ -389,8 +389,32 @@ def _extreme_cases():
         cases.append(_run("extreme: cylinder", f"dynamic N={N}",
                           lambda N=N: continuum.Cylinder(1.0, 0.5).simulate((0.0, 1.0), N=N)))
     for A, B in [(1.0, 1.001), (1.0, 100.0)]:
-        cases.append(_run("extreme: sphere", f"steady A={A:g} B={B:g}",
-                          lambda A=A, B=B: continuum.Sphere(A, B).steady()))
+        cases.append(_run("extreme: sphere", f"elastic steady A={A:g} B={B:g}",
+                          lambda A=A, B=B: continuum.Sphere(A, B).elastic_steady()))
+        cases.append(_run("extreme: sphere", f"growth A={A:g} B={B:g}, 2 tau",
+                          lambda A=A, B=B: continuum.Sphere(A, B).simulate((0.0, 2.0), N=8)))
+    try:
+        from cellnet.vertex import VertexTissue
+    except ImportError:
+        VertexTissue = None
+    if VertexTissue is not None:
+        for kappa in (1e-3, 1e3):
+            cases.append(_run("extreme: vertex", f"hex 6x6 kappa={kappa:g}",
+                              lambda kappa=kappa: VertexTissue(
+                                  cellnet.hex_lattice(6, 6), kappa=kappa, kappa_outer=1.0,
+                                  psi_outer=0.05).simulate((0.0, 1.0))))
+    try:
+        from continuum.field import HydraulicField
+        from continuum.meshes import rectangle
+    except ImportError:
+        HydraulicField = None
+    if HydraulicField is not None:
+        for K in (1e-4, 1e4):
+            cases.append(_run("extreme: field", f"40x40 mesh K={K:g}",
+                              lambda K=K: HydraulicField(
+                                  rectangle(np.linspace(0, 1, 41), np.linspace(0, 1, 41)),
+                                  K=K, k=1.0, psi_star=0.05).simulate((0.0, 1.0),
+                                                                      strain0=0.02)))
     for k in (1e-3, 1e3):
         cases.append(_run("extreme: steady", f"self_similar k={k:g}",
                           lambda k=k: continuum.self_similar(continuum.step_stiffness(0.3),
@@ -423,6 +447,14 @@ def _finite(obj, depth=0):
     return True
 
 
+def names(word, text):
+    """True when ``text`` names ``word``: it occurs not preceded by a letter, digit or
+    underscore (case-sensitive, so the parameter ``E`` is not found in "bad value")."""
+    import re
+
+    return re.search(rf"(?<![A-Za-z0-9_]){re.escape(word)}", text) is not None
+
+
 def judge(case, outcome):
     """``(verdict, note)`` for a case and what happened: ``("returned", result)`` or
     ``("raised", exception)``."""
@@ -433,12 +465,15 @@ def judge(case, outcome):
             return "wrong", "accepted"
         if isinstance(value, (ValueError, TypeError)):
             text = str(value)
-            if word.lower() in text.lower():
+            if names(word, text):
                 return "clear", text.splitlines()[0][:100]
             return "wrong", f"{type(value).__name__} not naming {word!r}: {text[:100]}"
         return "wrong", f"{type(value).__name__}: {str(value)[:100]}"
     # run cases
     if kind == "returned":
+        message = str(getattr(value, "message", "") or "")
+        if getattr(value, "success", True) is False and len(message) > 20:
+            return "clear", f"success False: {message[:100]}"  # reported, with the reason
         ok = getattr(value, "success", True) and _finite(value)
         stats = getattr(value, "stats", None) or {}
         balance = stats.get("water_balance_error") if isinstance(stats, dict) else None
@@ -579,7 +614,7 @@ def _cli_cases(tmp, timeout):
         case = Case("cli: malformed scenes", label, None, ("refuse", word))
         if rc is None:
             verdict, note = "hang", f"no exit in {timeout:g} s"
-        elif rc == 2 and word.lower() in (err + out).lower():
+        elif rc == 2 and names(word, err + out):
             verdict, note = "clear", (err.strip().splitlines() or [""])[-1][:100]
         else:
             verdict, note = "wrong", f"exit {rc}: {(err.strip().splitlines() or [''])[-1][:100]}"
@@ -596,10 +631,19 @@ def _cli_cases(tmp, timeout):
         fh.write(os.urandom(4096))
     plain = os.path.join(tmp, "plain.h5")
     _cellnet(["run", scene, "-o", plain, "-q"], tmp, timeout)
-    for label, args, word in [
-            ("-o in a read-only folder", ["run", scene, "-o", os.path.join(ro, "x.h5")],
-             "writ"),
+    read_only = [("-o in a read-only folder", ["run", scene, "-o", os.path.join(ro, "x.h5")],
+                  "writ")] if os.geteuid() != 0 else []  # root writes into read-only folders
+    for label, args, word in read_only + [
             ("-o an existing folder", ["run", scene, "-o", tmp], "folder"),
+            ("--checkpoint-every 0", ["run", scene, "--checkpoint-every", "0"],
+             "checkpoint-every"),
+            ("--checkpoint-every for a rod",
+             ["run", "rod-competition", "--checkpoint-every", "5"], "checkpoints"),
+            ("compare --set of an unknown knob", ["compare", "competition", "-o", tmp,
+                                                  "--set", "hx=1"], "unknown"),
+            ("compare tissue without a tissue", ["compare", "tissue", "-o", tmp],
+             "--tissue"),
+            ("plot of a garbage file", ["plot", garbage], "cannot read"),
             ("-o in a missing folder", ["run", scene, "-o", os.path.join(tmp, "no", "x.h5")],
              "folder"),
             ("--restart a garbage file", ["run", "--restart", garbage], "checkpoint"),
@@ -614,7 +658,7 @@ def _cli_cases(tmp, timeout):
         case = Case("cli: arguments and files", label, None, ("refuse", word))
         if rc is None:
             verdict, note = "hang", f"no exit in {timeout:g} s"
-        elif rc == 2 and word.lower() in (err + out).lower():
+        elif rc == 2 and names(word, err + out):
             verdict, note = "clear", (err.strip().splitlines() or [""])[-1][:100]
         else:
             verdict, note = "wrong", f"exit {rc}: {(err.strip().splitlines() or [''])[-1][:100]}"

@@ -173,3 +173,10 @@ def test_anisotropy_of_a_vector_is_refused_by_name():
 
     with pytest.raises(ValueError, match="^K: a permeability tensor must be a square"):
         anisotropy([1.0, 2.0])
+
+
+def test_sphere_thin_shell_says_why_instead_of_a_type_error():
+    from continuum import Sphere
+
+    with pytest.raises(RuntimeError, match="^Sphere.elastic_steady: the quasi-steady"):
+        Sphere(1.0, 1.001).elastic_steady()
