@@ -29,8 +29,8 @@ def _available_memory():
 
 
 #: Doubles per cell a run holds besides its outputs: parameters, state, Rodas4 stages,
-#: walls and (2D/3D) the sparse factorisation of the stage matrix (measured order of
-#: magnitude; an estimate to refuse what cannot fit, not a budget).
+#: walls and (2D/3D) the sparse factorisation of the stage matrix. A rough allowance, not
+#: measured: it serves to refuse what cannot fit (1e9 cells), not as a memory budget.
 WORKING_DOUBLES = {1: 80, 2: 400, 3: 2000}
 
 
