@@ -80,7 +80,14 @@ def test_cellnet_export_of_a_vertex_run(tmp_path, capsys):
             np.testing.assert_allclose(poly, X[k][row[row >= 0]], rtol=0, atol=1e-12)
         np.testing.assert_allclose(data["pressure"], p[k][order], rtol=1e-14)
 
-    # a file that is not a run, and a run without stored vertices, are refused by name
+    # stored cells the stored scene does not rebuild, a file that is not a run and a run
+    # without stored vertices are refused by name, before anything is written
+    with h5py.File(path, "r+") as f:
+        f["cell_vertices"][0] = np.roll(f["cell_vertices"][0], 1)
+    capsys.readouterr()
+    assert main(["export", str(path), "--vtk", "-q", "-o", str(tmp_path / "r.pvd")]) == 2
+    assert "does not rebuild the stored cells" in capsys.readouterr().err
+    assert not list(tmp_path.glob("r*"))
     bad = tmp_path / "bad.h5"
     bad.write_text("not hdf5")
     capsys.readouterr()
@@ -91,3 +98,27 @@ def test_cellnet_export_of_a_vertex_run(tmp_path, capsys):
     assert main(["export", str(path), "--vtk", "-q", "-o", str(tmp_path / "w.pvd")]) == 2
     err = capsys.readouterr().err
     assert "stores no vertex positions" in err and not (tmp_path / "w.pvd").exists()
+
+
+def test_divided_vertex_run_is_refused(tmp_path, capsys):
+    from cellnet import scene as scenes
+    from cellnet.app.cli import main
+    from cellnet.app.models.network import build_network
+
+    sc = scenes.validate_scene({
+        "model": "vertex", "network": {"kind": "hex", "nx": 4, "ny": 3},
+        "parameters": {"Y": {"type": "step", "axis": 0, "at": 2.0, "left": 1.0,
+                             "right": 0.6}, "k": 2.0, "psi_star": 0.3, "tau": 0.5,
+                       "e_star": 0.01},
+        "physics": {"division": True}, "run": {"t_end": 1.5, "n_output": 4,
+                                               "strain0": 0.05}})
+    outcome = scenes.compute(sc)
+    assert outcome.ok and outcome.summary["divisions"] > 0
+    with pytest.raises(ValueError, match="result: cells divided"):
+        write_vertex_vtk(tmp_path / "d.pvd", outcome.result, build_network(sc))
+    path = tmp_path / "d.h5"
+    scenes.save_outcome(path, sc, outcome)
+    capsys.readouterr()
+    assert main(["export", str(path), "--vtk", "-q"]) == 2
+    assert "cells divided" in capsys.readouterr().err
+    assert not list(tmp_path.glob("d*.vtu")) and not (tmp_path / "d.pvd").exists()
