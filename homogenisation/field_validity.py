@@ -41,7 +41,7 @@ With ``isotropic=True`` the continuum uses ``K = kappa l I`` (the cell-size gues
 ignores the cell shape) instead: for elongated cells that error does not shrink with ``l``.
 
 Measured (default scene, ``rtol = 1e-8``; RMS pressure error ``err_p_rms``)
--------------------------------------------------------------------------
+---------------------------------------------------------------------------
 - rectangles 4:1 (``n = 64``), ``l/L_h = 1/2 ... 1/16``: 1.1e-2, 5.0e-3, 1.2e-3, 3.1e-4,
   fitted order 2.0 (max error 1.7, growth 1.9); with ``K = kappa l I`` (``n = 32``):
   7.5e-2, 8.1e-2, 8.3e-2 at ``1/2 ... 1/8``, no convergence (the anisotropy is 4);
