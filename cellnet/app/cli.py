@@ -27,6 +27,10 @@
     maps (cylinder; profiles over time and the elongation rate for a dynamic one), the
     steady competition and tip-growth profiles (self-similar, tip), the turgor profiles and
     radii of the hollow sphere (sphere), the convergence table (comparison).
+``cellnet plot FILE --field NAME --times T [T ...] [-o PNG]``
+    A stored 2D tissue run drawn as its cells, coloured by a stored field at the stored
+    times nearest to those asked: a grid of panels, one colour range, one colour bar in the
+    field's unit.
 ``cellnet info``
     Versions, numba threading layer and cache location.
 ``cellnet bench [ARGS...]``
@@ -421,7 +425,19 @@ def cmd_plot(args) -> int:
         print(f"cellnet plot: cannot read {args.file}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     out = args.output or os.path.splitext(args.file)[0] + "_plot.png"
-    if not plot_file(args.file, out):
+    if (args.field is None) != (args.times is None):
+        print("cellnet plot: --field and --times go together (a field drawn on the cells "
+              "at those times)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.field is not None:
+        from .plots import FieldPlotError, plot_field_file
+
+        try:
+            plot_field_file(args.file, out, args.field, args.times)
+        except FieldPlotError as exc:
+            print(f"cellnet plot: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    elif not plot_file(args.file, out):
         print(f"cellnet plot: nothing to draw in {args.file}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if not args.quiet:
@@ -573,6 +589,11 @@ def _parser(with_studies=False):
     plot = sub.add_parser("plot", help="standard figures of a stored run")
     plot.add_argument("file", help="HDF5 file written by cellnet run")
     plot.add_argument("-o", "--output", help="PNG file (default: FILE_plot.png)")
+    plot.add_argument("--field", help="draw a 2D tissue as its cells coloured by this stored "
+                      "field (e.g. pressure), with --times")
+    plot.add_argument("--times", type=float, nargs="+", metavar="T",
+                      help="with --field: one panel per time (the nearest stored output "
+                           "time), one shared colour range")
     plot.add_argument("-q", "--quiet", action="store_true")
     export = sub.add_parser("export", help="a stored tissue run as a ParaView time series")
     export.add_argument("file", help="HDF5 file written by cellnet run (model network or "

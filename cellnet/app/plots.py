@@ -54,3 +54,104 @@ def plot_file(path, png) -> bool:
     if model not in MODELS:  # files of older versions: drawn as networks
         model = "network"
     return bool(adapter(model).plot(data, png))
+
+
+class FieldPlotError(ValueError):
+    """A ``cellnet plot --field/--times`` request the stored run cannot answer (a field it
+    does not store, a time outside the run, a run without cells to draw)."""
+
+
+class StoredCells:
+    """The cells of a stored 2D run (``/network/cell_polygon_points`` and
+    ``cell_polygon_start``) in the shape :func:`cellnet.draw_tissue` reads a network in:
+    ``dim``, ``n_cells`` and ``geometry.cell_polygon(c)``; no network is rebuilt."""
+
+    dim = 2
+
+    def __init__(self, points, start):
+        self.points = np.asarray(points, dtype=np.float64)
+        self.start = np.asarray(start, dtype=np.int64)
+        self.n_cells = self.start.size - 1
+        self.geometry = self
+
+    def cell_polygon(self, c):
+        """The vertices of cell ``c``, ``(k, 2)``, counter-clockwise."""
+        return self.points[self.start[c]:self.start[c + 1]]
+
+
+def nearest_times(t, asked, *, rtol=1e-9):
+    """Indices of the stored times ``t`` nearest to each of ``asked`` (in the asked order).
+
+    Raises
+    ------
+    FieldPlotError
+        A time before the first or after the last stored time (beyond ``rtol`` of the run's
+        span), or a run without stored times.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    if t.size == 0:
+        raise FieldPlotError("the run stores no output times")
+    slack = rtol * max(t[-1] - t[0], abs(t[-1]), 1.0)
+    asked = np.asarray(asked, dtype=np.float64).ravel()
+    outside = asked[(asked < t[0] - slack) | (asked > t[-1] + slack) | ~np.isfinite(asked)]
+    if outside.size:
+        raise FieldPlotError(f"--times: {', '.join(f'{x:g}' for x in outside)} outside the "
+                             f"run (stored times {t[0]:g} to {t[-1]:g})")
+    return np.abs(t[None, :] - asked[:, None]).argmin(axis=1)
+
+
+def field_figure(path, field, times, *, ncols=3):
+    """The 2D tissue of a stored run drawn as its cells, coloured by ``field`` at the stored
+    times nearest to ``times``: a grid of panels with one colour range and one colour bar
+    labelled ``"field [unit]"`` (the dataset's ``units`` attribute), axes in the run's length
+    unit. The model's adapter says which fields it can draw (its ``cell_fields(data)`` hook).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    FieldPlotError
+        The run's model draws no cells, the run stores no cell polygons, ``field`` is not one
+        of the drawable fields (they are listed), or a time lies outside the run.
+    """
+    import json
+
+    import h5py
+
+    from cellnet.drawing import draw_tissue_series
+
+    model, data = read_run(path)
+    if model not in MODELS:  # files of older versions: drawn as networks
+        model = "network"
+    hook = getattr(adapter(model), "cell_fields", None)
+    if hook is None:
+        able = [m for m in MODELS if hasattr(adapter(m), "cell_fields")]
+        raise FieldPlotError(f"{path} is a run of model {model!r}; only runs of "
+                             f"{', '.join(repr(m) for m in able)} are drawn as cells with "
+                             "--field/--times")
+    cells, fields = hook(data)
+    if field not in fields:
+        raise FieldPlotError(f"--field: {field!r} is not a stored cell field of {path} "
+                             f"(available: {', '.join(fields) or 'none'})")
+    k = nearest_times(data["t"], times)
+    with h5py.File(path, "r") as f:
+        unit = f[field].attrs.get("units", "")
+        time_unit = f["t"].attrs.get("units", "")
+        length_unit = json.loads(f.attrs.get("units", "{}")).get("length", "")
+    time_unit = _text(time_unit)
+    pyplot()  # the Agg backend before draw_tissue_series makes its figure
+    return draw_tissue_series(cells, fields[field][k], data["t"][k], ncols=ncols, label=field,
+                              units=_text(unit), length_unit=_text(length_unit),
+                              # "t = 1" rather than "t = 1 1" in dimensionless runs
+                              time_unit=None if time_unit in ("", "1") else time_unit)
+
+
+def _text(attr):
+    return attr.decode() if isinstance(attr, bytes) else str(attr)
+
+
+def plot_field_file(path, png, field, times) -> bool:
+    """:func:`field_figure` written to ``png``; True."""
+    return save_figure(field_figure(path, field, times), png)

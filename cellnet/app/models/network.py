@@ -19,7 +19,7 @@ from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, check_memory, compute, final_p
                       plot, save, simulated_time)
 
 __all__ = ["SCHEMA", "CHECKPOINTS", "build", "compute", "save", "plot", "final_profiles",
-           "simulated_time", "vtk_frames", "NETWORK_KINDS"]
+           "simulated_time", "vtk_frames", "cell_fields", "NETWORK_KINDS"]
 
 NETWORK_KINDS = ("square", "hex", "cubic", "voronoi", "chain", "label_image")
 KIND_KEYS = {
@@ -216,3 +216,20 @@ def vtk_frames(scene, data):
     fields = {name: data[name] for name in FIELDS
               if name in data and data[name].shape == (t.size, net.n_cells)}
     return net, t, fields, None
+
+
+def cell_fields(data):
+    """What ``cellnet plot --field/--times`` draws: the stored cells of a 2D tissue
+    (:class:`cellnet.app.plots.StoredCells`) and the stored per-cell fields, name ->
+    ``(n_t, n_cells)``. FieldPlotError if the run stores no cell polygons (chains, 3D
+    tissues, label images, graph-only networks)."""
+    from ..plots import FieldPlotError, StoredCells
+    from ..storage import FIELDS
+
+    if "network/cell_polygon_points" not in data or "t" not in data:
+        raise FieldPlotError("the run stores no cell polygons (only 2D tissues built from "
+                             "geometry are drawn as cells)")
+    cells = StoredCells(data["network/cell_polygon_points"], data["network/cell_polygon_start"])
+    shape = (data["t"].size, cells.n_cells)
+    return cells, {name: data[name] for name in FIELDS
+                   if name in data and data[name].shape == shape}
