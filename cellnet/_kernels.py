@@ -104,6 +104,48 @@ C_JACOBIANS = 4    # Jacobian evaluations (one per tried step)
 C_EXCHANGED = 5    # water taken up from the outside so far (volume), the ledger
 N_COUNTERS = 6
 
+# Rows of the Jacobian-pieces array ``jac`` and the stage-coefficients array ``coef``. The
+# chain and the network paths lay them out differently (the chain keeps only what its fused
+# sweeps read again, and stores 1/W instead of W), so each path has its own names:
+#
+#   array   path     row  name        holds
+#   jac     network  0    NJ_WV       wV = dpsi/dV                       [pressure/volume]
+#   jac     network  1    NJ_WG       wG = dpsi/dG                       [pressure/volume]
+#   jac     network  2    NJ_DV       dV, exchange part of d(dV/dt)/dV    [1/time]
+#   jac     network  3    NJ_DG       dG, exchange part of d(dV/dt)/dG    [1/time]
+#   jac     network  4    NJ_GV       gV = d(dG/dt)/dV                   [1/time]
+#   jac     network  5    NJ_GG       gG = d(dG/dt)/dG                   [1/time]
+#   jac     chain    0    J_WG        wG (as NJ_WG)
+#   jac     chain    1    J_DV        dV (as NJ_DV; 0 without exchange)
+#   jac     chain    2    J_DG        dG (as NJ_DG; 0 without exchange)
+#   coef    network  0    NCF_INV     1/(sigma - gG)                     [time]
+#   coef    network  1    NCF_M       m = gV/(sigma - gG)                [-]
+#   coef    network  2    NCF_W       W = wV + wG m                      [pressure/volume]
+#   coef    network  3    NCF_S       s = (sigma - dV - dG m)/W          [volume/(time pressure)]
+#   coef    chain    0    CF_INV      1/(sigma - gG) (as NCF_INV)
+#   coef    chain    1    CF_M        m (as NCF_M)
+#   coef    chain    2    CF_INV_W    1/W
+NJ_WV = 0
+NJ_WG = 1
+NJ_DV = 2
+NJ_DG = 3
+NJ_GV = 4
+NJ_GG = 5
+N_NJ = 6
+J_WG = 0
+J_DV = 1
+J_DG = 2
+N_J = 3
+NCF_INV = 0
+NCF_M = 1
+NCF_W = 2
+NCF_S = 3
+N_NCF = 4
+CF_INV = 0
+CF_M = 1
+CF_INV_W = 2
+N_CF = 3
+
 # status codes of the compiled time loop
 STATUS_DONE = 0
 STATUS_DIVISION = 1      # a cell reached twice its birth size: the caller divides it
@@ -236,7 +278,7 @@ def jacobian_diagonals(V, G, P, osm_conserved, green, jac):
 
     With ``L`` the conductance Laplacian, the Jacobian of the model is
     ``J_VV = L diag(wV) + diag(dV)``, ``J_VG = L diag(wG) + diag(dG)``,
-    ``J_GV = diag(gV)``, ``J_GG = diag(gG)``. Fills ``jac`` (6, n) with rows
+    ``J_GV = diag(gV)``, ``J_GG = diag(gG)``. Fills ``jac`` (N_NJ, n) with rows (``NJ_*``)
     ``wV = dpsi/dV``, ``wG = dpsi/dG``, ``dV``, ``dG`` (exchange terms), ``gV``, ``gG``.
     """
     for i in range(V.size):
@@ -254,12 +296,12 @@ def jacobian_diagonals(V, G, P, osm_conserved, green, jac):
         kb = P[P_K, i]
         out = kb * V[i] + P[P_CE, i]
         g, dg = growth_rate(a, P[P_EPS_STAR, i], P[P_INV_TAU, i], green)
-        jac[0, i] = wV
-        jac[1, i] = wG
-        jac[2, i] = kb * (P[P_PSI_STAR, i] - psi) - out * wV
-        jac[3, i] = -out * wG
-        jac[4, i] = dg
-        jac[5, i] = g - a * dg
+        jac[NJ_WV, i] = wV
+        jac[NJ_WG, i] = wG
+        jac[NJ_DV, i] = kb * (P[P_PSI_STAR, i] - psi) - out * wV
+        jac[NJ_DG, i] = -out * wG
+        jac[NJ_GV, i] = dg
+        jac[NJ_GG, i] = g - a * dg
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -284,7 +326,7 @@ def stage_coefficients(jac, sigma, coef):
     ``(sigma - D) K_V - L (W K_V) = R_V + L(wG Q) + dG Q`` with ``Q = R_G/(sigma - gG)``,
     ``m = gV/(sigma - gG)``, ``W = wV + wG m``, ``D = dV + dG m``. In ``x = W K_V`` the matrix is
     ``diag(s) - L`` with ``s = (sigma - D)/W``, symmetric positive definite when ``s > 0``.
-    Fills ``coef`` (4, n) with rows ``1/(sigma - gG)``, ``m``, ``W``, ``s``.
+    Fills ``coef`` (N_NCF, n) with rows (``NCF_*``) ``1/(sigma - gG)``, ``m``, ``W``, ``s``.
 
     Returns
     -------
@@ -294,13 +336,14 @@ def stage_coefficients(jac, sigma, coef):
     """
     ok = True
     for i in range(jac.shape[1]):
-        inv, m, W, s, good = reduced_coefficients(sigma, jac[0, i], jac[1, i], jac[2, i],
-                                                  jac[3, i], jac[4, i], jac[5, i])
+        inv, m, W, s, good = reduced_coefficients(sigma, jac[NJ_WV, i], jac[NJ_WG, i],
+                                                  jac[NJ_DV, i], jac[NJ_DG, i],
+                                                  jac[NJ_GV, i], jac[NJ_GG, i])
         ok = ok and good
-        coef[0, i] = inv
-        coef[1, i] = m
-        coef[2, i] = W
-        coef[3, i] = s
+        coef[NCF_INV, i] = inv
+        coef[NCF_M, i] = m
+        coef[NCF_W, i] = W
+        coef[NCF_S, i] = s
     return ok
 
 
@@ -345,9 +388,10 @@ def chain_setup(V, G, cond, P, pstep, osm_conserved, green, exchange, sigma, jac
     LU factorisation of ``diag(s) - L`` (diagonal ``s_i + c_{i-1} + c_i``, off-diagonals
     ``-c_i``), fused so that a step reads the state and the parameters once.
 
-    Fills ``jac`` (3, n) with rows ``wG = dpsi/dG``, ``dV``, ``dG`` (the exchange parts of
-    the Jacobian, zero when ``exchange`` is false), ``coef`` (3, n) with rows
-    ``1/(sigma - gG)``, ``m`` and ``1/W`` (see :func:`stage_coefficients`), the inverse pivots
+    Fills ``jac`` (N_J, n) with rows (``J_*``) ``wG = dpsi/dG``, ``dV``, ``dG`` (the exchange
+    parts of the Jacobian, zero when ``exchange`` is false), ``coef`` (N_CF, n) with rows
+    (``CF_*``) ``1/(sigma - gG)``, ``m`` and ``1/W`` (see :func:`stage_coefficients`), the
+    inverse pivots
     ``diag_inv`` and the normalised super-diagonal ``upper``. ``pstep`` is the
     output of :func:`parameter_steps`.
 
@@ -382,12 +426,12 @@ def chain_setup(V, G, cond, P, pstep, osm_conserved, green, exchange, sigma, jac
         inv, m, W, s, good = reduced_coefficients(sigma, wV, wG, dV, dG, dg, g - a * dg)
         ok = ok and good
         inv_W = 1.0 / W
-        jac[0, i] = wG
-        jac[1, i] = dV
-        jac[2, i] = dG
-        coef[0, i] = inv
-        coef[1, i] = m
-        coef[2, i] = inv_W
+        jac[J_WG, i] = wG
+        jac[J_DV, i] = dV
+        jac[J_DG, i] = dG
+        coef[CF_INV, i] = inv
+        coef[CF_M, i] = m
+        coef[CF_INV_W, i] = inv_W
         d = s
         if i > 0:
             d += cond[i - 1] * (1.0 + prev_upper)  # d_i - c_{i-1}^2 / pivot_{i-1}
@@ -482,11 +526,11 @@ def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, pstep, osm_conserved, green,
                                    P[P_INV_TAU, j * pstep[P_INV_TAU]], green)
                 rv_n = q_n + rv * inv_h
                 rg = yg * g + rg * inv_h
-            Q_n = rg * coef[0, j]
-            u_n = jac[0, j] * Q_n
+            Q_n = rg * coef[CF_INV, j]
+            u_n = jac[J_WG, j] * Q_n
         if j > 0:
             i = j - 1
-            b = rv_c + jac[2, i] * Q_c
+            b = rv_c + jac[J_DG, i] * Q_c
             if i > 0:
                 b += cond[i - 1] * (psi_p - psi_c + u_p - u_c + y_prev)
             if j < n:
@@ -515,12 +559,12 @@ def chain_stage(s, V, G, KV, KG, fV0, fG0, cond, P, pstep, osm_conserved, green,
             if abs(xi) < FLUSH_TINY:
                 xi = 0.0
         nxt = xi
-        kv = xi * coef[2, i]
-        kg = Q[i] + coef[1, i] * kv
+        kv = xi * coef[CF_INV_W, i]
+        kg = Q[i] + coef[CF_M, i] * kv
         KVs[i] = kv
         KGs[i] = kg
         if exchange:
-            lin += jac[1, i] * kv + jac[2, i] * kg
+            lin += jac[J_DV, i] * kv + jac[J_DG, i] * kg
     return True, flux, lin
 
 
@@ -531,18 +575,18 @@ def stage_rhs_reduce(jac, coef, RV, RG, Q, b):
     The caller adds ``L (wG Q)`` to ``b`` (it owns the Laplacian).
     """
     for i in range(RV.size):
-        q = RG[i] * coef[0, i]
+        q = RG[i] * coef[NCF_INV, i]
         Q[i] = q
-        b[i] = RV[i] + jac[3, i] * q
+        b[i] = RV[i] + jac[NJ_DG, i] * q
 
 
 @njit(cache=True)
 def stage_back_substitute(coef, Q, x, KV, KG):
     """Second half of a stage solve: ``K_V = x/W``, ``K_G = Q + m K_V``."""
     for i in range(x.size):
-        kv = x[i] / coef[2, i]
+        kv = x[i] / coef[NCF_W, i]
         KV[i] = kv
-        KG[i] = Q[i] + coef[1, i] * kv
+        KG[i] = Q[i] + coef[NCF_M, i] * kv
 
 
 @njit(cache=True)
@@ -913,7 +957,7 @@ def chain_integrate(V, G, cond, P, osm_conserved, green, t, t_end, h, rtol, atol
     """
     n = V.size
     problem = ChainProblem(cond, P, parameter_steps(P), osm_conserved, green, has_exchange(P),
-                           np.empty((3, n)), np.empty((3, n)), np.empty(n),
+                           np.empty((N_J, n)), np.empty((N_CF, n)), np.empty(n),
                            np.empty(max(n - 1, 1)), np.empty(n), np.empty(n), np.empty(n))
     return rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out,
                            out_V, out_G, birth_G, divide, max_steps, counters, A, C, M, gamma,
@@ -953,7 +997,7 @@ def network_setup(p, V, G, sigma):
     if not stage_coefficients(p.jac, sigma, p.coef):
         return False
     for i in range(V.size):
-        p.Ax[p.diag_pos[i]] = p.coef[3, i] + p.degree[i]
+        p.Ax[p.diag_pos[i]] = p.coef[NCF_S, i] + p.degree[i]
     bad = ldl_refactor(V.size, p.Ap, p.Ai, p.Ax, p.Lp, p.Li, p.Lx, p.Rp, p.Rc, p.Rpos, p.D,
                        p.Dinv, p.fwork)
     p.pivot[0] = bad
@@ -1009,14 +1053,14 @@ def network_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
     for e in range(p.edges.shape[0]):
         i = p.edges[e, 0]
         j = p.edges[e, 1]
-        f = p.cond[e] * (jac[1, j] * Q[j] - jac[1, i] * Q[i])
+        f = p.cond[e] * (jac[NJ_WG, j] * Q[j] - jac[NJ_WG, i] * Q[i])
         b[i] += f
         b[j] -= f
     ldl_solve(n, p.Lp, p.Li, p.Lx, p.Dinv, p.perm, b, p.x, p.work)
     stage_back_substitute(coef, Q, p.x, KV[s], KG[s])
     lin = 0.0
     for i in range(n):
-        lin += jac[2, i] * KV[s, i] + jac[3, i] * KG[s, i]
+        lin += jac[NJ_DV, i] * KV[s, i] + jac[NJ_DG, i] * KG[s, i]
     return True, flux, lin
 
 
@@ -1033,8 +1077,8 @@ def network_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, h, r
     otherwise as :func:`rodas_integrate`.
     """
     n = V.size
-    problem = NetworkProblem(edges, cond, P, osm_conserved, green, np.empty((6, n)),
-                             np.empty((4, n)), np.empty(n), np.empty(n), np.empty(n),
+    problem = NetworkProblem(edges, cond, P, osm_conserved, green, np.empty((N_NJ, n)),
+                             np.empty((N_NCF, n)), np.empty(n), np.empty(n), np.empty(n),
                              np.empty(n), np.empty(n), np.empty(n), perm, Ap, Ai, Ax,
                              diag_pos, degree, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, work,
                              pivot)
@@ -1073,7 +1117,7 @@ def _stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma, osm_con
                 rq += C[s, j] / h * kQ[j]
         lin = 0.0
         for i in range(n):
-            lin += jac[2, i] * KV[s, i] + jac[3, i] * KG[s, i]
+            lin += jac[NJ_DV, i] * KV[s, i] + jac[NJ_DG, i] * KG[s, i]
         kQ[s] = (rq + lin) / sigma
         total += M[s] * kQ[s]
     return total

@@ -330,8 +330,8 @@ def _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state
     fV0, fG0, psi = np.empty(n), np.empty(n), np.empty(n)
     RV, RG = np.empty(n), np.empty(n)
     Q, b = np.empty(n), np.empty(n)
-    jac = np.empty((6, n))
-    coef = np.empty((4, n))
+    jac = np.empty((K.N_NJ, n))
+    coef = np.empty((K.N_NCF, n))
     V1, G1 = np.empty(n), np.empty(n)
     ex_stage = np.zeros(ns)
     counters = state.counters
@@ -364,7 +364,7 @@ def _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state
             last_rejected = True
             counters[1] += 1
             continue
-        solver.factor(coef[3])
+        solver.factor(coef[K.NCF_S])
         physical = True
         for s in range(ns):
             if s == 0:
@@ -382,7 +382,7 @@ def _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state
                 RV += (C[s, :s] / h) @ KV[:s]
                 RG += (C[s, :s] / h) @ KG[:s]
             K.stage_rhs_reduce(jac, coef, RV, RG, Q, b)
-            b += lap @ (jac[1] * Q)
+            b += lap @ (jac[K.NJ_WG] * Q)
             x = solver.solve(b)
             K.stage_back_substitute(coef, Q, x, KV[s], KG[s])
             counters[2] += 1
