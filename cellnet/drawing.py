@@ -20,15 +20,19 @@ def cell_polygons(network):
     Raises
     ------
     ValueError
-        ``network`` is not 2D or carries no cell complex (a graph-only network).
+        ``network`` is not 2D or carries neither a cell complex nor outlines (a graph-only
+        network).
     """
     g = getattr(network, "geometry", None)
     if network.dim != 2:
         raise ValueError(f"network: draw_tissue draws 2D tissues (got dim {network.dim}); "
                          f"export 3D tissues with cellnet.export.write_vtk")
     if g is None:
+        outlines = getattr(network, "outlines", None)
+        if outlines is not None:
+            return [np.asarray(q) for q in outlines]
         raise ValueError("network: has no cell geometry (built from a graph); only networks "
-                         "built from geometry can be drawn as cells")
+                         "built from geometry or a label image can be drawn as cells")
     return [g.cell_polygon(c) for c in range(g.n_cells)]
 
 

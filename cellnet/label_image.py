@@ -29,6 +29,12 @@ Outer walls
     faces normal to ``d``, so the weights sum to ``dA sum_d n_d^2 = dA``.
 Distances
     Between the centroids of the two cells (through the periodic image for ``periodic``).
+Outlines (2D, not periodic)
+    For drawing only (:attr:`cellnet.CellNetwork.outlines`): each cell's boundary as the
+    marching-squares contour of its indicator at level 1/2 (:func:`skimage.measure.find_contours`
+    on the cell's bounding box), counter-clockwise, in the same coordinates as the centroids.
+    Neighbouring cells' contours run along the same line midway between their pixel centres.
+    No measure of the network is taken from them.
 
 Hand-written here: the face bookkeeping (a vectorised comparison of each voxel with its
 neighbour along each axis, grouped by label pair with :func:`numpy.unique`), the oriented
@@ -335,9 +341,45 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     from .network import CellNetwork, _canonical
 
     edges, offset = _canonical(edges, offset)
+    outlines = cell_outlines(idx, n, h) if dim == 2 and not periodic else None
     return CellNetwork(volume, position, edges, area, distance,
                        outer_area=None if periodic else outer, periodic=periodic,
-                       lattice_vectors=np.diag(box) if periodic else None, offset=offset)
+                       lattice_vectors=np.diag(box) if periodic else None, offset=offset,
+                       outlines=outlines)
+
+
+def cell_outlines(idx, n, spacing):
+    """Counter-clockwise outline of each cell of a 2D image of cell indices, ``[L]``.
+
+    Parameters
+    ----------
+    idx : ndarray of int, shape (n0, n1)
+        Cell index per pixel, ``-1`` for background.
+    n : int
+        Number of cells (every index ``0..n-1`` occurs, each cell in one piece).
+    spacing : ndarray, shape (2,)
+        Pixel size along each axis, ``[L]``.
+
+    Returns
+    -------
+    list of ndarray, shape (k, 2)
+        Cell ``c``'s boundary: the longest level-1/2 contour of its indicator, pixel
+        ``(i0, i1)`` centred at ``(i + 1/2) * spacing``.
+    """
+    import scipy.ndimage
+    from skimage.measure import find_contours
+
+    outlines = []
+    for c, box in enumerate(scipy.ndimage.find_objects(idx + 1, max_label=n)):
+        # one pixel of margin so that the contour of a cell on the border closes
+        mask = np.pad(idx[box] == c, 1).astype(np.float64)
+        q = max(find_contours(mask, 0.5), key=len)[:-1]
+        q = (q - 1.0 + [box[0].start, box[1].start] + 0.5) * spacing
+        x, y = q[:, 0], q[:, 1]
+        if np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)) < 0.0:
+            q = q[::-1]
+        outlines.append(np.ascontiguousarray(q))
+    return outlines
 
 
 def _background_normals(bg, h, smoothing):

@@ -222,6 +222,23 @@ def _find_duplicate(n, edges, offset, use_offset):
     return int(walls[0]), int(walls[1])
 
 
+def _check_outlines(outlines, n, dim):
+    """``outlines`` as a tuple of read-only ``(k, 2)`` float arrays, one per cell, or None."""
+    if outlines is None:
+        return None
+    if dim != 2:
+        raise ValueError(f"outlines: only 2D networks carry outlines (got dim {dim})")
+    outlines = tuple(np.array(q, dtype=np.float64) for q in outlines)
+    if len(outlines) != n:
+        raise ValueError(f"outlines: expected one polygon per cell ({n}), got {len(outlines)}")
+    for c, q in enumerate(outlines):
+        if q.ndim != 2 or q.shape[1] != 2 or q.shape[0] < 3 or not np.isfinite(q).all():
+            raise ValueError(f"outlines: cell {c} needs a finite (k, 2) polygon with k >= 3 "
+                             f"(got shape {q.shape})")
+        q.setflags(write=False)
+    return outlines
+
+
 def _check_geometry(geometry, n, dim, periodic, edges, offset):
     """Raise unless ``geometry`` is None or a cell complex whose cells and first walls are the
     network's."""
@@ -281,6 +298,11 @@ class CellNetwork:
     geometry : cellnet.CellComplex, optional
         The cell complex the network describes (its first ``m`` walls are ``edges`` with
         ``offset``, in order); available as :attr:`geometry`. Default None.
+    outlines : sequence of array_like, optional
+        2D only: one counter-clockwise polygon ``(k, 2)`` per cell, ``[L]``, used to draw a
+        tissue that has no cell complex (a label image's cell outlines); available as
+        :attr:`outlines`. Drawing only: no measure of the network is computed from it.
+        Default None.
 
     Raises
     ------
@@ -296,7 +318,8 @@ class CellNetwork:
     """
 
     def __init__(self, volume, position, edges, wall_area, distance, outer_area=None,
-                 periodic=False, lattice_vectors=None, offset=None, *, geometry=None):
+                 periodic=False, lattice_vectors=None, offset=None, *, geometry=None,
+                 outlines=None):
         # -- cells
         volume = _float_array("volume", volume, "(n,)", (None,))
         n = volume.shape[0]
@@ -386,11 +409,12 @@ class CellNetwork:
                 raise ValueError(f"network: is disconnected ({ncomp} components)")
 
         _check_geometry(geometry, n, dim, periodic, edges, offset)
+        outlines = _check_outlines(outlines, n, dim)
         self._store(volume, position, edges, wall_area, distance, outer_area, periodic,
-                    lattice_vectors, offset, geometry)
+                    lattice_vectors, offset, geometry, outlines)
 
     def _store(self, volume, position, edges, wall_area, distance, outer_area, periodic,
-               lattice_vectors, offset, geometry=None):
+               lattice_vectors, offset, geometry=None, outlines=None):
         for arr in (volume, position, edges, wall_area, distance, outer_area, offset):
             arr.setflags(write=False)
         if lattice_vectors is not None:
@@ -405,10 +429,11 @@ class CellNetwork:
         self._lattice_vectors = lattice_vectors
         self._offset = offset
         self._geometry = geometry
+        self._outlines = outlines
 
     @classmethod
     def _trusted(cls, volume, position, edges, wall_area, distance, outer_area, periodic,
-                 lattice_vectors, offset, geometry=None):
+                 lattice_vectors, offset, geometry=None, outlines=None):
         """Wrap arrays that are valid by construction (the lattice builders), skipping the
         O(m log m) checks; the arrays must be fresh (they are made read-only, not copied)."""
         self = object.__new__(cls)
@@ -418,7 +443,7 @@ class CellNetwork:
                     np.ascontiguousarray(distance, f8), np.ascontiguousarray(outer_area, f8),
                     bool(periodic),
                     None if lattice_vectors is None else np.array(lattice_vectors, f8),
-                    np.ascontiguousarray(offset, i8), geometry)
+                    np.ascontiguousarray(offset, i8), geometry, outlines)
         return self
 
     def __reduce__(self):
@@ -427,7 +452,8 @@ class CellNetwork:
                                        np.array(self._edges), np.array(self._wall_area),
                                        np.array(self._distance), np.array(self._outer_area),
                                        self._periodic, self._lattice_vectors,
-                                       np.array(self._offset), self._geometry))
+                                       np.array(self._offset), self._geometry,
+                                       self._outlines))
 
     # -- stored arrays -------------------------------------------------------------------------
     @property
@@ -474,6 +500,13 @@ class CellNetwork:
     def offset(self):
         """(m, dim) int64: periodic image offset of ``edges[:, 1]`` seen from ``edges[:, 0]``."""
         return self._offset
+
+    @property
+    def outlines(self):
+        """Cell outlines for drawing (2D: a tuple of counter-clockwise ``(k, 2)`` polygons,
+        ``[L]``), or None. Label-image networks carry them (their cells have no polygonal
+        complex); networks with a :attr:`geometry` are drawn from that instead."""
+        return self._outlines
 
     @property
     def geometry(self):

@@ -150,7 +150,8 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
                 d = g.create_dataset(name, data=np.asarray(getattr(network, name)))
                 for k, sc in enumerate(dims[name]):
                     d.dims[k].attach_scale(sc)
-            if network.dim == 2 and network.geometry is not None:
+            if network.dim == 2 and (network.geometry is not None
+                                     or network.outlines is not None):
                 _store_polygons(g, network, axis)
     return path
 

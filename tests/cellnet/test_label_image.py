@@ -176,3 +176,52 @@ def test_shipped_meristem_image_is_reproducible_and_loads():
     half_perimeter = np.pi * (a + b) * (1 + h / (10 + np.sqrt(4 - 3 * h))) / 2
     assert net.outer_area.sum() == pytest.approx(half_perimeter + 2 * a, rel=0.02)
     assert net.volume.sum() == pytest.approx(np.pi * a * b / 2, rel=0.01)
+
+
+def _blocks():
+    lab = np.zeros((40, 30), int)
+    lab[2:20, 3:15] = 5
+    lab[20:38, 3:15] = 7
+    lab[2:38, 15:27] = 9
+    return lab
+
+
+def test_2d_label_images_carry_counter_clockwise_outlines_of_their_cells():
+    net = cellnet.from_label_image(_blocks(), spacing=(0.5, 2.0))
+    assert len(net.outlines) == net.n_cells
+    for q, v, x in zip(net.outlines, net.volume, net.position):
+        a = 0.5 * (np.dot(q[:, 0], np.roll(q[:, 1], -1)) - np.dot(q[:, 1], np.roll(q[:, 0], -1)))
+        # counter-clockwise, the cell's area less the four half-pixel corner cuts
+        assert 0 < v - a <= 4 * 0.5 * 0.5 * 2.0 / 2 + 1e-12
+        assert np.all(q.min(0) < x) and np.all(x < q.max(0))  # around its centroid
+    # cell 0 (label 5) spans rows 2..19 and columns 3..14: its outline spans that box
+    assert np.allclose(net.outlines[0].min(0), [1.0, 6.0])
+    assert np.allclose(net.outlines[0].max(0), [10.0, 30.0])
+
+
+def test_outlines_are_drawn_and_stored(tmp_path):
+    import h5py
+    import matplotlib
+    matplotlib.use("Agg")
+    from cellnet.app.storage import save_result
+    from cellnet.drawing import draw_tissue
+
+    net = cellnet.from_label_image(_blocks())
+    polys = draw_tissue(net, net.volume, label="volume")
+    assert len(polys.get_paths()) == net.n_cells
+    res = cellnet.Tissue(net, k=1.0, psi_star=0.05).simulate((0.0, 0.1), strain0=0.01)
+    path = save_result(tmp_path / "run.h5", res, network=net)
+    with h5py.File(path) as f:
+        start = f["network/cell_polygon_start"][()]
+        assert start.size == net.n_cells + 1
+        assert f["network/cell_polygon_points"].shape == (start[-1], 2)
+
+
+def test_outlines_are_checked():
+    net = cellnet.square_lattice(2, 2)
+    args = (net.volume, net.position, net.edges, net.wall_area, net.distance)
+    with pytest.raises(ValueError, match="outlines: expected one polygon per cell"):
+        cellnet.CellNetwork(*args, outlines=[np.zeros((3, 2))])
+    with pytest.raises(ValueError, match="outlines: cell 1"):
+        cellnet.CellNetwork(*args, outlines=[np.eye(3, 2)] * 1 + [np.zeros((2, 2))] * 3)
+    assert cellnet.from_label_image(np.indices((2, 2, 2))[0] + 1).outlines is None
