@@ -133,7 +133,7 @@ def child(dim, side, solver_name, repeats, mem_limit_gib):
     jac, coef = np.empty((6, n)), np.empty((4, n))
     K.jacobian_diagonals(V, G, P, False, False, jac)
     K.stage_coefficients(jac, 1.0 / (STEP_H * K.RODAS_GAMMA), coef)
-    s = coef[3]
+    s = coef[K.NCF_S]
     rhs = np.random.default_rng(0).normal(size=(6, n))
     integrate.AMG_THRESHOLD = 10**12 if solver_name == "LU" else 0
     solver = integrate._SparseStageSolver(net.edges, tissue.conductance, n)
@@ -245,12 +245,12 @@ def h_scan(cases, hs=(1e-3, 1e-2, 1e-1, 1.0)):
             for h in hs:
                 K.stage_coefficients(jac, 1.0 / (h * K.RODAS_GAMMA), coef)
                 solver._amg = None
-                solver.factor(coef[3])
+                solver.factor(coef[K.NCF_S])
                 del iterations[:]
                 t = time.perf_counter()
                 for b in rhs:
                     solver.solve(b)
-                rows.append(dict(dim=dim, n=n, h=h, median_shift=float(np.median(coef[3])),
+                rows.append(dict(dim=dim, n=n, h=h, median_shift=float(np.median(coef[K.NCF_S])),
                                  cg_iterations=float(np.mean(iterations)),
                                  solve6_seconds=time.perf_counter() - t))
                 print(rows[-1], flush=True)

@@ -300,7 +300,7 @@ def run_case(kind, n, solver, rtol=1e-6, t_end=1.0):
         sigma = 1.0 / (STEP_H * K.RODAS_GAMMA)
         K.jacobian_diagonals(V, G, P, False, False, jac)
         K.stage_coefficients(jac, sigma, coef)
-        row["factor_s"] = _best(lambda: M.factor(coef[3]))
+        row["factor_s"] = _best(lambda: M.factor(coef[K.NCF_S]))
         b = np.random.default_rng(0).uniform(size=n)
         row["solve_s"] = _best(lambda: M.solve(b))
         fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
@@ -376,9 +376,9 @@ def scipy_run(tissue, method, rtol, t_end, strain0):
 
     def J(t, y):
         K.jacobian_diagonals(y[:n], y[n:], P, False, False, jac)
-        jvv = lap @ sp.diags(jac[0]) + sp.diags(jac[2])
-        jvg = lap @ sp.diags(jac[1]) + sp.diags(jac[3])
-        return sp.bmat([[jvv, jvg], [sp.diags(jac[4]), sp.diags(jac[5])]], format="csc")
+        jvv = lap @ sp.diags(jac[K.NJ_WV]) + sp.diags(jac[K.NJ_DV])
+        jvg = lap @ sp.diags(jac[K.NJ_WG]) + sp.diags(jac[K.NJ_DG])
+        return sp.bmat([[jvv, jvg], [sp.diags(jac[K.NJ_GV]), sp.diags(jac[K.NJ_GG])]], format="csc")
 
     atol = 1e-3 * rtol * float(np.mean(G0))
     t = time.perf_counter()

@@ -135,7 +135,7 @@ def _scipy_bdf(tissue, rtol, strain0):
     P = tissue._parameter_array(tissue.pi * V0)
     edges, cond = tissue.network.edges, tissue.conductance
     lap = tissue.network.laplacian(cond)
-    fV, fG, psi, jac = np.empty(n), np.empty(n), np.empty(n), np.empty((6, n))
+    fV, fG, psi, jac = np.empty(n), np.empty(n), np.empty(n), np.empty((K.N_NJ, n))
 
     def f(t, y):
         K.network_rhs(y[:n], y[n:], edges, cond, P, False, False, fV, fG, psi)
@@ -143,9 +143,9 @@ def _scipy_bdf(tissue, rtol, strain0):
 
     def jacobian(t, y):
         K.jacobian_diagonals(y[:n], y[n:], P, False, False, jac)
-        return sp.bmat([[lap @ sp.diags(jac[0]) + sp.diags(jac[2]),
-                         lap @ sp.diags(jac[1]) + sp.diags(jac[3])],
-                        [sp.diags(jac[4]), sp.diags(jac[5])]], format="csc")
+        return sp.bmat([[lap @ sp.diags(jac[K.NJ_WV]) + sp.diags(jac[K.NJ_DV]),
+                         lap @ sp.diags(jac[K.NJ_WG]) + sp.diags(jac[K.NJ_DG])],
+                        [sp.diags(jac[K.NJ_GV]), sp.diags(jac[K.NJ_GG])]], format="csc")
 
     start = time.perf_counter()
     sol = solve_ivp(f, (0.0, 1.0), np.concatenate([V0, G0]), method="BDF", jac=jacobian,

@@ -513,11 +513,11 @@ class Tissue:
         lap = self.network.laplacian(cond)
         V = G.copy()
         fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
-        jac = np.empty((6, n))
+        jac = np.empty((K.N_NJ, n))
         for it in range(1, max_iterations + 1):
             K.network_rhs(V, G, edges, cond, P, osm_conserved, False, fV, fG, psi)
             K.jacobian_diagonals(V, G, P, osm_conserved, False, jac)
-            J = (lap @ sp.diags(jac[0]) + sp.diags(jac[2])).tocsc()
+            J = (lap @ sp.diags(jac[K.NJ_WV]) + sp.diags(jac[K.NJ_DV])).tocsc()
             dV = spla.spsolve(J, -fV)
             step = 1.0
             while np.any(V + step * dV <= 0):  # keep volumes positive
