@@ -1190,6 +1190,19 @@ def _figures(out_dir, rows, orders, etas, hs, params):
 
 SCENES = ("competition", "tip", "disc", "tissue", "vertex")
 
+#: Studies built on top of this module (they import it), found by import path so that this
+#: module does not import them back: ``name -> "module:function"``, the function taking
+#: ``out_dir``, ``quick`` and the study's knobs and returning the report dict.
+STUDIES_BY_PATH = {"vertex": "homogenisation.vertex_comparison:validity_report"}
+
+
+def _study_by_path(name):
+    """The report function of a study listed in :data:`STUDIES_BY_PATH`."""
+    import importlib
+
+    module, function = STUDIES_BY_PATH[name].split(":")
+    return getattr(importlib.import_module(module), function)
+
 #: One line per study: what it compares and the knobs ``run_validity_study`` takes.
 STUDY_HELP = {
     "competition": "stiffness step on a chain vs the exact continuum (paper Sec. 3.2); "
@@ -1350,10 +1363,8 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
         return _run_extra(name, out_dir, quick, params)
     if name == "tissue":
         return _run_tissue(out_dir, params)
-    if name == "vertex":
-        from .vertex_comparison import validity_report
-
-        return validity_report(out_dir=out_dir, quick=quick, **params)
+    if name in STUDIES_BY_PATH:
+        return _study_by_path(name)(out_dir=out_dir, quick=quick, **params)
     defaults = dict(etas=(0.05, 0.3), hs=(2.0, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), k=1.0, p_star=0.1,
                     eps_star=0.1, half_length=16.0)
     if quick:
