@@ -40,6 +40,19 @@ BUILTIN_SCENES = {
         "physics": {"outer_wall_factor": 0.5},
         "run": {"t_end": 1.0, "n_output": 5, "strain0": 0.05},
     },
+    "field-patch": {
+        "name": "field-patch", "model": "field",
+        "description": "hydraulic continuum on a 4 x 4 square (16 x 16 grid cells), the "
+                       "stiffness halving for x > 2, bulk supply (k = 1, psi* = 0.15), "
+                       "water flowing twice as easily along x as along y: the soft half "
+                       "swells and draws water from the stiff one",
+        "field": {"domain": "rectangle", "size": [4.0, 4.0], "cells": [16, 16]},
+        "parameters": {"E": {"type": "step", "axis": 0, "at": 2.0, "left": 1.0,
+                             "right": 0.5},
+                       "tau": 1.0, "eps_star": 0.1, "k": 1.0, "psi_star": 0.15,
+                       "K": [[2.0, 0.0], [0.0, 1.0]]},
+        "run": {"t_end": 1.0, "n_output": 6, "strain0": 0.1},
+    },
     "lattice-rim": {
         "name": "lattice-rim", "model": "network",
         "description": "20 x 20 square lattice fed only through its rim (kappa_outer = 2, "

@@ -28,6 +28,8 @@ EXPECTED_DATASETS = {
                "outer_radius", "volume", "water_in", "water_out", "scalars"},
     "vertex": {"t", "n_cells", "vertices", "volume", "pressure", "wall_strain",
                "cell_vertices", "scalars"},
+    "field": {"t", "points", "elements", "node_volume", "pressure", "volume", "grown_volume",
+              "water_potential"},
 }
 DYNAMIC_CYLINDER_DATASETS = {"t", "R", "r", "p", "T_z", "a", "zeta_dot", "mean_pressure",
                              "central_pressure", "scalars"}
@@ -85,6 +87,23 @@ def test_run_list_names_every_builtin_scene(capsys):
     for model in ("network", "rod", "cylinder", "comparison", "self-similar", "tip",
                   "sphere"):
         assert model in text
+
+
+def test_builtin_field_patch_soft_half_swells_and_draws_water(tmp_path):
+    # the field-patch scene does what its description says: after t_end the soft half
+    # (x > 2) holds more water per reference volume at a lower turgor than the stiff half
+    out = tmp_path / "f.h5"
+    assert main(["run", "field-patch", "-o", str(out)]) == EXIT_OK
+    with h5py.File(out, "r") as f:
+        x = f["points"][:, 0]
+        swelling = f["volume"][-1] / f["node_volume"][...]
+        p = f["pressure"][-1]
+        assert f["pressure"].shape == (f["t"].shape[0], x.size)
+    soft, stiff = x > 2.0 + 1e-9, x < 2.0 - 1e-9
+    assert swelling[soft].mean() > swelling[stiff].mean() + 0.05
+    assert p[soft].mean() < p[stiff].mean()
+    assert main(["plot", str(out)]) == EXIT_OK
+    assert (tmp_path / "f_plot.png").stat().st_size > 5_000
 
 
 def test_builtin_scenes_cover_every_paper_figure_and_validity_study():
