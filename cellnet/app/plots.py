@@ -2,6 +2,8 @@
 from the datasets of the file; this module reads the file and holds the shared helpers."""
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
 from .registry import MODELS, adapter
@@ -34,18 +36,41 @@ def save_figure(fig, png) -> bool:
     return True
 
 
+class RunData(dict):
+    """The datasets of a stored run (name -> array), with ``units`` (name -> the dataset's
+    ``units`` attribute, where it has one) and ``length_unit`` (the run's length unit, or
+    ``""``) so that figures can label their axes and colour bars."""
+
+    units: dict
+    length_unit: str
+
+
 def read_run(path):
-    """The model name and every dataset (name -> array) of a stored run."""
+    """The model name and every dataset of a stored run, as a :class:`RunData`."""
     import h5py
 
+    data = RunData()
+    data.units = {}
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset):
+            data[name] = obj[...]
+            if "units" in obj.attrs:
+                data.units[name] = _text(obj.attrs["units"])
+
     with h5py.File(path, "r") as f:
-        model = f.attrs.get("model", "network")
-        if isinstance(model, bytes):
-            model = model.decode()
-        data = {}
-        f.visititems(lambda name, obj: data.__setitem__(name, obj[...])
-                     if isinstance(obj, h5py.Dataset) else None)
+        model = _text(f.attrs.get("model", "network"))
+        f.visititems(visit)
+        try:
+            data.length_unit = _text(json.loads(f.attrs.get("units", "{}")).get("length", ""))
+        except (TypeError, ValueError):
+            data.length_unit = ""
     return model, data
+
+
+def labelled(name, unit):
+    """``"name [unit]"``, or ``name`` alone when the unit is empty."""
+    return f"{name} [{unit}]" if unit else name
 
 
 def plot_file(path, png) -> bool:
@@ -116,8 +141,6 @@ def field_figure(path, field, times, *, ncols=3):
         The run's model draws no cells, the run stores no cell polygons, ``field`` is not one
         of the drawable fields (they are listed), or a time lies outside the run.
     """
-    import json
-
     import h5py
 
     from cellnet.drawing import draw_tissue_series

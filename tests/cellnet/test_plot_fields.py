@@ -83,3 +83,17 @@ def test_runs_without_cells_are_refused(tmp_path, capsys):
     assert main(["run", str(scene), "-o", str(out), "--no-plot", "-q"]) == EXIT_OK
     assert main(["plot", str(out), "--field", "pressure", "--times", "0"]) == EXIT_BAD_INPUT
     assert "only runs of 'network'" in capsys.readouterr().err
+
+
+def test_default_plot_labels_the_colour_bar_and_axes_with_the_stored_units(stored):
+    from cellnet.app.models._tissue import _plot_cells
+    from cellnet.app.plots import read_run
+
+    model, data = read_run(stored)
+    assert data.units["pressure"] == "MPa"
+    fig = _plot_cells(data, data["t"], "pressure", data["network/position"])
+    tissue_ax, bar_ax = fig.axes
+    assert bar_ax.get_ylabel() == "pressure [MPa]"
+    assert len(tissue_ax.collections[0].get_paths()) == 12  # drawn as its 12 cells
+    assert tissue_ax.get_xlabel().startswith("x")
+    pyplot().close(fig)

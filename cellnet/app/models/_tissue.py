@@ -158,7 +158,7 @@ def _plot_line(data, t, name):
 def plot(data, png) -> bool:
     """The pressure (or the first stored field) along a chain, or on the cells of a 2D/3D
     tissue at the last time."""
-    from ..plots import pyplot, save_figure
+    from ..plots import save_figure
 
     if "t" not in data or data["t"].size == 0:
         return False
@@ -171,21 +171,33 @@ def plot(data, png) -> bool:
     if (pos.shape[1] if pos is not None else 1) == 1:
         fig = _plot_line(data, t, name)
     else:
-        fig, ax = pyplot().subplots(figsize=(6, 5), constrained_layout=True)
-        last = data[name][-1][: pos.shape[0]]
-        if "network/cell_polygon_points" in data and last.size + 1 == \
-                data["network/cell_polygon_start"].size:
-            # the tissue drawn as its cells
-            from matplotlib.collections import PolyCollection
-
-            p, s = data["network/cell_polygon_points"], data["network/cell_polygon_start"]
-            sc = PolyCollection([p[s[c]:s[c + 1]] for c in range(last.size)],
-                                edgecolors="k", linewidths=0.3)
-            sc.set_array(last)
-            ax.add_collection(sc)
-            ax.autoscale_view()
-        else:
-            sc = ax.scatter(pos[:, 0], pos[:, 1], c=last, s=20)
-        ax.set(aspect="equal", title=f"{name} at t = {t[-1]:.3g}", xlabel="x", ylabel="y")
-        fig.colorbar(sc, ax=ax, label=name)
+        fig = _plot_cells(data, t, name, pos)
     return save_figure(fig, png)
+
+
+def _plot_cells(data, t, name, pos):
+    """``name`` at the last time on the cells of a 2D tissue (dots at the centres of a 3D or
+    graph-only one), the axes and the colour bar labelled with the stored units."""
+    from ..plots import labelled, pyplot
+
+    units = getattr(data, "units", {})
+    length = getattr(data, "length_unit", "")
+    fig, ax = pyplot().subplots(figsize=(6, 5), constrained_layout=True)
+    last = data[name][-1][: pos.shape[0]]
+    if "network/cell_polygon_points" in data and last.size + 1 == \
+            data["network/cell_polygon_start"].size:
+        # the tissue drawn as its cells
+        from matplotlib.collections import PolyCollection
+
+        p, s = data["network/cell_polygon_points"], data["network/cell_polygon_start"]
+        sc = PolyCollection([p[s[c]:s[c + 1]] for c in range(last.size)],
+                            edgecolors="k", linewidths=0.3)
+        sc.set_array(last)
+        ax.add_collection(sc)
+        ax.autoscale_view()
+    else:
+        sc = ax.scatter(pos[:, 0], pos[:, 1], c=last, s=20)
+    ax.set(aspect="equal", title=f"{name} at t = {t[-1]:.3g}",
+           xlabel=labelled("x", length), ylabel=labelled("y", length))
+    fig.colorbar(sc, ax=ax, label=labelled(name, units.get(name, "")))
+    return fig
