@@ -46,6 +46,22 @@ def _spacing(key, v):
     return number(*POSITIVE)(key, v)
 _NONNEG_INT = integer("an integer >= 0", lambda x: x >= 0)
 
+
+def cell_parameters(stiffness, threshold):
+    """The ``[parameters]`` table of a tissue of cells exchanging water (the network and the
+    vertex model): the stiffness (``E`` or the wall modulus ``Y``, > 0), ``tau`` (> 0, inf: no
+    growth), the growth threshold (``eps_star`` or ``e_star``, >= 0) and the water exchange
+    (``kappa``, ``k``, ``psi_star``, ``pi``, ``kappa_outer``, ``psi_outer``)."""
+    return {stiffness: (field_value(*POSITIVE), 1.0),
+            "tau": (field_value("> 0 (inf: no growth)", lambda x: x > 0, allow_inf=True), 1.0),
+            threshold: (field_value(*NONNEGATIVE), 0.0),
+            "kappa": (field_value(*NONNEGATIVE), 1.0),
+            "k": (field_value(*NONNEGATIVE), 0.0),
+            "psi_star": (field_value(), 0.0),
+            "pi": (field_value(*NONNEGATIVE), 0.0),
+            "kappa_outer": (field_value(*NONNEGATIVE), 0.0),
+            "psi_outer": (field_value(), 0.0)}
+
 SCHEMA = {
     "network": {"kind": (choice(*NETWORK_KINDS), "square"),
                 "nx": (_AT_LEAST_1, 10), "ny": (_AT_LEAST_1, 10), "nz": (_AT_LEAST_1, 4),
@@ -58,16 +74,7 @@ SCHEMA = {
                 "background": (integer(), 0),
                 "seed": (_NONNEG_INT, 0),
                 "lloyd_iterations": (_NONNEG_INT, 0)},
-    "parameters": {"E": (field_value(*POSITIVE), 1.0),
-                   "tau": (field_value("> 0 (inf: no growth)", lambda x: x > 0,
-                                       allow_inf=True), 1.0),
-                   "eps_star": (field_value(*NONNEGATIVE), 0.0),
-                   "kappa": (field_value(*NONNEGATIVE), 1.0),
-                   "k": (field_value(*NONNEGATIVE), 0.0),
-                   "psi_star": (field_value(), 0.0),
-                   "pi": (field_value(*NONNEGATIVE), 0.0),
-                   "kappa_outer": (field_value(*NONNEGATIVE), 0.0),
-                   "psi_outer": (field_value(), 0.0)},
+    "parameters": cell_parameters("E", "eps_star"),
     "physics": {"growth": (choice("linear", "green"), "linear"),
                 "osmolytes": (choice("fixed", "conserved"), "fixed"),
                 "division": (boolean(), False)},

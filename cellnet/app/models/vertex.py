@@ -11,11 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..outcome import Outcome
-from ..schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, field_value,
-                      is_number, make_field, model_error, number, output_table,
-                      output_times_of, run_table)
+from ..schema import (POSITIVE, SceneError, boolean, choice, is_number, make_field,
+                      model_error, number, output_table, output_times_of, run_table)
 from .network import SCHEMA as _NETWORK_SCHEMA
-from .network import _check_kind_keys, build_network
+from .network import _check_kind_keys, build_network, cell_parameters
 
 __all__ = ["SCHEMA", "build", "compute", "datasets", "plot", "final_profiles",
            "simulated_time", "cross_check", "vtk_frames"]
@@ -35,16 +34,7 @@ KINDS_2D = ("hex", "square", "voronoi")
 
 SCHEMA = {
     "network": dict(_NETWORK_SCHEMA["network"], kind=(choice(*KINDS_2D), "hex")),
-    "parameters": {"Y": (field_value(*POSITIVE), 1.0),
-                   "tau": (field_value("> 0 (inf: no growth)", lambda x: x > 0,
-                                       allow_inf=True), 1.0),
-                   "e_star": (field_value(*NONNEGATIVE), 0.0),
-                   "kappa": (field_value(*NONNEGATIVE), 1.0),
-                   "k": (field_value(*NONNEGATIVE), 0.0),
-                   "psi_star": (field_value(), 0.0),
-                   "pi": (field_value(*NONNEGATIVE), 0.0),
-                   "kappa_outer": (field_value(*NONNEGATIVE), 0.0),
-                   "psi_outer": (field_value(), 0.0)},
+    "parameters": cell_parameters("Y", "e_star"),
     "physics": {"osmolytes": (choice("fixed", "conserved"), "fixed"),
                 "outer_wall_factor": (number(*POSITIVE), 1.0),
                 "division": (boolean(), False)},
