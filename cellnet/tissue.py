@@ -428,7 +428,7 @@ class Tissue:
             result.message = f"integration stopped at t={state.t:.6g}: {reason}"
             raise IntegrationError(result.message, partial=result)
         result.message = "reached the end of t_span"
-        if check_conservation and abs(balance) > 1e-9:
+        if check_conservation and not abs(balance) <= 1e-9:  # a NaN balance warns too
             warnings.warn(f"water balance violated: relative error {balance:.3e} "
                           f"(volume change vs exchanged water) at t={t1}",
                           ConservationWarning, stacklevel=2)

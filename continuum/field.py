@@ -647,7 +647,7 @@ class HydraulicField:
             result.message = f"integration stopped at t={state.t:.6g}: {reason}"
             raise IntegrationError(result.message, partial=result)
         result.message = "reached the end of t_span"
-        if check_conservation and abs(balance) > 1e-9:
+        if check_conservation and not abs(balance) <= 1e-9:  # a NaN balance warns too
             warnings.warn(f"water balance violated: relative error {balance:.3e} at t={t1}",
                           ConservationWarning, stacklevel=2)
         return result
@@ -734,7 +734,7 @@ class HydraulicField:
             result.message = f"solve_ivp ({method}) failed: {sol.message}"
             raise IntegrationError(result.message, partial=result)
         result.message = "reached the end of t_span"
-        if check_conservation and abs(balance) > 1e-9:
+        if check_conservation and not abs(balance) <= 1e-9:  # a NaN balance warns too
             warnings.warn(f"water balance violated: relative error {balance:.3e} at t={t1}",
                           ConservationWarning, stacklevel=3)
         return result

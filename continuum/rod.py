@@ -1067,7 +1067,7 @@ class Rod:
         # relative to the largest volume the run saw: a rod that grows 1e7-fold accumulates
         # round-off in proportion to its final length, not its initial one
         balance_scale = max(total0, float(Vend.sum()), abs(stats["exchanged_volume"])) / total0
-        if check_conservation and abs(balance) > 1e-9 * balance_scale:
+        if check_conservation and not abs(balance) <= 1e-9 * balance_scale:  # NaN warns too
             warnings.warn(f"rod water balance off by {balance:.3e} (relative)",
                           RuntimeWarning, stacklevel=3)
         ob = stats.get("osmolyte_balance_error", 0.0)
