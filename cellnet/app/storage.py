@@ -20,12 +20,15 @@ Layout::
 Network runs also carry netCDF-4 dimensions (HDF5 dimension scales ``/time``, ``/cell`` and,
 in ``/network``, ``cell``, ``wall``, ``axis``, ``side``) attached to the axes above, so
 ``xarray.open_dataset(path, engine="h5netcdf")`` opens them with named dimensions and the
-units in each variable's attributes (``group="network"`` for the geometry).
+units in each variable's attributes (``group="network"`` for the geometry,
+``group="network/parameters"`` for the parameters).
 
 Only the fields a scene asks for are stored (``save_result(..., fields=[...])``); ``/t`` and
 ``/n_cells`` always are. Continuum runs (rod, cylinder) and validity studies are written by
 :func:`save_datasets` with the same conventions: time-first datasets resizable along time,
-``units`` and ``description`` on every dataset, the scene and version as attributes.
+``units`` and ``description`` on every dataset, the scene and version as attributes, and
+named dimensions (the optional fifth element of each dataset's tuple, see
+:func:`attach_dims`), so that every run file opens in xarray without ``phony_dim_*``.
 
 Writes are atomic: the file is written under a temporary name in the same folder
 (``.NAME.tmp-PID-XXXX.h5``) and renamed over the target only once complete, so an
@@ -54,7 +57,7 @@ FIELDS = {
 }
 
 __all__ = ["FIELDS", "atomic_h5", "save_result", "load_result", "save_datasets",
-           "save_checkpoint", "load_checkpoint", "remove_stale_temporaries"]
+           "attach_dims", "save_checkpoint", "load_checkpoint", "remove_stale_temporaries"]
 
 
 def save_result(path, result, *, network=None, scene=None, units=None, fields=None,
@@ -153,6 +156,9 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
             if network.dim == 2 and (network.geometry is not None
                                      or network.outlines is not None):
                 _store_polygons(g, network, axis)
+        if parameters:  # per cell, kappa per wall: the dimensions of /network
+            attach_dims(f["network/parameters"], {
+                name: ("wall",) if name == "kappa" else ("cell",) for name in parameters})
     return path
 
 
@@ -217,25 +223,42 @@ def save_datasets(path, datasets, *, scene=None, model="", success=True, message
     Parameters
     ----------
     datasets : dict
-        ``name -> (array, units, description, time_first)``; ``name`` may contain ``/``
-        (groups). Time-first arrays are resizable along their first axis.
+        ``name -> (array, units, description, time_first[, dims])``; ``name`` may contain
+        ``/`` (groups). Time-first arrays are resizable along their first axis. ``dims``,
+        optional, names the array's axes as netCDF-4 dimensions (one name per axis, e.g.
+        ``("time", "cell")``), attached by :func:`attach_dims`: a 1-D array whose ``dims`` is
+        its own name is the coordinate of that dimension (``"time": (t, "s", "output time",
+        True, ("time",))``), a dimension without one gets an index coordinate.
     scene : dict, optional
         Stored as JSON in the ``scene`` attribute.
     model : str
         The ``model`` attribute.
     groups : dict, optional
         ``group -> {name: scalar}``: scalars stored as 0-d datasets (and as group attributes).
+
+    Examples
+    --------
+    >>> save_datasets("run.h5", {  # doctest: +SKIP
+    ...     "time": (t, "tau", "output time", True, ("time",)),
+    ...     "p": (p, "E0", "pressure", True, ("time", "cell"))})
     """
     from cellnet import __version__
 
     path = os.fspath(path)
+    dims = {}
+    for name, spec in datasets.items():
+        if len(spec) not in (4, 5):
+            raise ValueError(f"datasets: {name!r} expected (array, units, description, "
+                             f"time_first[, dims]), got {len(spec)} items")
+        if len(spec) == 5 and spec[4] is not None:
+            dims[name] = spec[4]
     with atomic_h5(path) as f:
         f.attrs["model"] = model
         f.attrs["cellnet_version"] = __version__
         f.attrs["scene"] = json.dumps(scene or {}, default=_json_default)
         f.attrs["success"] = bool(success)
         f.attrs["message"] = message
-        for name, (data, units, description, time_first) in datasets.items():
+        for name, (data, units, description, time_first, *_) in datasets.items():
             data = np.asarray(data)
             kw = {}
             if time_first and data.ndim >= 1:
@@ -249,4 +272,70 @@ def save_datasets(path, datasets, *, scene=None, model="", success=True, message
             for k, v in values.items():
                 g.create_dataset(k, data=v)
                 g.attrs[k] = v
+        attach_dims(f, dims)
     return path
+
+
+def attach_dims(group, dims):
+    """Name the axes of stored datasets as netCDF-4 dimensions (HDF5 dimension scales), so
+    that ``xarray.open_dataset(path, engine="h5netcdf")`` labels them instead of inventing
+    ``phony_dim_*``; plain h5py reading is unchanged.
+
+    Parameters
+    ----------
+    group : h5py.File or h5py.Group
+        Open for writing; ``dims``'s names are relative to it.
+    dims : dict
+        ``name -> tuple of dimension names``, one per axis of the dataset ``group[name]``.
+        A dimension is the 1-D dataset of that name in the dataset's own group or, failing
+        that, the nearest parent group holding one (as netCDF looks dimensions up): its
+        values are the coordinate (``time`` holding the output times, say), and its length
+        must be the axis length. A 1-D dataset whose dimension is its own name is made such a
+        coordinate. Where no dataset of that name exists, an index ``0, 1, ..., n-1`` (units
+        ``1``) is created in the dataset's group, resizable where the axis is.
+
+    Raises
+    ------
+    ValueError
+        A count of names other than the dataset's number of axes, or a dimension whose
+        length differs from the axis it labels.
+    """
+    for name, names in dims.items():
+        d = group[name]
+        names = (names,) if isinstance(names, str) else tuple(names)
+        if len(names) != d.ndim:
+            raise ValueError(f"dims: {name!r} has {d.ndim} axes, got the dimension names "
+                             f"{names}")
+        own = d.name.rsplit("/", 1)[-1]
+        if names == (own,):  # a coordinate variable: the dimension itself
+            if not d.is_scale:
+                d.make_scale(own)
+            continue
+        for axis, dim in enumerate(names):
+            scale = _dimension(d, axis, dim)
+            if not any(s == scale for s in d.dims[axis]):
+                d.dims[axis].attach_scale(scale)
+
+
+def _dimension(d, axis, dim):
+    """The dimension scale ``dim`` that axis ``axis`` of dataset ``d`` is attached to: the
+    dataset of that name in ``d``'s group or the nearest parent holding one (made a scale),
+    else a new index in ``d``'s group."""
+    import h5py
+
+    n = d.shape[axis]
+    g = d.parent
+    while True:
+        found = g.get(dim)
+        if isinstance(found, h5py.Dataset):
+            if found.ndim != 1 or found.shape[0] != n:
+                raise ValueError(f"dims: axis {axis} of {d.name!r} has length {n}, the "
+                                 f"dimension {found.name!r} has shape {found.shape}")
+            if not found.is_scale:
+                found.make_scale(dim)
+            return found
+        if g.name == "/":
+            break
+        g = g.parent
+    return _scale(d.parent, dim, np.arange(n), "1", f"{dim} index",
+                  resizable=d.maxshape[axis] is None)
