@@ -12,6 +12,8 @@ File layout (plain h5py): ``/grid/<table.key>`` (n_points,) parameter values,
 ``/summary/<name>`` (n_points,) the summary of each point (NaN when failed), final profiles
 (NaN padded to the longest point, NaN for a failed point), ``/ok`` (n_points,) bool,
 ``/error`` (n_points,) strings; attributes: the scene JSON, the model and the version.
+Every dataset carries named netCDF-4 dimensions (``point``, then ``cell`` or ``node`` for the
+profiles, ``k`` and ``node`` for the models solved per ``k``), so the file opens in xarray.
 The final profiles, by model:
 
 * chain, network: ``/pressure``, ``/volume`` (n_points, n_cells), the last stored time;
@@ -149,11 +151,15 @@ def run_sweep(scene: dict, output, *, address=None, n_workers=2, progress=None):
     return results
 
 
+#: The dimension of the one-dimensional final profiles of each model (default ``cell``).
+PROFILE_DIMENSION = {"cylinder": "node", "field": "node"}
+
+
 def write_sweep(output, scene, points, results):
     """Gather the point results into one HDF5 file (layout in the module docstring)."""
     from cellnet import __version__
 
-    from .storage import _json_default, atomic_h5
+    from .storage import _json_default, atomic_h5, attach_dims
 
     grid = scene["sweep"]
     names = sorted({k for r in results for k in r["summary"]})
@@ -182,3 +188,10 @@ def write_sweep(output, scene, points, results):
                                                       for r in results]))
         f.create_dataset("ok", data=np.array([r["ok"] for r in results]))
         f.create_dataset("error", data=np.array([r["error"] for r in results], dtype="S"))
+        per_point = ["ok", "error"] + [f"grid/{key}" for key in grid] + [
+            f"summary/{name}" for name in names]  # "ok" first: /point at the root
+        dims = dict.fromkeys(per_point, ("point",))
+        along = PROFILE_DIMENSION.get(scene["model"], "cell")
+        for name in profiles:
+            dims[name] = ("point", along) if f[name].ndim == 2 else ("point", "k", "node")
+        attach_dims(f, dims)

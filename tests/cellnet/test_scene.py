@@ -340,7 +340,8 @@ def test_rod_output_fields_and_times(tmp_path):
     path = tmp_path / "r.h5"
     scenes.save_outcome(path, sc, outcome)
     with h5py.File(path, "r") as f:
-        assert set(f) == {"t", "S0", "faces0", "p"}
+        # the asked field and the dimensions (netCDF-4 scales time, cell, face)
+        assert set(f) == {"t", "S0", "faces0", "p", "time", "cell", "face"}
         assert f["p"].shape == (2, 40)
     # the step sits on a cell face (the rod puts a face at the field's interface)
     assert np.any(np.isclose(outcome.result.faces0, 0.0))

@@ -116,7 +116,8 @@ def compute(scene, prepared, context):
 
 
 def datasets(scene, outcome, stored):
-    """The study's table and orders, one dataset per column; the files it wrote."""
+    """The study's table and orders, one dataset per column (named dimension ``row`` in each
+    group); the files it wrote."""
     report, out = outcome.result, {}
     for group, rows in (("table", report["rows"]), ("orders", report["orders"])):
         for col in rows[0] if rows else []:
@@ -126,7 +127,7 @@ def datasets(scene, outcome, stored):
             else:
                 data = np.array([str(v) for v in values], dtype="S")
             meaning = report.get("columns", {}).get(col, f"{group} column {col}")
-            out[f"{group}/{col}"] = (data, "", meaning, False)
+            out[f"{group}/{col}"] = (data, "", meaning, False, ("row",))
     stored["files"] = [os.fspath(f) for f in report["files"]]
     stored["summary_lines"] = list(report.get("summary", []))
     return out, {}

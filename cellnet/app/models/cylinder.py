@@ -197,14 +197,17 @@ def compute(scene, cyl, context):
 
 
 def _dynamic_datasets(res, fields):
-    """Datasets of a dynamic stem: profiles (time, node) and scalars over time."""
-    out = {"t": (res.t, "tau0", "output time", True)}
+    """Datasets of a dynamic stem: profiles (time, node) and scalars over time (named
+    dimensions ``time``, its coordinate the output times, and ``node``)."""
+    out = {"t": (res.t, "tau0", "output time", True, ("time",)),
+           "time": (res.t, "tau0", "output time", True, ("time",))}
     for name in fields:
         units, desc = _DESCRIPTIONS[name]
         if name == "R":
-            out["R"] = (res.R, units, desc + " (collocation nodes)", False)
+            out["R"] = (res.R, units, desc + " (collocation nodes)", False, ("node",))
         else:
-            out[name] = (getattr(res, name), units, desc + " (time, node)", True)
+            out[name] = (getattr(res, name), units, desc + " (time, node)", True,
+                         ("time", "node"))
     for name, units, desc in (("a", "L_h", "surface radius"),
                               ("zeta", "1", "ln(l/L), the axial stretch"),
                               ("zeta_dot", "1/tau0", "relative elongation rate"),
@@ -213,23 +216,26 @@ def _dynamic_datasets(res, fields):
                               ("water", "L_h^2", "water volume per unit reference length"),
                               ("influx", "L_h^2/tau0", "surface water inflow rate per unit "
                                                        "reference length")):
-        out[name] = (getattr(res, name), units, desc, True)
+        out[name] = (getattr(res, name), units, desc, True, ("time",))
     return out
 
 
 def _map_datasets(cmap):
-    """Datasets of a steady map over ``(dtau, A)``."""
-    out = {"map/A_values": (cmap.A_values, "L_h", "reference radii", False),
+    """Datasets of a steady map over ``(dtau, A)``: the grid values are the coordinates of
+    the named dimensions ``dtau_values`` and ``A_values``."""
+    out = {"map/A_values": (cmap.A_values, "L_h", "reference radii", False, ("A_values",)),
            "map/dtau_values": (cmap.dtau_values, "tau0", "axial growth-time increments",
-                               False)}
+                               False, ("dtau_values",))}
     for name in ("delta_T_z", "zeta_dot", "mean_pressure", "central_pressure", "M_z_ratio",
                  "a", "inequality"):
-        out[f"map/{name}"] = (getattr(cmap, name), "", f"{name} over (dtau, A)", False)
+        out[f"map/{name}"] = (getattr(cmap, name), "", f"{name} over (dtau, A)", False,
+                              ("dtau_values", "A_values"))
     return out
 
 
 def datasets(scene, outcome, stored):
-    """Profiles (steady: over the radius; dynamic: time, node), the scalars, the map."""
+    """Profiles (steady: over the radius, named dimension ``node``; dynamic: time, node), the
+    scalars, the map."""
     res, fields = outcome.result, scene["output"]["fields"]
     out, groups = {}, {}
     if outcome.extra.get("dynamic"):
@@ -239,7 +245,7 @@ def datasets(scene, outcome, stored):
         return out, groups
     if res is not None:
         for name in fields:
-            out[name] = (getattr(res, name), *_DESCRIPTIONS[name], False)
+            out[name] = (getattr(res, name), *_DESCRIPTIONS[name], False, ("node",))
         groups["scalars"] = {k: v for k, v in outcome.summary.items()
                              if k != "map_failed_points"}
     if outcome.extra.get("map") is not None:

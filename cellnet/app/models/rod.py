@@ -110,14 +110,16 @@ def compute(scene, rod, context):
 
 
 def datasets(scene, outcome, stored):
-    """Output times, material centres and faces, and the asked fields (time, cell)."""
+    """Output times, material centres and faces, and the asked fields (time, cell); named
+    dimensions ``time`` (its coordinate the output times), ``cell`` and ``face``."""
     res, out = outcome.result, {}
     if res is not None:
-        out["t"] = (res.t, "tau", "output time", True)
-        out["S0"] = (res.S0, "L_h", "material cell centres", False)
-        out["faces0"] = (res.faces0, "L_h", "material cell faces", False)
+        out["t"] = (res.t, "tau", "output time", True, ("time",))
+        out["time"] = (res.t, "tau", "output time", True, ("time",))
+        out["S0"] = (res.S0, "L_h", "material cell centres", False, ("cell",))
+        out["faces0"] = (res.faces0, "L_h", "material cell faces", False, ("face",))
         for name in scene["output"]["fields"]:
-            out[name] = (getattr(res, name), *_DESCRIPTIONS[name], True)
+            out[name] = (getattr(res, name), *_DESCRIPTIONS[name], True, ("time", "cell"))
     return out, {}
 
 

@@ -78,19 +78,22 @@ def compute(scene, prepared, context):
 
 
 def datasets(scene, outcome, stored):
-    """``k`` and each solution's nodes, pressure, velocity, expansion rate, closed form."""
+    """``k`` and each solution's nodes, pressure, velocity, expansion rate, closed form;
+    ``k`` and each group's ``s`` are the coordinates of the named dimensions ``k`` and ``s``."""
     runs = outcome.result
     out = {"k": (np.array([k for k, _, _ in runs], dtype=float), "1/tau",
-                 "bulk exchange rates (one group k<i> each)", False)}
+                 "bulk exchange rates (one group k<i> each)", False, ("k",))}
+    on_s = ("s",)
     for i, (k, full, p_asym) in enumerate(runs):
         g = f"k{i}"
         desc = f" of the full steady solution, k = {k:g} (collocation nodes; breakpoints twice)"
-        out[f"{g}/s"] = (full.s, "L_h", "arclength from the step" + desc, False)
-        out[f"{g}/p"] = (full.p, "E0", "pressure" + desc, False)
-        out[f"{g}/v"] = (full.v, "L_h/tau", "velocity (interface frame)" + desc, False)
-        out[f"{g}/dv"] = (full.dv, "1/tau", "expansion rate v'" + desc, False)
+        out[f"{g}/s"] = (full.s, "L_h", "arclength from the step" + desc, False, on_s)
+        out[f"{g}/p"] = (full.p, "E0", "pressure" + desc, False, on_s)
+        out[f"{g}/v"] = (full.v, "L_h/tau", "velocity (interface frame)" + desc, False, on_s)
+        out[f"{g}/dv"] = (full.dv, "1/tau", "expansion rate v'" + desc, False, on_s)
         out[f"{g}/p_asymptotic"] = (p_asym, "E0", f"first-order closed-form pressure "
-                                                  f"(competition_asymptotic) at {g}/s", False)
+                                                  f"(competition_asymptotic) at {g}/s", False,
+                                    on_s)
     return out, {}
 
 

@@ -98,21 +98,25 @@ def compute(scene, sph, context):
 
 
 def datasets(scene, outcome, stored):
-    """Output times, material radii, the asked profiles (time, cell), radii and water."""
+    """Output times, material radii, the asked profiles (time, cell), radii and water; named
+    dimensions ``time`` (its coordinate the output times) and ``cell``."""
     res = outcome.result
     if res is None:
         return {}, {}
-    out = {"t": (res.t, "tau", "output time", True),
-           "R": (res.R, "L_h", "material cell-centre radii, inner to outer", False)}
+    out = {"t": (res.t, "tau", "output time", True, ("time",)),
+           "time": (res.t, "tau", "output time", True, ("time",)),
+           "R": (res.R, "L_h", "material cell-centre radii, inner to outer", False,
+                 ("cell",))}
     for name in scene["output"]["fields"]:
         units, desc = _DESCRIPTIONS[name]
-        out[name] = (getattr(res, name), units, desc + " (time, cell)", True)
+        out[name] = (getattr(res, name), units, desc + " (time, cell)", True,
+                     ("time", "cell"))
     for name, units, desc in (("inner_radius", "L_h", "inner radius a(t)"),
                               ("outer_radius", "L_h", "outer radius b(t)"),
                               ("volume", "L_h^3", "shell (water) volume"),
                               ("water_in", "L_h^3", "cumulative water inflow at a"),
                               ("water_out", "L_h^3", "cumulative water outflow at b")):
-        out[name] = (getattr(res, name), units, desc, True)
+        out[name] = (getattr(res, name), units, desc, True, ("time",))
     return out, {"scalars": dict(outcome.summary)}
 
 

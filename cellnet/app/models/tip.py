@@ -62,25 +62,27 @@ def compute(scene, prepared, context):
 
 
 def datasets(scene, outcome, stored):
-    """``k``, ``Sigma`` and ``v_inf`` of both solutions per ``k``, and every profile."""
+    """``k``, ``Sigma`` and ``v_inf`` of both solutions per ``k``, and every profile; ``k``
+    and each profile's ``s`` are the coordinates of the named dimensions ``k`` and ``s``."""
     runs = outcome.result
     out = {"k": (np.array([k for k, _, _ in runs], dtype=float), "1/tau",
-                 "exchange rates (one group k<i> each)", False)}
+                 "exchange rates (one group k<i> each)", False, ("k",))}
     for name, units, desc in (("Sigma", "L_h", "end of the growth zone"),
                               ("v_inf", "L_h/tau", "tip velocity v(Sigma)")):
         for kind, idx in (("full", 1), ("asymptotic", 2)):
             out[f"{name}_{kind}"] = (np.array([float(getattr(r[idx], name)) for r in runs]),
-                                     units, f"{desc}, {kind} solution, per k", False)
+                                     units, f"{desc}, {kind} solution, per k", False, ("k",))
     out["v_far_full"] = (np.array([float(r[1].v_far) for r in runs]), "L_h/tau",
-                         "velocity far from the tip, full solution, per k", False)
+                         "velocity far from the tip, full solution, per k", False, ("k",))
     for i, (k, full, asym) in enumerate(runs):
         for kind, sol in (("full", full), ("asymptotic", asym)):
             g = f"k{i}/{kind}"
             where = f"{kind} solution, k = {k:g}"
-            out[f"{g}/s"] = (sol.s, "L_h", f"arclength from the apex, {where}", False)
-            out[f"{g}/p"] = (sol.p, "E0", f"pressure, {where}", False)
-            out[f"{g}/eps"] = (sol.eps, "1", f"elastic strain, {where}", False)
-            out[f"{g}/v"] = (sol.v, "L_h/tau", f"velocity (apex frame), {where}", False)
+            out[f"{g}/s"] = (sol.s, "L_h", f"arclength from the apex, {where}", False, ("s",))
+            out[f"{g}/p"] = (sol.p, "E0", f"pressure, {where}", False, ("s",))
+            out[f"{g}/eps"] = (sol.eps, "1", f"elastic strain, {where}", False, ("s",))
+            out[f"{g}/v"] = (sol.v, "L_h/tau", f"velocity (apex frame), {where}", False,
+                             ("s",))
     return out, {}
 
 
