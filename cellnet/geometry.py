@@ -43,6 +43,8 @@ complex by :meth:`CellComplex.cell_volumes`, :meth:`CellComplex.wall_areas` and
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.sparse
 import scipy.sparse.csgraph
@@ -99,6 +101,31 @@ class CellComplex:
         if vertices.ndim != 2 or vertices.shape[1] not in (2, 3):
             raise ValueError(f"vertices: expected shape (nv, 2) or (nv, 3), got {vertices.shape}")
         dim = vertices.shape[1]
+        wv = [np.asarray(v, dtype=np.int64).ravel() for v in wall_vertices]
+        sizes = np.array([v.size for v in wv], dtype=np.int64)
+        flat = np.concatenate(wv) if wv else np.zeros(0, dtype=np.int64)
+        flat_offset = None
+        if wall_vertex_offset is not None:
+            wvo = [np.asarray(o, dtype=np.int64).reshape(-1, dim) for o in wall_vertex_offset]
+            flat_offset = (np.concatenate(wvo) if wvo else np.zeros((0, dim), dtype=np.int64))
+            if [o.shape[0] for o in wvo] != sizes.tolist():
+                raise ValueError("wall_vertex_offset: expected one offset per wall vertex")
+        self._setup(vertices, np.concatenate([[0], np.cumsum(sizes)]), flat, flat_offset,
+                    wall_cells, n_cells, periodic, box, wall_offset)
+
+    @classmethod
+    def _from_flat(cls, vertices, ptr, flat, flat_offset, wall_cells, n_cells, *, periodic,
+                   box, wall_offset):
+        """The complex of walls given as flat arrays (the layout of :mod:`cellnet._complex_kernels`)
+        instead of lists: the fast path of the builders."""
+        self = cls.__new__(cls)
+        self._setup(np.array(vertices, dtype=np.float64), ptr, flat, flat_offset, wall_cells,
+                    n_cells, periodic, box, wall_offset)
+        return self
+
+    def _setup(self, vertices, ptr, flat, flat_offset, wall_cells, n_cells, periodic, box,
+               wall_offset):
+        dim = vertices.shape[1]
         nv = vertices.shape[0]
         wall_cells = np.array(wall_cells, dtype=np.int64).reshape(-1, 2)
         nw = wall_cells.shape[0]
@@ -106,15 +133,20 @@ class CellComplex:
         if np.any(wall_cells[:, 0] < 0) or np.any(wall_cells >= n) or np.any(wall_cells < -1):
             raise ValueError("wall_cells: entries must be cell indices 0..n_cells-1 (second "
                              "column: -1 for the outside)")
-        wv = [np.asarray(v, dtype=np.int64).ravel() for v in wall_vertices]
-        if len(wv) != nw:
-            raise ValueError(f"wall_vertices: expected {nw} walls, got {len(wv)}")
-        need = 2 if dim == 2 else 3
-        for w, v in enumerate(wv):
-            if (dim == 2 and v.size != 2) or v.size < need:
-                raise ValueError(f"wall_vertices: wall {w} has {v.size} vertices")
-            if np.any((v < 0) | (v >= nv)):
-                raise ValueError(f"wall_vertices: wall {w} refers to a missing vertex")
+        ptr = np.asarray(ptr, dtype=np.int64)
+        flat = np.asarray(flat, dtype=np.int64)
+        if ptr.shape[0] - 1 != nw:
+            raise ValueError(f"wall_vertices: expected {nw} walls, got {ptr.shape[0] - 1}")
+        sizes = np.diff(ptr)
+        bad_size = (sizes != 2) if dim == 2 else (sizes < 3)
+        missing = (flat < 0) | (flat >= nv)
+        bad_ref = np.zeros(nw, dtype=bool)
+        bad_ref[np.repeat(np.arange(nw), sizes)[missing]] = True
+        if np.any(bad_size | bad_ref):
+            w = int(np.argmax(bad_size | bad_ref))
+            if bad_size[w]:
+                raise ValueError(f"wall_vertices: wall {w} has {sizes[w]} vertices")
+            raise ValueError(f"wall_vertices: wall {w} refers to a missing vertex")
         periodic = bool(periodic)
         if box is not None:
             box = np.array(box, dtype=np.float64).reshape(dim)
@@ -123,11 +155,10 @@ class CellComplex:
         if wall_offset is None:
             wall_offset = np.zeros((nw, dim), dtype=np.int64)
         wall_offset = np.array(wall_offset, dtype=np.int64).reshape(nw, dim)
-        if wall_vertex_offset is None:
-            wvo = [np.zeros((v.size, dim), dtype=np.int64) for v in wv]
-        else:
-            wvo = [np.asarray(o, dtype=np.int64).reshape(-1, dim) for o in wall_vertex_offset]
-        if not periodic and (wall_offset.any() or any(o.any() for o in wvo)):
+        if flat_offset is None:
+            flat_offset = np.zeros((flat.shape[0], dim), dtype=np.int64)
+        flat_offset = np.asarray(flat_offset, dtype=np.int64).reshape(-1, dim)
+        if not periodic and (wall_offset.any() or flat_offset.any()):
             raise ValueError("wall_offset: must be zero in a bounded complex")
 
         self._dim = dim
@@ -137,84 +168,98 @@ class CellComplex:
         self._vertices = _ro(vertices, np.float64)
         self._wall_cells = _ro(wall_cells, np.int64)
         self._wall_offset = _ro(wall_offset, np.int64)
-        self._wv = [_ro(v, np.int64) for v in wv]
-        self._wvo = [_ro(o, np.int64) for o in wvo]
+        self._wptr = _ro(ptr, np.int64)
+        self._wflat = _ro(flat, np.int64)
+        self._wflat_offset = _ro(flat_offset, np.int64)
         self._build_cells()
+
+    # -- flat storage, lists on demand ---------------------------------------------------------
+    @functools.cached_property
+    def _wv(self):
+        p, f = self._wptr, self._wflat  # views of read-only arrays are read-only
+        return [f[p[w]:p[w + 1]] for w in range(p.shape[0] - 1)]
+
+    @functools.cached_property
+    def _wvo(self):
+        p, f = self._wptr, self._wflat_offset
+        return [f[p[w]:p[w + 1]] for w in range(p.shape[0] - 1)]
+
+    def _per_cell(self, arr):
+        p = self._cptr
+        return [arr[p[c]:p[c + 1]] for c in range(self._n)]
+
+    @functools.cached_property
+    def _cell_walls(self):
+        return self._per_cell(self._cwalls)
+
+    @functools.cached_property
+    def _cell_side(self):
+        return self._per_cell(self._cside)
+
+    @functools.cached_property
+    def _cell_vertices(self):
+        return self._per_cell(self._cverts) if self._dim == 2 else None
+
+    @functools.cached_property
+    def _cell_vertex_offset(self):
+        return self._per_cell(self._cvoff) if self._dim == 2 else None
+
+    def _box_or_zeros(self):
+        """The periods for shifting by image offsets (zeros when bounded: no shift)."""
+        return self._box if self._periodic else np.zeros(self._dim)
 
     # -- cells from walls ----------------------------------------------------------------------
     def _occurrences(self):
-        """Per cell: list of (wall, side)."""
-        per = [[] for _ in range(self._n)]
-        for w, (i, j) in enumerate(self._wall_cells.tolist()):
-            per[i].append((w, 0))
-            if j >= 0:
-                per[j].append((w, 1))
-        return per
+        """Each cell's wall occurrences ``(wall, side)`` in increasing wall order, as flat
+        arrays ``(ptr, wall, side)``."""
+        wc = self._wall_cells
+        inner = np.flatnonzero(wc[:, 1] >= 0)
+        cell = np.concatenate([wc[:, 0], wc[inner, 1]])
+        wall = np.concatenate([np.arange(wc.shape[0], dtype=np.int64), inner])
+        side = np.concatenate([np.zeros(wc.shape[0], np.int64), np.ones(inner.size, np.int64)])
+        order = np.lexsort((side, wall, cell))
+        ptr = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=self._n))])
+        return ptr.astype(np.int64), wall[order], side[order]
 
     def _wall_in_frame(self, w, side):
         """Vertex ids and offsets of wall ``w`` in the frame of its cell on ``side``, oriented
         counter-clockwise (2D) / outward (3D) for that cell."""
-        v, o = self._wv[w], self._wvo[w]
+        lo, hi = self._wptr[w], self._wptr[w + 1]
+        v, o = self._wflat[lo:hi], self._wflat_offset[lo:hi]
         if side == 0:
             return v, o
         return v[::-1], (o - self._wall_offset[w])[::-1]
 
     def _build_cells(self):
-        per = self._occurrences()
-        cv, cvo, cw, cside = [], [], [], []
-        for c, occ in enumerate(per):
-            if self._dim == 2:
-                start = {}
-                for w, s in occ:
-                    v, o = self._wall_in_frame(w, s)
-                    key = (int(v[0]),) + tuple(o[0].tolist())
-                    if key in start:
-                        raise ValueError(f"wall_vertices: cell {c} has two walls leaving vertex "
-                                         f"{key[0]} (its boundary is not one cycle)")
-                    start[key] = (w, s, v, o)
-                if not start:
-                    raise ValueError(f"wall_cells: cell {c} has no walls")
-                key = next(iter(start))
-                verts, offs, walls, sides = [], [], [], []
-                for _ in range(len(start)):
-                    if key not in start:
-                        raise ValueError(f"wall_vertices: the walls of cell {c} do not close "
-                                         f"into a cycle")
-                    w, s, v, o = start[key]
-                    verts.append(int(v[0]))
-                    offs.append(o[0])
-                    walls.append(w)
-                    sides.append(s)
-                    key = (int(v[1]),) + tuple(o[1].tolist())
-                if key != (verts[0],) + tuple(offs[0].tolist()) or len(walls) != len(start):
-                    raise ValueError(f"wall_vertices: the walls of cell {c} do not form one "
-                                     f"cycle")
-                cv.append(_ro(verts, np.int64))
-                cvo.append(_ro(np.array(offs).reshape(-1, 2), np.int64))
-                cw.append(_ro(walls, np.int64))
-                cside.append(_ro(sides, np.int64))
-            else:
-                if not occ:
-                    raise ValueError(f"wall_cells: cell {c} has no faces")
-                edges = {}
-                for w, s in occ:
-                    v, o = self._wall_in_frame(w, s)
-                    k = v.size
-                    for a in range(k):
-                        b = (a + 1) % k
-                        e = ((int(v[a]),) + tuple(o[a].tolist()),
-                             (int(v[b]),) + tuple(o[b].tolist()))
-                        edges[e] = edges.get(e, 0) + 1
-                for (p, q), cnt in edges.items():
-                    if cnt != 1 or edges.get((q, p), 0) != 1:
-                        raise ValueError(f"face_vertices: the faces of cell {c} do not close "
-                                         f"(edge {p[0]}-{q[0]})")
-                cw.append(_ro([w for w, _ in occ], np.int64))
-                cside.append(_ro([s for _, s in occ], np.int64))
-        self._cell_walls = cw
-        self._cell_side = cside
-        self._cell_vertices = cv if self._dim == 2 else None
-        self._cell_vertex_offset = cvo if self._dim == 2 else None
+        from . import _complex_kernels as K
+
+        ptr, wall, side = self._occurrences()
+        if self._dim == 2:
+            code, c, v, cv, cvo, cw, cs = K.chain_cells_2d(
+                ptr, wall, side, self._wflat.reshape(-1, 2),
+                self._wflat_offset.reshape(-1, 2, 2), self._wall_offset)
+            self._cverts = _ro(cv, np.int64)
+            self._cvoff = _ro(cvo, np.int64)
+        else:
+            code, c, p, q = K.check_closed_3d(ptr, wall, side, self._wptr, self._wflat,
+                                              self._wflat_offset, self._wall_offset)
+            cw, cs = wall, side
+        if code == K.NO_WALLS:
+            raise ValueError(f"wall_cells: cell {c} has no "
+                             f"{'walls' if self._dim == 2 else 'faces'}")
+        if code == K.TWO_LEAVING:
+            raise ValueError(f"wall_vertices: cell {c} has two walls leaving vertex {v} (its "
+                             f"boundary is not one cycle)")
+        if code == K.NOT_CLOSED:
+            raise ValueError(f"wall_vertices: the walls of cell {c} do not close into a cycle")
+        if code == K.NOT_ONE_CYCLE:
+            raise ValueError(f"wall_vertices: the walls of cell {c} do not form one cycle")
+        if code == K.OPEN_SURFACE:
+            raise ValueError(f"face_vertices: the faces of cell {c} do not close (edge "
+                             f"{p}-{q})")
+        self._cptr = _ro(ptr, np.int64)
+        self._cwalls = _ro(cw, np.int64)
+        self._cside = _ro(cs, np.int64)
 
     # -- fields --------------------------------------------------------------------------------
     @property
@@ -261,7 +306,7 @@ class CellComplex:
     def wall_vertices(self):
         """2D: (nw, 2) int64 end vertices of each wall; 3D: the faces' polygons (a list)."""
         if self._dim == 2:
-            return _ro(np.array(self._wv).reshape(-1, 2), np.int64)
+            return self._wflat.reshape(-1, 2)
         return self._wv
 
     @property
@@ -269,7 +314,7 @@ class CellComplex:
         """2D: (nw, 2, 2) int64; 3D: list of (k, 3): vertex image offsets in the first cell's
         frame."""
         if self._dim == 2:
-            return _ro(np.array(self._wvo).reshape(-1, 2, 2), np.int64)
+            return self._wflat_offset.reshape(-1, 2, 2)
         return self._wvo
 
     @property
@@ -373,14 +418,10 @@ class CellComplex:
         3D: the norm of the polygon's vector area ``(1/2) sum_k x_k x x_{k+1}`` (exact for a
         planar polygon).
         """
-        out = np.empty(self.n_walls)
-        for w in range(self.n_walls):
-            x = self.wall_coordinates(w)
-            if self._dim == 2:
-                out[w] = np.linalg.norm(x[1] - x[0])
-            else:
-                out[w] = np.linalg.norm(_vector_area(x))
-        return out
+        from . import _complex_kernels as K
+
+        return K.wall_areas(self._wptr, self._wflat, self._wflat_offset, self._vertices,
+                            self._box_or_zeros())
 
     def outer_areas(self):
         """(n,) float64: total area of each cell's outer walls, ``[L]^(dim-1)``."""
@@ -389,32 +430,14 @@ class CellComplex:
                            minlength=self._n)
 
     def _cell_moments(self):
-        vol = np.zeros(self._n)
-        mom = np.zeros((self._n, self._dim))
-        for c in range(self._n):
-            if self._dim == 2:
-                x = self.cell_polygon(c)
-                ref = x.mean(axis=0)
-                y = x - ref
-                y1 = np.roll(y, -1, axis=0)
-                cr = y[:, 0] * y1[:, 1] - y[:, 1] * y1[:, 0]
-                a = 0.5 * cr.sum()
-                vol[c] = a
-                mom[c] = ref * a + ((y + y1) * cr[:, None]).sum(axis=0) / 6.0
-            else:
-                xs = [self.wall_coordinates(w, s)
-                      for w, s in zip(self._cell_walls[c], self._cell_side[c])]
-                ref = np.concatenate(xs).mean(axis=0)
-                v_tot, m_tot = 0.0, np.zeros(3)
-                for x in xs:
-                    y = x - ref
-                    a, b, cc = y[0], y[1:-1], y[2:]
-                    tv = np.einsum("j,kj->k", a, np.cross(b, cc)) / 6.0
-                    v_tot += tv.sum()
-                    m_tot += ((a + b + cc) / 4.0 * tv[:, None]).sum(axis=0)
-                vol[c] = v_tot
-                mom[c] = ref * v_tot + m_tot
-        return vol, mom
+        """Volumes and first moments of the cells (in their frames), by the compiled loops."""
+        from . import _complex_kernels as K
+
+        box = self._box_or_zeros()
+        if self._dim == 2:
+            return K.cell_moments_2d(self._cptr, self._cverts, self._cvoff, self._vertices, box)
+        return K.cell_moments_3d(self._cptr, self._cwalls, self._cside, self._wptr, self._wflat,
+                                 self._wflat_offset, self._wall_offset, self._vertices, box)
 
     def cell_volumes(self):
         """(n,) float64: cell areas (2D, shoelace formula) or volumes (3D, signed tetrahedra
@@ -516,13 +539,20 @@ class CellComplex:
                            wall_vertex_offset=wvo)
 
     def __reduce__(self):
-        return (_rebuild, (self._vertices, self._wv, self._wall_cells, self._n, self._periodic,
-                           self._box, self._wall_offset, self._wvo))
+        return (_rebuild_flat, (self._vertices, self._wptr, self._wflat, self._wflat_offset,
+                                self._wall_cells, self._n, self._periodic, self._box,
+                                self._wall_offset))
 
 
 def _rebuild(vertices, wv, wall_cells, n, periodic, box, wall_offset, wvo):
+    # kept for complexes pickled before the flat layout
     return CellComplex(vertices, wv, wall_cells, n, periodic=periodic, box=box,
                        wall_offset=wall_offset, wall_vertex_offset=wvo)
+
+
+def _rebuild_flat(vertices, ptr, flat, flat_offset, wall_cells, n, periodic, box, wall_offset):
+    return CellComplex._from_flat(vertices, ptr, flat, flat_offset, wall_cells, n,
+                                  periodic=periodic, box=box, wall_offset=wall_offset)
 
 
 def _vector_area(x):

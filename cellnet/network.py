@@ -938,13 +938,23 @@ def _surround(points, box, periodic, margin):
             np.concatenate(kept))
 
 
-def _voronoi_cells(points, box, periodic):
-    """Voronoi cells of ``points`` in the box ``[0, L_1] x ... x [0, L_dim]`` (dim 2 or 3).
+def _take_rows(ptr, sel):
+    """Positions of the rows of the groups ``sel`` of a flat layout (group ``g`` holds rows
+    ``ptr[g]:ptr[g + 1]``), in order, and the new group pointer."""
+    sizes = ptr[sel + 1] - ptr[sel]
+    new_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    rows = np.arange(new_ptr[-1], dtype=np.int64) + np.repeat(ptr[sel] - new_ptr[:-1], sizes)
+    return rows, new_ptr
+
+
+def _voronoi_ridges(points, box, periodic):
+    """Qhull's Voronoi diagram of ``points`` and the images (periodic) or mirrors (bounded)
+    near the box, reduced to the ridges that touch a kept (original) point.
 
     Bounded: the cells are clipped to the box by mirroring the points across its sides (for
     a point inside the box its mirror is never nearer than the point itself, so the mirrors
-    add exactly the box's planes). Periodic: the points are tiled 3^dim times and the cells of
-    the central copy are kept. Only the images (mirrors) within a margin of the box enter
+    add exactly the box's planes). Periodic: the images of the points in the 3^dim - 1
+    neighbouring copies are added. Only the images (mirrors) within a margin of the box enter
     Qhull; the margin is accepted when every vertex ``v`` of every kept cell has its empty
     sphere (radius ``|v - p|``) inside the covered region, which makes the kept cells exact,
     and is doubled otherwise (up to the full tiling / full mirrors, exact for any number of
@@ -953,40 +963,37 @@ def _voronoi_cells(points, box, periodic):
     Returns
     -------
     dict
-        ``faces``: for each kept cell, each of its Voronoi facets as an occurrence
-        ``(cell, coordinates in the cell's frame, outward normal)``; the lists ``cell``,
-        ``coords``, ``normal`` (input of :func:`cellnet.geometry.assemble`). Facets between a
-        cell and another cell's mirror (zero area, at box corners and edges) are left out.
-        2D also: ``edges`` (m, 2), ``offset`` (m, 2), ``wall_area`` (m,) ridge lengths,
-        ``distance`` (m,), ``ridge_vertices`` (m, 2, 2) the ridge end points in the frame of
-        ``edges[:, 0]``, ``volume`` (n,) cell areas, ``centroid`` (n, 2) cell centroids (in
-        the frame of the generator), ``outer_area`` (n,) length of each cell's boundary on
-        the box, computed from the ridges directly (fans of triangles from the generators).
+        ``pts``, ``cell``, ``shift``, ``kept`` as :func:`_surround`; ``vertices`` the Voronoi
+        vertices; per touching ridge ``a``, ``b`` (its two points), ``a_in``, ``b_in`` (kept
+        or not), and its vertex ids ``flat[ptr[k]:ptr[k + 1]]`` (in Qhull's order).
     """
-    n, dim = points.shape
-    box = np.asarray(box, dtype=np.float64)
-    margin = 6.0 * (np.prod(box) / n) ** (1.0 / dim)  # a few cell sizes: enough for random points
     import scipy.spatial
 
+    n, dim = points.shape
+    box = np.asarray(box, dtype=np.float64)
+    margin = 4.0 * (np.prod(box) / n) ** (1.0 / dim)  # a few cell sizes: enough for random points
     while True:
         full = margin >= box.max()
         pts, cell, shift, kept = _surround(points, box, periodic, None if full else margin)
         vor = scipy.spatial.Voronoi(pts)
         rp = np.asarray(vor.ridge_points, dtype=np.int64)
+        rv = vor.ridge_vertices
+        all_sizes = np.fromiter(map(len, rv), dtype=np.int64, count=len(rv))
+        all_flat = np.fromiter(itertools.chain.from_iterable(rv), dtype=np.int64,
+                               count=int(all_sizes.sum()))
         a, b = rp[:, 0], rp[:, 1]
+        touch = np.flatnonzero(kept[a] | kept[b])
+        a, b = a[touch], b[touch]
         a_in, b_in = kept[a], kept[b]
-        touch = a_in | b_in
-        a, b, a_in, b_in = a[touch], b[touch], a_in[touch], b_in[touch]
-        ridges = [vor.ridge_vertices[k] for k in np.flatnonzero(touch)]
-        sizes = np.array([len(r) for r in ridges], dtype=np.int64)
-        flat = np.array([v for r in ridges for v in r], dtype=np.int64)
+        rows, ptr = _take_rows(np.concatenate([[0], np.cumsum(all_sizes)]), touch)
+        flat = all_flat[rows]
+        sizes = np.diff(ptr)
         if np.any(flat < 0):
             ok = False
         elif full:
             ok = True
         else:
-            c = np.repeat(np.where(a_in, a, b), sizes)
-            p = pts[c]
+            p = pts[np.repeat(np.where(a_in, a, b), sizes)]
             v = vor.vertices[flat]
             # the images / mirrors reach at most one period beyond the box
             reach = np.minimum(margin, box)
@@ -998,23 +1005,30 @@ def _voronoi_cells(points, box, periodic):
         if full:  # pragma: no cover - the full tiling / mirroring always bounds the kept cells
             raise RuntimeError("voronoi: unbounded cell in the kept copy")
         margin *= 2.0
+    return {"pts": pts, "cell": cell, "shift": shift, "kept": kept, "vertices": vor.vertices,
+            "a": a, "b": b, "a_in": a_in, "b_in": b_in, "ptr": ptr, "flat": flat}
 
-    V = vor.vertices
-    ptr = np.concatenate([[0], np.cumsum(sizes)])
-    occ_cell, occ_coords, occ_normal = [], [], []
-    for k in range(len(ridges)):
-        for this, other, this_in, other_in in ((a[k], b[k], a_in[k], b_in[k]),
-                                               (b[k], a[k], b_in[k], a_in[k])):
-            if not this_in:
-                continue
-            if not periodic and not other_in and cell[other] != cell[this]:
-                continue  # a cell against another cell's mirror: zero area
-            occ_cell.append(int(cell[this]))
-            occ_coords.append(V[flat[ptr[k]:ptr[k + 1]]])
-            occ_normal.append(pts[other] - pts[this])
-    out = {"faces": {"cell": occ_cell, "coords": occ_coords, "normal": occ_normal}}
+
+def _voronoi_cells(points, box, periodic):
+    """The 2D Voronoi cells of ``points`` in the box computed from Qhull's ridges directly
+    (fans of triangles from the generators): an independent check of the cell complex.
+
+    Returns
+    -------
+    dict
+        ``edges`` (m, 2), ``offset`` (m, 2), ``wall_area`` (m,) ridge lengths,
+        ``distance`` (m,), ``ridge_vertices`` (m, 2, 2) the ridge end points in the frame of
+        ``edges[:, 0]``, ``volume`` (n,) cell areas, ``centroid`` (n, 2) cell centroids (in
+        the frame of the generator), ``outer_area`` (n,) length of each cell's boundary on
+        the box.
+    """
+    n, dim = points.shape
     if dim != 2:
-        return out
+        raise ValueError(f"points: _voronoi_cells is the 2D check (got dim {dim})")
+    box = np.asarray(box, dtype=np.float64)
+    r = _voronoi_ridges(points, box, periodic)
+    pts, cell, shift, V, flat = r["pts"], r["cell"], r["shift"], r["vertices"], r["flat"]
+    a, b, a_in, b_in = r["a"], r["b"], r["a_in"], r["b_in"]
 
     v1, v2 = V[flat[0::2]], V[flat[1::2]]
     ia, ib = cell[a], cell[b]
@@ -1061,7 +1075,7 @@ def _voronoi_cells(points, box, periodic):
     x1, x2 = v1[keep], v2[keep]
     bond = points[e[:, 1]] + o @ np.diag(box) - points[e[:, 0]]
     # (central-central ridges flipped by _canonical have offset 0: one common frame)
-    out.update({
+    return {
         "edges": e,
         "offset": o,
         "wall_area": length[keep],
@@ -1070,20 +1084,111 @@ def _voronoi_cells(points, box, periodic):
         "volume": area,
         "centroid": centroid,
         "outer_area": outer,
-    })
-    return out
+    }
 
 
 def _voronoi_complex(points, box, periodic):
-    """The :class:`~cellnet.geometry.CellComplex` of the Voronoi cells of ``points``."""
-    from .geometry import assemble
+    """The :class:`~cellnet.geometry.CellComplex` of the Voronoi cells of ``points``.
+
+    Each Voronoi facet of a kept cell is one *occurrence* (Qhull's ridges in order, seen from
+    their first point, then their second). Vertices closer than ``1e-10`` cell sizes are one
+    vertex (numbered in the order they first occur, wrapped into the box when periodic);
+    3D faces are ordered counter-clockwise around their outward normal. The two occurrences
+    of an inner face are paired by their cells and image offset. Walls: inner ones sorted by
+    ``(i, j, offset)`` in canonical orientation, then outer ones by cell (as
+    :func:`cellnet.geometry.assemble` orders them).
+    """
+    import scipy.spatial
+
+    from . import _complex_kernels as K
+    from .geometry import CellComplex, _wrap
 
     n, dim = points.shape
-    faces = _voronoi_cells(points, box, periodic)["faces"]
-    scale = (np.prod(box) / n) ** (1.0 / dim)
-    return assemble(n, faces["cell"], faces["coords"], points, periodic=periodic,
-                    box=np.asarray(box, dtype=np.float64), tol=1e-10 * scale,
-                    normals=faces["normal"])
+    box = np.asarray(box, dtype=np.float64)
+    tol = 1e-10 * (np.prod(box) / n) ** (1.0 / dim)
+    r = _voronoi_ridges(points, box, periodic)
+    pts, cell, shift, kept, V = r["pts"], r["cell"], r["shift"], r["kept"], r["vertices"]
+
+    # occurrences: ridge k seen from a (2k) then from b (2k + 1), for kept points; a cell
+    # against another cell's mirror (zero area, at box corners) is left out
+    this = np.stack([r["a"], r["b"]], axis=1).ravel()
+    other = np.stack([r["b"], r["a"]], axis=1).ravel()
+    ok = kept[this] & (periodic | kept[other] | (cell[other] == cell[this]))
+    occ = np.flatnonzero(ok)
+    this, other = this[occ], other[occ]
+    rows, optr = _take_rows(r["ptr"], occ // 2)
+    xv = r["flat"][rows]  # Qhull vertex of each occurrence row
+
+    # merge vertices: Qhull's duplicates by id, then coincident ones (images, degeneracies)
+    used_q, first_row = np.unique(xv, return_index=True)
+    W = _wrap(V[used_q], box) if periodic else V[used_q]
+    pairs = scipy.spatial.cKDTree(W, boxsize=box if periodic else None).query_pairs(
+        tol, output_type="ndarray")
+    nu = used_q.shape[0]
+    g = scipy.sparse.coo_matrix((np.ones(pairs.shape[0]), (pairs[:, 0], pairs[:, 1])),
+                                shape=(nu, nu))
+    ncomp, comp = scipy.sparse.csgraph.connected_components(g, directed=False)
+    comp_first = np.full(ncomp, np.iinfo(np.int64).max)
+    np.minimum.at(comp_first, comp, first_row)
+    order = np.argsort(comp_first)
+    rank = np.empty(ncomp, dtype=np.int64)
+    rank[order] = np.arange(ncomp)
+    first_member = np.empty(ncomp, dtype=np.int64)
+    is_first = first_row == comp_first[comp]
+    first_member[comp[is_first]] = np.flatnonzero(is_first)
+    rep = W[first_member[order]]
+    vid_u = rank[comp]
+    off_u = (np.rint((V[used_q] - rep[vid_u]) / box).astype(np.int64) if periodic
+             else np.zeros((nu, dim), dtype=np.int64))
+    pos = np.searchsorted(used_q, xv)
+    vid, voff = vid_u[pos], off_u[pos]
+    y = rep[vid] + (voff * box if periodic else 0.0)
+
+    # orient each occurrence, drop degenerate ones
+    if dim == 2:
+        p = points[cell[this]]
+        d0, d1 = y[0::2] - p, y[1::2] - p
+        flip = d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0] < 0
+        take = np.stack([2 * np.arange(occ.size) + flip, 2 * np.arange(occ.size) + ~flip],
+                        axis=1)
+        keep = ~((vid[0::2] == vid[1::2]) & np.all(voff[0::2] == voff[1::2], axis=1))
+        take = take[keep].ravel()
+        optr = np.arange(0, 2 * int(keep.sum()) + 1, 2, dtype=np.int64)
+    else:
+        optr, take, keep = K.order_faces(optr, vid, voff, y, pts[other] - pts[this])
+    vid, voff = vid[take], voff[take]
+    this, other = this[keep], other[keep]
+
+    # pair the two occurrences of each inner face by (cells, offset)
+    i, j = cell[this], cell[other]
+    s = shift[other]  # the kept point has no shift
+    outer = np.zeros(this.size, dtype=bool) if periodic else ~kept[other]
+    inner = np.flatnonzero(~outer)
+    nz = s[inner] != 0
+    first_sign = s[inner][np.arange(inner.size), np.argmax(nz, axis=1)]
+    flipped = (i[inner] > j[inner]) | ((i[inner] == j[inner]) & (first_sign < 0))
+    prim, sec = inner[~flipped], inner[flipped]
+    kp = np.column_stack([i[prim], j[prim], s[prim]])
+    ks = np.column_stack([j[sec], i[sec], -s[sec]])
+    op = np.lexsort(kp.T[::-1])
+    osec = np.lexsort(ks.T[::-1])
+    if kp.shape != ks.shape or not np.array_equal(kp[op], ks[osec]):
+        raise RuntimeError("geometry: a face of the Voronoi complex has no other side")
+    out_occ = np.flatnonzero(outer)
+    out_occ = out_occ[np.argsort(i[out_occ], kind="stable")]
+    walls = np.concatenate([prim[op], out_occ])
+    rows, wptr = _take_rows(optr, walls)
+    wflat, wflat_offset = vid[rows], voff[rows]
+    wall_cells = np.concatenate([kp[op][:, :2], np.column_stack([i[out_occ], -np.ones(
+        out_occ.size, dtype=np.int64)])])
+    wall_offset = np.concatenate([kp[op][:, 2:], np.zeros((out_occ.size, dim), np.int64)])
+
+    # drop vertices no face uses
+    used = np.zeros(rep.shape[0], dtype=bool)
+    used[wflat] = True
+    new = np.cumsum(used) - 1
+    return CellComplex._from_flat(rep[used], wptr, new[wflat], wflat_offset, wall_cells, n,
+                                  periodic=periodic, box=box, wall_offset=wall_offset)
 
 
 def _network_from_complex(cx, position, lattice_vectors=None):
