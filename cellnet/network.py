@@ -1098,10 +1098,8 @@ def _voronoi_complex(points, box, periodic):
     ``(i, j, offset)`` in canonical orientation, then outer ones by cell (as
     :func:`cellnet.geometry.assemble` orders them).
     """
-    import scipy.spatial
-
     from . import _complex_kernels as K
-    from .geometry import CellComplex, _wrap
+    from .geometry import CellComplex
 
     n, dim = points.shape
     box = np.asarray(box, dtype=np.float64)
@@ -1119,7 +1117,59 @@ def _voronoi_complex(points, box, periodic):
     rows, optr = _take_rows(r["ptr"], occ // 2)
     xv = r["flat"][rows]  # Qhull vertex of each occurrence row
 
-    # merge vertices: Qhull's duplicates by id, then coincident ones (images, degeneracies)
+    vid, voff, rep = _merge_vertices(V, xv, box, periodic, tol)
+    y = rep[vid] + (voff * box if periodic else 0.0)
+
+    # orient each occurrence, drop degenerate ones
+    if dim == 2:
+        p = points[cell[this]]
+        d0, d1 = y[0::2] - p, y[1::2] - p
+        flip = d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0] < 0
+        take = np.stack([2 * np.arange(occ.size) + flip, 2 * np.arange(occ.size) + ~flip],
+                        axis=1)
+        keep = ~((vid[0::2] == vid[1::2]) & np.all(voff[0::2] == voff[1::2], axis=1))
+        take = take[keep].ravel()
+        optr = np.arange(0, 2 * int(keep.sum()) + 1, 2, dtype=np.int64)
+    else:
+        optr, take, keep = K.order_faces(optr, vid, voff, y, pts[other] - pts[this])
+    vid, voff = vid[take], voff[take]
+    this, other = this[keep], other[keep]
+
+    # pair the two occurrences of each inner face by (cells, offset); the kept point has no
+    # image shift
+    i, j = cell[this], cell[other]
+    outer = np.zeros(this.size, dtype=bool) if periodic else ~kept[other]
+    prim, key = _pair_occurrences(i, j, shift[other], np.flatnonzero(~outer))
+    out_occ = np.flatnonzero(outer)
+    out_occ = out_occ[np.argsort(i[out_occ], kind="stable")]
+    walls = np.concatenate([prim, out_occ])
+    rows, wptr = _take_rows(optr, walls)
+    wflat, wflat_offset = vid[rows], voff[rows]
+    wall_cells = np.concatenate([key[:, :2], np.column_stack([i[out_occ], -np.ones(
+        out_occ.size, dtype=np.int64)])])
+    wall_offset = np.concatenate([key[:, 2:], np.zeros((out_occ.size, dim), np.int64)])
+
+    # drop vertices no face uses
+    used = np.zeros(rep.shape[0], dtype=bool)
+    used[wflat] = True
+    new = np.cumsum(used) - 1
+    return CellComplex._from_flat(rep[used], wptr, new[wflat], wflat_offset, wall_cells, n,
+                                  periodic=periodic, box=box, wall_offset=wall_offset)
+
+
+def _merge_vertices(V, xv, box, periodic, tol):
+    """One vertex for Qhull's vertices ``xv`` (an id per occurrence row) that are the same
+    (by id) or closer than ``tol`` (periodic images, degenerate vertices), numbered in the
+    order they first occur, at the (wrapped, when periodic) position of that occurrence.
+
+    Returns ``(vid, offset, rep)``: each row's vertex and the image offset that takes it
+    there (``rep[vid] + offset * box`` is Qhull's vertex), and the vertex positions.
+    """
+    import scipy.spatial
+
+    from .geometry import _wrap
+
+    dim = V.shape[1]
     used_q, first_row = np.unique(xv, return_index=True)
     W = _wrap(V[used_q], box) if periodic else V[used_q]
     pairs = scipy.spatial.cKDTree(W, boxsize=box if periodic else None).query_pairs(
@@ -1141,29 +1191,17 @@ def _voronoi_complex(points, box, periodic):
     off_u = (np.rint((V[used_q] - rep[vid_u]) / box).astype(np.int64) if periodic
              else np.zeros((nu, dim), dtype=np.int64))
     pos = np.searchsorted(used_q, xv)
-    vid, voff = vid_u[pos], off_u[pos]
-    y = rep[vid] + (voff * box if periodic else 0.0)
+    return vid_u[pos], off_u[pos], rep
 
-    # orient each occurrence, drop degenerate ones
-    if dim == 2:
-        p = points[cell[this]]
-        d0, d1 = y[0::2] - p, y[1::2] - p
-        flip = d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0] < 0
-        take = np.stack([2 * np.arange(occ.size) + flip, 2 * np.arange(occ.size) + ~flip],
-                        axis=1)
-        keep = ~((vid[0::2] == vid[1::2]) & np.all(voff[0::2] == voff[1::2], axis=1))
-        take = take[keep].ravel()
-        optr = np.arange(0, 2 * int(keep.sum()) + 1, 2, dtype=np.int64)
-    else:
-        optr, take, keep = K.order_faces(optr, vid, voff, y, pts[other] - pts[this])
-    vid, voff = vid[take], voff[take]
-    this, other = this[keep], other[keep]
 
-    # pair the two occurrences of each inner face by (cells, offset)
-    i, j = cell[this], cell[other]
-    s = shift[other]  # the kept point has no shift
-    outer = np.zeros(this.size, dtype=bool) if periodic else ~kept[other]
-    inner = np.flatnonzero(~outer)
+def _pair_occurrences(i, j, s, inner):
+    """The occurrences ``inner`` of inner faces (cell ``i`` against the image of cell ``j``
+    at offset ``s``) paired into walls: each wall kept from its occurrence in canonical
+    orientation (``i < j``, or ``i == j`` with the first non-zero offset positive).
+
+    Returns the kept occurrences sorted by ``(i, j, offset)`` and those keys (m, 2 + dim);
+    raises when a face's other side is missing.
+    """
     nz = s[inner] != 0
     first_sign = s[inner][np.arange(inner.size), np.argmax(nz, axis=1)]
     flipped = (i[inner] > j[inner]) | ((i[inner] == j[inner]) & (first_sign < 0))
@@ -1174,21 +1212,7 @@ def _voronoi_complex(points, box, periodic):
     osec = np.lexsort(ks.T[::-1])
     if kp.shape != ks.shape or not np.array_equal(kp[op], ks[osec]):
         raise RuntimeError("geometry: a face of the Voronoi complex has no other side")
-    out_occ = np.flatnonzero(outer)
-    out_occ = out_occ[np.argsort(i[out_occ], kind="stable")]
-    walls = np.concatenate([prim[op], out_occ])
-    rows, wptr = _take_rows(optr, walls)
-    wflat, wflat_offset = vid[rows], voff[rows]
-    wall_cells = np.concatenate([kp[op][:, :2], np.column_stack([i[out_occ], -np.ones(
-        out_occ.size, dtype=np.int64)])])
-    wall_offset = np.concatenate([kp[op][:, 2:], np.zeros((out_occ.size, dim), np.int64)])
-
-    # drop vertices no face uses
-    used = np.zeros(rep.shape[0], dtype=bool)
-    used[wflat] = True
-    new = np.cumsum(used) - 1
-    return CellComplex._from_flat(rep[used], wptr, new[wflat], wflat_offset, wall_cells, n,
-                                  periodic=periodic, box=box, wall_offset=wall_offset)
+    return prim[op], kp[op]
 
 
 def _network_from_complex(cx, position, lattice_vectors=None):
@@ -1390,15 +1414,36 @@ def from_networkx(graph, *, dim=None, ignore=(), return_kappa=False):
         Walls oriented from the smaller to the larger node index; the kappa array is in the
         network's wall order.
     """
-    import warnings
-
     import networkx
 
     if not isinstance(graph, networkx.Graph):
         raise ValueError(f"graph: must be a networkx graph (got {type(graph).__name__})")
     if graph.is_directed():
         raise ValueError("graph: must be undirected")
-    ignore = set(ignore)
+    nodes, volume, outer, position, dim = _graph_nodes(graph, dim)
+    periodic = bool(graph.graph.get("periodic", False))
+    lattice = graph.graph.get("lattice_vectors", None)
+    if periodic and lattice is None:
+        raise ValueError("lattice_vectors: required when the graph attribute periodic is True")
+    if not periodic:
+        lattice = None
+    rows = _graph_walls(graph, {u: k for k, u in enumerate(nodes)}, set(ignore), return_kappa)
+    edges, wall_area, offset, distance = _wall_arrays(rows, position, dim, periodic, lattice)
+    net = CellNetwork(volume, position, edges, wall_area, distance, outer_area=outer,
+                      periodic=periodic, lattice_vectors=lattice, offset=offset)
+    carried = [r[6] is not None or r[7] is not None for r in rows]
+    if not return_kappa:
+        if any(carried):
+            raise ValueError("kappa: the graph's edges carry kappa or conductance; pass "
+                             "return_kappa=True to receive them in the network's wall order")
+        return net
+    return net, _wall_kappa(rows, net.wall_area)
+
+
+def _graph_nodes(graph, dim):
+    """The nodes of a networkx graph in sorted order and their ``volume``, ``outer_area`` and
+    ``position`` (n, dim) arrays, with the dimension (``dim``, else the graph's ``dim``
+    attribute, else from the positions); see :func:`from_networkx`."""
     try:
         nodes = sorted(graph.nodes)
     except TypeError:
@@ -1406,12 +1451,10 @@ def from_networkx(graph, *, dim=None, ignore=(), return_kappa=False):
     n = len(nodes)
     if n == 0:
         raise ValueError("network: has no cells")
-    index = {u: k for k, u in enumerate(nodes)}
     if dim is None:
         dim = graph.graph.get("dim", None)
     if dim is not None:
         dim = _check_size("dim", dim)
-
     volume = np.empty(n)
     outer = np.zeros(n)
     pos_list = []
@@ -1449,13 +1492,16 @@ def from_networkx(graph, *, dim=None, ignore=(), return_kappa=False):
             raise ValueError(f"position: dim={dim} but node {nodes[k]!r} has a non-zero "
                              f"coordinate beyond the first {dim} ({position[k].tolist()})")
         position = np.ascontiguousarray(position[:, :dim])
+    return nodes, volume, outer, position, dim
 
-    periodic = bool(graph.graph.get("periodic", False))
-    lattice = graph.graph.get("lattice_vectors", None)
-    if periodic and lattice is None:
-        raise ValueError("lattice_vectors: required when the graph attribute periodic is True")
-    if not periodic:
-        lattice = None
+
+def _graph_walls(graph, index, ignore, return_kappa):
+    """One row ``(i, j, wall_area, distance, offset, wall, kappa, conductance, (u, v))`` per
+    edge of ``graph`` (``i <= j`` node indices, missing values None), in the network's wall
+    order: by the edges' ``wall`` index when they carry one, else sorted by ``(i, j)`` (with
+    a ``UserWarning`` when that is not the order of ``graph.edges``, unless ``return_kappa``
+    carries the per-wall values)."""
+    import warnings
 
     rows = []
     for u, v, data in graph.edges(data=True):
@@ -1481,16 +1527,22 @@ def from_networkx(graph, *, dim=None, ignore=(), return_kappa=False):
                 or sorted(walls) != list(range(m)):
             raise ValueError("wall: when given, every edge needs one and they must be the "
                              f"integers 0..{m - 1}, each once")
-        rows.sort(key=lambda r: r[5])
-    else:
-        order = sorted(range(m), key=lambda b: (rows[b][0], rows[b][1]))  # stable
-        if order != list(range(m)) and not return_kappa:
-            warnings.warn("from_networkx: the walls are sorted by their two cells, which is not "
-                          "the order of graph.edges; per-wall values kept in edge order would "
-                          "land on the wrong walls (give each edge a 'wall' index, or carry "
-                          "them on the edges as 'kappa' or 'conductance')", UserWarning,
-                          stacklevel=2)
-        rows = [rows[b] for b in order]
+        return sorted(rows, key=lambda r: r[5])
+    order = sorted(range(m), key=lambda b: (rows[b][0], rows[b][1]))  # stable
+    if order != list(range(m)) and not return_kappa:
+        # stacklevel 3: the caller of from_networkx
+        warnings.warn("from_networkx: the walls are sorted by their two cells, which is not "
+                      "the order of graph.edges; per-wall values kept in edge order would "
+                      "land on the wrong walls (give each edge a 'wall' index, or carry "
+                      "them on the edges as 'kappa' or 'conductance')", UserWarning,
+                      stacklevel=3)
+    return [rows[b] for b in order]
+
+
+def _wall_arrays(rows, position, dim, periodic, lattice):
+    """``(edges, wall_area, offset, distance)`` of the wall rows of :func:`_graph_walls`
+    (distance: the given one, else through the offset between the positions)."""
+    m = len(rows)
     edges = np.array([(r[0], r[1]) for r in rows], dtype=np.int64).reshape(m, 2)
     try:
         wall_area = np.array([r[2] for r in rows], dtype=np.float64)
@@ -1522,21 +1574,18 @@ def from_networkx(graph, *, dim=None, ignore=(), return_kappa=False):
             except (TypeError, ValueError):
                 raise ValueError(f"distance: must be a number (got {r[3]!r} at wall {b})") \
                     from None
-    net = CellNetwork(volume, position, edges, wall_area, distance, outer_area=outer,
-                      periodic=periodic, lattice_vectors=lattice, offset=offset)
-    carried = [r[6] is not None or r[7] is not None for r in rows]
-    if not return_kappa:
-        if any(carried):
-            raise ValueError("kappa: the graph's edges carry kappa or conductance; pass "
-                             "return_kappa=True to receive them in the network's wall order")
-        return net
-    kappa = np.empty(m)
+    return edges, wall_area, offset, distance
+
+
+def _wall_kappa(rows, wall_area):
+    """The per-wall permeability from the rows' ``kappa`` or ``conductance / wall_area``."""
+    kappa = np.empty(len(rows))
     for b, r in enumerate(rows):
         try:
             if r[6] is not None:
                 kappa[b] = r[6]
             elif r[7] is not None:
-                kappa[b] = float(r[7]) / net.wall_area[b]
+                kappa[b] = float(r[7]) / wall_area[b]
             else:
                 raise ValueError(f"kappa: missing on the edge {r[8][0]!r}-{r[8][1]!r} (give "
                                  f"every edge kappa or conductance)")
@@ -1546,4 +1595,4 @@ def from_networkx(graph, *, dim=None, ignore=(), return_kappa=False):
             raise ValueError(f"kappa: must be a number (on the edge {r[8][0]!r}-{r[8][1]!r})") \
                 from None
     _check_values("kappa", kappa, "wall", positive=False)
-    return net, kappa
+    return kappa
