@@ -159,6 +159,56 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     arr = _check_labels(labels)
     dim = arr.ndim
     h = _check_spacing(spacing, dim)
+    _check_options(background, wall_area, smoothing)
+    periodic = bool(periodic)
+    if periodic and background is not None and np.any(arr == background):
+        raise ValueError("labels: a periodic image cannot contain background")
+
+    cells, idx = _cell_indices(arr, background, periodic)
+    n = cells.size
+    counts = np.bincount(idx[idx >= 0], minlength=n).astype(np.float64)
+    volume = counts * float(np.prod(h))
+    box = np.array(arr.shape) * h
+    centroid = _centroids(idx, cells, counts, h, periodic)
+
+    keys, areas_v, areas_c = [], [], []
+    outer = np.zeros(n)
+    normals = []  # of the smoothed background, computed when first needed
+    for d in range(dim):
+        key, vec, cnt, out = _axis_faces(idx, d, n, h, periodic, centroid, smoothing, normals)
+        keys.append(key)
+        areas_v.append(vec)
+        areas_c.append(cnt)
+        outer += out
+    edges, offset, area = _walls_from_faces(np.concatenate(keys), np.concatenate(areas_v),
+                                            np.concatenate(areas_c), n, dim, wall_area)
+    _check_connected(edges, n, cells)
+
+    position = centroid
+    if periodic:
+        position = np.mod(centroid, box)
+        position[position >= box] = 0.0
+        # the offsets above refer to the unwrapped centroids; move them to the wrapped ones
+        shift = np.rint((centroid - position) / box).astype(np.int64)
+        offset = offset + shift[edges[:, 1]] - shift[edges[:, 0]]
+    bond = position[edges[:, 1]] - position[edges[:, 0]]
+    if periodic:
+        bond = bond + offset * box
+    distance = np.linalg.norm(bond, axis=1)
+
+    from .network import CellNetwork, _canonical
+
+    edges, offset = _canonical(edges, offset)
+    outlines = cell_outlines(idx, n, h) if dim == 2 and not periodic else None
+    return CellNetwork(volume, position, edges, area, distance,
+                       outer_area=None if periodic else outer, periodic=periodic,
+                       lattice_vectors=np.diag(box) if periodic else None, offset=offset,
+                       outlines=outlines)
+
+
+def _check_options(background, wall_area, smoothing):
+    """Raise on a bad ``background``, ``wall_area`` or ``smoothing`` of
+    :func:`from_label_image`."""
     if background is not None and (isinstance(background, bool)
                                    or not isinstance(background, numbers.Integral)):
         raise ValueError(f"background: must be an integer label or None (got {background!r})")
@@ -167,10 +217,11 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     if isinstance(smoothing, bool) or not isinstance(smoothing, numbers.Real) \
             or not (np.isfinite(smoothing) and smoothing > 0):
         raise ValueError(f"smoothing: must be a number of voxels > 0 (got {smoothing!r})")
-    periodic = bool(periodic)
-    if periodic and background is not None and np.any(arr == background):
-        raise ValueError("labels: a periodic image cannot contain background")
 
+
+def _cell_indices(arr, background, periodic):
+    """The sorted cell labels and the cell index of each voxel (-1: background), int64;
+    raises unless there are two or more cells, each in one piece."""
     cells = cell_labels(arr, background)
     n = cells.size
     if n == 0:
@@ -178,7 +229,6 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     if n == 1:
         raise ValueError(f"labels: holds a single cell (label {int(cells[0])}); a network "
                          f"needs two or more")
-    # cell index per voxel (-1: background)
     idx = np.searchsorted(cells, arr)
     if background is not None:
         idx = np.where(arr == background, -1, idx)
@@ -188,22 +238,25 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
         bad = np.flatnonzero(cnt > 1)
         raise ValueError(f"labels: cell {int(cells[bad[0]])} is in {int(cnt[bad[0]])} separate "
                          f"pieces" + (f" (and {bad.size - 1} more cells)" if bad.size > 1 else ""))
+    return cells, idx
+
+
+def _centroids(idx, cells, counts, h, periodic):
+    """Voxel-centre mean of each cell, ``[L]``; periodic: each voxel taken at its image
+    nearest the cell's circular mean position, so that a cell crossing a side is not torn
+    apart (raises for a cell that wraps around a whole period)."""
+    dim = idx.ndim
+    n = cells.size
+    box = np.array(idx.shape) * h
     flat = idx.ravel()
     inside = flat >= 0
-    counts = np.bincount(flat[inside], minlength=n).astype(np.float64)
-    volume = counts * float(np.prod(h))
-    shape = np.array(arr.shape)
-    box = shape * h
-
-    # centroids (periodic: each voxel taken at its image nearest the cell's circular mean
-    # position, so that a cell crossing a side is not torn apart)
     w = flat[inside]
     centroid = np.empty((n, dim))
     for d in range(dim):
         shp = [1] * dim
-        shp[d] = arr.shape[d]
-        xd = np.broadcast_to(((np.arange(arr.shape[d]) + 0.5) * h[d]).reshape(shp),
-                             arr.shape).ravel()[inside]
+        shp[d] = idx.shape[d]
+        xd = np.broadcast_to(((np.arange(idx.shape[d]) + 0.5) * h[d]).reshape(shp),
+                             idx.shape).ravel()[inside]
         if periodic:
             ang = 2.0 * np.pi * xd / box[d]
             ref = np.arctan2(np.bincount(w, weights=np.sin(ang), minlength=n),
@@ -220,76 +273,82 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
                                  f"whole periodic image along axis {d}; a periodic image "
                                  f"needs cells smaller than its period")
         centroid[:, d] = np.bincount(w, weights=xd, minlength=n) / counts
-    del w
+    return centroid
 
-    # faces along each axis between a voxel and its +d neighbour
-    keys, areas_v, areas_c, offs = [], [], [], []
+
+def _axis_faces(idx, d, n, h, periodic, centroid, smoothing, normals):
+    """The faces between each voxel and its ``+d`` neighbour.
+
+    Returns ``(key, vec, count_area, outer)``: for each cell-cell face one int64 key per
+    ``(low cell, high cell, offset)`` (offsets -1, 0 or +1), its oriented area vector (from
+    the low cell to the high one) and its plain area; and each cell's outer area on this
+    axis (faces against the background weighted by ``|n_d|`` of the smoothed background,
+    plus the exact faces on the image border). ``normals`` is a list holding the smoothed
+    background's normals once computed (shared between axes).
+    """
+    dim = idx.ndim
+    box = np.array(idx.shape) * h
+    face_area = float(np.prod(np.delete(h, d)))
     outer = np.zeros(n)
-    face_area = np.array([np.prod(np.delete(h, d)) for d in range(dim)])
-    normals = None
-    for d in range(dim):
-        a = idx
-        b = np.roll(idx, -1, axis=d)
-        if not periodic:
-            sl = [slice(None)] * dim
-            sl[d] = slice(0, -1)
-            a, b = a[tuple(sl)], b[tuple(sl)]
-        diff = a != b
-        pa, pb = a[diff], b[diff]
-        both = (pa >= 0) & (pb >= 0)
-        bgf = (pa < 0) ^ (pb < 0)
-        pos = np.argwhere(diff) if periodic else None
-        # cell-cell faces: orient from the smaller cell index to the larger
-        fa, fb = pa[both], pb[both]
-        sign = np.where(fa < fb, 1.0, -1.0)
-        lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
-        if periodic:
-            # image offset of the high cell seen from the low one, from the face's voxels
-            xa = (pos[both] + 0.5) * h
-            xb = xa.copy()
-            xb[:, d] += h[d]
-            xlo = np.where((fa < fb)[:, None], xa, xb)
-            xhi = np.where((fa < fb)[:, None], xb, xa)
-            klo = np.rint((centroid[lo] - xlo) / box)
-            xhi = xhi + klo * box
-            off = np.rint((xhi - centroid[hi]) / box).astype(np.int64)
-            if off.size and np.abs(off).max() > 1:
-                raise ValueError("labels: a cell reaches beyond the neighbouring period "
-                                 "(periodic images need cells smaller than half the image)")
-        else:
-            off = np.zeros((lo.size, dim), dtype=np.int64)
-        e = np.zeros((lo.size, dim))
-        e[:, d] = sign * face_area[d]
-        # one int64 key per (lo, hi, offset): offsets are -1, 0 or +1
-        code = np.zeros(lo.size, dtype=np.int64)
-        for k in range(dim):
-            code = code * 3 + (off[:, k] + 1)
-        keys.append((lo * n + hi) * 3 ** dim + code)
-        areas_v.append(e)
-        areas_c.append(np.full(lo.size, face_area[d]))
-        # faces against the background, weighted by |n_d| of the smoothed background
-        if np.any(bgf):
-            if normals is None:
-                normals = _background_normals(idx < 0, h, smoothing)
-            p = np.argwhere((a < 0) != (b < 0))  # same order as bgf within diff
-            q = p.copy()
-            q[:, d] += 1
-            nv = 0.5 * (normals[(slice(None),) + tuple(p.T)]
-                        + normals[(slice(None),) + tuple(q.T)])
-            norm = np.linalg.norm(nv, axis=0)
-            w = np.where(norm > 0, np.abs(nv[d]) / np.where(norm > 0, norm, 1.0), 1.0)
-            owner = np.where(pa[bgf] >= 0, pa[bgf], pb[bgf])
-            outer += np.bincount(owner, weights=w * face_area[d], minlength=n)
-        if not periodic:
-            # faces on the image border (exact: axis-aligned)
-            for end in (0, -1):
-                side = np.take(idx, end, axis=d).ravel()
-                side = side[side >= 0]
-                outer += np.bincount(side, minlength=n) * face_area[d]
+    a = idx
+    b = np.roll(idx, -1, axis=d)
+    if not periodic:
+        sl = [slice(None)] * dim
+        sl[d] = slice(0, -1)
+        a, b = a[tuple(sl)], b[tuple(sl)]
+    diff = a != b
+    pa, pb = a[diff], b[diff]
+    both = (pa >= 0) & (pb >= 0)
+    bgf = (pa < 0) ^ (pb < 0)
+    # cell-cell faces: orient from the smaller cell index to the larger
+    fa, fb = pa[both], pb[both]
+    sign = np.where(fa < fb, 1.0, -1.0)
+    lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
+    if periodic:
+        # image offset of the high cell seen from the low one, from the face's voxels
+        xa = (np.argwhere(diff)[both] + 0.5) * h
+        xb = xa.copy()
+        xb[:, d] += h[d]
+        xlo = np.where((fa < fb)[:, None], xa, xb)
+        xhi = np.where((fa < fb)[:, None], xb, xa)
+        klo = np.rint((centroid[lo] - xlo) / box)
+        xhi = xhi + klo * box
+        off = np.rint((xhi - centroid[hi]) / box).astype(np.int64)
+        if off.size and np.abs(off).max() > 1:
+            raise ValueError("labels: a cell reaches beyond the neighbouring period "
+                             "(periodic images need cells smaller than half the image)")
+    else:
+        off = np.zeros((lo.size, dim), dtype=np.int64)
+    vec = np.zeros((lo.size, dim))
+    vec[:, d] = sign * face_area
+    code = np.zeros(lo.size, dtype=np.int64)
+    for k in range(dim):
+        code = code * 3 + (off[:, k] + 1)
+    key = (lo * n + hi) * 3 ** dim + code
+    if np.any(bgf):
+        if not normals:
+            normals.append(_background_normals(idx < 0, h, smoothing))
+        p = np.argwhere((a < 0) != (b < 0))  # same order as bgf within diff
+        q = p.copy()
+        q[:, d] += 1
+        nv = 0.5 * (normals[0][(slice(None),) + tuple(p.T)]
+                    + normals[0][(slice(None),) + tuple(q.T)])
+        norm = np.linalg.norm(nv, axis=0)
+        w = np.where(norm > 0, np.abs(nv[d]) / np.where(norm > 0, norm, 1.0), 1.0)
+        owner = np.where(pa[bgf] >= 0, pa[bgf], pb[bgf])
+        outer += np.bincount(owner, weights=w * face_area, minlength=n)
+    if not periodic:
+        # faces on the image border (exact: axis-aligned)
+        for end in (0, -1):
+            side = np.take(idx, end, axis=d).ravel()
+            side = side[side >= 0]
+            outer += np.bincount(side, minlength=n) * face_area
+    return key, vec, np.full(lo.size, face_area), outer
 
-    key = np.concatenate(keys)
-    vec = np.concatenate(areas_v)
-    cnt_area = np.concatenate(areas_c)
+
+def _walls_from_faces(key, vec, cnt_area, n, dim, wall_area):
+    """Group the faces by their key into walls: ``(edges, offset, area)`` with the area of
+    the ``wall_area`` estimator (the oriented sum's norm, or the face count)."""
     uniq, inv = np.unique(key, return_inverse=True)
     inv = inv.ravel()
     m = uniq.shape[0]
@@ -300,36 +359,30 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
         offset[:, k] = code % 3 - 1
         code //= 3
     edges = np.stack([pair // n, pair % n], axis=1)
+    count = np.bincount(inv, weights=cnt_area, minlength=m)
     if wall_area == "vector":
         S = np.stack([np.bincount(inv, weights=vec[:, k], minlength=m) for k in range(dim)],
                      axis=1)
         area = np.linalg.norm(S, axis=1)
         # a wall whose faces cancel (a patch folded back on itself): keep its count
-        tiny = area <= 1e-12 * np.bincount(inv, weights=cnt_area, minlength=m)
-        area[tiny] = np.bincount(inv, weights=cnt_area, minlength=m)[tiny]
+        tiny = area <= 1e-12 * count
+        area[tiny] = count[tiny]
     else:
-        area = np.bincount(inv, weights=cnt_area, minlength=m)
+        area = count
+    return edges, offset, area
+
+
+def _check_connected(edges, n, cells):
+    """Raise unless every cell touches another and the cells form one connected tissue."""
+    import scipy.sparse
+    import scipy.sparse.csgraph
 
     deg = np.bincount(edges.ravel(), minlength=n)
     if np.any(deg == 0):
         k = int(np.argmin(deg))
         raise ValueError(f"labels: cell {int(cells[k])} touches no other cell")
-    position = centroid
-    if periodic:
-        position = np.mod(centroid, box)
-        position[position >= box] = 0.0
-        # the offsets above refer to the unwrapped centroids; move them to the wrapped ones
-        shift = np.rint((centroid - position) / box).astype(np.int64)
-        offset = offset + shift[edges[:, 1]] - shift[edges[:, 0]]
-    bond = position[edges[:, 1]] - position[edges[:, 0]]
-    if periodic:
-        bond = bond + offset * box
-    distance = np.linalg.norm(bond, axis=1)
-
-    import scipy.sparse
-    import scipy.sparse.csgraph
-
-    adj = scipy.sparse.coo_matrix((np.ones(m), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    adj = scipy.sparse.coo_matrix((np.ones(edges.shape[0]), (edges[:, 0], edges[:, 1])),
+                                  shape=(n, n))
     ncomp, comp = scipy.sparse.csgraph.connected_components(adj, directed=False)
     if ncomp > 1:
         sizes = np.bincount(comp)
@@ -337,15 +390,6 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
         members = cells[comp == small][:5].tolist()
         raise ValueError(f"labels: the cells form {ncomp} groups that touch each other "
                          f"nowhere (e.g. labels {members} touch none of the others)")
-
-    from .network import CellNetwork, _canonical
-
-    edges, offset = _canonical(edges, offset)
-    outlines = cell_outlines(idx, n, h) if dim == 2 and not periodic else None
-    return CellNetwork(volume, position, edges, area, distance,
-                       outer_area=None if periodic else outer, periodic=periodic,
-                       lattice_vectors=np.diag(box) if periodic else None, offset=offset,
-                       outlines=outlines)
 
 
 def cell_outlines(idx, n, spacing):
