@@ -476,7 +476,9 @@ def test_from_networkx_defaults_and_relabelling():
     G.add_node("b", volume=2.0, position=(0.0, 1.0))
     G.add_edge("b", "a")
     G.add_edge("c", "a", wall_area=2.5, distance=7.0)
-    net = from_networkx(G)
+    # graph.edges lists c-a before a-b: sorted by their cells the walls come the other way
+    with pytest.warns(UserWarning, match="walls are sorted by their two cells"):
+        net = from_networkx(G)
     # nodes in sorted order: a -> 0, b -> 1, c -> 2
     np.testing.assert_array_equal(net.volume, [1.0, 2.0, 3.0])
     np.testing.assert_array_equal(net.outer_area, [0.5, 0.0, 0.0])

@@ -43,7 +43,9 @@ def test_kappa_travels_with_its_wall():
 
 def test_kappa_on_edges_is_not_dropped_silently():
     G, _, _ = throat_graph()
-    with pytest.raises(ValueError, match="^kappa: the graph's edges carry kappa"):
+    # (the walls' order differs from graph.edges: warned before the refusal)
+    with pytest.raises(ValueError, match="^kappa: the graph's edges carry kappa"), \
+            pytest.warns(UserWarning, match="walls are sorted by their two cells"):
         cellnet.from_networkx(G)
     u, v = next(iter(G.edges))
     del G.edges[u, v]["kappa"]
