@@ -13,14 +13,23 @@
 2. *Scale*: a 32 x 32 honeycomb (1024 cells) over one ``tau`` at rtol 1e-6, and the network
    model (:class:`cellnet.Tissue`) on the same lattice with the mapped parameters
    (``E = Y/(2 sqrt(3) a)``) side by side: run time, steps and cost per cell per step.
-   ``--large`` adds 100 x 100 (1e4 cells).
+   ``--large`` adds 100 x 100 (1e4 cells). The vertex rows carry the per-step split that
+   the run records (``analysis_s`` once per topology; assembly, factorisation and solves in
+   ms per tried step; the share of the rest: Newton at the start and at the outputs,
+   residuals, step control).
+3. *Stage*: one stage matrix (numeric LU and the six Rodas4 solves) on the same lattices,
+   the former path (scipy reduction and SuperLU's own minimum-degree ordering every step)
+   against the present one (pattern and METIS ordering once per topology), alternated in
+   one process: the ratio, the fill per reduced unknown and the agreement of the solutions.
 
 One warm-up run, the best of ``--repeat`` timings; machine, versions and load averages saved
-with the tables in ``benchmarks/results/vertex_*.csv`` and ``vertex.json``, the figure in
-``vertex_work_precision.png``.
+with the tables in ``benchmarks/results/vertex_*.csv`` (``work_precision``, ``scale``,
+``stage``) and ``vertex.json``, the figure in ``vertex_work_precision.png``.
 
     OPENBLAS_NUM_THREADS=1 nice -n 19 python benchmarks/bench_vertex.py          # ~3 min
     python benchmarks/bench_vertex.py --quick                                     # ~40 s
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_vertex.py --only scale --large --repeat 1
+                                                       # 1e3 and 1e4 cells, ~1 min idle
 """
 from __future__ import annotations
 
@@ -37,6 +46,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np
 import scipy
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.integrate import solve_ivp
 
@@ -154,9 +164,17 @@ def scale(sides, repeat):
         model = vx.VertexTissue(cx, **params)
         sec, (_, _, st) = best_time(lambda: run_vertex(model, 1e-6), repeat)
         n = nx * nx
+        tried = st["steps"] + st["rejected_steps"]
         rows.append(dict(model="vertex", cells=n, unknowns=st["unknowns"], seconds=sec,
                          steps=st["steps"], rejected=st["rejected_steps"],
-                         us_per_cell_step=1e6 * sec / (n * st["steps"])))
+                         us_per_cell_step=1e6 * sec / (n * st["steps"]),
+                         analysis_s=st["analysis_seconds"],
+                         assembly_ms_per_step=1e3 * st["assembly_seconds"] / tried,
+                         factor_ms_per_step=1e3 * st["factor_seconds"] / tried,
+                         solve_ms_per_step=1e3 * st["solve_seconds"] / tried,
+                         rest_share=1.0 - (st["analysis_seconds"] + st["assembly_seconds"]
+                                           + st["factor_seconds"] + st["solve_seconds"])
+                         / st["run_seconds"]))
         print(rows[-1], flush=True)
         side = 1.0
         x_mid = 0.5 * np.sqrt(3.0) * (nx + 0.5)
@@ -175,6 +193,59 @@ def scale(sides, repeat):
                          steps=st["steps"], rejected=st["rejected_steps"],
                          us_per_cell_step=1e6 * sec / (n * st["steps"])))
         print(rows[-1], flush=True)
+    return rows
+
+
+def stage_split(sides, repeat):
+    """One stage matrix (factorisation and the six Rodas4 solves) on the initial state, the
+    former path (scipy reduction and SuperLU's minimum-degree ordering at every step) and
+    the present one (pattern and METIS ordering once, numeric LU only), alternated in this
+    process so that the ratio survives a loaded machine."""
+    rows = []
+    for nx in sides:
+        cx, params = scene(nx, nx)
+        ode = NewtonODE(vx.VertexTissue(cx, **params))
+        asm, y = ode.asm, ode.y
+        data = asm.jacobian(y)
+        S = 100.0 * asm._mass_data - data  # sigma = 1 / (h gamma) for h ~ 4e-2 tau
+        b = np.random.default_rng(0).standard_normal(asm.N)
+        pattern = asm.stages(True)
+        analysis = pattern.analysis_seconds  # built by the initial Newton solve
+
+        def former():
+            R = asm.matrix(S).tocsr()
+            na = asm.na
+            d_inv = 1.0 / R[na:, na:].diagonal()
+            S_ad, S_da = R[:na, na:], R[na:, :na]
+            lu = vx._factor(R[:na, :na] - S_ad @ sp.diags(d_inv) @ S_da)
+            for _ in range(6):
+                k_a = lu.solve(b[:na] - S_ad @ (d_inv * b[na:]))
+                k = np.concatenate([k_a, d_inv * (b[na:] - S_da @ k_a)])
+            return k, lu
+
+        def present():
+            lu = pattern.stage(S)
+            for _ in range(6):
+                k = lu.solve(b)
+            return k, lu.lu
+
+        times = {"former": [], "present": []}
+        out = {}
+        for _ in range(max(repeat, 2)):
+            for name, fn in (("former", former), ("present", present)):
+                t = time.perf_counter()
+                out[name] = fn()
+                times[name].append(time.perf_counter() - t)
+        k_f, lu_f = out["former"]
+        k_p, lu_p = out["present"]
+        row = dict(cells=nx * nx, unknowns=asm.N, reduced=asm.na, analysis_once_s=analysis,
+                   former_ms=1e3 * min(times["former"]), present_ms=1e3 * min(times["present"]),
+                   fill_former=(lu_f.L.nnz + lu_f.U.nnz) / asm.na,
+                   fill_present=(lu_p.L.nnz + lu_p.U.nnz) / asm.na,
+                   agree=float(np.max(np.abs(k_f - k_p)) / np.max(np.abs(k_f))))
+        row["speedup"] = row["former_ms"] / row["present_ms"]
+        rows.append(row)
+        print(row, flush=True)
     return rows
 
 
@@ -210,24 +281,32 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--large", action="store_true", help="add 1e4 cells to the scale study")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--only", choices=("all", "work_precision", "scale"), default="all",
+                    help="scale: the scale and stage studies only")
     args = ap.parse_args(argv)
     os.makedirs(RESULTS, exist_ok=True)
     sizes = [6] if args.quick else [6, 10]
     rtols = [1e-3, 1e-5, 1e-7] if args.quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
     repeat = 1 if args.quick else args.repeat
-    wp = work_precision(sizes, rtols, repeat)
-    sc = scale([16] if args.quick else ([32, 100] if args.large else [32]), repeat)
-    write_csv(os.path.join(RESULTS, "vertex_work_precision.csv"), wp)
-    write_csv(os.path.join(RESULTS, "vertex_scale.csv"), sc)
-    plot([r for r in wp if r["method"] != "radau-check"],
-         os.path.join(RESULTS, "vertex_work_precision.png"))
+    wp = work_precision(sizes, rtols, repeat) if args.only != "scale" else []
+    sides = [16] if args.quick else ([32, 100] if args.large else [32])
+    sc, st = [], []
+    if args.only != "work_precision":
+        sc = scale(sides, repeat)
+        st = stage_split(sides, repeat)
+        write_csv(os.path.join(RESULTS, "vertex_scale.csv"), sc)
+        write_csv(os.path.join(RESULTS, "vertex_stage.csv"), st)
+    if wp:
+        write_csv(os.path.join(RESULTS, "vertex_work_precision.csv"), wp)
+        plot([r for r in wp if r["method"] != "radau-check"],
+             os.path.join(RESULTS, "vertex_work_precision.png"))
     meta = dict(machine=platform.machine(), processor=platform.processor(),
                 python=sys.version.split()[0], numpy=np.__version__, scipy=scipy.__version__,
                 cellnet=cellnet.__version__, loadavg=os.getloadavg(), quick=args.quick,
-                repeat=repeat, blas_threads=os.environ.get("OPENBLAS_NUM_THREADS"))
+                only=args.only, repeat=repeat, blas_threads=os.environ.get("OPENBLAS_NUM_THREADS"))
     with open(os.path.join(RESULTS, "vertex.json"), "w") as f:
         json.dump(meta, f, indent=2)
-    return dict(work_precision=wp, scale=sc)
+    return dict(work_precision=wp, scale=sc, stage=st)
 
 
 if __name__ == "__main__":

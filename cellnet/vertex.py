@@ -27,8 +27,10 @@ It is an index-1 differential-algebraic system ``M y' = F(y)``: differential ``(
 algebraic ``(x, p)``, whose algebraic Jacobian ``[[H, -B^T], [B, 0]]`` (``H`` the Hessian of
 ``W - p.A``, ``B = dA/dx``) is nonsingular while every wall is in tension. It is integrated as
 such by Rodas4 with the singular mass matrix (the tableau of :mod:`cellnet._kernels`, shared
-with the network model), one sparse LU factorisation (SuperLU) of the whole Jacobian per step,
-the analytic Jacobian assembled by the compiled kernels of :mod:`cellnet._vertex_kernels`. No
+with the network model), one sparse LU factorisation (SuperLU) of the stage matrix per step
+(with fixed osmolytes the diagonal ``(V, L)`` block is eliminated first), on a pattern and a
+fill-reducing ordering (METIS nested dissection) computed once per topology, the analytic
+Jacobian assembled by the compiled kernels of :mod:`cellnet._vertex_kernels`. No
 Newton iteration sits inside the time step; Newton is used only for the consistent initial
 state and to put each output exactly on the equilibrium manifold.
 
@@ -72,6 +74,7 @@ import scipy.sparse.linalg as spla
 from . import _kernels as RK
 from . import _vertex_kernels as VK
 from . import validation
+from ._ldl import fill_reducing_order
 from .tissue import IntegrationError
 
 OSMOLYTE_MODES = ("fixed", "conserved")
@@ -202,8 +205,11 @@ class VertexResult:
         and output polishing), ``exchanged_volume``, ``water_balance_error`` (relative),
         ``equilibrium_residual`` (largest scaled residual at an output, after polishing),
         ``step_residual`` (largest scaled residual of the integrator's own state after an
-        accepted step: the DAE's local error in the constraints), ``method``, ``linear_solver``, ``compile_seconds``,
-        ``run_seconds``, ``unknowns``.
+        accepted step: the DAE's local error in the constraints), ``method``,
+        ``linear_solver``, ``compile_seconds``, ``run_seconds``, ``unknowns``, and the split
+        of the run time (seconds): ``analysis_seconds`` (pattern and ordering, once per
+        topology), ``assembly_seconds`` (Jacobians and stage matrices),
+        ``factor_seconds`` (numeric LU of the stage matrices), ``solve_seconds``.
     success : bool
     message : str
     cell_vertices : list of int arrays
@@ -559,7 +565,8 @@ class VertexTissue:
         y[asm.oP:asm.oP + nc] = _pressure_guess(asm, y)
         counters = dict(steps=0, rejected_steps=0, factorisations=0, linear_solves=0,
                         rhs_evaluations=0, jacobian_evaluations=0, newton_iterations=0,
-                        divisions=0)
+                        divisions=0, assembly_seconds=0.0,
+                        factor_seconds=0.0, solve_seconds=0.0)
         rec = _Recorder(self, asm, t_eval)
         try:
             counters["newton_iterations"] += _newton(asm, y, tol=1e-11, max_iterations=50,
@@ -584,7 +591,8 @@ class VertexTissue:
             b["water_balance_error"] = (total - total0 - b["exchanged_volume"]) / total0
             return b
         extra = dict(compile_seconds=compile_seconds, method="Rodas4 (index-1 DAE, singular "
-                     "mass matrix)", linear_solver="sparse LU (SuperLU) of the full Jacobian",
+                     "mass matrix)", linear_solver="sparse LU (SuperLU) of the stage matrix, (V, L) "
+                     "eliminated with fixed osmolytes, METIS ordering once per topology",
                      unknowns=asm.N, rtol=rtol, atol=atol)
 
         def fail(exc_type, message, cause=None):
@@ -705,6 +713,17 @@ class _Assembly:
         self.vals = np.empty(nt)
         self.mass = np.empty(nt)
         self._map = None
+        self._stages = {}
+
+    def stages(self, reduce):
+        """The :class:`_StagePattern` of this topology (built on first use)."""
+        key = bool(reduce)
+        if key not in self._stages:
+            if self._map is None:  # the pattern only: any state with positive lengths
+                self.jacobian(self.state(self.X_ref, np.zeros(self.nc), np.ones(self.nc),
+                                         np.ones(self.nw)))
+            self._stages[key] = _StagePattern(self, key)
+        return self._stages[key]
 
     def state(self, X, p, V, L):
         y = np.zeros(self.N)
@@ -733,6 +752,9 @@ class _Assembly:
                 np.int32)
             self._nnz = uniq.size
             self._mass_data = np.bincount(inv, weights=self.mass, minlength=uniq.size)
+            self._cols_csc = np.repeat(np.arange(self.N), np.diff(self._indptr))
+            rows = self._indices
+            self._water_entries = np.flatnonzero((rows >= self.oV) & (rows < self.oV + self.nc))
         data = np.bincount(self._map, weights=self.vals, minlength=self._nnz)
         return data
 
@@ -765,40 +787,152 @@ class _Assembly:
         return _align(y[:2 * self.nv].reshape(self.nv, 2), self.X_ref)
 
 
-class _StageSolver:
-    """Solve ``S k = b`` for a Rodas stage matrix ``S`` (algebraic unknowns first).
+class _StagePattern:
+    """The Rodas stage matrices ``S = sigma M - J`` of one topology, on a fixed pattern.
 
-    With ``reduce`` the differential block ``S_dd`` must be diagonal (fixed osmolytes): it is
-    eliminated and the Schur complement ``S_aa - S_ad S_dd^-1 S_da`` on the algebraic
-    unknowns is factorised, ``k_a`` solved from it and ``k_d = S_dd^-1 (b_d - S_da k_a)``;
-    otherwise the whole matrix is factorised.
+    Everything that depends only on the topology is done once (per tissue, so again after a
+    division): the pattern of the matrix that is factorised, a fill-reducing ordering of it
+    (METIS nested dissection, :func:`cellnet._ldl.fill_reducing_order`) and the maps that
+    scatter the Jacobian's values into it in that order. Each step then only fills values
+    and runs SuperLU's numeric factorisation with the ``NATURAL`` (given) column order.
+
+    With ``reduce`` (fixed osmolytes: the ``(V, L)`` block of ``S`` is diagonal) that block
+    is eliminated and the Schur complement ``R = S_aa - S_ad S_dd^-1 S_da`` on the algebraic
+    unknowns is factorised, about 40 % fewer unknowns than ``S``; ``k_a`` is solved from it
+    and ``k_d = S_dd^-1 (b_d - S_da k_a)``. Without it the whole ``S`` is factorised. The
+    Newton iterations of the equilibrium use the algebraic block ``-J_aa`` on the same
+    pattern (the elimination terms set to zero).
     """
 
-    def __init__(self, S, na, *, reduce):
-        self.na = na
-        if not reduce:
-            self.lu = _factor(S)
-            self.schur = False
-            return
-        S = S.tocsr()
-        d = S[na:, na:].diagonal()
-        if not np.all(np.abs(d) > 1e-8 * np.abs(d).max()):  # no safe pivot: no elimination
-            self.lu = _factor(S.tocsc())
-            self.schur = False
-            return
-        self.S_ad, self.S_da = S[:na, na:], S[na:, :na]
-        self.d_inv = 1.0 / d
-        R = S[:na, :na] - self.S_ad @ sp.diags(self.d_inv) @ self.S_da
-        self.lu = _factor(R)
-        self.schur = True
+    def __init__(self, asm, reduce):
+        t = time.perf_counter()
+        N, na = asm.N, asm.na
+        indptr, indices = asm._indptr, asm._indices
+        col = np.repeat(np.arange(N), np.diff(indptr))
+        row = indices.astype(np.int64)
+        self.N, self.reduce = N, reduce
+        n = na if reduce else N
+        self.n = n
+        keep = (row < n) & (col < n)
+        self.e_direct = np.flatnonzero(keep)
+        pr, pc = [row[keep]], [col[keep]]
+        if reduce:
+            # the diagonal of S_dd, and the entries of S_ad (column k >= na) and S_da (row k)
+            diag = np.flatnonzero((row == col) & (row >= na))
+            self.e_diag = diag[np.argsort(row[diag])]
+            if self.e_diag.size != N - na:
+                raise RuntimeError("_StagePattern: internal error, missing (V, L) diagonal")
+            ad = np.flatnonzero((row < na) & (col >= na))
+            da = np.flatnonzero((row >= na) & (col < na))
+            self.S_ad = (ad, row[ad], col[ad] - na)
+            self.S_da = (da, row[da] - na, col[da])
+            # products S_ad[r, k] S_da[k, c] for every k: all pairs of one k's column/row
+            by_k_ad = np.argsort(col[ad], kind="stable")
+            by_k_da = np.argsort(row[da], kind="stable")
+            k_ad = col[ad][by_k_ad] - na
+            k_da = row[da][by_k_da] - na
+            cnt_ad = np.bincount(k_ad, minlength=N - na)
+            cnt_da = np.bincount(k_da, minlength=N - na)
+            st_ad = np.concatenate([[0], np.cumsum(cnt_ad)])
+            st_da = np.concatenate([[0], np.cumsum(cnt_da)])
+            kk = np.repeat(np.arange(N - na), cnt_ad * cnt_da)
+            # within each k: index i over its ad entries, j over its da entries
+            local = np.arange(kk.size) - np.repeat(np.concatenate(
+                [[0], np.cumsum(cnt_ad * cnt_da)])[:-1], cnt_ad * cnt_da)
+            nda = cnt_da[kk]
+            i_ad = ad[by_k_ad][st_ad[kk] + local // np.maximum(nda, 1)]
+            j_da = da[by_k_da][st_da[kk] + local % np.maximum(nda, 1)]
+            self.prod = (i_ad, kk, j_da)
+            pr.append(row[i_ad])
+            pc.append(col[j_da])
+        pr, pc = np.concatenate(pr), np.concatenate(pc)
+        key = pc * n + pr
+        uniq, inv = np.unique(key, return_inverse=True)
+        pattern = sp.csc_matrix((np.ones(uniq.size), (uniq % n, uniq // n)), shape=(n, n))
+        self.perm = fill_reducing_order(pattern)
+        iperm = np.empty(n, dtype=np.int64)
+        iperm[self.perm] = np.arange(n)
+        # the same entries in the permuted matrix, CSC order
+        pkey = iperm[uniq // n] * n + iperm[uniq % n]
+        order = np.argsort(pkey)
+        where = np.empty(uniq.size, dtype=np.int64)
+        where[order] = np.arange(uniq.size)
+        pk = pkey[order]
+        self.indices = (pk % n).astype(np.int32)
+        self.indptr = np.searchsorted(pk // n, np.arange(n + 1)).astype(np.int32)
+        self.nnz = uniq.size
+        pos = where[inv]
+        self.pos_direct = pos[:self.e_direct.size]
+        self.pos_prod = pos[self.e_direct.size:]
+        self.analysis_seconds = time.perf_counter() - t
+
+    def _lu(self, data, counters):
+        t = time.perf_counter()
+        M = sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+        try:
+            lu = spla.splu(M, permc_spec="NATURAL", diag_pivot_thresh=0.1)
+        finally:
+            if counters is not None:
+                counters["factor_seconds"] += time.perf_counter() - t
+        return lu
+
+    def stage(self, S, counters=None):
+        """Factorise the stage matrix with CSC values ``S`` (the assembly's pattern)."""
+        t = time.perf_counter()
+        data = np.bincount(self.pos_direct, S[self.e_direct], minlength=self.nnz)
+        d_inv = None
+        if self.reduce:
+            d = S[self.e_diag]
+            if not np.all(np.abs(d) > 1e-8 * np.abs(d).max()):
+                raise _NoElimination()
+            d_inv = 1.0 / d
+            i_ad, kk, j_da = self.prod
+            data -= np.bincount(self.pos_prod, S[i_ad] * d_inv[kk] * S[j_da],
+                                minlength=self.nnz)
+        if counters is not None:
+            counters["assembly_seconds"] += time.perf_counter() - t
+        return _StageLU(self, self._lu(data, counters), S, d_inv, counters)
+
+    def newton(self, J):
+        """Factorise ``-J_aa`` (reduced pattern only) for the equilibrium's Newton step."""
+        data = np.bincount(self.pos_direct, -J[self.e_direct], minlength=self.nnz)
+        return _StageLU(self, self._lu(data, None), None, None, None)
+
+
+class _NoElimination(Exception):
+    """The (V, L) diagonal has no safe pivot: factorise the whole stage matrix instead."""
+
+
+class _StageLU:
+    """Solves with one factorised stage matrix (see :class:`_StagePattern`)."""
+
+    def __init__(self, pattern, lu, S, d_inv, counters):
+        self.p, self.lu, self.d_inv, self.c = pattern, lu, d_inv, counters
+        if d_inv is not None:
+            n, N = pattern.n, pattern.N
+            e, r, k = pattern.S_ad
+            self.S_ad = sp.csr_matrix((S[e], (r, k)), shape=(n, N - n))
+            e, k, c = pattern.S_da
+            self.S_da = sp.csr_matrix((S[e], (k, c)), shape=(N - n, n))
+
+    def _solve_perm(self, b):
+        perm = self.p.perm
+        x = np.empty_like(b)
+        x[perm] = self.lu.solve(b[perm])
+        return x
 
     def solve(self, b):
-        if not self.schur:
-            return self.lu.solve(b)
-        na = self.na
-        b_d = b[na:]
-        k_a = self.lu.solve(b[:na] - self.S_ad @ (self.d_inv * b_d))
-        return np.concatenate([k_a, self.d_inv * (b_d - self.S_da @ k_a)])
+        t = time.perf_counter()
+        if self.d_inv is None:
+            x = self._solve_perm(b)
+        else:
+            n = self.p.n
+            b_d = b[n:]
+            k_a = self._solve_perm(b[:n] - self.S_ad @ (self.d_inv * b_d))
+            x = np.concatenate([k_a, self.d_inv * (b_d - self.S_da @ k_a)])
+        if self.c is not None:
+            self.c["solve_seconds"] += time.perf_counter() - t
+        return x
 
 
 def _factor(M):
@@ -826,10 +960,11 @@ def _pressure_guess(asm, y):
     data = asm.jacobian(y)
     J = asm.matrix(data).tocsr()
     B_T = J[:2 * asm.nv, asm.oP:asm.oP + asm.nc]
-    # forces = elastic + B^T p: choose p minimising |elastic + B^T p|
+    # forces = elastic + B^T p: choose p minimising |elastic + B^T p|, from the normal
+    # equations (B B^T is a small SPD matrix; B has full row rank, one row per cell)
     elastic = F[:2 * asm.nv] - B_T @ y[asm.oP:asm.oP + asm.nc]
-    p = spla.lsqr(B_T, -elastic, atol=1e-14, btol=1e-14)[0]
-    return p
+    normal = (B_T.T @ B_T).tocsc()
+    return spla.splu(normal, permc_spec="MMD_AT_PLUS_A").solve(-(B_T.T @ elastic))
 
 
 def _newton(asm, y, *, tol, max_iterations, t, where):
@@ -844,9 +979,8 @@ def _newton(asm, y, *, tol, max_iterations, t, where):
         if r < tol:
             return it - 1
         F, _ = asm.residual(y)
-        J = asm.matrix(asm.jacobian(y))[:na, :na].tocsc()
         try:
-            dz = _factor(J).solve(-F[:na])
+            dz = asm.stages(True).newton(asm.jacobian(y)).solve(F[:na])
         except RuntimeError:
             raise LossOfStability(f"{where}{when}: singular equilibrium Jacobian; "
                                   f"{_diagnose(asm, y)}") from None
@@ -942,6 +1076,15 @@ class _Rodas:
         # eliminated before the LU (about 40 % fewer unknowns, 1.7x faster at 4e3 cells)
         self.reduce = not asm.args[14]
 
+    def _factor_stage(self, S):
+        a = self.asm
+        if self.reduce:
+            try:
+                return a.stages(True).stage(S, self.c)
+            except _NoElimination:
+                pass
+        return a.stages(False).stage(S, self.c)
+
     def initial_step(self, span):
         a = self.asm
         d = self.diff
@@ -974,15 +1117,16 @@ class _Rodas:
         ns = Mw.size
         y0 = self.y
         if self.data is None:
+            t = time.perf_counter()
             self.data = a.jacobian(y0)
             self.c["jacobian_evaluations"] += 1
             # gradient of the exchange rate: the column sums of the water rows
-            J = a.matrix(self.data)
-            self.grad_ex = np.asarray(J[a.oV:a.oV + a.nc].sum(axis=0)).ravel()
+            self.grad_ex = np.bincount(a._cols_csc[a._water_entries],
+                                       self.data[a._water_entries], minlength=a.N)
+            self.c["assembly_seconds"] += time.perf_counter() - t
         sigma = 1.0 / (h * gamma)
-        S = a.matrix(sigma * a._mass_data - self.data)
         try:
-            lu = _StageSolver(S, a.na, reduce=self.reduce)
+            lu = self._factor_stage(sigma * a._mass_data - self.data)
         except RuntimeError:
             raise _SingularJacobian() from None
         self.c["factorisations"] += 1
@@ -1140,7 +1284,8 @@ class _Recorder:
         cycles = [np.split(m.complex.cyc, m.complex.ptr[1:-1]) for m, _ in self.segments]
         stats = dict(counters)
         stats.update(extra)
-        stats.update(equilibrium_residual=self.residual)
+        stats.update(equilibrium_residual=self.residual, analysis_seconds=sum(
+            p.analysis_seconds for _, a in self.segments for p in a._stages.values()))
         if len(used) == 1:
             fields = self._arrays(self.rows, used[0])
             topo = cycles[used[0]]

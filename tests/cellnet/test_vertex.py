@@ -75,6 +75,28 @@ def test_jacobian_matches_finite_differences():
     np.testing.assert_allclose(J, J_fd, rtol=1e-6, atol=1e-7)
 
 
+@pytest.mark.parametrize("osmolytes", ["fixed", "conserved"])
+def test_stage_solves_on_the_fixed_pattern_match_a_dense_solve(osmolytes):
+    """The stage matrix scattered into the once-ordered pattern (the (V, L) block
+    eliminated with fixed osmolytes, the whole matrix otherwise) solves as numpy's dense
+    solver does, and the Newton factor is that of -J_aa."""
+    model = wavy_model(osmolytes)
+    asm, y = random_state(model)
+    data = asm.jacobian(y)
+    S = 37.0 * asm._mass_data - data
+    S_dense = asm.matrix(S).toarray()
+    b = np.random.default_rng(3).standard_normal(asm.N)
+    stepper = vx._Rodas(asm, y, rtol=1e-6, atol=1e-9, counters=dict(
+        rhs_evaluations=0, assembly_seconds=0.0, factor_seconds=0.0, solve_seconds=0.0))
+    assert stepper.reduce == (osmolytes == "fixed")
+    x = stepper._factor_stage(S).solve(b)
+    np.testing.assert_allclose(x, np.linalg.solve(S_dense, b), rtol=1e-9, atol=1e-12)
+    na = asm.na
+    J_aa = asm.matrix(data).toarray()[:na, :na]
+    dz = asm.stages(True).newton(data).solve(b[:na])
+    np.testing.assert_allclose(dz, np.linalg.solve(-J_aa, b[:na]), rtol=1e-9, atol=1e-12)
+
+
 def test_mass_matrix_is_identity_on_volumes_and_rest_lengths():
     model = wavy_model()
     asm, y = random_state(model)
