@@ -23,6 +23,8 @@ __all__ = ["write_vtk", "write_vertex_vtk", "tissue_mesh"]
 
 #: per-cell fields of a :class:`cellnet.VertexResult` written by :func:`write_vertex_vtk`
 VERTEX_CELL_FIELDS = ("volume", "pressure", "water_potential", "osmotic_pressure")
+#: per-wall fields of a :class:`cellnet.VertexResult` that :func:`write_vertex_vtk` can write
+VERTEX_WALL_FIELDS = ("wall_length", "rest_length", "wall_strain", "tension")
 
 
 def tissue_mesh(network):
@@ -119,16 +121,21 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
     path : str or path
         Without ``times``: the ``.vtu`` file. With ``times``: the ``.pvd`` collection; the
         frames go beside it as ``<stem>_<k>.vtu``.
-    network : cellnet.CellNetwork or cellnet.CellComplex
-        A 2D or 3D network with a cell complex, or the complex itself.
+    network : cellnet.CellNetwork or cellnet.CellComplex, or a list of them
+        A 2D or 3D network with a cell complex, or the complex itself. With ``times`` also a
+        list of one per time, for a tissue whose cells change (a vertex tissue whose cells
+        divide): each frame is written with its own cells.
     fields : dict of str -> array_like, optional
-        Per-cell values, shape ``(n_cells,)``, or ``(n_times, n_cells)`` with ``times``.
+        Per-cell values, shape ``(n_cells,)``, or ``(n_times, n_cells)`` with ``times``. With
+        one network per time, item ``k`` holds at least that frame's ``n_cells`` values
+        (the first ones are written: NaN padding after them is ignored).
     times : array_like, shape (n_times,), optional
         Output times (their unit is the caller's); one frame per time.
     points : array_like, shape (n_times, n_vertices, dim), optional
         With ``times``: the complex's vertex positions at each time (length), for a tissue
         that deforms (the cells keep the complex's vertex cycles); default: its fixed
-        ``vertices`` in every frame.
+        ``vertices`` in every frame. With one network per time, item ``k`` holds at least
+        that frame's vertices.
 
     Returns
     -------
@@ -139,9 +146,11 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
 
     path = pathlib.Path(path)
     fields = {} if fields is None else dict(fields)
-    pts, blocks, order, source, shift = _tissue_mesh(network)
-    n = order.size
     if times is None:
+        if isinstance(network, (list, tuple)):
+            raise ValueError("network: one network per time needs times")
+        pts, blocks, order, source, shift = _tissue_mesh(network)
+        n = order.size
         if points is not None:
             raise ValueError("points: per-time vertex positions need times")
         arrays = {}
@@ -154,75 +163,213 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
         meshio.write(path, _mesh(pts, blocks, order, arrays), file_format="vtu")
         return [path]
     t = np.asarray(times, dtype=np.float64).ravel()
-    arrays = {}
-    for name, v in fields.items():
-        a = np.asarray(v, dtype=np.float64)
-        if a.shape != (t.size, n):
-            raise ValueError(f"fields: {name!r} must have shape ({t.size}, {n}) with "
-                             f"{t.size} times, got {a.shape}")
-        arrays[name] = a
-    if points is not None:
-        points = np.asarray(points, dtype=np.float64)
-        nv = int(source.max()) + 1 if source.size else 0
-        if points.ndim != 3 or points.shape[0] != t.size or points.shape[1] < nv \
-                or points.shape[2] != shift.shape[1]:
-            raise ValueError(f"points: expected shape ({t.size}, n_vertices >= {nv}, "
-                             f"{shift.shape[1]}) with {t.size} times, got {points.shape}")
-        if not np.all(np.isfinite(points[:, source])):
-            k = int(np.flatnonzero(~np.isfinite(points[:, source]).all(axis=(1, 2)))[0])
-            raise ValueError(f"points: non-finite vertex positions at time index {k}")
+    frames = _frames(network, fields, t, points)
     written = []
     entries = []
     for k, tk in enumerate(t):
         frame = path.with_name(f"{path.stem}_{k:04d}.vtu")
-        pk = pts if points is None else _points3(points[k][source] + shift)
-        mesh = _mesh(pk, blocks, order, {name: a[k] for name, a in arrays.items()})
-        meshio.write(frame, mesh, file_format="vtu")
+        (pts, blocks, order, source, shift), values, pk = frames[k]
+        pk = pts if pk is None else _points3(pk[source] + shift)
+        meshio.write(frame, _mesh(pk, blocks, order, values), file_format="vtu")
         written.append(frame)
         entries.append(f'    <DataSet timestep="{float(tk)!r}" part="0" '
                        f'file={quoteattr(os.path.basename(frame))}/>')
+    _write_pvd(path, entries)
+    written.append(path)
+    return written
+
+
+def _frames(network, fields, t, points):
+    """Check a time series before anything is written: per frame, the mesh of its cells,
+    its per-cell field values and its vertex positions (None: the complex's own)."""
+    per_time = isinstance(network, (list, tuple))
+    if per_time and len(network) != t.size:
+        raise ValueError(f"network: expected one network per time ({t.size}), got "
+                         f"{len(network)}")
+    meshes = {}
+
+    def mesh(k):
+        g = network[k] if per_time else network
+        if id(g) not in meshes:
+            meshes[id(g)] = _tissue_mesh(g)
+        return meshes[id(g)]
+
+    frames = []
+    if not per_time:  # one set of cells: the arrays are checked whole
+        m = mesh(0)
+        n, source, shift = m[2].size, m[3], m[4]
+        arrays = {}
+        for name, v in fields.items():
+            a = np.asarray(v, dtype=np.float64)
+            if a.shape != (t.size, n):
+                raise ValueError(f"fields: {name!r} must have shape ({t.size}, {n}) with "
+                                 f"{t.size} times, got {a.shape}")
+            arrays[name] = a
+        if points is not None:
+            points = np.asarray(points, dtype=np.float64)
+            nv = int(source.max()) + 1 if source.size else 0
+            if points.ndim != 3 or points.shape[0] != t.size or points.shape[1] < nv \
+                    or points.shape[2] != shift.shape[1]:
+                raise ValueError(f"points: expected shape ({t.size}, n_vertices >= {nv}, "
+                                 f"{shift.shape[1]}) with {t.size} times, got {points.shape}")
+            if not np.all(np.isfinite(points[:, source])):
+                k = int(np.flatnonzero(~np.isfinite(points[:, source]).all(axis=(1, 2)))[0])
+                raise ValueError(f"points: non-finite vertex positions at time index {k}")
+        for k in range(t.size):
+            frames.append((m, {name: a[k] for name, a in arrays.items()},
+                           None if points is None else points[k]))
+        return frames
+    for name, v in fields.items():
+        if len(v) != t.size:
+            raise ValueError(f"fields: {name!r} must hold one row per time ({t.size}), got "
+                             f"{len(v)}")
+    if points is not None and len(points) != t.size:
+        raise ValueError(f"points: expected one array per time ({t.size}), got {len(points)}")
+    for k in range(t.size):
+        m = mesh(k)
+        n, source, shift = m[2].size, m[3], m[4]
+        values = {}
+        for name, v in fields.items():
+            a = np.asarray(v[k], dtype=np.float64).ravel()
+            if a.size < n:
+                raise ValueError(f"fields: {name!r} at time index {k} has {a.size} values "
+                                 f"for {n} cells")
+            values[name] = a[:n]
+        pk = None
+        if points is not None:
+            pk = np.asarray(points[k], dtype=np.float64)
+            nv = int(source.max()) + 1 if source.size else 0
+            if pk.ndim != 2 or pk.shape[0] < nv or pk.shape[1] != shift.shape[1]:
+                raise ValueError(f"points: at time index {k} expected shape (n_vertices >= "
+                                 f"{nv}, {shift.shape[1]}), got {pk.shape}")
+            if not np.all(np.isfinite(pk[source])):
+                raise ValueError(f"points: non-finite vertex positions at time index {k}")
+        frames.append((m, values, pk))
+    return frames
+
+
+def _write_pvd(path, entries):
+    """The ``.pvd`` collection of the frames (written atomically)."""
     text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
             '  <Collection>\n' + "\n".join(entries) + '\n  </Collection>\n</VTKFile>\n')
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
-    written.append(path)
-    return written
 
 
-def write_vertex_vtk(path, result, geometry, fields=VERTEX_CELL_FIELDS):
+class _Polygons:
+    """The cells of one topology of a vertex run in the form :func:`_tissue_mesh` reads a
+    2D complex (bounded: no frames); the positions come with each time."""
+
+    dim = 2
+    periodic = False
+
+    def __init__(self, cycles, n_vertices):
+        self.cell_vertices = [np.asarray(c, dtype=np.int64) for c in cycles]
+        self.cell_vertex_offset = [np.zeros((c.size, 2), dtype=np.int64)
+                                   for c in self.cell_vertices]
+        self.n_cells = len(self.cell_vertices)
+        self.vertices = np.zeros((n_vertices, 2))
+
+
+def _per_output(result, name):
+    value = getattr(result, name)
+    if value is None:
+        raise ValueError(f"fields: {name!r} is not in this result (not stored)")
+    return value
+
+
+def write_vertex_vtk(path, result, geometry=None, fields=VERTEX_CELL_FIELDS, *,
+                     wall_fields=()):
     """Write a vertex-model run for ParaView: its deforming cells over time.
 
     One ``.vtu`` frame per output time holds the cells as polygons at that time's vertex
     positions ``result.vertices[k]`` (length; ``z = 0``) with the chosen per-cell fields as
     cell data; a ``.pvd`` collection at ``path`` lists the frames with their times (the
-    run's time unit), as :func:`write_vtk` does.
+    run's time unit), as :func:`write_vtk` does. When cells divided during the run each
+    frame has its own cells (``result.cell_vertices[k]``). With ``wall_fields`` the walls
+    are written too, as line cells with those fields as cell data, in a second series
+    ``<stem>_walls.pvd`` (frames ``<stem>_walls_<k>.vtu``).
 
     Parameters
     ----------
     path : str or path
         The ``.pvd`` file; frames beside it as ``<stem>_<k>.vtu``.
     result : cellnet.VertexResult
-        A run of :meth:`cellnet.VertexTissue.simulate` without divisions (the frames share
-        the complex's vertex cycles).
-    geometry : cellnet.CellComplex or cellnet.CellNetwork
-        The tissue the run was built from (its vertex numbering is the result's).
+        A run of :meth:`cellnet.VertexTissue.simulate`, or one read back from a run file
+        (:func:`cellnet.app.models.vertex.load_vertex_result`).
+    geometry : cellnet.CellComplex or cellnet.CellNetwork, optional
+        The tissue the run was built from (its vertex numbering is the result's); default,
+        and always after divisions, the result's own vertex cycles.
     fields : sequence of str
         Per-cell fields of the result to write: any of ``volume`` (length^2, unit
         thickness), ``pressure``, ``water_potential``, ``osmotic_pressure`` (pressure).
+    wall_fields : sequence of str
+        Per-wall fields to write on the walls: any of ``wall_length``, ``rest_length``
+        (length), ``wall_strain`` (-), ``tension`` (force per unit thickness).
 
     Returns
     -------
     list of pathlib.Path
-        The files written (the ``.pvd`` last).
+        The files written (the cells' ``.pvd`` last; the walls' series before it).
     """
-    fields = list(fields)
+    fields, wall_fields = list(fields), list(wall_fields)
     for name in fields:
         if name not in VERTEX_CELL_FIELDS:
             raise ValueError(f"fields: {name!r} is not a per-cell field of a VertexResult; "
                              f"expected some of {VERTEX_CELL_FIELDS}")
-    if result.divided:
-        raise ValueError("result: cells divided during the run, so the frames do not share "
-                         "one set of cells; only runs without division can be exported")
-    return write_vtk(path, geometry, {name: getattr(result, name) for name in fields},
-                     times=result.t, points=result.vertices)
+    for name in wall_fields:
+        if name not in VERTEX_WALL_FIELDS:
+            raise ValueError(f"wall_fields: {name!r} is not a per-wall field of a "
+                             f"VertexResult; expected some of {VERTEX_WALL_FIELDS}")
+    values = {name: _per_output(result, name) for name in fields}
+    walls = {name: _per_output(result, name) for name in wall_fields}
+    if result.divided or geometry is None:
+        topo = np.asarray(result.topology if result.topology is not None
+                          else np.zeros(len(result.t)), dtype=np.int64)
+        shared = {}
+        frames = []
+        for k in range(len(result.t)):
+            if topo[k] not in shared:
+                cycles = result.cell_vertices[k] if result.divided else result.cell_vertices
+                shared[topo[k]] = _Polygons(cycles, len(result.vertices[k]))
+            frames.append(shared[topo[k]])
+        geometry = frames
+    written = _write_walls(path, result, walls) if wall_fields else []
+    return written + write_vtk(path, geometry, values, times=result.t,
+                               points=result.vertices)
+
+
+def _write_walls(path, result, walls):
+    """The walls of every output as VTK line cells with per-wall cell data."""
+    import meshio
+
+    path = pathlib.Path(path)
+    base = path.with_name(f"{path.stem}_walls.pvd")
+    if result.wall_vertices is None:
+        raise ValueError("result: holds no wall_vertices (a file written before they were "
+                         "stored)")
+    frames = []
+    for k in range(len(result.t)):
+        wv = np.asarray(result.wall_vertices[k] if result.divided else result.wall_vertices,
+                        dtype=np.int64)
+        X = np.asarray(result.vertices[k], dtype=np.float64)
+        data = {}
+        for name, v in walls.items():
+            a = np.asarray(v[k], dtype=np.float64).ravel()
+            if a.size < len(wv):
+                raise ValueError(f"wall_fields: {name!r} at time index {k} has {a.size} "
+                                 f"values for {len(wv)} walls")
+            data[name] = [a[:len(wv)]]
+        if not np.all(np.isfinite(X[np.unique(wv)])):
+            raise ValueError(f"result: non-finite vertex positions at time index {k}")
+        frames.append(meshio.Mesh(_points3(X), [meshio.CellBlock("line", wv)], cell_data=data))
+    written, entries = [], []
+    for k, (tk, mesh) in enumerate(zip(result.t, frames)):
+        frame = path.with_name(f"{base.stem}_{k:04d}.vtu")
+        meshio.write(frame, mesh, file_format="vtu")
+        written.append(frame)
+        entries.append(f'    <DataSet timestep="{float(tk)!r}" part="0" '
+                       f'file={quoteattr(os.path.basename(frame))}/>')
+    _write_pvd(base, entries)
+    return written + [base]

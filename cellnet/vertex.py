@@ -218,6 +218,12 @@ class VertexResult:
     n_cells : ndarray (n_t,) of int
         Number of cells at each output (changes with division; the fields are then lists of
         per-output arrays, as in :class:`cellnet.TissueResult`).
+    wall_vertices : (n_walls, 2) int array
+        The two vertices of each wall (indices into ``vertices``); after divisions, one such
+        array per output time.
+    topology : ndarray (n_t,) of int
+        The topology of each output, numbered from 0 (a new one after each division): the
+        outputs with the same number share their cells, walls and vertex numbering.
     """
 
     t: np.ndarray
@@ -235,6 +241,8 @@ class VertexResult:
     message: str = ""
     cell_vertices: list = field(default_factory=list)
     n_cells: np.ndarray = None
+    wall_vertices: object = None
+    topology: np.ndarray = None
 
     @property
     def divided(self):
@@ -247,6 +255,11 @@ class VertexResult:
         X = self.vertices[i]
         cycles = self.cell_vertices[i] if self.divided else self.cell_vertices
         return [X[c] for c in cycles]
+
+    def walls(self, i):
+        """The walls at output ``i`` as segments, ``(n_walls, 2, 2)`` (end points)."""
+        wv = self.wall_vertices[i] if self.divided else self.wall_vertices
+        return np.asarray(self.vertices[i])[np.asarray(wv)]
 
 
 class LossOfStability(IntegrationError):
@@ -1286,9 +1299,12 @@ class _Recorder:
         stats.update(extra)
         stats.update(equilibrium_residual=self.residual, analysis_seconds=sum(
             p.analysis_seconds for _, a in self.segments for p in a._stages.values()))
+        walls = [m.complex.wall_vertices for m, _ in self.segments]
+        number = {seg: k for k, seg in enumerate(used)}
+        index = np.array([number[r[2]] for r in self.rows], dtype=np.int64)
         if len(used) == 1:
             fields = self._arrays(self.rows, used[0])
-            topo = cycles[used[0]]
+            topo, wv = cycles[used[0]], walls[used[0]]
             n_cells = np.full(t.size, self.segments[used[0]][1].nc, dtype=np.int64)
         else:  # cells divided: one array per output time, and each output's cycles
             fields = {}
@@ -1297,9 +1313,11 @@ class _Recorder:
                 for key, arr in part.items():
                     fields.setdefault(key, []).extend(list(arr))
             topo = [cycles[r[2]] for r in self.rows]
+            wv = [walls[r[2]] for r in self.rows]
             n_cells = np.array([self.segments[r[2]][1].nc for r in self.rows], dtype=np.int64)
         return VertexResult(t=t, **fields, stats=stats, success=success, message=message,
-                            cell_vertices=topo, n_cells=n_cells)
+                            cell_vertices=topo, n_cells=n_cells, wall_vertices=wv,
+                            topology=index)
 
 
 # -- small complexes from polygons (a single regular polygon has no lattice builder) --------

@@ -100,25 +100,109 @@ def test_cellnet_export_of_a_vertex_run(tmp_path, capsys):
     assert "stores no vertex positions" in err and not (tmp_path / "w.pvd").exists()
 
 
-def test_divided_vertex_run_is_refused(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def divided(tmp_path_factory):
+    """A stored run in which cells divide, every field stored."""
     from cellnet import scene as scenes
-    from cellnet.app.cli import main
-    from cellnet.app.models.network import build_network
+    from cellnet.app.models.vertex import VERTEX_FIELDS
 
     sc = scenes.validate_scene({
         "model": "vertex", "network": {"kind": "hex", "nx": 4, "ny": 3},
         "parameters": {"Y": {"type": "step", "axis": 0, "at": 2.0, "left": 1.0,
                              "right": 0.6}, "k": 2.0, "psi_star": 0.3, "tau": 0.5,
                        "e_star": 0.01},
-        "physics": {"division": True}, "run": {"t_end": 1.5, "n_output": 4,
-                                               "strain0": 0.05}})
+        "physics": {"division": True}, "run": {"t_end": 1.5, "n_output": 5,
+                                               "strain0": 0.05},
+        "output": {"fields": list(VERTEX_FIELDS)}})
     outcome = scenes.compute(sc)
+    res = outcome.result
     assert outcome.ok and outcome.summary["divisions"] > 0
-    with pytest.raises(ValueError, match="result: cells divided"):
-        write_vertex_vtk(tmp_path / "d.pvd", outcome.result, build_network(sc))
-    path = tmp_path / "d.h5"
+    assert res.divided and len(set(res.topology)) >= 2
+    path = tmp_path_factory.mktemp("div") / "d.h5"
     scenes.save_outcome(path, sc, outcome)
-    capsys.readouterr()
-    assert main(["export", str(path), "--vtk", "-q"]) == 2
-    assert "cells divided" in capsys.readouterr().err
-    assert not list(tmp_path.glob("d*.vtu")) and not (tmp_path / "d.pvd").exists()
+    return res, path
+
+
+def test_divided_run_round_trips_with_its_topology_at_each_time(divided):
+    from cellnet.app.models.vertex import load_vertex_result
+
+    res, path = divided
+    back = load_vertex_result(path)
+    assert back.divided
+    np.testing.assert_array_equal(back.t, res.t)
+    np.testing.assert_array_equal(back.n_cells, res.n_cells)
+    np.testing.assert_array_equal(back.topology, res.topology)
+    for i in range(len(res.t)):
+        for name in ("vertices", "pressure", "volume", "rest_length", "wall_length",
+                     "wall_strain", "tension", "osmotic_pressure"):
+            np.testing.assert_array_equal(getattr(back, name)[i], getattr(res, name)[i])
+        np.testing.assert_array_equal(back.wall_vertices[i], res.wall_vertices[i])
+        got, want = back.polygons(i), res.polygons(i)
+        assert len(got) == len(want) == res.n_cells[i]
+        for a, b in zip(got, want):
+            np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(back.walls(i), res.walls(i))
+    # the topology groups are independent of the padded fields: one per division epoch
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        assert sorted(f["topology"]) == [str(k) for k in sorted(set(res.topology))]
+        for k in set(res.topology):
+            i = int(np.flatnonzero(res.topology == k)[0])
+            assert len(f[f"topology/{k}/cell_vertices"]) == res.n_cells[i]
+
+
+def test_divided_run_exports_every_frame_with_its_own_cells(divided, tmp_path, capsys):
+    from cellnet.app.cli import main
+    from cellnet.app.models.vertex import load_vertex_result
+
+    res, path = divided
+    out = tmp_path / "d.pvd"
+    assert main(["export", str(path), "--vtk", "-q", "-o", str(out)]) == 0
+    assert out.read_text().count("<DataSet") == len(res.t)
+    for direct in (False, True):
+        if direct:  # the library call on the result read back, walls too
+            files = write_vertex_vtk(tmp_path / "r.pvd", load_vertex_result(path),
+                                     wall_fields=("wall_length", "tension"))
+            assert files[-1].name == "r.pvd" and (tmp_path / "r_walls.pvd").exists()
+        stem = "r" if direct else "d"
+        for k in range(len(res.t)):
+            mesh = meshio.read(tmp_path / f"{stem}_{k:04d}.vtu")
+            polys, data = _cells_of(mesh)
+            assert len(polys) == res.n_cells[k]
+            # every written polygon is one of that output's cells, each once
+            want = {tuple(np.round(p, 9).ravel()) for p in res.polygons(k)}
+            assert {tuple(np.round(p, 9).ravel()) for p in polys} == want
+            assert sorted(data["pressure"]) == pytest.approx(sorted(res.pressure[k]),
+                                                              rel=1e-14)
+
+
+def test_wall_fields_are_line_cells_read_back_by_meshio(divided, run, tmp_path):
+    net, res = run
+    names = ("wall_length", "rest_length", "wall_strain", "tension")
+    files = write_vertex_vtk(tmp_path / "w.pvd", res, net.geometry, wall_fields=names)
+    assert (tmp_path / "w_walls.pvd").read_text().count("<DataSet") == len(res.t)
+    assert files[-1].name == "w.pvd"
+    for k in range(len(res.t)):
+        mesh = meshio.read(tmp_path / f"w_walls_{k:04d}.vtu")
+        assert [b.type for b in mesh.cells] == ["line"]
+        lines = mesh.cells[0].data
+        assert len(lines) == net.geometry.n_walls
+        np.testing.assert_array_equal(lines, net.geometry.wall_vertices)
+        ends = mesh.points[lines][:, :, :2]
+        length = np.hypot(*(ends[:, 1] - ends[:, 0]).T)  # independent of the result's
+        np.testing.assert_allclose(mesh.cell_data["wall_length"][0], length, rtol=1e-12)
+        for name in names:
+            np.testing.assert_allclose(mesh.cell_data[name][0], getattr(res, name)[k],
+                                       rtol=1e-14)
+        np.testing.assert_allclose(mesh.cell_data["wall_strain"][0],
+                                   length / res.rest_length[k] - 1.0, rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="wall_fields: 'pressure'"):
+        write_vertex_vtk(tmp_path / "x.pvd", res, wall_fields=["pressure"])
+    # a divided run: each frame with its own walls
+    dres, _ = divided
+    write_vertex_vtk(tmp_path / "dw.pvd", dres, wall_fields=["tension"])
+    for k in range(len(dres.t)):
+        mesh = meshio.read(tmp_path / f"dw_walls_{k:04d}.vtu")
+        assert len(mesh.cells[0].data) == len(dres.wall_vertices[k])
+        np.testing.assert_array_equal(mesh.cell_data["tension"][0], dres.tension[k])

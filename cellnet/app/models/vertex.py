@@ -17,16 +17,21 @@ from .network import SCHEMA as _NETWORK_SCHEMA
 from .network import _check_kind_keys, build_network, cell_parameters
 
 __all__ = ["SCHEMA", "build", "compute", "datasets", "plot", "final_profiles",
-           "simulated_time", "cross_check", "vtk_frames"]
+           "simulated_time", "cross_check", "vtk_frames", "load_vertex_result",
+           "stored_topologies"]
 
-VERTEX_FIELDS = ("vertices", "volume", "pressure", "water_potential", "rest_length",
-                 "wall_strain", "tension")
+VERTEX_FIELDS = ("vertices", "volume", "pressure", "water_potential", "osmotic_pressure",
+                 "rest_length", "wall_length", "wall_strain", "tension")
+#: the stored fields with one value per wall (the others are per cell, or ``vertices``)
+WALL_FIELDS = ("rest_length", "wall_length", "wall_strain", "tension")
 _DESCRIPTIONS = {
     "vertices": ("length", "vertex positions (time, vertex, xy)"),
     "volume": ("length^2", "cell water volume (area, unit thickness) (time, cell)"),
     "pressure": ("pressure", "cell turgor, the multiplier of the area constraint (time, cell)"),
     "water_potential": ("pressure", "cell water potential p - pi (time, cell)"),
+    "osmotic_pressure": ("pressure", "cell osmotic pressure pi (time, cell)"),
     "rest_length": ("length", "wall rest length (time, wall)"),
+    "wall_length": ("length", "wall length between its vertices (time, wall)"),
     "wall_strain": ("1", "wall elastic strain l/L - 1 (time, wall)"),
     "tension": ("force/length", "wall tension Y e (time, wall)"),
 }
@@ -125,9 +130,21 @@ def _padded(rows, fill):
     return out
 
 
+def _table(cycles):
+    """Vertex cycles of different lengths as one ``-1``-padded int table."""
+    width = max(len(c) for c in cycles)
+    table = np.full((len(cycles), width), -1, dtype=np.int64)
+    for i, c in enumerate(cycles):
+        table[i, :len(c)] = c
+    return table
+
+
 def datasets(scene, outcome, stored):
     """Output times, the asked fields (time first; padded with NaN after divisions, with the
-    counts per output) and the cells of the last output (vertex cycles, -1 padded)."""
+    counts per output), and the topology over time: ``topology/<k>/cell_vertices`` (vertex
+    cycles, -1 padded) and ``topology/<k>/wall_vertices`` of every distinct topology ``k``
+    (a new one after each division), ``topology_index`` (the ``k`` of each output) and, for
+    older readers, ``cell_vertices``, the cells of the last output."""
     res = outcome.result
     if res is None or len(res.t) == 0:
         return {}, {}
@@ -140,14 +157,92 @@ def datasets(scene, outcome, stored):
             value = _padded(value, np.nan)
             desc += ", NaN-padded where cells divided"
         out[name] = (np.asarray(value, dtype=float), units, desc, True)
+    index = np.asarray(res.topology if res.topology is not None else np.zeros(len(res.t)),
+                       dtype=np.int64)
+    out["topology_index"] = (index, "1", "the topology/<k> group of each output (cells and "
+                             "walls change when cells divide)", True)
+    for k in np.unique(index):
+        i = int(np.flatnonzero(index == k)[0])
+        cycles = res.cell_vertices[i] if res.divided else res.cell_vertices
+        walls = res.wall_vertices[i] if res.divided else res.wall_vertices
+        out[f"topology/{k}/cell_vertices"] = (
+            _table(cycles), "1", "counter-clockwise vertex cycle of each cell (-1 padded)",
+            False)
+        out[f"topology/{k}/wall_vertices"] = (
+            np.asarray(walls, dtype=np.int64), "1", "the two vertices of each wall", False)
     cycles = res.cell_vertices[-1] if res.divided else res.cell_vertices
-    width = max(len(c) for c in cycles)
-    table = np.full((len(cycles), width), -1, dtype=np.int64)
-    for i, c in enumerate(cycles):
-        table[i, :len(c)] = c
-    out["cell_vertices"] = (table, "1", "counter-clockwise vertex cycle of each cell at the "
-                            "last output (-1 padded)", False)
+    out["cell_vertices"] = (_table(cycles), "1", "counter-clockwise vertex cycle of each "
+                            "cell at the last output (-1 padded)", False)
     return out, {"scalars": dict(outcome.summary)}
+
+
+def stored_topologies(data):
+    """The topology of each stored output: a list (one item per output) of
+    ``(cell cycles, wall_vertices)``, the cycles a list of int arrays; outputs of one
+    topology share the same objects. ``wall_vertices`` is None in files written before the
+    topology was stored over time (they hold only the last output's cells)."""
+    n_t = len(data["t"])
+    if "topology_index" not in data:  # older files: one set of cells
+        table = np.asarray(data["cell_vertices"])
+        one = ([row[row >= 0] for row in table], None)
+        return [one] * n_t
+    cache = {}
+    out = []
+    for k in np.asarray(data["topology_index"], dtype=np.int64):
+        if k not in cache:
+            table = np.asarray(data[f"topology/{k}/cell_vertices"])
+            cache[k] = ([row[row >= 0] for row in table],
+                        np.asarray(data[f"topology/{k}/wall_vertices"], dtype=np.int64))
+        out.append(cache[k])
+    return out
+
+
+def load_vertex_result(path):
+    """A stored vertex run read back as a :class:`cellnet.VertexResult`.
+
+    The fields that were stored come back (``None`` for the others), with the NaN padding of
+    divided runs removed: then, as :meth:`cellnet.VertexTissue.simulate` returns them, one
+    array per output, and ``cell_vertices`` / ``wall_vertices`` per output.
+    """
+    import json
+
+    import h5py
+
+    from cellnet.vertex import VertexResult
+
+    from ..plots import read_run
+
+    model, data = read_run(path)
+    if model != "vertex":
+        raise ValueError(f"path: {path} is a run of model {model!r}, not 'vertex'")
+    with h5py.File(path, "r") as f:
+        success, message = bool(f.attrs["success"]), str(f.attrs["message"])
+        scene = json.loads(f.attrs.get("scene", "{}"))
+    topo = stored_topologies(data)
+    index = np.asarray(data.get("topology_index", np.zeros(len(data["t"]))), dtype=np.int64)
+    divided = np.unique(index).size > 1
+    n_cells = np.asarray(data["n_cells"], dtype=np.int64)
+    n_walls = [len(w) if w is not None else None for _, w in topo]
+    fields = {}
+    for name in VERTEX_FIELDS:
+        if name not in data:
+            continue
+        arr = np.asarray(data[name])
+        if not divided:
+            fields[name] = arr
+        elif name == "vertices":
+            n_v = [1 + int((np.concatenate(cyc) if w is None else w).max()) for cyc, w in topo]
+            fields[name] = [row[:m] for row, m in zip(arr, n_v)]
+        elif name in WALL_FIELDS:
+            fields[name] = [row[:m] for row, m in zip(arr, n_walls)]
+        else:
+            fields[name] = [row[:m] for row, m in zip(arr, n_cells)]
+    cycles = [c for c, _ in topo] if divided else topo[0][0]
+    walls = [w for _, w in topo] if divided else topo[0][1]
+    return VertexResult(t=np.asarray(data["t"]), **{n: fields.get(n) for n in VERTEX_FIELDS},
+                       stats=dict(scene.get("summary", {})), success=success, message=message,
+                       cell_vertices=cycles, n_cells=n_cells, wall_vertices=walls,
+                       topology=index)
 
 
 def final_profiles(result):
@@ -166,22 +261,18 @@ def plot(data, png):
             or "cell_vertices" not in data:
         return False
     name = next((n for n in ("pressure", "volume") if n in data), None)
-    t, X, table = data["t"], data["vertices"], np.asarray(data["cell_vertices"])
-    last = [X[-1][row[row >= 0]] for row in table]
+    t, X = data["t"], data["vertices"]
+    topo = stored_topologies(data)
     fig, (ax1, ax2) = two_panels(5)
-    n0 = int(data["n_cells"][0]) if "n_cells" in data else len(table)
-    first = [X[0][row[row >= 0]] for row in table[:n0]] if n0 == len(table) else None
-    for ax, polys, i in ((ax1, first, 0), (ax2, last, -1)):
-        if polys is None:
-            ax.set_axis_off()
-            ax.set_title("(topology changed by division)")
-            continue
+    for ax, i in ((ax1, 0), (ax2, len(t) - 1)):
+        cycles = topo[i][0]
+        polys = [X[i][c] for c in cycles]  # each output with its own cells
         values = None if name is None else np.asarray(data[name][i])[:len(polys)]
         pc = PolyCollection(polys, array=values, cmap="viridis", edgecolors="k",
                             linewidths=0.4)
         ax.add_collection(pc)
         ax.autoscale_view()
-        ax.set(aspect="equal", title=f"t = {t[i]:.3g}")
+        ax.set(aspect="equal", title=f"t = {t[i]:.3g}, {len(polys)} cells")
         ax.set_axis_off()
         if values is not None:
             fig.colorbar(pc, ax=ax, shrink=0.8, label=name)
@@ -190,23 +281,34 @@ def plot(data, png):
 
 def vtk_frames(scene, data):
     """What ``cellnet export --vtk`` writes (:func:`cellnet.write_vtk`'s arguments): the
-    complex rebuilt from the stored scene, the output times, the stored per-cell fields and
-    the stored vertex positions of each output (the deforming cells). ValueError says why a
-    run cannot be exported (no stored vertices, divisions, a scene that no longer rebuilds
-    the stored cells)."""
-    from cellnet.export import VERTEX_CELL_FIELDS
+    cells, the output times, the stored per-cell fields and the stored vertex positions of
+    each output (the deforming cells). Without divisions the cells are the complex rebuilt
+    from the stored scene (checked against the stored cells); after divisions, one set of
+    cells per output, read from its stored topology. ValueError says why a run cannot be
+    exported (no stored vertices, a scene that no longer rebuilds the stored cells)."""
+    from cellnet.export import VERTEX_CELL_FIELDS, _Polygons
 
     if "t" not in data or "vertices" not in data or "cell_vertices" not in data:
         raise ValueError("it stores no vertex positions (add 'vertices' to output.fields)")
+    fields = {name: data[name] for name in VERTEX_CELL_FIELDS if name in data}
+    topo = stored_topologies(data)
     n = np.asarray(data.get("n_cells", [len(data["cell_vertices"])]))
-    if np.any(n != n[0]):
-        raise ValueError("cells divided during the run, so its outputs do not share one set "
-                         "of cells; only runs without division can be exported")
+    if len({id(c) for c, _ in topo}) > 1 or np.any(n != n[0]):
+        if "topology_index" not in data:
+            raise ValueError("cells divided during the run and this file (of an older "
+                             "version) stores only the last output's cells")
+        X = data["vertices"]
+        shared = {}
+        frames = []
+        for k, (cycles, walls) in enumerate(topo):
+            if id(cycles) not in shared:
+                shared[id(cycles)] = _Polygons(cycles, 1 + int(walls.max()))
+            frames.append(shared[id(cycles)])
+        return frames, data["t"], fields, X
     g = build_network(scene).geometry
     table = np.asarray(data["cell_vertices"])
     same = len(table) == g.n_cells and all(
         np.array_equal(row[row >= 0], c) for row, c in zip(table, g.cell_vertices))
     if not same:
         raise ValueError("the stored scene does not rebuild the stored cells")
-    fields = {name: data[name] for name in VERTEX_CELL_FIELDS if name in data}
     return g, data["t"], fields, data["vertices"]
