@@ -24,7 +24,8 @@
 
 One warm-up run, the best of ``--repeat`` timings; machine, versions and load averages saved
 with the tables in ``benchmarks/results/vertex_*.csv`` (``work_precision``, ``scale``,
-``stage``) and ``vertex.json``, the figure in ``vertex_work_precision.png``.
+``stage``) and ``vertex.json`` (``vertex_scale.json`` with ``--only scale``), the figure in
+``vertex_work_precision.png``.
 
     OPENBLAS_NUM_THREADS=1 nice -n 19 python benchmarks/bench_vertex.py          # ~3 min
     python benchmarks/bench_vertex.py --quick                                     # ~40 s
@@ -304,7 +305,8 @@ def main(argv=None):
                 python=sys.version.split()[0], numpy=np.__version__, scipy=scipy.__version__,
                 cellnet=cellnet.__version__, loadavg=os.getloadavg(), quick=args.quick,
                 only=args.only, repeat=repeat, blas_threads=os.environ.get("OPENBLAS_NUM_THREADS"))
-    with open(os.path.join(RESULTS, "vertex.json"), "w") as f:
+    name = "vertex.json" if args.only == "all" else f"vertex_{args.only}.json"
+    with open(os.path.join(RESULTS, name), "w") as f:
         json.dump(meta, f, indent=2)
     return dict(work_precision=wp, scale=sc, stage=st)
 
