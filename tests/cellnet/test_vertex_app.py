@@ -63,3 +63,44 @@ def test_bad_vertex_scenes_are_named(over, key):
     with pytest.raises(SceneError) as info:
         small(**over)
     assert key in str(info.value)
+
+
+def test_stored_vertex_runs_open_in_xarray_with_named_dimensions(tmp_path):
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    from cellnet.app.models.vertex import VERTEX_FIELDS
+
+    sc = small(parameters={"k": 2.0, "psi_star": 0.3, "tau": 0.5},
+               physics={"division": True}, run={"t_end": 1.5, "n_output": 4},
+               output={"fields": list(VERTEX_FIELDS)})
+    outcome = scenes.compute(sc)
+    res = outcome.result
+    assert res.divided
+    path = tmp_path / "x.h5"
+    scenes.save_outcome(path, sc, outcome)
+    ds = xr.open_dataset(path, engine="h5netcdf")
+    assert not [d for d in ds.sizes if d.startswith("phony_dim")]
+    n_v = max(len(x) for x in res.vertices)
+    n_w = max(len(w) for w in res.wall_vertices)
+    assert ds.sizes["time"] == 4 and ds.sizes["cell"] == res.n_cells.max()
+    assert ds.sizes["vertex"] == n_v and ds.sizes["wall"] == n_w and ds.sizes["axis"] == 2
+    assert ds["vertices"].dims == ("time", "vertex", "axis")
+    for name in ("volume", "pressure", "water_potential", "osmotic_pressure"):
+        assert ds[name].dims == ("time", "cell")
+    for name in ("rest_length", "wall_length", "wall_strain", "tension"):
+        assert ds[name].dims == ("time", "wall")
+    assert ds["cell_vertices"].dims == ("cell", "corner")
+    np.testing.assert_array_equal(ds["time"].values, res.t)  # the coordinate: output times
+    k = 2
+    np.testing.assert_array_equal(ds["pressure"].values[k, :res.n_cells[k]], res.pressure[k])
+    np.testing.assert_array_equal(ds["tension"].sel(time=res.t[k]).values[
+        :len(res.wall_vertices[k])], res.tension[k])
+    ds.close()
+    for epoch in sorted(set(res.topology)):
+        i = int(np.flatnonzero(res.topology == epoch)[0])
+        g = xr.open_dataset(path, engine="h5netcdf", group=f"topology/{epoch}")
+        assert g["cell_vertices"].dims == ("epoch_cell", "epoch_corner")
+        assert g["wall_vertices"].dims == ("epoch_wall", "end")
+        assert g.sizes["epoch_cell"] == res.n_cells[i]
+        np.testing.assert_array_equal(g["wall_vertices"].values, res.wall_vertices[i])
+        g.close()

@@ -139,40 +139,54 @@ def _table(cycles):
     return table
 
 
+#: netCDF dimensions of the stored fields (after the leading ``time``)
+_DIMS = dict(vertices=("vertex", "axis"), rest_length=("wall",), wall_length=("wall",),
+             wall_strain=("wall",), tension=("wall",))
+
+
 def datasets(scene, outcome, stored):
     """Output times, the asked fields (time first; padded with NaN after divisions, with the
     counts per output), and the topology over time: ``topology/<k>/cell_vertices`` (vertex
     cycles, -1 padded) and ``topology/<k>/wall_vertices`` of every distinct topology ``k``
     (a new one after each division), ``topology_index`` (the ``k`` of each output) and, for
-    older readers, ``cell_vertices``, the cells of the last output."""
+    older readers, ``cell_vertices``, the cells of the last output.
+
+    Every dataset names its axes as netCDF dimensions (``time``, whose coordinate holds the
+    output times, ``cell``, ``vertex``, ``wall``, ``axis``, ``corner``; in a topology group
+    ``epoch_cell``, ``epoch_wall``, ``epoch_corner`` and ``end``, that epoch's counts), so
+    the file opens in xarray with ``engine="h5netcdf"``."""
     res = outcome.result
     if res is None or len(res.t) == 0:
         return {}, {}
-    out = {"t": (res.t, "time", "output time", True),
-           "n_cells": (res.n_cells, "1", "number of cells at each output", True)}
+    out = {"time": (res.t, "time", "output time (the coordinate of the time dimension)",
+                    True, ("time",)),
+           "t": (res.t, "time", "output time", True, ("time",)),
+           "n_cells": (res.n_cells, "1", "number of cells at each output", True, ("time",))}
     for name in scene["output"]["fields"]:
         units, desc = _DESCRIPTIONS[name]
         value = getattr(res, name)
         if isinstance(value, list):
             value = _padded(value, np.nan)
             desc += ", NaN-padded where cells divided"
-        out[name] = (np.asarray(value, dtype=float), units, desc, True)
+        out[name] = (np.asarray(value, dtype=float), units, desc, True,
+                     ("time",) + _DIMS.get(name, ("cell",)))
     index = np.asarray(res.topology if res.topology is not None else np.zeros(len(res.t)),
                        dtype=np.int64)
     out["topology_index"] = (index, "1", "the topology/<k> group of each output (cells and "
-                             "walls change when cells divide)", True)
+                             "walls change when cells divide)", True, ("time",))
     for k in np.unique(index):
         i = int(np.flatnonzero(index == k)[0])
         cycles = res.cell_vertices[i] if res.divided else res.cell_vertices
         walls = res.wall_vertices[i] if res.divided else res.wall_vertices
         out[f"topology/{k}/cell_vertices"] = (
             _table(cycles), "1", "counter-clockwise vertex cycle of each cell (-1 padded)",
-            False)
+            False, ("epoch_cell", "epoch_corner"))
         out[f"topology/{k}/wall_vertices"] = (
-            np.asarray(walls, dtype=np.int64), "1", "the two vertices of each wall", False)
+            np.asarray(walls, dtype=np.int64), "1", "the two vertices of each wall", False,
+            ("epoch_wall", "end"))
     cycles = res.cell_vertices[-1] if res.divided else res.cell_vertices
     out["cell_vertices"] = (_table(cycles), "1", "counter-clockwise vertex cycle of each "
-                            "cell at the last output (-1 padded)", False)
+                            "cell at the last output (-1 padded)", False, ("cell", "corner"))
     return out, {"scalars": dict(outcome.summary)}
 
 
