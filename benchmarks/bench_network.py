@@ -71,29 +71,42 @@ KAPPA = 100.0
 # networks
 # ----------------------------------------------------------------------------------------------
 
-def voronoi_3d(n, seed=0):
-    """A bounded 3D Voronoi network of ``n`` cells in the unit cube (see the module text).
+#: Built 3D Voronoi tissues are cached here (``voronoi_tissue`` in 3D takes tens of seconds
+#: at 1e4 cells); delete the folder to rebuild.
+CACHE = os.environ.get("CELLNET_BENCH_CACHE", "/tmp/cellnet_bench_cache")
+_NET_FIELDS = ("volume", "position", "edges", "wall_area", "distance", "outer_area")
 
-    Two cells share a wall when their generators share a Delaunay edge (the Voronoi
-    neighbours, computed through ``scipy.spatial.Delaunay``, which is ~10x faster than
-    ``Voronoi`` with mirrored points at 1e4 cells and gives the same pattern inside).
+
+def voronoi_3d(n, periodic=False, seed=1):
+    """A 3D Voronoi tissue of ``n`` cells in the unit cube, the real cell complex.
+
+    ``cellnet.voronoi_tissue(n, box=(1, 1, 1), periodic=periodic, seed=seed)``, cached as an
+    ``.npz`` under :data:`CACHE` (the network's arrays, not the cell complex: the model reads
+    only those).
     """
     import cellnet
-    from scipy.spatial import Delaunay
 
-    rng = np.random.default_rng(seed)
-    pts = rng.uniform(size=(n, 3))
-    simplices = Delaunay(pts).simplices
-    pairs = np.concatenate([simplices[:, [a, b]] for a in range(4) for b in range(a + 1, 4)])
-    edges = np.unique(np.sort(pairs, axis=1), axis=0)
-    d = np.linalg.norm(pts[edges[:, 0]] - pts[edges[:, 1]], axis=1)
-    area = np.full(edges.shape[0], (1.0 / n) ** (2.0 / 3.0))
-    return cellnet.CellNetwork(np.full(n, 1.0 / n), pts, edges, area, d)
+    path = os.path.join(CACHE, f"voronoi3d_{n}_{'p' if periodic else 'b'}_s{seed}.npz")
+    if os.path.exists(path):
+        d = np.load(path)
+        extra = {}
+        if periodic:
+            extra = dict(periodic=True, lattice_vectors=d["lattice_vectors"],
+                         offset=d["offset"])
+        return cellnet.CellNetwork(*(d[k] for k in _NET_FIELDS), **extra)
+    net = cellnet.voronoi_tissue(n, box=(1.0, 1.0, 1.0), seed=seed, periodic=periodic)
+    os.makedirs(CACHE, exist_ok=True)
+    arrays = {k: getattr(net, k) for k in _NET_FIELDS}
+    if periodic:
+        arrays.update(lattice_vectors=net.lattice_vectors, offset=net.offset)
+    np.savez(path + ".tmp.npz", **arrays)
+    os.replace(path + ".tmp.npz", path)
+    return net
 
 
 def build_network(kind, n):
     """``kind`` in square, square_periodic, voronoi, voronoi_periodic, cubic, cubic_periodic,
-    voronoi3d; ``n`` the approximate number of cells."""
+    voronoi3d, voronoi3d_periodic; ``n`` the approximate number of cells."""
     import cellnet
 
     if kind.startswith("square"):
@@ -102,8 +115,8 @@ def build_network(kind, n):
     if kind.startswith("cubic"):
         side = max(2, int(round(n ** (1.0 / 3.0))))
         return cellnet.cubic_lattice(side, side, side, periodic=kind.endswith("periodic"))
-    if kind == "voronoi3d":
-        return voronoi_3d(n)
+    if kind.startswith("voronoi3d"):
+        return voronoi_3d(n, periodic=kind.endswith("periodic"))
     side = float(np.sqrt(n))
     return cellnet.voronoi_tissue(n, box=(side, side), seed=1,
                                   periodic=kind.endswith("periodic"))

@@ -44,6 +44,7 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
+from ._amg import amg_update, pcg
 from ._ldl import ldl_refactor, ldl_solve
 
 # Floating-point licences for the hot sweeps: reassociation lets reductions vectorise;
@@ -154,6 +155,9 @@ STATUS_MAX_STEPS = 3
 STATUS_CHECKPOINT = 4      # checkpoint_steps accepted steps done: the caller saves a checkpoint
 STATUS_NOT_FINITE = 5      # an accepted step's exchange flux or ledger overflowed: the state
                            # has left the finite floats (the step is not taken)
+STATUS_AMG_REBUILD = 6     # the AMG hierarchy no longer fits the stage matrix: the caller
+                           # rebuilds it and resumes from the returned state
+STATUS_SOLVE_FAILED = 7    # an AMG-preconditioned CG solve did not converge (the caller raises)
 
 
 @njit(cache=True)
@@ -710,6 +714,20 @@ NetworkProblem = namedtuple("NetworkProblem", [
     "b", "x", "perm", "Ap", "Ai", "Ax", "diag_pos", "degree", "Lp", "Li", "Lx", "Rp", "Rc",
     "Rpos", "D", "Dinv", "fwork", "work", "pivot"])
 
+#: General network problem whose stage systems are solved by CG preconditioned by a compiled
+#: smoothed-aggregation V-cycle (:mod:`cellnet._amg`; hierarchy built by the caller). ``info``
+#: (int64): ``[flag (AMG_*), CG iterations, solves, most iterations of one solve]``;
+#: ``finfo``: ``[min s, max diagonal, residual bound of this step, drift factor c,
+#: sum of s_ref]``.
+NetworkAMGProblem = namedtuple("NetworkAMGProblem", [
+    "edges", "cond", "P", "osm_conserved", "green", "jac", "coef", "psi", "RV", "RG", "Q",
+    "u", "b", "x", "cg_work", "rtol", "atol", "eta", "maxiter", "drift", "info", "finfo",
+    "lv_n", "a_ip", "a_dat", "A_ptr", "A_ind", "A_dat", "A_L", "A_S", "A_diag", "degree",
+    "p_ip", "p_dat", "P_ptr", "P_ind", "P_dat", "v_off", "X", "Bv", "Rv", "chol"])
+AMG_OK = 0
+AMG_REBUILD = 1
+AMG_FAILED = 2
+
 
 def problem_rhs(problem, V, G, fV, fG):
     """``f(V, G)`` into ``fV, fG``; returns the exchange flux (compiled: see the overload)."""
@@ -742,6 +760,11 @@ def _problem_rhs(problem, V, G, fV, fG):
             return network_rhs(V, G, problem.edges, problem.cond, problem.P,
                                problem.osm_conserved, problem.green, fV, fG, problem.psi)
         return impl
+    if _is(problem, NetworkAMGProblem):
+        def impl(problem, V, G, fV, fG):
+            return network_rhs(V, G, problem.edges, problem.cond, problem.P,
+                               problem.osm_conserved, problem.green, fV, fG, problem.psi)
+        return impl
     return None
 
 
@@ -756,6 +779,10 @@ def _problem_setup(problem, V, G, sigma):
     if _is(problem, NetworkProblem):
         def impl(problem, V, G, sigma):
             return network_setup(problem, V, G, sigma)
+        return impl
+    if _is(problem, NetworkAMGProblem):
+        def impl(problem, V, G, sigma):
+            return network_amg_setup(problem, V, G, sigma)
         return impl
     return None
 
@@ -773,7 +800,33 @@ def _problem_stage(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG, keep_sta
         def impl(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG, keep_stage):
             return network_stage(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG)
         return impl
+    if _is(problem, NetworkAMGProblem):
+        def impl(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG, keep_stage):
+            return network_amg_stage(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG)
+        return impl
     return None
+
+
+def problem_interrupt(problem):
+    """After a refused setup: a ``STATUS_*`` to return to the caller, or ``STATUS_DONE``."""
+    raise NotImplementedError("compiled only")
+
+
+@overload(problem_interrupt, jit_options={"cache": True})
+def _problem_interrupt(problem):
+    if _is(problem, NetworkAMGProblem):
+        def impl(problem):
+            flag = problem.info[0]
+            if flag == AMG_REBUILD:
+                return STATUS_AMG_REBUILD
+            if flag == AMG_FAILED:
+                return STATUS_SOLVE_FAILED
+            return STATUS_DONE
+        return impl
+
+    def impl(problem):  # direct solvers never interrupt the loop
+        return STATUS_DONE
+    return impl
 
 
 @njit(cache=True)
@@ -871,6 +924,10 @@ def rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out
         sigma = 1.0 / (h * gamma)
         counters[C_JACOBIANS] += 1
         if not problem_setup(problem, Vc, Gc, sigma):
+            interrupt = problem_interrupt(problem)  # e.g. an AMG hierarchy to rebuild
+            if interrupt != STATUS_DONE:
+                status = interrupt
+                break
             h *= 0.25
             last_rejected = True
             counters[C_REJECTED] += 1
@@ -1121,3 +1178,164 @@ def _stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma, osm_con
         kQ[s] = (rq + lin) / sigma
         total += M[s] * kQ[s]
     return total
+
+
+# ------------------------------------------------------------------------------------------
+# General network with AMG-preconditioned CG stage solves (cellnet._amg)
+# ------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def network_amg_setup(p, V, G, sigma):
+    """Jacobian pieces, stage coefficients, the V-cycle's operators and the solve tolerance.
+
+    Returns False (the loop shortens the step) when some ``s <= 0`` or ``W <= 0``, and also
+    (setting ``p.info[0]``, which the loop returns as a status) when the hierarchy no longer
+    fits: the drift factor ``c = sum(s)/sum(s_ref)`` outside ``[1/drift, drift]`` or a
+    coarsest level that is not positive definite (``AMG_REBUILD``), or when the last solve
+    failed (``AMG_FAILED``, set by :func:`network_amg_stage`).
+
+    The residual bound (``finfo[2]``): a stage solve's error ``dx`` moves ``K_V = x/W`` by
+    ``dx/W`` and ``K_G`` by ``m dx/W``; with ``max|dx| <= max|r|/min(s)`` (see
+    :func:`cellnet._amg.pcg`) the bound ``max|r| <= eta min(s) min_i w_i``,
+    ``w_i = W_i min(atol + rtol |V_i|, (atol + rtol |G_i|)/|m_i|)``, keeps every stage's
+    error below ``eta`` of the error control's unit in every cell.
+    """
+    if p.info[0] != AMG_OK:
+        return False
+    jacobian_diagonals(V, G, p.P, p.osm_conserved, p.green, p.jac)
+    if not stage_coefficients(p.jac, sigma, p.coef):
+        return False
+    n = V.size
+    total = 0.0
+    smin = np.inf
+    dmax = 0.0
+    wmin = np.inf
+    for i in range(n):
+        si = p.coef[NCF_S, i]
+        total += si
+        smin = min(smin, si)
+        dmax = max(dmax, si + p.degree[i])
+        W = p.coef[NCF_W, i]
+        w = W * (p.atol + p.rtol * abs(V[i]))
+        m = abs(p.coef[NCF_M, i])
+        if m > 0.0:
+            w = min(w, W * (p.atol + p.rtol * abs(G[i])) / m)
+        wmin = min(wmin, w)
+    c = total / p.finfo[4]
+    if not (c <= p.drift and c * p.drift >= 1.0):
+        p.info[0] = AMG_REBUILD
+        return False
+    if not amg_update(p.coef[NCF_S], c, p.lv_n, p.a_ip, p.a_dat, p.A_ptr, p.A_ind, p.A_dat,
+                      p.A_L, p.A_S, p.A_diag, p.degree, p.p_ip, p.p_dat, p.P_ptr, p.P_ind,
+                      p.P_dat, p.v_off, p.X, p.Bv, p.Rv, p.chol):
+        p.info[0] = AMG_REBUILD
+        return False
+    p.finfo[0] = smin
+    p.finfo[1] = dmax
+    p.finfo[2] = p.eta * smin * wmin
+    p.finfo[3] = c
+    return True
+
+
+@njit(cache=True)
+def _combine_into(base, coeff, scale, K, s, out):
+    """``out = base + scale sum_{k<s} coeff[k] K[k]``; ``base`` may be ``out`` itself."""
+    for i in range(out.size):
+        acc = 0.0
+        for k in range(s):
+            acc += coeff[k] * K[k, i]
+        out[i] = base[i] + scale * acc
+
+
+@njit(cache=True)
+def network_amg_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
+    """One Rodas4 stage on a general network, the stage system solved by AMG-preconditioned CG.
+
+    The same stage as :func:`network_stage` (stage value, right-hand side, reduction to
+    ``(diag(s) - L) x = b``, back substitution) with :func:`cellnet._amg.pcg` for the solve,
+    to the residual bound of :func:`network_amg_setup` (floored at what double precision can
+    reach, ``16 eps max(diag) max|b| / min(s)``). A solve that does not converge within
+    ``p.maxiter`` iterations sets ``p.info[0] = AMG_FAILED`` and returns ``ok = False``: the
+    loop rejects the step and, at the next setup, returns ``STATUS_SOLVE_FAILED``.
+    """
+    n = V.size
+    RV = p.RV
+    RG = p.RG
+    flux = 0.0
+    if s == 0:
+        RV[:] = fV0
+        RG[:] = fG0
+    else:
+        _combine_into(V, A[s], 1.0, KV, s, YV)
+        _combine_into(G, A[s], 1.0, KG, s, YG)
+        for i in range(n):
+            if not (YV[i] > 0.0 and YG[i] > 0.0):
+                return False, 0.0, 0.0
+        flux = network_rhs(YV, YG, p.edges, p.cond, p.P, p.osm_conserved, p.green, RV, RG,
+                           p.psi)
+        _combine_into(RV, C[s], 1.0 / h, KV, s, RV)
+        _combine_into(RG, C[s], 1.0 / h, KG, s, RG)
+    jac = p.jac
+    Q = p.Q
+    b = p.b
+    u = p.u
+    stage_rhs_reduce(jac, p.coef, RV, RG, Q, b)
+    # b += L (wG Q) with -L the fine level's Laplacian part (CSR rows of the V-cycle)
+    for i in range(n):
+        u[i] = jac[NJ_WG, i] * Q[i]
+    bmax = 0.0
+    for i in range(n):
+        acc = b[i]
+        for k in range(p.A_ptr[i], p.A_ptr[i + 1]):
+            acc -= p.A_L[k] * u[p.A_ind[k]]
+        b[i] = acc
+        bmax = max(bmax, abs(acc))
+    tol = max(p.finfo[2], 16.0 * 2.220446049250313e-16 * p.finfo[1] * bmax / p.finfo[0])
+    it = pcg(b, p.x, tol, p.maxiter, p.cg_work, p.lv_n, p.a_ip, p.a_dat, p.A_ptr, p.A_ind,
+             p.A_dat, p.A_L, p.A_S, p.A_diag, p.degree, p.p_ip, p.p_dat, p.P_ptr, p.P_ind,
+             p.P_dat, p.v_off, p.X, p.Bv, p.Rv, p.chol)
+    p.info[2] += 1
+    if it < 0:
+        p.info[0] = AMG_FAILED
+        p.info[1] += p.maxiter
+        return False, 0.0, 0.0
+    p.info[1] += it
+    p.info[3] = max(p.info[3], it)
+    stage_back_substitute(p.coef, Q, p.x, KV[s], KG[s])
+    return True, flux, _exchange_part(jac, KV[s], KG[s])
+
+
+@njit(cache=True)
+def _exchange_part(jac, kv, kg):
+    """``sum_i dV_i kv_i + dG_i kg_i``: the exchange part of ``J K`` for one stage (ledger)."""
+    acc = 0.0
+    for i in range(kv.size):
+        acc += jac[NJ_DV, i] * kv[i] + jac[NJ_DG, i] * kg[i]
+    return acc
+
+
+@njit(cache=True)
+def network_amg_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, h, rtol, atol,
+                          h_min, t_eval, i_out, out_V, out_G, max_steps, counters, A, C, M,
+                          gamma, fixed_step, checkpoint_steps, coef, eta, maxiter, drift, info,
+                          finfo, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A_S, A_diag,
+                          degree, p_ip, p_dat, P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol):
+    """The Rodas4 time loop on a general network with AMG-preconditioned CG, compiled.
+
+    :func:`rodas_integrate` with a :data:`NetworkAMGProblem`. ``coef`` (N_NCF, n) is the
+    caller's (after a ``STATUS_AMG_REBUILD`` return its row ``NCF_S`` holds the shift the
+    new hierarchy is to be built for); ``eta, maxiter, drift`` the solve fraction, the CG
+    iteration limit and the hierarchy's drift limit; ``info, finfo`` as in
+    :data:`NetworkAMGProblem`; ``lv_n ... chol`` are :attr:`cellnet._amg.Hierarchy.arrays`.
+    Arguments and returns otherwise as :func:`rodas_integrate`.
+    """
+    n = V.size
+    problem = NetworkAMGProblem(edges, cond, P, osm_conserved, green, np.empty((N_NJ, n)),
+                                coef, np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                                np.empty(n), np.empty(n), np.empty(n), np.empty((4, n)), rtol,
+                                atol, eta, maxiter, drift, info, finfo, lv_n, a_ip, a_dat,
+                                A_ptr, A_ind, A_dat, A_L, A_S, A_diag, degree, p_ip, p_dat,
+                                P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol)
+    return rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out,
+                           out_V, out_G, V, False, max_steps, counters, A, C, M, gamma,
+                           fixed_step, checkpoint_steps)

@@ -13,12 +13,15 @@ The stage systems ``(diag(s) - L) x = b`` (see :mod:`cellnet._kernels`) are solv
   dissection) and symbolic analysis are done once per topology, and whose numeric
   factorisation is redone each step (:mod:`cellnet._ldl`);
 - on large 3D networks (or graphs whose factor would fill in too much) by conjugate
-  gradients preconditioned by smoothed-aggregation algebraic multigrid (pyamg).
+  gradients preconditioned by a compiled V-cycle of smoothed-aggregation algebraic multigrid
+  whose hierarchy pyamg builds (:mod:`cellnet._amg`), solved only as far as the error
+  control needs (:data:`AMG_SOLVE_FRACTION`).
 
-The chain and the LDL^T network run the same compiled time loop,
-:func:`cellnet._kernels.rodas_integrate`, each with its own stage solver; the AMG path (and the
-former per-step SuperLU factorisation, kept as a benchmark reference) run a Python loop
-around compiled kernels. :func:`stage_solver` is the one place the choice is made.
+The chain, the LDL^T network and the AMG network run the same compiled time loop,
+:func:`cellnet._kernels.rodas_integrate`, each with its own stage solver; the former per-step
+SuperLU factorisation and the former pyamg-preconditioned scipy CG, kept as benchmark
+references, run a Python loop around compiled kernels. :func:`stage_solver` is the one place
+the choice is made.
 
 Both return the same status codes; the caller (``Tissue.simulate``) handles division and
 reporting.
@@ -32,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from . import _amg
 from . import _kernels as K
 from . import _ldl
 
@@ -55,10 +59,35 @@ AMG_THRESHOLD = None
 #: more than this many nonzeros per cell runs with AMG instead, when it has more than
 #: ``AMG_THRESHOLD_3D`` cells.
 LU_FILL_LIMIT = 150
-#: ``None`` (the rule of :func:`stage_solver`) or one of ``"ldl"``, ``"superlu"``, ``"amg"``
-#: to force a path (benchmarks compare them; ``"superlu"`` is the former per-step SuperLU
-#: factorisation with a fresh MMD ordering, in the Python loop).
+#: ``None`` (the rule of :func:`stage_solver`) or one of ``"ldl"``, ``"amg"``, ``"superlu"``,
+#: ``"amg_python"`` to force a path (benchmarks compare them; ``"superlu"`` is the former
+#: per-step SuperLU factorisation with a fresh MMD ordering and ``"amg_python"`` the former
+#: pyamg-preconditioned scipy CG to 1e-12, both in the Python loop).
 FORCE_SOLVER = None
+#: AMG-preconditioned CG (compiled, :func:`cellnet._kernels.network_amg_stage`): each stage
+#: solve stops when the error it leaves in every cell's stage increment is below this fraction
+#: of the error control's unit ``atol + rtol |y|`` (a bound through the residual, see
+#: :func:`cellnet._kernels.network_amg_setup`). The Rodas4 combination and its error estimate
+#: mix the six stages with coefficients whose sum of magnitudes times gamma is ~40, so a
+#: fraction of 1e-4 leaves each step's solution and error estimate within ~0.4 % of the
+#: tolerance: below what the controller can see (a step is accepted at err <= 1). Measured in
+#: ``benchmarks/bench_network.py`` (workprecision): the error at each rtol is that of the
+#: direct solver. A tighter fraction costs ~one CG iteration per decade.
+AMG_SOLVE_FRACTION = 1e-4
+#: CG iterations after which a stage solve counts as failed (typically 3-10 are needed); the
+#: run then raises :class:`LinearSolveError`, naming the time.
+AMG_MAXITER = 200
+#: The AMG hierarchy is rebuilt (pyamg) when the stage matrix's diagonal shift has drifted by
+#: more than this factor (``sum(s)`` against the one it was built for): its coarse levels
+#: follow the shift exactly when it changes by a common factor, so only the prolongators
+#: (smoothed for the old shift) age. Measured on a 3D Voronoi tissue of 10^4 cells, one tau
+#: at rtol 1e-6 (38 tried steps, 228 solves): drift 2 rebuilt 14 times for 1294 CG
+#: iterations, 10 five times for 1317, 1000 twice for 1918 (at most 38 in one solve).
+AMG_REBUILD_DRIFT = 10.0
+
+
+class LinearSolveError(RuntimeError):
+    """A stage solve of the iterative (AMG-CG) path did not converge."""
 
 
 def uses_amg(n, dim):
@@ -72,8 +101,8 @@ def stage_solver(n, dim, fill=None):
     """The stage solver a network of ``n`` cells in ``dim`` dimensions runs with.
 
     The one place the choice is made. Returns ``"ldl"`` (compiled loop, sparse LDL^T
-    refactorised numerically each step), ``"amg"`` (AMG-preconditioned CG) or
-    ``"superlu"`` (only when forced by :data:`FORCE_SOLVER`). ``fill`` (nonzeros of the
+    refactorised numerically each step), ``"amg"`` (compiled loop, AMG-preconditioned CG) or,
+    only when forced by :data:`FORCE_SOLVER`, ``"superlu"`` or ``"amg_python"``. ``fill`` (nonzeros of the
     factor per cell, from the symbolic analysis), when given, applies the
     :data:`LU_FILL_LIMIT` guard.
     """
@@ -269,6 +298,103 @@ def stage_matrix(edges, cond, n):
     return matrix
 
 
+_HIERARCHY = {}  # the last topology's AMG hierarchy, keyed like _ANALYSED
+
+
+def _topology_key(edges, cond, n):
+    digest = hashlib.blake2b(np.ascontiguousarray(edges).tobytes(), digest_size=16)
+    digest.update(np.ascontiguousarray(cond, dtype=np.float64).tobytes())
+    return (int(n), digest.hexdigest())
+
+
+def amg_hierarchy(edges, cond, n, s=None):
+    """The cached AMG hierarchy of a topology (:class:`cellnet._amg.Hierarchy`), or a new one.
+
+    With ``s`` (the diagonal shift of the step to come) a new hierarchy is built for it and
+    replaces the cached one; without, the cached one is returned (None if there is none for
+    this topology). Like :func:`stage_matrix`, one topology is kept: a run continued after a
+    pause (progress tracker, checkpoint) reuses the hierarchy of the run before it.
+    """
+    key = _topology_key(edges, cond, n)
+    if s is None:
+        return _HIERARCHY.get(key)
+    _HIERARCHY.clear()
+    hier = _amg.Hierarchy(edges, cond, n, s)
+    _AMG_STATS["setups"] += 1
+    _HIERARCHY[key] = hier
+    return hier
+
+
+def _shift_for(V, G, P, osm_conserved, green, h):
+    """The diagonal shift ``s`` of a step of size ``h`` from the state ``V, G`` (positive)."""
+    jac = np.empty((K.N_NJ, V.size))
+    coef = np.empty((K.N_NCF, V.size))
+    K.jacobian_diagonals(V, G, P, osm_conserved, green, jac)
+    K.stage_coefficients(jac, 1.0 / (h * K.RODAS_GAMMA), coef)
+    s = coef[K.NCF_S]
+    good = s > 0
+    return np.where(good, s, np.median(s[good]) if good.any() else 1.0)
+
+
+def _run_network_amg(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rtol, atol,
+                     h_min, t_eval, out_V, out_G, max_steps, fixed_step=0.0,
+                     checkpoint_steps=0, guarded_fill=None):
+    """The compiled Rodas4 loop with AMG-preconditioned CG (:func:`K.network_amg_integrate`).
+
+    The hierarchy (:func:`amg_hierarchy`) is reused from the previous call on the same
+    topology; when the loop reports that it has drifted (``STATUS_AMG_REBUILD``) it is
+    rebuilt for the refused step's shift and the loop resumes from the returned state. A
+    stage solve that does not converge raises :class:`LinearSolveError`.
+    """
+    n = V.size
+    edges = np.ascontiguousarray(edges, dtype=np.int64)
+    hier = amg_hierarchy(edges, cond, n)
+    if hier is None:
+        hier = amg_hierarchy(edges, cond, n, _shift_for(V, G, P, osm_conserved, green,
+                                                        state.h))
+    coef = np.empty((K.N_NCF, n))
+    info = np.zeros(4, dtype=np.int64)
+    finfo = np.zeros(5)
+    i_out = state.i_out
+    steps0 = int(state.counters[K.C_STEPS])
+    while True:
+        info[0] = K.AMG_OK
+        finfo[4] = hier.s_ref_sum
+        status, t, h, i_out = K.network_amg_integrate(
+            V, G, edges, cond, P, osm_conserved, green, state.t, t_end, state.h, rtol, atol,
+            h_min, t_eval, i_out, out_V, out_G,
+            max_steps - (int(state.counters[K.C_STEPS]) - steps0), state.counters, K.RODAS_A,
+            K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA, float(fixed_step), int(checkpoint_steps),
+            coef, AMG_SOLVE_FRACTION, AMG_MAXITER, AMG_REBUILD_DRIFT, info, finfo,
+            *hier.arrays)
+        state.t, state.h = t, h
+        if status == K.STATUS_SOLVE_FAILED:
+            raise LinearSolveError(
+                f"AMG-preconditioned CG did not converge in {AMG_MAXITER} iterations in the "
+                f"step from t={t:.6g} (h={h * 4.0:.3g}): the stage matrix is too ill "
+                f"conditioned for the iterative solver (force the direct one with "
+                f"cellnet.integrate.FORCE_SOLVER = 'ldl')")
+        if status != K.STATUS_AMG_REBUILD:
+            break
+        hier = amg_hierarchy(edges, cond, n, coef[K.NCF_S].copy())
+    state.i_out = i_out
+    _AMG_STATS["iterations"] += int(info[1])
+    _AMG_STATS["solves"] += int(info[2])
+    _AMG_STATS["max_iterations"] = max(_AMG_STATS["max_iterations"], int(info[3]))
+    name = (f"CG + smoothed-aggregation AMG (pyamg): compiled V-cycle, {hier.levels} levels, "
+            f"operator complexity {hier.complexity:.2f}")
+    if guarded_fill is not None:
+        name = (f"CG + smoothed-aggregation AMG (pyamg): the sparse LDL^T would fill "
+                f"{guarded_fill:.0f} per cell (over LU_FILL_LIMIT={LU_FILL_LIMIT})")
+    state.linear_solver = name
+    return status
+
+
+#: Totals of the AMG path since the last reset (benchmarks read them): hierarchy setups,
+#: CG iterations, stage solves and the most iterations of one solve.
+_AMG_STATS = dict(setups=0, iterations=0, solves=0, max_iterations=0)
+
+
 def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rtol, atol,
                 h_min, t_eval, out_V, out_G, max_steps, solver=None, fixed_step=0.0,
                 checkpoint_steps=0, dim=2):
@@ -290,12 +416,13 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
     if solver is None and choice == "ldl":
         matrix = stage_matrix(edges, cond, n)
         choice = stage_solver(n, dim, matrix.fill)
+    if solver is None and choice == "amg":
+        return _run_network_amg(V, G, edges, cond, P, osm_conserved, green, t_end, state,
+                                guarded_fill=None if matrix is None else matrix.fill, **run)
     if solver is not None or choice != "ldl":
         if solver is None:
             solver = _SparseStageSolver(edges, cond, n, dim)
-            solver.use_amg = choice == "amg"
-            if choice == "amg" and matrix is not None:
-                solver.guarded_fill = matrix.fill
+            solver.use_amg = choice == "amg_python"
         return _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state,
                                    solver=solver, **run)
     pivot = np.full(1, -1, dtype=np.int64)

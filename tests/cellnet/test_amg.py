@@ -1,0 +1,128 @@
+"""The compiled AMG-preconditioned CG (cellnet._amg) and the network loop that runs it."""
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+import cellnet
+from cellnet import _amg, integrate
+
+
+def _stage_matrix(net, s, kappa=100.0):
+    cond = kappa * net.wall_area
+    neg_lap, _ = _amg.laplacian_parts(net.edges, cond, net.n_cells)
+    return cond, (neg_lap + sp.diags(s)).tocsc()
+
+
+@pytest.fixture(scope="module")
+def voronoi3d():
+    return cellnet.voronoi_tissue(300, box=(1.0, 1.0, 1.0), seed=3, periodic=False)
+
+
+@pytest.mark.parametrize("kind", ["cubic", "cubic_periodic", "voronoi3d"])
+def test_pcg_matches_a_direct_solve(kind, voronoi3d):
+    """Against scipy's sparse LU, within the bound max|r|/min(s) the stopping rule relies on,
+    for shifts the hierarchy was built for and shifts it was not (a drift of 10x either way);
+    the residual sums to zero to round-off (the water a solve would create)."""
+    if kind == "voronoi3d":
+        net = voronoi3d
+    else:
+        net = cellnet.cubic_lattice(9, 9, 9, periodic=kind.endswith("periodic"))
+    n = net.n_cells
+    rng = np.random.default_rng(0)
+    s_ref = 40.0 * (1.0 + rng.uniform(size=n))
+    cond, _ = _stage_matrix(net, s_ref)
+    hier = _amg.Hierarchy(net.edges, cond, n, s_ref)
+    assert hier.levels >= 2
+    for factor in (1.0, 10.0, 0.1):
+        s = factor * s_ref * (1.0 + 0.2 * rng.uniform(size=n))
+        _, A = _stage_matrix(net, s)
+        assert hier.update(s)
+        b = rng.normal(size=n)
+        tol = 1e-9 * np.abs(b).max()
+        x, it = hier.solve(b, tol)
+        assert 0 < it < 40
+        exact = spla.spsolve(A, b)
+        assert np.abs(x - exact).max() <= 1.01 * tol / s.min() + 1e-12 * np.abs(exact).max()
+        r = b - A @ x
+        assert abs(r.sum()) < 1e-12 * np.abs(b).sum()
+
+
+def test_pcg_reports_non_convergence():
+    net = cellnet.cubic_lattice(8, 8, 8)
+    s = np.full(net.n_cells, 0.01)  # Laplacian-dominated: needs many iterations
+    cond, _ = _stage_matrix(net, s)
+    hier = _amg.Hierarchy(net.edges, cond, net.n_cells, s)
+    hier.update(s)
+    x, it = hier.solve(np.random.default_rng(1).normal(size=net.n_cells), 1e-14, maxiter=1)
+    assert it == -1
+
+
+def _tissue(net, **kw):
+    x = net.position[:, 0]
+    return cellnet.Tissue(net, E=np.where(x < np.median(x), 1.0, 0.7), kappa=100.0, k=1.0,
+                          psi_star=0.05, eps_star=0.01, **kw)
+
+
+def _run(monkeypatch, tissue, solver, **kw):
+    monkeypatch.setattr(integrate, "FORCE_SOLVER", solver)
+    integrate._HIERARCHY.clear()
+    return tissue.simulate((0.0, 1.0), strain0=0.02, t_eval=[0.0, 0.5, 1.0], **kw)
+
+
+@pytest.mark.parametrize("kind", ["cubic", "voronoi3d"])
+def test_amg_run_agrees_with_the_direct_solver(kind, monkeypatch, voronoi3d):
+    """A 3D tissue run on the compiled AMG path against the LDL^T path: the stage solves'
+    errors are bounded by AMG_SOLVE_FRACTION of the error control's unit, so the two runs
+    take the same steps and differ far below rtol; the water balance stays at round-off."""
+    net = voronoi3d if kind == "voronoi3d" else cellnet.cubic_lattice(8, 8, 8)
+    tissue = _tissue(net, kappa_outer=1.0, psi_outer=0.05)
+    rtol = 1e-6
+    ldl = _run(monkeypatch, tissue, "ldl", rtol=rtol)
+    amg = _run(monkeypatch, tissue, "amg", rtol=rtol)
+    assert amg.stats["linear_solver"].startswith("CG + smoothed-aggregation AMG (pyamg): "
+                                                 "compiled V-cycle")
+    assert amg.stats["steps"] == ldl.stats["steps"]
+    rel = np.abs(amg.volume - ldl.volume).max() / np.abs(ldl.volume).max()
+    assert rel < 1e-3 * rtol
+    assert abs(amg.stats["water_balance_error"]) < 1e-13
+    assert abs(amg.stats["exchanged_volume"]) > 1e-3 * amg.volume[0].sum()
+
+
+def test_solve_failure_is_raised_with_the_time(monkeypatch):
+    tissue = _tissue(cellnet.cubic_lattice(6, 6, 6))
+    monkeypatch.setattr(integrate, "AMG_MAXITER", 1)
+    monkeypatch.setattr(integrate, "AMG_SOLVE_FRACTION", 1e-12)
+    with pytest.raises(integrate.LinearSolveError, match=r"did not converge in 1 iterations "
+                                                         r"in the step from t=0\b"):
+        _run(monkeypatch, tissue, "amg", rtol=1e-6)
+
+
+class _Pauses:
+    """A callback that only makes the loop pause every ``steps`` accepted steps."""
+
+    def __init__(self, steps):
+        self.steps = steps
+        self.pauses = 0
+
+    def __call__(self, t, state):
+        self.pauses += state["kind"] == "pause"
+
+
+def test_rebuilds_and_pauses_change_no_bit(monkeypatch):
+    """With a small drift limit the hierarchy is rebuilt several times (the loop returns,
+    Python rebuilds, the loop resumes); pausing every 3 steps (progress tracker) reuses the
+    cached hierarchy and gives the uninterrupted run's result bit for bit."""
+    tissue = _tissue(cellnet.cubic_lattice(7, 7, 7))
+    monkeypatch.setattr(integrate, "AMG_REBUILD_DRIFT", 1.5)
+    before = integrate._AMG_STATS["setups"]
+    plain = _run(monkeypatch, tissue, "amg", rtol=1e-6)
+    setups = integrate._AMG_STATS["setups"] - before
+    assert setups >= 3
+    pauses = _Pauses(3)
+    paused = _run(monkeypatch, tissue, "amg", rtol=1e-6, callbacks=[pauses])
+    assert pauses.pauses >= 3
+    assert integrate._AMG_STATS["setups"] - before == 2 * setups
+    np.testing.assert_array_equal(paused.volume, plain.volume)
+    np.testing.assert_array_equal(paused.grown_volume, plain.grown_volume)
+    assert paused.stats["steps"] == plain.stats["steps"]
