@@ -295,6 +295,24 @@ class Tissue:
             also when a callback raises (chained to its exception), ``.partial`` the result
             up to the last output time it was called at.
         """
+        run = self._checked_run(t_span, strain0, t_eval, rtol, atol, max_steps, first_step,
+                                fixed_step, check_conservation, checkpoint, checkpoint_steps,
+                                restart, on_checkpoint, callbacks)
+        self._set_up(run)
+        status, failure = self._integrate(run)
+        result = self._finish(run, status, failure)
+        balance = result.stats["water_balance_error"]
+        if run.check_conservation and not abs(balance) <= 1e-9:  # a NaN balance warns too
+            warnings.warn(f"water balance violated: relative error {balance:.3e} "
+                          f"(volume change vs exchanged water) at t={run.t1}",
+                          ConservationWarning, stacklevel=2)
+        return result
+
+    def _checked_run(self, t_span, strain0, t_eval, rtol, atol, max_steps, first_step,
+                     fixed_step, check_conservation, checkpoint, checkpoint_steps, restart,
+                     on_checkpoint, callbacks):
+        """The arguments of :meth:`simulate`, checked (in their order) before any work, and
+        the initial volumes: a :class:`_Run` not yet set up."""
         t0, t1 = validation.time_span(t_span)
         t_eval = validation.output_times(t_eval, t0, t1)
         V, G = self._initial_state(strain0)
@@ -312,86 +330,114 @@ class Tissue:
         if checkpoint is not None:
             callbacks.append(trackers.CheckpointTracker(checkpoint, checkpoint_steps,
                                                         on_checkpoint))
-        osm_amount = self.pi * V  # conserved osmolytes: pi0 V0
-        P = self._parameter_array(osm_amount)
-        cond = np.ascontiguousarray(self.conductance)
-        osm_conserved = self.osmolytes == "conserved"
-        green = self.growth == "green"
+        return _Run(t0=t0, t1=t1, t_eval=t_eval, strain0=strain0, V=V, G=G, rtol=rtol,
+                    atol=atol, max_steps=max_steps, first_step=first_step,
+                    fixed_step=fixed_step, check_conservation=check_conservation,
+                    restart=restart, callbacks=callbacks)
 
-        compile_seconds = _warm_up(self.is_chain)
-        start = time.perf_counter()
+    def _set_up(self, run):
+        """Compile the kernels, then the run's parameter array, first step, step floor and
+        stepper state, or those of the checkpoint it restarts from; starts the run clock."""
+        run.P = self._parameter_array(self.pi * run.V)  # conserved osmolytes: pi0 V0
+        run.cond = np.ascontiguousarray(self.conductance)
+        run.osm_conserved = self.osmolytes == "conserved"
+        run.green = self.growth == "green"
+        run.compile_seconds = _warm_up(self.is_chain)
+        run.start = time.perf_counter()
+        run.edges = np.ascontiguousarray(self.network.edges)
+        run.h0 = self._first_step(run)
+        run.state = integrate.StepperState(run.t0, run.h0, 0, np.zeros(6))
+        # a requested tiny step is no collapse
+        run.h_min = min(1e-13 * max(run.t1 - run.t0, abs(run.t1)), 0.5 * run.h0)
+        run.total0 = float(run.V.sum())
+        run.rows = []  # one (V, G, osmolyte row, E row) per output time written so far
+        run.solver_name = "tridiagonal (compiled Thomas)" if self.is_chain else ""
+        run.divisions = 0
+        run.birth = run.G.copy()
+        run.fingerprint = self._fingerprint(run.t0, run.t1, run.t_eval, run.rtol, run.atol,
+                                            run.fixed_step, run.strain0)
+        if run.restart is not None:
+            (run.V, run.G, run.P, run.cond, run.birth, run.state, run.rows, run.divisions,
+             run.total0) = _load_restart(run.restart, run.fingerprint)
+
+    def _first_step(self, run):
+        """The first step: ``fixed_step``, else ``first_step``, else Hairer's estimate from
+        the initial right-hand side."""
+        V, G = run.V, run.G
         fV, fG, psi = np.empty_like(V), np.empty_like(V), np.empty_like(V)
-        edges = np.ascontiguousarray(self.network.edges)
         if self.is_chain:  # a chain run loads the chain kernels only
-            K.chain_rhs(V, G, cond, P, osm_conserved, green, fV, fG, psi)
+            K.chain_rhs(V, G, run.cond, run.P, run.osm_conserved, run.green, fV, fG, psi)
         else:
-            K.network_rhs(V, G, edges, cond, P, osm_conserved, green, fV, fG, psi)
-        if first_step is None:
-            h0 = integrate.initial_step(V, G, fV, fG, rtol, atol, t1 - t0)
+            K.network_rhs(V, G, run.edges, run.cond, run.P, run.osm_conserved, run.green,
+                          fV, fG, psi)
+        if run.first_step is None:
+            h0 = integrate.initial_step(V, G, fV, fG, run.rtol, run.atol, run.t1 - run.t0)
         else:
-            h0 = first_step
-        if fixed_step is not None:
-            h0 = fixed_step
-        state = integrate.StepperState(t0, h0, 0, np.zeros(6))
-        h_min = min(1e-13 * max(t1 - t0, abs(t1)), 0.5 * h0)  # a requested tiny step is no collapse
-        total0 = float(V.sum())
-        rows = []  # one (V, G, osmolyte row, E row) per output time written so far
-        solver_name = "tridiagonal (compiled Thomas)" if self.is_chain else ""
-        divisions = 0
-        birth = G.copy()
-        failure = None  # (exception of a callback, rows kept)
-        fingerprint = self._fingerprint(t0, t1, t_eval, rtol, atol, fixed_step, strain0)
-        if restart is not None:
-            V, G, P, cond, birth, state, rows, divisions, total0 = _load_restart(
-                restart, fingerprint)
+            h0 = run.first_step
+        if run.fixed_step is not None:
+            h0 = run.fixed_step
+        return h0
+
+    def _integrate(self, run):
+        """Integrate segment after segment up to ``t1``: a segment ends at the end, at a
+        failure, at a division (the chain's cells split, the next segment goes on) or at a
+        pause (the callbacks are called). ``(status, failure)``, ``failure`` the
+        ``(exception, rows kept)`` of a callback that raised, or None."""
         while True:
-            every = trackers.pause_steps(callbacks)  # a progress tracker adapts its steps
+            every = trackers.pause_steps(run.callbacks)  # a progress tracker adapts its steps
+            state = run.state
             first = state.i_out
-            sub_t = t_eval[first:]  # the kernel fills rows for the outputs still to come
-            out_V = np.empty((sub_t.size, V.size))
-            out_G = np.empty((sub_t.size, V.size))
+            sub_t = run.t_eval[first:]  # the kernel fills rows for the outputs still to come
+            out_V = np.empty((sub_t.size, run.V.size))
+            out_G = np.empty((sub_t.size, run.V.size))
             local = integrate.StepperState(state.t, state.h, 0, state.counters)
-            remaining = int(max_steps - state.counters[0])
-            if self.is_chain:
-                status = integrate.run_chain(
-                    V, G, cond, P, osm_conserved, green, t1, local, rtol=rtol, atol=atol,
-                    h_min=h_min, t_eval=sub_t, out_V=out_V, out_G=out_G, birth_G=birth,
-                    divide=self.division, max_steps=remaining, fixed_step=fixed_step or 0.0,
-                    checkpoint_steps=every)
-            else:
-                status = integrate.run_network(
-                    V, G, edges, cond, P, osm_conserved, green, t1, local, rtol=rtol,
-                    atol=atol, h_min=h_min, t_eval=sub_t, out_V=out_V, out_G=out_G,
-                    max_steps=remaining, fixed_step=fixed_step or 0.0,
-                    checkpoint_steps=every, dim=self.network.dim)
-                solver_name = local.linear_solver
+            status = self._segment(run, sub_t, out_V, out_G, local, every)
             state.t, state.h, state.i_out = local.t, local.h, first + local.i_out
             # views, no copies: out_V/out_G are fresh per segment and P is replaced (not
             # modified) by a division, so the rows stay valid at no extra memory per output
-            osm_row, E_row = P[K.P_OSM], P[K.P_E]
-            rows.extend((out_V[r], out_G[r], osm_row, E_row) for r in range(local.i_out))
-            failure = _notify_outputs(callbacks, t_eval, first, out_V, out_G, local.i_out,
-                                      state)
+            osm_row, E_row = run.P[K.P_OSM], run.P[K.P_E]
+            run.rows.extend((out_V[r], out_G[r], osm_row, E_row) for r in range(local.i_out))
+            failure = _notify_outputs(run.callbacks, run.t_eval, first, out_V, out_G,
+                                      local.i_out, state)
             if failure is None and status == K.STATUS_CHECKPOINT:
-                record = functools.partial(_restart_record, fingerprint, V, G, P, cond,
-                                           birth, state, rows, divisions, total0)
-                exc = trackers.notify(callbacks, state.t, _pause_state(V, G, state, record))
-                failure = None if exc is None else (exc, len(rows))
+                failure = _pause(run)
             if failure is not None:
-                break
+                return status, failure
             if status == K.STATUS_DIVISION:
-                V, G, P, cond, birth, n_div = _divide_chain(V, G, P, cond, birth,
-                                                             osm_conserved)
-                divisions += n_div
+                run.V, run.G, run.P, run.cond, run.birth, n_div = _divide_chain(
+                    run.V, run.G, run.P, run.cond, run.birth, run.osm_conserved)
+                run.divisions += n_div
                 continue
-            if status == K.STATUS_CHECKPOINT:
-                continue
-            break
-        run_seconds = time.perf_counter() - start
+            if status != K.STATUS_CHECKPOINT:
+                return status, None
+
+    def _segment(self, run, sub_t, out_V, out_G, local, every):
+        """One call of the compiled loop (chain or network) from ``local``; its status."""
+        remaining = int(run.max_steps - run.state.counters[0])
+        if self.is_chain:
+            return integrate.run_chain(
+                run.V, run.G, run.cond, run.P, run.osm_conserved, run.green, run.t1, local,
+                rtol=run.rtol, atol=run.atol, h_min=run.h_min, t_eval=sub_t, out_V=out_V,
+                out_G=out_G, birth_G=run.birth, divide=self.division, max_steps=remaining,
+                fixed_step=run.fixed_step or 0.0, checkpoint_steps=every)
+        status = integrate.run_network(
+            run.V, run.G, run.edges, run.cond, run.P, run.osm_conserved, run.green, run.t1,
+            local, rtol=run.rtol, atol=run.atol, h_min=run.h_min, t_eval=sub_t, out_V=out_V,
+            out_G=out_G, max_steps=remaining, fixed_step=run.fixed_step or 0.0,
+            checkpoint_steps=every, dim=self.network.dim)
+        run.solver_name = local.linear_solver
+        return status
+
+    def _finish(self, run, status, failure):
+        """The result of a run that ended with ``status``, with its statistics and water
+        balance; IntegrationError (``.partial`` the result) for a callback that raised or
+        a numerical failure."""
+        state = run.state
+        run_seconds = time.perf_counter() - run.start
         stats = dict(zip(integrate.COUNTER_NAMES, (int(c) for c in state.counters[:5])))
         exchanged = float(state.counters[5])
         with np.errstate(over="ignore", invalid="ignore"):
-            balance, balance_scale = integrate.water_balance(total0, float(V.sum()),
+            balance, balance_scale = integrate.water_balance(run.total0, float(run.V.sum()),
                                                              exchanged)
         if status == K.STATUS_DONE and not np.isfinite(balance):
             status = K.STATUS_NOT_FINITE  # e.g. the total volume overflows
@@ -399,39 +445,20 @@ class Tissue:
                      exchanged_volume=exchanged, water_balance_error=balance,
                      water_balance_scale=balance_scale,
                      water_balance_definition=integrate.WATER_BALANCE_DEFINITION,
-                     divisions=divisions, method="Rodas4",
-                     linear_solver=solver_name, compile_seconds=compile_seconds,
-                     run_seconds=run_seconds, rtol=rtol, atol=atol)
+                     divisions=run.divisions, method="Rodas4",
+                     linear_solver=run.solver_name, compile_seconds=run.compile_seconds,
+                     run_seconds=run_seconds, rtol=run.rtol, atol=run.atol)
         if failure is not None:
             exc, kept = failure
-            result = self._assemble(t_eval, rows[:kept], stats)
+            result = self._assemble(run.t_eval, run.rows[:kept], stats)
             raise trackers.stopped(exc, result.t[-1] if kept else state.t, result) from exc
-        result = self._assemble(t_eval, rows, stats)
+        result = self._assemble(run.t_eval, run.rows, stats)
         if status != K.STATUS_DONE:
-            reason = {K.STATUS_STEP_COLLAPSE: f"step size collapsed below {h_min:.3g}",
-                      K.STATUS_MAX_STEPS: f"max_steps={max_steps} reached",
-                      K.STATUS_NOT_FINITE: "the state left the finite floats (exchange "
-                      "flux, water ledger or total volume overflowed); the last good state "
-                      "is kept"}[status]
-            span = t1 - t0
-            if status == K.STATUS_NOT_FINITE:
-                pass
-            elif span > 1e12 * h0:
-                # not a stiff transient: a span that double-precision steps cannot cross
-                # (the step floor is capped at half the first step)
-                reason += (f"; t_span is {span:.3g}, {span / h0:.3g} times the first step "
-                           f"{h0:.3g}: too long to integrate (the volumes would also leave "
-                           "the floating-point range long before); shorten t_span")
-            else:
-                reason += "; " + _diagnose(V, G, P, osm_conserved)
             result.success = False
-            result.message = f"integration stopped at t={state.t:.6g}: {reason}"
+            result.message = (f"integration stopped at t={state.t:.6g}: "
+                              f"{_stop_reason(run, status)}")
             raise IntegrationError(result.message, partial=result)
         result.message = "reached the end of t_span"
-        if check_conservation and not abs(balance) <= 1e-9:  # a NaN balance warns too
-            warnings.warn(f"water balance violated: relative error {balance:.3e} "
-                          f"(volume change vs exchanged water) at t={t1}",
-                          ConservationWarning, stacklevel=2)
         return result
 
     def _assemble(self, t_eval, rows, stats):
@@ -537,6 +564,73 @@ class Tissue:
         return SteadyState(volume=V, pressure=p, water_potential=psi.copy(),
                            newton_iterations=it,
                            residual=float(np.max(np.abs(fV))))
+
+
+@dataclass
+class _Run:
+    """One :meth:`Tissue.simulate` run: its checked arguments and initial volumes, then (from
+    ``Tissue._set_up``) the arrays and stepper state that the segments advance."""
+
+    t0: float
+    t1: float
+    t_eval: np.ndarray
+    strain0: object
+    V: np.ndarray
+    G: np.ndarray
+    rtol: float
+    atol: float
+    max_steps: int
+    first_step: object
+    fixed_step: object
+    check_conservation: bool
+    restart: object
+    callbacks: list
+    P: np.ndarray = None
+    cond: np.ndarray = None
+    edges: np.ndarray = None
+    osm_conserved: bool = False
+    green: bool = False
+    birth: np.ndarray = None
+    state: object = None
+    rows: list = None
+    divisions: int = 0
+    total0: float = 0.0
+    h0: float = 0.0
+    h_min: float = 0.0
+    fingerprint: str = ""
+    solver_name: str = ""
+    compile_seconds: float = 0.0
+    start: float = 0.0
+
+
+def _pause(run):
+    """Call the callbacks at a pause of the loop (with the restart record of this moment);
+    ``(exception, rows kept)`` of a callback that raised, or None."""
+    record = functools.partial(_restart_record, run.fingerprint, run.V, run.G, run.P,
+                               run.cond, run.birth, run.state, run.rows, run.divisions,
+                               run.total0)
+    exc = trackers.notify(run.callbacks, run.state.t,
+                          _pause_state(run.V, run.G, run.state, record))
+    return None if exc is None else (exc, len(run.rows))
+
+
+def _stop_reason(run, status):
+    """Why a run stopped with a failure ``status``, and what to do about it."""
+    reason = {K.STATUS_STEP_COLLAPSE: f"step size collapsed below {run.h_min:.3g}",
+              K.STATUS_MAX_STEPS: f"max_steps={run.max_steps} reached",
+              K.STATUS_NOT_FINITE: "the state left the finite floats (exchange "
+              "flux, water ledger or total volume overflowed); the last good state "
+              "is kept"}[status]
+    span = run.t1 - run.t0
+    if status == K.STATUS_NOT_FINITE:
+        return reason
+    if span > 1e12 * run.h0:
+        # not a stiff transient: a span that double-precision steps cannot cross
+        # (the step floor is capped at half the first step)
+        return reason + (f"; t_span is {span:.3g}, {span / run.h0:.3g} times the first step "
+                         f"{run.h0:.3g}: too long to integrate (the volumes would also leave "
+                         "the floating-point range long before); shorten t_span")
+    return reason + "; " + _diagnose(run.V, run.G, run.P, run.osm_conserved)
 
 
 def _notify_outputs(callbacks, t_eval, first, out_V, out_G, n_new, state):
