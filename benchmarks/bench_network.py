@@ -22,24 +22,27 @@ Three studies, peers side by side in the same run (the machine is shared: compar
    machine without apt), which CI does not have.
 2. ``runs``: one ``tau`` of the network model at rtol 1e-6 (stiffness step, ``kappa = 100``,
    ``k = 1``) on periodic 2D Voronoi tissues (1e3 ... 1e5 cells) and 3D networks (cubic
-   lattices, 3D Voronoi), each in its own subprocess (its peak RSS is its own): wall time,
-   steps, cost per cell per step against a chain's, peak RSS per cell, the per-step split
-   (ordering + symbolic analysis once; numeric factorisation, solves, right-hand sides and
-   the rest per step), and the former SuperLU path on the same tissue where affordable.
-3. ``workprecision``: error against run time on a periodic Voronoi tissue of 2 000 cells,
-   rtol 1e-3 ... 1e-8, for the compiled LDL^T loop, the former SuperLU loop, and scipy's
-   BDF and Radau with the analytic sparse Jacobian; the reference is the compiled loop at
-   rtol 1e-11 (checked against Radau at rtol 1e-10 in the table).
+   lattices, 3D Voronoi tissues, bounded and periodic), each in its own subprocess (its peak
+   RSS is its own): wall time, steps, cost per cell per step against a chain's of the nearest
+   size (same model, stiffness step and tolerance), peak RSS per cell, the per-step split
+   (setup: Jacobian pieces and factorisation or V-cycle operators; solves; right-hand
+   sides; ordering or hierarchy builds; the rest), the CG iterations per solve, and as peers
+   the former paths (SuperLU per step, pyamg + scipy CG to 1e-12 in a Python loop) and
+   scipy BDF with the analytic sparse Jacobian at 1e3 cells.
+3. ``workprecision``: error against run time at several rtol on a periodic 2D Voronoi tissue
+   of 2 000 cells (compiled LDL^T loop, former SuperLU loop, scipy BDF and Radau with the
+   analytic sparse Jacobian; reference: the compiled loop at rtol 1e-11, checked against
+   Radau at rtol 1e-10) and on 3D Voronoi tissues of 2 000 and 10 000 cells (compiled LDL^T,
+   compiled AMG-CG, former Python AMG-CG, BDF; reference: LDL^T at rtol 1e-10).
 
-3D Voronoi networks are built here (the geometry module has no 3D Voronoi tissue yet): the
-Delaunay edges of uniform points in a unit cube are the walls, the wall area is the mean
-``(1/n)^(2/3)`` and the volume ``1/n`` (the solver cost depends on the pattern, not these
-values; near the box faces a Delaunay edge can join two cells whose clipped Voronoi cells
-do not touch, a few percent of the walls).
+3D Voronoi tissues are the real cell complex, ``cellnet.voronoi_tissue(n, box=(1, 1, 1))``,
+cached under ``$CELLNET_BENCH_CACHE`` (default ``/tmp/cellnet_bench_cache``) after the first
+build (~30 s at 1e4 cells on an idle machine).
 
     OPENBLAS_NUM_THREADS=1 nice -n 19 python benchmarks/bench_network.py            # all
     ... python benchmarks/bench_network.py --quick                                  # smoke
-    ... python benchmarks/bench_network.py --only solvers|runs|workprecision
+    ... python benchmarks/bench_network.py --only solvers|runs|workprecision      # one study
+    ... python benchmarks/bench_network.py --quick --only runs,workprecision      # 3D, <= 5 min
 
 Writes ``benchmarks/results/network_solvers.csv``, ``network_runs.csv``,
 ``network_workprecision.csv`` and ``network.json`` (machine, versions, load averages).
@@ -275,69 +278,105 @@ def make_tissue(net):
 
 
 def run_case(kind, n, solver, rtol=1e-6, t_end=1.0):
-    """One tau on one network in this process; returns a row (wall time, steps, RSS...)."""
-    import cellnet
+    """One tau on one network in this process; returns a row (wall time, steps, RSS, split).
+
+    ``solver``: ``ldl``, ``amg`` (compiled loop), ``amg_python`` / ``superlu`` (the former
+    Python loop) or ``bdf`` (scipy BDF with the analytic sparse Jacobian). The per-step split
+    (``split_*``: fractions of the wall time) is timed on the kernels at the run's end state
+    and multiplied by the run's counts: ``setup`` (Jacobian pieces, stage coefficients, and the
+    numeric factorisation or the V-cycle's operators), ``solves`` (LDL^T: six triangular
+    solves per tried step; AMG: the run's CG iterations times the cost of one), ``rhs``,
+    ``analysis`` (ordering or hierarchy builds, once or on drift) and the unaccounted rest.
+    """
+    import cellnet  # noqa: F401
     from cellnet import _kernels as K
     from cellnet import _ldl, integrate
 
     net = build_network(kind, n)
     n = net.n_cells
     tissue = make_tissue(net)
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    if solver == "bdf":
+        v, wall, nfev, nlu, ok = scipy_run(tissue, "BDF", rtol, t_end, 0.02)
+        rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return dict(kind=kind, n=n, dim=net.dim, solver="bdf", rtol=rtol, wall_s=wall,
+                    rhs_evaluations=nfev, lu_factorisations=nlu,
+                    us_per_cell_lu=1e6 * wall / (n * max(nlu, 1)),
+                    peak_rss_mib=rss1 / 1024.0, peak_rss_kib_per_cell=rss1 / n,
+                    linear_solver="scipy BDF (analytic sparse J): splu of I - h gamma J",
+                    success=ok)
     integrate.FORCE_SOLVER = solver
-    small = make_tissue(build_network(kind, 200))  # compile / load the kernels, not timed
+    small = make_tissue(build_network("cubic" if net.dim == 3 else kind, 216))
     small.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3], check_conservation=False)
     integrate._ANALYSED.clear()
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    integrate._HIERARCHY.clear()
+    for key in integrate._AMG_STATS:
+        integrate._AMG_STATS[key] = 0
     t = time.perf_counter()
     res = tissue.simulate((0.0, t_end), strain0=0.02, rtol=rtol, t_eval=[0.0, t_end])
     wall = time.perf_counter() - t
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     st = res.stats
+    tried = st["steps"] + st["rejected_steps"]
     row = dict(kind=kind, n=n, dim=net.dim, solver=solver, rtol=rtol, wall_s=wall,
                steps=st["steps"], rejected=st["rejected_steps"],
-               us_per_cell_step=1e6 * wall / (n * max(st["steps"] + st["rejected_steps"], 1)),
+               us_per_cell_step=1e6 * wall / (n * max(tried, 1)),
                peak_rss_mib=rss1 / 1024.0, rss_growth_mib=(rss1 - rss0) / 1024.0,
                peak_rss_kib_per_cell=rss1 / n, water_balance=st["water_balance_error"],
                linear_solver=st["linear_solver"])
-    if solver == "ldl":
-        # the per-step split, from the kernels at the end state of this run
-        V = res.volume[-1].copy()
-        G = res.grown_volume[-1].copy()
-        P = tissue._parameter_array(tissue.pi * V)
-        cond = tissue.conductance
-        t = time.perf_counter()
-        M = _ldl.StageMatrix(net.edges, cond, n)
-        row["analyse_once_s"] = time.perf_counter() - t
-        jac = np.empty((6, n))
-        coef = np.empty((4, n))
-        sigma = 1.0 / (STEP_H * K.RODAS_GAMMA)
+    if solver not in ("ldl", "amg"):
+        return row
+    # the per-step split, from the kernels at the end state of this run
+    V = res.volume[-1].copy()
+    G = res.grown_volume[-1].copy()
+    P = tissue._parameter_array(tissue.pi * V)
+    cond = tissue.conductance
+    edges = np.ascontiguousarray(net.edges)
+    jac = np.empty((6, n))
+    coef = np.empty((4, n))
+    sigma = 1.0 / (STEP_H * K.RODAS_GAMMA)
+
+    def coefficients():
         K.jacobian_diagonals(V, G, P, False, False, jac)
         K.stage_coefficients(jac, sigma, coef)
-        row["factor_s"] = _best(lambda: M.factor(coef[K.NCF_S]))
-        b = np.random.default_rng(0).uniform(size=n)
-        row["solve_s"] = _best(lambda: M.solve(b))
-        fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
-        edges = np.ascontiguousarray(net.edges)
-        row["rhs_s"] = _best(lambda: K.network_rhs(V, G, edges, cond, P, False, False, fV, fG,
-                                                   psi))
-        tried = st["steps"] + st["rejected_steps"]
-        accounted = tried * (row["factor_s"] + 6 * row["solve_s"]) + st["rhs_evaluations"] * row[
-            "rhs_s"] + row["analyse_once_s"]
-        row["split_factor"] = tried * row["factor_s"] / wall
-        row["split_solves"] = tried * 6 * row["solve_s"] / wall
-        row["split_rhs"] = st["rhs_evaluations"] * row["rhs_s"] / wall
-        row["split_analysis"] = row["analyse_once_s"] / wall
-        row["split_rest"] = max(0.0, 1.0 - accounted / wall)
+
+    coefficients()
+    b = np.random.default_rng(0).uniform(size=n)
+    if solver == "ldl":
+        t = time.perf_counter()
+        M = _ldl.StageMatrix(net.edges, cond, n)
+        analysis = time.perf_counter() - t
+        setup = _best(lambda: (coefficients(), M.factor(coef[K.NCF_S])))
+        solves = tried * 6 * _best(lambda: M.solve(b))
         row["fill_per_cell"] = M.fill
+    else:
+        t = time.perf_counter()
+        H = integrate.amg_hierarchy(edges, cond, n, coef[K.NCF_S])
+        build = time.perf_counter() - t
+        analysis = build * integrate._AMG_STATS["setups"]
+        setup = _best(lambda: (coefficients(), H.update(coef[K.NCF_S])))
+        per_iteration = _best(lambda: H.solve(b, 0.0, maxiter=10)) / 10
+        am = integrate._AMG_STATS
+        solves = am["iterations"] * per_iteration
+        row.update(amg_setups=am["setups"], cg_iterations_per_solve=am["iterations"] / max(
+            am["solves"], 1), cg_max_iterations=am["max_iterations"],
+            amg_build_s=build, amg_levels=H.levels, amg_complexity=H.complexity)
+    fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
+    rhs = st["rhs_evaluations"] * _best(
+        lambda: K.network_rhs(V, G, edges, cond, P, False, False, fV, fG, psi))
+    setup *= tried
+    row.update(split_setup=setup / wall, split_solves=solves / wall, split_rhs=rhs / wall,
+               split_analysis=analysis / wall,
+               split_rest=max(0.0, 1.0 - (setup + solves + rhs + analysis) / wall),
+               setup_ms_per_step=1e3 * setup / tried, solves_ms_per_step=1e3 * solves / tried)
     return row
 
 
 def chain_cost(n=100_000):
-    """Cost per cell per tried step of a chain, same model and tolerance (this process)."""
+    """Cost per cell per tried step of a chain, same model, stiffness step and tolerance."""
     import cellnet
 
-    tissue = cellnet.Tissue(cellnet.chain(n), E=1.0, kappa=KAPPA, k=1.0, psi_star=0.05,
-                            eps_star=0.01)
+    tissue = make_tissue(cellnet.chain(n))
     tissue.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3])
     t = time.perf_counter()
     res = tissue.simulate((0.0, 1.0), strain0=0.02, rtol=1e-6, t_eval=[0.0, 1.0])
@@ -349,14 +388,26 @@ def chain_cost(n=100_000):
                 peak_rss_kib_per_cell=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / n)
 
 
-RUN_CASES = [("voronoi_periodic", 1_000, "superlu"), ("voronoi_periodic", 1_000, "ldl"),
+#: (kind, n, solver); each in its own subprocess. The chain rows come first (its cost per
+#: cell per step is the yardstick, at the same n).
+RUN_CASES = [("chain", 10_000, "thomas"), ("chain", 100_000, "thomas"),
+             ("voronoi_periodic", 1_000, "superlu"), ("voronoi_periodic", 1_000, "ldl"),
              ("voronoi_periodic", 10_000, "ldl"), ("voronoi_periodic", 10_000, "superlu"),
-             ("voronoi_periodic", 100_000, "ldl"),
+             ("voronoi_periodic", 100_000, "ldl"), ("voronoi_periodic", 100_000, "amg"),
+             ("cubic", 1_000, "bdf"), ("voronoi3d", 1_000, "bdf"),
+             ("voronoi3d", 1_000, "ldl"), ("voronoi3d", 1_000, "amg"),
              ("cubic", 10_000, "ldl"), ("cubic", 10_000, "amg"),
+             ("cubic", 10_000, "amg_python"), ("cubic_periodic", 10_000, "amg"),
              ("voronoi3d", 10_000, "ldl"), ("voronoi3d", 10_000, "amg"),
-             ("voronoi_periodic", 100_000, "amg"), ("voronoi3d", 100_000, "amg")]
-QUICK_RUN_CASES = [("voronoi_periodic", 1_000, "superlu"), ("voronoi_periodic", 1_000, "ldl"),
-                   ("cubic", 1_000, "ldl")]
+             ("voronoi3d", 10_000, "amg_python"), ("voronoi3d_periodic", 10_000, "amg"),
+             ("cubic", 100_000, "amg"), ("voronoi3d", 100_000, "amg"),
+             ("voronoi3d", 100_000, "amg_python")]
+#: ~3 min on an idle machine (plus ~30 s to build and cache the 3D Voronoi tissue once).
+QUICK_RUN_CASES = [("chain", 10_000, "thomas"),
+                   ("voronoi3d", 1_000, "bdf"), ("voronoi3d", 1_000, "amg"),
+                   ("cubic", 10_000, "ldl"), ("cubic", 10_000, "amg"),
+                   ("voronoi3d", 10_000, "ldl"), ("voronoi3d", 10_000, "amg"),
+                   ("voronoi3d", 10_000, "amg_python")]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -398,45 +449,68 @@ def scipy_run(tissue, method, rtol, t_end, strain0):
     sol = solve_ivp(f, (0.0, t_end), np.concatenate([V0, G0]), method=method, rtol=rtol,
                     atol=atol, jac=J, t_eval=[t_end])
     wall = time.perf_counter() - t
-    return sol.y[:n, -1], wall, int(sol.nfev), int(sol.njev), sol.success
+    return sol.y[:n, -1], wall, int(sol.nfev), int(sol.nlu), sol.success
 
 
-def workprecision(n=2_000, quick=False):
+def workprecision(kind="voronoi_periodic", n=2_000, quick=False):
+    """Error against wall time at several rtol, all methods on one tissue, one reference.
+
+    The reference is the compiled LDL^T loop at rtol 1e-11 (2D) / 1e-10 (3D); the error is the
+    max over cells of the relative difference of the final volumes. In 3D the compiled AMG
+    path (stage solves stopped at ``AMG_SOLVE_FRACTION`` of the error unit) runs beside the
+    direct one: its error at each rtol must be the direct solver's.
+    """
     from cellnet import integrate
 
-    net = build_network("voronoi_periodic", n)
+    net = build_network(kind, n)
     tissue = make_tissue(net)
     t_end, strain0 = 1.0, 0.02
     run = dict(strain0=strain0, t_eval=[t_end], check_conservation=False)
     integrate.FORCE_SOLVER = "ldl"
     tissue.simulate((0.0, 1e-3), **{**run, "t_eval": [1e-3]})
-    ref = tissue.simulate((0.0, t_end), rtol=1e-11, **run).volume[-1]
+    ref_rtol = 1e-10 if net.dim == 3 else 1e-11
+    ref = tissue.simulate((0.0, t_end), rtol=ref_rtol, **run).volume[-1]
     rows = []
     ref_radau = None
-    if not quick:
+    if not quick and net.dim == 2:
         v, wall, *_ = scipy_run(tissue, "Radau", 1e-10, t_end, strain0)
         ref_radau = float(np.max(np.abs(v - ref) / np.abs(ref)))
-    rtols = [1e-3, 1e-5] if quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7]
+    if net.dim == 3:
+        solvers = ("ldl", "amg", "amg_python")
+        rtols = [1e-4, 1e-6, 1e-8] if quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
+        scipy_methods = ("BDF",)
+    else:
+        solvers = ("ldl", "superlu")
+        rtols = [1e-3, 1e-5] if quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7]
+        scipy_methods = ("Radau",) if quick else ("BDF", "Radau")
     for rtol in rtols:
-        for solver in ("ldl", "superlu"):
+        for solver in solvers:
             integrate.FORCE_SOLVER = solver
+            integrate._HIERARCHY.clear()
             t = time.perf_counter()
             res = tissue.simulate((0.0, t_end), rtol=rtol, **run)
             wall = time.perf_counter() - t
             err = float(np.max(np.abs(res.volume[-1] - ref) / np.abs(ref)))
-            rows.append(dict(n=net.n_cells, method=f"Rodas4 + {solver}", rtol=rtol,
+            rows.append(dict(kind=kind, n=net.n_cells, method=f"Rodas4 + {solver}", rtol=rtol,
                              wall_s=wall, error=err, steps=res.stats["steps"],
-                             reference_vs_radau=ref_radau))
-        for method in ("BDF", "Radau"):
-            if quick and method == "BDF":
-                continue
-            v, wall, nfev, njev, ok = scipy_run(tissue, method, rtol, t_end, strain0)
+                             reference_rtol=ref_rtol, reference_vs_radau=ref_radau))
+        for method in scipy_methods:
+            if net.dim == 3 and rtol < 1e-6:
+                continue  # BDF at tight rtol on 3D: minutes, and not a contender
+            v, wall, nfev, nlu, ok = scipy_run(tissue, method, rtol, t_end, strain0)
             err = float(np.max(np.abs(v - ref) / np.abs(ref)))
-            rows.append(dict(n=net.n_cells, method=f"scipy {method} (analytic sparse J)",
-                             rtol=rtol, wall_s=wall, error=err, steps=nfev,
+            rows.append(dict(kind=kind, n=net.n_cells,
+                             method=f"scipy {method} (analytic sparse J)", rtol=rtol,
+                             wall_s=wall, error=err, steps=nfev, reference_rtol=ref_rtol,
                              reference_vs_radau=ref_radau))
     integrate.FORCE_SOLVER = None
     return rows
+
+
+#: (kind, n) of the work-precision studies; quick: only the 3D one at 2 000 cells.
+WORKPRECISION_CASES = [("voronoi_periodic", 2_000), ("voronoi3d", 2_000),
+                       ("voronoi3d", 10_000)]
+QUICK_WORKPRECISION_CASES = [("voronoi3d", 2_000)]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -470,14 +544,15 @@ def write_csv(path, rows):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--only", choices=("solvers", "runs", "workprecision"))
+    ap.add_argument("--only", type=lambda v: set(v.split(",")),
+                    help="comma-separated studies among solvers, runs, workprecision")
     ap.add_argument("--timeout", type=float, default=240.0, help="per subprocess, seconds")
     args = ap.parse_args()
     os.makedirs(RESULTS, exist_ok=True)
     suffix = "_quick" if args.quick else ""
     meta = dict(machine=platform.platform(), python=sys.version.split()[0],
                 load_before=os.getloadavg(), cpu_count=os.cpu_count())
-    if args.only in (None, "solvers"):
+    if args.only is None or "solvers" in args.only:
         rows = []
         for kind, n, cands in (QUICK_SOLVER_CASES if args.quick else SOLVER_CASES):
             got = []
@@ -493,23 +568,32 @@ def main():
                       flush=True)
             rows += got
         write_csv(os.path.join(RESULTS, f"network_solvers{suffix}.csv"), rows)
-    if args.only in (None, "runs"):
-        rows = [_subprocess("B.chain_cost()", args.timeout)]
+    if args.only is None or "runs" in args.only:
+        rows = []
         for kind, n, solver in (QUICK_RUN_CASES if args.quick else RUN_CASES):
-            r = _subprocess(f"B.run_case({kind!r}, {n}, {solver!r})", args.timeout)
+            call = (f"B.chain_cost({n})" if kind == "chain"
+                    else f"B.run_case({kind!r}, {n}, {solver!r})")
+            r = _subprocess(call, args.timeout)
             r.setdefault("kind", kind)
             r.setdefault("solver", solver)
             r.setdefault("n", n)
             rows.append(r)
-            print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()},
-                  flush=True)
-        chain = rows[0].get("us_per_cell_step")
-        for r in rows:
-            if chain and "us_per_cell_step" in r:
-                r["vs_chain"] = r["us_per_cell_step"] / chain
+            print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()
+                   if k != "linear_solver"}, flush=True)
+        chains = {r["n"]: r["us_per_cell_step"] for r in rows
+                  if r.get("kind") == "chain" and "us_per_cell_step" in r}
+        for r in rows:  # against the chain of the nearest size
+            if chains and "us_per_cell_step" in r:
+                near = min(chains, key=lambda m: abs(np.log(m / r["n"])))
+                r["chain_n"] = near
+                r["vs_chain"] = r["us_per_cell_step"] / chains[near]
         write_csv(os.path.join(RESULTS, f"network_runs{suffix}.csv"), rows)
-    if args.only in (None, "workprecision"):
-        rows = workprecision(quick=args.quick)
+    if args.only is None or "workprecision" in args.only:
+        rows = []
+        for kind, n in (QUICK_WORKPRECISION_CASES if args.quick else WORKPRECISION_CASES):
+            got = _subprocess(f"B.workprecision({kind!r}, {n}, {args.quick})",
+                              10 * args.timeout)
+            rows += got if isinstance(got, list) else [dict(kind=kind, n=n, **got)]
         for r in rows:
             print(r, flush=True)
         write_csv(os.path.join(RESULTS, f"network_workprecision{suffix}.csv"), rows)

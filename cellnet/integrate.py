@@ -39,18 +39,24 @@ from . import _amg
 from . import _kernels as K
 from . import _ldl
 
-#: Stage solvers of a general network. The default is the compiled loop
-#: (:func:`cellnet._kernels.network_integrate`) with a sparse LDL^T whose nested-dissection
-#: ordering and symbolic analysis are done once per topology and whose numeric factorisation
-#: is redone every step (:mod:`cellnet._ldl`); above the sizes below, CG preconditioned by
-#: smoothed-aggregation AMG (pyamg, hierarchy reused) in the Python loop is cheaper. The
-#: numbers are the crossovers measured by ``benchmarks/bench_network.py`` (benchmarks/README.md,
-#: network section) on 2D/3D, bounded/periodic lattices and Voronoi tissues: in 2D the LDL^T
-#: is 4-10x cheaper per step than AMG-CG at 10^4 cells and level with it at 10^5 (5.0 s
-#: against 6.1 s per step on a periodic Voronoi tissue, loaded machine), and its cost grows
-#: as n^1.5 against AMG's n; in 3D AMG-CG is 3-9x cheaper from 10^4 cells.
+#: Stage solvers of a general network. Both run in the compiled loop: a sparse LDL^T whose
+#: nested-dissection ordering and symbolic analysis are done once per topology and whose numeric
+#: factorisation is redone every step (:mod:`cellnet._ldl`), or, above the sizes below, CG
+#: preconditioned by a compiled smoothed-aggregation V-cycle (:mod:`cellnet._amg`). Fitted on
+#: one tau of the network model at rtol 1e-6 (``benchmarks/bench_network.py``, runs study;
+#: benchmarks/README.md, network section), both paths side by side in one process on the
+#: loaded 2-core machine (wall times):
+#:
+#: - 3D: 3D Voronoi 1 000 cells LDL^T 1.58 s, AMG 1.96-2.23 s; cubic 2 744 cells LDL^T
+#:   2.37-2.46 s, AMG 1.73-1.77 s; cubic 10 648 cells LDL^T 55.2 s (fill 104 per cell),
+#:   AMG 6.3 s. The crossover lies between 1 000 and 2 744 cells: 2 000.
+#: - 2D, 10^4 cells: periodic Voronoi LDL^T 5.1-5.9 s, AMG 10.4-11.9 s; periodic square
+#:   lattice LDL^T 5.5-6.1 s, AMG 4.0-5.5 s. The factorisation grows as n^1.5 and AMG as n,
+#:   which puts the crossover near 10^5 cells; the former Python AMG path was level with the
+#:   LDL^T at 10^5 (5.0 s against 6.1 s per step). A faster (supernodal) LDL^T moves it up:
+#:   the direct solver's crossovers are measured in the solvers study.
 AMG_THRESHOLD_2D = 150_000
-AMG_THRESHOLD_3D = 3_000
+AMG_THRESHOLD_3D = 2_000
 #: When set (an int), one threshold for every dimension and no fill fallback: tests and
 #: benchmarks force a path with it (0: always AMG; a huge number: always the direct solver).
 AMG_THRESHOLD = None
