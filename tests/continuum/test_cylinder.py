@@ -58,11 +58,15 @@ def test_spectral_convergence_and_tolerance_control():
     for N in (2, 3, 4, 5, 6):
         errs.append(abs(Cylinder(6.0, 3.0).steady(N=N).zeta_dot - ref.zeta_dot))
     errs = np.array(errs)
-    # spectral (geometric) decay: measured 2e-6, 4e-9, 4e-11, 9e-13, 4e-15
-    assert errs[-1] < 1e-13 < 1e-7 < errs[0]
-    assert np.all(np.diff(np.log(errs)) < -3)
-    s = Cylinder(6.0, 3.0).steady(tol=1e-12)
-    assert s.tail < 1e-12 and abs(s.zeta_dot - ref.zeta_dot) < 1e-12
+    # spectral (geometric) decay: measured 2e-6, 4e-9, 4e-11, 9e-13, 4e-15 with one BLAS
+    # thread; with threaded OpenBLAS on a loaded machine the N = 6 value sits on the
+    # round-off floor of the N = 96 reference (1.5e-12 seen), so the decay is checked where
+    # the error is well above that floor and the last value only against the floor.
+    assert errs[-1] < 1e-11 and 1e-7 < errs[0]
+    assert np.all(np.diff(np.log(errs[:4])) < -3)
+    # tolerance control checked above that floor too
+    s = Cylinder(6.0, 3.0).steady(tol=1e-10)
+    assert s.tail < 1e-10 and abs(s.zeta_dot - ref.zeta_dot) < 1e-10
 
 
 def test_incremental_moduli_closed_forms():
