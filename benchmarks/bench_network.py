@@ -1,6 +1,6 @@
 """General networks (2D/3D, lattices and Voronoi tissues): stage solvers and whole runs.
 
-Three studies, peers side by side in the same run (the machine is shared: compare ratios):
+Four studies, peers side by side in the same run (the machine is shared: compare ratios):
 
 1. ``solvers``: the per-step cost of the Rodas4 stage matrix ``diag(s) - L`` (one numeric
    factorisation and six solves; hydraulically stiff, ``kappa = 100``, ``h = 1e-2 tau``)
@@ -13,7 +13,11 @@ Three studies, peers side by side in the same run (the machine is shared: compar
      ``NATURAL`` ordering, no pivoting (scipy with a fixed permutation);
    - ``qdldl``: the ``qdldl`` package (AMD once, ``update`` refactorises numerically);
    - ``ldl_nd``: :mod:`cellnet._ldl` (METIS nested dissection and symbolic analysis once,
-     compiled numeric refactorisation and solves; what the integrator uses);
+     compiled numeric refactorisation and solves; what the integrator uses: the kernel its
+     rule picks, recorded in ``kernel``);
+   - ``ldl_uplooking`` / ``chol_supernodal``: the same with each of its two kernels forced,
+     the up-looking LDL^T (QDLDL's algorithm) and the supernodal Cholesky (dense blocks
+     through BLAS);
    - ``amg``: CG preconditioned by a reused smoothed-aggregation hierarchy (pyamg), six
      solves to the integrator's 1e-12.
 
@@ -34,6 +38,11 @@ Three studies, peers side by side in the same run (the machine is shared: compar
    analytic sparse Jacobian; reference: the compiled loop at rtol 1e-11, checked against
    Radau at rtol 1e-10) and on 3D Voronoi tissues of 2 000 and 10 000 cells (compiled LDL^T,
    compiled AMG-CG, former Python AMG-CG, BDF; reference: LDL^T at rtol 1e-10).
+4. ``factor`` (``--only factor``, about 3 minutes on an idle machine): the numeric
+   factorisation alone, every kernel on the same matrix in one process, repeats
+   interleaved (the fairest ratios on a shared machine): up-looking, supernodal, qdldl,
+   SuperLU with the fixed nested-dissection permutation, on 2D (square lattice, periodic
+   Voronoi; 10^4 and 10^5 cells) and 3D (cubic lattice, 3D Voronoi; 10^4 cells).
 
 3D Voronoi tissues are the real cell complex, ``cellnet.voronoi_tissue(n, box=(1, 1, 1))``,
 cached under ``$CELLNET_BENCH_CACHE`` (default ``/tmp/cellnet_bench_cache``) after the first
@@ -41,10 +50,10 @@ build (~30 s at 1e4 cells on an idle machine).
 
     OPENBLAS_NUM_THREADS=1 nice -n 19 python benchmarks/bench_network.py            # all
     ... python benchmarks/bench_network.py --quick                                  # smoke
-    ... python benchmarks/bench_network.py --only solvers|runs|workprecision      # one study
+    ... python benchmarks/bench_network.py --only solvers|factor|runs|workprecision  # one study
     ... python benchmarks/bench_network.py --quick --only runs,workprecision      # 3D, <= 5 min
 
-Writes ``benchmarks/results/network_solvers.csv``, ``network_runs.csv``,
+Writes ``benchmarks/results/network_solvers.csv``, ``network_factor.csv``, ``network_runs.csv``,
 ``network_workprecision.csv`` and ``network.json`` (machine, versions, load averages).
 """
 from __future__ import annotations
@@ -146,9 +155,30 @@ def _best(fn, repeats=3):
     return best
 
 
-def solver_case(kind, n, candidates, budget_s):
-    """Per-step cost of each candidate on one network (this process)."""
+LDL_KERNELS = {"ldl_nd": "auto", "ldl_uplooking": "uplooking",
+               "chol_supernodal": "supernodal"}
+
+
+def stage_matrix_csc(net):
+    """``(A, s, cond)``: the stiff stage matrix ``diag(s) - L`` of a network in CSC."""
     import scipy.sparse as sp
+
+    n = net.n_cells
+    cond, s = stage_matrix_parts(net)
+    e = net.edges
+    off = sp.coo_matrix((np.r_[cond, cond], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])),
+                        shape=(n, n)).tocsr()
+    return (sp.diags(s + np.asarray(off.sum(axis=1)).ravel()) - off).tocsc(), s, cond
+
+
+def factor_case(kind, n, repeats=None):
+    """Numeric factorisation of one stage matrix by every kernel, in this process.
+
+    Repeats are interleaved (kernel by kernel, round after round) and the best kept, so a
+    burst of load on a shared machine hits all kernels alike. Returns one row per kernel:
+    ``analyse_s`` (ordering + symbolic, once), ``factor_s`` (numeric, per step),
+    ``solve_s`` (one solve), ``fill_per_cell`` and the relative residual.
+    """
     import scipy.sparse.linalg as spla
     from cellnet import _ldl
 
@@ -156,11 +186,76 @@ def solver_case(kind, n, candidates, budget_s):
     net = build_network(kind, n)
     build_s = time.perf_counter() - t
     n = net.n_cells
-    cond, s = stage_matrix_parts(net)
+    if repeats is None:
+        repeats = 7 if n <= 20_000 else 3
+    A, s, cond = stage_matrix_csc(net)
+    b = np.random.default_rng(1).uniform(size=n)
+    work = {}  # name -> (factor(), solve(b), analyse_s, fill)
+    for kernel in ("uplooking", "supernodal"):
+        _ldl.StageMatrix(np.array([[0, 1], [1, 2]]), np.ones(2), 3,
+                         kernel=kernel).factor(np.ones(3))  # compiled / loaded, not timed
+        t = time.perf_counter()
+        M = _ldl.StageMatrix(net.edges, cond, n, kernel=kernel)
+        work[f"ldl_{kernel}"] = (lambda M=M: M.factor(s), M.solve, time.perf_counter() - t,
+                                 M.fill)
+    try:
+        import qdldl
+
+        t = time.perf_counter()
+        q = qdldl.Solver(A)
+        work["qdldl"] = (lambda: q.update(A), q.solve, time.perf_counter() - t, np.nan)
+    except ImportError:
+        pass
+    t = time.perf_counter()
+    perm = _ldl.fill_reducing_order(A)
+    inv = np.empty(n, dtype=np.int64)
+    inv[perm] = np.arange(n)
+    Ap = A[perm][:, perm].tocsc()
+    opts = dict(permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+    lu = [spla.splu(Ap, **opts)]
+
+    def superlu_factor():
+        lu[0] = spla.splu(Ap, **opts)
+
+    work["superlu_nd"] = (superlu_factor, lambda b: lu[0].solve(b[perm])[inv],
+                          time.perf_counter() - t, (lu[0].L.nnz + lu[0].U.nnz) / (2 * n))
+    best = {name: np.inf for name in work}
+    best_solve = dict(best)
+    for _ in range(repeats):
+        for name, (factor, solve, _, _) in work.items():
+            t = time.perf_counter()
+            factor()
+            best[name] = min(best[name], time.perf_counter() - t)
+            t = time.perf_counter()
+            solve(b)
+            best_solve[name] = min(best_solve[name], time.perf_counter() - t)
+    rows = []
+    for name, (factor, solve, analyse_s, fill) in work.items():
+        x = solve(b)
+        rows.append(dict(kind=kind, n=n, dim=net.dim, candidate=name, build_s=build_s,
+                         analyse_s=analyse_s, factor_s=best[name], solve_s=best_solve[name],
+                         vs_uplooking=best["ldl_uplooking"] / best[name],
+                         fill_per_cell=fill,
+                         residual=float(np.abs(A @ x - b).max() / np.abs(b).max())))
+    return rows
+
+
+FACTOR_CASES = [("square_periodic", 10_000), ("voronoi_periodic", 10_000),
+                ("square_periodic", 100_000), ("voronoi_periodic", 100_000),
+                ("cubic", 10_000), ("voronoi3d", 10_000)]
+
+
+def solver_case(kind, n, candidates, budget_s):
+    """Per-step cost of each candidate on one network (this process)."""
+    import scipy.sparse.linalg as spla
+    from cellnet import _ldl
+
+    t = time.perf_counter()
+    net = build_network(kind, n)
+    build_s = time.perf_counter() - t
+    n = net.n_cells
+    A, s, cond = stage_matrix_csc(net)
     e = net.edges
-    off = sp.coo_matrix((np.r_[cond, cond], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])),
-                        shape=(n, n)).tocsr()
-    A = (sp.diags(s + np.asarray(off.sum(axis=1)).ravel()) - off).tocsc()
     rng = np.random.default_rng(1)
     B = rng.uniform(size=(6, n))
     rows = []
@@ -169,11 +264,14 @@ def solver_case(kind, n, candidates, budget_s):
         row = dict(kind=kind, n=n, dim=net.dim, nnz_per_row=A.nnz / n, candidate=name,
                    build_s=build_s)
         try:
-            if name == "ldl_nd":
-                _ldl.StageMatrix(np.array([[0, 1], [1, 2]]), np.ones(2), 3).factor(np.ones(3))
+            if name in LDL_KERNELS:
+                kernel = LDL_KERNELS[name]
+                _ldl.StageMatrix(np.array([[0, 1], [1, 2]]), np.ones(2), 3,
+                                 kernel=kernel).factor(np.ones(3))
                 t = time.perf_counter()
-                M = _ldl.StageMatrix(e, cond, n)
+                M = _ldl.StageMatrix(e, cond, n, kernel=kernel)
                 row["analyse_s"] = time.perf_counter() - t
+                row["kernel"] = M.kernel
                 row["factor_s"] = _best(lambda: M.factor(s))
                 row["solves_s"] = _best(lambda: [M.solve(b) for b in B])
                 X = np.array([M.solve(b) for b in B])
@@ -250,18 +348,21 @@ def solver_case(kind, n, candidates, budget_s):
 
 
 SOLVER_CASES = [  # (kind, n, candidates)
-    *[(k, n, ["superlu_mmd", "superlu_colamd", "superlu_nd", "qdldl", "ldl_nd", "amg"])
+    *[(k, n, ["superlu_mmd", "superlu_colamd", "superlu_nd", "qdldl", "ldl_uplooking",
+               "chol_supernodal", "amg"])
       for k in ("square", "square_periodic", "voronoi", "voronoi_periodic", "cubic",
                 "cubic_periodic", "voronoi3d") for n in (1_000, 10_000)],
-    *[(k, 100_000, ["superlu_colamd", "superlu_nd", "qdldl", "ldl_nd", "amg"])
+    *[(k, 100_000, ["superlu_colamd", "superlu_nd", "qdldl", "ldl_uplooking",
+                     "chol_supernodal", "amg"])
       for k in ("square_periodic", "voronoi_periodic")],
-    *[(k, 100_000, ["ldl_nd", "amg"]) for k in ("cubic", "voronoi3d")],
-    ("voronoi_periodic", 1_000_000, ["ldl_nd", "amg"]),
-    ("cubic", 3_000, ["superlu_mmd", "ldl_nd", "amg"]),
-    ("voronoi3d", 3_000, ["superlu_mmd", "ldl_nd", "amg"]),
+    *[(k, 100_000, ["chol_supernodal", "amg"]) for k in ("cubic", "voronoi3d")],
+    ("voronoi_periodic", 1_000_000, ["chol_supernodal", "amg"]),
+    ("cubic", 3_000, ["superlu_mmd", "ldl_uplooking", "chol_supernodal", "amg"]),
+    ("voronoi3d", 3_000, ["superlu_mmd", "ldl_uplooking", "chol_supernodal", "amg"]),
 ]
 QUICK_SOLVER_CASES = [("voronoi_periodic", 2_000, ["superlu_mmd", "qdldl", "ldl_nd", "amg"]),
-                      ("cubic", 2_000, ["superlu_mmd", "ldl_nd", "amg"])]
+                      ("cubic", 2_000, ["superlu_mmd", "ldl_uplooking", "chol_supernodal",
+                                        "amg"])]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -545,7 +646,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only", type=lambda v: set(v.split(",")),
-                    help="comma-separated studies among solvers, runs, workprecision")
+                    help="comma-separated studies among solvers, factor, runs, workprecision")
     ap.add_argument("--timeout", type=float, default=240.0, help="per subprocess, seconds")
     args = ap.parse_args()
     os.makedirs(RESULTS, exist_ok=True)
@@ -568,6 +669,18 @@ def main():
                       flush=True)
             rows += got
         write_csv(os.path.join(RESULTS, f"network_solvers{suffix}.csv"), rows)
+    if args.only is None or "factor" in args.only:
+        rows = []
+        for kind, n in (FACTOR_CASES[:2] if args.quick else FACTOR_CASES):
+            res = _subprocess(f"B.factor_case({kind!r}, {n})", args.timeout)
+            got = res if isinstance(res, list) else [dict(kind=kind, n=n, **res)]
+            for r in got:
+                print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()
+                       if k in ("kind", "n", "candidate", "analyse_s", "factor_s", "solve_s",
+                                "vs_uplooking", "fill_per_cell", "residual", "error")},
+                      flush=True)
+            rows += got
+        write_csv(os.path.join(RESULTS, f"network_factor{suffix}.csv"), rows)
     if args.only is None or "runs" in args.only:
         rows = []
         for kind, n, solver in (QUICK_RUN_CASES if args.quick else RUN_CASES):

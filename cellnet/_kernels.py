@@ -45,7 +45,7 @@ from numba import njit
 from numba.extending import overload
 
 from ._amg import amg_update, pcg
-from ._ldl import ldl_refactor, ldl_solve
+from ._ldl import stage_factor, stage_solve
 
 # Floating-point licences for the hot sweeps: reassociation lets reductions vectorise;
 # NaN/inf semantics are kept (no "nnan"/"ninf") so that the finiteness checks stay valid.
@@ -712,7 +712,8 @@ ChainProblem = namedtuple("ChainProblem", [
 NetworkProblem = namedtuple("NetworkProblem", [
     "edges", "cond", "P", "osm_conserved", "green", "jac", "coef", "psi", "RV", "RG", "Q",
     "b", "x", "perm", "Ap", "Ai", "Ax", "diag_pos", "degree", "Lp", "Li", "Lx", "Rp", "Rc",
-    "Rpos", "D", "Dinv", "fwork", "work", "pivot"])
+    "Rpos", "D", "Dinv", "fwork", "work", "sup_ptr", "rows_ptr", "rows", "vals_ptr",
+    "col_super", "amap", "X", "imap", "head", "nxt", "lpos", "buf1", "buf2", "buf3", "pivot"])
 
 #: General network problem whose stage systems are solved by CG preconditioned by a compiled
 #: smoothed-aggregation V-cycle (:mod:`cellnet._amg`; hierarchy built by the caller). ``info``
@@ -1043,7 +1044,7 @@ def monotone_between(G0, G1, out):
 
 @njit(cache=True)
 def network_setup(p, V, G, sigma):
-    """Jacobian pieces, stage coefficients and the numeric LDL^T of ``diag(s) - L``.
+    """Jacobian pieces, stage coefficients and the numeric factorisation of ``diag(s) - L``.
 
     The ordering and the symbolic analysis are the caller's (:class:`cellnet._ldl.StageMatrix`,
     once per topology); here only the diagonal changes. Returns False when some ``s <= 0``
@@ -1055,8 +1056,10 @@ def network_setup(p, V, G, sigma):
         return False
     for i in range(V.size):
         p.Ax[p.diag_pos[i]] = p.coef[NCF_S, i] + p.degree[i]
-    bad = ldl_refactor(V.size, p.Ap, p.Ai, p.Ax, p.Lp, p.Li, p.Lx, p.Rp, p.Rc, p.Rpos, p.D,
-                       p.Dinv, p.fwork)
+    bad = stage_factor(V.size, p.Ap, p.Ai, p.Ax, p.Lp, p.Li, p.Lx, p.Rp, p.Rc, p.Rpos, p.D,
+                       p.Dinv, p.fwork, p.work, p.sup_ptr, p.rows_ptr, p.rows, p.vals_ptr,
+                       p.col_super, p.amap, p.X, p.imap, p.head, p.nxt, p.lpos, p.buf1,
+                       p.buf2, p.buf3)
     p.pivot[0] = bad
     return bad < 0
 
@@ -1113,7 +1116,8 @@ def network_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
         f = p.cond[e] * (jac[NJ_WG, j] * Q[j] - jac[NJ_WG, i] * Q[i])
         b[i] += f
         b[j] -= f
-    ldl_solve(n, p.Lp, p.Li, p.Lx, p.Dinv, p.perm, b, p.x, p.work)
+    stage_solve(n, p.perm, p.Lp, p.Li, p.Lx, p.Dinv, p.sup_ptr, p.rows_ptr, p.rows,
+                p.vals_ptr, p.X, b, p.x, p.work)
     stage_back_substitute(coef, Q, p.x, KV[s], KG[s])
     lin = 0.0
     for i in range(n):
@@ -1125,11 +1129,14 @@ def network_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
 def network_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, h, rtol, atol,
                       h_min, t_eval, i_out, out_V, out_G, max_steps, counters, A, C, M, gamma,
                       fixed_step, checkpoint_steps, perm, Ap, Ai, Ax, diag_pos, degree, Lp,
-                      Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, work, pivot):
+                      Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, work, sup_ptr, rows_ptr, rows,
+                      vals_ptr, col_super, amap, X, imap, head, nxt, lpos, buf1, buf2, buf3,
+                      pivot):
     """The Rodas4 time loop on a general network, compiled (:func:`rodas_integrate`).
 
-    ``perm ... work`` are :attr:`cellnet._ldl.StageMatrix.arrays` (the ordering and symbolic
-    analysis of ``diag(s) - L`` for this topology); ``pivot`` (1,) int receives the last
+    ``perm ... buf3`` are :attr:`cellnet._ldl.StageMatrix.arrays` (the ordering and symbolic
+    analysis of ``diag(s) - L`` for this topology, for the supernodal or the up-looking
+    kernel); ``pivot`` (1,) int receives the last
     failing permuted column of a factorisation (``-1`` if none). Arguments and returns
     otherwise as :func:`rodas_integrate`.
     """
@@ -1138,7 +1145,8 @@ def network_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, h, r
                              np.empty((N_NCF, n)), np.empty(n), np.empty(n), np.empty(n),
                              np.empty(n), np.empty(n), np.empty(n), perm, Ap, Ai, Ax,
                              diag_pos, degree, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, work,
-                             pivot)
+                             sup_ptr, rows_ptr, rows, vals_ptr, col_super, amap, X, imap,
+                             head, nxt, lpos, buf1, buf2, buf3, pivot)
     return rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out,
                            out_V, out_G, V, False, max_steps, counters, A, C, M, gamma,
                            fixed_step, checkpoint_steps)
