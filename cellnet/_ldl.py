@@ -427,6 +427,12 @@ def supernodal_symbolic(n, Ap, Ai, Lp, Li, sup_ptr):
 BLAS_MIN_FLOPS = 4096
 #: Panel width of the blocked dense Cholesky of a supernode's diagonal block.
 PANEL = 32
+#: Entries of the Cholesky factor below this fraction of their column's diagonal are
+#: stored as zeros: far fill decays geometrically when ``s`` is large (a stiff step) and
+#: would reach subnormal numbers, whose products cost a slow microcode assist each; their
+#: contribution to a solve is 10^-150 relative, far below round-off, and products of the
+#: kept entries stay normal numbers.
+FLUSH = 1e-150
 
 
 @njit(cache=True)
@@ -437,7 +443,8 @@ def dense_trapezoid_cholesky(B, nr, nc, buf1, buf2):
     updates from earlier supernodes applied. Left-looking by panels of :data:`PANEL`
     columns: a panel is first updated from the columns to its left with one BLAS product
     (the copies into ``buf1``/``buf2`` make the operands contiguous), then factorised column
-    by column. Returns ``-1`` or the local column whose pivot was not positive.
+    by column; entries below :data:`FLUSH` times their diagonal are set to zero. Returns
+    ``-1`` or the local column whose pivot was not positive.
     """
     for k0 in range(0, nc, PANEL):
         k1 = min(k0 + PANEL, nc)
@@ -473,8 +480,11 @@ def dense_trapezoid_cholesky(B, nr, nc, buf1, buf2):
             d = np.sqrt(d)
             B[j, j] = d
             inv = 1.0 / d
+            tiny = FLUSH * d
             for i in range(j + 1, nr):
-                B[i, j] *= inv
+                v = B[i, j] * inv
+                # far fill of a stiff step decays to subnormal numbers, each slow to use
+                B[i, j] = v if abs(v) >= tiny else 0.0
     return -1
 
 
