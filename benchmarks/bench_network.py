@@ -42,7 +42,10 @@ Four studies, peers side by side in the same run (the machine is shared: compare
    factorisation alone, every kernel on the same matrix in one process, repeats
    interleaved (the fairest ratios on a shared machine): up-looking, supernodal, qdldl,
    SuperLU with the fixed nested-dissection permutation, on 2D (square lattice, periodic
-   Voronoi; 10^4 and 10^5 cells) and 3D (cubic lattice, 3D Voronoi; 10^4 cells).
+   Voronoi; 10^4 and 10^5 cells) and 3D (cubic lattice, 3D Voronoi; 10^4 cells); then one
+   tau in the compiled loop with each of the two kernels (periodic Voronoi 10^5, 3D
+   Voronoi 10^4) with the per-step split measured inside the loop (``split_*`` columns,
+   from the loop's cycle counters).
 
 3D Voronoi tissues are the real cell complex, ``cellnet.voronoi_tissue(n, box=(1, 1, 1))``,
 cached under ``$CELLNET_BENCH_CACHE`` (default ``/tmp/cellnet_bench_cache``) after the first
@@ -240,6 +243,56 @@ def factor_case(kind, n, repeats=None):
     return rows
 
 
+def loop_split_case(kind, n, kernels=("supernodal", "uplooking")):
+    """One tau in the compiled loop with each factorisation kernel, split measured inside.
+
+    The split comes from :attr:`cellnet._ldl.StageMatrix.ticks` (processor cycles per phase
+    of the loop), not from kernels timed again at the end state: shares of the loop's
+    time spent in the numeric factorisation, the rest of the setup, the solves, the stage
+    right-hand sides, the other stage work and the rest of the loop (error control, the
+    accepted state's right-hand side, output). Returns one row per kernel.
+    """
+    from cellnet import _ldl, integrate
+
+    net = build_network(kind, n)
+    small = make_tissue(build_network(kind, 200))
+    rows = []
+    for kernel in kernels:
+        saved = _ldl.SUPERNODAL_MIN_FILL
+        _ldl.SUPERNODAL_MIN_FILL = 0.0 if kernel == "supernodal" else np.inf
+        integrate.FORCE_SOLVER = "ldl"  # the direct path even where the rule picks AMG
+        try:
+            small.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3], check_conservation=False)
+            integrate._ANALYSED.clear()
+            tissue = make_tissue(net)
+            t = time.perf_counter()
+            res = tissue.simulate((0.0, 1.0), strain0=0.02, rtol=1e-6, t_eval=[0.0, 1.0])
+            wall = time.perf_counter() - t
+            M = next(iter(integrate._ANALYSED.values()))
+        finally:
+            _ldl.SUPERNODAL_MIN_FILL = saved
+            integrate.FORCE_SOLVER = None
+            integrate._ANALYSED.clear()
+        tk = M.ticks
+        loop = tk[_ldl.TICK_LOOP]
+        tried = res.stats["steps"] + res.stats["rejected_steps"]
+        row = dict(kind=kind, n=net.n_cells, dim=net.dim, candidate=f"loop_{kernel}",
+                   wall_s=wall, steps=res.stats["steps"], rejected=res.stats["rejected_steps"],
+                   fill_per_cell=M.fill, volume_end_mean=float(np.mean(res.volume[-1])))
+        if loop > 0:  # a processor without a cycle counter reads 0
+            per_s = loop / wall  # cycles per second, the loop being nearly all of the run
+            row["factor_s"] = tk[_ldl.TICK_FACTOR] / per_s / max(tried, 1)
+            names = {"factor": _ldl.TICK_FACTOR, "setup": _ldl.TICK_SETUP,
+                     "solves": _ldl.TICK_SOLVE, "rhs": _ldl.TICK_RHS,
+                     "stage_other": _ldl.TICK_STAGE}
+            for name, slot in names.items():
+                row[f"split_{name}"] = tk[slot] / loop
+            row["split_loop_rest"] = 1.0 - sum(tk[slot] for slot in names.values()) / loop
+        rows.append(row)
+    return rows
+
+
+LOOP_SPLIT_CASES = [("voronoi_periodic", 100_000), ("voronoi3d", 10_000)]
 FACTOR_CASES = [("square_periodic", 10_000), ("voronoi_periodic", 10_000),
                 ("square_periodic", 100_000), ("voronoi_periodic", 100_000),
                 ("cubic", 10_000), ("voronoi3d", 10_000)]
@@ -678,6 +731,13 @@ def main():
                 print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()
                        if k in ("kind", "n", "candidate", "analyse_s", "factor_s", "solve_s",
                                 "vs_uplooking", "fill_per_cell", "residual", "error")},
+                      flush=True)
+            rows += got
+        for kind, n in ([("voronoi_periodic", 2_000)] if args.quick else LOOP_SPLIT_CASES):
+            res = _subprocess(f"B.loop_split_case({kind!r}, {n})", args.timeout)
+            got = res if isinstance(res, list) else [dict(kind=kind, n=n, **res)]
+            for r in got:
+                print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()},
                       flush=True)
             rows += got
         write_csv(os.path.join(RESULTS, f"network_factor{suffix}.csv"), rows)

@@ -45,7 +45,8 @@ from numba import njit
 from numba.extending import overload
 
 from ._amg import amg_update, pcg
-from ._ldl import stage_factor, stage_solve
+from ._ldl import (TICK_FACTOR, TICK_LOOP, TICK_RHS, TICK_SETUP, TICK_SOLVE, TICK_STAGE,
+                   cycle_counter, stage_factor, stage_solve)
 
 # Floating-point licences for the hot sweeps: reassociation lets reductions vectorise;
 # NaN/inf semantics are kept (no "nnan"/"ninf") so that the finiteness checks stay valid.
@@ -713,7 +714,8 @@ NetworkProblem = namedtuple("NetworkProblem", [
     "edges", "cond", "P", "osm_conserved", "green", "jac", "coef", "psi", "RV", "RG", "Q",
     "b", "x", "perm", "Ap", "Ai", "Ax", "diag_pos", "degree", "Lp", "Li", "Lx", "Rp", "Rc",
     "Rpos", "D", "Dinv", "fwork", "work", "sup_ptr", "rows_ptr", "rows", "vals_ptr",
-    "col_super", "amap", "X", "imap", "head", "nxt", "lpos", "buf1", "buf2", "buf3", "pivot"])
+    "col_super", "amap", "X", "imap", "head", "nxt", "lpos", "buf1", "buf2", "buf3", "ticks",
+    "pivot"])
 
 #: General network problem whose stage systems are solved by CG preconditioned by a compiled
 #: smoothed-aggregation V-cycle (:mod:`cellnet._amg`; hierarchy built by the caller). ``info``
@@ -1051,15 +1053,20 @@ def network_setup(p, V, G, sigma):
     or ``W <= 0`` or a pivot is not positive (the caller shortens the step); the failing
     permuted column is left in ``p.pivot[0]``.
     """
+    t0 = cycle_counter()
     jacobian_diagonals(V, G, p.P, p.osm_conserved, p.green, p.jac)
     if not stage_coefficients(p.jac, sigma, p.coef):
+        p.ticks[TICK_SETUP] += cycle_counter() - t0
         return False
     for i in range(V.size):
         p.Ax[p.diag_pos[i]] = p.coef[NCF_S, i] + p.degree[i]
+    t1 = cycle_counter()
+    p.ticks[TICK_SETUP] += t1 - t0
     bad = stage_factor(V.size, p.Ap, p.Ai, p.Ax, p.Lp, p.Li, p.Lx, p.Rp, p.Rc, p.Rpos, p.D,
                        p.Dinv, p.fwork, p.work, p.sup_ptr, p.rows_ptr, p.rows, p.vals_ptr,
                        p.col_super, p.amap, p.X, p.imap, p.head, p.nxt, p.lpos, p.buf1,
                        p.buf2, p.buf3)
+    p.ticks[TICK_FACTOR] += cycle_counter() - t1
     p.pivot[0] = bad
     return bad < 0
 
@@ -1074,10 +1081,12 @@ def network_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
     substitution into ``KV[s], KG[s]``. Returns ``(ok, exchange flux at Y_s, exchange part of
     J K_s)`` like :func:`chain_stage`; ``ok`` is False for a non-positive stage volume.
     """
+    t0 = cycle_counter()
     n = V.size
     RV = p.RV
     RG = p.RG
     flux = 0.0
+    t_rhs = 0
     if s == 0:
         for i in range(n):
             RV[i] = fV0[i]
@@ -1090,11 +1099,14 @@ def network_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
                 yv += A[s, k] * KV[k, i]
                 yg += A[s, k] * KG[k, i]
             if not (yv > 0.0 and yg > 0.0):
+                p.ticks[TICK_STAGE] += cycle_counter() - t0
                 return False, 0.0, 0.0
             YV[i] = yv
             YG[i] = yg
+        t1 = cycle_counter()
         flux = network_rhs(YV, YG, p.edges, p.cond, p.P, p.osm_conserved, p.green, RV, RG,
                            p.psi)
+        t_rhs = cycle_counter() - t1
         inv_h = 1.0 / h
         for i in range(n):
             rv = RV[i]
@@ -1116,12 +1128,17 @@ def network_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
         f = p.cond[e] * (jac[NJ_WG, j] * Q[j] - jac[NJ_WG, i] * Q[i])
         b[i] += f
         b[j] -= f
+    t1 = cycle_counter()
     stage_solve(n, p.perm, p.Lp, p.Li, p.Lx, p.Dinv, p.sup_ptr, p.rows_ptr, p.rows,
-                p.vals_ptr, p.X, b, p.x, p.work)
+                p.vals_ptr, p.X, b, p.x, p.work, p.buf1, p.buf3)
+    t_solve = cycle_counter() - t1
     stage_back_substitute(coef, Q, p.x, KV[s], KG[s])
     lin = 0.0
     for i in range(n):
         lin += jac[NJ_DV, i] * KV[s, i] + jac[NJ_DG, i] * KG[s, i]
+    p.ticks[TICK_RHS] += t_rhs
+    p.ticks[TICK_SOLVE] += t_solve
+    p.ticks[TICK_STAGE] += cycle_counter() - t0 - t_rhs - t_solve
     return True, flux, lin
 
 
@@ -1131,12 +1148,12 @@ def network_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, h, r
                       fixed_step, checkpoint_steps, perm, Ap, Ai, Ax, diag_pos, degree, Lp,
                       Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, work, sup_ptr, rows_ptr, rows,
                       vals_ptr, col_super, amap, X, imap, head, nxt, lpos, buf1, buf2, buf3,
-                      pivot):
+                      ticks, pivot):
     """The Rodas4 time loop on a general network, compiled (:func:`rodas_integrate`).
 
-    ``perm ... buf3`` are :attr:`cellnet._ldl.StageMatrix.arrays` (the ordering and symbolic
-    analysis of ``diag(s) - L`` for this topology, for the supernodal or the up-looking
-    kernel); ``pivot`` (1,) int receives the last
+    ``perm ... ticks`` are :attr:`cellnet._ldl.StageMatrix.arrays` (the ordering and
+    symbolic analysis of ``diag(s) - L`` for this topology, for the supernodal or the
+    up-looking kernel; ``ticks`` accumulates the cycles of each phase); ``pivot`` (1,) int receives the last
     failing permuted column of a factorisation (``-1`` if none). Arguments and returns
     otherwise as :func:`rodas_integrate`.
     """
@@ -1146,10 +1163,13 @@ def network_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, h, r
                              np.empty(n), np.empty(n), np.empty(n), perm, Ap, Ai, Ax,
                              diag_pos, degree, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, work,
                              sup_ptr, rows_ptr, rows, vals_ptr, col_super, amap, X, imap,
-                             head, nxt, lpos, buf1, buf2, buf3, pivot)
-    return rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out,
-                           out_V, out_G, V, False, max_steps, counters, A, C, M, gamma,
-                           fixed_step, checkpoint_steps)
+                             head, nxt, lpos, buf1, buf2, buf3, ticks, pivot)
+    t0 = cycle_counter()
+    out = rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out,
+                          out_V, out_G, V, False, max_steps, counters, A, C, M, gamma,
+                          fixed_step, checkpoint_steps)
+    ticks[TICK_LOOP] += cycle_counter() - t0
+    return out
 
 
 @njit(cache=True)

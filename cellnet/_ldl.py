@@ -40,7 +40,29 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
+
+#: Slots of :attr:`StageMatrix.ticks`, the processor cycles the compiled network loop
+#: spends per phase (accumulated over every run on this topology): the numeric
+#: factorisation, the rest of a step's setup (Jacobian diagonals, stage coefficients), the
+#: triangular solves, the stage right-hand sides, the rest of the stage work (stage values,
+#: reduction, the Laplacian product, back substitution), and the whole loop; what the loop
+#: spends outside these (error control, the accepted state's right-hand side, dense
+#: output) is the last minus the others.
+TICK_FACTOR, TICK_SETUP, TICK_SOLVE, TICK_RHS, TICK_STAGE, TICK_LOOP = range(6)
+N_TICKS = 6
+
+
+@intrinsic
+def cycle_counter(typingctx):
+    """The processor's cycle counter (``llvm.readcyclecounter``; 0 where there is none)."""
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.IntType(64), [])
+        fn = builder.module.declare_intrinsic("llvm.readcyclecounter", fnty=fnty)
+        return builder.call(fn, [])
+    return types.uint64(), codegen
 
 
 @njit(cache=True)
@@ -572,11 +594,13 @@ def supernodal_cholesky(n, Ax, amap, sup_ptr, rows_ptr, rows, vals_ptr, col_supe
 
 
 @njit(cache=True)
-def supernodal_solve(n, sup_ptr, rows_ptr, rows, vals_ptr, X, perm, b, x, work):
+def supernodal_solve(n, sup_ptr, rows_ptr, rows, vals_ptr, X, perm, b, x, work, buf1, buf2):
     """Solve ``A x = b`` with the supernodal factor of ``A[perm][:, perm]``.
 
-    Forward ``L y = P b`` and backward ``L^T z = y`` supernode by supernode (dense
-    triangular block, then the rows below); ``work`` (n) is scratch, ``b`` is not modified.
+    Forward ``L y = P b`` and backward ``L^T z = y`` supernode by supernode: the dense
+    triangle in loops, the rows below it as one matrix-vector product (BLAS ``np.dot``
+    where it is large enough, through the scratch ``buf1`` (rows) and ``buf2`` (columns),
+    each as large as the largest block). ``work`` (n) is scratch, ``b`` is not modified.
     """
     nsuper = sup_ptr.size - 1
     for i in range(n):
@@ -593,23 +617,42 @@ def supernodal_solve(n, sup_ptr, rows_ptr, rows, vals_ptr, X, perm, b, x, work):
             for m in range(c):
                 acc -= X[row + m] * work[f + m]
             work[f + c] = acc / X[row + c]
-        for r in range(nc, nr):
-            acc = 0.0
-            row = off + r * nc
-            for m in range(nc):
-                acc += X[row + m] * work[f + m]
-            work[rows[rp + r]] -= acc
+        nb = nr - nc
+        if nb * nc >= BLAS_MIN_FLOPS:
+            below = X[off + nc * nc:off + nr * nc].reshape(nb, nc)
+            y = buf1[:nb]
+            np.dot(below, work[f:f + nc], y)
+            for r in range(nb):
+                work[rows[rp + nc + r]] -= y[r]
+        else:
+            for r in range(nc, nr):
+                acc = 0.0
+                row = off + r * nc
+                for m in range(nc):
+                    acc += X[row + m] * work[f + m]
+                work[rows[rp + r]] -= acc
     for s in range(nsuper - 1, -1, -1):
         f = sup_ptr[s]
         nc = sup_ptr[s + 1] - f
         rp = rows_ptr[s]
         nr = rows_ptr[s + 1] - rp
         off = vals_ptr[s]
-        for r in range(nc, nr):
-            xr = work[rows[rp + r]]
-            row = off + r * nc
+        nb = nr - nc
+        if nb * nc >= BLAS_MIN_FLOPS:
+            below = X[off + nc * nc:off + nr * nc].reshape(nb, nc)
+            g = buf1[:nb]
+            for r in range(nb):
+                g[r] = work[rows[rp + nc + r]]
+            z = buf2[:nc]
+            np.dot(below.T, g, z)
             for m in range(nc):
-                work[f + m] -= X[row + m] * xr
+                work[f + m] -= z[m]
+        else:
+            for r in range(nc, nr):
+                xr = work[rows[rp + r]]
+                row = off + r * nc
+                for m in range(nc):
+                    work[f + m] -= X[row + m] * xr
         for c in range(nc - 1, -1, -1):
             row = off + c * nc
             xc = work[f + c] / X[row + c]
@@ -637,10 +680,12 @@ def stage_factor(n, Ap, Ai, Ax, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, work, 
 
 
 @njit(cache=True)
-def stage_solve(n, perm, Lp, Li, Lx, Dinv, sup_ptr, rows_ptr, rows, vals_ptr, X, b, x, work):
+def stage_solve(n, perm, Lp, Li, Lx, Dinv, sup_ptr, rows_ptr, rows, vals_ptr, X, b, x, work,
+                buf1, buf2):
     """The solve of :class:`StageMatrix` with the factors of :func:`stage_factor`."""
     if sup_ptr.size > 1:
-        supernodal_solve(n, sup_ptr, rows_ptr, rows, vals_ptr, X, perm, b, x, work)
+        supernodal_solve(n, sup_ptr, rows_ptr, rows, vals_ptr, X, perm, b, x, work, buf1,
+                         buf2)
     else:
         ldl_solve(n, Lp, Li, Lx, Dinv, perm, b, x, work)
 
@@ -680,6 +725,9 @@ class StageMatrix:
         Nonzeros of ``L`` (diagonal included) per cell.
     kernel : str
         The kernel in use, ``"supernodal"`` or ``"uplooking"``.
+    ticks : (N_TICKS,) float array
+        Processor cycles the compiled loop spent per phase on this matrix (slots
+        :data:`TICK_FACTOR` ...): the per-step cost split of a run, measured inside it.
     D, Lp, Li, Lx : arrays
         With the up-looking kernel, the last factors: ``P A P^T = (I + L) D (I + L)^T``,
         ``L`` strictly lower in CSC.
@@ -765,30 +813,33 @@ class StageMatrix:
             self.D = np.empty(n)
             self.Dinv = np.empty(n)
             self.fwork = np.zeros(n)
+        self.ticks = np.zeros(N_TICKS)
 
     @property
     def arrays(self):
         """What the compiled loop needs, in :func:`cellnet._kernels.network_integrate`'s
         order: ``(perm, Ap, Ai, Ax, diag_pos, degree, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv,
         fwork, work, sup_ptr, rows_ptr, rows, vals_ptr, col_super, amap, X, imap, head, nxt,
-        lpos, buf1, buf2, buf3)``; the arrays of the kernel not in use have one entry
-        (``sup_ptr`` has one entry exactly when the up-looking kernel is used)."""
+        lpos, buf1, buf2, buf3, ticks)``; the arrays of the kernel not in use have one entry
+        (``sup_ptr`` has one entry exactly when the up-looking kernel is used); ``ticks``
+        accumulates the loop's cycles per phase (:data:`TICK_FACTOR` ...)."""
         return (self.perm, self.Ap, self.Ai, self.Ax, self.diag_pos, self.degree, self.Lp,
                 self.Li, self.Lx, self.Rp, self.Rc, self.Rpos, self.D, self.Dinv,
                 self.fwork, self.work, self.sup_ptr, self.rows_ptr, self.rows,
                 self.vals_ptr, self.col_super, self.amap, self.X, self.imap, self.head,
-                self.nxt, self.lpos, self.buf1, self.buf2, self.buf3)
+                self.nxt, self.lpos, self.buf1, self.buf2, self.buf3, self.ticks)
 
     def factor(self, s):
         """Factorise ``diag(s) - L``; return ``-1`` or the failing permuted column."""
         self.Ax[self.diag_pos] = s + self.degree
         return stage_factor(self.n, *self.arrays[1:4], *self.arrays[6:16],
-                            *self.arrays[16:])
+                            *self.arrays[16:30])
 
     def solve(self, b):
         """``x`` with ``(diag(s) - L) x = b`` for the last factorised ``s``."""
         x = np.empty(self.n)
         stage_solve(self.n, self.perm, self.Lp, self.Li, self.Lx, self.Dinv, self.sup_ptr,
                     self.rows_ptr, self.rows, self.vals_ptr, self.X,
-                    np.ascontiguousarray(b, dtype=np.float64), x, self.work)
+                    np.ascontiguousarray(b, dtype=np.float64), x, self.work, self.buf1,
+                    self.buf3)
         return x

@@ -245,7 +245,13 @@ def test_tissue_run_agrees_with_the_reference_kernel(monkeypatch):
                                 psi_star=0.05, eps_star=0.01, tau=1.0)
         runs[kernel] = tissue.simulate((0.0, 1.0), strain0=0.02, rtol=1e-8,
                                        t_eval=[0.0, 0.5, 1.0])
-        assert next(iter(integrate._ANALYSED.values())).kernel == kernel
+        matrix = next(iter(integrate._ANALYSED.values()))
+        assert matrix.kernel == kernel
+        ticks = matrix.ticks  # the in-loop split: parts within the whole, all used
+        if ticks[_ldl.TICK_LOOP] > 0:  # 0 where the processor has no cycle counter
+            parts = ticks[[_ldl.TICK_FACTOR, _ldl.TICK_SETUP, _ldl.TICK_SOLVE, _ldl.TICK_RHS,
+                           _ldl.TICK_STAGE]]
+            assert np.all(parts > 0) and parts.sum() <= ticks[_ldl.TICK_LOOP]
     integrate._ANALYSED.clear()
     a, b = runs["supernodal"], runs["uplooking"]
     assert a.stats["steps"] == b.stats["steps"]
