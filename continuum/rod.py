@@ -106,6 +106,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from cellnet import _kernels as CK
 from cellnet import trackers, validation
+from cellnet.integrate import WATER_BALANCE_DEFINITION, water_balance
 from cellnet.errors import IntegrationError
 
 # the rod by concern: compiled kernels, their numpy twins, stiffness fields and boundary
@@ -401,7 +402,9 @@ class RodResult:
         Total water uptake rate (bulk + boundaries, ``L_h/tau``) at the output times.
     stats : dict
         Counters, ``exchanged_volume`` (water taken up, the ledger), ``water_balance_error``
-        (relative), ``method``, ``compile_seconds``, ``run_seconds``. With osmolytes also
+        (relative to ``water_balance_scale``, the initial rod length plus the absolute
+        exchanged volume, as :class:`cellnet.Tissue` reports it; the formula in
+        ``water_balance_definition``), ``method``, ``compile_seconds``, ``run_seconds``. With osmolytes also
         ``exchanged_osmolyte`` (osmolytes taken up through sources and ends, ``E0 L_h``) and
         ``osmolyte_balance_error`` (relative to the initial total amount).
     pi, osmolyte : (n_t, n) or None
@@ -1019,12 +1022,14 @@ class Rod:
         ok = np.all(np.isfinite(out_V), axis=1)
         last = int(np.flatnonzero(ok)[-1]) if ok.any() else -1
         Vend = out_V[last] if last >= 0 else np.full(self.n_cells, np.nan)
-        # the ledger refers to the end of the run; if outputs stop earlier it is not comparable
-        if not status and last == t_eval.size - 1:
-            balance = (float(Vend.sum()) - total0 - stats["exchanged_volume"]) / total0
-        else:
+        # the ledger refers to the end of the run; if outputs stop earlier it is not comparable.
+        # Relative to the water that moved (initial length + |exchanged|), as the network's:
+        # a rod that grows 1e7-fold accumulates round-off in proportion to its final length
+        balance, scale = water_balance(total0, float(Vend.sum()), stats["exchanged_volume"])
+        if status or last != t_eval.size - 1:
             balance = float("nan")
-        stats["water_balance_error"] = balance
+        stats.update(water_balance_error=balance, water_balance_scale=scale,
+                     water_balance_definition=WATER_BALANCE_DEFINITION)
         nt = t_eval.size
         n = self.n_cells
         fV = np.full((nt, n), np.nan)
@@ -1064,10 +1069,7 @@ class Rod:
             result.message = f"integration stopped: {status}"
             raise RodIntegrationError(result.message, partial=result)
         result.message = "reached the end of t_span"
-        # relative to the largest volume the run saw: a rod that grows 1e7-fold accumulates
-        # round-off in proportion to its final length, not its initial one
-        balance_scale = max(total0, float(Vend.sum()), abs(stats["exchanged_volume"])) / total0
-        if check_conservation and not abs(balance) <= 1e-9 * balance_scale:  # NaN warns too
+        if check_conservation and not abs(balance) <= 1e-9:  # NaN warns too
             warnings.warn(f"rod water balance off by {balance:.3e} (relative)",
                           RuntimeWarning, stacklevel=3)
         ob = stats.get("osmolyte_balance_error", 0.0)

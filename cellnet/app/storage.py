@@ -129,12 +129,10 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
             if data.shape[1] == cell.shape[0]:
                 d.dims[1].attach_scale(cell)
         if parameters:
-            plain = all(units[k] == "1" for k in ("length", "time", "pressure"))
-            units_of = dict(unit_of, **{"1": "1", "conductance": "1" if plain else
-                                        f"{units['length']}/({units['time']} "
-                                        f"{units['pressure']})",
-                                        "rate": "1" if plain else
-                                        f"1/({units['time']} {units['pressure']})"})
+            units_of = dict(unit_of, **{
+                "1": "1", "conductance": _quotient(units["length"], units["time"],
+                                                   units["pressure"]),
+                "rate": _quotient("1", units["time"], units["pressure"])})
             g = f.require_group("network/parameters")
             for name, (values, kind, description) in parameters.items():
                 d = g.create_dataset(name, data=np.asarray(values, dtype=float))
@@ -148,21 +146,34 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
             side = _scale(g, "side", np.arange(2), "1", "the two cells of a wall")
             dims = {"volume": (gcell,), "position": (gcell, axis), "edges": (wall, side),
                     "wall_area": (wall,), "distance": (wall,), "outer_area": (gcell,)}
+            length = units["length"]
+            geometry_units = {"volume": f"{length}^dim", "position": length, "edges": "1",
+                              "wall_area": f"{length}^(dim-1)", "distance": length,
+                              "outer_area": f"{length}^(dim-1)"}
             for name in ("volume", "position", "edges", "wall_area", "distance",
                          "outer_area"):
                 d = g.create_dataset(name, data=np.asarray(getattr(network, name)))
+                d.attrs["units"] = geometry_units[name]
                 for k, sc in enumerate(dims[name]):
                     d.dims[k].attach_scale(sc)
             if network.dim == 2 and (network.geometry is not None
                                      or network.outlines is not None):
-                _store_polygons(g, network, axis)
+                _store_polygons(g, network, axis, units["length"])
         if parameters:  # per cell, kappa per wall: the dimensions of /network
             attach_dims(f["network/parameters"], {
                 name: ("wall",) if name == "kappa" else ("cell",) for name in parameters})
     return path
 
 
-def _store_polygons(g, network, axis):
+def _quotient(top, *bottom):
+    """The unit name ``top/(b1 b2 ...)``, leaving out the factors ``1``."""
+    bottom = [b for b in bottom if b != "1"]
+    if not bottom:
+        return top
+    return f"{top}/{bottom[0]}" if len(bottom) == 1 else f"{top}/({' '.join(bottom)})"
+
+
+def _store_polygons(g, network, axis, length):
     """The 2D cells as polygons (so that a run can be drawn as its cells): the vertices of
     cell ``c`` are ``cell_polygon_points[cell_polygon_start[c]:cell_polygon_start[c + 1]]``,
     counter-clockwise, in the cell's frame."""
@@ -173,7 +184,7 @@ def _store_polygons(g, network, axis):
     pts = _scale(g, "polygon_point", np.arange(start[-1]), "1", "polygon vertex index")
     bound = _scale(g, "cell_bound", np.arange(start.size), "1", "cell boundary index")
     d = g.create_dataset("cell_polygon_points", data=np.concatenate(polys))
-    d.attrs.update(description="vertices of the cell polygons, counter-clockwise")
+    d.attrs.update(units=length, description="vertices of the cell polygons, counter-clockwise")
     d.dims[0].attach_scale(pts)
     d.dims[1].attach_scale(axis)
     d = g.create_dataset("cell_polygon_start", data=start)

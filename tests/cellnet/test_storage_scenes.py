@@ -2,6 +2,7 @@
 dimensions in every group (no ``phony_dim_*``), the values and units as plain h5py reads them;
 plain h5py, ``read_run`` and ``load_result`` keep reading them."""
 import copy
+import json
 
 import h5py
 import numpy as np
@@ -37,7 +38,7 @@ EXPECTED_DIMS = {
     "field": {"pressure": ("time", "node")},
 }
 #: Adapters whose dimensions their own engineers add (with storage.attach_dims).
-NOT_YET = {"vertex", "field"}
+NOT_YET = {"field"}
 
 
 def quick(name):
@@ -170,3 +171,40 @@ def test_sweep_files_open_in_xarray_with_named_dimensions(tmp_path, model, base,
     if model == "self-similar":
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             np.testing.assert_array_equal(ds["k"].values, [1.0, 3.0])  # the coordinate
+
+
+def test_meristem_run_file_stores_its_length_unit(tmp_path):
+    # the shipped image's spacing is in um: the run file says so, for the figure's axes and
+    # for the geometry and the conductances; time and pressure stay nondimensional
+    scene = quick("meristem")
+    path = save_outcome(tmp_path / "m.h5", scene, compute(scene))
+    with h5py.File(path, "r") as f:
+        assert json.loads(f.attrs["units"]) == {"length": "um", "time": "1", "pressure": "1"}
+        assert f["network/position"].attrs["units"] == "um"
+        assert f["network/wall_area"].attrs["units"] == "um^(dim-1)"
+        assert f["network/cell_polygon_points"].attrs["units"] == "um"
+        assert f["volume"].attrs["units"] == "um^dim"
+        assert f["network/parameters/kappa"].attrs["units"] == "um"  # um/(1 1)
+        assert f["network/parameters/k"].attrs["units"] == "1"
+    assert read_run(path)[1].length_unit == "um"
+    other = dict(scene, network=dict(scene["network"], spacing=0.5))  # a spacing of one's own
+    path = save_outcome(tmp_path / "s.h5", other, compute(validate_scene(other)))
+    with h5py.File(path, "r") as f:
+        assert json.loads(f.attrs["units"])["length"] == "1"
+
+
+def test_parameter_units_of_a_dimensional_run(tmp_path):
+    import cellnet
+    from cellnet.app.models._tissue import tissue_parameters
+    from cellnet.app.storage import save_result
+
+    net = cellnet.square_lattice(3, 3)
+    tissue = cellnet.Tissue(net, kappa=2.0, k=1.0)
+    res = tissue.simulate((0.0, 0.1), t_eval=[0.0, 0.1])
+    path = save_result(tmp_path / "d.h5", res, network=net, parameters=tissue_parameters(
+        tissue), units={"length": "um", "time": "s", "pressure": "MPa"})
+    with h5py.File(path, "r") as f:
+        assert f["network/parameters/kappa"].attrs["units"] == "um/(s MPa)"
+        assert f["network/parameters/k"].attrs["units"] == "1/(s MPa)"
+        assert f["network/parameters/E"].attrs["units"] == "MPa"
+        assert f["network/distance"].attrs["units"] == "um"

@@ -556,3 +556,24 @@ def test_progress_with_a_step_budget_stops_where_the_plain_run_stops(monkeypatch
     assert times[-1] < 1.5
     with pytest.raises(ValueError, match="^progress"):
         rod.simulate((0.0, 1.0), progress="yes")
+
+
+def test_water_balance_is_relative_to_the_water_that_moved_as_the_networks():
+    """A rod growing 2e4-fold: the error is (L_end - L0 - exchanged) / (L0 + |exchanged|),
+    the definition cellnet.Tissue reports, and closes to round-off without a warning."""
+    import warnings
+
+    from cellnet.integrate import WATER_BALANCE_DEFINITION
+
+    rod = R.Rod(domain=(-5, 5), n_cells=20, k=1.0, p_star=0.5, eps_star=0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        res = rod.simulate((0, 40), strain0=0.1, t_eval=np.linspace(0, 40, 11))
+    st = res.stats
+    L0, L1, moved = res.length[0], res.length[-1], st["exchanged_volume"]
+    assert L1 / L0 > 1e4  # the old scale (L0) was 1e4 times too small
+    assert st["water_balance_scale"] == pytest.approx(L0 + abs(moved), rel=1e-14)
+    assert st["water_balance_error"] == pytest.approx((L1 - L0 - moved) / (L0 + abs(moved)),
+                                                      abs=1e-18)
+    assert abs(st["water_balance_error"]) < 1e-14
+    assert st["water_balance_definition"] == WATER_BALANCE_DEFINITION

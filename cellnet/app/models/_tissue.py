@@ -106,8 +106,19 @@ def save(path, scene, stored, outcome):
 
     return storage.save_result(path, outcome.result, network=outcome.tissue.network,
                                scene=stored, fields=scene["output"]["fields"],
-                               model=outcome.model, parameters=tissue_parameters(
-                                   outcome.tissue))
+                               model=outcome.model, units=run_units(scene),
+                               parameters=tissue_parameters(outcome.tissue))
+
+
+def run_units(scene):
+    """The unit names of a tissue run's file: lengths in um for the shipped meristem image
+    at its own spacing (um per pixel), time and pressure as given (nondimensional); None
+    (all nondimensional) otherwise."""
+    net = scene.get("network", {})
+    if net.get("kind") == "label_image" and net.get("path") == "builtin:meristem" \
+            and net.get("spacing") == 1.0:  # the default spacing defers to the image's
+        return {"length": "um", "time": "1", "pressure": "1"}
+    return None
 
 
 def tissue_parameters(tissue):
