@@ -121,10 +121,12 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
     path : str or path
         Without ``times``: the ``.vtu`` file. With ``times``: the ``.pvd`` collection; the
         frames go beside it as ``<stem>_<k>.vtu``.
-    network : cellnet.CellNetwork or cellnet.CellComplex, or a list of them
+    network : cellnet.CellNetwork or cellnet.CellComplex, or a list of them, or meshio.Mesh
         A 2D or 3D network with a cell complex, or the complex itself. With ``times`` also a
         list of one per time, for a tissue whose cells change (a vertex tissue whose cells
-        divide): each frame is written with its own cells.
+        divide): each frame is written with its own cells. Or a mesh (the triangles or
+        tetrahedra of a continuum field), whose fields are then per mesh point:
+        ``(n_points,)``, or ``(n_times, n_points)`` with ``times``.
     fields : dict of str -> array_like, optional
         Per-cell values, shape ``(n_cells,)``, or ``(n_times, n_cells)`` with ``times``. With
         one network per time, item ``k`` holds at least that frame's ``n_cells`` values
@@ -146,6 +148,10 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
 
     path = pathlib.Path(path)
     fields = {} if fields is None else dict(fields)
+    if isinstance(network, meshio.Mesh):
+        if points is not None:
+            raise ValueError("points: a mesh's frames share its points")
+        return _write_mesh_frames(path, network, fields, times)
     if times is None:
         if isinstance(network, (list, tuple)):
             raise ValueError("network: one network per time needs times")
@@ -255,6 +261,38 @@ def _write_pvd(path, entries):
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
+
+
+def _write_mesh_frames(path, mesh, fields, times):
+    """:func:`write_vtk` for a simplex mesh (``meshio.Mesh``): the fields are point data."""
+    import meshio
+
+    pts = _points3(np.asarray(mesh.points, dtype=np.float64))
+    n = pts.shape[0]
+    cells = [meshio.CellBlock(b.type, b.data) for b in mesh.cells]
+    shape = (n,) if times is None else (np.size(times), n)
+    arrays = {}
+    for name, v in fields.items():
+        a = np.asarray(v, dtype=np.float64)
+        if a.shape != shape:
+            raise ValueError(f"fields: {name!r} must have shape {shape} (one value per mesh "
+                             f"point{' and time' if times is not None else ''}), got {a.shape}")
+        arrays[name] = a
+    if times is None:
+        meshio.write(path, meshio.Mesh(pts, cells, point_data=arrays), file_format="vtu")
+        return [path]
+    t = np.asarray(times, dtype=np.float64).ravel()
+    written, entries = [], []
+    for k, tk in enumerate(t):
+        frame = path.with_name(f"{path.stem}_{k:04d}.vtu")
+        meshio.write(frame, meshio.Mesh(pts, cells, point_data={name: a[k] for name, a in
+                                                                arrays.items()}),
+                     file_format="vtu")
+        written.append(frame)
+        entries.append(f'    <DataSet timestep="{float(tk)!r}" part="0" '
+                       f'file={quoteattr(os.path.basename(frame))}/>')
+    _write_pvd(path, entries)
+    return written + [path]
 
 
 class _Polygons:

@@ -596,8 +596,8 @@ def _parser(with_studies=False):
                            "time), one shared colour range")
     plot.add_argument("-q", "--quiet", action="store_true")
     export = sub.add_parser("export", help="a stored tissue run as a ParaView time series")
-    export.add_argument("file", help="HDF5 file written by cellnet run (model network or "
-                                     "vertex)")
+    export.add_argument("file", help="HDF5 file written by cellnet run (model network, "
+                                     "vertex or field)")
     export.add_argument("--vtk", action="store_true",
                         help="VTK unstructured grids, a .pvd of .vtu frames (the only format)")
     export.add_argument("-o", "--output", help="the .pvd file (default: FILE.pvd)")

@@ -95,3 +95,39 @@ def test_cellnet_compare_field_quick(tmp_path, capsys):
     names = {p.name for p in tmp_path.iterdir()}
     assert {"field_validity.csv", "field_validity.json", "field_validity_errors.png",
             "field_validity_fields.png"} <= names
+
+
+def test_cellnet_export_writes_the_mesh_with_nodal_fields(tmp_path):
+    """A 2D run and a 3D run exported for ParaView: one .vtu per output time (triangles or
+    tetrahedra with point data), read back with meshio against the stored file; the derived
+    volume strain and growth from the stored volumes."""
+    import meshio
+
+    scene3 = ('model = "field"\n[field]\ndomain = "box"\nsize = [2.0, 1.0, 1.0]\n'
+              'cells = [4, 2, 2]\nboundary = {left = {type = "dirichlet", psi = 0.1}}\n'
+              '[run]\nt_end = 0.3\nn_output = 2\n')
+    for name, text, kind in (("f2", SCENE, "triangle"), ("f3", scene3, "tetra")):
+        scene = tmp_path / f"{name}.toml"
+        scene.write_text(text)
+        h5 = tmp_path / f"{name}.h5"
+        assert main(["run", str(scene), "-o", str(h5), "--no-plot", "-q"]) == EXIT_OK
+        pvd = tmp_path / f"{name}.pvd"
+        assert main(["export", str(h5), "--vtk", "-o", str(pvd), "-q"]) == EXIT_OK
+        with h5py.File(h5, "r") as f:
+            stored = {k: f[k][...] for k in ("t", "points", "elements", "pressure", "volume",
+                                             "grown_volume", "node_volume")}
+        text = pvd.read_text()
+        frames = sorted(tmp_path.glob(f"{name}_*.vtu"))
+        assert len(frames) == stored["t"].size == text.count("<DataSet")
+        for k, frame in enumerate(frames):
+            m = meshio.read(frame)
+            assert np.allclose(m.points[:, :stored["points"].shape[1]], stored["points"])
+            assert np.array_equal(m.cells_dict[kind], stored["elements"])
+            pd = m.point_data
+            assert np.allclose(pd["pressure"], stored["pressure"][k])
+            assert np.allclose(pd["volume_strain"],
+                               stored["volume"][k] / stored["grown_volume"][k] - 1.0)
+            assert np.allclose(pd["growth"], stored["grown_volume"][k] / stored["node_volume"])
+        # the turgor is E times the volume strain (E = 1 in the 3D scene)
+        if name == "f3":
+            assert np.allclose(pd["pressure"], pd["volume_strain"])

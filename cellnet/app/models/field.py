@@ -23,6 +23,7 @@ Boundary parts: ``left``/``right``/``bottom``/``top`` (and ``front``/``back`` in
 generated boxes, ``rim`` of the disc, ``outline`` of a tissue, the tagged facet sets of a
 mesh file, or ``boundary`` for the whole boundary. Stored: the mesh (``points``,
 ``elements``), the lumped node volumes and the asked nodal fields (time, node).
+``cellnet export`` writes the run for ParaView (the mesh with nodal fields per output time).
 """
 from __future__ import annotations
 
@@ -236,6 +237,33 @@ def datasets(scene, outcome, stored):
         for name in scene["output"]["fields"]:
             out[name] = (getattr(res, name), *_UNITS[name], True)
     return out, {}
+
+
+def vtk_frames(scene, data):
+    """What ``cellnet export`` writes (:func:`cellnet.write_vtk`'s arguments): the stored
+    mesh (a ``meshio.Mesh`` of its triangles or tetrahedra), the output times and the nodal
+    fields (point data): the stored ones, the lumped ``node_volume`` and, where the run
+    stored volumes, the elastic volume strain ``V/G - 1`` and the growth ``G/m`` (grown
+    volume per reference volume); fixed points (the domain is in material coordinates).
+    ValueError says why a run cannot be exported."""
+    import meshio
+
+    if "points" not in data or "elements" not in data or "t" not in data:
+        raise ValueError("it stores no mesh or no output times")
+    x, t = np.asarray(data["points"]), np.asarray(data["t"])
+    elements = np.asarray(data["elements"], dtype=np.int64)
+    mesh = meshio.Mesh(x, [("triangle" if x.shape[1] == 2 else "tetra", elements)])
+    shape = (t.size, x.shape[0])
+    fields = {name: np.asarray(data[name]) for name in FIELD_FIELDS
+              if name in data and np.shape(data[name]) == shape}
+    m = np.asarray(data["node_volume"]) if "node_volume" in data else None
+    if "volume" in fields and "grown_volume" in fields:
+        fields["volume_strain"] = fields["volume"] / fields["grown_volume"] - 1.0
+    if "grown_volume" in fields and m is not None:
+        fields["growth"] = fields["grown_volume"] / m
+    if m is not None:
+        fields["node_volume"] = np.broadcast_to(m, shape)
+    return mesh, t, fields, None
 
 
 def final_profiles(result):
