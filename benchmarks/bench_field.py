@@ -26,7 +26,10 @@ Writes ``benchmarks/results/field_workprecision.csv``, ``field_workprecision.jso
 
 Run: ``python benchmarks/bench_field.py [--n 100000] [--quick] [--repeat 1]``; at large
 sizes ``--at 1e-6`` times one run of each method at that tolerance, without a reference
-(``field_timing_<n>.json``, with the two runs' largest pressure difference).
+(``field_timing_<n>.json``, with the runs' largest pressure difference to rodas4, the setup
+split into mesh generation and the field's setup, and the Rodas4 run split into the
+once-per-mesh analysis, factorisations, stage solves, right-hand sides and the rest); BDF
+there runs in a child process given up after ``--bdf-timeout`` seconds (recorded).
 """
 from __future__ import annotations
 
@@ -52,19 +55,72 @@ PROBLEM = dict(side=4.0, eta=0.3, width2=0.5, K=[[1.5, 0.3], [0.3, 0.7]], k=1.0,
                psi_star=0.15, eps_star=0.1, k_out=1.0, psi_out=0.2, strain0=0.1, t_end=1.0)
 
 
-def build(n_nodes):
+def build(n_nodes, split=None):
+    """The benchmark field on ``ceil(sqrt(n))^2`` nodes; ``split`` (a dict) receives the
+    seconds of the mesh generation and of the field's setup (assembly, boundary, conductance
+    list)."""
     P = PROBLEM
+    start = time.perf_counter()
     m = int(np.ceil(np.sqrt(n_nodes)))
     g = np.linspace(0.0, P["side"], m)
     mesh = meshes.rectangle(g, g)
     c = P["side"] / 2
+    t_mesh = time.perf_counter()
 
     def stiffness(x):
         return 1.0 - P["eta"] * np.exp(-((x[:, 0] - c) ** 2 + (x[:, 1] - c) ** 2) / P["width2"])
 
-    return HydraulicField(mesh, E=stiffness, tau=1.0, eps_star=P["eps_star"],
-                          K=np.array(P["K"]), k=P["k"], psi_star=P["psi_star"],
-                          boundary={"left": ("robin", P["k_out"], P["psi_out"])})
+    field = HydraulicField(mesh, E=stiffness, tau=1.0, eps_star=P["eps_star"],
+                           K=np.array(P["K"]), k=P["k"], psi_star=P["psi_star"],
+                           boundary={"left": ("robin", P["k_out"], P["psi_out"])})
+    if split is not None:
+        split.update(mesh_s=t_mesh - start, field_setup_s=time.perf_counter() - t_mesh)
+    return field
+
+
+def step_split(field, res, wall):
+    """Where a Rodas4 (LDL^T) run's wall time went: the once-per-mesh analysis (ordering and
+    symbolic factorisation), the numeric factorisations, the stage solves and right-hand
+    sides (each timed alone at the end state, times the counts of the run) and the rest
+    (step control, the Python loop)."""
+    from cellnet import _kernels as K
+    from cellnet import _ldl
+
+    f = field.free
+    n = f.size
+    V = res.volume[-1][f].copy()
+    G = res.grown_volume[-1][f].copy()
+    P = field._parameter_array()
+    cond, edges = field.conductance, field.edges
+    out = {}
+    t = time.perf_counter()
+    M = _ldl.StageMatrix(edges, cond, n)
+    out["analysis_s"] = time.perf_counter() - t
+    jac, coef = np.empty((6, n)), np.empty((4, n))
+    K.jacobian_diagonals(V, G, P, False, False, jac)
+    K.stage_coefficients(jac, 1.0 / (1e-2 * K.RODAS_GAMMA), coef)
+
+    def best(fn, k=3):
+        times = []
+        for _ in range(k):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        return min(times)
+
+    out["factor_s"] = best(lambda: M.factor(coef[K.NCF_S]))
+    b = np.random.default_rng(0).uniform(size=n)
+    out["solve_s"] = best(lambda: M.solve(b))
+    fV, fG, psi = np.empty(n), np.empty(n), np.empty(n)
+    out["rhs_s"] = best(lambda: K.network_rhs(V, G, edges, cond, P, False, False, fV, fG, psi))
+    st = res.stats
+    tried = st["steps"] + st["rejected_steps"]
+    parts = dict(analysis=out["analysis_s"], factor=tried * out["factor_s"],
+                 solves=st["linear_solves"] * out["solve_s"],
+                 rhs=st["rhs_evaluations"] * out["rhs_s"])
+    parts["rest"] = max(0.0, wall - sum(parts.values()))
+    out.update({f"split_{k}_s": v for k, v in parts.items()}, fill_per_node=M.fill)
+    return out
 
 
 def run(field, method, rtol):
@@ -129,11 +185,55 @@ def _write_rows(path, rows):
         w.writerows(rows)
 
 
-def timing_only(field, rtol, repeat, out, t_setup, methods):
-    """Each method once at one tolerance (large sizes, where a reference is too costly)."""
+def _bdf_child(n, rtol, queue):
+    field = build(n)
+    start, cpu = time.perf_counter(), time.process_time()
+    res = run(field, "BDF", rtol)
+    st = res.stats
+    queue.put(dict(seconds=time.perf_counter() - start, cpu_seconds=time.process_time() - cpu,
+                   steps=-1, nfev=st["rhs_evaluations"], njev=st["jacobian_evaluations"],
+                   nlu=st["linear_solves"], linear_solver=st["linear_solver"],
+                   water_balance_error=st["water_balance_error"], pressure=res.pressure[-1]))
+
+
+def _bdf_with_timeout(field, rtol, timeout):
+    """scipy BDF in a child process, given up after ``timeout`` s (None then)."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_bdf_child, args=(field.n_nodes, rtol, queue))
+    proc.start()
+    try:
+        return queue.get(timeout=timeout)
+    except Exception:  # queue.Empty: it did not finish in time
+        return None
+    finally:
+        if proc.is_alive():
+            proc.terminate()
+        proc.join()
+
+
+def timing_only(field, rtol, repeat, out, t_setup, methods, bdf_timeout=300.0):
+    """Each method once at one tolerance (large sizes, where a reference is too costly);
+    BDF in a child process with a time limit (recorded as not finished when it runs out)."""
     runs = {}
     for method in methods:
-        seconds, res = timed(lambda: run(field, method, rtol), repeat)
+        if method == "BDF":
+            r = _bdf_with_timeout(field, rtol, bdf_timeout)
+            if r is None:
+                runs[method] = dict(finished=False, timeout_seconds=bdf_timeout)
+                print(f"BDF     rtol={rtol:.0e} did not finish in {bdf_timeout:.0f} s",
+                      flush=True)
+            else:
+                runs[method] = r
+                print(f"BDF     rtol={rtol:.0e} t={r['seconds']:8.2f}s", flush=True)
+            continue
+        from cellnet import integrate
+
+        # each timed run pays the once-per-mesh analysis (the warm-up cached it)
+        seconds, res = timed(lambda: (integrate._ANALYSED.clear(), run(field, method,
+                                                                        rtol))[1], repeat)
         st = res.stats
         runs[method] = dict(seconds=seconds, cpu_seconds=timed.cpu, steps=st["steps"],
                             nfev=st["rhs_evaluations"],
@@ -141,13 +241,17 @@ def timing_only(field, rtol, repeat, out, t_setup, methods):
                             linear_solver=st["linear_solver"],
                             water_balance_error=st["water_balance_error"],
                             pressure=res.pressure[-1])
-        print(f"{method:7s} rtol={rtol:.0e} t={seconds:8.2f}s steps={st['steps']}", flush=True)
+        if method == "rodas4" and "LDL" in st["linear_solver"]:
+            runs[method]["split"] = step_split(field, res, seconds)
+        print(f"{method:7s} rtol={rtol:.0e} t={seconds:8.2f}s cpu={timed.cpu:8.2f}s "
+              f"steps={st['steps']} {runs[method].get('split', '')}", flush=True)
     ref = runs["rodas4"]["pressure"]
-    diff = {m: float(np.max(np.abs(r.pop("pressure") - ref))) for m, r in runs.items()}
+    diff = {m: float(np.max(np.abs(r.pop("pressure") - ref))) for m, r in runs.items()
+            if "pressure" in r}
     meta = _meta(field, t_setup)
     meta.update(rtol=rtol, runs=runs, max_pressure_difference_to_rodas4=diff,
                 seconds_over_rodas4={m: r["seconds"] / runs["rodas4"]["seconds"]
-                                     for m, r in runs.items()})
+                                     for m, r in runs.items() if "seconds" in r})
     path = out / f"field_timing_{field.n_nodes}.json"
     path.write_text(json.dumps(meta, indent=2, default=str))
     print(json.dumps({k: meta[k] for k in ("runs", "max_pressure_difference_to_rodas4",
@@ -167,6 +271,8 @@ def main(argv=None):
     ap.add_argument("--superlu", default="1e-4,1e-6", help="rtols of rodas4-superlu")
     ap.add_argument("--at-methods", default="rodas4,rodas4-superlu,BDF",
                     help="methods of an --at run")
+    ap.add_argument("--bdf-timeout", type=float, default=300.0,
+                    help="an --at run of BDF is given up after this many seconds (recorded)")
     ap.add_argument("--at", type=float, default=None,
                     help="timing only: one run of each method at this rtol, no reference; "
                          "writes field_timing_<n>.json with the two runs' difference")
@@ -174,9 +280,12 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     n = 10_000 if args.quick else args.n
+    build(min(n, 2000))  # import and first-call costs out of the setup timing
+    setup = {}
     t_setup = time.perf_counter()
-    field = build(n)
+    field = build(n, split=setup)
     t_setup = time.perf_counter() - t_setup
+    print(f"setup {t_setup:.2f} s: {setup}", flush=True)
     rtols = {"rodas4": [float(x) for x in args.rodas4.split(",")],
              "rodas4-superlu": [float(x) for x in args.superlu.split(",") if x],
              "BDF": [float(x) for x in args.bdf.split(",")]}
@@ -184,8 +293,8 @@ def main(argv=None):
         rtols = {"rodas4": [1e-4, 1e-6, 1e-8], "rodas4-superlu": [1e-6], "BDF": [1e-4, 1e-6]}
     run(field, "rodas4", 1e-3)  # warm-up: compile / load the kernels
     if args.at is not None:
-        return timing_only(field, args.at, args.repeat, out, t_setup,
-                           args.at_methods.split(","))
+        return timing_only(field, args.at, args.repeat, out, dict(setup, total_s=t_setup),
+                           args.at_methods.split(","), bdf_timeout=args.bdf_timeout)
     t_ref = time.perf_counter()
     ref = run(field, "rodas4", args.ref_rtol)
     t_ref = time.perf_counter() - t_ref

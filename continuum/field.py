@@ -138,13 +138,19 @@ def _permeability_at(K, dim, x_q, n_el, n_q):
         else:
             raise ValueError(f"K: expected a scalar, shape ({dim}, {dim}), ({n_el},) or "
                              f"({n_el}, {dim}, {dim}), got shape {val.shape}")
-    if not np.all(np.isfinite(Kq)):
+    # check the distinct tensors only (a broadcast K is one tensor, not one per point)
+    distinct = Kq
+    for axis in (0, 1):
+        if distinct.shape[axis] > 1 and distinct.strides[axis] == 0:
+            distinct = distinct[(slice(None),) * axis + (slice(0, 1),)]
+    if not np.all(np.isfinite(distinct)):
         raise ValueError("K: must be finite")
-    asym = np.max(np.abs(Kq - np.swapaxes(Kq, -1, -2)))
-    scale = max(float(np.max(np.abs(Kq))), 1e-300)
+    asym = np.max(np.abs(distinct - np.swapaxes(distinct, -1, -2)))
+    scale = max(float(np.max(np.abs(distinct))), 1e-300)
     if asym > 1e-10 * scale:
         raise ValueError(f"K: must be symmetric (largest |K - K^T| = {asym:.3g})")
-    low = float(np.min(np.linalg.eigvalsh(np.ascontiguousarray(Kq).reshape(-1, dim, dim))))
+    low = float(np.min(np.linalg.eigvalsh(np.ascontiguousarray(distinct).reshape(-1, dim,
+                                                                                  dim))))
     if low < -1e-12 * scale:
         raise ValueError(f"K: must be positive semi-definite (smallest eigenvalue {low:.3g})")
     return np.ascontiguousarray(np.transpose(Kq, (2, 3, 0, 1)))

@@ -6,7 +6,8 @@ norms of pressure and growth are reported against ``l/L_h``, with fitted orders.
 
 Scene ``"soft-patch"`` (nondimensional: ``E0 = tau = 1``, lengths in ``L_h``)
 -------------------------------------------------------------------------------
-The square ``[0, X]^2`` (``X = 4``; 3D: the cube ``[0, X]^3``), closed outer walls (no flux in
+The square ``[0, X]^2`` (``X = 4``; 3D: the cube ``[0, X]^3`` with ``X = 2``,
+:data:`SOFT_PATCH_3D`), closed outer walls (no flux in
 both models, so the boundary conditions agree exactly), water supplied in the bulk at the
 rate ``k (psi* - psi)`` (``k = 1``, ``psi* = 0.15``), growth above ``eps* = 0.1`` (linear law),
 and a smooth soft patch ``E(x) = 1 - eta exp(-|x - c|^2/(2 w^2))`` (``eta = 0.3``,
@@ -27,6 +28,18 @@ Tissues (``kind``), each with cell size ``l = (mean cell volume)^(1/dim)``
   :func:`homogenisation.effective_permeability` over periodic samples of the same statistics
   (``k_samples`` seeds of 400 cells); several seeds of the tissue.
 - ``"cubic"``: 3D cubic cells (:func:`cellnet.cubic_lattice`), ``K = kappa l I``.
+- ``"brick"``: 3D cuboid cells ``a x b x b`` elongated along x (``a = aspect b``,
+  :func:`brick_sides`; :func:`cuboid_tissue`), ``K`` from the periodic cell problem
+  (``kappa diag(a, b, b)``); the sizes that tile the cube are :func:`brick_ratios`.
+- ``"voronoi3d"``: a bounded (or, ``periodic=True``, periodic) 3D Voronoi tissue of the box,
+  Lloyd-relaxed twice, stretched by ``diag(s, s^-1/2, s^-1/2)`` with ``s^(3/2) = aspect``;
+  ``K`` the mean over periodic samples of 343 cells.
+
+3D continuum: P1 tetrahedra of the box (``n`` grid cells per side); with ``K`` along the
+axes the scene is mirror-symmetric about the mid-planes and the reference is solved on one
+octant (no flux on the mid-planes), 8 times fewer nodes at the same mesh size. A periodic
+Voronoi tissue is compared with the same no-flux continuum: by that mirror symmetry the
+periodic solution with the stiffness extended evenly across the faces is the box's.
 
 The wall permeability is ``kappa = 1/l``, so ``K`` (in units of ``L_h^2/(tau E0)``) is a fixed
 tensor with ``det K = 1`` for the rectangles (``L_h = (det K)^(1/(2 dim)) sqrt(E tau) = 1``):
@@ -58,13 +71,18 @@ import time
 
 import numpy as np
 
-__all__ = ["SOFT_PATCH", "rectangle_tissue", "tissue_network", "tissue_permeability",
-           "continuum_reference", "compare_tissue", "field_validity_study"]
+__all__ = ["SOFT_PATCH", "SOFT_PATCH_3D", "rectangle_tissue", "cuboid_tissue", "brick_sides",
+           "brick_ratios", "tissue_network", "tissue_permeability", "continuum_reference",
+           "compare_tissue", "field_validity_study", "seed_statistics", "randomness_floor"]
 
 #: The default scene (see the module docstring).
 SOFT_PATCH = dict(side=4.0, eta=0.3, width=0.6, k=1.0, psi_star=0.15, eps_star=0.1,
                   strain0=0.15, t_end=1.0)
-KINDS = ("rectangle", "hex", "voronoi", "cubic")
+#: The 3D scene: the same patch in the cube ``[0, 2]^3`` (a 3D tissue of 4 x 4 x 4 ``L_h`` would
+#: need 10^5 cells already at ``l/L_h = 1/8``).
+SOFT_PATCH_3D = dict(SOFT_PATCH, side=2.0)
+KINDS = ("rectangle", "hex", "voronoi", "cubic", "brick", "voronoi3d")
+KINDS_3D = ("cubic", "brick", "voronoi3d")
 
 
 def _stiffness(scene, dim):
@@ -98,10 +116,67 @@ def rectangle_tissue(nx, ny, a, b):
     return cellnet.CellNetwork(np.full(nx * ny, a * b), pos, e, area, dist, outer)
 
 
-def tissue_network(kind, l, *, scene=SOFT_PATCH, aspect=4.0, seed=0):
-    """The bounded tissue of ``kind`` with cell size ``l`` filling the scene's domain."""
+def cuboid_tissue(counts, sides, *, periodic=False):
+    """A box of ``counts`` cuboid cells with the side lengths ``sides`` (2D or 3D).
+
+    The grid tissue of :func:`cellnet.square_lattice`/:func:`cellnet.cubic_lattice` with its
+    walls rescaled per axis: a wall normal to axis ``d`` has the area ``prod(sides)/sides[d]``
+    and the centre distance ``sides[d]``; outer areas the same on the box faces. Periodic:
+    lattice vectors ``diag(counts * sides)`` (for the cell problem). No cell geometry.
+    """
     import cellnet
 
+    counts, sides = tuple(int(c) for c in counts), np.asarray(sides, dtype=float)
+    dim = len(counts)
+    unit = (cellnet.square_lattice if dim == 2 else cellnet.cubic_lattice)(*counts,
+                                                                           periodic=periodic)
+    axis = np.argmax(np.abs(unit.bond_vectors()), axis=1)  # the axis each wall is normal to
+    volume = float(np.prod(sides))
+    pos = unit.position * sides  # unit spacing: cell centres at (index + 1/2)
+    area, dist = volume / sides[axis], sides[axis]
+    if periodic:
+        return cellnet.CellNetwork(np.full(unit.n_cells, volume), pos, unit.edges, area, dist,
+                                   periodic=True, lattice_vectors=np.diag(np.array(counts) *
+                                                                          sides),
+                                   offset=unit.offset)
+    index = np.round(unit.position - 0.5).astype(int)
+    outer = np.zeros(unit.n_cells)
+    for d in range(dim):
+        on_faces = (index[:, d] == 0).astype(float) + (index[:, d] == counts[d] - 1)
+        outer += on_faces * volume / sides[d]
+    return cellnet.CellNetwork(np.full(unit.n_cells, volume), pos, unit.edges, area, dist,
+                               outer)
+
+
+def brick_sides(l, aspect):
+    """Sides ``(a, b, b)`` of a cuboid cell of volume ``l^3`` elongated along x (``a = aspect
+    b``)."""
+    b = l * aspect ** (-1.0 / 3.0)
+    return np.array([aspect * b, b, b])
+
+
+def brick_ratios(counts_x, *, aspect=4.0, side=SOFT_PATCH_3D["side"]):
+    """The cell sizes ``l`` at which ``counts_x`` bricks (see :func:`brick_sides`) fill the
+    side along x (and ``aspect`` times as many along y and z)."""
+    return tuple(float(side / (n * aspect ** (2.0 / 3.0))) for n in counts_x)
+
+
+def _stretch(aspect, dim):
+    """The diagonal map elongating cells along x by ``aspect`` at unchanged volume."""
+    if dim == 2:
+        r = np.sqrt(aspect)
+        return np.array([r, 1.0 / r])
+    s = aspect ** (2.0 / 3.0)
+    return np.array([s, s ** -0.5, s ** -0.5])
+
+
+def tissue_network(kind, l, *, scene=None, aspect=4.0, seed=0, periodic=False):
+    """The bounded (Voronoi kinds: or periodic) tissue of ``kind`` with cell size ``l``
+    filling the scene's domain (default :data:`SOFT_PATCH`, 3D kinds :data:`SOFT_PATCH_3D`)."""
+    import cellnet
+
+    if scene is None:
+        scene = SOFT_PATCH_3D if kind in KINDS_3D else SOFT_PATCH
     X = scene["side"]
     if kind == "rectangle":
         a, b = l * np.sqrt(aspect), l / np.sqrt(aspect)
@@ -113,14 +188,22 @@ def tissue_network(kind, l, *, scene=SOFT_PATCH, aspect=4.0, seed=0):
         s = l * (2.0 / np.sqrt(3.0)) ** 0.5  # hexagon area sqrt(3)/2 s^2 = l^2
         n = int(round(X / s))
         return cellnet.hex_lattice(n, int(round(X / (s * np.sqrt(3) / 2))), spacing=s)
-    if kind == "voronoi":
-        r = np.sqrt(aspect)
-        n = int(round(X * X / (l * l)))
-        return cellnet.voronoi_tissue(n, box=(X / r, X * r), seed=seed, lloyd_iterations=2,
-                                      periodic=False, affine=np.diag([r, 1.0 / r]))
+    if kind in ("voronoi", "voronoi3d"):
+        dim = 2 if kind == "voronoi" else 3
+        r = _stretch(aspect, dim)
+        n = int(round((X / l) ** dim))
+        return cellnet.voronoi_tissue(n, box=tuple(X / r), seed=seed, lloyd_iterations=2,
+                                      periodic=periodic, affine=np.diag(r))
     if kind == "cubic":
         n = int(round(X / l))
         return cellnet.cubic_lattice(n, n, n, spacing=X / n)
+    if kind == "brick":
+        sides = brick_sides(l, aspect)
+        counts = np.round(X / sides).astype(int)
+        if np.any(np.abs(counts * sides - X) > 1e-9 * X):
+            raise ValueError(f"l: {l} with aspect {aspect} does not tile the side {X} "
+                             "(use brick_ratios)")
+        return cuboid_tissue(counts, sides)
     raise ValueError(f"kind: expected one of {KINDS}, got {kind!r}")
 
 
@@ -128,7 +211,8 @@ def tissue_permeability(kind, *, aspect=4.0, k_samples=3):
     """``K / (kappa l)`` of the kind's periodic cell problem (dimensionless tensor).
 
     With ``kappa = 1/l`` this is ``K`` in the study's units. Voronoi: the mean over
-    ``k_samples`` periodic tissues of 400 cells (and the spread as ``K_spread``).
+    ``k_samples`` periodic tissues of 400 cells (3D: 343 cells) and the largest deviation of
+    a sample from it as ``K_spread``.
     """
     import cellnet
     from homogenisation.lattices import rectangular_lattice
@@ -142,30 +226,45 @@ def tissue_permeability(kind, *, aspect=4.0, k_samples=3):
         K = effective_permeability(cellnet.hex_lattice(1, 2, spacing=s, periodic=True),
                                    kappa=1.0)
         return K, 0.0
-    if kind == "voronoi":
-        r = np.sqrt(aspect)
+    if kind in ("voronoi", "voronoi3d"):
+        dim = 2 if kind == "voronoi" else 3
+        r = _stretch(aspect, dim)
+        n_cells, side = (400, 20.0) if dim == 2 else (343, 7.0)
         Ks = []
         for seed in range(k_samples):
-            net = cellnet.voronoi_tissue(400, box=(20.0 / r, 20.0 * r), seed=1000 + seed,
+            net = cellnet.voronoi_tissue(n_cells, box=tuple(side / r), seed=1000 + seed,
                                          lloyd_iterations=2, periodic=True,
-                                         affine=np.diag([r, 1.0 / r]))
-            l = float(np.mean(net.volume)) ** 0.5
+                                         affine=np.diag(r))
+            l = float(np.mean(net.volume)) ** (1.0 / dim)
             Ks.append(effective_permeability(net, kappa=1.0 / l))
         Ks = np.array(Ks)
         return Ks.mean(axis=0), float(np.max(np.abs(Ks - Ks.mean(axis=0))))
     if kind == "cubic":
         return effective_permeability(cellnet.cubic_lattice(1, 1, 1, periodic=True),
                                       kappa=1.0), 0.0
+    if kind == "brick":  # l = 1
+        net = cuboid_tissue((2, 2, 2), brick_sides(1.0, aspect), periodic=True)
+        return effective_permeability(net, kappa=1.0), 0.0
     raise ValueError(f"kind: expected one of {KINDS}, got {kind!r}")
 
 
 def _run_field(mesh, K, scene, dim, rtol):
+    from cellnet import integrate
     from continuum.field import HydraulicField
 
     f = HydraulicField(mesh, E=_stiffness(scene, dim), tau=1.0, eps_star=scene["eps_star"],
                        K=K, k=scene["k"], psi_star=scene["psi_star"])
-    res = f.simulate((0.0, scene["t_end"]), strain0=scene["strain0"], rtol=rtol,
-                     t_eval=[scene["t_end"]])
+    forced = integrate.FORCE_SOLVER
+    if dim == 3 and forced is None:
+        # the direct solver on tetrahedra: the network rule's AMG-CG above 3000 nodes
+        # converges slowly on this matrix (anisotropic K, negative couplings): 16.6 s against
+        # 4.0 s for the LDL^T on 4913 nodes (loaded machine, the same 46 steps)
+        integrate.FORCE_SOLVER = "ldl"
+    try:
+        res = f.simulate((0.0, scene["t_end"]), strain0=scene["strain0"], rtol=rtol,
+                         t_eval=[scene["t_end"]])
+    finally:
+        integrate.FORCE_SOLVER = forced
     return f, res
 
 
@@ -177,7 +276,9 @@ def continuum_reference(K, *, scene=SOFT_PATCH, dim=2, n=48, mesh=None, rtol=1e-
     K : (dim, dim) array
         Permeability.
     n : int
-        Grid cells per side of the coarse box mesh (the fine one has ``2 n``).
+        Grid cells per side of the coarse box mesh (the fine one has ``2 n``); in 3D with
+        ``K`` along the axes, of the octant ``[0, X/2]^3`` the mirror-symmetric scene
+        reduces to.
     mesh : skfem mesh, optional
         A coarse mesh of the outline instead of the box (refined once for the fine one).
 
@@ -195,8 +296,14 @@ def continuum_reference(K, *, scene=SOFT_PATCH, dim=2, n=48, mesh=None, rtol=1e-
 
     start = time.perf_counter()
     X = scene["side"]
+    K = np.asarray(K, dtype=float)
+    # 3D with K along the axes: the scene is mirror-symmetric about the mid-planes, so the
+    # no-flux box solution is that of one octant [0, X/2]^3 (no flux on the mid-planes too)
+    # reflected: 8 times fewer nodes for the same mesh size
+    octant = (mesh is None and dim == 3
+              and np.all(np.abs(K - np.diag(np.diag(K))) <= 1e-12 * np.abs(K).max()))
     if mesh is None:
-        g = np.linspace(0.0, X, n + 1)
+        g = np.linspace(0.0, X / 2 if octant else X, n + 1)
         coarse = meshes.rectangle(g, g) if dim == 2 else meshes.box(g, g, g)
     else:
         coarse = mesh
@@ -209,7 +316,10 @@ def continuum_reference(K, *, scene=SOFT_PATCH, dim=2, n=48, mesh=None, rtol=1e-
 
     def probe_one(k, points):
         basis, p, g, _ = out[k]
-        P = basis.probes(np.asarray(points, float).T)
+        x = np.asarray(points, float)
+        if octant:
+            x = X / 2 - np.abs(x - X / 2)
+        P = basis.probes(x.T)
         return P @ p, P @ g
 
     fb, fp, fg, ff = out[1]
@@ -261,18 +371,19 @@ def compare_tissue(net, reference, *, scene=SOFT_PATCH, rtol=1e-8):
 
 def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16), *,
                          aspect=4.0, seeds=(0,), isotropic=False, scene=None, n=48,
-                         rtol=1e-8, hex_refinements=2):
+                         rtol=1e-8, hex_refinements=2, periodic=False):
     """Tissue against continuum over cell sizes ``l/L_h`` in ``ratios`` (see the module).
 
     Parameters
     ----------
-    kind : {"rectangle", "hex", "voronoi", "cubic"}
+    kind : {"rectangle", "hex", "voronoi", "cubic", "brick", "voronoi3d"}
+        The last three are 3D (scene :data:`SOFT_PATCH_3D`).
     ratios : sequence of float
-        ``l/L_h`` values (``L_h = 1``).
+        ``l/L_h`` values (``L_h = 1``); bricks: :func:`brick_ratios`.
     aspect : float
-        Cell elongation along x (rectangle, voronoi).
+        Cell elongation along x (rectangle, voronoi, brick, voronoi3d).
     seeds : sequence of int
-        Tissue seeds (voronoi); one row per seed and ratio.
+        Tissue seeds (voronoi, voronoi3d); one row per seed and ratio.
     isotropic : bool
         Run the continuum with ``K = kappa l I`` instead of the cell problem's tensor.
     scene : dict, optional
@@ -282,6 +393,11 @@ def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16),
     hex_refinements : int
         Refinements of the hex outline mesh (cut from the coarsest tissue) for the coarse
         continuum.
+    periodic : bool
+        Voronoi kinds: periodic tissues of the box instead of bounded ones. The scene is
+        mirror-symmetric about the box's mid-planes, so with ``K`` along the axes the no-flux
+        box continuum is also the periodic one (the stiffness extended evenly across the
+        faces); no outer cells with cut walls.
 
     Returns
     -------
@@ -296,21 +412,24 @@ def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16),
 
     if kind not in KINDS:
         raise ValueError(f"kind: expected one of {KINDS}, got {kind!r}")
-    sc = dict(SOFT_PATCH)
+    if periodic and kind not in ("voronoi", "voronoi3d"):
+        raise ValueError(f"periodic: only for the Voronoi kinds, not {kind!r}")
+    dim = 3 if kind in KINDS_3D else 2
+    sc = dict(SOFT_PATCH if dim == 2 else SOFT_PATCH_3D)
     if scene:
         unknown = set(scene) - set(sc)
         if unknown:
             raise ValueError(f"scene: unknown keys {sorted(unknown)}")
         sc.update(scene)
-    dim = 3 if kind == "cubic" else 2
     K, spread = tissue_permeability(kind, aspect=aspect)
     if isotropic:
         K = np.eye(dim)  # kappa l I with kappa = 1/l
     ref_cache = {}
     rows = []
     for ratio in ratios:
-        for seed in (seeds if kind == "voronoi" else (0,)):
-            net = tissue_network(kind, ratio, scene=sc, aspect=aspect, seed=seed)
+        for seed in (seeds if kind in ("voronoi", "voronoi3d") else (0,)):
+            net = tissue_network(kind, ratio, scene=sc, aspect=aspect, seed=seed,
+                                 periodic=periodic)
             # hex: the continuum runs on this tissue's own (jagged) outline, cut from its
             # cells and refined to about the mesh size of the coarsest tissue's
             key = ratio if kind == "hex" else "box"
@@ -325,21 +444,62 @@ def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16),
                                                      rtol=rtol)
             ref = ref_cache[key]
             row = dict(kind=kind, l_over_Lh=ratio, seed=seed, aspect=aspect,
-                       isotropic=isotropic)
+                       isotropic=isotropic, periodic=periodic, dim=dim)
             row.update(compare_tissue(net, ref, scene=sc, rtol=rtol))
             row.update(K=np.asarray(K).tolist(), continuum_err_p=ref["err_p"] / ref["p_range"],
                        continuum_err_g=ref["err_g"] / ref["g_range"],
                        continuum_nodes=ref["n_nodes"])
             rows.append(row)
-    summary = dict(kind=kind, aspect=aspect, isotropic=isotropic, K=np.asarray(K).tolist(),
+    summary = dict(kind=kind, dim=dim, periodic=periodic, aspect=aspect, isotropic=isotropic,
+                   K=np.asarray(K).tolist(),
                    K_spread=spread, anisotropy=float(np.ptp(np.linalg.eigvalsh(K)) /
                                                     np.min(np.linalg.eigvalsh(K)) + 1.0))
     for key in ("err_p", "err_p_rms", "err_g", "err_g_rms"):
         means = [np.mean([r[key] for r in rows if r["l_over_Lh"] == ratio]) for ratio in ratios]
         summary[f"mean_{key}"] = [float(m) for m in means]
         summary[f"order_{key}"] = fitted_order(list(ratios), means, last=3)
+        summary[f"order_last_{key}"] = fitted_order(list(ratios), means, last=2)
     summary["ratios"] = list(ratios)
+    if len(seeds) > 1 and kind in ("voronoi", "voronoi3d"):
+        summary["seed_table"] = seed_statistics(rows)
+        summary["floor_l_over_Lh"] = randomness_floor(summary["seed_table"])
     return rows, summary
+
+
+def seed_statistics(rows, keys=("err_p_rms", "err_p", "err_g_rms", "err_g"), level=0.95):
+    """Mean and Student-t confidence interval of each error over the seeds, per ``l/L_h``.
+
+    Returns one dict per ratio (coarse to fine) with ``l_over_Lh``, ``n_seeds``, ``n_cells``
+    (mean) and for each key ``mean_<key>``, ``sd_<key>`` and ``ci_<key>``, the half-width
+    ``t_{(1+level)/2, n-1} sd / sqrt(n)`` of the interval for the mean.
+    """
+    from scipy.stats import t as student
+
+    table = []
+    for ratio in sorted({r["l_over_Lh"] for r in rows}, reverse=True):
+        sub = [r for r in rows if r["l_over_Lh"] == ratio]
+        n = len(sub)
+        row = dict(l_over_Lh=ratio, n_seeds=n,
+                   n_cells=float(np.mean([r["n_cells"] for r in sub])))
+        q = float(student.ppf(0.5 + level / 2, n - 1)) if n > 1 else float("nan")
+        for key in keys:
+            v = np.array([r[key] for r in sub])
+            sd = float(np.std(v, ddof=1)) if n > 1 else float("nan")
+            row.update({f"mean_{key}": float(v.mean()), f"sd_{key}": sd,
+                        f"ci_{key}": q * sd / np.sqrt(n)})
+        table.append(row)
+    return table
+
+
+def randomness_floor(table, key="err_p_rms"):
+    """The coarsest ``l/L_h`` from which the mean error stops shrinking significantly: the
+    first halving whose decrease is within the two 95 % intervals (``mean_coarse -
+    mean_fine <= ci_coarse + ci_fine``); ``None`` while every step still shrinks it."""
+    for coarse, fine in zip(table, table[1:]):
+        drop = coarse[f"mean_{key}"] - fine[f"mean_{key}"]
+        if drop <= coarse[f"ci_{key}"] + fine[f"ci_{key}"]:
+            return coarse["l_over_Lh"]
+    return None
 
 
 
@@ -374,56 +534,104 @@ STUDIES = {
     "rectangle-isotropic": ("rectangle", dict(aspect=4.0, isotropic=True),
                             (1 / 2, 1 / 4, 1 / 8, 1 / 16), (1 / 2, 1 / 4)),
     "hex": ("hex", {}, (1 / 2, 1 / 4, 1 / 8), (1 / 2, 1 / 4)),
-    "voronoi": ("voronoi", dict(aspect=4.0, seeds=(0, 1, 2)), (1 / 2, 1 / 4, 1 / 8, 1 / 16),
-                (1 / 2, 1 / 4)),
+    "voronoi": ("voronoi", dict(aspect=4.0, seeds=tuple(range(8))),
+                (1 / 2, 1 / 4, 1 / 8, 1 / 16, 1 / 32), (1 / 2, 1 / 4)),
     "voronoi-isotropic": ("voronoi", dict(aspect=4.0, seeds=(0, 1, 2), isotropic=True),
                           (1 / 2, 1 / 4, 1 / 8, 1 / 16), (1 / 2, 1 / 4)),
 }
 
+#: The 3D studies (scene :data:`SOFT_PATCH_3D`, ``cellnet compare field --dim 3``).
+STUDIES_3D = {
+    "brick": ("brick", dict(aspect=4.0), brick_ratios((2, 4, 8)), brick_ratios((2, 4))),
+    "brick-isotropic": ("brick", dict(aspect=4.0, isotropic=True), brick_ratios((2, 4, 8)),
+                        brick_ratios((2, 4))),
+    "voronoi3d": ("voronoi3d", dict(aspect=4.0, seeds=(0, 1)), (1 / 2, 1 / 4), (1 / 2,)),
+    "voronoi3d-periodic": ("voronoi3d", dict(aspect=4.0, seeds=(0, 1), periodic=True),
+                           (1 / 2, 1 / 4), (1 / 2,)),
+    "voronoi3d-isotropic": ("voronoi3d", dict(aspect=4.0, seeds=(0, 1), isotropic=True),
+                            (1 / 2, 1 / 4), (1 / 2,)),
+}
 
-def run_field_study(out_dir=".", quick=False, studies=None, n=None):
-    """Run the tissue-vs-field studies, write ``field_validity.csv``/``.json`` and figures.
+#: Columns of the seed table (``field_voronoi_seeds.csv``; see :func:`seed_statistics`).
+SEED_COLUMNS = ("study", "l_over_Lh", "n_seeds", "n_cells", "mean_err_p_rms", "ci_err_p_rms",
+                "sd_err_p_rms", "mean_err_p", "ci_err_p", "mean_err_g_rms", "ci_err_g_rms",
+                "mean_err_g", "ci_err_g")
+
+
+def run_field_study(out_dir=".", quick=False, studies=None, n=None, dim=2, seeds=None):
+    """Run the tissue-vs-field studies, write ``field_validity.csv``/``.json`` and figures
+    (3D: ``field_validity_3d.*``), and for random tissues over several seeds the seed table
+    ``field_voronoi_seeds.csv`` (``_3d``).
 
     Parameters
     ----------
     out_dir : str or path
         Output folder (created).
     quick : bool
-        Two ratios per study and a coarser continuum (a smoke run of a minute or two).
+        Fewer ratios and seeds and a coarser continuum (a smoke run of a minute or two).
     studies : sequence of str, optional
-        Names from :data:`STUDIES` (default all).
+        Names from :data:`STUDIES` (2D) or :data:`STUDIES_3D` (default all of ``dim``).
     n : int, optional
-        Coarse continuum grid cells per side (default 64, quick 24).
+        Coarse continuum grid cells per side (default 64, quick 24; 3D 10, quick 6).
+    dim : {2, 3}
+    seeds : int, optional
+        Seeds of the random-tissue studies (default theirs: 8 for the 2D Voronoi study;
+        quick at most 2).
 
     Returns
     -------
     dict
         ``rows``, ``summaries`` (one per study, with the fitted orders and the answer in
-        words), ``files``.
+        words), ``answers`` (the lines to print), ``files``.
     """
     import csv
     import json
     from pathlib import Path
 
-    names = list(STUDIES) if studies is None else list(studies)
+    if dim not in (2, 3):
+        raise ValueError(f"dim: expected 2 or 3, got {dim!r}")
+    table = STUDIES if dim == 2 else STUDIES_3D
+    names = list(table) if studies is None else list(studies)
     for name in names:
-        if name not in STUDIES:
-            raise ValueError(f"studies: unknown study {name!r} (available: {list(STUDIES)})")
+        if name not in table:
+            raise ValueError(f"studies: unknown {dim}D study {name!r} (available: "
+                             f"{list(table)})")
+    if seeds is not None and (isinstance(seeds, bool) or int(seeds) != seeds or seeds < 1):
+        raise ValueError(f"seeds: expected an integer >= 1, got {seeds!r}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    n = (24 if quick else 64) if n is None else int(n)
+    if n is None:
+        n = (24 if quick else 64) if dim == 2 else (6 if quick else 12)
+    n = int(n)
     rows, summaries = [], []
     for name in names:
-        kind, kw, ratios, quick_ratios = STUDIES[name]
-        r, s = field_validity_study(kind, quick_ratios if quick else ratios, n=n, **kw)
+        kind, kw, ratios, quick_ratios = table[name]
+        kw = dict(kw)
+        if "seeds" in kw:
+            count = len(kw["seeds"]) if seeds is None else int(seeds)
+            kw["seeds"] = tuple(range(min(count, 2) if quick else count))
+        r, s = field_validity_study(kind, quick_ratios if quick else ratios, n=n,
+                                    rtol=1e-8 if dim == 2 else 1e-6, **kw)
         for row in r:
             row["study"] = name
         s["study"] = name
         s["answer"] = _answer(s)
         rows += r
         summaries.append(s)
+    answers = [s["answer"] for s in summaries] + _contrasts(summaries)
+    suffix = "" if dim == 2 else "_3d"
     files = []
-    path = out / "field_validity.csv"
+    seed_rows = [dict(t, study=s["study"]) for s in summaries for t in s.get("seed_table", [])]
+    if seed_rows:
+        path = out / f"field_voronoi_seeds{suffix}.csv"
+        with open(path, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(SEED_COLUMNS), extrasaction="ignore")
+            w.writeheader()
+            for row in seed_rows:
+                w.writerow({k: (f"{row[k]:.4g}" if isinstance(row[k], float) else row[k])
+                            for k in SEED_COLUMNS})
+        files.append(path)
+    path = out / f"field_validity{suffix}.csv"
     keys = ["study"] + [k for k in COLUMNS if k != "K"] + ["K"]
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
@@ -431,24 +639,62 @@ def run_field_study(out_dir=".", quick=False, studies=None, n=None):
         for row in rows:
             w.writerow({k: (json.dumps(row[k]) if k == "K" else row.get(k)) for k in keys})
     files.append(path)
-    path = out / "field_validity.json"
-    path.write_text(json.dumps(dict(scene=SOFT_PATCH, columns=COLUMNS, summaries=summaries,
+    path = out / f"field_validity{suffix}.json"
+    path.write_text(json.dumps(dict(scene=SOFT_PATCH if dim == 2 else SOFT_PATCH_3D,
+                                    columns=COLUMNS, summaries=summaries, answers=answers,
                                     rows=rows), indent=1, default=float))
     files.append(path)
-    files += _figures(out, rows, summaries)
-    return dict(rows=rows, summaries=summaries, files=files)
+    files += _figures(out, rows, summaries, suffix=suffix, picture=dim == 2)
+    return dict(rows=rows, summaries=summaries, answers=answers, files=files)
+
+
+def _contrasts(summaries):
+    """In words: the error with ``K = kappa l I`` against the cell problem's ``K``."""
+    lines = []
+    by_name = {s["study"]: s for s in summaries}
+    for name, s in by_name.items():
+        iso = by_name.get(f"{name}-isotropic")
+        if iso is None or s["isotropic"]:
+            continue
+        common = [r for r in s["ratios"] if r in iso["ratios"]]
+        if not common:
+            continue
+        r = min(common)
+        e = s["mean_err_p_rms"][s["ratios"].index(r)]
+        ei = iso["mean_err_p_rms"][iso["ratios"].index(r)]
+        lines.append(f"{name}: at l/L_h = {r:.3g} the RMS pressure error with K = kappa l I "
+                     f"is {ei:.3g}, {ei / e:.1f} times the {e:.3g} with the cell problem's K "
+                     f"(anisotropy {s['anisotropy']:.2f}): the anisotropic K is needed"
+                     if ei > 1.5 * e else
+                     f"{name}: at l/L_h = {r:.3g} K = kappa l I gives {ei:.3g} against {e:.3g}")
+    return lines
 
 
 def _answer(s):
     e = s["mean_err_p_rms"]
     shrink = "shrinks" if len(e) > 1 and e[-1] < 0.7 * e[0] else "does not shrink"
     K = "K = kappa l I (cell size only)" if s["isotropic"] else "the cell problem's K"
-    return (f"{s['study']}: with {K}, the RMS pressure error {shrink} from {e[0]:.3g} to "
-            f"{e[-1]:.3g} over l/L_h = {s['ratios'][0]:.3g} ... {s['ratios'][-1]:.3g} "
-            f"(fitted order {s['order_err_p_rms']:.2f}; growth {s['order_err_g_rms']:.2f})")
+    if len(e) == 1:
+        return (f"{s['study']} ({s.get('dim', 2)}D): with {K}, the RMS pressure error is "
+                f"{e[0]:.3g} at l/L_h = {s['ratios'][0]:.3g} (one size: no order)")
+    text = (f"{s['study']} ({s.get('dim', 2)}D): with {K}, the RMS pressure error {shrink} "
+            f"from {e[0]:.3g} to {e[-1]:.3g} over l/L_h = {s['ratios'][0]:.3g} ... "
+            f"{s['ratios'][-1]:.3g} (fitted order {s['order_err_p_rms']:.2f}, over the last "
+            f"halving {s['order_last_err_p_rms']:.2f}; growth {s['order_err_g_rms']:.2f}, "
+            f"{s['order_last_err_g_rms']:.2f})")
+    table = s.get("seed_table")
+    if table:
+        cells = "; ".join(f"{t['l_over_Lh']:.3g}: {t['mean_err_p_rms']:.3g} +- "
+                          f"{t['ci_err_p_rms']:.2g}" for t in table)
+        floor = s.get("floor_l_over_Lh")
+        text += (f". Over {table[0]['n_seeds']} seeds (mean +- 95 % interval) {cells}; "
+                 + (f"it stops shrinking below l/L_h = {floor:.3g} (the randomness floor)"
+                    if floor is not None else
+                    "it still shrinks at the finest size (no floor reached)"))
+    return text
 
 
-def _figures(out, rows, summaries):
+def _figures(out, rows, summaries, suffix="", picture=True):
     try:
         import matplotlib
 
@@ -469,10 +715,10 @@ def _figures(out, rows, summaries):
         ax.legend(fontsize=7)
     fig.suptitle("tissue of cells vs continuum (soft patch, t = tau)")
     fig.tight_layout()
-    path = out / "field_validity_errors.png"
+    path = out / f"field_validity_errors{suffix}.png"
     fig.savefig(path, dpi=120)
     plt.close(fig)
-    return [path] + _picture(out)
+    return [path] + (_picture(out) if picture else [])
 
 
 def _picture(out, l=0.25):

@@ -20,7 +20,8 @@
     studies and their knobs): the error in words for each cell size, tables (with each
     column's meaning in ``STUDY_columns.csv``) and figures of error norms against ``l/L_h``
     with fitted orders. ``cellnet compare tissue --tissue SCENE`` compares your own chain
-    or network scene (network and stiffness field) with the continuum.
+    or network scene (network and stiffness field) with the continuum. ``cellnet compare
+    field [--dim 3] [--set seeds=N]`` runs 2D (3D) tissues against the 2D (3D) continuum.
 ``cellnet plot FILE [-o PNG]``
     Standard figures of a stored run: profiles at six times and the space-time map of the
     pressure (chains, rods), the pressure on the cells (2D tissues), the stress profiles and
@@ -403,12 +404,24 @@ def cmd_compare(args) -> int:
 
 
 def _compare_field(args) -> int:
+    """``cellnet compare field [--dim 3] [--set studies=[...]] [--set seeds=8] [--set n=N]``."""
     from homogenisation.field_validity import run_field_study
 
-    report = run_field_study(args.output, quick=args.quick)
+    try:
+        params = {}
+        for item in args.set or []:
+            key, sep, text = item.partition("=")
+            if key not in ("studies", "seeds", "n") or not sep:
+                raise ValueError(f"--set: the field study takes studies=[...], seeds=N or "
+                                 f"n=N, got {item!r}")
+            params[key] = json.loads(text) if text[:1] in "[0123456789" else [text]
+        report = run_field_study(args.output, quick=args.quick, dim=args.dim, **params)
+    except ValueError as exc:
+        print(f"cellnet compare: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if not args.quiet:
-        for s in report["summaries"]:
-            print(s["answer"])
+        for line in report["answers"]:
+            print(line)
         print("wrote " + ", ".join(str(f) for f in report["files"]))
     return EXIT_OK
 
@@ -585,6 +598,8 @@ def _parser(with_studies=False):
     compare.add_argument("--tissue", metavar="SCENE",
                          help="tissue study: a chain or network scene (name or TOML file)")
     compare.add_argument("--axis", type=int, help="tissue study: axis of the stiffness field")
+    compare.add_argument("--dim", type=int, choices=(2, 3), default=2,
+                         help="field study: 2D or 3D tissues")
     compare.add_argument("-q", "--quiet", action="store_true")
     plot = sub.add_parser("plot", help="standard figures of a stored run")
     plot.add_argument("file", help="HDF5 file written by cellnet run")

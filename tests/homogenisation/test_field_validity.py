@@ -50,3 +50,44 @@ def test_unknown_kind_and_scene_keys_are_refused():
         FV.field_validity_study("triangle")
     with pytest.raises(ValueError, match="scene: unknown"):
         FV.field_validity_study("rectangle", scene=dict(colour=1))
+
+
+def test_cuboid_tissue_and_its_cell_problem():
+    """Bricks a x b x c: the bounded box has the perimeter as outer area and the cell volume
+    per cell; the periodic cell problem gives kappa diag(a, b, c) (flux A/d per wall)."""
+    sides = FV.brick_sides(1.0, 4.0)
+    assert np.prod(sides) == pytest.approx(1.0) and sides[0] == pytest.approx(4 * sides[1])
+    net = FV.cuboid_tissue((2, 3, 4), (1.0, 2.0, 0.5))
+    assert net.volume.sum() == pytest.approx(2 * 6 * 2)
+    assert net.outer_area.sum() == pytest.approx(2 * (2 * 6 + 6 * 2 + 2 * 2))
+    K, _ = FV.tissue_permeability("brick", aspect=4.0)
+    assert np.allclose(K, np.diag(sides), atol=1e-12)
+    assert FV.tissue_network("brick", FV.brick_ratios((2,))[0]).n_cells == 2 * 8 * 8
+
+
+def test_3d_bricks_need_the_anisotropic_K():
+    """3D, bricks 4:1 (K anisotropy 4): with the cell problem's K the error shrinks from
+    l/L_h = 0.79 to 0.40, and at 0.40 it is about half the error with K = kappa l I."""
+    ratios = FV.brick_ratios((1, 2))
+    rows, s = FV.field_validity_study("brick", ratios, n=6, rtol=1e-6)
+    iso_rows, _ = FV.field_validity_study("brick", ratios, n=6, rtol=1e-6, isotropic=True)
+    e = [r["err_p_rms"] for r in rows]
+    assert s["dim"] == 3 and s["anisotropy"] == pytest.approx(4.0)
+    assert e[1] < 0.2 * e[0]
+    assert iso_rows[1]["err_p_rms"] > 1.5 * e[1]
+    assert all(abs(r["water_balance_error"]) < 1e-10 for r in rows)
+
+
+def test_seed_statistics_and_floor():
+    """Student-t half-width and the floor rule on made-up rows (independent of the study)."""
+    rows = [dict(l_over_Lh=r, n_cells=10, err_p_rms=v, err_p=v, err_g_rms=v, err_g=v)
+            for r, vals in ((0.5, (4.0, 6.0)), (0.25, (1.9, 2.1)), (0.125, (1.8, 2.2)))
+            for v in vals]
+    table = FV.seed_statistics(rows)
+    assert [t["l_over_Lh"] for t in table] == [0.5, 0.25, 0.125]
+    # n = 2: t_{0.975, 1} = 12.706, sd = sqrt(2), half-width 12.706 sqrt(2)/sqrt(2)
+    assert table[0]["mean_err_p"] == pytest.approx(5.0)
+    assert table[0]["ci_err_p"] == pytest.approx(12.7062, rel=1e-4)
+    assert FV.randomness_floor(table) == 0.5  # 5 -> 2 is within the wide n = 2 intervals
+    tight = [dict(t, ci_err_p_rms=0.01) for t in table]
+    assert FV.randomness_floor(tight) == 0.25  # 5 -> 2 shrinks, 2 -> 2 does not
