@@ -256,9 +256,9 @@ def _run_field(mesh, K, scene, dim, rtol):
                        K=K, k=scene["k"], psi_star=scene["psi_star"])
     forced = integrate.FORCE_SOLVER
     if dim == 3 and forced is None:
-        # the direct solver on tetrahedra: the network rule's AMG-CG above 3000 nodes
-        # converges slowly on this matrix (anisotropic K, negative couplings): 16.6 s against
-        # 4.0 s for the LDL^T on 4913 nodes (loaded machine, the same 46 steps)
+        # the direct solver on tetrahedra, not the network rule's AMG-CG above 3000 nodes:
+        # level in CPU time on 4913 nodes (1.9-2.4 s against 2.6 s, the same 25 steps,
+        # loaded machine), and a run on AMG-CG of 35937 nodes held 8 GB after 5 minutes
         integrate.FORCE_SOLVER = "ldl"
     try:
         res = f.simulate((0.0, scene["t_end"]), strain0=scene["strain0"], rtol=rtol,
