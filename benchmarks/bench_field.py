@@ -60,12 +60,12 @@ def build(n_nodes, split=None):
     seconds of the mesh generation and of the field's setup (assembly, boundary, conductance
     list)."""
     P = PROBLEM
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     m = int(np.ceil(np.sqrt(n_nodes)))
     g = np.linspace(0.0, P["side"], m)
     mesh = meshes.rectangle(g, g)
     c = P["side"] / 2
-    t_mesh = time.perf_counter()
+    t_mesh, cpu_mesh = time.perf_counter(), time.process_time()
 
     def stiffness(x):
         return 1.0 - P["eta"] * np.exp(-((x[:, 0] - c) ** 2 + (x[:, 1] - c) ** 2) / P["width2"])
@@ -74,7 +74,8 @@ def build(n_nodes, split=None):
                            K=np.array(P["K"]), k=P["k"], psi_star=P["psi_star"],
                            boundary={"left": ("robin", P["k_out"], P["psi_out"])})
     if split is not None:
-        split.update(mesh_s=t_mesh - start, field_setup_s=time.perf_counter() - t_mesh)
+        split.update(mesh_s=t_mesh - start, field_setup_s=time.perf_counter() - t_mesh,
+                     mesh_cpu_s=cpu_mesh - cpu, field_setup_cpu_s=time.process_time() - cpu_mesh)
     return field
 
 

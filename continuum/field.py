@@ -57,8 +57,10 @@ per stage) on the free nodes. It integrates the volumes themselves, so the water
 (volume change of the free nodes against the water exchanged through Robin, Dirichlet and
 bulk terms) holds to round-off; ``stats["water_balance_error"]`` reports it.
 
-Written by hand (not in scikit-fem): the elimination of Dirichlet nodes into outer
-conductances, the conversion of the stiffness matrix to a conductance list, the Dirichlet
+Written by hand (not in scikit-fem): the P1 stiffness and lumped mass for a ``K``
+constant per element (:func:`_p1_stiffness`, the same sums vectorised, a little cheaper
+and without per-quadrature-point copies; a callable ``K`` still goes through scikit-fem), the
+elimination of Dirichlet nodes into outer conductances, the conversion of the stiffness matrix to a conductance list, the Dirichlet
 nodes' closed-form states and the Newton solve of the elastic steady state (the network's
 own Newton is tied to its positive-conductance checks). scikit-fem assembles every integral.
 
@@ -293,6 +295,34 @@ def _warm_up():
     return _COMPILE["network"]
 
 
+def _p1_stiffness(mesh, K):
+    """P1 stiffness ``int K grad phi_j . grad phi_i`` for ``K`` constant per element
+    (``(dim, dim, n_el)``) and the lumped mass ``|e|/(dim + 1)`` per vertex, in closed form.
+
+    What scikit-fem's ``asm`` computes, vectorised over the elements and summed by scipy's
+    COO-to-CSR conversion, without the quadrature-point copies of ``K`` and positions:
+    0.19 s against 0.25 s of CPU time for 10^5 nodes (2D, after a warm-up call).
+    """
+    p, t = mesh.p, mesh.t
+    d, n_el = t.shape[0] - 1, t.shape[1]
+    B = np.stack([p[:, t[k]] - p[:, t[0]] for k in range(1, d + 1)], axis=-1)  # (d, n_el, d)
+    B = np.moveaxis(B, 1, 0)  # (n_el, d coords, d edges)
+    vol = np.abs(np.linalg.det(B)) / (2.0 if d == 2 else 6.0)
+    # gradients of the barycentric coordinates: rows of B^-1 for vertices 1..d, minus their
+    # sum for vertex 0
+    inv = np.linalg.inv(B)  # (n_el, d edges, d coords)
+    grads = np.concatenate([-inv.sum(axis=1, keepdims=True), inv], axis=1)  # (n_el, d+1, d)
+    Kg = grads @ np.moveaxis(K, -1, 0)  # (K grad phi_a)^T per element (K symmetric)
+    local = (Kg @ np.swapaxes(grads, 1, 2)) * vol[:, None, None]
+    rows = np.broadcast_to(t.T[:, :, None], local.shape).ravel()
+    cols = np.broadcast_to(t.T[:, None, :], local.shape).ravel()
+    n = p.shape[1]
+    S = sp.coo_matrix((local.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+    m = np.bincount(t.ravel(), weights=np.repeat(vol / (d + 1), d + 1).reshape(n_el, d + 1)
+                    .T.ravel(), minlength=n)
+    return S, m
+
+
 class HydraulicField:
     """The hydraulic continuum on a triangle or tetrahedron mesh (see the module docstring).
 
@@ -352,9 +382,13 @@ class HydraulicField:
         conditions = _parse_boundary(boundary, self.mesh)
 
         self._element = ElementTriP1() if self.dim == 2 else ElementTetP1()
-        basis = Basis(self.mesh, self._element, intorder=2 if callable(K) else 1)
-        x_q = np.moveaxis(basis.mapping.F(basis.X), 0, -1)  # (n_el, n_q, dim)
-        self.K_q = _permeability_at(K, self.dim, x_q, self.mesh.nelements, x_q.shape[1])
+        if callable(K):  # sampled at the quadrature points, scikit-fem's assembly
+            basis = Basis(self.mesh, self._element, intorder=2)
+            x_q = np.moveaxis(basis.mapping.F(basis.X), 0, -1)  # (n_el, n_q, dim)
+            self.K_q = _permeability_at(K, self.dim, x_q, self.mesh.nelements, x_q.shape[1])
+        else:  # one tensor per element: the closed form (_p1_stiffness)
+            basis = None
+            self.K_q = _permeability_at(K, self.dim, None, self.mesh.nelements, 1)
         self.stiffness, self.node_volume = self._assemble(basis)
         self._setup_boundary(conditions)
 
@@ -371,9 +405,12 @@ class HydraulicField:
         def unit(v, w):
             return v
 
-        S = asm(darcy, basis, K=self.K_q).tocsr()
+        if basis is None:  # K constant on each element: the closed form
+            S, m = _p1_stiffness(self.mesh, self.K_q[:, :, :, 0])
+        else:
+            S = asm(darcy, basis, K=self.K_q).tocsr()
+            m = asm(unit, basis)
         S = 0.5 * (S + S.T)  # exact symmetry of the assembled sums
-        m = asm(unit, basis)
         return S.tocsr(), np.asarray(m, dtype=float)
 
     def _part_measure(self, part):

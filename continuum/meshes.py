@@ -205,7 +205,18 @@ def _box_parts(mesh, bounds):
         tol = 1e-10 * (hi - lo)
         parts[names[axis][0]] = lambda x, a=axis, v=lo, e=tol: np.abs(x[a] - v) < e
         parts[names[axis][1]] = lambda x, a=axis, v=hi, e=tol: np.abs(x[a] - v) < e
-    return mesh.with_boundaries(parts)
+    return _same_topology(mesh, mesh.with_boundaries(parts))
+
+
+def _same_topology(source, mesh):
+    """``mesh`` (a copy of ``source`` with named parts) given the facets ``source`` already
+    built: scikit-fem's copy builds them again (a sort of all facets, a second or more at
+    10^5 nodes)."""
+    if mesh.t.shape == source.t.shape and np.array_equal(mesh.t, source.t):
+        for name in ("_facets", "_t2f", "_f2t"):
+            if name in vars(source):
+                setattr(mesh, name, getattr(source, name))
+    return mesh
 
 
 def disc(radius=1.0, *, refinements=4, centre=(0.0, 0.0)):
