@@ -215,7 +215,7 @@ def _bdf_with_timeout(field, rtol, timeout):
         proc.join()
 
 
-def timing_only(field, rtol, repeat, out, t_setup, methods, bdf_timeout=300.0):
+def timing_only(field, rtol, repeat, out, t_setup, methods, bdf_timeout=240.0):
     """Each method once at one tolerance (large sizes, where a reference is too costly);
     BDF in a child process with a time limit (recorded as not finished when it runs out)."""
     runs = {}
@@ -272,7 +272,7 @@ def main(argv=None):
     ap.add_argument("--superlu", default="1e-4,1e-6", help="rtols of rodas4-superlu")
     ap.add_argument("--at-methods", default="rodas4,rodas4-superlu,BDF",
                     help="methods of an --at run")
-    ap.add_argument("--bdf-timeout", type=float, default=300.0,
+    ap.add_argument("--bdf-timeout", type=float, default=240.0,
                     help="an --at run of BDF is given up after this many seconds (recorded)")
     ap.add_argument("--at", type=float, default=None,
                     help="timing only: one run of each method at this rtol, no reference; "

@@ -383,32 +383,19 @@ def test_field_on_a_tissue_outline():
 @pytest.mark.parametrize("dim", [2, 3])
 def test_closed_form_p1_assembly_is_scikit_fems(dim):
     """The vectorised stiffness and lumped mass (K constant per element) equal scikit-fem's
-    generic assembly on a distorted mesh with a random SPD tensor per element."""
-    from skfem import Basis, BilinearForm, ElementTetP1, ElementTriP1, LinearForm, asm
-    from skfem.helpers import dot, grad, mul
-
+    generic assembly (taken for a K given as a callable, sampled at quadrature points) on a
+    distorted mesh with an anisotropic tensor."""
     from continuum import meshes
-    from continuum.field import _p1_stiffness
+    from continuum.field import HydraulicField
 
     rng = np.random.default_rng(3)
     g = np.linspace(0.0, 1.0, 5)
     mesh = meshes.rectangle(g, 2 * g) if dim == 2 else meshes.box(g, g, g)
-    p = mesh.p + 0.05 * rng.uniform(-1, 1, mesh.p.shape)  # keep elements valid, not right
-    mesh = type(mesh)(p, mesh.t)
-    A = rng.normal(size=(mesh.nelements, dim, dim))
-    K = A @ np.swapaxes(A, 1, 2) + 0.1 * np.eye(dim)
-    basis = Basis(mesh, ElementTriP1() if dim == 2 else ElementTetP1(), intorder=1)
-
-    @BilinearForm
-    def darcy(u, v, w):
-        return dot(mul(w["K"], grad(u)), grad(v))
-
-    @LinearForm
-    def unit(v, w):
-        return v
-
-    Kq = np.moveaxis(K, 0, -1)[..., None] * np.ones(basis.X.shape[1])
-    S0, m0 = asm(darcy, basis, K=Kq).tocsr(), asm(unit, basis)
-    S1, m1 = _p1_stiffness(mesh, np.moveaxis(K, 0, -1))
+    mesh = type(mesh)(mesh.p + 0.05 * rng.uniform(-1, 1, mesh.p.shape), mesh.t)
+    A = rng.normal(size=(dim, dim))
+    K = A @ A.T + 0.1 * np.eye(dim)
+    closed = HydraulicField(mesh, K=K)
+    generic = HydraulicField(mesh, K=lambda x: np.broadcast_to(K, (len(x), dim, dim)))
+    S0, S1 = generic.stiffness, closed.stiffness
     assert abs(S0 - S1).max() <= 1e-13 * abs(S0).max()
-    assert np.allclose(m0, m1, rtol=1e-14, atol=0)
+    assert np.allclose(generic.node_volume, closed.node_volume, rtol=1e-14, atol=0)

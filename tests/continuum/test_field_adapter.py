@@ -131,3 +131,24 @@ def test_cellnet_export_writes_the_mesh_with_nodal_fields(tmp_path):
         # the turgor is E times the volume strain (E = 1 in the 3D scene)
         if name == "f3":
             assert np.allclose(pd["pressure"], pd["volume_strain"])
+
+
+def test_field_run_opens_in_xarray_with_named_dimensions(tmp_path):
+    """The stored field run names its axes: time (a coordinate of the output times), node,
+    axis, element, element_vertex; no phony dimensions, values as h5py reads them."""
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    scene = tmp_path / "f.toml"
+    scene.write_text(SCENE)
+    out = tmp_path / "f.h5"
+    assert main(["run", str(scene), "-o", str(out), "--no-plot", "-q"]) == EXIT_OK
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert not [d for d in ds.sizes if str(d).startswith("phony")]
+        assert ds.sizes["time"] == 3 and ds.sizes["node"] == 13 * 7
+        assert ds.sizes["element"] == 2 * 12 * 6 and ds.sizes["element_vertex"] == 3
+        assert ds["pressure"].dims == ("time", "node")
+        assert ds["points"].dims == ("node", "axis")
+        assert ds["elements"].dims == ("element", "element_vertex")
+        with h5py.File(out, "r") as f:
+            assert np.array_equal(ds["pressure"].values, f["pressure"][...])
+            assert np.array_equal(ds["time"].values, f["t"][...])

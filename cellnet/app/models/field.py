@@ -223,19 +223,26 @@ def compute(scene, field, context):
 
 
 def datasets(scene, outcome, stored):
-    """Output times, the mesh and the asked nodal fields (time, node)."""
+    """Output times, the mesh and the asked nodal fields (time, node).
+
+    Every dataset names its axes as netCDF dimensions (``time``, whose coordinate holds the
+    output times, ``node``, ``axis``, ``element``, ``element_vertex``), so the file opens in
+    xarray with ``engine="h5netcdf"``."""
     res, out = outcome.result, {}
     field = outcome.tissue
     out["points"] = (np.ascontiguousarray(field.x), "L_h", "mesh node coordinates (node, dim)",
-                     False)
+                     False, ("node", "axis"))
     out["elements"] = (np.ascontiguousarray(field.mesh.t.T), "1",
-                       "node indices of each triangle/tetrahedron (element, dim + 1)", False)
+                       "node indices of each triangle/tetrahedron (element, dim + 1)", False,
+                       ("element", "element_vertex"))
     out["node_volume"] = (field.node_volume, "L_h^dim", "lumped reference volume per node",
-                          False)
+                          False, ("node",))
     if res is not None:
-        out["t"] = (res.t, "tau", "output time", True)
+        out["time"] = (res.t, "tau", "output time (the coordinate of the time dimension)",
+                       True, ("time",))
+        out["t"] = (res.t, "tau", "output time", True, ("time",))
         for name in scene["output"]["fields"]:
-            out[name] = (getattr(res, name), *_UNITS[name], True)
+            out[name] = (getattr(res, name), *_UNITS[name], True, ("time", "node"))
     return out, {}
 
 
