@@ -64,6 +64,15 @@ Measured (default scene, ``rtol = 1e-8``; RMS pressure error ``err_p_rms``)
   about 9.5 from three periodic samples, spread 0.08), ``1/2 ... 1/8``: 3.0e-2, 1.4e-2,
   8.9e-3, order 0.9 (random cells: first order, the seeds agree within 15 %); with
   ``K = kappa l I``: 0.11, 0.12, 0.12, no convergence.
+
+3D (:data:`SOFT_PATCH_3D`, ``rtol = 1e-6``, octant reference ``n = 12``)
+-------------------------------------------------------------------------
+- bricks 4:1, ``l/L_h = 0.397, 0.198, 0.099`` (128, 1024, 8192 cells): 3.6e-2, 1.7e-2,
+  4.5e-3, order 1.95 over the last halving (1.5 over the three; two cells along x at the
+  coarsest); growth 6.7e-3, 3.5e-3, 9.2e-4 (1.92); reference error bound 4e-3 (max norm).
+  With ``K = kappa l I``: 8.2e-2, 9.0e-2, 9.1e-2, no convergence (20 times worse at 0.099);
+- bounded stretched 3D Voronoi tissues (aspect 4, ``K`` anisotropy about 8), seeds 0 and
+  1: 0.21 at ``l/L_h = 1/2`` (64 cells, most on the boundary), 2.8e-2 at 1/4 (512 cells).
 """
 from __future__ import annotations
 
