@@ -23,6 +23,16 @@ work splits as:
 The hierarchy is rebuilt only when ``c`` leaves ``[1/drift, drift]`` (the caller's rule: the
 time loop returns a status, Python rebuilds and resumes).
 
+Cell order: the hierarchy works on the cells renumbered by reverse Cuthill-McKee
+(``order``, the last of :attr:`Hierarchy.arrays`); :func:`pcg` takes and returns vectors in
+the caller's numbering and permutes them itself. Voronoi tissues number their cells in the
+random order of their seeds, so the neighbours of a cell lie anywhere in memory; in the
+bandwidth-reducing order the Gauss-Seidel sweeps and products read nearby entries, and the
+sweeps, which follow the order, also smooth better. Measured side by side on a 3D Voronoi
+tissue of 10^5 cells (idle 2-core machine): 24 ms instead of 35 ms per CG iteration and 10
+instead of 12 iterations (1.7x per solve); at 10^4 cells the iteration costs the same (it
+fits in cache) and 8 instead of 10 iterations are needed.
+
 Stopping rule and water balance: see :func:`pcg`.
 """
 from __future__ import annotations
@@ -86,10 +96,14 @@ class Hierarchy:
     s_ref : (n,) array
         Positive diagonal shift the hierarchy is built for (volume / (time pressure)).
 
+    All arrays of the hierarchy are in the reverse Cuthill-McKee numbering of the cells
+    (``order[k]`` is the cell of row ``k``) except the vectors :func:`pcg` and
+    :func:`amg_update` take, which are in the caller's.
+
     Attributes
     ----------
     arrays : tuple
-        What :func:`amg_update` and :func:`pcg` take, in their order (``lv_n`` ... ``chol``).
+        What :func:`amg_update` and :func:`pcg` take, in their order (``lv_n`` ... ``order``).
     levels : int
         Number of levels.
     complexity : float
@@ -102,7 +116,12 @@ class Hierarchy:
         s_ref = np.asarray(s_ref, dtype=np.float64)
         if s_ref.shape != (n,) or not np.all(s_ref > 0):
             raise ValueError("s_ref: expected n positive shifts")
-        neg_lap, degree = laplacian_parts(np.asarray(edges), np.asarray(cond, float), n)
+        edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+        order = cell_order(edges, n)
+        rank = np.empty(n, dtype=np.int64)
+        rank[order] = np.arange(n)
+        edges, s_ref = rank[edges], s_ref[order]
+        neg_lap, degree = laplacian_parts(edges, np.asarray(cond, float), n)
         A0 = neg_lap.copy()
         A0.data[_diag_positions(A0)] += s_ref
         # 'local' (Gershgorin) weighting of the prolongation smoother: pyamg's default
@@ -156,7 +175,7 @@ class Hierarchy:
         self.complexity = float(a_dat[-1] / a_dat[1])
         self.arrays = (lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A_S, A_diag, degree,
                        p_ip, p_dat, P_ptr, P_ind, P_dat, v_off, np.empty(v_off[-1]),
-                       np.empty(v_off[-1]), np.empty(v_off[-1]), np.empty((nc, nc)))
+                       np.empty(v_off[-1]), np.empty(v_off[-1]), np.empty((nc, nc)), order)
         self.n = n
 
     def update(self, s):
@@ -168,10 +187,21 @@ class Hierarchy:
         """``A^{-1} b`` by :func:`pcg` to ``max|r| <= tol``: ``(x, iterations)``, -1 if not converged."""
         n = self.n
         x = np.empty(n)
-        work = np.empty((4, n))
+        work = np.empty((6, n))
         it = pcg(np.asarray(b, dtype=np.float64), x, float(tol), int(maxiter), work,
                  *self.arrays)
         return x, it
+
+
+def cell_order(edges, n):
+    """Reverse Cuthill-McKee order of the cells (scipy.sparse.csgraph): ``order[k]`` is the
+    cell numbered ``k``, so that cells sharing a wall get nearby numbers."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    adjacency = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])),
+                              shape=(n, n)).tocsr()
+    return reverse_cuthill_mckee(adjacency + adjacency.T,
+                                 symmetric_mode=True).astype(np.int64)
 
 
 @njit(cache=True)
@@ -196,8 +226,9 @@ def _cholesky(a):
 
 @njit(cache=True)
 def amg_update(s, c, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A_S, A_diag, degree,
-               p_ip, p_dat, P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol):
-    """The hierarchy's operators for the diagonal shift ``s`` of this step.
+               p_ip, p_dat, P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol, order):
+    """The hierarchy's operators for the diagonal shift ``s`` of this step (``s`` in the
+    caller's numbering of the cells).
 
     Fine level: ``A_0 = diag(s) - L`` exactly. Coarse levels: ``L_l + c S_l`` (``c`` the
     shift's drift factor ``sum(s)/sum(s_ref)``). The coarsest level is factorised (dense
@@ -205,7 +236,7 @@ def amg_update(s, c, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A_S, A_diag, d
     """
     n = lv_n[0]
     for i in range(n):
-        A_dat[A_diag[i]] = degree[i] + s[i]
+        A_dat[A_diag[i]] = degree[i] + s[order[i]]
     for k in range(a_dat[1], a_dat[lv_n.size]):
         A_dat[k] = A_L[k] + c * A_S[k]
     last = lv_n.size - 1
@@ -244,7 +275,8 @@ def _residual(ptr, ind, dat, x, b, r):
 @njit(cache=True)
 def vcycle(b, z, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A_S, A_diag, degree,
            p_ip, p_dat, P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol):
-    """``z = B b``, one V-cycle from a zero guess (symmetric positive definite ``B``)."""
+    """``z = B b``, one V-cycle from a zero guess (symmetric positive definite ``B``;
+    ``b`` and ``z`` in the hierarchy's numbering)."""
     nl = lv_n.size
     Bv[:lv_n[0]] = b
     for l in range(nl - 1):
@@ -329,7 +361,7 @@ def _max_abs(a):
 
 @njit(cache=True)
 def pcg(b, x, tol, maxiter, work, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A_S, A_diag,
-        degree, p_ip, p_dat, P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol):
+        degree, p_ip, p_dat, P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol, order):
     """Solve ``A x = b`` (the fine level of the hierarchy) by V-cycle-preconditioned CG.
 
     Stops when ``max_i |r_i| <= tol`` (``r = b - A x``, the recursive residual), from a zero
@@ -343,20 +375,24 @@ def pcg(b, x, tol, maxiter, work, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A
     Error bound: ``A = diag(s) + (-L)`` is strictly diagonally dominant by ``s`` (an M-matrix),
     so ``max|x - x*| <= max|r| / min(s)``; the caller picks ``tol`` from it.
 
-    ``work`` is (4, n) scratch. Returns the number of iterations, or -1 if ``maxiter`` was
-    reached (``x`` then holds the last iterate).
+    ``b`` and ``x`` are in the caller's numbering of the cells; the iteration runs in the
+    hierarchy's (``order``). ``work`` is (6, n) scratch. Returns the number of iterations, or
+    -1 if ``maxiter`` was reached (``x`` then holds the last iterate).
     """
     n = b.size
     r = work[0]
     z = work[1]
     p = work[2]
     q = work[3]
+    xo = work[4]  # x and b in the hierarchy's numbering
+    bo = work[5]
     ptr = A_ptr[a_ip[0]:a_ip[1]]
     ind = A_ind[a_dat[0]:a_dat[1]]
     dat = A_dat[a_dat[0]:a_dat[1]]
     for i in range(n):
-        x[i] = 0.0
-        r[i] = b[i]
+        xo[i] = 0.0
+        bo[i] = b[order[i]]
+        r[i] = bo[i]
     it = 0
     if _max_abs(r) > tol:
         vcycle(r, z, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A_S, A_diag, degree,
@@ -374,7 +410,7 @@ def pcg(b, x, tol, maxiter, work, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A
                 q[i] = acc
             alpha = rz / _dot(p, q)
             for i in range(n):
-                x[i] += alpha * p[i]
+                xo[i] += alpha * p[i]
                 r[i] -= alpha * q[i]
             if _max_abs(r) <= tol:
                 converged = True
@@ -387,9 +423,11 @@ def pcg(b, x, tol, maxiter, work, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A
             for i in range(n):
                 p[i] = z[i] + beta * p[i]
         if not converged:
+            for i in range(n):
+                x[order[i]] = xo[i]
             return -1
     # water: make the residual sum vanish (see the docstring)
-    _residual(ptr, ind, dat, x, b, r)
+    _residual(ptr, ind, dat, xo, bo, r)
     rsum = 0.0
     ssum = 0.0
     for i in range(n):
@@ -397,5 +435,5 @@ def pcg(b, x, tol, maxiter, work, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A
         ssum += dat[A_diag[i]] - degree[i]
     shift = rsum / ssum
     for i in range(n):
-        x[i] += shift
+        x[order[i]] = xo[i] + shift
     return it

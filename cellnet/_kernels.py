@@ -726,7 +726,7 @@ NetworkAMGProblem = namedtuple("NetworkAMGProblem", [
     "edges", "cond", "P", "osm_conserved", "green", "jac", "coef", "psi", "RV", "RG", "Q",
     "u", "b", "x", "cg_work", "rtol", "atol", "eta", "maxiter", "drift", "info", "finfo",
     "lv_n", "a_ip", "a_dat", "A_ptr", "A_ind", "A_dat", "A_L", "A_S", "A_diag", "degree",
-    "p_ip", "p_dat", "P_ptr", "P_ind", "P_dat", "v_off", "X", "Bv", "Rv", "chol"])
+    "p_ip", "p_dat", "P_ptr", "P_ind", "P_dat", "v_off", "X", "Bv", "Rv", "chol", "order"])
 AMG_OK = 0
 AMG_REBUILD = 1
 AMG_FAILED = 2
@@ -1238,11 +1238,12 @@ def network_amg_setup(p, V, G, sigma):
     smin = np.inf
     dmax = 0.0
     wmin = np.inf
+    for k in range(n):  # the hierarchy's degree is in its own numbering (p.order)
+        dmax = max(dmax, p.coef[NCF_S, p.order[k]] + p.degree[k])
     for i in range(n):
         si = p.coef[NCF_S, i]
         total += si
         smin = min(smin, si)
-        dmax = max(dmax, si + p.degree[i])
         W = p.coef[NCF_W, i]
         w = W * (p.atol + p.rtol * abs(V[i]))
         m = abs(p.coef[NCF_M, i])
@@ -1255,7 +1256,7 @@ def network_amg_setup(p, V, G, sigma):
         return False
     if not amg_update(p.coef[NCF_S], c, p.lv_n, p.a_ip, p.a_dat, p.A_ptr, p.A_ind, p.A_dat,
                       p.A_L, p.A_S, p.A_diag, p.degree, p.p_ip, p.p_dat, p.P_ptr, p.P_ind,
-                      p.P_dat, p.v_off, p.X, p.Bv, p.Rv, p.chol):
+                      p.P_dat, p.v_off, p.X, p.Bv, p.Rv, p.chol, p.order):
         p.info[0] = AMG_REBUILD
         return False
     p.finfo[0] = smin
@@ -1308,20 +1309,23 @@ def network_amg_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
     b = p.b
     u = p.u
     stage_rhs_reduce(jac, p.coef, RV, RG, Q, b)
-    # b += L (wG Q) with -L the fine level's Laplacian part (CSR rows of the V-cycle)
+    # b += L (wG Q) with -L the fine level's Laplacian part (CSR rows of the V-cycle, in
+    # the hierarchy's numbering: row k is cell p.order[k])
     for i in range(n):
         u[i] = jac[NJ_WG, i] * Q[i]
+    order = p.order
     bmax = 0.0
-    for i in range(n):
+    for k in range(n):
+        i = order[k]
         acc = b[i]
-        for k in range(p.A_ptr[i], p.A_ptr[i + 1]):
-            acc -= p.A_L[k] * u[p.A_ind[k]]
+        for q in range(p.A_ptr[k], p.A_ptr[k + 1]):
+            acc -= p.A_L[q] * u[order[p.A_ind[q]]]
         b[i] = acc
         bmax = max(bmax, abs(acc))
     tol = max(p.finfo[2], 16.0 * 2.220446049250313e-16 * p.finfo[1] * bmax / p.finfo[0])
     it = pcg(b, p.x, tol, p.maxiter, p.cg_work, p.lv_n, p.a_ip, p.a_dat, p.A_ptr, p.A_ind,
              p.A_dat, p.A_L, p.A_S, p.A_diag, p.degree, p.p_ip, p.p_dat, p.P_ptr, p.P_ind,
-             p.P_dat, p.v_off, p.X, p.Bv, p.Rv, p.chol)
+             p.P_dat, p.v_off, p.X, p.Bv, p.Rv, p.chol, p.order)
     p.info[2] += 1
     if it < 0:
         p.info[0] = AMG_FAILED
@@ -1347,23 +1351,24 @@ def network_amg_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, 
                           h_min, t_eval, i_out, out_V, out_G, max_steps, counters, A, C, M,
                           gamma, fixed_step, checkpoint_steps, coef, eta, maxiter, drift, info,
                           finfo, lv_n, a_ip, a_dat, A_ptr, A_ind, A_dat, A_L, A_S, A_diag,
-                          degree, p_ip, p_dat, P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol):
+                          degree, p_ip, p_dat, P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol,
+                          order):
     """The Rodas4 time loop on a general network with AMG-preconditioned CG, compiled.
 
     :func:`rodas_integrate` with a :data:`NetworkAMGProblem`. ``coef`` (N_NCF, n) is the
     caller's (after a ``STATUS_AMG_REBUILD`` return its row ``NCF_S`` holds the shift the
     new hierarchy is to be built for); ``eta, maxiter, drift`` the solve fraction, the CG
     iteration limit and the hierarchy's drift limit; ``info, finfo`` as in
-    :data:`NetworkAMGProblem`; ``lv_n ... chol`` are :attr:`cellnet._amg.Hierarchy.arrays`.
+    :data:`NetworkAMGProblem`; ``lv_n ... order`` are :attr:`cellnet._amg.Hierarchy.arrays`.
     Arguments and returns otherwise as :func:`rodas_integrate`.
     """
     n = V.size
     problem = NetworkAMGProblem(edges, cond, P, osm_conserved, green, np.empty((N_NJ, n)),
                                 coef, np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-                                np.empty(n), np.empty(n), np.empty(n), np.empty((4, n)), rtol,
+                                np.empty(n), np.empty(n), np.empty(n), np.empty((6, n)), rtol,
                                 atol, eta, maxiter, drift, info, finfo, lv_n, a_ip, a_dat,
                                 A_ptr, A_ind, A_dat, A_L, A_S, A_diag, degree, p_ip, p_dat,
-                                P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol)
+                                P_ptr, P_ind, P_dat, v_off, X, Bv, Rv, chol, order)
     return rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out,
                            out_V, out_G, V, False, max_steps, counters, A, C, M, gamma,
                            fixed_step, checkpoint_steps)

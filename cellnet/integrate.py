@@ -75,11 +75,15 @@ FORCE_SOLVER = None
 #: of the error control's unit ``atol + rtol |y|`` (a bound through the residual, see
 #: :func:`cellnet._kernels.network_amg_setup`). The Rodas4 combination and its error estimate
 #: mix the six stages with coefficients whose sum of magnitudes times gamma is ~40, so a
-#: fraction of 1e-4 leaves each step's solution and error estimate within ~0.4 % of the
-#: tolerance: below what the controller can see (a step is accepted at err <= 1). Measured in
-#: ``benchmarks/bench_network.py`` (workprecision): the error at each rtol is that of the
-#: direct solver. A tighter fraction costs ~one CG iteration per decade.
-AMG_SOLVE_FRACTION = 1e-4
+#: fraction of 1e-3 leaves each step's solution and error estimate within ~4 % of the
+#: tolerance: below what the controller can see (a step is accepted at err <= 1). Measured on
+#: a 3D Voronoi tissue of 10^4 cells, one tau at rtol 1e-6 against the direct solver's run
+#: (max relative volume error against rtol 1e-9: direct 4.7556e-8): fraction 1e-4 gives
+#: 4.7555e-8 with 5.18 CG iterations per solve, 1e-3 gives 4.7517e-8 with 4.54, 1e-2 gives
+#: 4.795e-8 (+0.8 %) with 3.89, the same 35 steps each; 1e-3 keeps the error that of the
+#: direct solver to 0.1 % of itself. ``benchmarks/bench_network.py`` (workprecision) checks it
+#: at every rtol. Each decade tighter costs ~0.6 CG iterations per solve.
+AMG_SOLVE_FRACTION = 1e-3
 #: CG iterations after which a stage solve counts as failed (typically 3-10 are needed); the
 #: run then raises :class:`LinearSolveError`, naming the time.
 AMG_MAXITER = 200
