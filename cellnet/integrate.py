@@ -44,19 +44,20 @@ from . import _ldl
 #: factorisation is redone every step (:mod:`cellnet._ldl`), or, above the sizes below, CG
 #: preconditioned by a compiled smoothed-aggregation V-cycle (:mod:`cellnet._amg`). Fitted on
 #: one tau of the network model at rtol 1e-6 (``benchmarks/bench_network.py``, runs study;
-#: benchmarks/README.md, network section), both paths side by side in one process on the
-#: loaded 2-core machine (wall times):
+#: benchmarks/README.md, network section), each run in its own process on the idle 2-core
+#: machine, the supernodal LDL^T against AMG-CG with the cells in reverse Cuthill-McKee order
+#: (wall times, direct / AMG):
 #:
-#: - 3D: 3D Voronoi 1 000 cells LDL^T 1.58 s, AMG 1.96-2.23 s; cubic 2 744 cells LDL^T
-#:   2.37-2.46 s, AMG 1.73-1.77 s; cubic 10 648 cells LDL^T 55.2 s (fill 104 per cell),
-#:   AMG 6.3 s. The crossover lies between 1 000 and 2 744 cells: 2 000.
-#: - 2D, 10^4 cells: periodic Voronoi LDL^T 5.1-5.9 s, AMG 10.4-11.9 s; periodic square
-#:   lattice LDL^T 5.5-6.1 s, AMG 4.0-5.5 s. The factorisation grows as n^1.5 and AMG as n,
-#:   which puts the crossover near 10^5 cells; the former Python AMG path was level with the
-#:   LDL^T at 10^5 (5.0 s against 6.1 s per step). A faster (supernodal) LDL^T moves it up:
-#:   the direct solver's crossovers are measured in the solvers study.
+#: - 3D Voronoi tissues: 3 000 cells 0.45 / 0.65 s, 5 000 cells 1.00 / 1.27 s, 10^4 cells
+#:   3.02 / 2.88 s (fill 145 per cell), 10^5 cells 144 / 45 s (fill 400: the fill guard below);
+#: - cubic lattices: 2 744 cells 0.17 / 0.15 s, 4 913 cells 0.54 / 0.26 s, 10 648 cells
+#:   1.43 / 0.61 s (CG needs 2.7 iterations per solve there against 4-6 on Voronoi tissues).
+#:   The crossover is ~2 700 cells on cubic lattices and ~10^4 on Voronoi tissues, so one size
+#:   cannot fit both: 5 000 costs at most 2x on either side of it;
+#: - 2D, 10^5 cells: periodic Voronoi 7.05 / 12.9 s, periodic square lattice 6.14 / 4.32 s;
+#:   the crossover lies near 10^5 cells: 150 000 (10^4-cell periodic Voronoi: 0.50 s direct).
 AMG_THRESHOLD_2D = 150_000
-AMG_THRESHOLD_3D = 2_000
+AMG_THRESHOLD_3D = 5_000
 #: When set (an int), one threshold for every dimension and no fill fallback: tests and
 #: benchmarks force a path with it (0: always AMG; a huge number: always the direct solver).
 AMG_THRESHOLD = None

@@ -321,7 +321,7 @@ def test_stage_solver_choice_follows_the_measured_crossovers(monkeypatch):
     from cellnet import integrate
 
     assert not integrate.uses_amg(10**5, 2) and integrate.uses_amg(2 * 10**5, 2)
-    assert not integrate.uses_amg(1_000, 3) and integrate.uses_amg(3_000, 3)
+    assert not integrate.uses_amg(4_000, 3) and integrate.uses_amg(6_000, 3)
     cube = cellnet.Tissue(cellnet.cubic_lattice(12, 12, 12), kappa=20.0)  # 1728 cells: LU
     assert cube.simulate((0.0, 0.1), strain0=0.03, t_eval=[0.1]).stats[
         "linear_solver"].startswith("sparse LU, symmetric (LDL^T")
