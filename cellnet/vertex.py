@@ -248,6 +248,8 @@ class VertexResult:
     @property
     def divided(self):
         """True when cells divided during the run (the fields are then per-output lists)."""
+        if self.topology is not None:  # a result read back may lack volume, never topology
+            return bool(np.unique(self.topology).size > 1)
         return isinstance(self.volume, list)
 
     def polygons(self, i):

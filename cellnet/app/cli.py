@@ -461,7 +461,8 @@ def cmd_plot(args) -> int:
 def cmd_export(args) -> int:
     """``cellnet export``: a stored tissue run as a ParaView time series (``.pvd`` + ``.vtu``):
     the model's adapter (``vtk_frames``) says what to write: the cells rebuilt from the
-    stored scene, their stored fields and, for a deforming tissue, the vertex positions."""
+    stored scene, their stored fields and, for a deforming tissue, the vertex positions; its
+    optional ``vtk_extra`` writes further series beside them (a vertex run's walls)."""
     import h5py
 
     from cellnet.export import write_vtk
@@ -482,15 +483,19 @@ def cmd_export(args) -> int:
               f"{', '.join(repr(m) for m in able)} (tissues built from geometry) can be "
               "exported", file=sys.stderr)
         return EXIT_BAD_INPUT
+    out = args.output or os.path.splitext(args.file)[0] + ".pvd"
+    extra = getattr(adapter(model), "vtk_extra", None)
     try:
         geometry, t, fields, points = adapter(model).vtk_frames(scene, data)
+        # the further series first: a refusal of either leaves nothing written
+        series = [] if extra is None else extra(scene, data, out)
     except ValueError as exc:
         print(f"cellnet export: {args.file} cannot be exported: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    out = args.output or os.path.splitext(args.file)[0] + ".pvd"
-    files = write_vtk(out, geometry, fields, times=t, points=points)
+    series.insert(0, (write_vtk(out, geometry, fields, times=t, points=points), fields))
     if not args.quiet:
-        print(f"wrote {files[-1]} ({len(files) - 1} frames, fields {', '.join(fields)})")
+        for files, names in series:
+            print(f"wrote {files[-1]} ({len(files) - 1} frames, fields {', '.join(names)})")
     return EXIT_OK
 
 

@@ -50,11 +50,14 @@ the chain kernels (no continuum, no homogenisation).
    from the live result), ``CHECKPOINTS = True`` (the run takes ``--checkpoint-every``) and
    ``vtk_frames(scene, data)`` (``cellnet export --vtk``: the tissue, times, per-cell fields
    and per-time vertex positions or None, as :func:`cellnet.write_vtk` takes them; a
-   ValueError saying why a stored run cannot be exported) and ``cell_fields(data)``
-   (``cellnet plot --field/--times``: the stored 2D cells, as
-   :class:`cellnet.app.plots.StoredCells`, and the drawable per-cell fields, name ->
-   ``(n_t, n_cells)``; a :class:`cellnet.app.plots.FieldPlotError` saying why a run has no
-   cells to draw).
+   ValueError saying why a stored run cannot be exported), ``vtk_extra(scene, data, out)``
+   (with ``vtk_frames``: further series that ``cellnet export`` writes beside the cells'
+   ``.pvd`` ``out``, e.g. a vertex run's walls; called before the cells are written, it
+   returns ``[(files written, .pvd last; field names), ...]``, listed in the message, or a
+   ValueError before writing anything) and ``cell_fields(data)`` (``cellnet plot
+   --field/--times``: the stored 2D cells, as :class:`cellnet.app.plots.StoredCells`, and
+   the drawable per-cell fields, name -> ``(n_t, n_cells)``; a
+   :class:`cellnet.app.plots.FieldPlotError` saying why a run has no cells to draw).
 2. Add one line to :data:`ADAPTERS` below.
 
 That is all: validation, ``cellnet run``, ``cellnet sweep``, ``cellnet plot`` and the stored

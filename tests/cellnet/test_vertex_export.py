@@ -1,5 +1,6 @@
 """ParaView export of vertex-model runs: frames at each output's vertex positions with the
-per-cell fields, read back with meshio; ``cellnet export --vtk`` on a stored vertex run."""
+per-cell fields, and the walls with the per-wall fields, read back with meshio; ``cellnet
+export --vtk`` on a stored vertex run; ``cellnet plot --field`` drawing its deforming cells."""
 import numpy as np
 import pytest
 
@@ -206,3 +207,91 @@ def test_wall_fields_are_line_cells_read_back_by_meshio(divided, run, tmp_path):
         mesh = meshio.read(tmp_path / f"dw_walls_{k:04d}.vtu")
         assert len(mesh.cells[0].data) == len(dres.wall_vertices[k])
         np.testing.assert_array_equal(mesh.cell_data["tension"][0], dres.tension[k])
+
+
+def _small_run(tmp_path, fields):
+    """A 3 x 3 hexagonal vertex run stored by ``cellnet run`` with these output fields."""
+    from cellnet.app.cli import main
+
+    scene = tmp_path / "v.toml"
+    scene.write_text('model = "vertex"\n[network]\nkind = "hex"\nnx = 3\nny = 3\n'
+                     '[parameters]\nk = 1.0\npsi_star = 0.05\n[run]\nt_end = 0.5\n'
+                     f'n_output = 3\n[output]\nfields = {list(fields)!r}\n')
+    path = tmp_path / "v.h5"
+    assert main(["run", str(scene), "-o", str(path), "-q", "--no-plot"]) == 0
+    return path
+
+
+def _lengths(mesh):
+    """The length of each line cell, measured from the written points."""
+    ends = mesh.points[mesh.cells[0].data][:, :, :2]
+    return np.hypot(*(ends[:, 1] - ends[:, 0]).T)
+
+
+def test_cellnet_export_writes_the_walls_with_the_stored_wall_fields(tmp_path, capsys):
+    import h5py
+
+    from cellnet.app.cli import main
+
+    path = _small_run(tmp_path, ["vertices", "pressure", "wall_length", "rest_length"])
+    capsys.readouterr()
+    assert main(["export", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert f"wrote {tmp_path / 'v.pvd'} (3 frames, fields pressure)" in out
+    assert f"wrote {tmp_path / 'v_walls.pvd'} (3 frames, fields rest_length, wall_length)" \
+        in out
+    assert (tmp_path / "v_walls.pvd").read_text().count("<DataSet") == 3
+    n_walls = cellnet.hex_lattice(3, 3).geometry.n_walls
+    with h5py.File(path, "r") as f:
+        X, walls = f["vertices"][...], f["topology/0/wall_vertices"][...]
+        L0, length = f["rest_length"][...], f["wall_length"][...]
+    assert len(walls) == n_walls
+    for k in range(3):
+        mesh = meshio.read(tmp_path / f"v_walls_{k:04d}.vtu")
+        assert [b.type for b in mesh.cells] == ["line"]
+        assert len(mesh.cells[0].data) == n_walls
+        np.testing.assert_allclose(mesh.points[:, :2], X[k], rtol=0, atol=1e-12)
+        measured = _lengths(mesh)
+        np.testing.assert_allclose(mesh.cell_data["wall_length"][0], measured, rtol=1e-12)
+        np.testing.assert_allclose(measured, length[k], rtol=1e-12)
+        np.testing.assert_array_equal(mesh.cell_data["rest_length"][0], L0[k])
+        assert sorted(mesh.cell_data) == ["rest_length", "wall_length"]
+    assert np.ptp(_lengths(meshio.read(tmp_path / "v_walls_0002.vtu")) - length[0]) > 1e-4
+
+    # the default output fields hold one wall field, wall_strain; none: no walls series
+    path = _small_run(tmp_path, ["vertices", "volume", "pressure", "wall_strain"])
+    assert main(["export", str(path), "-q", "-o", str(tmp_path / "d.pvd")]) == 0
+    assert sorted(meshio.read(tmp_path / "d_walls_0001.vtu").cell_data) == ["wall_strain"]
+    path = _small_run(tmp_path, ["vertices", "pressure"])
+    capsys.readouterr()
+    assert main(["export", str(path), "-o", str(tmp_path / "n.pvd")]) == 0
+    assert "walls" not in capsys.readouterr().out
+    assert not list(tmp_path.glob("n_walls*"))
+
+
+def test_divided_run_exports_each_outputs_walls(divided, tmp_path, capsys):
+    import shutil
+
+    import h5py
+
+    from cellnet.app.cli import main
+    from cellnet.app.models.vertex import load_vertex_result
+
+    res, stored = divided
+    path = tmp_path / "d.h5"
+    shutil.copy(stored, path)
+    with h5py.File(path, "r+") as f:  # a run stored without volumes still knows it divided
+        del f["volume"]
+    assert load_vertex_result(path).divided
+    capsys.readouterr()
+    assert main(["export", str(path)]) == 0
+    assert "d_walls.pvd (5 frames, fields rest_length, wall_length, wall_strain, " \
+           "tension)" in capsys.readouterr().out
+    assert len(set(len(w) for w in res.wall_vertices)) > 1  # the walls did change
+    for k in range(len(res.t)):
+        mesh = meshio.read(tmp_path / f"d_walls_{k:04d}.vtu")
+        np.testing.assert_array_equal(mesh.cells[0].data, res.wall_vertices[k])
+        np.testing.assert_allclose(mesh.cell_data["wall_length"][0], _lengths(mesh),
+                                   rtol=1e-12)
+        np.testing.assert_array_equal(mesh.cell_data["tension"][0], res.tension[k])
+

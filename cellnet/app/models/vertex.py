@@ -17,8 +17,8 @@ from .network import SCHEMA as _NETWORK_SCHEMA
 from .network import _check_kind_keys, build_network, cell_parameters
 
 __all__ = ["SCHEMA", "build", "compute", "datasets", "plot", "final_profiles",
-           "simulated_time", "cross_check", "vtk_frames", "load_vertex_result",
-           "stored_topologies"]
+           "simulated_time", "cross_check", "vtk_frames", "vtk_extra",
+           "load_vertex_result", "stored_topologies"]
 
 VERTEX_FIELDS = ("vertices", "volume", "pressure", "water_potential", "osmotic_pressure",
                  "rest_length", "wall_length", "wall_strain", "tension")
@@ -222,8 +222,6 @@ def load_vertex_result(path):
 
     import h5py
 
-    from cellnet.vertex import VertexResult
-
     from ..plots import read_run
 
     model, data = read_run(path)
@@ -232,6 +230,15 @@ def load_vertex_result(path):
     with h5py.File(path, "r") as f:
         success, message = bool(f.attrs["success"]), str(f.attrs["message"])
         scene = json.loads(f.attrs.get("scene", "{}"))
+    return _stored_result(data, stats=dict(scene.get("summary", {})), success=success,
+                          message=message)
+
+
+def _stored_result(data, **attrs):
+    """The :class:`cellnet.VertexResult` of a run's datasets (:func:`load_vertex_result`
+    without the file; ``attrs`` are its ``stats``, ``success`` and ``message``)."""
+    from cellnet.vertex import VertexResult
+
     topo = stored_topologies(data)
     index = np.asarray(data.get("topology_index", np.zeros(len(data["t"]))), dtype=np.int64)
     divided = np.unique(index).size > 1
@@ -254,9 +261,8 @@ def load_vertex_result(path):
     cycles = [c for c, _ in topo] if divided else topo[0][0]
     walls = [w for _, w in topo] if divided else topo[0][1]
     return VertexResult(t=np.asarray(data["t"]), **{n: fields.get(n) for n in VERTEX_FIELDS},
-                       stats=dict(scene.get("summary", {})), success=success, message=message,
-                       cell_vertices=cycles, n_cells=n_cells, wall_vertices=walls,
-                       topology=index)
+                        cell_vertices=cycles, n_cells=n_cells, wall_vertices=walls,
+                        topology=index, **attrs)
 
 
 def final_profiles(result):
@@ -302,15 +308,11 @@ def vtk_frames(scene, data):
     exported (no stored vertices, a scene that no longer rebuilds the stored cells)."""
     from cellnet.export import VERTEX_CELL_FIELDS, _Polygons
 
-    if "t" not in data or "vertices" not in data or "cell_vertices" not in data:
-        raise ValueError("it stores no vertex positions (add 'vertices' to output.fields)")
+    _check_cells_stored(data, ValueError)
     fields = {name: data[name] for name in VERTEX_CELL_FIELDS if name in data}
     topo = stored_topologies(data)
     n = np.asarray(data.get("n_cells", [len(data["cell_vertices"])]))
     if len({id(c) for c, _ in topo}) > 1 or np.any(n != n[0]):
-        if "topology_index" not in data:
-            raise ValueError("cells divided during the run and this file (of an older "
-                             "version) stores only the last output's cells")
         X = data["vertices"]
         shared = {}
         frames = []
@@ -326,3 +328,50 @@ def vtk_frames(scene, data):
     if not same:
         raise ValueError("the stored scene does not rebuild the stored cells")
     return g, data["t"], fields, data["vertices"]
+
+
+def _check_cells_stored(data, error):
+    """Raise ``error`` (ValueError or FieldPlotError) where the run does not store each
+    output's cells at its vertex positions: no vertices, or cells that divided in a file of
+    an older version (it holds only the last output's cells)."""
+    if "t" not in data or "vertices" not in data or "cell_vertices" not in data:
+        raise error("it stores no vertex positions (add 'vertices' to output.fields)")
+    n = np.asarray(data.get("n_cells", [len(data["cell_vertices"])]))
+    if "topology_index" not in data and np.any(n != n[0]):
+        raise error("cells divided during the run and this file (of an older version) "
+                    "stores only the last output's cells")
+
+
+def vtk_extra(scene, data, out):
+    """What ``cellnet export`` writes besides the cells' series ``out``: the walls of each
+    output as VTK line cells at that output's vertex positions, with the stored per-wall
+    fields (any of ``wall_length``, ``rest_length`` in length, ``wall_strain``, ``tension``
+    in force per unit thickness) as cell data, in ``<stem>_walls.pvd`` beside ``out``
+    (frames ``<stem>_walls_<k>.vtu``); after divisions each frame holds that output's walls.
+    Nothing is written when the run stores no per-wall field. Called after
+    :func:`vtk_frames` accepted the run.
+
+    Returns
+    -------
+    list of (list of pathlib.Path, list of str)
+        Per series written: its files (the ``.pvd`` last) and its fields.
+
+    Raises
+    ------
+    ValueError
+        Before anything is written: non-finite vertex positions, fewer stored values than
+        walls.
+    """
+    from cellnet.export import _write_walls
+
+    names = [name for name in WALL_FIELDS if name in data]
+    if not names:
+        return []
+    res = _stored_result(data)
+    if res.wall_vertices is None:
+        # a file of an older version, undivided (vtk_frames refuses divided ones): the
+        # walls of the tissue the stored scene rebuilds, whose cells vtk_frames checked
+        res.wall_vertices = build_network(scene).geometry.wall_vertices
+    files = _write_walls(out, res, {name: getattr(res, name) for name in names})
+    return [(files, names)]
+
