@@ -111,10 +111,13 @@ def draw_tissue_series(network, values, times, *, ncols=3, label=None, units=Non
 
     Parameters
     ----------
-    network : cellnet.CellNetwork
-        2D, with a cell complex.
+    network : cellnet.CellNetwork, or a list of them
+        2D, with a cell complex; or one per time, for a tissue whose cells move or change
+        (a vertex tissue deforming, its cells dividing): each panel is drawn with its own.
     values : array_like, shape (n_times, n_cells)
-        The field at each time (time-first, as in run results).
+        The field at each time (time-first, as in run results). With one network per time,
+        item ``k`` holds at least that network's ``n_cells`` values (the first ones are
+        drawn: NaN padding after them is ignored).
     times : array_like, shape (n_times,)
         The times, written in each panel's title (``t = ... time_unit``).
     ncols : int
@@ -128,22 +131,36 @@ def draw_tissue_series(network, values, times, *, ncols=3, label=None, units=Non
     """
     import matplotlib.pyplot as plt
 
-    v = np.asarray(values, dtype=np.float64)
     t = np.asarray(times, dtype=np.float64).ravel()
-    if v.ndim != 2 or v.shape != (t.size, network.n_cells):
-        raise ValueError(f"values: expected shape ({t.size}, {network.n_cells}) for "
-                         f"{t.size} times, got {v.shape}")
+    if isinstance(network, (list, tuple)):
+        if len(network) != t.size or len(values) != t.size:
+            raise ValueError(f"network, values: expected one item per time ({t.size}), got "
+                             f"{len(network)} and {len(values)}")
+        nets = list(network)
+        v = [np.asarray(row, dtype=np.float64).ravel() for row in values]
+        for k, (net, row) in enumerate(zip(nets, v)):
+            if row.size < net.n_cells:
+                raise ValueError(f"values: at time index {k}, {row.size} values for "
+                                 f"{net.n_cells} cells")
+        v = [row[:net.n_cells] for net, row in zip(nets, v)]
+    else:
+        v = np.asarray(values, dtype=np.float64)
+        if v.ndim != 2 or v.shape != (t.size, network.n_cells):
+            raise ValueError(f"values: expected shape ({t.size}, {network.n_cells}) for "
+                             f"{t.size} times, got {v.shape}")
+        nets = [network] * t.size
     ncols = max(1, min(int(ncols), t.size))
     nrows = -(-t.size // ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols + 1.0, 3.0 * nrows),
                              squeeze=False, constrained_layout=True)
-    lo, hi = float(np.nanmin(v)), float(np.nanmax(v))
+    drawn = np.concatenate([np.ravel(row) for row in v])
+    lo, hi = float(np.nanmin(drawn)), float(np.nanmax(drawn))
     coll = None
     for k, ax in enumerate(axes.ravel()):
         if k >= t.size:
             ax.set_axis_off()
             continue
-        coll = draw_tissue(network, v[k], ax=ax, cmap=cmap, vmin=lo, vmax=hi, colorbar=False,
+        coll = draw_tissue(nets[k], v[k], ax=ax, cmap=cmap, vmin=lo, vmax=hi, colorbar=False,
                            length_unit=length_unit)
         ax.set_title(f"t = {t[k]:.3g}" + (f" {time_unit}" if time_unit else ""))
     fig.colorbar(coll, ax=axes.ravel().tolist(), label=_colorbar_label(label, units))

@@ -89,15 +89,27 @@ class FieldPlotError(ValueError):
 class StoredCells:
     """The cells of a stored 2D run (``/network/cell_polygon_points`` and
     ``cell_polygon_start``) in the shape :func:`cellnet.draw_tissue` reads a network in:
-    ``dim``, ``n_cells`` and ``geometry.cell_polygon(c)``; no network is rebuilt."""
+    ``dim``, ``n_cells`` and ``geometry.cell_polygon(c)``; no network is rebuilt.
+
+    Parameters
+    ----------
+    points : array_like, shape (n_corners, 2)
+        The cells' corners, cell after cell, each cell counter-clockwise (length).
+    start : array_like of int, shape (n_cells + 1,)
+        Cell ``c``'s corners are ``points[start[c]:start[c + 1]]``.
+    length_unit : str
+        The unit of ``points`` where the run file names it on their dataset rather than in
+        its ``units`` attribute (vertex runs); ``""``: the file's.
+    """
 
     dim = 2
 
-    def __init__(self, points, start):
+    def __init__(self, points, start, length_unit=""):
         self.points = np.asarray(points, dtype=np.float64)
         self.start = np.asarray(start, dtype=np.int64)
         self.n_cells = self.start.size - 1
         self.geometry = self
+        self.length_unit = length_unit
 
     def cell_polygon(self, c):
         """The vertices of cell ``c``, ``(k, 2)``, counter-clockwise."""
@@ -129,7 +141,8 @@ def field_figure(path, field, times, *, ncols=3):
     """The 2D tissue of a stored run drawn as its cells, coloured by ``field`` at the stored
     times nearest to ``times``: a grid of panels with one colour range and one colour bar
     labelled ``"field [unit]"`` (the dataset's ``units`` attribute), axes in the run's length
-    unit. The model's adapter says which fields it can draw (its ``cell_fields(data)`` hook).
+    unit. The model's adapter says which fields it can draw (its ``cell_fields(data)`` hook);
+    a tissue that deforms (the vertex model) is drawn with each time's own cells.
 
     Returns
     -------
@@ -159,10 +172,13 @@ def field_figure(path, field, times, *, ncols=3):
         raise FieldPlotError(f"--field: {field!r} is not a stored cell field of {path} "
                              f"(available: {', '.join(fields) or 'none'})")
     k = nearest_times(data["t"], times)
+    if isinstance(cells, list):  # one set of cells per stored output: the chosen ones
+        cells = [cells[i] for i in k]
     with h5py.File(path, "r") as f:
         unit = f[field].attrs.get("units", "")
         time_unit = f["t"].attrs.get("units", "")
-        length_unit = json.loads(f.attrs.get("units", "{}")).get("length", "")
+        length_unit = json.loads(f.attrs.get("units", "{}")).get("length", "") or \
+            (cells[0] if isinstance(cells, list) else cells).length_unit
     time_unit = _text(time_unit)
     pyplot()  # the Agg backend before draw_tissue_series makes its figure
     return draw_tissue_series(cells, fields[field][k], data["t"][k], ncols=ncols, label=field,

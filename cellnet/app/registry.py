@@ -55,9 +55,10 @@ the chain kernels (no continuum, no homogenisation).
    ``.pvd`` ``out``, e.g. a vertex run's walls; called before the cells are written, it
    returns ``[(files written, .pvd last; field names), ...]``, listed in the message, or a
    ValueError before writing anything) and ``cell_fields(data)`` (``cellnet plot
-   --field/--times``: the stored 2D cells, as :class:`cellnet.app.plots.StoredCells`, and
-   the drawable per-cell fields, name -> ``(n_t, n_cells)``; a
-   :class:`cellnet.app.plots.FieldPlotError` saying why a run has no cells to draw).
+   --field/--times``: the stored 2D cells, as :class:`cellnet.app.plots.StoredCells`, or a
+   list of one per stored output for cells that move, and the drawable per-cell fields,
+   name -> ``(n_t, n_cells)``; a :class:`cellnet.app.plots.FieldPlotError` saying why a run
+   has no cells to draw).
 2. Add one line to :data:`ADAPTERS` below.
 
 That is all: validation, ``cellnet run``, ``cellnet sweep``, ``cellnet plot`` and the stored

@@ -131,6 +131,26 @@ def test_draw_tissue_series_one_panel_per_time():
         draw_tissue_series(net, v[:2], t)
 
 
+def test_draw_tissue_series_with_each_times_own_cells():
+    import matplotlib.pyplot as plt
+
+    from cellnet.drawing import draw_tissue_series
+
+    small, big = cellnet.hex_lattice(2, 2), cellnet.hex_lattice(3, 2)
+    v = np.full((2, big.n_cells), np.nan)  # padded as the rows of a divided run
+    v[0, :small.n_cells], v[1] = 1.0, np.arange(big.n_cells) + 2.0
+    fig = draw_tissue_series([small, big], v, [0.0, 1.0])
+    panels = [ax for ax in fig.axes if ax.collections and ax.get_label() != "<colorbar>"]
+    assert [len(ax.collections[0].get_paths()) for ax in panels] == [4, 6]
+    np.testing.assert_array_equal(panels[0].collections[0].get_array(), [1.0] * 4)
+    assert panels[0].collections[0].get_clim() == (1.0, big.n_cells + 1.0)
+    plt.close(fig)
+    with pytest.raises(ValueError, match="^network, values: expected one item per time"):
+        draw_tissue_series([small], v, [0.0, 1.0])
+    with pytest.raises(ValueError, match="^values: at time index 1, 4 values for 6 cells"):
+        draw_tissue_series([small, big], [v[0], v[1, :4]], [0.0, 1.0])
+
+
 def test_draw_label_image_colours_each_cell():
     import matplotlib.pyplot as plt
 

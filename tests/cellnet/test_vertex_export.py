@@ -295,3 +295,56 @@ def test_divided_run_exports_each_outputs_walls(divided, tmp_path, capsys):
                                    rtol=1e-12)
         np.testing.assert_array_equal(mesh.cell_data["tension"][0], res.tension[k])
 
+
+def test_vertex_run_drawn_as_its_deforming_cells(tmp_path, capsys):
+    import h5py
+    from matplotlib.collections import PolyCollection
+
+    from cellnet.app.cli import main
+    from cellnet.app.plots import field_figure, pyplot
+
+    path = _small_run(tmp_path, ["vertices", "pressure", "volume"])
+    with h5py.File(path, "r") as f:
+        X, p, t = f["vertices"][...], f["pressure"][...], f["t"][...]
+        cycles = [row[row >= 0] for row in f["cell_vertices"][...]]
+    fig = field_figure(path, "pressure", [0.0, 0.5])
+    panels = [ax for ax in fig.axes if ax.collections and
+              isinstance(ax.collections[0], PolyCollection)]
+    assert len(panels) == 2
+    (bar,) = [ax for ax in fig.axes if ax not in panels]
+    assert bar.get_ylabel() == "pressure [pressure]"  # the unit the run file stores
+    for ax, k in zip(panels, (0, 2)):
+        coll = ax.collections[0]
+        assert [path.vertices[:len(c)].tolist() for path, c in
+                zip(coll.get_paths(), cycles)] == [X[k][c].tolist() for c in cycles]
+        np.testing.assert_array_equal(coll.get_array(), p[k])
+        assert ax.get_xlabel() == "x [length]" and ax.get_ylabel() == "y [length]"
+        assert f"t = {t[k]:.3g}" in ax.get_title()
+    assert np.ptp(X[2] - X[0]) > 1e-3  # the two panels' cells differ
+    pyplot().close(fig)
+    png = tmp_path / "p.png"
+    assert main(["plot", str(path), "--field", "volume", "--times", "0", "0.5", "-o",
+                 str(png), "-q"]) == 0
+    assert png.stat().st_size > 5_000
+    capsys.readouterr()
+    assert main(["plot", str(path), "--field", "wall_strain", "--times", "0", "-o",
+                 str(tmp_path / "w.png")]) == 2
+    err = capsys.readouterr().err
+    assert "--field: 'wall_strain'" in err and "available: volume, pressure" in err
+    assert not (tmp_path / "w.png").exists()
+
+
+def test_divided_run_drawn_with_each_times_cells(divided):
+    from matplotlib.collections import PolyCollection
+
+    from cellnet.app.plots import field_figure, pyplot
+
+    res, path = divided
+    fig = field_figure(path, "pressure", [res.t[0], res.t[-1]])
+    panels = [ax for ax in fig.axes if ax.collections and
+              isinstance(ax.collections[0], PolyCollection)]
+    assert [len(ax.collections[0].get_paths()) for ax in panels] == \
+        [res.n_cells[0], res.n_cells[-1]]
+    assert res.n_cells[-1] > res.n_cells[0]
+    np.testing.assert_array_equal(panels[-1].collections[0].get_array(), res.pressure[-1])
+    pyplot().close(fig)

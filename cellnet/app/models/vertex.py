@@ -17,7 +17,7 @@ from .network import SCHEMA as _NETWORK_SCHEMA
 from .network import _check_kind_keys, build_network, cell_parameters
 
 __all__ = ["SCHEMA", "build", "compute", "datasets", "plot", "final_profiles",
-           "simulated_time", "cross_check", "vtk_frames", "vtk_extra",
+           "simulated_time", "cross_check", "vtk_frames", "vtk_extra", "cell_fields",
            "load_vertex_result", "stored_topologies"]
 
 VERTEX_FIELDS = ("vertices", "volume", "pressure", "water_potential", "osmotic_pressure",
@@ -375,3 +375,22 @@ def vtk_extra(scene, data, out):
     files = _write_walls(out, res, {name: getattr(res, name) for name in names})
     return [(files, names)]
 
+
+def cell_fields(data):
+    """What ``cellnet plot --field/--times`` draws: the cells of every stored output at
+    that output's vertex positions (a list of :class:`cellnet.app.plots.StoredCells`, one
+    per output, their unit the stored vertices'; after divisions each output's own cells)
+    and the stored per-cell fields, name -> ``(n_t, n_cells)``, NaN-padded after divisions.
+    FieldPlotError if the run does not store each output's cells (no vertices, or an older
+    file of a divided run)."""
+    from cellnet.export import VERTEX_CELL_FIELDS
+
+    from ..plots import FieldPlotError, StoredCells
+
+    _check_cells_stored(data, FieldPlotError)
+    unit = getattr(data, "units", {}).get("vertices", "")
+    cells = []
+    for x, (cycles, _) in zip(np.asarray(data["vertices"]), stored_topologies(data)):
+        start = np.concatenate([[0], np.cumsum([len(c) for c in cycles])])
+        cells.append(StoredCells(x[np.concatenate(cycles)], start, length_unit=unit))
+    return cells, {name: data[name] for name in VERTEX_CELL_FIELDS if name in data}
