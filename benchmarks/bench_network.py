@@ -556,6 +556,18 @@ RUN_CASES = [("chain", 10_000, "thomas"), ("chain", 100_000, "thomas"),
              ("voronoi3d", 10_000, "amg_python"), ("voronoi3d_periodic", 10_000, "amg"),
              ("cubic", 100_000, "amg"), ("voronoi3d", 100_000, "amg"),
              ("voronoi3d", 100_000, "amg_python")]
+#: The issue's targets with their peers (``--only targets``, ~5 min idle): one tau at rtol
+#: 1e-6 of periodic 2D Voronoi tissues of 10^4 and 10^5 cells and 3D Voronoi tissues of 10^4
+#: and 10^5 cells, on the path the rule picks and the other one, the former SuperLU path at
+#: 10^4, scipy BDF at 10^3 and the chain of the same sizes for the cost per cell per step.
+TARGET_RUN_CASES = [("chain", 10_000, "thomas"), ("chain", 100_000, "thomas"),
+                    ("voronoi_periodic", 10_000, "ldl"), ("voronoi_periodic", 10_000, "amg"),
+                    ("voronoi_periodic", 10_000, "superlu"),
+                    ("voronoi_periodic", 1_000, "bdf"),
+                    ("voronoi_periodic", 100_000, "ldl"), ("voronoi_periodic", 100_000, "amg"),
+                    ("voronoi3d", 10_000, "ldl"), ("voronoi3d", 10_000, "amg"),
+                    ("voronoi3d", 1_000, "bdf"),
+                    ("voronoi3d", 100_000, "amg"), ("voronoi3d", 100_000, "ldl")]
 #: ~3 min on an idle machine (plus ~30 s to build and cache the 3D Voronoi tissue once).
 QUICK_RUN_CASES = [("chain", 10_000, "thomas"),
                    ("voronoi3d", 1_000, "bdf"), ("voronoi3d", 1_000, "amg"),
@@ -699,7 +711,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only", type=lambda v: set(v.split(",")),
-                    help="comma-separated studies among solvers, factor, runs, workprecision")
+                    help="comma-separated studies among solvers, factor, runs, workprecision, "
+                         "targets")
     ap.add_argument("--timeout", type=float, default=240.0, help="per subprocess, seconds")
     args = ap.parse_args()
     os.makedirs(RESULTS, exist_ok=True)
@@ -741,9 +754,14 @@ def main():
                       flush=True)
             rows += got
         write_csv(os.path.join(RESULTS, f"network_factor{suffix}.csv"), rows)
-    if args.only is None or "runs" in args.only:
+    for study, cases in (("runs", QUICK_RUN_CASES if args.quick else RUN_CASES),
+                         ("targets", TARGET_RUN_CASES)):
+        if study == "targets" and (args.only is None or "targets" not in args.only):
+            continue  # the targets are a subset of the full runs study: run on request
+        if study == "runs" and args.only is not None and "runs" not in args.only:
+            continue
         rows = []
-        for kind, n, solver in (QUICK_RUN_CASES if args.quick else RUN_CASES):
+        for kind, n, solver in cases:
             call = (f"B.chain_cost({n})" if kind == "chain"
                     else f"B.run_case({kind!r}, {n}, {solver!r})")
             r = _subprocess(call, args.timeout)
@@ -760,7 +778,8 @@ def main():
                 near = min(chains, key=lambda m: abs(np.log(m / r["n"])))
                 r["chain_n"] = near
                 r["vs_chain"] = r["us_per_cell_step"] / chains[near]
-        write_csv(os.path.join(RESULTS, f"network_runs{suffix}.csv"), rows)
+        name = "network_runs_targets.csv" if study == "targets" else f"network_runs{suffix}.csv"
+        write_csv(os.path.join(RESULTS, name), rows)
     if args.only is None or "workprecision" in args.only:
         rows = []
         for kind, n in (QUICK_WORKPRECISION_CASES if args.quick else WORKPRECISION_CASES):

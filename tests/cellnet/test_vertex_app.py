@@ -30,7 +30,7 @@ def test_vertex_scene_runs_and_stores_its_cells(tmp_path):
     with h5py.File(path, "r") as f:
         np.testing.assert_array_equal(f["vertices"][...], res.vertices)
         np.testing.assert_array_equal(f["pressure"][...], res.pressure)
-        assert f["pressure"].attrs["units"] == "pressure"
+        assert f["pressure"].attrs["units"] == "1"  # nondimensional, as network files
         cyc = f["cell_vertices"][...]
         assert [list(r[r >= 0]) for r in cyc] == [list(c) for c in res.cell_vertices]
     assert plot_file(path, tmp_path / "v.png")

@@ -312,13 +312,13 @@ def test_vertex_run_drawn_as_its_deforming_cells(tmp_path, capsys):
               isinstance(ax.collections[0], PolyCollection)]
     assert len(panels) == 2
     (bar,) = [ax for ax in fig.axes if ax not in panels]
-    assert bar.get_ylabel() == "pressure [pressure]"  # the unit the run file stores
+    assert bar.get_ylabel() == "pressure [1]"  # the unit the run file stores
     for ax, k in zip(panels, (0, 2)):
         coll = ax.collections[0]
         assert [path.vertices[:len(c)].tolist() for path, c in
                 zip(coll.get_paths(), cycles)] == [X[k][c].tolist() for c in cycles]
         np.testing.assert_array_equal(coll.get_array(), p[k])
-        assert ax.get_xlabel() == "x [length]" and ax.get_ylabel() == "y [length]"
+        assert ax.get_xlabel() == "x [1]" and ax.get_ylabel() == "y [1]"
         assert f"t = {t[k]:.3g}" in ax.get_title()
     assert np.ptp(X[2] - X[0]) > 1e-3  # the two panels' cells differ
     pyplot().close(fig)

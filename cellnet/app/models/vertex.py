@@ -24,16 +24,19 @@ VERTEX_FIELDS = ("vertices", "volume", "pressure", "water_potential", "osmotic_p
                  "rest_length", "wall_length", "wall_strain", "tension")
 #: the stored fields with one value per wall (the others are per cell, or ``vertices``)
 WALL_FIELDS = ("rest_length", "wall_length", "wall_strain", "tension")
+#: unit and description of each stored field; a vertex scene's numbers are nondimensional (in
+#: the units its parameters are given in), so every unit is "1" as in the network model's
+#: files, and the description names the quantity
 _DESCRIPTIONS = {
-    "vertices": ("length", "vertex positions (time, vertex, xy)"),
-    "volume": ("length^2", "cell water volume (area, unit thickness) (time, cell)"),
-    "pressure": ("pressure", "cell turgor, the multiplier of the area constraint (time, cell)"),
-    "water_potential": ("pressure", "cell water potential p - pi (time, cell)"),
-    "osmotic_pressure": ("pressure", "cell osmotic pressure pi (time, cell)"),
-    "rest_length": ("length", "wall rest length (time, wall)"),
-    "wall_length": ("length", "wall length between its vertices (time, wall)"),
+    "vertices": ("1", "vertex positions (time, vertex, xy)"),
+    "volume": ("1", "cell water volume (area, unit thickness) (time, cell)"),
+    "pressure": ("1", "cell turgor, the multiplier of the area constraint (time, cell)"),
+    "water_potential": ("1", "cell water potential p - pi (time, cell)"),
+    "osmotic_pressure": ("1", "cell osmotic pressure pi (time, cell)"),
+    "rest_length": ("1", "wall rest length (time, wall)"),
+    "wall_length": ("1", "wall length between its vertices (time, wall)"),
     "wall_strain": ("1", "wall elastic strain l/L - 1 (time, wall)"),
-    "tension": ("force/length", "wall tension Y e (time, wall)"),
+    "tension": ("1", "wall tension Y e (time, wall)"),
 }
 KINDS_2D = ("hex", "square", "voronoi")
 
@@ -158,9 +161,9 @@ def datasets(scene, outcome, stored):
     res = outcome.result
     if res is None or len(res.t) == 0:
         return {}, {}
-    out = {"time": (res.t, "time", "output time (the coordinate of the time dimension)",
+    out = {"time": (res.t, "1", "output time (the coordinate of the time dimension)",
                     True, ("time",)),
-           "t": (res.t, "time", "output time", True, ("time",)),
+           "t": (res.t, "1", "output time", True, ("time",)),
            "n_cells": (res.n_cells, "1", "number of cells at each output", True, ("time",))}
     for name in scene["output"]["fields"]:
         units, desc = _DESCRIPTIONS[name]
