@@ -757,11 +757,13 @@ class StageMatrix:
         self.Ap = upper.indptr.astype(np.int64)
         self.Ai = upper.indices.astype(np.int64)
         self.Ax = upper.data.astype(np.float64)
-        # position in Ax of each cell's diagonal (cell i sits at permuted column inv[i])
+        # position in Ax of each cell's diagonal (cell i sits at permuted column inv[i]): the
+        # last entry of its column, since the rows of an upper triangle's column are <= it
+        last = self.Ap[1:] - 1
+        if n and not np.array_equal(self.Ai[last], np.arange(n)):
+            raise RuntimeError("StageMatrix: internal error, a column has no diagonal entry")
         self.diag_pos = np.empty(n, dtype=np.int64)
-        for col in range(n):
-            rows = self.Ai[self.Ap[col]:self.Ap[col + 1]]
-            self.diag_pos[self.perm[col]] = self.Ap[col] + np.searchsorted(rows, col)
+        self.diag_pos[self.perm] = last
         self.Lnz = np.empty(n, dtype=np.int64)
         self.etree = np.empty(n, dtype=np.int64)
         total = ldl_symbolic(n, self.Ap, self.Ai, self.Lnz, self.etree,
