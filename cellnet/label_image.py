@@ -52,7 +52,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["from_label_image", "cell_labels"]
+__all__ = ["from_label_image", "cell_labels", "merge_fragments"]
 
 
 def _check_labels(labels):
@@ -87,9 +87,10 @@ def cell_labels(labels, background=0):
     return u if background is None else u[u != background]
 
 
-def _pieces(idx, n, periodic):
-    """Number of connected pieces of every cell (full connectivity; across the image's
-    sides too when periodic); ``idx`` holds the cell index per voxel, -1 for background."""
+def _components(idx, periodic):
+    """The connected piece of every voxel of an image of cell indices (``-1`` background):
+    voxels with the same index joined by full connectivity (across the image's sides too
+    when periodic). Returns int64 piece numbers of ``idx``'s shape, one per piece."""
     import scipy.sparse
     import scipy.sparse.csgraph
     import skimage.measure
@@ -106,17 +107,84 @@ def _pieces(idx, n, periodic):
         g = scipy.sparse.coo_matrix((np.ones(origin.size), (comp_p.ravel(), comp_in[origin])),
                                     shape=(ncomp, ncomp))
         _, parent = scipy.sparse.csgraph.connected_components(g, directed=False)
-        comp = comp_in.reshape(idx.shape)
-    else:
-        comp = skimage.measure.label(idx + 1, background=0, connectivity=idx.ndim)
-        ncomp = int(comp.max()) + 1
-        parent = np.arange(ncomp)
-    # each component has one cell: count the (merged) components of every cell
-    cell_of = np.full(ncomp, -1, dtype=np.int64)
-    cell_of[comp.ravel()] = idx.ravel()
-    real = cell_of >= 0  # not the background (component 0) nor padding-only pieces
-    pairs = np.unique(cell_of[real] * ncomp + parent[real])
-    return np.bincount(pairs // ncomp, minlength=n)
+        return parent[comp_in].reshape(idx.shape).astype(np.int64)
+    return skimage.measure.label(idx + 1, background=0, connectivity=idx.ndim).astype(np.int64)
+
+
+def _pieces(idx, n, periodic):
+    """Number of connected pieces of every cell (see :func:`_components`); ``idx`` holds the
+    cell index per voxel, -1 for background."""
+    piece = _components(idx, periodic).ravel()
+    cell = idx.ravel()
+    inside = cell >= 0
+    m = int(piece.max()) + 1
+    pairs = np.unique(cell[inside] * m + piece[inside])
+    return np.bincount(pairs // m, minlength=n)
+
+
+def merge_fragments(labels, *, background=0, periodic=False):
+    """The label image with every cell reduced to its largest connected piece.
+
+    Rasterising a tessellation can split a thin, oblique cell: its voxel centres need not
+    touch (e.g. a sliver between two voxel rows), whereas a segmentation tool's cells are
+    connected, and :func:`from_label_image` refuses a cell in pieces. Every voxel of a
+    cell's smaller pieces takes the label of a neighbouring voxel of another piece
+    (face neighbours, repeated until none is left), so that the stray voxels join the cells
+    around them; the labels of the cells are kept.
+
+    Parameters
+    ----------
+    labels : array_like of int, 2D or 3D
+        Label image (as :func:`from_label_image`).
+    background : int or None
+        The outside's label; a stray piece enclosed by background becomes background.
+    periodic : bool
+        Pieces that meet across opposite sides are one piece; neighbours across the sides.
+
+    Returns
+    -------
+    ndarray
+        A copy of ``labels`` (same dtype) with one connected piece per cell (connectivity as
+        in :func:`from_label_image`: full).
+    """
+    arr = _check_labels(labels)
+    _check_options(background, "vector", 1.0)
+    cells = cell_labels(arr, background)
+    idx = np.searchsorted(cells, arr).astype(np.int64)
+    if background is not None:
+        idx = np.where(arr == background, -1, idx)
+    piece = _components(idx, periodic)
+    inside = idx >= 0
+    cell_of = np.full(int(piece.max()) + 1, -1, dtype=np.int64)
+    cell_of[piece[inside]] = idx[inside]
+    size = np.bincount(piece[inside], minlength=cell_of.size)
+    # the largest piece of each cell: the last of its pieces sorted by size
+    order = np.lexsort((size, cell_of))
+    last = np.r_[cell_of[order][1:] != cell_of[order][:-1], True]
+    keep = np.zeros(cell_of.size, dtype=bool)
+    keep[order[last]] = True
+    hole = inside & ~keep[piece]
+    out = arr.copy()
+    while hole.any():
+        moved = False
+        for d in range(arr.ndim):
+            for shift in (1, -1):
+                nb = np.roll(out, shift, axis=d)
+                free = ~np.roll(hole, shift, axis=d)
+                if background is not None:
+                    free &= nb != background
+                if not periodic:  # no neighbour across the image's side
+                    edge = [slice(None)] * arr.ndim
+                    edge[d] = 0 if shift == 1 else -1
+                    free[tuple(edge)] = False
+                take = hole & free
+                out[take] = nb[take]
+                hole &= ~take
+                moved |= bool(take.any())
+        if not moved:  # pieces enclosed by background only
+            out[hole] = background
+            break
+    return out
 
 
 def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet.label_image import cell_labels, voronoi_label_image
+from cellnet.label_image import cell_labels, merge_fragments, voronoi_label_image
 
 # the comparison with the exact complex is the benchmark's (one definition of the errors)
 _spec = importlib.util.spec_from_file_location(
@@ -225,3 +225,22 @@ def test_outlines_are_checked():
     with pytest.raises(ValueError, match="outlines: cell 1"):
         cellnet.CellNetwork(*args, outlines=[np.eye(3, 2)] * 1 + [np.zeros((2, 2))] * 3)
     assert cellnet.from_label_image(np.indices((2, 2, 2))[0] + 1).outlines is None
+
+
+def test_merge_fragments_gives_stray_pieces_to_their_neighbours():
+    """A cell's smaller piece takes its neighbours' label; across the sides of a periodic
+    image the two corners touch (one piece, kept); a piece in background becomes background."""
+    good = blocks((4, 4), (2, 2)) + 1
+    pieces = good.copy()
+    pieces[3, 3] = 1  # label 1 also in the far corner, inside the block of label 4
+    fixed = merge_fragments(pieces)
+    assert fixed.dtype == pieces.dtype and np.array_equal(fixed, good)
+    assert cellnet.from_label_image(fixed).n_cells == 4
+    assert np.array_equal(merge_fragments(pieces, periodic=True), pieces)  # corners touch
+    island = np.zeros((8, 8), dtype=np.int32)
+    island[0:4, :4], island[4:8, :4] = 1, 2
+    island[6, 6] = 1  # surrounded by background
+    expected = island.copy()
+    expected[6, 6] = 0
+    assert np.array_equal(merge_fragments(island), expected)
+    assert np.array_equal(merge_fragments(good), good)
