@@ -27,6 +27,14 @@ Tissues (``kind``), each with cell size ``l = (mean cell volume)^(1/dim)``
   ``diag(sqrt(aspect), 1/sqrt(aspect))`` (cells elongated along x); ``K`` the mean of
   :func:`homogenisation.effective_permeability` over periodic samples of the same statistics
   (``k_samples`` seeds of 400 cells); several seeds of the tissue.
+- ``"label_image"``: the stretched Voronoi tissue of ``"voronoi"`` (same seeds) as a
+  segmented image: rasterised on square pixels, ``pixels_per_cell`` (default 24) pixels per
+  ``l``, so about 48 pixels along a cell's long side and 12 across (aspect 4), and read by
+  :func:`cellnet.from_label_image` as a user's image would be (every label a cell, the
+  pixel size ``side / N`` making the image the domain; walls by the vector-area estimator,
+  distances between pixel centroids) (:func:`stretched_voronoi_label_image`). ``K`` the
+  mean of the cell problem over ``k_samples`` periodic images of 400 cells of the same
+  statistics (``from_label_image(periodic=True)``), so it carries the image's estimators.
 - ``"cubic"``: 3D cubic cells (:func:`cellnet.cubic_lattice`), ``K = kappa l I``.
 - ``"brick"``: 3D cuboid cells ``a x b x b`` elongated along x (``a = aspect b``,
   :func:`brick_sides`; :func:`cuboid_tissue`), ``K`` from the periodic cell problem
@@ -63,7 +71,23 @@ Measured (default scene, ``rtol = 1e-8``; RMS pressure error ``err_p_rms``)
 - stretched bounded Voronoi tissues (aspect 4, Lloyd twice, seeds 0 and 1; ``K`` anisotropy
   about 9.5 from three periodic samples, spread 0.08), ``1/2 ... 1/8``: 3.0e-2, 1.4e-2,
   8.9e-3, order 0.9 (random cells: first order, the seeds agree within 15 %); with
-  ``K = kappa l I``: 0.11, 0.12, 0.12, no convergence.
+  ``K = kappa l I``: 0.11, 0.12, 0.12, no convergence;
+- the same stretched Voronoi cells as a label image (``"label_image"``, 24 pixels per ``l``,
+  seeds 0 to 3, ``n = 64``; ``K`` from three periodic images, ``K_xx = 4.18``,
+  ``K_yy = 0.460``, anisotropy 9.1, spread 0.07), ``l/L_h = 1/2 ... 1/16`` (64 to 4096
+  cells, 192^2 to 1536^2 pixels): RMS pressure error 2.8e-2, 1.3e-2, 8.0e-3, 5.3e-3 (the
+  seeds within 15 %), fitted order 0.63 over the three finest sizes (0.60 over the last
+  halving); max pressure error 0.10, 4.7e-2, 3.0e-2, 2.4e-2 (order 0.49); RMS growth
+  9.6e-3, 4.1e-3, 2.6e-3, 1.7e-3 (0.64), max growth 3.9e-2, 1.9e-2, 1.0e-2, 9.6e-3;
+  reference error 2e-4. In plain words: the segmented image is described by the continuum
+  as well as the polygonal tissue it was drawn from (those, seeds 0 to 3: 1.40e-2, 8.8e-3,
+  5.6e-3 at ``1/4 ... 1/16``, order 0.67), because its ``K`` comes from images with the
+  same wall estimators; at 48 pixels per ``l`` (seeds 0, 1) ``K_xx = 4.25`` moves towards
+  the polygons' 4.32 but the errors stay within 3 % (1.26e-2, 8.3e-3, 5.2e-3). With
+  ``K = kappa l I`` (seeds 0, 1): 0.11, 0.12, 0.12 at ``1/2 ... 1/8``, no convergence, 15
+  times the cell problem's error at ``1/8``. Run time 47 s for the four seeds and sizes
+  (the largest image: 3 s to rasterise and read, 4 s to run), 13 s for the isotropic
+  contrast (2 shared cores, loaded).
 
 3D (:data:`SOFT_PATCH_3D`, ``rtol = 1e-6``, octant reference ``n = 12``)
 -------------------------------------------------------------------------
@@ -81,8 +105,9 @@ import time
 import numpy as np
 
 __all__ = ["SOFT_PATCH", "SOFT_PATCH_3D", "rectangle_tissue", "cuboid_tissue", "brick_sides",
-           "brick_ratios", "tissue_network", "tissue_permeability", "continuum_reference",
-           "compare_tissue", "field_validity_study", "seed_statistics", "randomness_floor"]
+           "brick_ratios", "stretched_voronoi_label_image", "tissue_network",
+           "tissue_permeability", "continuum_reference", "compare_tissue",
+           "field_validity_study", "seed_statistics", "randomness_floor"]
 
 #: The default scene (see the module docstring).
 SOFT_PATCH = dict(side=4.0, eta=0.3, width=0.6, k=1.0, psi_star=0.15, eps_star=0.1,
@@ -90,8 +115,12 @@ SOFT_PATCH = dict(side=4.0, eta=0.3, width=0.6, k=1.0, psi_star=0.15, eps_star=0
 #: The 3D scene: the same patch in the cube ``[0, 2]^3`` (a 3D tissue of 4 x 4 x 4 ``L_h`` would
 #: need 10^5 cells already at ``l/L_h = 1/8``).
 SOFT_PATCH_3D = dict(SOFT_PATCH, side=2.0)
-KINDS = ("rectangle", "hex", "voronoi", "cubic", "brick", "voronoi3d")
+KINDS = ("rectangle", "hex", "voronoi", "label_image", "cubic", "brick", "voronoi3d")
 KINDS_3D = ("cubic", "brick", "voronoi3d")
+#: Kinds with random cells: several seeds, a seed table and a randomness floor.
+RANDOM_KINDS = ("voronoi", "label_image", "voronoi3d")
+#: Pixels per cell size ``l`` of the ``"label_image"`` kind.
+PIXELS_PER_CELL = 24
 
 
 def _stiffness(scene, dim):
@@ -179,9 +208,108 @@ def _stretch(aspect, dim):
     return np.array([s, s ** -0.5, s ** -0.5])
 
 
-def tissue_network(kind, l, *, scene=None, aspect=4.0, seed=0, periodic=False):
+def _stretched_voronoi(n, side, aspect, dim, seed, periodic):
+    """``n`` Voronoi cells (Lloyd-relaxed twice) filling ``[0, side]^dim`` after the stretch
+    :func:`_stretch` (elongated along x by ``aspect``); periodic or bounded."""
+    import cellnet
+
+    r = _stretch(aspect, dim)
+    return cellnet.voronoi_tissue(n, box=tuple(side / r), seed=seed, lloyd_iterations=2,
+                                  periodic=periodic, affine=np.diag(r))
+
+
+def _sample_permeability(make, k_samples):
+    """Mean ``K / (kappa l)`` over the periodic networks ``make(1000 + s)``, ``s <
+    k_samples`` (seeds apart from the study's tissues), and the largest deviation of one
+    sample from it (the ``K_spread``)."""
+    from homogenisation.permeability import effective_permeability
+
+    Ks = []
+    for s in range(k_samples):
+        net = make(1000 + s)
+        l = float(np.mean(net.volume)) ** (1.0 / net.dim)
+        Ks.append(effective_permeability(net, kappa=1.0 / l))
+    Ks = np.array(Ks)
+    return Ks.mean(axis=0), float(np.max(np.abs(Ks - Ks.mean(axis=0))))
+
+
+def stretched_voronoi_label_image(l, *, side=SOFT_PATCH["side"], aspect=4.0, seed=0,
+                                  pixels_per_cell=PIXELS_PER_CELL, periodic=False):
+    """A segmented-tissue image of the stretched Voronoi tissue of the ``"voronoi"`` kind.
+
+    The cells of :func:`cellnet.voronoi_tissue` (``(side/l)^2`` generators, Lloyd-relaxed
+    twice, stretched by ``diag(sqrt(aspect), 1/sqrt(aspect))``) rasterised on square pixels:
+    each pixel gets the label of the cell its centre lies in (the nearest generator in the
+    stretched metric, :func:`cellnet.label_image.voronoi_label_image`), labels ``1..n``
+    (label ``k + 1`` for the Voronoi tissue's cell ``k``). The pixels of a cell that came
+    out in several pieces, apart from its largest, join the neighbouring cells
+    (:func:`cellnet.label_image.merge_fragments`), as in a segmentation's output.
+
+    Parameters
+    ----------
+    l : float
+        Cell size ``(mean cell area)^(1/2)``, ``[L]`` (``L_h`` in the study).
+    side : float
+        Side of the square image ``[0, side]^2``, ``[L]``.
+    aspect : float
+        Cell elongation along x (> 0): a cell spans about ``sqrt(aspect) l`` along x and
+        ``l / sqrt(aspect)`` along y.
+    seed : int
+        Seed of the generators.
+    pixels_per_cell : float
+        Pixels per cell size ``l`` (> 0; about ``pixels_per_cell^2`` pixels per cell, and
+        ``pixels_per_cell / sqrt(aspect)`` across a cell's short side).
+    periodic : bool
+        One period of a periodic tissue (for the cell problem) instead of a bounded one.
+
+    Returns
+    -------
+    (labels, spacing)
+        ``labels``: int32 array of shape ``(N, N)``, axis ``d`` coordinate ``d``, with
+        ``N = round(side pixels_per_cell / l)``; ``spacing``: the pixel size ``side / N``,
+        ``[L]``, so that the image covers the square exactly.
+
+    Raises
+    ------
+    ValueError
+        ``l``, ``side``, ``aspect`` or ``pixels_per_cell`` not a finite number > 0, or
+        fewer than two cells.
+    """
+    from cellnet.label_image import merge_fragments, voronoi_label_image
+
+    for name, v in (("l", l), ("side", side), ("aspect", aspect),
+                    ("pixels_per_cell", pixels_per_cell)):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) \
+                or not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name}: must be a finite number > 0 (got {v!r})")
+    n = int(round((side / l) ** 2))
+    if n < 2:
+        raise ValueError(f"l: {l} leaves {n} cell(s) in the side {side}; need two or more")
+    r = _stretch(aspect, 2)
+    net = _stretched_voronoi(n, side, aspect, 2, seed, periodic)
+    N = int(round(side * pixels_per_cell / l))
+    # rasterise in the unstretched box side/r, where the cells are the plain Voronoi cells
+    # of the generators; its N x N pixel centres map onto those of the square image
+    box = side / r
+    points = net.position / r
+    if periodic:
+        points = np.mod(points, box)  # the division can round a point onto the period
+        points[points >= box] = 0.0
+    labels = voronoi_label_image(points, box, (N, N), periodic=periodic, first_label=1)
+    # a thin oblique cell can rasterise into pieces whose pixels do not touch (seed 2 at
+    # l = 1/16: 2 pixels of label 435); a segmentation's cells are connected, so the stray
+    # pixels join their neighbours
+    return merge_fragments(labels, background=None, periodic=periodic), side / N
+
+
+def tissue_network(kind, l, *, scene=None, aspect=4.0, seed=0, periodic=False,
+                   pixels_per_cell=PIXELS_PER_CELL):
     """The bounded (Voronoi kinds: or periodic) tissue of ``kind`` with cell size ``l``
-    filling the scene's domain (default :data:`SOFT_PATCH`, 3D kinds :data:`SOFT_PATCH_3D`)."""
+    filling the scene's domain (default :data:`SOFT_PATCH`, 3D kinds :data:`SOFT_PATCH_3D`).
+
+    ``"label_image"``: :func:`cellnet.from_label_image` of
+    :func:`stretched_voronoi_label_image` (``pixels_per_cell`` pixels per ``l``).
+    """
     import cellnet
 
     if scene is None:
@@ -199,10 +327,12 @@ def tissue_network(kind, l, *, scene=None, aspect=4.0, seed=0, periodic=False):
         return cellnet.hex_lattice(n, int(round(X / (s * np.sqrt(3) / 2))), spacing=s)
     if kind in ("voronoi", "voronoi3d"):
         dim = 2 if kind == "voronoi" else 3
-        r = _stretch(aspect, dim)
-        n = int(round((X / l) ** dim))
-        return cellnet.voronoi_tissue(n, box=tuple(X / r), seed=seed, lloyd_iterations=2,
-                                      periodic=periodic, affine=np.diag(r))
+        return _stretched_voronoi(int(round((X / l) ** dim)), X, aspect, dim, seed, periodic)
+    if kind == "label_image":
+        labels, spacing = stretched_voronoi_label_image(l, side=X, aspect=aspect, seed=seed,
+                                                        pixels_per_cell=pixels_per_cell)
+        # read as a user's segmented image: every label a cell, no background
+        return cellnet.from_label_image(labels, spacing=spacing, background=None)
     if kind == "cubic":
         n = int(round(X / l))
         return cellnet.cubic_lattice(n, n, n, spacing=X / n)
@@ -216,12 +346,14 @@ def tissue_network(kind, l, *, scene=None, aspect=4.0, seed=0, periodic=False):
     raise ValueError(f"kind: expected one of {KINDS}, got {kind!r}")
 
 
-def tissue_permeability(kind, *, aspect=4.0, k_samples=3):
+def tissue_permeability(kind, *, aspect=4.0, k_samples=3, pixels_per_cell=PIXELS_PER_CELL):
     """``K / (kappa l)`` of the kind's periodic cell problem (dimensionless tensor).
 
     With ``kappa = 1/l`` this is ``K`` in the study's units. Voronoi: the mean over
     ``k_samples`` periodic tissues of 400 cells (3D: 343 cells) and the largest deviation of
-    a sample from it as ``K_spread``.
+    a sample from it as ``K_spread``. Label image: the same over periodic label images of
+    400 cells (:func:`stretched_voronoi_label_image` with ``periodic=True``, read by
+    :func:`cellnet.from_label_image`), so that ``K`` carries the image's wall estimator.
     """
     import cellnet
     from homogenisation.lattices import rectangular_lattice
@@ -237,17 +369,19 @@ def tissue_permeability(kind, *, aspect=4.0, k_samples=3):
         return K, 0.0
     if kind in ("voronoi", "voronoi3d"):
         dim = 2 if kind == "voronoi" else 3
-        r = _stretch(aspect, dim)
         n_cells, side = (400, 20.0) if dim == 2 else (343, 7.0)
-        Ks = []
-        for seed in range(k_samples):
-            net = cellnet.voronoi_tissue(n_cells, box=tuple(side / r), seed=1000 + seed,
-                                         lloyd_iterations=2, periodic=True,
-                                         affine=np.diag(r))
-            l = float(np.mean(net.volume)) ** (1.0 / dim)
-            Ks.append(effective_permeability(net, kappa=1.0 / l))
-        Ks = np.array(Ks)
-        return Ks.mean(axis=0), float(np.max(np.abs(Ks - Ks.mean(axis=0))))
+        return _sample_permeability(
+            lambda seed: _stretched_voronoi(n_cells, side, aspect, dim, seed, True), k_samples)
+    if kind == "label_image":
+        # the same statistics as the study's images: 400 cells of l = 1, periodic images
+        def sample(seed):
+            labels, spacing = stretched_voronoi_label_image(
+                1.0, side=20.0, aspect=aspect, seed=seed, pixels_per_cell=pixels_per_cell,
+                periodic=True)
+            return cellnet.from_label_image(labels, spacing=spacing, background=None,
+                                            periodic=True)
+
+        return _sample_permeability(sample, k_samples)
     if kind == "cubic":
         return effective_permeability(cellnet.cubic_lattice(1, 1, 1, periodic=True),
                                       kappa=1.0), 0.0
@@ -380,19 +514,20 @@ def compare_tissue(net, reference, *, scene=SOFT_PATCH, rtol=1e-8):
 
 def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16), *,
                          aspect=4.0, seeds=(0,), isotropic=False, scene=None, n=48,
-                         rtol=1e-8, hex_refinements=2, periodic=False):
+                         rtol=1e-8, hex_refinements=2, periodic=False,
+                         pixels_per_cell=PIXELS_PER_CELL):
     """Tissue against continuum over cell sizes ``l/L_h`` in ``ratios`` (see the module).
 
     Parameters
     ----------
-    kind : {"rectangle", "hex", "voronoi", "cubic", "brick", "voronoi3d"}
+    kind : {"rectangle", "hex", "voronoi", "label_image", "cubic", "brick", "voronoi3d"}
         The last three are 3D (scene :data:`SOFT_PATCH_3D`).
     ratios : sequence of float
         ``l/L_h`` values (``L_h = 1``); bricks: :func:`brick_ratios`.
     aspect : float
-        Cell elongation along x (rectangle, voronoi, brick, voronoi3d).
+        Cell elongation along x (rectangle, voronoi, label_image, brick, voronoi3d).
     seeds : sequence of int
-        Tissue seeds (voronoi, voronoi3d); one row per seed and ratio.
+        Tissue seeds (voronoi, label_image, voronoi3d); one row per seed and ratio.
     isotropic : bool
         Run the continuum with ``K = kappa l I`` instead of the cell problem's tensor.
     scene : dict, optional
@@ -407,6 +542,9 @@ def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16),
         mirror-symmetric about the box's mid-planes, so with ``K`` along the axes the no-flux
         box continuum is also the periodic one (the stiffness extended evenly across the
         faces); no outer cells with cut walls.
+    pixels_per_cell : float
+        Label image: pixels per cell size ``l`` of the tissue's and the cell problem's
+        images (:func:`stretched_voronoi_label_image`).
 
     Returns
     -------
@@ -430,15 +568,15 @@ def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16),
         if unknown:
             raise ValueError(f"scene: unknown keys {sorted(unknown)}")
         sc.update(scene)
-    K, spread = tissue_permeability(kind, aspect=aspect)
+    K, spread = tissue_permeability(kind, aspect=aspect, pixels_per_cell=pixels_per_cell)
     if isotropic:
         K = np.eye(dim)  # kappa l I with kappa = 1/l
     ref_cache = {}
     rows = []
     for ratio in ratios:
-        for seed in (seeds if kind in ("voronoi", "voronoi3d") else (0,)):
+        for seed in (seeds if kind in RANDOM_KINDS else (0,)):
             net = tissue_network(kind, ratio, scene=sc, aspect=aspect, seed=seed,
-                                 periodic=periodic)
+                                 periodic=periodic, pixels_per_cell=pixels_per_cell)
             # hex: the continuum runs on this tissue's own (jagged) outline, cut from its
             # cells and refined to about the mesh size of the coarsest tissue's
             key = ratio if kind == "hex" else "box"
@@ -469,7 +607,7 @@ def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16),
         summary[f"order_{key}"] = fitted_order(list(ratios), means, last=3)
         summary[f"order_last_{key}"] = fitted_order(list(ratios), means, last=2)
     summary["ratios"] = list(ratios)
-    if len(seeds) > 1 and kind in ("voronoi", "voronoi3d"):
+    if len(seeds) > 1 and kind in RANDOM_KINDS:
         summary["seed_table"] = seed_statistics(rows)
         summary["floor_l_over_Lh"] = randomness_floor(summary["seed_table"])
     return rows, summary
@@ -518,10 +656,11 @@ def randomness_floor(table, key="err_p_rms"):
 
 #: What each stored column means.
 COLUMNS = {
-    "kind": "tissue: rectangle (a x b cells), hex, voronoi (bounded, stretched), cubic (3D)",
+    "kind": "tissue: rectangle (a x b cells), hex, voronoi (bounded, stretched), label_image "
+            "(the stretched Voronoi tissue as a segmented image), cubic (3D)",
     "l_over_Lh": "cell size l = (mean cell volume)^(1/dim) over L_h (-)",
-    "seed": "tissue seed (voronoi)",
-    "aspect": "cell elongation along x (rectangle, voronoi) (-)",
+    "seed": "tissue seed (voronoi, label_image)",
+    "aspect": "cell elongation along x (rectangle, voronoi, label_image) (-)",
     "isotropic": "True: continuum with K = kappa l I instead of the cell problem's tensor",
     "l": "cell size (L_h)",
     "n_cells": "number of cells",
@@ -547,6 +686,10 @@ STUDIES = {
                 (1 / 2, 1 / 4, 1 / 8, 1 / 16, 1 / 32), (1 / 2, 1 / 4)),
     "voronoi-isotropic": ("voronoi", dict(aspect=4.0, seeds=(0, 1, 2), isotropic=True),
                           (1 / 2, 1 / 4, 1 / 8, 1 / 16), (1 / 2, 1 / 4)),
+    "label_image": ("label_image", dict(aspect=4.0, seeds=tuple(range(4))),
+                    (1 / 2, 1 / 4, 1 / 8, 1 / 16), (1 / 2, 1 / 4)),
+    "label_image-isotropic": ("label_image", dict(aspect=4.0, seeds=(0, 1), isotropic=True),
+                              (1 / 2, 1 / 4, 1 / 8), (1 / 2, 1 / 4)),
 }
 
 #: The 3D studies (scene :data:`SOFT_PATCH_3D`, ``cellnet compare field --dim 3``).

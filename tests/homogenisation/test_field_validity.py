@@ -91,3 +91,40 @@ def test_seed_statistics_and_floor():
     assert FV.randomness_floor(table) == 0.5  # 5 -> 2 is within the wide n = 2 intervals
     tight = [dict(t, ci_err_p_rms=0.01) for t in table]
     assert FV.randomness_floor(tight) == 0.25  # 5 -> 2 shrinks, 2 -> 2 does not
+
+
+def test_label_image_tissue_is_the_rasterised_voronoi_tissue():
+    """The "label_image" tissue is read from an image of the Voronoi kind's cells: one cell
+    per generator, the image covering the domain [0, 4]^2 exactly (volumes sum to 16, outer
+    walls to the perimeter 16), each cell's area and centroid close to its polygon's."""
+    labels, h = FV.stretched_voronoi_label_image(0.5, pixels_per_cell=24)
+    assert labels.shape == (192, 192) and h == pytest.approx(4.0 / 192)
+    net = FV.tissue_network("label_image", 0.5)
+    assert net.n_cells == 64
+    assert net.volume.sum() == pytest.approx(16.0, rel=1e-12)
+    assert net.outer_area.sum() == pytest.approx(16.0, rel=1e-12)
+    assert np.all((net.position > 0) & (net.position < 4.0))
+    poly = FV.tissue_network("voronoi", 0.5)  # the same generators (seed 0), labels 1..64
+    # measured 2.2 % and 0.011 l (a quarter pixel); unstretched cells would be 110 % off
+    assert np.max(np.abs(net.volume / poly.volume - 1.0)) < 0.04
+    centroid = poly.geometry.cell_centroids()
+    assert np.max(np.linalg.norm(net.position - centroid, axis=1)) < 0.02 * 0.5
+    with pytest.raises(ValueError, match="pixels_per_cell"):
+        FV.stretched_voronoi_label_image(0.5, pixels_per_cell=0)
+    with pytest.raises(ValueError, match="periodic"):
+        FV.field_validity_study("label_image", periodic=True)
+
+
+def test_label_image_study_converges():
+    """A segmented image of stretched cells (24 pixels per l, K from periodic images): the
+    RMS pressure error shrinks from l/L_h = 1/2 to 1/4 (measured 3.0e-2, 1.37e-2 at n = 16)
+    and stays below 2e-2; K as anisotropic as the polygons' (about 9)."""
+    rows, s = FV.field_validity_study("label_image", ratios=(1 / 2, 1 / 4), n=16)
+    e = [r["err_p_rms"] for r in rows]
+    assert [r["n_cells"] for r in rows] == [64, 256]
+    assert e[1] < 0.6 * e[0]
+    assert e[1] < 2e-2
+    assert rows[1]["err_g_rms"] < 7e-3  # measured 4.7e-3
+    assert 7.0 < s["anisotropy"] < 12.0
+    assert all(abs(r["water_balance_error"]) < 1e-10 for r in rows)
+    assert all(r["continuum_err_p"] < 0.5 * r["err_p"] for r in rows)
