@@ -37,8 +37,6 @@ EXPECTED_DIMS = {
     "vertex": {"pressure": ("time", "cell")},
     "field": {"pressure": ("time", "node")},
 }
-#: Adapters whose dimensions their own engineers add (with storage.attach_dims).
-NOT_YET = {"field"}
 
 
 def quick(name):
@@ -108,12 +106,6 @@ def test_builtin_scene_files_open_in_xarray_with_named_dimensions(tmp_path, name
     model = scene["model"]
     kind = "cylinder-dynamic" if model == "cylinder" and scene["cylinder"]["dynamic"] \
         else model
-    if model in NOT_YET:
-        try:
-            check_opens_with_named_dims(path, EXPECTED_DIMS[kind])
-        except AssertionError:
-            pytest.xfail(f"the {model} adapter names no dimensions yet")
-        return
     seen = check_opens_with_named_dims(path, EXPECTED_DIMS[kind])
     assert set(EXPECTED_DIMS[kind]) <= set(seen)
     with h5py.File(path, "r") as f:  # plain h5py and read_run read the same arrays
