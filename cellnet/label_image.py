@@ -52,7 +52,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["from_label_image", "cell_labels", "merge_fragments"]
+__all__ = ["from_label_image", "cell_labels", "merge_fragments", "polygon_complex"]
 
 
 def _check_labels(labels):
@@ -87,10 +87,11 @@ def cell_labels(labels, background=0):
     return u if background is None else u[u != background]
 
 
-def _components(idx, periodic):
+def _components(idx, periodic, connectivity=None):
     """The connected piece of every voxel of an image of cell indices (``-1`` background):
-    voxels with the same index joined by full connectivity (across the image's sides too
-    when periodic). Returns int64 piece numbers of ``idx``'s shape, one per piece."""
+    voxels with the same index joined by full connectivity (or ``connectivity``, as
+    :func:`skimage.measure.label`; across the image's sides too when periodic). Returns int64
+    piece numbers of ``idx``'s shape, one per piece."""
     import scipy.sparse
     import scipy.sparse.csgraph
     import skimage.measure
@@ -100,7 +101,7 @@ def _components(idx, periodic):
         # across a side share the original voxels of the padding
         pad = np.pad(idx, 1, mode="wrap")
         origin = np.pad(np.arange(idx.size).reshape(idx.shape), 1, mode="wrap").ravel()
-        comp_p = skimage.measure.label(pad + 1, background=0, connectivity=idx.ndim)
+        comp_p = skimage.measure.label(pad + 1, background=0, connectivity=connectivity)
         interior = (slice(1, -1),) * idx.ndim
         comp_in = comp_p[interior].ravel()
         ncomp = int(comp_p.max()) + 1
@@ -108,7 +109,8 @@ def _components(idx, periodic):
                                     shape=(ncomp, ncomp))
         _, parent = scipy.sparse.csgraph.connected_components(g, directed=False)
         return parent[comp_in].reshape(idx.shape).astype(np.int64)
-    return skimage.measure.label(idx + 1, background=0, connectivity=idx.ndim).astype(np.int64)
+    return skimage.measure.label(idx + 1, background=0,
+                                 connectivity=connectivity).astype(np.int64)
 
 
 def _pieces(idx, n, periodic):
@@ -122,7 +124,7 @@ def _pieces(idx, n, periodic):
     return np.bincount(pairs // m, minlength=n)
 
 
-def merge_fragments(labels, *, background=0, periodic=False):
+def merge_fragments(labels, *, background=0, periodic=False, connectivity=None):
     """The label image with every cell reduced to its largest connected piece.
 
     Rasterising a tessellation can split a thin, oblique cell: its voxel centres need not
@@ -140,12 +142,18 @@ def merge_fragments(labels, *, background=0, periodic=False):
         The outside's label; a stray piece enclosed by background becomes background.
     periodic : bool
         Pieces that meet across opposite sides are one piece; neighbours across the sides.
+    connectivity : int, optional
+        Which voxels of a cell are joined, as :func:`skimage.measure.label`: default full
+        (corners too, as :func:`from_label_image`); ``1``: face neighbours only, so that a
+        voxel joined to its cell only through a corner is given away too (what
+        :func:`polygon_complex` needs: a cell that touches itself at a pixel corner is not a
+        simple polygon).
 
     Returns
     -------
     ndarray
-        A copy of ``labels`` (same dtype) with one connected piece per cell (connectivity as
-        in :func:`from_label_image`: full).
+        A copy of ``labels`` (same dtype) with one connected piece per cell (with
+        ``connectivity``).
     """
     arr = _check_labels(labels)
     _check_options(background, "vector", 1.0)
@@ -153,7 +161,10 @@ def merge_fragments(labels, *, background=0, periodic=False):
     idx = np.searchsorted(cells, arr).astype(np.int64)
     if background is not None:
         idx = np.where(arr == background, -1, idx)
-    piece = _components(idx, periodic)
+    if connectivity is not None and (isinstance(connectivity, bool) or connectivity
+                                     not in range(1, arr.ndim + 1)):
+        raise ValueError(f"connectivity: must be 1..{arr.ndim} or None (got {connectivity!r})")
+    piece = _components(idx, periodic, connectivity)
     inside = idx >= 0
     cell_of = np.full(int(piece.max()) + 1, -1, dtype=np.int64)
     cell_of[piece[inside]] = idx[inside]
@@ -272,6 +283,166 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
                        outer_area=None if periodic else outer, periodic=periodic,
                        lattice_vectors=np.diag(box) if periodic else None, offset=offset,
                        outlines=outlines)
+
+
+def polygon_complex(labels, *, spacing=1.0, background=0):
+    """The polygonal cell complex of a bounded 2D label image (for the vertex model).
+
+    Parameters
+    ----------
+    labels : array_like of int, shape (n_0, n_1)
+        One label per pixel; axis ``d`` of the array is coordinate ``d``.
+    spacing : float or sequence of 2 floats
+        Pixel size along each axis, ``[L]``.
+    background : int or None
+        The label of the outside (not a cell); None when every label is a cell.
+
+    Returns
+    -------
+    CellComplex
+        Bounded, 2D: cell ``k`` is the ``k``-th smallest label (as in
+        :func:`from_label_image`); vertices ``[L]``, the pixel corners ``(a, b) * spacing``
+        (pixel ``(i0, i1)`` spans ``[i0, i0 + 1] x [i1, i1 + 1]`` times ``spacing``, the
+        image's corner at the origin); inner walls sorted by their cells ``(i, j)``, ``i < j``,
+        then the outer walls sorted by cell.
+
+    Notes
+    -----
+    Method. The image is padded with one ring of background: the outside of the image is
+    background, and background counts as one label (a hole of background inside the
+    tissue is outside too: its walls are outer walls). A pixel corner is a *junction* where
+    three or more labels meet among its four pixels; the four corners of the image are
+    vertices too when a cell fills them (so a tissue that fills the image keeps its
+    rectangular outline). The pixel edges between two labels, joined at the corners that
+    are not junctions, form chains from junction to junction; each chain becomes one
+    straight wall between its two junctions (``wall_cells`` the two cells, or the cell and
+    ``-1`` against the background or the image side), and each cell's polygon is the
+    counter-clockwise cycle of its junctions. Straight walls between junctions are what
+    vertex models of segmented tissues use; they are exact for a rasterised tessellation of
+    straight walls up to the junctions' offsets (at most about one pixel), and a curved
+    boundary between two junctions (e.g. a dome's outline against the background) is
+    replaced by its chord, which cuts off the area between them. Polygon areas therefore
+    approximate the pixel counts (:func:`from_label_image`'s volumes) only as well as the
+    boundaries are straight between junctions.
+
+    Hand-written here: the corner classification and the chains (vectorised comparisons of
+    the four pixels around each corner, chains as the connected components of
+    :func:`scipy.sparse.csgraph.connected_components` over the pixel edges). The cells'
+    cycles are chained and checked by :class:`cellnet.CellComplex`.
+
+    Raises
+    ------
+    ValueError
+        ``labels`` not integer or not 2D (the vertex model is 2D); no cell, or a single one;
+        a cell in several pieces (named); a cell that touches itself at a pixel corner
+        (diagonal pixels: its outline is not a simple polygon, named); a boundary without a
+        junction (a cell enclosed by a single other cell or by the background, named);
+        a cell with fewer than three junctions, or whose walls do not close into one cycle
+        (e.g. it encloses a hole; named). Such cells are not merged: fix the segmentation
+        (e.g. :func:`merge_fragments` for stray pieces).
+    """
+    import scipy.sparse
+    import scipy.sparse.csgraph
+
+    from .geometry import CellComplex
+
+    arr = _check_labels(labels)
+    if arr.ndim != 2:
+        raise ValueError(f"labels: must be a 2D array for a polygonal complex (got "
+                         f"{arr.ndim} dimensions, shape {arr.shape})")
+    h = _check_spacing(spacing, 2)
+    _check_options(background, "vector", 1.0)
+    cells, idx = _cell_indices(arr, background, False)
+    n0, n1 = idx.shape
+    P = np.pad(idx, 1, constant_values=-1)
+    # the four pixels around corner (a, b), a in 0..n0, b in 0..n1
+    q00, q10, q01, q11 = P[:-1, :-1], P[1:, :-1], P[:-1, 1:], P[1:, 1:]
+    distinct = (1 + (q10 != q00) + ((q01 != q00) & (q01 != q10))
+                + ((q11 != q00) & (q11 != q10) & (q11 != q01)))
+    pinch = (((q00 == q11) & (q00 != q01) & (q00 != q10) & (q00 >= 0))
+             | ((q01 == q10) & (q01 != q00) & (q01 != q11) & (q01 >= 0)))
+    if pinch.any():
+        a, b = np.argwhere(pinch)[0]
+        c = q00[a, b] if q00[a, b] == q11[a, b] and q00[a, b] >= 0 else q01[a, b]
+        raise ValueError(f"labels: cell {int(cells[c])} touches itself across the pixel corner "
+                         f"{(int(a), int(b))} (diagonal pixels): its outline is not a simple "
+                         f"polygon (merge_fragments(labels, connectivity=1) gives such "
+                         f"pixels to their neighbours)")
+    junction = distinct >= 3
+    for a, b in ((0, 0), (n0, 0), (0, n1), (n0, n1)):
+        junction[a, b] |= distinct[a, b] == 2
+
+    # pixel edges between two labels: along axis 0 from corner (a, b) to (a + 1, b), with
+    # P[a + 1, b + 1] on its left; along axis 1 from (a, b) to (a, b + 1), P[a, b + 1] on
+    # its left (counter-clockwise around the left label)
+    nc1 = n1 + 1
+    L0, R0 = P[1:-1, 1:], P[1:-1, :-1]
+    L1, R1 = P[:-1, 1:-1], P[1:, 1:-1]
+    a0, b0 = np.nonzero(L0 != R0)
+    a1, b1 = np.nonzero(L1 != R1)
+    start = np.concatenate([a0 * nc1 + b0, a1 * nc1 + b1])
+    end = np.concatenate([(a0 + 1) * nc1 + b0, a1 * nc1 + b1 + 1])
+    left = np.concatenate([L0[a0, b0], L1[a1, b1]])
+    right = np.concatenate([R0[a0, b0], R1[a1, b1]])
+    ne = start.size
+    # chains: edges joined at the corners that are not junctions (exactly two edges there)
+    corner = np.concatenate([start, end])
+    edge = np.tile(np.arange(ne), 2)
+    jflat = junction.ravel()
+    free = ~jflat[corner]
+    order = np.argsort(corner[free], kind="stable")
+    pair = edge[free][order].reshape(-1, 2)
+    g = scipy.sparse.coo_matrix((np.ones(len(pair)), (pair[:, 0], pair[:, 1])), shape=(ne, ne))
+    nchain, chain = scipy.sparse.csgraph.connected_components(g, directed=False)
+    # the ends of each chain: its incidences at junctions
+    at_j = ~free
+    jc, je = corner[at_j], edge[at_j]
+    from_start = np.arange(2 * ne)[at_j] < ne  # the chain leaves the junction along +edge
+    n_ends = np.bincount(chain[je], minlength=nchain)
+    if np.any(n_ends != 2):
+        k = int(np.flatnonzero(n_ends != 2)[0])
+        e = int(np.flatnonzero(chain == k)[0])
+        pair_lab = sorted(int(cells[x]) for x in (left[e], right[e]) if x >= 0)
+        raise ValueError(f"labels: the boundary of cell {pair_lab[0]}"
+                         + (f" with cell {pair_lab[1]}" if len(pair_lab) > 1 else "")
+                         + " is a closed loop without a junction (a cell enclosed by a "
+                         "single other cell or by the background)")
+    o = np.argsort(chain[je], kind="stable")
+    u, v = jc[o][0::2], jc[o][1::2]  # the two end junctions of each chain
+    e_u, s_u = je[o][0::2], from_start[o][0::2]
+    # walking from u into the chain along its first edge: the label on the left
+    first = np.where(s_u, left[e_u], right[e_u])
+    second = np.where(s_u, right[e_u], left[e_u])
+    flip = (first < 0) | ((second >= 0) & (first > second))
+    ci = np.where(flip, second, first)
+    cj = np.where(flip, first, second)
+    wu, wv = np.where(flip, v, u), np.where(flip, u, v)
+    if np.any(wu == wv):
+        k = int(np.flatnonzero(wu == wv)[0])
+        raise ValueError(f"labels: cell {int(cells[ci[k]])} has a wall that starts and ends "
+                         f"at the same junction (fewer than three junctions)")
+    nw_cell = np.bincount(np.concatenate([ci, cj[cj >= 0]]), minlength=cells.size)
+    if np.any(nw_cell < 3):
+        k = int(np.argmax(nw_cell < 3))
+        raise ValueError(f"labels: cell {int(cells[k])} has {int(nw_cell[k])} junctions; a "
+                         f"polygon needs three or more")
+    outer = cj < 0
+    worder = np.lexsort((cj, ci, outer))
+    used, vid = np.unique(np.concatenate([wu, wv]), return_inverse=True)
+    wverts = vid.reshape(2, -1).T[worder]
+    xy = np.column_stack([used // nc1, used % nc1]) * h
+    try:
+        return CellComplex(xy, wverts, np.column_stack([ci, cj])[worder], cells.size,
+                           box=None if np.any(idx < 0) else np.array(arr.shape) * h)
+    except ValueError as exc:
+        import re
+
+        m = re.search(r"cell (\d+)", str(exc))
+        if m is None:
+            raise
+        lab = int(cells[int(m.group(1))])
+        raise ValueError(f"labels: the walls of cell {lab} do not close into one cycle of "
+                         f"junctions (e.g. it encloses a hole or another cell)") from exc
 
 
 def _check_options(background, wall_area, smoothing):
