@@ -35,6 +35,10 @@ Outlines (2D, not periodic)
     on the cell's bounding box), counter-clockwise, in the same coordinates as the centroids.
     Neighbouring cells' contours run along the same line midway between their pixel centres.
     No measure of the network is taken from them.
+Polygons (2D, not periodic)
+    For the vertex model: :func:`polygon_complex` (attached by ``polygons=True``) gives the
+    cells as polygons of straight walls between junctions, the pixel corners where three or
+    more labels meet (see its notes).
 
 Hand-written here: the face bookkeeping (a vectorised comparison of each voxel with its
 neighbour along each axis, grouped by label pair with :func:`numpy.unique`), the oriented
@@ -199,7 +203,7 @@ def merge_fragments(labels, *, background=0, periodic=False, connectivity=None):
 
 
 def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
-                     wall_area="vector", smoothing=1.5):
+                     wall_area="vector", smoothing=1.5, polygons=False):
     """A :class:`cellnet.CellNetwork` from a 2D or 3D label image (see the module notes).
 
     Parameters
@@ -220,20 +224,28 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     smoothing : float
         Width, in voxels, of the Gaussian whose derivative gives the normals of the outer
         surface against the background (> 0).
+    polygons : bool
+        2D, not periodic: attach :func:`polygon_complex` of the image as the network's
+        :attr:`~cellnet.CellNetwork.geometry` (so that :class:`cellnet.VertexTissue` runs on
+        the network and it is drawn as polygons). The network's own volumes, wall areas and
+        distances stay the pixel measures above; the polygons' differ from them by the
+        junctions' pixel offsets and the chords of curved walls.
 
     Returns
     -------
     CellNetwork
         ``dim = labels.ndim``; 2D cells have unit thickness (volume = area, wall area =
-        length). No :attr:`~cellnet.CellNetwork.geometry` (a voxel image is not a polygonal
-        complex).
+        length). No :attr:`~cellnet.CellNetwork.geometry` unless ``polygons`` (a voxel image
+        is not a polygonal complex).
 
     Raises
     ------
     ValueError
         ``labels`` not integer, not 2D/3D, with no cell or a single one, a cell in several
         pieces (its label named), or a cell that touches no other cell (named);
-        ``spacing``, ``background``, ``wall_area`` or ``smoothing`` invalid.
+        ``spacing``, ``background``, ``wall_area`` or ``smoothing`` invalid; with
+        ``polygons``, a 3D or periodic image, the errors of :func:`polygon_complex`, or two
+        cells that meet along two separate walls (the network has one wall per pair).
     """
     arr = _check_labels(labels)
     dim = arr.ndim
@@ -242,6 +254,9 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     periodic = bool(periodic)
     if periodic and background is not None and np.any(arr == background):
         raise ValueError("labels: a periodic image cannot contain background")
+    if polygons and (dim != 2 or periodic):
+        raise ValueError("polygons: needs a 2D image that is not periodic (got "
+                         f"{dim} dimensions{', periodic' if periodic else ''})")
 
     cells, idx = _cell_indices(arr, background, periodic)
     n = cells.size
@@ -279,10 +294,21 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
 
     edges, offset = _canonical(edges, offset)
     outlines = cell_outlines(idx, n, h) if dim == 2 and not periodic else None
+    geometry = None
+    if polygons:
+        geometry = polygon_complex(arr, spacing=h, background=background)
+        inner = geometry.wall_cells[geometry.wall_cells[:, 1] >= 0]
+        if inner.shape != edges.shape or not np.array_equal(inner, edges):
+            pair, count = np.unique(inner, axis=0, return_counts=True)
+            i, j = cells[pair[np.argmax(count)]] if count.max() > 1 else (None, None)
+            raise ValueError("polygons: the polygons' walls are not the network's "
+                             + (f"(cells {int(i)} and {int(j)} meet along {count.max()} "
+                                f"separate walls); use polygon_complex for the vertex model"
+                                if i is not None else "walls"))
     return CellNetwork(volume, position, edges, area, distance,
                        outer_area=None if periodic else outer, periodic=periodic,
                        lattice_vectors=np.diag(box) if periodic else None, offset=offset,
-                       outlines=outlines)
+                       outlines=outlines, geometry=geometry)
 
 
 def polygon_complex(labels, *, spacing=1.0, background=0):

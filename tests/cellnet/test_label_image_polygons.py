@@ -119,3 +119,26 @@ def test_errors_name_the_parameter_or_label():
                     [3, 3, 3, 3]])
     with pytest.raises(ValueError, match="cell 2 has 2 junctions"):
         polygon_complex(lab, background=None)
+
+
+def test_from_label_image_attaches_the_polygons_as_geometry():
+    from cellnet.data import meristem_image
+
+    lab, spacing = meristem_image()
+    net = cellnet.from_label_image(lab, spacing=spacing, polygons=True)
+    cx = polygon_complex(lab, spacing=spacing)
+    np.testing.assert_array_equal(net.geometry.wall_cells, cx.wall_cells)
+    np.testing.assert_array_equal(net.geometry.vertices, cx.vertices)
+    assert VertexTissue(net).complex.n_cells == 148
+    assert cellnet.from_label_image(lab, spacing=spacing).geometry is None
+    with pytest.raises(ValueError, match="polygons: needs a 2D image"):
+        cellnet.from_label_image(np.arange(8).reshape(2, 2, 2), background=None,
+                                 polygons=True)
+    # cells 1 and 2 meet along two separate walls (3 and 5 lie between them)
+    lab = np.array([[1, 1, 1, 1, 1, 1],
+                    [2, 2, 3, 5, 2, 2],
+                    [2, 2, 2, 2, 2, 2]])
+    lab = np.pad(lab, 1, constant_values=4)
+    assert polygon_complex(lab, background=4).n_cells == 4  # a valid complex
+    with pytest.raises(ValueError, match="cells 1 and 2 meet along 2 separate walls"):
+        cellnet.from_label_image(lab, background=4, polygons=True)

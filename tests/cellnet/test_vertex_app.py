@@ -104,3 +104,17 @@ def test_stored_vertex_runs_open_in_xarray_with_named_dimensions(tmp_path):
         assert g.sizes["epoch_cell"] == res.n_cells[i]
         np.testing.assert_array_equal(g["wall_vertices"].values, res.wall_vertices[i])
         g.close()
+
+
+def test_vertex_scene_on_the_shipped_meristem_image_runs(tmp_path):
+    from cellnet.cli import EXIT_OK, main
+
+    scene = tmp_path / "m.toml"
+    scene.write_text('model = "vertex"\n[network]\nkind = "label_image"\n'
+                     'path = "builtin:meristem"\n[parameters]\ne_star = 0.01\npi = 0.3\n'
+                     '[run]\nt_end = 0.5\nn_output = 3\nstrain0 = 0.05\n')
+    out = tmp_path / "m.h5"
+    assert main(["run", str(scene), "-o", str(out), "-q"]) == EXIT_OK
+    with h5py.File(out, "r") as f:
+        assert f["pressure"].shape == (3, 148) and np.all(np.isfinite(f["vertices"][...]))
+    assert (tmp_path / "m.png").stat().st_size > 5_000

@@ -133,8 +133,9 @@ def cross_check(given, out):
         check_memory(out, n_cells, dim, f"network.{size_keys[0]}")
 
 
-def build_network(scene):
-    """The :class:`cellnet.CellNetwork` of the scene's ``[network]`` table."""
+def build_network(scene, polygons=False):
+    """The :class:`cellnet.CellNetwork` of the scene's ``[network]`` table (a label image's
+    with its polygonal complex attached when ``polygons``: the vertex model's)."""
     from cellnet import network as nw
 
     n = scene["network"]
@@ -158,7 +159,8 @@ def build_network(scene):
         if file_spacing is not None and spacing == 1.0:
             spacing = file_spacing  # the default spacing defers to the file's
         try:
-            return from_label_image(labels, spacing=spacing, background=n["background"])
+            return from_label_image(labels, spacing=spacing, background=n["background"],
+                                    polygons=polygons)
         except ValueError as exc:
             raise SceneError("network.path", f"{n['path']}: {exc}") from exc
     return nw.chain(n["n"], n["spacing"], periodic=n["periodic"])

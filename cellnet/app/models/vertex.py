@@ -1,5 +1,6 @@
 """Adapter of ``model = "vertex"``: :class:`cellnet.VertexTissue` on a bounded 2D tissue
-(hexagonal, square or Voronoi cells), parameters as numbers, per-cell lists or fields.
+(hexagonal, square or Voronoi cells, or a 2D label image's polygons, see
+:func:`cellnet.label_image.polygon_complex`), parameters as numbers, per-cell lists or fields.
 
 The ``[network]`` table is the network model's (2D bounded kinds only); ``[parameters]``
 holds the wall modulus ``Y``, ``tau``, ``e_star`` (per cell, or fields of position: walls
@@ -38,7 +39,7 @@ _DESCRIPTIONS = {
     "wall_strain": ("1", "wall elastic strain l/L - 1 (time, wall)"),
     "tension": ("1", "wall tension Y e (time, wall)"),
 }
-KINDS_2D = ("hex", "square", "voronoi")
+KINDS_2D = ("hex", "square", "voronoi", "label_image")
 
 SCHEMA = {
     "network": dict(_NETWORK_SCHEMA["network"], kind=(choice(*KINDS_2D), "hex")),
@@ -78,7 +79,7 @@ def build(scene):
     """The :class:`cellnet.VertexTissue` of the scene."""
     from cellnet.vertex import VertexTissue
 
-    net = build_network(scene)
+    net = build_network(scene, polygons=True)
     p, phys = scene["parameters"], scene["physics"]
     fields = {k: make_field(v) for k, v in p.items()}
     # fields of position: the model evaluates Y, tau, e_star, kappa at wall midpoints and
@@ -324,7 +325,7 @@ def vtk_frames(scene, data):
                 shared[id(cycles)] = _Polygons(cycles, 1 + int(walls.max()))
             frames.append(shared[id(cycles)])
         return frames, data["t"], fields, X
-    g = build_network(scene).geometry
+    g = build_network(scene, polygons=True).geometry
     table = np.asarray(data["cell_vertices"])
     same = len(table) == g.n_cells and all(
         np.array_equal(row[row >= 0], c) for row, c in zip(table, g.cell_vertices))
@@ -374,7 +375,7 @@ def vtk_extra(scene, data, out):
     if res.wall_vertices is None:
         # a file of an older version, undivided (vtk_frames refuses divided ones): the
         # walls of the tissue the stored scene rebuilds, whose cells vtk_frames checked
-        res.wall_vertices = build_network(scene).geometry.wall_vertices
+        res.wall_vertices = build_network(scene, polygons=True).geometry.wall_vertices
     files = _write_walls(out, res, {name: getattr(res, name) for name in names})
     return [(files, names)]
 
