@@ -37,6 +37,29 @@ def test_vertex_scene_runs_and_stores_its_cells(tmp_path):
     assert (tmp_path / "v.png").stat().st_size > 5_000
 
 
+def test_vertex_figure_labels_its_axes_and_colour_bar(tmp_path, monkeypatch):
+    from cellnet.app import plots
+    from cellnet.app.models import vertex as adapter
+
+    sc = small()
+    path = tmp_path / "v.h5"
+    scenes.save_outcome(path, sc, scenes.compute(sc))
+    figures = []
+    monkeypatch.setattr(plots, "save_figure", lambda fig, png: figures.append(fig) or True)
+    assert adapter.plot(plots.read_run(path)[1], tmp_path / "v.png")
+    (fig,) = figures
+    from matplotlib.collections import PolyCollection
+
+    panels = [ax for ax in fig.axes
+              if ax.collections and isinstance(ax.collections[0], PolyCollection)]
+    bars = [ax for ax in fig.axes if ax not in panels]
+    assert len(panels) == 2 and len(bars) == 2
+    for ax in panels:
+        assert ax.get_xlabel() == "x [1]" and ax.get_ylabel() == "y [1]"
+    assert all(bar.get_ylabel() == "pressure [1]" for bar in bars)
+    plots.pyplot().close(fig)
+
+
 def test_dividing_vertex_scene_pads_its_arrays(tmp_path):
     sc = small(parameters={"k": 2.0, "psi_star": 0.3, "tau": 0.5},
                physics={"division": True}, run={"t_end": 1.5, "n_output": 4})

@@ -279,13 +279,14 @@ def plot(data, png):
     """The deformed cells at the first and last output, coloured by turgor (or volume)."""
     from matplotlib.collections import PolyCollection
 
-    from ..plots import save_figure, two_panels
+    from ..plots import labelled, save_figure, two_panels
 
     if "t" not in data or data["t"].size == 0 or "vertices" not in data \
             or "cell_vertices" not in data:
         return False
     name = next((n for n in ("pressure", "volume") if n in data), None)
     t, X = data["t"], data["vertices"]
+    units = getattr(data, "units", {})
     topo = stored_topologies(data)
     fig, (ax1, ax2) = two_panels(5)
     for ax, i in ((ax1, 0), (ax2, len(t) - 1)):
@@ -296,10 +297,11 @@ def plot(data, png):
                             linewidths=0.4)
         ax.add_collection(pc)
         ax.autoscale_view()
-        ax.set(aspect="equal", title=f"t = {t[i]:.3g}, {len(polys)} cells")
-        ax.set_axis_off()
+        ax.set(aspect="equal", title=f"t = {t[i]:.3g}, {len(polys)} cells",
+               xlabel=labelled("x", units.get("vertices", "")),
+               ylabel=labelled("y", units.get("vertices", "")))
         if values is not None:
-            fig.colorbar(pc, ax=ax, shrink=0.8, label=name)
+            fig.colorbar(pc, ax=ax, shrink=0.8, label=labelled(name, units.get(name, "")))
     return save_figure(fig, png)
 
 
