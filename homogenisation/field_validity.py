@@ -840,7 +840,8 @@ def _answer(s):
                           f"{t['ci_err_p_rms']:.2g}" for t in table)
         floor = s.get("floor_l_over_Lh")
         text += (f". Over {table[0]['n_seeds']} seeds (mean +- 95 % interval) {cells}; "
-                 + (f"it stops shrinking below l/L_h = {floor:.3g} (the randomness floor)"
+                 + (f"below l/L_h = {floor:.3g} the decrease is within the 95 % intervals "
+                    f"(the randomness floor, unless more seeds narrow the intervals)"
                     if floor is not None else
                     "it still shrinks at the finest size (no floor reached)"))
     return text

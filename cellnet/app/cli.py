@@ -581,8 +581,12 @@ def _parser(with_studies=False):
     if with_studies:  # only for the compare command: other runs never load homogenisation
         from homogenisation.compare import STUDY_HELP
 
+        lines = dict(STUDY_HELP, field=(
+            "2D/3D tissues (rectangles, hexagons, Voronoi, a label image; --dim 3: bricks, 3D "
+            "Voronoi) vs continuum.HydraulicField with the cell problem's K "
+            "(homogenisation.field_validity); knobs: studies, seeds, n"))
         studies = "studies:\n" + "\n".join(f"  {name:12s} {text}"
-                                            for name, text in STUDY_HELP.items())
+                                            for name, text in lines.items())
     compare = sub.add_parser(
         "compare", help="discrete-vs-continuum validity study",
         formatter_class=argparse.RawDescriptionHelpFormatter,

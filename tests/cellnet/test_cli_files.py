@@ -189,7 +189,7 @@ def test_too_long_a_time_span_is_named():
 def test_compare_help_lists_the_studies_and_knobs(capsys):
     assert main(["compare", "--help"]) == EXIT_OK
     text = capsys.readouterr().out
-    for study in ("competition", "tip", "disc", "tissue"):
+    for study in ("competition", "tip", "disc", "tissue", "vertex", "field"):
         assert f"  {study}" in text
     assert "--h H" in text and "--eta ETA" in text and "--set KEY=VALUE" in text
 
