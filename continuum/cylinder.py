@@ -793,7 +793,12 @@ class _DynamicModel:
             g, f = self.constraints(lq, lg, z[1])
             if not np.all(np.isfinite(g)):
                 break
-            if np.max(np.abs(g)) < 1e-12:
+            # converged to round-off, not to 1e-12: the right-hand side divides the pressure's
+            # derivative by A^2, so a looser solve is noise the implicit integrator's
+            # difference Jacobian and step control see (A = 0.05 at the default atol 1e-9:
+            # 'step size less than spacing between numbers'); Newton is quadratic, so this
+            # costs about one more iteration
+            if np.max(np.abs(g)) < 1e-15:
                 break
             Jm = np.empty((2, 2))
             for k in range(2):
