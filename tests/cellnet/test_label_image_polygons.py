@@ -142,3 +142,37 @@ def test_from_label_image_attaches_the_polygons_as_geometry():
     assert polygon_complex(lab, background=4).n_cells == 4  # a valid complex
     with pytest.raises(ValueError, match="cells 1 and 2 meet along 2 separate walls"):
         cellnet.from_label_image(lab, background=4, polygons=True)
+
+
+def test_outline_tolerance_follows_a_curved_outline_with_outer_polylines():
+    """The dome's outer walls as polylines within 1.5 pixels: the outer cells keep their
+    pixel area far better than with one chord per wall (measured min ratio 0.86 against
+    0.51), inner walls and cells unchanged, and the vertex model runs on it."""
+    from cellnet.data import meristem_image
+
+    lab, spacing = meristem_image()
+    net = cellnet.from_label_image(lab, spacing=spacing)
+    chord = polygon_complex(lab, spacing=spacing)
+    poly = polygon_complex(lab, spacing=spacing, outline_tolerance=1.5)
+    outer = np.unique(chord.wall_cells[chord.wall_cells[:, 1] < 0, 0])
+    inner = np.setdiff1d(np.arange(chord.n_cells), outer)
+    r_chord, r_poly = chord.cell_volumes() / net.volume, poly.cell_volumes() / net.volume
+    assert r_chord[outer].min() < 0.6 and r_poly[outer].min() > 0.8
+    np.testing.assert_allclose(r_poly[inner], r_chord[inner], rtol=1e-12)
+    assert inner_pairs(poly) == inner_pairs(chord)
+    assert len(poly.vertices) > len(chord.vertices)  # the polylines' corners
+    assert abs(poly.cell_volumes().sum() / net.volume.sum() - 1) < 0.01
+    # every polyline corner lies on the pixel boundary within the tolerance: on a corner
+    # of the grid (integer multiples of the spacing)
+    np.testing.assert_allclose(poly.vertices / spacing, np.rint(poly.vertices / spacing),
+                               atol=1e-9)
+    via = cellnet.from_label_image(lab, spacing=spacing, polygons=True, outline_tolerance=1.5)
+    np.testing.assert_array_equal(via.geometry.vertices, poly.vertices)
+    m = VertexTissue(poly, Y=1.0, tau=1.0, e_star=0.01, kappa=0.5, pi=0.3,
+                     osmolytes="conserved")
+    res = m.simulate((0.0, 0.5), strain0=0.05, rtol=1e-6)
+    assert res.success and abs(res.stats["water_balance_error"]) < 1e-13
+    with pytest.raises(ValueError, match="outline_tolerance: must be None or a number"):
+        polygon_complex(lab, outline_tolerance=0.0)
+    with pytest.raises(ValueError, match="outline_tolerance: only with polygons=True"):
+        cellnet.from_label_image(lab, outline_tolerance=1.0)
