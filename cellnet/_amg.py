@@ -41,6 +41,8 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
+from ._ldl import fill_reducing_order
+
 FASTMATH = {"reassoc", "contract", "arcp", "nsz"}
 
 #: pyamg's coarsest level is at most this many unknowns: it is refactorised densely every step
@@ -194,14 +196,10 @@ class Hierarchy:
 
 
 def cell_order(edges, n):
-    """Reverse Cuthill-McKee order of the cells (scipy.sparse.csgraph): ``order[k]`` is the
-    cell numbered ``k``, so that cells sharing a wall get nearby numbers."""
-    from scipy.sparse.csgraph import reverse_cuthill_mckee
-
-    adjacency = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])),
-                              shape=(n, n)).tocsr()
-    return reverse_cuthill_mckee(adjacency + adjacency.T,
-                                 symmetric_mode=True).astype(np.int64)
+    """Reverse Cuthill-McKee order of the cells (:func:`cellnet._ldl.fill_reducing_order`):
+    ``order[k]`` is the cell numbered ``k``, so that cells sharing a wall get nearby numbers."""
+    adjacency = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return fill_reducing_order(adjacency, "rcm")
 
 
 @njit(cache=True)

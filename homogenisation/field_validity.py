@@ -568,9 +568,10 @@ def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16),
         if unknown:
             raise ValueError(f"scene: unknown keys {sorted(unknown)}")
         sc.update(scene)
-    K, spread = tissue_permeability(kind, aspect=aspect, pixels_per_cell=pixels_per_cell)
-    if isotropic:
-        K = np.eye(dim)  # kappa l I with kappa = 1/l
+    if isotropic:  # kappa l I with kappa = 1/l: no cell problem to solve
+        K, spread = np.eye(dim), 0.0
+    else:
+        K, spread = tissue_permeability(kind, aspect=aspect, pixels_per_cell=pixels_per_cell)
     ref_cache = {}
     rows = []
     for ratio in ratios:
