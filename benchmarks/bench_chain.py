@@ -50,7 +50,7 @@ import scipy.sparse as sp
 from scipy.integrate import BDF, LSODA, Radau, solve_ivp
 
 import cellnet
-from cellnet import _kernels as K
+from cellnet.numerics import _kernels as K
 
 # -- the scene -------------------------------------------------------------------------------
 E_LEFT, E_RIGHT = 1.0, 0.7

@@ -6,7 +6,7 @@ is the time-integration error: the max over nodes of ``|p(t_end) - p_ref(t_end)|
 
 - ``rodas4``: cellnet's network Rodas4 loop (``HydraulicField.simulate``), rtol 1e-3 ... 1e-8;
 - ``rodas4-superlu``: the same loop forced onto the former per-step SuperLU factorisation
-  (``cellnet.integrate.FORCE_SOLVER = "superlu"``), the previous path as a peer;
+  (``cellnet.numerics.integrate.FORCE_SOLVER = "superlu"``), the previous path as a peer;
 - ``BDF``: ``scipy.integrate.solve_ivp`` on the same system with its exact sparse Jacobian
   (``HydraulicField.semi_discretisation``), rtol 1e-3 ... 1e-7.
 
@@ -84,8 +84,8 @@ def step_split(field, res, wall):
     symbolic factorisation), the numeric factorisations, the stage solves and right-hand
     sides (each timed alone at the end state, times the counts of the run) and the rest
     (step control, the Python loop)."""
-    from cellnet import _kernels as K
-    from cellnet import _ldl
+    from cellnet.numerics import _kernels as K
+    from cellnet.numerics import _ldl
 
     f = field.free
     n = f.size
@@ -128,7 +128,7 @@ def run(field, method, rtol):
     """``method``: ``rodas4`` (the network loop's default stage solver, the compiled LDL^T),
     ``rodas4-superlu`` (the same loop forced onto the former per-step SuperLU path) or
     ``BDF``."""
-    from cellnet import integrate
+    from cellnet.numerics import integrate
 
     forced = integrate.FORCE_SOLVER
     if method == "rodas4-superlu":
@@ -230,7 +230,7 @@ def timing_only(field, rtol, repeat, out, t_setup, methods, bdf_timeout=240.0):
                 runs[method] = r
                 print(f"BDF     rtol={rtol:.0e} t={r['seconds']:8.2f}s", flush=True)
             continue
-        from cellnet import integrate
+        from cellnet.numerics import integrate
 
         # each timed run pays the once-per-mesh analysis (the warm-up cached it)
         seconds, res = timed(lambda: (integrate._ANALYSED.clear(), run(field, method,

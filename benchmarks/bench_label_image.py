@@ -1,7 +1,7 @@
 """Load time of a 3D label image: ~300 cells at 128^3 voxels.
 
 The image is the periodic-free Voronoi tessellation of 300 random generators in the unit cube
-rasterised at 128^3 (:func:`cellnet.label_image.voronoi_label_image`), with a slab of
+rasterised at 128^3 (:func:`cellnet.tissues.label_image.voronoi_label_image`), with a slab of
 background (10 voxel layers) so the outer-wall normals are exercised. Timed: one warm-up,
 then the best of ``repeats`` calls of :func:`cellnet.from_label_image` with the oriented-sum
 wall areas (default) and with the plain face count, side by side in the same run. The
@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 import cellnet
-from cellnet.label_image import voronoi_label_image
+from cellnet.tissues.label_image import voronoi_label_image
 
 OUT = pathlib.Path(__file__).parent / "results" / "label_image_load.csv"
 

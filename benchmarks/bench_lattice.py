@@ -5,7 +5,7 @@ Two studies, one run (docs/conventions.rst: one warm-up, best of several, machin
 1. *Stage solver scaling* (issue #7): the Rodas4 stage matrix ``diag(s) - L`` of a square
    (2D, ``n = 10^2 ... 4 x 10^6``) or cubic (3D, ``n = 10^3 ... 10^6``) lattice of ``n`` cells,
    hydraulically stiff (``L_h/l = 100``, step ``h = 1e-2 tau``), solved through the
-   integrator's own ``cellnet.integrate._SparseStageSolver`` (SuperLU with the MMD_AT_PLUS_A
+   integrator's own ``cellnet.numerics.integrate._SparseStageSolver`` (SuperLU with the MMD_AT_PLUS_A
    ordering; CG to the integrator's relative residual 1e-12 with a smoothed-aggregation V-cycle).
    Per size, each solver runs in its own subprocess (so its peak RSS is its own), LU and AMG
    side by side, and the script records: LU factorisation and six stage solves, nnz(L + U) and
@@ -102,8 +102,8 @@ def child(dim, side, solver_name, repeats, mem_limit_gib):
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    from cellnet import _kernels as K
-    from cellnet import integrate
+    from cellnet.numerics import _kernels as K
+    from cellnet.numerics import integrate
 
     iterations = []
 
@@ -213,8 +213,8 @@ def h_scan(cases, hs=(1e-3, 1e-2, 1e-1, 1.0)):
     """CG iterations and six-solve time of the AMG path against the step size ``h``."""
     import scipy.sparse.linalg as spla
 
-    from cellnet import _kernels as K
-    from cellnet import integrate
+    from cellnet.numerics import _kernels as K
+    from cellnet.numerics import integrate
 
     iterations = []
     cg = spla.cg
@@ -380,7 +380,7 @@ def crossover(rows, dim, amg_key, lu_key="step_seconds"):
 
 
 def work_precision(side, rtols, repeats):
-    from cellnet import integrate
+    from cellnet.numerics import integrate
 
     rows = []
     ref_t = lattice_tissue(side)
@@ -470,7 +470,7 @@ def plot(rows, wp, path, extra=()):
 
 
 def main(argv=None):
-    from cellnet import integrate
+    from cellnet.numerics import integrate
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes only (~2 min)")

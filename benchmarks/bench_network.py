@@ -12,7 +12,7 @@ Four studies, peers side by side in the same run (the machine is shared: compare
    - ``superlu_nd``: ``splu`` on the matrix permuted once by METIS nested dissection,
      ``NATURAL`` ordering, no pivoting (scipy with a fixed permutation);
    - ``qdldl``: the ``qdldl`` package (AMD once, ``update`` refactorises numerically);
-   - ``ldl_nd``: :mod:`cellnet._ldl` (METIS nested dissection and symbolic analysis once,
+   - ``ldl_nd``: :mod:`cellnet.numerics._ldl` (METIS nested dissection and symbolic analysis once,
      compiled numeric refactorisation and solves; what the integrator uses: the kernel its
      rule picks, recorded in ``kernel``);
    - ``ldl_uplooking`` / ``chol_supernodal``: the same with each of its two kernels forced,
@@ -183,7 +183,7 @@ def factor_case(kind, n, repeats=None):
     ``solve_s`` (one solve), ``fill_per_cell`` and the relative residual.
     """
     import scipy.sparse.linalg as spla
-    from cellnet import _ldl
+    from cellnet.numerics import _ldl
 
     t = time.perf_counter()
     net = build_network(kind, n)
@@ -246,13 +246,14 @@ def factor_case(kind, n, repeats=None):
 def loop_split_case(kind, n, kernels=("supernodal", "uplooking")):
     """One tau in the compiled loop with each factorisation kernel, split measured inside.
 
-    The split comes from :attr:`cellnet._ldl.StageMatrix.ticks` (processor cycles per phase
+    The split comes from :attr:`cellnet.numerics._ldl.StageMatrix.ticks` (processor cycles per phase
     of the loop), not from kernels timed again at the end state: shares of the loop's
     time spent in the numeric factorisation, the rest of the setup, the solves, the stage
     right-hand sides, the other stage work and the rest of the loop (error control, the
     accepted state's right-hand side, output). Returns one row per kernel.
     """
-    from cellnet import _ldl, integrate
+    from cellnet.numerics import _ldl
+    from cellnet.numerics import integrate
 
     net = build_network(kind, n)
     small = make_tissue(build_network(kind, 200))
@@ -301,7 +302,7 @@ FACTOR_CASES = [("square_periodic", 10_000), ("voronoi_periodic", 10_000),
 def solver_case(kind, n, candidates, budget_s):
     """Per-step cost of each candidate on one network (this process)."""
     import scipy.sparse.linalg as spla
-    from cellnet import _ldl
+    from cellnet.numerics import _ldl
 
     t = time.perf_counter()
     net = build_network(kind, n)
@@ -443,8 +444,9 @@ def run_case(kind, n, solver, rtol=1e-6, t_end=1.0):
     ``analysis`` (ordering or hierarchy builds, once or on drift) and the unaccounted rest.
     """
     import cellnet  # noqa: F401
-    from cellnet import _kernels as K
-    from cellnet import _ldl, integrate
+    from cellnet.numerics import _kernels as K
+    from cellnet.numerics import _ldl
+    from cellnet.numerics import integrate
 
     net = build_network(kind, n)
     n = net.n_cells
@@ -584,7 +586,7 @@ def scipy_run(tissue, method, rtol, t_end, strain0):
     """scipy ``solve_ivp`` (BDF/Radau) with the analytic sparse Jacobian of the model."""
     import scipy.sparse as sp
     from scipy.integrate import solve_ivp
-    from cellnet import _kernels as K
+    from cellnet.numerics import _kernels as K
 
     net = tissue.network
     n = net.n_cells
@@ -626,7 +628,7 @@ def workprecision(kind="voronoi_periodic", n=2_000, quick=False):
     path (stage solves stopped at ``AMG_SOLVE_FRACTION`` of the error unit) runs beside the
     direct one: its error at each rtol must be the direct solver's.
     """
-    from cellnet import integrate
+    from cellnet.numerics import integrate
 
     net = build_network(kind, n)
     tissue = make_tissue(net)

@@ -9,7 +9,7 @@ cells, fed from the bulk (k = 1, psi* = 0.3), run to t = 4 at rtol = 1e-7. Varia
 * ``division``: cells divide on reaching twice their birth size (all outputs, and few).
 
 Each variant: one warm-up run, then the best of 3 timings of the integration
-(:func:`cellnet.scene.compute`) and of the write (:func:`cellnet.scene.save_outcome`), and the
+(:func:`cellnet.app.scene.compute`) and of the write (:func:`cellnet.app.scene.save_outcome`), and the
 size of the HDF5 file. Writes ``benchmarks/results/scene_cost.csv`` (machine and versions in
 its first, commented, line).
 
@@ -19,7 +19,7 @@ does the same steps), in ns per cell per step, best of 7 timed round-robin after
 adding a stiffness step (a parameter row that varies between cells), bulk exchange, outer
 walls, conserved osmolytes and per-cell values of every parameter. The loop skips the
 exchange terms when no cell exchanges and reads a uniform parameter row at one index
-(``cellnet._kernels.has_exchange``, ``parameter_steps``).
+(``cellnet.numerics._kernels.has_exchange``, ``parameter_steps``).
 
 Not a test: nothing here checks speed.
 """
@@ -36,7 +36,8 @@ import numba
 import numpy as np
 
 import cellnet
-from cellnet import __version__, scene as scenes
+from cellnet import __version__
+from cellnet.app import scene as scenes
 
 OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 

@@ -52,7 +52,7 @@ import scipy.sparse.linalg as spla
 from scipy.integrate import solve_ivp
 
 import cellnet
-from cellnet import vertex as vx
+from cellnet.vertex import model as vx
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")

@@ -1,5 +1,5 @@
 """Build time and memory of :func:`cellnet.voronoi_tissue`, the compiled builder against the
-per-face Python one it replaced (:mod:`cellnet._voronoi_reference`), side by side.
+per-face Python one it replaced (:mod:`cellnet.tissues._voronoi_reference`), side by side.
 
 For 2D and 3D, bounded and periodic tissues of ``n`` uniform random generators in the unit
 box, each build runs in a fresh Python process (so that its peak resident set size is its
@@ -30,7 +30,7 @@ CHILD = r"""
 import json, resource, sys, time
 import numpy as np
 import cellnet
-from cellnet import _voronoi_reference as reference
+from cellnet.tissues import _voronoi_reference as reference
 n, dim, periodic, builder = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == "1", sys.argv[4]
 box = np.ones(dim)
 pts = np.random.default_rng(0).uniform(size=(n, dim))

@@ -1,6 +1,6 @@
 """The chain's speed before and after a change, side by side in one run.
 
-Runs :func:`cellnet.bench.chain_study` (the ``cellnet bench`` chain, ``L_h/l = 100``, one
+Runs :func:`cellnet.app.bench.chain_study` (the ``cellnet bench`` chain, ``L_h/l = 100``, one
 tau, cellnet only) alternately from two source trees, each in its own subprocess, ``rounds``
 times, and keeps each tree's best time per tolerance (the machine is shared: the ratio is
 what counts). Also checks that both trees give the same volumes to the last bit.
@@ -19,7 +19,7 @@ import sys
 CODE = r"""
 import json, sys
 import numpy as np
-from cellnet import bench
+from cellnet.app import bench
 rows = bench.chain_study({n}, scipy_rtols=(), repeats={repeats})
 t = bench.benchmark_tissue({n})
 v = t.simulate((0.0, 1.0), rtol=1e-6, strain0=0.03, t_eval=[1.0]).volume[-1]

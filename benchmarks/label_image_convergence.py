@@ -2,7 +2,7 @@
 
 For each dimension, ``n_seeds`` periodic Voronoi tissues of ``n_cells`` random generators in
 the unit square / cube are rasterised (each voxel takes the label of its nearest generator,
-:func:`cellnet.label_image.voronoi_label_image`) at ``N`` voxels per side, read back with
+:func:`cellnet.tissues.label_image.voronoi_label_image`) at ``N`` voxels per side, read back with
 :func:`cellnet.from_label_image` and compared with the exact network of the same tessellation
 (:func:`cellnet.voronoi_tissue` with the same points) whose positions are the cells'
 centroids, as the image's are. Errors (means over the seeds):
@@ -29,8 +29,8 @@ import sys
 import numpy as np
 
 import cellnet
-from cellnet.label_image import voronoi_label_image
-from cellnet.network import _canonical
+from cellnet.tissues.label_image import voronoi_label_image
+from cellnet.tissues.network import _canonical
 from homogenisation import effective_permeability
 
 RESULTS = pathlib.Path(__file__).parent / "results"

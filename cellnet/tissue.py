@@ -27,12 +27,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _kernels as K
-from . import integrate, trackers, validation
-from ._files import padded_rows
-from .errors import ConservationWarning, IntegrationError
-from .validation import per_item as _as_values
-from .network import CellNetwork
+from .numerics import _kernels as K
+from .numerics import integrate
+from .numerics import trackers
+from .numerics import validation
+from .numerics._files import padded_rows
+from .numerics.errors import ConservationWarning, IntegrationError
+from .numerics.validation import per_item as _as_values
+from .tissues.network import CellNetwork
 
 GROWTH_LAWS = ("linear", "green")
 OSMOLYTE_MODES = ("fixed", "conserved")
@@ -265,7 +267,7 @@ class Tissue:
             studies); the last step is shortened to hit ``t_span[1]``.
         checkpoint : str or os.PathLike, optional
             Write a restart checkpoint (HDF5, atomically replaced) to this file every
-            ``checkpoint_steps`` accepted steps (a :class:`cellnet.trackers.CheckpointTracker`
+            ``checkpoint_steps`` accepted steps (a :class:`cellnet.numerics.trackers.CheckpointTracker`
             added to ``callbacks``).
         checkpoint_steps : int
             Accepted steps between checkpoints.
@@ -278,7 +280,7 @@ class Tissue:
             Warn (:class:`ConservationWarning`) if the final water balance is off by more than
             ``1e-9`` relative.
         callbacks : sequence of callable, optional
-            Trackers (:mod:`cellnet.trackers`), each called as ``cb(t, state)`` at every output
+            Trackers (:mod:`cellnet.numerics.trackers`), each called as ``cb(t, state)`` at every output
             time (``state``: ``kind = "output"``, ``volume``, ``grown_volume``, ``steps``)
             and at pauses of the loop every ``steps`` accepted steps (the smallest ``steps``
             attribute among them; ``kind = "pause"``, also ``checkpoint``, a function
@@ -656,7 +658,7 @@ def _pause_state(V, G, state, record):
 
 def _restart_record(fingerprint, V, G, P, cond, birth, state, rows, divisions, total0):
     """Everything :func:`_load_restart` needs to continue a run exactly where it stopped:
-    ``(arrays, attributes)`` for :func:`cellnet.trackers.save_checkpoint`."""
+    ``(arrays, attributes)`` for :func:`cellnet.numerics.trackers.save_checkpoint`."""
     arrays = dict(V=V, G=G, P=P, cond=cond, birth=birth, counters=state.counters,
                   n_rows=np.array([r[0].size for r in rows], dtype=np.int64))
     for k, name in enumerate(("rows_V", "rows_G", "rows_osm", "rows_E")):

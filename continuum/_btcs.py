@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import solve_banded
 
-from . import _rod_kernels as RK
-from . import _rod_numpy as RN
+from continuum import _rod_kernels as RK
+from continuum import _rod_numpy as RN
 
 
 def _newton_step(V0, G0, dt, P, bc, eulerian, c0, green, tol, max_iter):

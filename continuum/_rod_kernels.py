@@ -1,13 +1,13 @@
 """Compiled kernels of the rod (:mod:`continuum.rod`): right-hand side, exact banded
 Jacobian, the Thomas factorisation of the reduced stage matrix, and the rod's stage solver
-for cellnet's one Rodas4 loop (:func:`cellnet._kernels.rodas_integrate`).
+for cellnet's one Rodas4 loop (:func:`cellnet.numerics._kernels.rodas_integrate`).
 
 Arrays and scalars only, ``@njit(cache=True)``; the plain numpy twins are in
 :mod:`continuum._rod_numpy`.
 
 Parameter rows
 --------------
-The rod's per-cell parameter array uses cellnet's row layout (:mod:`cellnet._kernels`,
+The rod's per-cell parameter array uses cellnet's row layout (:mod:`cellnet.numerics._kernels`,
 ``P_*``) for the rows both models have (stiffness, ``1/tau``, strain threshold, bulk
 exchange rate and source potential) and one row of its own after them, the permeability
 ``R_K``; cellnet's outer-wall and osmotic rows are zero here.
@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
-from cellnet import _kernels as CK
+from cellnet.numerics import _kernels as CK
 
 # rows of the per-cell parameter array: cellnet's layout, plus the permeability
 R_E = CK.P_E              # stiffness f (units E0)
@@ -214,7 +214,7 @@ def rod_solve(J, inv, m, Tl, piv, cp, RV, RG, Q, x, KV, KG):
         if i > 0:
             b -= Tl[i] * prev
         prev = b * piv[i]
-        if abs(prev) < CK.FLUSH_TINY:  # no subnormal arithmetic (cellnet._kernels.FLUSH_TINY)
+        if abs(prev) < CK.FLUSH_TINY:  # no subnormal arithmetic (cellnet.numerics._kernels.FLUSH_TINY)
             prev = 0.0
         x[i] = prev
     nxt = 0.0
@@ -273,7 +273,7 @@ def rod_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
     Stage value ``Y_s = y0 + sum_j A_sj K_j`` (kept in ``YV, YG``), right-hand side
     ``f(Y_s) + sum_j C_sj K_j / h`` (stage 0: ``f(y0)``), the reduced tridiagonal solve
     (:func:`rod_solve`) into ``KV[s], KG[s]``. Returns ``(ok, inflow at Y_s, inflow part of
-    J K_s)``, the contract of :func:`cellnet._kernels.problem_stage`; ``ok`` is False for a
+    J K_s)``, the contract of :func:`cellnet.numerics._kernels.problem_stage`; ``ok`` is False for a
     non-positive stage length.
     """
     n = V.size
@@ -319,7 +319,7 @@ def rod_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
 @njit(cache=True)
 def rod_integrate(V, G, P, bc, eulerian, c0, green, t, t_end, h, rtol, atol, h_min, t_eval,
                   i_out, out_V, out_G, max_steps, counters, A, C, M, gamma, fixed_step):
-    """The rod's adaptive Rodas4 time loop: cellnet's :func:`cellnet._kernels.rodas_integrate`
+    """The rod's adaptive Rodas4 time loop: cellnet's :func:`cellnet.numerics._kernels.rodas_integrate`
     with a :data:`RodProblem` (the rod's right-hand side, banded Jacobian and stage solver).
 
     Advances ``V, G`` in place from ``t`` to ``t_end``; writes Hermite-interpolated states at

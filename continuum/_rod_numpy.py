@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._rod_kernels import (DQ_G, DQ_V, G_D, G_L, G_U, GR_G, GR_V, J_D, J_L, J_U, N_JAC, R_E,
+from continuum._rod_kernels import (DQ_G, DQ_V, G_D, G_L, G_U, GR_G, GR_V, J_D, J_L, J_U, N_JAC, R_E,
                            R_EPSSTAR, R_INVTAU, R_K, R_KB, R_PSTAR)
 
 # ------------------------------------------------------------------------------------------
@@ -27,7 +27,7 @@ def conductances_numpy(V, P, bc, eulerian, c0):
 
 
 def growth_numpy(a, eps_star, inv_tau, green):
-    """Numpy twin of :func:`cellnet._kernels.growth_rate` (vectorised): ``g, dg/da``."""
+    """Numpy twin of :func:`cellnet.numerics._kernels.growth_rate` (vectorised): ``g, dg/da``."""
     if green:
         a_star = 1.0 + eps_star
         x = a * a - a_star * a_star

@@ -74,9 +74,9 @@ import math
 
 import numpy as np
 
-from cellnet.validation import nonnegative as _nonneg
-from cellnet.validation import positive as _positive
-from cellnet.validation import scalar as _scalar
+from cellnet.numerics.validation import nonnegative as _nonneg
+from cellnet.numerics.validation import positive as _positive
+from cellnet.numerics.validation import scalar as _scalar
 from scipy import optimize, special
 
 __all__ = [

@@ -87,11 +87,11 @@ import time as _time
 
 import numpy as np
 
-from cellnet import validation as _v
-from cellnet.validation import nonnegative as _nonneg
-from cellnet.validation import positive as _positive
-from cellnet.validation import positive_or_inf as _positive_or_inf
-from cellnet.validation import scalar as _scalar
+from cellnet.numerics import validation as _v
+from cellnet.numerics.validation import nonnegative as _nonneg
+from cellnet.numerics.validation import positive as _positive
+from cellnet.numerics.validation import positive_or_inf as _positive_or_inf
+from cellnet.numerics.validation import scalar as _scalar
 from numpy.polynomial import chebyshev as _C
 
 __all__ = ["Cylinder", "SteadyCylinder", "CylinderMap", "steady_map", "neo_hookean_stress",
@@ -847,9 +847,9 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
               method="BDF", progress=None, callbacks=None):
     from scipy.integrate import solve_ivp
 
-    from cellnet import trackers
+    from cellnet.numerics import trackers
 
-    from .rod import Progress
+    from continuum.rod import Progress
 
     report = Progress(progress)
     callbacks = trackers.checked_callbacks(callbacks)
@@ -990,7 +990,7 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
 def _notify_output(callbacks, sol, i, R, out, sc, N):
     """Call the callbacks at output ``i`` (its profiles and scalars as ``state``); a callback
     that raises stops the run with the rows up to ``i`` (:class:`cellnet.IntegrationError`)."""
-    from cellnet import trackers
+    from cellnet.numerics import trackers
 
     if not callbacks:
         return
@@ -1039,7 +1039,7 @@ def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, init
         1.31 s for Fig. 7; none during the integration that precedes it), and
         ``t_span[1]`` at the end. The result is bit for bit the same as without it.
     callbacks : sequence of callable, optional
-        Trackers (:mod:`cellnet.trackers`), each called as ``cb(t, state)`` at every output
+        Trackers (:mod:`cellnet.numerics.trackers`), each called as ``cb(t, state)`` at every output
         time once its row is computed (``state``: ``kind = "output"``, the profiles ``r, p,
         t_r, ...`` and scalars ``a, zeta, zeta_dot, ...`` there); no pauses. A callback that
         raises stops the run: :class:`cellnet.IntegrationError` with the rows so far.

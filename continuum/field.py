@@ -51,7 +51,7 @@ outer conductance of node ``i`` towards ``psi_b,j`` (summed with the Robin ones,
 stiffness step) are best placed between nodes, e.g. through element mid-edges, so that the
 dual cells of the nodes meet on them.
 
-Time integration: cellnet's network Rodas4 loop (:func:`cellnet.integrate.run_network`:
+Time integration: cellnet's network Rodas4 loop (:func:`cellnet.numerics.integrate.run_network`:
 L-stable, order 4 with an embedded order-3 estimate, one sparse LU or AMG-preconditioned CG
 per stage) on the free nodes. It integrates the volumes themselves, so the water balance
 (volume change of the free nodes against the water exchanged through Robin, Dirichlet and
@@ -77,11 +77,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from cellnet import _kernels as CK
-from cellnet import integrate, validation
+from cellnet.numerics import _kernels as CK
+from cellnet.numerics import integrate
+from cellnet.numerics import validation
 from cellnet.tissue import ConservationWarning, IntegrationError
 
-from .meshes import as_mesh, mesh_size
+from continuum.meshes import as_mesh, mesh_size
 
 __all__ = ["HydraulicField", "FieldResult", "FieldSteadyState", "GROWTH_LAWS"]
 

@@ -51,7 +51,7 @@ builds that :class:`cellnet.Tissue` and runs cellnet's compiled Rodas4 chain loo
 The paper's continuum (``hydraulics="eulerian"``, default) has state-dependent conductances,
 so its Jacobian has extra tridiagonal terms ``dc_j/dl = -c_j^2/(2K)``; it runs the compiled
 loop :func:`rod_integrate` below, a line-by-line sibling of
-:func:`cellnet._kernels.chain_integrate` that calls cellnet's kernels (Rodas4 tableau, growth
+:func:`cellnet.numerics._kernels.chain_integrate` that calls cellnet's kernels (Rodas4 tableau, growth
 law, error norm, step controller, Hermite output) and differs only in the stage solve
 (general tridiagonal Thomas instead of the symmetric one) and the face conductances.
 
@@ -104,19 +104,20 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-from cellnet import _kernels as CK
-from cellnet import trackers, validation
-from cellnet.integrate import WATER_BALANCE_DEFINITION, water_balance
-from cellnet.errors import IntegrationError
+from cellnet.numerics import _kernels as CK
+from cellnet.numerics import trackers
+from cellnet.numerics import validation
+from cellnet.numerics.integrate import WATER_BALANCE_DEFINITION, water_balance
+from cellnet.numerics.errors import IntegrationError
 
 # the rod by concern: compiled kernels, their numpy twins, stiffness fields and boundary
 # conditions; every name stays importable from continuum.rod
-from ._rod_kernels import (DQ_G, DQ_V, G_D, G_L, G_U, GR_G, GR_V, J_D, J_L, J_U, N_JAC,
+from continuum._rod_kernels import (DQ_G, DQ_V, G_D, G_L, G_U, GR_G, GR_V, J_D, J_L, J_U, N_JAC,
     N_ROWS, R_E, R_EPSSTAR, R_INVTAU, R_K, R_KB, R_PSTAR, rod_conductances, rod_factor,
     rod_integrate, rod_jacobian, rod_rhs, rod_solve)  # noqa: F401
-from ._rod_numpy import (_water_numpy, conductances_numpy, growth_numpy, jacobian_numpy,
+from continuum._rod_numpy import (_water_numpy, conductances_numpy, growth_numpy, jacobian_numpy,
     jacobian_sparse, rhs_numpy)  # noqa: F401
-from ._rod_fields import (_check_eta, _Field, _parse_bc, dirichlet, exponential_stiffness,
+from continuum._rod_fields import (_check_eta, _Field, _parse_bc, dirichlet, exponential_stiffness,
     hormone_concentration, hormone_stiffness, no_flux, robin, step_stiffness)  # noqa: F401
 
 GROWTH_LAWS = ("linear", "green")
@@ -167,7 +168,7 @@ RodIntegrationError = IntegrationError
 
 
 class _Trackers:
-    """The rod's side of the tracker interface (:mod:`cellnet.trackers`).
+    """The rod's side of the tracker interface (:mod:`cellnet.numerics.trackers`).
 
     Outputs are reported in order once their rows are computed, with ``state`` holding
     ``length``/``grown_length`` (also as ``volume``/``grown_volume``, the names every model
@@ -672,7 +673,7 @@ class Rod:
             methods after every accepted step (an event that never fires), ``btcs`` at the
             start and the end only.
         callbacks : sequence of callables, optional
-            Trackers ``cb(t, state)`` (:mod:`cellnet.trackers`): called at every output time
+            Trackers ``cb(t, state)`` (:mod:`cellnet.numerics.trackers`): called at every output time
             once its row is computed (``state["kind"] == "output"``, with ``length``,
             ``grown_length`` and ``steps``) and, for ``rodas4``, at pauses of the compiled
             loop every ``steps`` accepted steps the callbacks ask for (``kind == "pause"``;
@@ -713,7 +714,7 @@ class Rod:
         if method == "btcs":
             if fixed_step is None:
                 raise ValueError("fixed_step: required by method='btcs' (a fixed-step scheme)")
-            from . import _btcs
+            from continuum import _btcs
             start = time.perf_counter()
             out_V, out_G, counters, status = _btcs.integrate(
                 V, G, self.P, self.bc, eulerian, self.c0, green, t0, t1, fixed_step, t_eval,
@@ -736,7 +737,7 @@ class Rod:
                 if not (np.isfinite(h0) and h0 > 0):
                     raise ValueError(f"first_step: must be finite and > 0, got {first_step}")
             else:
-                from cellnet import integrate as CI
+                from cellnet.numerics import integrate as CI
                 h0 = CI.initial_step(V, G, fV, fG, rtol, atol, t1 - t0)
             out_V = np.full((t_eval.size, V.size), np.nan)
             out_G = np.full((t_eval.size, V.size), np.nan)

@@ -111,11 +111,11 @@ import math
 
 import numpy as np
 
-from cellnet.validation import nonnegative as _nonneg
-from cellnet.validation import nonnegative_or_inf as _nonneg_or_inf
-from cellnet.validation import positive as _positive
-from cellnet.validation import positive_or_inf as _positive_or_inf
-from cellnet.validation import scalar as _finite
+from cellnet.numerics.validation import nonnegative as _nonneg
+from cellnet.numerics.validation import nonnegative_or_inf as _nonneg_or_inf
+from cellnet.numerics.validation import positive as _positive
+from cellnet.numerics.validation import positive_or_inf as _positive_or_inf
+from cellnet.numerics.validation import scalar as _finite
 
 __all__ = ["Sphere", "SphereResult", "SphereSteady", "uniform_swelling",
            "quasi_steady_osmolytes", "quasi_steady_osmolytes_homogeneous",
@@ -524,7 +524,7 @@ class _StepWatch:
         return bool(self.report) or bool(self.callbacks)
 
     def event(self):
-        from cellnet import trackers
+        from cellnet.numerics import trackers
 
         def watch(t, y):
             if self.failure is not None:
@@ -545,7 +545,7 @@ class _StepWatch:
     def outputs(self, result):
         """Call the callbacks at the output times of ``result``; raise the
         :class:`cellnet.IntegrationError` of a callback that raised (here or at a pause)."""
-        from cellnet import trackers
+        from cellnet.numerics import trackers
 
         for i, t in enumerate(result.t if self.callbacks else ()):
             state = {"kind": "output", **{k: getattr(result, k)[i] for k in _TIME_FIRST}}
@@ -828,7 +828,7 @@ class Sphere:
             then after every accepted step of the integrator (an event that never fires, so
             the result is bit for bit the same as without it), ending at ``t_span[1]``.
         callbacks : sequence of callable, optional
-            Trackers (:mod:`cellnet.trackers`), each called as ``cb(t, state)`` at every
+            Trackers (:mod:`cellnet.numerics.trackers`), each called as ``cb(t, state)`` at every
             accepted step of the integrator (a pause: ``kind = "pause"``, ``y`` the
             integrator's state vector) and, once the run is packaged, at every output time
             (``kind = "output"``, the profiles and radii there). A callback that raises
@@ -841,9 +841,9 @@ class Sphere:
         """
         from scipy.integrate import solve_ivp
 
-        from cellnet import trackers
+        from cellnet.numerics import trackers
 
-        from .rod import Progress
+        from continuum.rod import Progress
 
         watch = _StepWatch(Progress(progress), trackers.checked_callbacks(callbacks))
         N = _grid_size(N)

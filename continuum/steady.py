@@ -79,7 +79,7 @@ import warnings
 import numpy as np
 from scipy.integrate import solve_bvp
 
-from .asymptotics import _eta, _nonneg, _positive, _scalar
+from continuum.asymptotics import _eta, _nonneg, _positive, _scalar
 
 __all__ = ["SelfSimilarSolution", "self_similar", "TipGrowthFull", "tip_growth"]
 
@@ -882,7 +882,7 @@ def tip_growth(*, k, eta, sigma, eps_star, p_star, method="asymptotic", threshol
     ``p = p*`` tip velocity of :func:`continuum.asymptotics.tip_growth_large_k`
     ``(exact=True)`` too; the paper's ``v_inf`` formula is only its first order in ``eta``).
     """
-    from .asymptotics import tip_growth_asymptotic
+    from continuum.asymptotics import tip_growth_asymptotic
 
     _check_choice("method", method, ("asymptotic", "full"))
     _check_choice("threshold", threshold, ("exact", "linear"))

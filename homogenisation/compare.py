@@ -850,9 +850,9 @@ def tissue_study(tissue, *, axis=0, K=None, stiffness=None, n_continuum=8000):
     import scipy.sparse.linalg as spla
 
     from cellnet import Tissue
-    from cellnet import validation
+    from cellnet.numerics import validation
 
-    from .lengths import CELL_SIZE_DEFINITION, cell_size
+    from homogenisation.lengths import CELL_SIZE_DEFINITION, cell_size
 
     if not isinstance(tissue, Tissue):
         raise ValueError(f"tissue: expected a cellnet.Tissue, got {type(tissue).__name__}")
@@ -879,7 +879,7 @@ def tissue_study(tissue, *, axis=0, K=None, stiffness=None, n_continuum=8000):
     l = cell_size(net)
     a, b = float(x.min() - 0.5 * l), float(x.max() + 0.5 * l)
     if K is None:
-        from .measured import measure_permeability
+        from homogenisation.measured import measure_permeability
 
         try:
             K = measure_permeability(net, kappa=tissue.kappa, direction=axis)["K_interior"]

@@ -240,10 +240,10 @@ def stretched_voronoi_label_image(l, *, side=SOFT_PATCH["side"], aspect=4.0, see
     The cells of :func:`cellnet.voronoi_tissue` (``(side/l)^2`` generators, Lloyd-relaxed
     twice, stretched by ``diag(sqrt(aspect), 1/sqrt(aspect))``) rasterised on square pixels:
     each pixel gets the label of the cell its centre lies in (the nearest generator in the
-    stretched metric, :func:`cellnet.label_image.voronoi_label_image`), labels ``1..n``
+    stretched metric, :func:`cellnet.tissues.label_image.voronoi_label_image`), labels ``1..n``
     (label ``k + 1`` for the Voronoi tissue's cell ``k``). The pixels of a cell that came
     out in several pieces, apart from its largest, join the neighbouring cells
-    (:func:`cellnet.label_image.merge_fragments`), as in a segmentation's output.
+    (:func:`cellnet.tissues.label_image.merge_fragments`), as in a segmentation's output.
 
     Parameters
     ----------
@@ -275,7 +275,7 @@ def stretched_voronoi_label_image(l, *, side=SOFT_PATCH["side"], aspect=4.0, see
         ``l``, ``side``, ``aspect`` or ``pixels_per_cell`` not a finite number > 0, or
         fewer than two cells.
     """
-    from cellnet.label_image import merge_fragments, voronoi_label_image
+    from cellnet.tissues.label_image import merge_fragments, voronoi_label_image
 
     for name, v in (("l", l), ("side", side), ("aspect", aspect),
                     ("pixels_per_cell", pixels_per_cell)):
@@ -392,7 +392,7 @@ def tissue_permeability(kind, *, aspect=4.0, k_samples=3, pixels_per_cell=PIXELS
 
 
 def _run_field(mesh, K, scene, dim, rtol):
-    from cellnet import integrate
+    from cellnet.numerics import integrate
     from continuum.field import HydraulicField
 
     f = HydraulicField(mesh, E=_stiffness(scene, dim), tau=1.0, eps_star=scene["eps_star"],

@@ -57,7 +57,7 @@ def _reps(reps, dim):
 
 
 def _positive(name, x):
-    from cellnet.validation import scalar
+    from cellnet.numerics.validation import scalar
 
     x = scalar(name, x)
     if not (math.isfinite(x) and x > 0):

@@ -125,7 +125,7 @@ def measure_permeability(network, *, kappa=1.0, direction=0, dpsi=1e-3, E=1.0,
     face_depth : float, optional
         Thickness of the bath layers, measured from the extreme cell centres, ``[L]``;
         default ``0.75 l`` with ``l = (mean cell volume)^(1/dim)`` (one cell layer on the
-        lattices of :mod:`cellnet.network`, including the zig-zag side of a hexagonal patch).
+        lattices of :mod:`cellnet.tissues.network`, including the zig-zag side of a hexagonal patch).
     band : float in (0, 1]
         Central fraction of the span between the bath layers used by the interior estimate.
     pin_strength : float
@@ -333,7 +333,7 @@ def measured_permeability(network_builder, sizes, *, kappa=1.0, direction=0,
     -------
     MeasuredPermeability
     """
-    from .permeability import effective_permeability
+    from homogenisation.permeability import effective_permeability
 
     sizes = list(sizes)
     kref = float(kappa) if np.ndim(kappa) == 0 and not callable(kappa) else 1.0

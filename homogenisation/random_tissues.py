@@ -80,7 +80,7 @@ def confidence_interval(values, confidence=0.95):
 
 
 def _iso_aniso(K):
-    from .lengths import anisotropy
+    from homogenisation.lengths import anisotropy
 
     return float(np.trace(K) / K.shape[0]), anisotropy(K)
 
@@ -117,8 +117,8 @@ def voronoi_finite_size(n_cells, n_seeds=8, *, lloyd_iterations=0, kappa=1.0, se
     """
     import cellnet
 
-    from .lengths import ANISOTROPY_DEFINITION, CELL_SIZE_DEFINITION
-    from .permeability import effective_permeability, wiener_bounds
+    from homogenisation.lengths import ANISOTROPY_DEFINITION, CELL_SIZE_DEFINITION
+    from homogenisation.permeability import effective_permeability, wiener_bounds
 
     if dim not in (2, 3):
         raise ValueError(f"dim: must be 2 or 3 (got {dim!r})")
@@ -225,7 +225,7 @@ def random_conductance_study(n, sigma, n_seeds=8, *, distribution="lognormal", k
     """
     import cellnet
 
-    from .permeability import effective_permeability, wiener_bounds
+    from homogenisation.permeability import effective_permeability, wiener_bounds
 
     net = cellnet.square_lattice(int(n), int(n), spacing, periodic=True)
     vals, ema_s, lows, ups = [], [], [], []

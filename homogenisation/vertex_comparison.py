@@ -62,7 +62,7 @@ def kappa_for(lh_over_l):
 
 def _models(nx, ny, lh_over_l, *, Y_cell, tau_cell, e_star_cell):
     import cellnet
-    from cellnet import vertex as vx
+    from cellnet.vertex import model as vx
 
     net_geo = cellnet.hex_lattice(nx, ny, spacing=CENTRE)
     kappa = kappa_for(lh_over_l)
@@ -90,7 +90,7 @@ def _run(vt, tissue, isolated, t_end, rtol):
 def stiffness_step(lh_over_l, *, nx=40, ny=4, eta=0.3, t_end=3.0, rtol=1e-6):
     """Scene (a): ``(row, profiles)``, the row with the transition lengths (units ``L_h``)
     and the pressure drops (units ``E0``) of the three models."""
-    from .compare import CompetitionScene, instantaneous_continuum
+    from homogenisation.compare import CompetitionScene, instantaneous_continuum
 
     x_mid = 0.5 * CENTRE * (nx + 0.5)
 

@@ -14,24 +14,31 @@ def _import_graph():
     return module
 
 
+# from the bottom up: shared numerics, tissues, the cell models (cell.py, tissue.py), the vertex
+# model, input/output of runs, the continuum, homogenisation, the application layer
+LAYER_ORDER = ["cellnet.numerics", "cellnet.tissues", "cellnet", "cellnet.vertex", "cellnet.io",
+               "continuum", "homogenisation", "cellnet.app"]
+
+
 def test_no_package_imports_the_layer_above_it():
     graph = _import_graph()
     _, edges, _, _ = graph.build_graphs(str(ROOT), graph.PACKAGES)
-    order = ["cellnet", "continuum", "homogenisation", "cellnet.app"]
+    layers = {a for a, _ in edges} | {b for _, b in edges}
+    assert layers <= set(LAYER_ORDER), f"layers without a place: {layers - set(LAYER_ORDER)}"
     upward = sorted(f"{a} -> {b} ({n} imports)" for (a, b), n in edges.items()
-                    if order.index(b) > order.index(a))
+                    if LAYER_ORDER.index(b) > LAYER_ORDER.index(a))
     assert not upward, f"models import a layer above them: {upward}"
 
 
-def test_the_old_import_paths_are_the_application_modules():
-    import cellnet.app.cli
-    import cellnet.app.scene
-    import cellnet.app.storage
-    import cellnet.app.sweep
-    import cellnet.cli
-    import cellnet.scene
-    import cellnet.storage
-    import cellnet.sweep
+def test_the_old_import_paths_are_gone_and_the_entry_point_is_the_cli_module():
+    import importlib
+    import tomllib
 
-    assert cellnet.scene is cellnet.app.scene and cellnet.cli is cellnet.app.cli
-    assert cellnet.sweep is cellnet.app.sweep and cellnet.storage is cellnet.app.storage
+    import pytest
+
+    for old in ("cellnet.cli", "cellnet.scene", "cellnet.storage", "cellnet.sweep",
+                "cellnet.network", "cellnet.integrate", "cellnet._kernels"):
+        with pytest.raises(ModuleNotFoundError):
+            importlib.import_module(old)
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts["cellnet"] == "cellnet.app.cli:main"

@@ -561,7 +561,7 @@ def run_in_process(parts, timeout, progress=True):
 # ------------------------------------------------------------------------------------------
 
 def _cellnet(args, cwd, timeout, env=None):
-    cmd = [sys.executable, "-m", "cellnet.cli"] + list(args)
+    cmd = [sys.executable, "-m", "cellnet.app.cli"] + list(args)
     try:
         p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout,
                            env=env)
@@ -696,7 +696,7 @@ def _kill9_cases(tmp, timeout):
         ref_V = _first_volume(f)
     for delay in (0.5, 1.0, 2.0, 3.0, 4.0):
         out = os.path.join(tmp, f"k{delay}.h5")
-        cmd = [sys.executable, "-m", "cellnet.cli", "run", scene, "-o", out, "-q",
+        cmd = [sys.executable, "-m", "cellnet.app.cli", "run", scene, "-o", out, "-q",
                "--checkpoint-every", "20"]
         tic = time.perf_counter()
         p = subprocess.Popen(cmd, cwd=tmp, stdout=subprocess.DEVNULL,

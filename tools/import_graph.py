@@ -12,7 +12,7 @@ layering reads off the package graph: ``cellnet`` <- ``continuum`` <- ``homogeni
 ``cellnet.app``.
 
 A module that replaces itself by another (``sys.modules[__name__] = other``: the old import
-paths ``cellnet.scene``, ``cellnet.cli``, ``cellnet.sweep``, ``cellnet.storage``) *is* that
+paths ``cellnet.app.scene``, ``cellnet.app.cli``, ``cellnet.app.sweep``, ``cellnet.io.storage``) *is* that
 other module at run time, and is counted as it.
 
 Prints the package-level edges (with the number of import statements behind each and how
@@ -30,7 +30,9 @@ from collections import Counter
 import networkx as nx
 
 PACKAGES = ("cellnet", "continuum", "homogenisation")
-LAYERS = ("cellnet.app",)  # subpackages shown as packages of their own
+# subpackages shown as packages (layers) of their own; the rest of cellnet (cell.py,
+# tissue.py) is the layer of the cell models
+LAYERS = ("cellnet.numerics", "cellnet.tissues", "cellnet.vertex", "cellnet.io", "cellnet.app")
 
 
 def modules_of(root, packages):

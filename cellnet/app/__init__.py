@@ -9,8 +9,8 @@ Modules: :mod:`~cellnet.app.schema` (value checkers, :class:`SceneError`),
 :mod:`~cellnet.app.registry` (model name -> adapter; how to add a model),
 :mod:`~cellnet.app.validate` (validation, TOML files, sweeps' grids),
 :mod:`~cellnet.app.builtin` (built-in scenes), :mod:`~cellnet.app.runs` (run, store,
-summarise), :mod:`~cellnet.app.outcome`, :mod:`~cellnet.app.storage` (HDF5 files),
+summarise), :mod:`~cellnet.app.outcome`, :mod:`~cellnet.io.storage` (HDF5 files),
 :mod:`~cellnet.app.sweep` (Dask sweeps), :mod:`~cellnet.app.plots`,
 :mod:`~cellnet.app.cli`; :mod:`~cellnet.app.scene` gathers the scene functions in one
-namespace (``cellnet.scene``).
+namespace (``cellnet.app.scene``).
 """

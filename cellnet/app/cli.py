@@ -35,15 +35,15 @@
 ``cellnet info``
     Versions, numba threading layer and cache location.
 ``cellnet bench [ARGS...]``
-    The benchmarks of ``cellnet.bench`` (when that module is installed).
+    The benchmarks of ``cellnet.app.bench`` (when that module is installed).
 
 A progress line over simulated time goes to stderr during chain, network, rod, sphere and
 dynamic cylinder runs when stderr is a terminal and the run takes more than
 ``PROGRESS_DELAY`` seconds (``--progress`` shows it at once, also when stderr is not a
 terminal; ``-q`` silences everything but errors; steady solutions and studies have none).
-It is a :class:`cellnet.trackers.ProgressTracker` given to the model's ``simulate`` (the
+It is a :class:`cellnet.numerics.trackers.ProgressTracker` given to the model's ``simulate`` (the
 rod's ``progress`` argument), and checkpoints are a
-:class:`cellnet.trackers.CheckpointTracker`; the result is the same with and without them.
+:class:`cellnet.numerics.trackers.CheckpointTracker`; the result is the same with and without them.
 
 Exit codes: 0 success, 2 bad scene or arguments (nothing written), 3 numerical failure (the
 partial result is still written), 1 anything else.
@@ -71,7 +71,7 @@ def _write_json_atomic(path, data):
     """Write ``data`` as JSON to ``path`` atomically (temporary file, then rename)."""
     import tempfile
 
-    from cellnet._files import honour_umask, temporary_prefix as _temporary_prefix
+    from cellnet.numerics._files import honour_umask, temporary_prefix as _temporary_prefix
 
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=_temporary_prefix(path), suffix=".json", dir=folder)
@@ -139,7 +139,7 @@ def _writable_output(out):
 
 
 def _probe_prefix(out):
-    from cellnet._files import temporary_prefix
+    from cellnet.numerics._files import temporary_prefix
 
     return temporary_prefix(out)
 
@@ -216,7 +216,7 @@ def _output_and_checkpoint(args, scene, side):
 
 def _trackers(args, scene, checkpointing):
     """The progress line (or None) and the checkpoint tracker (or None) of a run."""
-    from cellnet.trackers import CheckpointTracker, ProgressTracker
+    from cellnet.numerics.trackers import CheckpointTracker, ProgressTracker
 
     from . import scene as scenes
 
@@ -288,7 +288,7 @@ def cmd_run(args) -> int:
     if problem:
         print(f"cellnet run: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from .storage import remove_stale_temporaries
+    from cellnet.io.storage import remove_stale_temporaries
 
     ckpt = checkpointing[0]
     for target in [out] + ([ckpt, _sidecar(ckpt)] if ckpt else []):
@@ -465,7 +465,7 @@ def cmd_export(args) -> int:
     optional ``vtk_extra`` writes further series beside them (a vertex run's walls)."""
     import h5py
 
-    from cellnet.export import write_vtk
+    from cellnet.io.export import write_vtk
 
     from .plots import read_run
     from .registry import MODELS, adapter
@@ -533,15 +533,15 @@ def cmd_info(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    """``cellnet bench``: the quick benchmarks of :mod:`cellnet.bench`."""
+    """``cellnet bench``: the quick benchmarks of :mod:`cellnet.app.bench`."""
     import importlib
     import importlib.util
 
-    if importlib.util.find_spec("cellnet.bench") is None:
+    if importlib.util.find_spec("cellnet.app.bench") is None:
         print("cellnet bench: the benchmark module cellnet/bench.py is not installed in this "
               "checkout", file=sys.stderr)
         return EXIT_ERROR
-    bench = importlib.import_module("cellnet.bench")
+    bench = importlib.import_module("cellnet.app.bench")
     rc = bench.main(list(args.args))
     return int(rc or 0)
 
@@ -627,7 +627,7 @@ def _parser(with_studies=False):
     export.add_argument("-o", "--output", help="the .pvd file (default: FILE.pvd)")
     export.add_argument("-q", "--quiet", action="store_true")
     sub.add_parser("info", help="versions, threading layer, numba cache location")
-    bench = sub.add_parser("bench", help="benchmarks (cellnet.bench), arguments passed on")
+    bench = sub.add_parser("bench", help="benchmarks (cellnet.app.bench), arguments passed on")
     bench.add_argument("args", nargs=argparse.REMAINDER)
     return parser
 

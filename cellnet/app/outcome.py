@@ -44,7 +44,7 @@ class RunContext:
     Attributes
     ----------
     callbacks : list
-        Trackers (:mod:`cellnet.trackers`) for the models' ``simulate(callbacks=...)``:
+        Trackers (:mod:`cellnet.numerics.trackers`) for the models' ``simulate(callbacks=...)``:
         progress, checkpoints.
     restart : str, optional
         Checkpoint to continue from (chain and network runs).

@@ -156,7 +156,7 @@ def field_figure(path, field, times, *, ncols=3):
     """
     import h5py
 
-    from cellnet.drawing import draw_tissue_series
+    from cellnet.io.drawing import draw_tissue_series
 
     model, data = read_run(path)
     if model not in MODELS:  # files of older versions: drawn as networks

@@ -10,8 +10,8 @@ the chain kernels (no continuum, no homogenisation).
 1. Write the adapter, e.g. ``cellnet/app/models/vertex.py``, importing the model lazily
    (inside the functions), never at module level::
 
-       from ..schema import POSITIVE, number, run_table, output_table
-       from ..outcome import Outcome
+       from cellnet.schema import POSITIVE, number, run_table, output_table
+       from cellnet.outcome import Outcome
 
        SCHEMA = {                              # table -> key -> (checker, default)
            "vertex": {"nx": (number(*POSITIVE), 6)},

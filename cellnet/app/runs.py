@@ -15,7 +15,7 @@ def simulated_time(scene: dict):
 
 def _callbacks(callbacks, progress, checkpoint, checkpoint_steps):
     """The trackers of a run: the given ones, the progress (as a callback), a checkpoint."""
-    from cellnet.trackers import CheckpointTracker, checked_callbacks
+    from cellnet.numerics.trackers import CheckpointTracker, checked_callbacks
 
     out = checked_callbacks(callbacks)
     if progress is not None and progress not in out:
@@ -36,19 +36,19 @@ def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100
     prepared : object, optional
         The result of :func:`cellnet.app.validate.prepare` (built again when omitted).
     checkpoint, checkpoint_steps
-        A :class:`cellnet.trackers.CheckpointTracker` writing ``checkpoint`` every
+        A :class:`cellnet.numerics.trackers.CheckpointTracker` writing ``checkpoint`` every
         ``checkpoint_steps`` accepted steps (chain and network models).
     restart : str, optional
         Continue a chain or network run from its checkpoint.
     progress : callable, optional
-        ``progress(t)`` with the simulated time (a :class:`cellnet.trackers.ProgressTracker`
+        ``progress(t)`` with the simulated time (a :class:`cellnet.numerics.trackers.ProgressTracker`
         or any callable): at the output times and pauses of chain, network, sphere and
         dynamic cylinder runs, as the rod reports it. The result is the same with and
         without it. Steady models take none.
     out_dir : str, optional
         Folder of a validity study's tables and figures (default: the current folder).
     callbacks : sequence of callable, optional
-        More trackers (``cb(t, state)``, :mod:`cellnet.trackers`).
+        More trackers (``cb(t, state)``, :mod:`cellnet.numerics.trackers`).
     """
     if prepared is None:
         prepared = prepare(scene)
@@ -61,7 +61,7 @@ def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100
 def save_outcome(path, scene: dict, outcome: Outcome):
     """Write an :class:`Outcome` to one HDF5 file (atomically), storing only the requested
     fields at the requested times."""
-    from . import storage
+    from cellnet.io import storage
 
     ad = adapter(outcome.model)
     stored = dict(scene, summary=outcome.summary)

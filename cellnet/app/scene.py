@@ -205,7 +205,7 @@ Every scene is validated in full before any work starts (:func:`validate_scene`,
 was read from one, and what was expected.
 
 This module gathers the scene functions of the application layer in one namespace (also
-importable as ``cellnet.scene``); each model's part lives in its adapter
+importable as ``cellnet.app.scene``); each model's part lives in its adapter
 (``cellnet.app.models.<model>``, listed in :mod:`cellnet.app.registry`).
 """
 from __future__ import annotations

@@ -159,7 +159,7 @@ def write_sweep(output, scene, points, results):
     """Gather the point results into one HDF5 file (layout in the module docstring)."""
     from cellnet import __version__
 
-    from .storage import _json_default, atomic_h5, attach_dims
+    from cellnet.io.storage import _json_default, atomic_h5, attach_dims
 
     grid = scene["sweep"]
     names = sorted({k for r in results for k in r["summary"]})

@@ -13,7 +13,7 @@ import pathlib
 
 import numpy as np
 
-from cellnet.label_image import voronoi_label_image
+from cellnet.tissues.label_image import voronoi_label_image
 
 OUT = pathlib.Path(__file__).with_name("meristem_2d.npz")
 SHAPE = (240, 160)          # pixels along x, y

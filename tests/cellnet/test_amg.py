@@ -1,11 +1,12 @@
-"""The compiled AMG-preconditioned CG (cellnet._amg) and the network loop that runs it."""
+"""The compiled AMG-preconditioned CG (cellnet.numerics._amg) and the network loop that runs it."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import cellnet
-from cellnet import _amg, integrate
+from cellnet.numerics import _amg
+from cellnet.numerics import integrate
 
 
 def _stage_matrix(net, s, kappa=100.0):

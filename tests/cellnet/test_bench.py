@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from cellnet import bench
+from cellnet.app import bench
 
 
 def test_equal_error_ratio_interpolates_in_log_log():
@@ -42,7 +42,7 @@ def test_bare_tridiagonal_solver_solves_the_chain_system():
     """The floor's solve is a real solve: with chain_setup's factors it inverts diag(s) - L."""
     from scipy.linalg import solve_banded
 
-    from cellnet import _kernels as K
+    from cellnet.numerics import _kernels as K
 
     n = 40
     rng = np.random.default_rng(2)

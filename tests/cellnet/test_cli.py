@@ -3,8 +3,8 @@ import h5py
 import numpy as np
 import pytest
 
-from cellnet.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from cellnet.scene import SceneError, load_scene
+from cellnet.app.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from cellnet.app.scene import SceneError, load_scene
 
 
 def test_default_scene_runs_and_writes_h5_and_png(tmp_path, capsys):
@@ -132,7 +132,7 @@ def test_steady_runs_have_no_progress_line(tmp_path, capsys):
 
 def test_bench_takes_its_own_options(capsys):
     """``cellnet bench --n N``: options after ``bench`` go to the benchmark, not to cellnet."""
-    from cellnet import cli
+    from cellnet.app import cli
 
     assert cli.main(["bench", "--help"]) == 0
     assert "--n" in capsys.readouterr().out

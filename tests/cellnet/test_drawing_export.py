@@ -8,8 +8,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import cellnet  # noqa: E402
-from cellnet.drawing import draw_tissue  # noqa: E402
-from cellnet.export import write_vtk  # noqa: E402
+from cellnet.io.drawing import draw_tissue  # noqa: E402
+from cellnet.io.export import write_vtk  # noqa: E402
 
 
 def polygon_area(x):
@@ -113,7 +113,7 @@ def test_vtk_time_series(tmp_path):
 def test_draw_tissue_series_one_panel_per_time():
     import matplotlib.pyplot as plt
 
-    from cellnet.drawing import draw_tissue_series
+    from cellnet.io.drawing import draw_tissue_series
 
     net = cellnet.voronoi_tissue(20, seed=1)
     t = np.array([0.0, 0.5, 1.0, 2.0])
@@ -134,7 +134,7 @@ def test_draw_tissue_series_one_panel_per_time():
 def test_draw_tissue_series_with_each_times_own_cells():
     import matplotlib.pyplot as plt
 
-    from cellnet.drawing import draw_tissue_series
+    from cellnet.io.drawing import draw_tissue_series
 
     small, big = cellnet.hex_lattice(2, 2), cellnet.hex_lattice(3, 2)
     v = np.full((2, big.n_cells), np.nan)  # padded as the rows of a divided run
@@ -155,7 +155,7 @@ def test_draw_label_image_colours_each_cell():
     import matplotlib.pyplot as plt
 
     from cellnet.data import meristem_image
-    from cellnet.drawing import draw_label_image
+    from cellnet.io.drawing import draw_label_image
 
     labels, spacing = meristem_image()
     net = cellnet.from_label_image(labels, spacing=spacing)

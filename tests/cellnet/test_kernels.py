@@ -1,10 +1,10 @@
-"""Every numba kernel against its plain-numpy twin (cellnet._reference) on random networks."""
+"""Every numba kernel against its plain-numpy twin (cellnet.numerics._reference) on random networks."""
 import numpy as np
 import pytest
 
-from cellnet import _kernels as K
-from cellnet import _reference as R
-from cellnet.integrate import _SparseStageSolver
+from cellnet.numerics import _kernels as K
+from cellnet.numerics import _reference as R
+from cellnet.numerics.integrate import _SparseStageSolver
 
 
 def random_network(n, seed, extra=None):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet.label_image import cell_labels, merge_fragments, voronoi_label_image
+from cellnet.tissues.label_image import cell_labels, merge_fragments, voronoi_label_image
 
 # the comparison with the exact complex is the benchmark's (one definition of the errors)
 _spec = importlib.util.spec_from_file_location(
@@ -203,8 +203,8 @@ def test_outlines_are_drawn_and_stored(tmp_path):
     import h5py
     import matplotlib
     matplotlib.use("Agg")
-    from cellnet.app.storage import save_result
-    from cellnet.drawing import draw_tissue
+    from cellnet.io.storage import save_result
+    from cellnet.io.drawing import draw_tissue
 
     net = cellnet.from_label_image(_blocks())
     polys = draw_tissue(net, net.volume, label="volume")

@@ -6,7 +6,7 @@ import pytest
 import scipy.spatial
 
 import cellnet
-from cellnet.label_image import merge_fragments, polygon_complex, voronoi_label_image
+from cellnet.tissues.label_image import merge_fragments, polygon_complex, voronoi_label_image
 from cellnet.vertex import VertexTissue
 
 

@@ -1,12 +1,12 @@
-"""The sparse factorisations of the network stage matrix (cellnet._ldl) against dense
+"""The sparse factorisations of the network stage matrix (cellnet.numerics._ldl) against dense
 references: the up-looking LDL^T (the reference kernel) and the supernodal Cholesky."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
 
 import cellnet
-from cellnet import _ldl
-from cellnet import _reference as R
+from cellnet.numerics import _ldl
+from cellnet.numerics import _reference as R
 
 
 def stage_matrix_dense(edges, cond, s):
@@ -233,7 +233,7 @@ def _column_pattern(M):
 
 def test_tissue_run_agrees_with_the_reference_kernel(monkeypatch):
     """A whole Voronoi tissue run, compiled loop: supernodal against up-looking factors."""
-    from cellnet import integrate
+    from cellnet.numerics import integrate
 
     net = cellnet.voronoi_tissue(400, box=(20.0, 20.0), seed=2)
     x = net.position[:, 0]

@@ -1,11 +1,11 @@
-"""Tests for cellnet.network: geometry of the builders, validation, conversions."""
+"""Tests for cellnet.tissues.network: geometry of the builders, validation, conversions."""
 
 import networkx
 import numpy as np
 import pytest
 import scipy.sparse
 
-from cellnet.network import (
+from cellnet.tissues.network import (
     CellNetwork,
     chain,
     cubic_lattice,
@@ -14,7 +14,7 @@ from cellnet.network import (
     square_lattice,
     voronoi_tissue,
 )
-from cellnet.network import _voronoi_cells
+from cellnet.tissues.network import _voronoi_cells
 
 SQ3 = np.sqrt(3.0)
 ARRAYS = ("volume", "position", "edges", "wall_area", "distance", "outer_area", "offset")
@@ -336,7 +336,7 @@ def test_voronoi_margin_matches_full_tiling(monkeypatch, periodic, clustered):
     # only the images within a margin of the box enter Qhull; the result must equal the full
     # 3 x 3 tiling (or full mirroring), also when the margin has to grow (clustered points
     # leave big empty cells)
-    import cellnet.network as network
+    import cellnet.tissues.network as network
 
     rng = np.random.default_rng(7)
     box = (1.0, 0.8)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet import integrate
+from cellnet.numerics import integrate
 
 
 def growing_chain():
@@ -40,7 +40,7 @@ def test_the_network_path_fails_the_same_way():
 def test_the_command_exits_3_on_overflow(tmp_path):
     scene = tmp_path / "te.toml"
     scene.write_text("[chain]\nn = 50\n[run]\nt_end = 100000.0\n")
-    out = subprocess.run([sys.executable, "-m", "cellnet.cli", "run", str(scene), "-o",
+    out = subprocess.run([sys.executable, "-m", "cellnet.app.cli", "run", str(scene), "-o",
                           str(tmp_path / "te.h5")], capture_output=True, text=True,
                          cwd=tmp_path, env={**os.environ, "PYTHONWARNINGS": "ignore"})
     assert out.returncode == 3, out.stderr

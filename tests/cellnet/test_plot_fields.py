@@ -5,7 +5,7 @@ import pytest
 from matplotlib.collections import PolyCollection
 
 from cellnet.app.plots import FieldPlotError, field_figure, nearest_times, pyplot
-from cellnet.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from cellnet.app.cli import EXIT_BAD_INPUT, EXIT_OK, main
 
 SCENE = ("model = 'network'\n[network]\nkind = 'hex'\nnx = 4\nny = 3\n"
          "[parameters]\nk = 1.0\npsi_star = 0.2\n[run]\nt_end = 2.0\nn_output = 5\n")

@@ -27,7 +27,7 @@ def test_importing_every_adapter_loads_no_model():
             "for m in registry.MODELS: registry.adapter(m)\n"
             "import cellnet.app.scene, cellnet.app.cli\n"
             "loaded = [m for m in ('continuum', 'homogenisation', 'cellnet.tissue', "
-            "'cellnet._kernels', 'scipy', 'dask') if m in sys.modules]\n"
+            "'cellnet.numerics._kernels', 'scipy', 'dask') if m in sys.modules]\n"
             "print(' '.join(loaded))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout

@@ -11,9 +11,9 @@ import h5py
 import numpy as np
 import pytest
 
-from cellnet import scene as scenes
-from cellnet.cli import EXIT_BAD_INPUT, EXIT_ERROR, EXIT_NUMERICAL, EXIT_OK, main
-from cellnet.scene import BUILTIN_SCENES, SceneError, key_lines, line_of, load_scene
+from cellnet.app import scene as scenes
+from cellnet.app.cli import EXIT_BAD_INPUT, EXIT_ERROR, EXIT_NUMERICAL, EXIT_OK, main
+from cellnet.app.scene import BUILTIN_SCENES, SceneError, key_lines, line_of, load_scene
 
 EXPECTED_DATASETS = {
     "chain": {"t", "n_cells", "volume", "pressure", "network"},
@@ -323,7 +323,7 @@ def test_storage_follows_output_fields_and_times(tmp_path):
     assert few.stat().st_size < full.stat().st_size
     back = scenes.load_scene(str(scene_file))
     assert back["output"]["times"] == 41
-    from cellnet.storage import load_result
+    from cellnet.io.storage import load_result
 
     res = load_result(few)
     assert res.volume is None and res.pressure.shape == (3, 30)
@@ -348,7 +348,7 @@ def test_rod_output_fields_and_times(tmp_path):
 
 
 def test_chain_scene_runs_without_the_continuum_layers(tmp_path):
-    code = ("import sys; from cellnet.cli import main; "
+    code = ("import sys; from cellnet.app.cli import main; "
             f"rc = main(['run', '-q', '--no-plot', '-o', {str(tmp_path / 'd.h5')!r}]); "
             "assert rc == 0, rc; "
             "bad = [m for m in ('continuum', 'homogenisation', 'dask') if m in sys.modules]; "
@@ -383,7 +383,7 @@ def test_bench_subcommand_without_the_module(monkeypatch, capsys):
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec",
-                        lambda name, *a: None if name == "cellnet.bench" else real(name, *a))
+                        lambda name, *a: None if name == "cellnet.app.bench" else real(name, *a))
     assert main(["bench"]) == EXIT_ERROR
     assert "cellnet/bench.py" in capsys.readouterr().err
 
@@ -423,7 +423,7 @@ def test_kill_during_cellnet_run_then_restart_equals_uninterrupted_run(tmp_path)
     scene_file.write_text(KILL_SCENE)
     out = tmp_path / "kill.h5"
     ckpt = tmp_path / "kill.ckpt.h5"
-    proc = subprocess.Popen([sys.executable, "-m", "cellnet.cli", "run", str(scene_file),
+    proc = subprocess.Popen([sys.executable, "-m", "cellnet.app.cli", "run", str(scene_file),
                              "-o", str(out), "-q", "--no-plot", "--checkpoint-every", "5"],
                             stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
@@ -437,7 +437,7 @@ def test_kill_during_cellnet_run_then_restart_equals_uninterrupted_run(tmp_path)
         t_killed = json.loads(f.attrs["checkpoint"])["t"]
     assert 0 < t_killed < 12.0
 
-    rc = subprocess.run([sys.executable, "-m", "cellnet.cli", "run", "--restart", str(ckpt),
+    rc = subprocess.run([sys.executable, "-m", "cellnet.app.cli", "run", "--restart", str(ckpt),
                          "-q", "--no-plot"], capture_output=True, text=True)
     assert rc.returncode == 0, rc.stderr
     assert not ckpt.exists()  # spent once the result is written
@@ -468,7 +468,7 @@ def test_restart_with_another_scene_is_refused(tmp_path, capsys):
 
 
 def test_sweep_points_of_other_models_run_one_by_one():
-    from cellnet.sweep import run_point
+    from cellnet.app.sweep import run_point
 
     base = {"model": "network", "network": {"kind": "square", "nx": 5, "ny": 4},
             "parameters": {"k": 1.0, "psi_star": 0.05}, "run": {"t_end": 0.5},

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet.storage import load_result, save_result
+from cellnet.io.storage import load_result, save_result
 
 
 @pytest.fixture(scope="module")

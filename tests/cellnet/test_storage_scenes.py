@@ -11,7 +11,7 @@ import pytest
 from cellnet.app.builtin import BUILTIN_SCENES
 from cellnet.app.plots import read_run
 from cellnet.app.runs import compute, save_outcome
-from cellnet.app.storage import load_result
+from cellnet.io.storage import load_result
 from cellnet.app.validate import validate_scene
 
 xr = pytest.importorskip("xarray")
@@ -188,7 +188,7 @@ def test_meristem_run_file_stores_its_length_unit(tmp_path):
 def test_parameter_units_of_a_dimensional_run(tmp_path):
     import cellnet
     from cellnet.app.models._tissue import tissue_parameters
-    from cellnet.app.storage import save_result
+    from cellnet.io.storage import save_result
 
     net = cellnet.square_lattice(3, 3)
     tissue = cellnet.Tissue(net, kappa=2.0, k=1.0)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet.app.storage import load_result, save_result
+from cellnet.io.storage import load_result, save_result
 
 xr = pytest.importorskip("xarray")
 pytest.importorskip("h5netcdf")
@@ -56,7 +56,7 @@ def test_2d_runs_store_their_cell_polygons_and_are_drawn_as_cells(tmp_path):
 
 
 def test_save_datasets_names_dimensions_coordinates_and_indices(tmp_path):
-    from cellnet.app.storage import save_datasets
+    from cellnet.io.storage import save_datasets
 
     t = np.linspace(0.0, 1.0, 5)
     p = np.arange(15.0).reshape(5, 3)
@@ -91,7 +91,7 @@ def test_save_datasets_names_dimensions_coordinates_and_indices(tmp_path):
 
 
 def test_attach_dims_refuses_a_wrong_count_or_length(tmp_path):
-    from cellnet.app.storage import save_datasets
+    from cellnet.io.storage import save_datasets
 
     with pytest.raises(ValueError, match="'p' has 2 axes"):
         save_datasets(tmp_path / "a.h5", {"p": (np.ones((2, 3)), "1", "p", True,

@@ -5,9 +5,9 @@ import pytest
 
 pytest.importorskip("dask.distributed")
 
-from cellnet.cli import EXIT_BAD_INPUT, EXIT_NUMERICAL, main  # noqa: E402
-from cellnet.scene import SceneError, expand_sweep, load_scene  # noqa: E402
-from cellnet.sweep import run_point  # noqa: E402
+from cellnet.app.cli import EXIT_BAD_INPUT, EXIT_NUMERICAL, main  # noqa: E402
+from cellnet.app.scene import SceneError, expand_sweep, load_scene  # noqa: E402
+from cellnet.app.sweep import run_point  # noqa: E402
 
 SWEEP = """
 name = "grid"
@@ -86,8 +86,8 @@ NEW_SWEEPS = {
 @pytest.mark.parametrize("model", sorted(NEW_SWEEPS))
 def test_sweeps_of_continuum_models_equal_points_run_one_by_one(model, cluster_address,
                                                                  tmp_path):
-    from cellnet.scene import validate_scene
-    from cellnet.sweep import run_sweep
+    from cellnet.app.scene import validate_scene
+    from cellnet.app.sweep import run_sweep
 
     base, grid, profiles = NEW_SWEEPS[model]
     scene = validate_scene(dict(base, sweep=grid))

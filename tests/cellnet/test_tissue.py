@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet import _reference as R
-from cellnet.network import CellNetwork
+from cellnet.numerics import _reference as R
+from cellnet.tissues.network import CellNetwork
 
 
 def step_chain(n, lh_over_l, **kw):
@@ -290,7 +290,7 @@ def test_failed_run_reports_where_and_keeps_partial_result():
 
 def test_amg_path_matches_sparse_lu(monkeypatch):
     """The large-network path (CG + smoothed-aggregation AMG) on a forced small case."""
-    from cellnet import integrate
+    from cellnet.numerics import integrate
 
     net = cellnet.hex_lattice(15, 12)
     x = net.position[:, 0]
@@ -318,7 +318,7 @@ def test_stage_solver_choice_follows_the_measured_crossovers(monkeypatch):
     """LU for 2D networks up to AMG_THRESHOLD_2D, AMG for 3D ones above AMG_THRESHOLD_3D, and
     a network whose LU would fill in beyond LU_FILL_LIMIT per cell runs with AMG, named in
     stats."""
-    from cellnet import integrate
+    from cellnet.numerics import integrate
 
     assert not integrate.uses_amg(10**5, 2) and integrate.uses_amg(2 * 10**5, 2)
     assert not integrate.uses_amg(4_000, 3) and integrate.uses_amg(6_000, 3)
@@ -353,7 +353,7 @@ def test_a_chain_run_compiles_only_the_chain_kernels():
         "import sys\n"
         "import cellnet\n"
         "from numba.core.registry import CPUDispatcher\n"
-        "from cellnet import _kernels as K\n"
+        "from cellnet.numerics import _kernels as K\n"
         "cellnet.Tissue(cellnet.chain(50), E=1.0, kappa=4.0).simulate((0, 1), strain0=0.03)\n"
         "used = sorted(n for n in dir(K) if isinstance(getattr(K, n), CPUDispatcher)\n"
         "              and getattr(K, n).signatures)\n"

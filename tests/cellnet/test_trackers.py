@@ -1,4 +1,4 @@
-"""Trackers (cellnet.trackers): callbacks at output times and pauses change no result bit,
+"""Trackers (cellnet.numerics.trackers): callbacks at output times and pauses change no result bit,
 a callback that raises stops the run with the partial result, checkpoints are a tracker,
 and one progress line serves every model (chains and networks included)."""
 import io
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet import trackers
-from cellnet.cli import EXIT_OK, main
+from cellnet.numerics import trackers
+from cellnet.app.cli import EXIT_OK, main
 
 T_EVAL = np.linspace(0.0, 3.0, 7)
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet import validation
+from cellnet.numerics import validation
 from continuum import Cylinder
 
 

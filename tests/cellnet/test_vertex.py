@@ -9,8 +9,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import cellnet
-from cellnet import _vertex_reference as ref
-from cellnet import vertex as vx
+from cellnet.vertex import _reference as ref
+from cellnet.vertex import model as vx
 from cellnet.vertex import LossOfStability, VertexTissue
 
 

@@ -4,9 +4,9 @@ import h5py
 import numpy as np
 import pytest
 
-from cellnet import scene as scenes
+from cellnet.app import scene as scenes
 from cellnet.app.plots import plot_file
-from cellnet.scene import SceneError
+from cellnet.app.scene import SceneError
 
 
 def small(**over):
@@ -130,7 +130,7 @@ def test_stored_vertex_runs_open_in_xarray_with_named_dimensions(tmp_path):
 
 
 def test_vertex_scene_on_the_shipped_meristem_image_runs(tmp_path):
-    from cellnet.cli import EXIT_OK, main
+    from cellnet.app.cli import EXIT_OK, main
 
     scene = tmp_path / "m.toml"
     scene.write_text('model = "vertex"\n[network]\nkind = "label_image"\n'

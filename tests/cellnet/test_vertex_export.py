@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet.export import tissue_mesh, write_vertex_vtk
+from cellnet.io.export import tissue_mesh, write_vertex_vtk
 
 meshio = pytest.importorskip("meshio")
 
@@ -104,7 +104,7 @@ def test_cellnet_export_of_a_vertex_run(tmp_path, capsys):
 @pytest.fixture(scope="module")
 def divided(tmp_path_factory):
     """A stored run in which cells divide, every field stored."""
-    from cellnet import scene as scenes
+    from cellnet.app import scene as scenes
     from cellnet.app.models.vertex import VERTEX_FIELDS
 
     sc = scenes.validate_scene({

@@ -1,5 +1,5 @@
 """The vectorised Voronoi builder against the per-face reference it replaced
-(:mod:`cellnet._voronoi_reference`), and the flat-array cell complex's checks."""
+(:mod:`cellnet.tissues._voronoi_reference`), and the flat-array cell complex's checks."""
 import pickle
 
 import numpy as np
@@ -7,9 +7,9 @@ import pytest
 
 import cellnet
 from cellnet import CellComplex
-from cellnet import _voronoi_reference as reference
-from cellnet.geometry import _rebuild
-from cellnet.network import _voronoi_complex
+from cellnet.tissues import _voronoi_reference as reference
+from cellnet.tissues.geometry import _rebuild
+from cellnet.tissues.network import _voronoi_complex
 
 
 def _points(n, dim, seed, kind):

@@ -3,8 +3,8 @@ import h5py
 import numpy as np
 import pytest
 
-from cellnet.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from cellnet.scene import SceneError, load_scene
+from cellnet.app.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from cellnet.app.scene import SceneError, load_scene
 
 SCENE = '''model = "field"
 [field]

@@ -85,8 +85,8 @@ def test_frozen_rod_loop_equals_cellnet_chain_loop():
     out_V, out_G = np.empty((5, 30)), np.empty((5, 30))
     counters = np.zeros(6)
     atol = via_cellnet.stats["atol"]
-    from cellnet import _kernels as CK
-    from cellnet import integrate as CI
+    from cellnet.numerics import _kernels as CK
+    from cellnet.numerics import integrate as CI
     fV, fG, _ = R.rhs_numpy(V, G, rod.P, rod.bc, False, rod.c0, False)
     h0 = CI.initial_step(V, G, fV, fG, 1e-8, atol, 2.0)
     R.rod_integrate(V, G, rod.P, rod.bc, False, rod.c0, False, 0.0, 2.0, h0, 1e-8, atol,
@@ -327,8 +327,8 @@ OSMO_BASE = dict(stiffness=lambda S: 1 - 0.3 * np.exp(-S**2), eps_star=0.05,
 
 def test_osmolytes_off_is_the_two_variable_path_bit_for_bit(smooth_rod):
     """osmolytes=None runs the untouched compiled loop: same numbers as calling it directly."""
-    from cellnet import _kernels as CK
-    from cellnet import integrate as CI
+    from cellnet.numerics import _kernels as CK
+    from cellnet.numerics import integrate as CI
     rod = R.Rod(domain=(-5, 5), n_cells=40, osmolytes=None, **SMOOTH)
     t_eval = np.linspace(0, 2, 5)
     res = rod.simulate((0, 2), strain0=eps0, t_eval=t_eval, rtol=1e-8)
@@ -563,7 +563,7 @@ def test_water_balance_is_relative_to_the_water_that_moved_as_the_networks():
     the definition cellnet.Tissue reports, and closes to round-off without a warning."""
     import warnings
 
-    from cellnet.integrate import WATER_BALANCE_DEFINITION
+    from cellnet.numerics.integrate import WATER_BALANCE_DEFINITION
 
     rod = R.Rod(domain=(-5, 5), n_cells=20, k=1.0, p_star=0.5, eps_star=0.0)
     with warnings.catch_warnings():

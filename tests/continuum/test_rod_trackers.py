@@ -1,4 +1,4 @@
-"""The rod's callbacks (cellnet.trackers interface): outputs, pauses, a raising tracker, no
+"""The rod's callbacks (cellnet.numerics.trackers interface): outputs, pauses, a raising tracker, no
 files written, and the split modules keep every continuum.rod name."""
 import os
 
@@ -75,6 +75,6 @@ def test_split_modules_keep_the_names_and_the_circle_is_gone():
                  if isinstance(node, ast.ImportFrom) for a in node.names}
     assert "rod" not in imported
     # one parameter-row layout: the rod's shared rows are cellnet's
-    from cellnet import _kernels as K
+    from cellnet.numerics import _kernels as K
     assert (R.R_E, R.R_INVTAU, R.R_EPSSTAR, R.R_KB, R.R_PSTAR) == (
         K.P_E, K.P_INV_TAU, K.P_EPS_STAR, K.P_K, K.P_PSI_STAR)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import cellnet
-from cellnet.network import CellNetwork
+from cellnet.tissues.network import CellNetwork
 from homogenisation import effective_permeability, wiener_bounds
 from homogenisation.permeability import effective_permeability as _ep
 

@@ -43,7 +43,7 @@ def test_isolated_cells_feel_no_neighbour_and_far_tissue_agrees(study):
 
 
 def test_cellnet_compare_vertex_answers_in_words(tmp_path, capsys):
-    from cellnet.cli import EXIT_OK, main
+    from cellnet.app.cli import EXIT_OK, main
 
     assert main(["compare", "vertex", "--quick", "-o", str(tmp_path)]) == EXIT_OK
     out = capsys.readouterr().out

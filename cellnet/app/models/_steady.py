@@ -1,7 +1,7 @@
 """What the self-similar and tip adapters share: steady solutions for a list of ``k``."""
 from __future__ import annotations
 
-from ..schema import SceneError
+from cellnet.app.schema import SceneError
 
 
 def simulated_time(scene):
@@ -22,7 +22,7 @@ def final_profiles(result):
     """The full solutions' pressure and nodes ``s``, shape (n_k, n_nodes), NaN padded."""
     import numpy as np
 
-    from ..sweep import padded_stack
+    from cellnet.app.sweep import padded_stack
 
     return {"pressure": padded_stack([np.asarray(full.p) for _, full, _ in result]),
             "s": padded_stack([np.asarray(full.s) for _, full, _ in result])}

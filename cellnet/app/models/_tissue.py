@@ -6,8 +6,8 @@ import os
 
 import numpy as np
 
-from ..outcome import Outcome
-from ..schema import SceneError, model_error, output_times_of
+from cellnet.app.outcome import Outcome
+from cellnet.app.schema import SceneError, model_error, output_times_of
 
 TISSUE_FIELDS = ("volume", "grown_volume", "pressure", "water_potential", "osmotic_pressure")
 CHECKPOINTS = True  # chain and network runs take --checkpoint-every and --restart
@@ -101,8 +101,8 @@ def compute(scene, tissue, context):
 
 
 def save(path, scene, stored, outcome):
-    """Write the run with :func:`cellnet.app.storage.save_result` (only the asked fields)."""
-    from .. import storage
+    """Write the run with :func:`cellnet.io.storage.save_result` (only the asked fields)."""
+    from cellnet.io import storage
 
     return storage.save_result(path, outcome.result, network=outcome.tissue.network,
                                scene=stored, fields=scene["output"]["fields"],
@@ -145,7 +145,7 @@ def final_profiles(result) -> dict:
 
 def _plot_line(data, t, name):
     """Profiles at six times and the space-time map of ``name`` along a chain."""
-    from ..plots import six_times, two_panels
+    from cellnet.app.plots import six_times, two_panels
 
     p = data[name]
     fig, (ax1, ax2) = two_panels(4)
@@ -169,7 +169,7 @@ def _plot_line(data, t, name):
 def plot(data, png) -> bool:
     """The pressure (or the first stored field) along a chain, or on the cells of a 2D/3D
     tissue at the last time."""
-    from ..plots import save_figure
+    from cellnet.app.plots import save_figure
 
     if "t" not in data or data["t"].size == 0:
         return False
@@ -189,7 +189,7 @@ def plot(data, png) -> bool:
 def _plot_cells(data, t, name, pos):
     """``name`` at the last time on the cells of a 2D tissue (dots at the centres of a 3D or
     graph-only one), the axes and the colour bar labelled with the stored units."""
-    from ..plots import labelled, pyplot
+    from cellnet.app.plots import labelled, pyplot
 
     units = getattr(data, "units", {})
     length = getattr(data, "length_unit", "")

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..builtin import DEFAULT_SCENE
-from ..outcome import Outcome
-from ..schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, SceneError, boolean, choice,
+from cellnet.app.builtin import DEFAULT_SCENE
+from cellnet.app.outcome import Outcome
+from cellnet.app.schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, SceneError, boolean, choice,
                       number, output_table, run_table)
 from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, check_memory, final_profiles, plot, run,
                       save, simulated_time, summarise_network)
@@ -59,7 +59,7 @@ def describe(scene):
 
 def build_network(scene):
     """The :func:`cellnet.chain` of the scene."""
-    from cellnet import network as nw
+    from cellnet.tissues import network as nw
 
     c = scene["chain"]
     return nw.chain(c["n"], c["cell_length"])
@@ -134,7 +134,7 @@ def compute(scene, tissue, context):
 
 def summary_lines(scene, outcome):
     """The classic chain report: cells per ``L_h``, pressure drop, transition length."""
-    from ..outcome import generic_summary_lines
+    from cellnet.app.outcome import generic_summary_lines
 
     s = outcome.summary
     if "cells_per_L_h" not in s:
@@ -159,7 +159,7 @@ def summary_lines(scene, outcome):
 def plot_run(png, scene, outcome):
     """Pressure and growth-rate profiles at six times (position in ``L_h``); None (the
     stored-file figure instead) without the competition summary."""
-    from ..plots import pyplot, save_figure, six_times
+    from cellnet.app.plots import pyplot, save_figure, six_times
 
     summary, result, tissue = outcome.summary, outcome.result, outcome.tissue
     if "cells_per_L_h" not in summary:

@@ -7,8 +7,8 @@ import os
 
 import numpy as np
 
-from ..outcome import Outcome
-from ..schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, integer, number,
+from cellnet.app.outcome import Outcome
+from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, integer, number,
                       numbers, optional)
 
 NO_SWEEP = "not available for model 'comparison' (a validity study is its own sweep)"
@@ -70,7 +70,7 @@ def cross_check(given, out):
 
 def _tissue_of(scene):
     """The :class:`cellnet.Tissue` of the chain or network scene a tissue study names."""
-    from ..validate import load_scene, prepare
+    from cellnet.app.validate import load_scene, prepare
 
     name = scene["comparison"]["tissue"]
     base = os.path.dirname(scene["source"]) if scene.get("source") else "."
@@ -148,7 +148,7 @@ def convergence_figure(data):
     series and the fitted slope over the three finest sizes. None if nothing to draw."""
     from homogenisation.compare import fitted_order
 
-    from ..plots import pyplot
+    from cellnet.app.plots import pyplot
 
     xname = "h" if "table/h" in data else "l_over_a"  # disc study: l over the radius
     if f"table/{xname}" not in data:
@@ -190,7 +190,7 @@ def convergence_figure(data):
 
 def plot(data, png):
     """The convergence figure (:func:`convergence_figure`) into ``png``."""
-    from ..plots import save_figure
+    from cellnet.app.plots import save_figure
 
     fig = convergence_figure(data)
     return False if fig is None else save_figure(fig, png)

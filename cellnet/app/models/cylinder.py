@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
-from ..outcome import SOLVE_ERRORS, Outcome, caught
-from ..schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, POSITIVE_LIST, RTOL, SceneError,
+from cellnet.app.outcome import SOLVE_ERRORS, Outcome, caught
+from cellnet.app.schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, POSITIVE_LIST, RTOL, SceneError,
                       boolean, field_names, integer, model_error, number, numbers, optional)
 
 CYLINDER_FIELDS = ("R", "r", "p", "t_r", "t_theta", "t_z", "T_z")
@@ -165,7 +165,7 @@ def _compute_steady(scene, cyl):
 
 def _compute_dynamic(scene, cyl, callbacks):
     """The growing stem; a RuntimeWarning of the run makes it a failure."""
-    from cellnet.errors import IntegrationError
+    from cellnet.numerics.errors import IntegrationError
 
     c = scene["cylinder"]
     times = np.linspace(0.0, c["t_end"], output_count(c))
@@ -266,7 +266,7 @@ def final_profiles(result):
 
 def _plot_dynamic(data, png):
     """Turgor and ``T_z`` profiles at six times, and the elongation rate."""
-    from ..plots import save_figure, six_times, two_panels
+    from cellnet.app.plots import save_figure, six_times, two_panels
 
     t = data["t"]
     if t.size == 0 or "p" not in data:
@@ -287,7 +287,7 @@ def _plot_dynamic(data, png):
 
 def _plot_steady(data, png):
     """Stress profiles of the steady stem (and its two maps)."""
-    from ..plots import pyplot, save_figure
+    from cellnet.app.plots import pyplot, save_figure
 
     n_panels = 3 if "map/zeta_dot" in data else 1
     fig, axes = pyplot().subplots(1, n_panels, figsize=(5.5 * n_panels, 4.2),

@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..outcome import Outcome
-from ..schema import (NONNEGATIVE, POSITIVE, SceneError, bad, boundary, choice, field_value,
+from cellnet.app.outcome import Outcome
+from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, bad, boundary, choice, field_value,
                       integer, is_number, make_field, model_error, number, numbers,
                       output_table, output_times_of, run_table)
 
@@ -282,7 +282,7 @@ def final_profiles(result):
 def plot(data, png):
     """The first stored field at the first and last output times on the mesh (2D), or on
     the nodes near the mid-plane ``z`` (3D)."""
-    from ..plots import save_figure, two_panels
+    from cellnet.app.plots import save_figure, two_panels
 
     name = next((n for n in FIELD_FIELDS if n in data), None)
     if name is None or "t" not in data or data["t"].size == 0 or "points" not in data:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, field_value,
+from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, field_value,
                       integer, is_number, make_field, model_error, number, numbers,
                       output_table, run_table)
 from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, check_memory, compute, final_profiles,
@@ -136,7 +136,7 @@ def cross_check(given, out):
 def build_network(scene, polygons=False):
     """The :class:`cellnet.CellNetwork` of the scene's ``[network]`` table (a label image's
     with its polygonal complex attached when ``polygons``: the vertex model's)."""
-    from cellnet import network as nw
+    from cellnet.tissues import network as nw
 
     n = scene["network"]
     kind = n["kind"]
@@ -152,7 +152,7 @@ def build_network(scene, polygons=False):
                                  lloyd_iterations=n["lloyd_iterations"],
                                  periodic=n["periodic"])
     if kind == "label_image":
-        from cellnet.label_image import from_label_image
+        from cellnet.tissues.label_image import from_label_image
 
         labels, file_spacing = read_label_image(n["path"])
         spacing = n["spacing"]
@@ -213,7 +213,7 @@ def vtk_frames(scene, data):
     """What ``cellnet export --vtk`` writes (:func:`cellnet.write_vtk`'s arguments): the
     tissue rebuilt from the stored scene, the output times and the stored per-cell fields;
     fixed geometry (``points`` None). ValueError says why a run cannot be exported."""
-    from ..storage import FIELDS
+    from cellnet.io.storage import FIELDS
 
     if "network" not in scene or "t" not in data:
         raise ValueError("it stores no tissue run (no scene network or no output times)")
@@ -232,8 +232,8 @@ def cell_fields(data):
     (:class:`cellnet.app.plots.StoredCells`) and the stored per-cell fields, name ->
     ``(n_t, n_cells)``. FieldPlotError if the run stores no cell polygons (chains, 3D
     tissues, label images, graph-only networks)."""
-    from ..plots import FieldPlotError, StoredCells
-    from ..storage import FIELDS
+    from cellnet.app.plots import FieldPlotError, StoredCells
+    from cellnet.io.storage import FIELDS
 
     if "network/cell_polygon_points" not in data or "t" not in data:
         raise FieldPlotError("the run stores no cell polygons (only 2D tissues built from "

@@ -6,8 +6,8 @@ import inspect
 
 import numpy as np
 
-from ..outcome import Outcome
-from ..schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, SceneError, boundary, choice,
+from cellnet.app.outcome import Outcome
+from cellnet.app.schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, SceneError, boundary, choice,
                       field_value, model_error, numbers, output_table, output_times_of,
                       run_table)
 
@@ -60,7 +60,7 @@ def build(scene):
     """The :class:`continuum.Rod` of the scene (fields of ``S0``)."""
     from continuum.rod import Rod
 
-    from ..schema import make_field
+    from cellnet.app.schema import make_field
 
     r, p = scene["rod"], scene["parameters"]
     try:
@@ -131,7 +131,7 @@ def final_profiles(result):
 
 def plot(data, png):
     """Profiles at six times and the space-time map of ``p`` (or ``eps``, ``v``)."""
-    from ..plots import save_figure, six_times, two_panels
+    from cellnet.app.plots import save_figure, six_times, two_panels
 
     if "t" not in data or data["t"].size == 0:
         return False

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..outcome import SOLVE_ERRORS, Outcome, caught
-from ..schema import (NONNEGATIVE, POSITIVE_LIST, SOLVER_TOL, SceneError, choice, number,
+from cellnet.app.outcome import SOLVE_ERRORS, Outcome, caught
+from cellnet.app.schema import (NONNEGATIVE, POSITIVE_LIST, SOLVER_TOL, SceneError, choice, number,
                       numbers)
 from ._steady import check_sweep, final_profiles, simulated_time  # noqa: F401
 
@@ -99,7 +99,7 @@ def datasets(scene, outcome, stored):
 
 def plot(data, png):
     """Pressure (full solid, first order dashed) and expansion rate near the step."""
-    from ..plots import save_figure, two_panels
+    from cellnet.app.plots import save_figure, two_panels
 
     if "k" not in data:
         return False

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..outcome import SOLVE_ERRORS, Outcome, caught
-from ..schema import (NONNEGATIVE, POSITIVE, SceneError, choice, integer, model_error,
+from cellnet.app.outcome import SOLVE_ERRORS, Outcome, caught
+from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, choice, integer, model_error,
                       number, output_table, output_times_of, run_table)
 
 SPHERE_FIELDS = ("r", "p", "pi", "psi", "t_r", "t_theta", "T_r", "T_theta", "alpha_r",
@@ -71,7 +71,7 @@ def build(scene):
 
 def compute(scene, sph, context):
     """Run the shell; a RuntimeWarning of the run (water balance) makes it a failure."""
-    from cellnet.errors import IntegrationError
+    from cellnet.numerics.errors import IntegrationError
 
     c, r = scene["sphere"], scene["run"]
     times = output_times_of(scene)
@@ -128,7 +128,7 @@ def final_profiles(result):
 
 def plot(data, png):
     """Turgor profiles at six times and the inner and outer radii over time."""
-    from ..plots import save_figure, six_times, two_panels
+    from cellnet.app.plots import save_figure, six_times, two_panels
 
     if "t" not in data or data["t"].size == 0 or "p" not in data:
         return False

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..outcome import SOLVE_ERRORS, Outcome, caught
-from ..schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, POSITIVE_LIST, SOLVER_TOL,
+from cellnet.app.outcome import SOLVE_ERRORS, Outcome, caught
+from cellnet.app.schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, POSITIVE_LIST, SOLVER_TOL,
                       SceneError, choice, number)
 from ._steady import check_sweep, final_profiles, simulated_time  # noqa: F401
 
@@ -88,7 +88,7 @@ def datasets(scene, outcome, stored):
 
 def plot(data, png):
     """Pressure and strain from the apex, full (solid) and first order (dashed)."""
-    from ..plots import save_figure, two_panels
+    from cellnet.app.plots import save_figure, two_panels
 
     if "k" not in data:
         return False

@@ -1,6 +1,6 @@
 """Adapter of ``model = "vertex"``: :class:`cellnet.VertexTissue` on a bounded 2D tissue
 (hexagonal, square or Voronoi cells, or a 2D label image's polygons, see
-:func:`cellnet.label_image.polygon_complex`), parameters as numbers, per-cell lists or fields.
+:func:`cellnet.tissues.label_image.polygon_complex`), parameters as numbers, per-cell lists or fields.
 
 The ``[network]`` table is the network model's (2D bounded kinds only); ``[parameters]``
 holds the wall modulus ``Y``, ``tau``, ``e_star`` (per cell, or fields of position: walls
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..outcome import Outcome
-from ..schema import (POSITIVE, SceneError, boolean, choice, is_number, make_field,
+from cellnet.app.outcome import Outcome
+from cellnet.app.schema import (POSITIVE, SceneError, boolean, choice, is_number, make_field,
                       model_error, number, output_table, output_times_of, run_table)
 from .network import SCHEMA as _NETWORK_SCHEMA
 from .network import _check_kind_keys, build_network, cell_parameters
@@ -109,7 +109,7 @@ def _summary(model, res):
 
 def compute(scene, model, context):
     """Run the tissue; a loss of stability or a tracker's stop keeps the partial result."""
-    from cellnet.errors import IntegrationError
+    from cellnet.numerics.errors import IntegrationError
 
     r = scene["run"]
     try:
@@ -226,7 +226,7 @@ def load_vertex_result(path):
 
     import h5py
 
-    from ..plots import read_run
+    from cellnet.app.plots import read_run
 
     model, data = read_run(path)
     if model != "vertex":
@@ -279,7 +279,7 @@ def plot(data, png):
     """The deformed cells at the first and last output, coloured by turgor (or volume)."""
     from matplotlib.collections import PolyCollection
 
-    from ..plots import labelled, save_figure, two_panels
+    from cellnet.app.plots import labelled, save_figure, two_panels
 
     if "t" not in data or data["t"].size == 0 or "vertices" not in data \
             or "cell_vertices" not in data:
@@ -312,7 +312,7 @@ def vtk_frames(scene, data):
     from the stored scene (checked against the stored cells); after divisions, one set of
     cells per output, read from its stored topology. ValueError says why a run cannot be
     exported (no stored vertices, a scene that no longer rebuilds the stored cells)."""
-    from cellnet.export import VERTEX_CELL_FIELDS, _Polygons
+    from cellnet.io.export import VERTEX_CELL_FIELDS, _Polygons
 
     _check_cells_stored(data, ValueError)
     fields = {name: data[name] for name in VERTEX_CELL_FIELDS if name in data}
@@ -368,7 +368,7 @@ def vtk_extra(scene, data, out):
         Before anything is written: non-finite vertex positions, fewer stored values than
         walls.
     """
-    from cellnet.export import _write_walls
+    from cellnet.io.export import _write_walls
 
     names = [name for name in WALL_FIELDS if name in data]
     if not names:
@@ -389,9 +389,9 @@ def cell_fields(data):
     and the stored per-cell fields, name -> ``(n_t, n_cells)``, NaN-padded after divisions.
     FieldPlotError if the run does not store each output's cells (no vertices, or an older
     file of a divided run)."""
-    from cellnet.export import VERTEX_CELL_FIELDS
+    from cellnet.io.export import VERTEX_CELL_FIELDS
 
-    from ..plots import FieldPlotError, StoredCells
+    from cellnet.app.plots import FieldPlotError, StoredCells
 
     _check_cells_stored(data, FieldPlotError)
     unit = getattr(data, "units", {}).get("vertices", "")

@@ -1,4 +1,4 @@
-"""Plain-numpy twins of the kernels in :mod:`cellnet._kernels`, for testing only.
+"""Plain-numpy twins of the kernels in :mod:`cellnet.numerics._kernels`, for testing only.
 
 Each function computes the same quantity as its compiled namesake, written the obvious
 vectorised way (dense or scipy linear algebra, no loops where numpy has an operation), so
@@ -37,7 +37,7 @@ def laplacian(edges, cond, n):
 
 
 def network_rhs(V, G, edges, cond, P, osm_conserved, green):
-    """Returns ``(fV, fG, psi, exchange)`` like :func:`cellnet._kernels.network_rhs`."""
+    """Returns ``(fV, fG, psi, exchange)`` like :func:`cellnet.numerics._kernels.network_rhs`."""
     psi = water_potential(V, G, P, osm_conserved)
     q = P[K.P_K] * V * (P[K.P_PSI_STAR] - psi) + P[K.P_CE] * (P[K.P_PSI_E] - psi)
     fV = laplacian(edges, cond, V.size) @ psi + q
@@ -95,7 +95,7 @@ def ldl_factor_dense(A):
     """Unit lower ``L`` and ``D`` with ``A = L diag(D) L^T`` from scipy's Cholesky factor.
 
     ``A`` dense symmetric positive definite; ``L = C / diag(C)`` and ``D = diag(C)^2`` for
-    ``A = C C^T``: the twin of :func:`cellnet._ldl.ldl_refactor` (which stores ``L``'s
+    ``A = C C^T``: the twin of :func:`cellnet.numerics._ldl.ldl_refactor` (which stores ``L``'s
     strictly lower part in CSC).
     """
     C = scipy.linalg.cholesky(np.asarray(A, dtype=float), lower=True)

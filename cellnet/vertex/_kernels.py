@@ -1,4 +1,4 @@
-"""Compiled assembly of the vertex model's residual and Jacobian (see :mod:`cellnet.vertex`).
+"""Compiled assembly of the vertex model's residual and Jacobian (see :mod:`cellnet.vertex.model`).
 
 The state vector ``y`` of the differential-algebraic system ``M y' = F(y)`` is laid out as
 
@@ -25,7 +25,7 @@ coefficients.
 The Jacobian is written as COO triplets in a fixed order (:func:`jacobian_triplets` writes the
 row and column indices too, so that the pattern and the values can never disagree); the caller
 sums duplicates into a fixed CSC pattern once per run. The twin in plain numpy is
-:mod:`cellnet._vertex_reference`.
+:mod:`cellnet.vertex._reference`.
 """
 from __future__ import annotations
 

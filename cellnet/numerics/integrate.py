@@ -6,19 +6,19 @@ linearly implicit (one factorisation per step, six solves, no Newton iteration),
 linear water invariant to round-off, and handles ``L_h/l`` from 0.01 (non-stiff) to 1000
 (hydraulic rate ``10^6`` times the growth rate).
 
-The stage systems ``(diag(s) - L) x = b`` (see :mod:`cellnet._kernels`) are solved
+The stage systems ``(diag(s) - L) x = b`` (see :mod:`cellnet.numerics._kernels`) are solved
 
 - on chains by an O(n) tridiagonal (Thomas) solve;
 - on any other network by a sparse LDL^T whose fill-reducing ordering (METIS nested
   dissection) and symbolic analysis are done once per topology, and whose numeric
-  factorisation is redone each step (:mod:`cellnet._ldl`);
+  factorisation is redone each step (:mod:`cellnet.numerics._ldl`);
 - on large 3D networks (or graphs whose factor would fill in too much) by conjugate
   gradients preconditioned by a compiled V-cycle of smoothed-aggregation algebraic multigrid
-  whose hierarchy pyamg builds (:mod:`cellnet._amg`), solved only as far as the error
+  whose hierarchy pyamg builds (:mod:`cellnet.numerics._amg`), solved only as far as the error
   control needs (:data:`AMG_SOLVE_FRACTION`).
 
 The chain, the LDL^T network and the AMG network run the same compiled time loop,
-:func:`cellnet._kernels.rodas_integrate`, each with its own stage solver; the former per-step
+:func:`cellnet.numerics._kernels.rodas_integrate`, each with its own stage solver; the former per-step
 SuperLU factorisation and the former pyamg-preconditioned scipy CG, kept as benchmark
 references, run a Python loop around compiled kernels. :func:`stage_solver` is the one place
 the choice is made.
@@ -41,8 +41,8 @@ from . import _ldl
 
 #: Stage solvers of a general network. Both run in the compiled loop: a sparse LDL^T whose
 #: nested-dissection ordering and symbolic analysis are done once per topology and whose numeric
-#: factorisation is redone every step (:mod:`cellnet._ldl`), or, above the sizes below, CG
-#: preconditioned by a compiled smoothed-aggregation V-cycle (:mod:`cellnet._amg`). Fitted on
+#: factorisation is redone every step (:mod:`cellnet.numerics._ldl`), or, above the sizes below, CG
+#: preconditioned by a compiled smoothed-aggregation V-cycle (:mod:`cellnet.numerics._amg`). Fitted on
 #: one tau of the network model at rtol 1e-6 (``benchmarks/bench_network.py``, runs study;
 #: benchmarks/README.md, network section), each run in its own process on the idle 2-core
 #: machine, the supernodal LDL^T against AMG-CG with the cells in reverse Cuthill-McKee order
@@ -71,10 +71,10 @@ LU_FILL_LIMIT = 150
 #: per-step SuperLU factorisation with a fresh MMD ordering and ``"amg_python"`` the former
 #: pyamg-preconditioned scipy CG to 1e-12, both in the Python loop).
 FORCE_SOLVER = None
-#: AMG-preconditioned CG (compiled, :func:`cellnet._kernels.network_amg_stage`): each stage
+#: AMG-preconditioned CG (compiled, :func:`cellnet.numerics._kernels.network_amg_stage`): each stage
 #: solve stops when the error it leaves in every cell's stage increment is below this fraction
 #: of the error control's unit ``atol + rtol |y|`` (a bound through the residual, see
-#: :func:`cellnet._kernels.network_amg_setup`). The Rodas4 combination and its error estimate
+#: :func:`cellnet.numerics._kernels.network_amg_setup`). The Rodas4 combination and its error estimate
 #: mix the six stages with coefficients whose sum of magnitudes times gamma is ~40, so a
 #: fraction of 1e-3 leaves each step's solution and error estimate within ~4 % of the
 #: tolerance: below what the controller can see (a step is accepted at err <= 1). Measured on
@@ -191,7 +191,7 @@ def initial_step(V, G, fV, fG, rtol, atol, span):
 def run_chain(V, G, cond, P, osm_conserved, green, t_end, state, *, rtol, atol, h_min,
               t_eval, out_V, out_G, birth_G, divide, max_steps, fixed_step=0.0,
               checkpoint_steps=0):
-    """Advance a chain with the compiled loop; see :func:`cellnet._kernels.chain_integrate`."""
+    """Advance a chain with the compiled loop; see :func:`cellnet.numerics._kernels.chain_integrate`."""
     status, t, h, i_out = K.chain_integrate(
         V, G, cond, P, osm_conserved, green, state.t, t_end, state.h, rtol, atol, h_min,
         t_eval, state.i_out, out_V, out_G, birth_G, divide, max_steps, state.counters,
@@ -293,7 +293,7 @@ _ANALYSED = {}  # the last topology's StageMatrix, keyed by a digest of its wall
 
 
 def stage_matrix(edges, cond, n):
-    """The ordered and analysed stage matrix of a topology (:class:`cellnet._ldl.StageMatrix`).
+    """The ordered and analysed stage matrix of a topology (:class:`cellnet.numerics._ldl.StageMatrix`).
 
     Computed once per topology: a run continued after a checkpoint, or a second run on the
     same network, reuses the last one (the key is a digest of ``edges`` and ``cond``).
@@ -319,7 +319,7 @@ def _topology_key(edges, cond, n):
 
 
 def amg_hierarchy(edges, cond, n, s=None):
-    """The cached AMG hierarchy of a topology (:class:`cellnet._amg.Hierarchy`), or a new one.
+    """The cached AMG hierarchy of a topology (:class:`cellnet.numerics._amg.Hierarchy`), or a new one.
 
     With ``s`` (the diagonal shift of the step to come) a new hierarchy is built for it and
     replaces the cached one; without, the cached one is returned (None if there is none for
@@ -384,7 +384,7 @@ def _run_network_amg(V, G, edges, cond, P, osm_conserved, green, t_end, state, *
                 f"AMG-preconditioned CG did not converge in {AMG_MAXITER} iterations in the "
                 f"step from t={t:.6g} (h={h * 4.0:.3g}): the stage matrix is too ill "
                 f"conditioned for the iterative solver (force the direct one with "
-                f"cellnet.integrate.FORCE_SOLVER = 'ldl')")
+                f"cellnet.numerics.integrate.FORCE_SOLVER = 'ldl')")
         if status != K.STATUS_AMG_REBUILD:
             break
         hier = amg_hierarchy(edges, cond, n, coef[K.NCF_S].copy())
@@ -412,7 +412,7 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
     """Advance a general network with the Rodas4 loop.
 
     The stage solver is chosen by :func:`stage_solver` (``dim`` the network's dimension):
-    by default the whole loop runs compiled (:func:`cellnet._kernels.network_integrate`)
+    by default the whole loop runs compiled (:func:`cellnet.numerics._kernels.network_integrate`)
     with the sparse LDL^T of :func:`stage_matrix`; AMG-preconditioned CG (large 3D
     networks, or a factor that would fill in too much) and the forced SuperLU reference run
     in :func:`_run_network_python`, as does an explicitly passed ``solver``. Returns a
@@ -453,7 +453,7 @@ def _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state
                 checkpoint_steps=0, dim=2):
     """The Rodas4 loop in Python around compiled kernels, for the AMG and SuperLU solvers.
 
-    Mirrors :func:`cellnet._kernels.rodas_integrate` step for step with a
+    Mirrors :func:`cellnet.numerics._kernels.rodas_integrate` step for step with a
     :class:`_SparseStageSolver` (AMG-preconditioned CG, or the former per-step SuperLU
     factorisation kept as the benchmarks' reference). Returns a ``STATUS_*`` code and updates
     ``V, G`` and ``state`` in place; ``state.linear_solver`` names the solver that ran.

@@ -26,11 +26,11 @@ State: vertex positions ``x_a``, the rest length ``L_w`` of every wall and the w
 It is an index-1 differential-algebraic system ``M y' = F(y)``: differential ``(V, L)``,
 algebraic ``(x, p)``, whose algebraic Jacobian ``[[H, -B^T], [B, 0]]`` (``H`` the Hessian of
 ``W - p.A``, ``B = dA/dx``) is nonsingular while every wall is in tension. It is integrated as
-such by Rodas4 with the singular mass matrix (the tableau of :mod:`cellnet._kernels`, shared
+such by Rodas4 with the singular mass matrix (the tableau of :mod:`cellnet.numerics._kernels`, shared
 with the network model), one sparse LU factorisation (SuperLU) of the stage matrix per step
 (with fixed osmolytes the diagonal ``(V, L)`` block is eliminated first), on a pattern and a
 fill-reducing ordering (METIS nested dissection) computed once per topology, the analytic
-Jacobian assembled by the compiled kernels of :mod:`cellnet._vertex_kernels`. No
+Jacobian assembled by the compiled kernels of :mod:`cellnet.vertex._kernels`. No
 Newton iteration sits inside the time step; Newton is used only for the consistent initial
 state and to put each output exactly on the equilibrium manifold.
 
@@ -72,11 +72,11 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from . import _kernels as RK
-from . import _vertex_kernels as VK
-from . import validation
-from ._ldl import fill_reducing_order
-from .tissue import IntegrationError
+from cellnet.numerics import _kernels as RK
+from . import _kernels as VK
+from cellnet.numerics import validation
+from cellnet.numerics._ldl import fill_reducing_order
+from cellnet.tissue import IntegrationError
 
 OSMOLYTE_MODES = ("fixed", "conserved")
 
@@ -854,7 +854,7 @@ class _StagePattern:
 
     Everything that depends only on the topology is done once (per tissue, so again after a
     division): the pattern of the matrix that is factorised, a fill-reducing ordering of it
-    (METIS nested dissection, :func:`cellnet._ldl.fill_reducing_order`) and the maps that
+    (METIS nested dissection, :func:`cellnet.numerics._ldl.fill_reducing_order`) and the maps that
     scatter the Jacobian's values into it in that order. Each step then only fills values
     and runs SuperLU's numeric factorisation with the ``NATURAL`` (given) column order.
 
@@ -1374,7 +1374,7 @@ def _complex_from_polygons(polygons, tol=1e-9):
     """A :class:`cellnet.CellComplex` from counter-clockwise polygons (``(m_i, 2)`` arrays)
     that share vertices exactly where they touch (coordinates matched to ``tol`` times the
     size)."""
-    from .geometry import CellComplex
+    from cellnet.tissues.geometry import CellComplex
 
     allpts = np.concatenate(polygons)
     scale = tol * max(float(np.ptp(allpts)), 1.0)
@@ -1498,7 +1498,7 @@ def _divide_cell(model, y, osm, birth, i):
     total is unchanged; the daughters' birth volumes are their volumes. The vertex positions
     are not moved: the caller re-solves the equilibrium.
     """
-    from .geometry import CellComplex
+    from cellnet.tissues.geometry import CellComplex
 
     cx = model.complex
     nv, nc, nw = cx.n_vertices, cx.n_cells, cx.n_walls

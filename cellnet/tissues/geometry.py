@@ -39,7 +39,7 @@ Units
 
 Every quantity of the network (cell volumes, wall areas, outer areas) is computed from the
 complex by :meth:`CellComplex.cell_volumes`, :meth:`CellComplex.wall_areas` and
-:meth:`CellComplex.outer_areas`; the builders of :mod:`cellnet.network` use them.
+:meth:`CellComplex.outer_areas`; the builders of :mod:`cellnet.tissues.network` use them.
 """
 from __future__ import annotations
 
@@ -116,7 +116,7 @@ class CellComplex:
     @classmethod
     def _from_flat(cls, vertices, ptr, flat, flat_offset, wall_cells, n_cells, *, periodic,
                    box, wall_offset):
-        """The complex of walls given as flat arrays (the layout of :mod:`cellnet._complex_kernels`)
+        """The complex of walls given as flat arrays (the layout of :mod:`cellnet.tissues._complex_kernels`)
         instead of lists: the fast path of the builders."""
         self = cls.__new__(cls)
         self._setup(np.array(vertices, dtype=np.float64), ptr, flat, flat_offset, wall_cells,

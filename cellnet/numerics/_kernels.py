@@ -2,7 +2,7 @@
 
 Every function here takes arrays and scalars only and is compiled with ``cache=True`` so that
 a second process recompiles nothing. Each kernel has a plain-numpy twin in
-:mod:`cellnet._reference`; the tests check them against each other.
+:mod:`cellnet.numerics._reference`; the tests check them against each other.
 
 State
 -----
@@ -97,7 +97,7 @@ RODAS_ERROR_ORDER = 3  # order of the embedded solution; the controller uses 1/(
 # of any volume in any unit system.
 FLUSH_TINY = 1e-280
 
-# entries of the counters array of the time loops (COUNTER_NAMES in cellnet.integrate)
+# entries of the counters array of the time loops (COUNTER_NAMES in cellnet.numerics.integrate)
 C_STEPS = 0        # accepted steps
 C_REJECTED = 1     # rejected steps (error too large, non-physical stage, bad coefficients)
 C_SOLVES = 2       # stage solves
@@ -709,7 +709,7 @@ ChainProblem = namedtuple("ChainProblem", [
     "upper", "Q", "x", "psi"])
 
 #: General network problem: walls listed in ``edges``, stage systems solved by the sparse
-#: LDL^T of :mod:`cellnet._ldl` (ordering and symbolic analysis done once, by the caller).
+#: LDL^T of :mod:`cellnet.numerics._ldl` (ordering and symbolic analysis done once, by the caller).
 NetworkProblem = namedtuple("NetworkProblem", [
     "edges", "cond", "P", "osm_conserved", "green", "jac", "coef", "psi", "RV", "RG", "Q",
     "b", "x", "perm", "Ap", "Ai", "Ax", "diag_pos", "degree", "Lp", "Li", "Lx", "Rp", "Rc",
@@ -718,7 +718,7 @@ NetworkProblem = namedtuple("NetworkProblem", [
     "pivot"])
 
 #: General network problem whose stage systems are solved by CG preconditioned by a compiled
-#: smoothed-aggregation V-cycle (:mod:`cellnet._amg`; hierarchy built by the caller). ``info``
+#: smoothed-aggregation V-cycle (:mod:`cellnet.numerics._amg`; hierarchy built by the caller). ``info``
 #: (int64): ``[flag (AMG_*), CG iterations, solves, most iterations of one solve]``;
 #: ``finfo``: ``[min s, max diagonal, residual bound of this step, drift factor c,
 #: sum of s_ref]``.
@@ -1048,7 +1048,7 @@ def monotone_between(G0, G1, out):
 def network_setup(p, V, G, sigma):
     """Jacobian pieces, stage coefficients and the numeric factorisation of ``diag(s) - L``.
 
-    The ordering and the symbolic analysis are the caller's (:class:`cellnet._ldl.StageMatrix`,
+    The ordering and the symbolic analysis are the caller's (:class:`cellnet.numerics._ldl.StageMatrix`,
     once per topology); here only the diagonal changes. Returns False when some ``s <= 0``
     or ``W <= 0`` or a pivot is not positive (the caller shortens the step); the failing
     permuted column is left in ``p.pivot[0]``.
@@ -1151,7 +1151,7 @@ def network_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, h, r
                       ticks, pivot):
     """The Rodas4 time loop on a general network, compiled (:func:`rodas_integrate`).
 
-    ``perm ... ticks`` are :attr:`cellnet._ldl.StageMatrix.arrays` (the ordering and
+    ``perm ... ticks`` are :attr:`cellnet.numerics._ldl.StageMatrix.arrays` (the ordering and
     symbolic analysis of ``diag(s) - L`` for this topology, for the supernodal or the
     up-looking kernel; ``ticks`` accumulates the cycles of each phase); ``pivot`` (1,) int receives the last
     failing permuted column of a factorisation (``-1`` if none). Arguments and returns
@@ -1209,7 +1209,7 @@ def _stage_exchange(jac, KV, KG, ex_stage, fV0, V, G, P, M, C, h, sigma, osm_con
 
 
 # ------------------------------------------------------------------------------------------
-# General network with AMG-preconditioned CG stage solves (cellnet._amg)
+# General network with AMG-preconditioned CG stage solves (cellnet.numerics._amg)
 # ------------------------------------------------------------------------------------------
 
 @njit(cache=True)
@@ -1224,7 +1224,7 @@ def network_amg_setup(p, V, G, sigma):
 
     The residual bound (``finfo[2]``): a stage solve's error ``dx`` moves ``K_V = x/W`` by
     ``dx/W`` and ``K_G`` by ``m dx/W``; with ``max|dx| <= max|r|/min(s)`` (see
-    :func:`cellnet._amg.pcg`) the bound ``max|r| <= eta min(s) min_i w_i``,
+    :func:`cellnet.numerics._amg.pcg`) the bound ``max|r| <= eta min(s) min_i w_i``,
     ``w_i = W_i min(atol + rtol |V_i|, (atol + rtol |G_i|)/|m_i|)``, keeps every stage's
     error below ``eta`` of the error control's unit in every cell.
     """
@@ -1281,7 +1281,7 @@ def network_amg_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
     """One Rodas4 stage on a general network, the stage system solved by AMG-preconditioned CG.
 
     The same stage as :func:`network_stage` (stage value, right-hand side, reduction to
-    ``(diag(s) - L) x = b``, back substitution) with :func:`cellnet._amg.pcg` for the solve,
+    ``(diag(s) - L) x = b``, back substitution) with :func:`cellnet.numerics._amg.pcg` for the solve,
     to the residual bound of :func:`network_amg_setup` (floored at what double precision can
     reach, ``16 eps max(diag) max|b| / min(s)``). A solve that does not converge within
     ``p.maxiter`` iterations sets ``p.info[0] = AMG_FAILED`` and returns ``ok = False``: the
@@ -1359,7 +1359,7 @@ def network_amg_integrate(V, G, edges, cond, P, osm_conserved, green, t, t_end, 
     caller's (after a ``STATUS_AMG_REBUILD`` return its row ``NCF_S`` holds the shift the
     new hierarchy is to be built for); ``eta, maxiter, drift`` the solve fraction, the CG
     iteration limit and the hierarchy's drift limit; ``info, finfo`` as in
-    :data:`NetworkAMGProblem`; ``lv_n ... order`` are :attr:`cellnet._amg.Hierarchy.arrays`.
+    :data:`NetworkAMGProblem`; ``lv_n ... order`` are :attr:`cellnet.numerics._amg.Hierarchy.arrays`.
     Arguments and returns otherwise as :func:`rodas_integrate`.
     """
     n = V.size

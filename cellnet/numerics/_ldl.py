@@ -33,7 +33,7 @@ Two numeric kernels share the ordering and the symbolic analysis:
 compiled so that the network time loop calls them without going through Python. No
 pivoting: the matrix is symmetric positive definite whenever the stage is accepted (the
 caller checks ``s > 0``), and a non-positive pivot is reported by its permuted column.
-Their dense twins in :mod:`cellnet._reference` (:func:`cellnet._reference.ldl_factor_dense`)
+Their dense twins in :mod:`cellnet.numerics._reference` (:func:`cellnet.numerics._reference.ldl_factor_dense`)
 are used by the tests.
 """
 from __future__ import annotations
@@ -819,7 +819,7 @@ class StageMatrix:
 
     @property
     def arrays(self):
-        """What the compiled loop needs, in :func:`cellnet._kernels.network_integrate`'s
+        """What the compiled loop needs, in :func:`cellnet.numerics._kernels.network_integrate`'s
         order: ``(perm, Ap, Ai, Ax, diag_pos, degree, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv,
         fwork, work, sup_ptr, rows_ptr, rows, vals_ptr, col_super, amap, X, imap, head, nxt,
         lpos, buf1, buf2, buf3, ticks)``; the arrays of the kernel not in use have one entry

@@ -44,9 +44,9 @@ import os
 
 import numpy as np
 
-from cellnet._files import (atomic_h5, json_default as _json_default, padded_rows as _padded,
+from cellnet.numerics._files import (atomic_h5, json_default as _json_default, padded_rows as _padded,
                             remove_stale_temporaries)
-from cellnet.trackers import load_checkpoint, save_checkpoint
+from cellnet.numerics.trackers import load_checkpoint, save_checkpoint
 
 FIELDS = {
     "volume": ("volume", "cell volume V_i (2D: area x unit thickness)"),
@@ -177,7 +177,7 @@ def _store_polygons(g, network, axis, length):
     """The 2D cells as polygons (so that a run can be drawn as its cells): the vertices of
     cell ``c`` are ``cell_polygon_points[cell_polygon_start[c]:cell_polygon_start[c + 1]]``,
     counter-clockwise, in the cell's frame."""
-    from cellnet.drawing import cell_polygons
+    from cellnet.io.drawing import cell_polygons
 
     polys = cell_polygons(network)
     start = np.concatenate([[0], np.cumsum([len(q) for q in polys])])

@@ -196,7 +196,7 @@ class Hierarchy:
 
 
 def cell_order(edges, n):
-    """Reverse Cuthill-McKee order of the cells (:func:`cellnet._ldl.fill_reducing_order`):
+    """Reverse Cuthill-McKee order of the cells (:func:`cellnet.numerics._ldl.fill_reducing_order`):
     ``order[k]`` is the cell numbered ``k``, so that cells sharing a wall get nearby numbers."""
     adjacency = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
     return fill_reducing_order(adjacency, "rcm")

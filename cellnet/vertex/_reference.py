@@ -1,4 +1,4 @@
-"""Plain numpy twins of :mod:`cellnet._vertex_kernels` (for tests; same layout and signs).
+"""Plain numpy twins of :mod:`cellnet.vertex._kernels` (for tests; same layout and signs).
 
 Written independently of the compiled loops: vectorised over walls and cell corners, the
 Jacobian assembled as a scipy sparse matrix from the derivatives written out block by block.
@@ -31,7 +31,7 @@ def _corners(ptr, cyc):
 
 def residual(y, nv, nc, wv, wc, ptr, cyc, Yw, itau, estar, cw, psiw, kb, psistar, osm,
              conserved, cidx, cval, r0):
-    """``(F, exchange)`` as :func:`cellnet._vertex_kernels.residual`."""
+    """``(F, exchange)`` as :func:`cellnet.vertex._kernels.residual`."""
     nw = wv.shape[0]
     X, p, mu, V, L = _split(y, nv, nc, nw)
     pi = osm / V if conserved else osm

@@ -26,7 +26,7 @@ def cell_polygons(network):
     g = getattr(network, "geometry", None)
     if network.dim != 2:
         raise ValueError(f"network: draw_tissue draws 2D tissues (got dim {network.dim}); "
-                         f"export 3D tissues with cellnet.export.write_vtk")
+                         f"export 3D tissues with cellnet.io.export.write_vtk")
     if g is None:
         outlines = getattr(network, "outlines", None)
         if outlines is not None:
@@ -187,7 +187,7 @@ def draw_label_image(labels, values, *, spacing=1.0, background=0, ax=None, labe
     -------
     matplotlib.image.AxesImage
     """
-    from .label_image import _check_spacing, cell_labels
+    from cellnet.tissues.label_image import _check_spacing, cell_labels
 
     arr = np.asarray(labels)
     if arr.ndim != 2:

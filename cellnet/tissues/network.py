@@ -104,7 +104,7 @@ def _check_positive_scalar(name, value):
 
 def _float_array(name, value, shape_desc, expected_shape):
     """Copy ``value`` into a float64 array of ``expected_shape`` (None entries are free)."""
-    from .validation import numeric_array  # booleans and strings refused, as everywhere
+    from cellnet.numerics.validation import numeric_array  # booleans and strings refused, as everywhere
 
     try:
         arr = np.array(numeric_array(name, value), dtype=np.float64)
@@ -728,7 +728,7 @@ def chain(n, cell_length=1.0, *, periodic=False):
         image at offset +1).
     """
     n = _check_size("n", n)
-    from .validation import numeric_array
+    from cellnet.numerics.validation import numeric_array
 
     length = np.array(numeric_array("cell_length", cell_length), dtype=np.float64)  # a copy
     if length.ndim == 0:
@@ -1088,7 +1088,7 @@ def _voronoi_cells(points, box, periodic):
 
 
 def _voronoi_complex(points, box, periodic):
-    """The :class:`~cellnet.geometry.CellComplex` of the Voronoi cells of ``points``.
+    """The :class:`~cellnet.tissues.geometry.CellComplex` of the Voronoi cells of ``points``.
 
     Each Voronoi facet of a kept cell is one *occurrence* (Qhull's ridges in order, seen from
     their first point, then their second). Vertices closer than ``1e-10`` cell sizes are one
@@ -1096,7 +1096,7 @@ def _voronoi_complex(points, box, periodic):
     3D faces are ordered counter-clockwise around their outward normal. The two occurrences
     of an inner face are paired by their cells and image offset. Walls: inner ones sorted by
     ``(i, j, offset)`` in canonical orientation, then outer ones by cell (as
-    :func:`cellnet.geometry.assemble` orders them).
+    :func:`cellnet.tissues.geometry.assemble` orders them).
     """
     from . import _complex_kernels as K
     from .geometry import CellComplex

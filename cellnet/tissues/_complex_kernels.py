@@ -1,4 +1,4 @@
-"""Compiled loops over the faces and cells of a :class:`cellnet.geometry.CellComplex`.
+"""Compiled loops over the faces and cells of a :class:`cellnet.tissues.geometry.CellComplex`.
 
 The complex keeps its walls as flat arrays: wall ``w`` has the vertices
 ``flat[ptr[w]:ptr[w + 1]]`` with the image offsets ``flat_offset[ptr[w]:ptr[w + 1]]`` (in its

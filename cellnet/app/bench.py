@@ -31,13 +31,13 @@ import numpy as np
 #: parameter rows: the state and its swap buffers V, G, V1, G1 (4), 6+6 stage rows, 3 Jacobian
 #: and 3 coefficient rows, the Thomas factors (2), the work vectors psi, Q, x, YV, YG, fV0, fG0,
 #: fV1, fG1 (9) and the wall conductance (1). Each parameter row that varies between cells adds
-#: one (a uniform row is read at one index, see ``cellnet._kernels.parameter_steps``).
+#: one (a uniform row is read at one index, see ``cellnet.numerics._kernels.parameter_steps``).
 WORKING_SET = 4 + 12 + 3 + 3 + 2 + 9 + 1
 
 
 def working_set(tissue):
     """float64 values per cell one chain step streams: ``WORKING_SET`` plus varying rows."""
-    from . import _kernels as K
+    from cellnet.numerics import _kernels as K
 
     V0, _ = tissue._initial_state(0.0)
     P = tissue._parameter_array(tissue.pi * V0)
@@ -73,7 +73,7 @@ def bare_tridiagonal_solver():
 
     ``solve(diag_inv, upper, cond, b, x)``: forward ``y_i = (b_i + cond_{i-1} y_{i-1})
     diag_inv_i`` (``cond[i-1]`` couples cells ``i-1`` and ``i``; ``cond[-1]`` is not used),
-    backward ``x_i = y_i - upper_i x_{i+1}``, the factors as :func:`cellnet._kernels.chain_setup`
+    backward ``x_i = y_i - upper_i x_{i+1}``, the factors as :func:`cellnet.numerics._kernels.chain_setup`
     makes them.
     """
     from numba import njit
@@ -128,7 +128,7 @@ def _scipy_bdf(tissue, rtol, strain0):
     import scipy.sparse as sp
     from scipy.integrate import solve_ivp
 
-    from . import _kernels as K
+    from cellnet.numerics import _kernels as K
 
     n = tissue.network.n_cells
     V0, G0 = tissue._initial_state(strain0)
@@ -195,7 +195,7 @@ def startup_seconds(repeats=3):
 
     with tempfile.TemporaryDirectory() as tmp:
         imp = timed([sys.executable, "-c", "import cellnet"], tmp)
-        run = timed([sys.executable, "-m", "cellnet.cli", "run", "-q", "--no-plot", "-o",
+        run = timed([sys.executable, "-m", "cellnet.app.cli", "run", "-q", "--no-plot", "-o",
                      os.path.join(tmp, "d.h5")], tmp)
     return imp, run
 

@@ -1,10 +1,10 @@
 """The Voronoi tissue builder as it was before it was vectorised (reference for tests and
 ``benchmarks/bench_voronoi.py``; not part of the public API).
 
-The Qhull step (:func:`cellnet.network._voronoi_ridges`) is shared with the fast builder; what
+The Qhull step (:func:`cellnet.tissues.network._voronoi_ridges`) is shared with the fast builder; what
 is kept here is the per-face Python path after it: one occurrence per facet and cell, vertices
 merged by a k-d tree over every occurrence, faces matched by their centroids
-(:func:`cellnet.geometry.assemble`, the lattices' path), and the cells, areas and moments
+(:func:`cellnet.tissues.geometry.assemble`, the lattices' path), and the cells, areas and moments
 computed face by face. Its results are what the
 fast builder must reproduce (same cells, walls, offsets, areas and volumes).
 """
@@ -150,7 +150,7 @@ def _faces(points, box, periodic):
 
 def assemble(n_cells, cell_of_face, face_coords, reference, *, periodic, box, tol,
              normals=None):
-    """The old assembly: :func:`cellnet.geometry.assemble` (vertices merged by a k-d tree over
+    """The old assembly: :func:`cellnet.tissues.geometry.assemble` (vertices merged by a k-d tree over
     every occurrence, faces oriented and matched by their centroids, one Python step per
     face; still the lattices' path), as a :class:`ReferenceComplex`."""
     from .geometry import assemble as assemble_faces
