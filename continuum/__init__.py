@@ -35,6 +35,9 @@ _PUBLIC = {
     "HydraulicField": "field",
     "FieldResult": "field",
     "FieldSteadyState": "field",
+    # Sec. 2: the poromorphoelastic field (finite strain, Taylor-Hood) on 2D/3D meshes
+    "MorphoelasticField": "morphoelastic",
+    "MorphoelasticResult": "morphoelastic",
     # Sec. 5: the hollow sphere
     "Sphere": "sphere",
     # Sec. 3.3: tip growth closed forms

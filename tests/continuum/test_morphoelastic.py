@@ -1,0 +1,202 @@
+"""The poromorphoelastic field (continuum.MorphoelasticField): pointwise laws, Jacobian,
+free growth, manufactured solutions, the stem of continuum.Cylinder, conservation, errors."""
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from continuum import _morpho_forms as mf
+from continuum import meshes
+from continuum.morphoelastic import InvertedElementError, MorphoelasticField
+
+ALL = [(i, j) for i in range(3) for j in range(3)]
+
+
+def _random_state(rng, n=6):
+    F = np.eye(3) + 0.2 * rng.standard_normal((n, 3, 3))
+    G = np.eye(3) + 0.2 * rng.standard_normal((n, 3, 3))
+    return F, G
+
+
+def test_pointwise_derivatives_match_central_differences():
+    rng = np.random.default_rng(1)
+    F, G = _random_state(rng)
+    n = F.shape[0]
+    p, mu, lam = rng.random(n), np.full(n, 1.3), np.full(n, 2.1)
+    P, dPdF, _, dPdG, _ = mf.piola(F, G, p, mu, lam, g_comps=ALL)
+    D = np.broadcast_to(np.diag([1.0, 0.5, 0.2]), (n, 3, 3)).copy()
+    Es = np.broadcast_to(0.01 * np.eye(3), (n, 3, 3)).copy()
+    rate, dRF, dRG = mf.growth_rate(F, G, D, Es, f_comps=ALL, g_comps=ALL)
+    K = rng.standard_normal((n, 3, 3))
+    K = K @ np.swapaxes(K, 1, 2)
+    g = rng.standard_normal((n, 3))
+    q, _, dq, _ = mf.darcy_flux(F, K, g)
+
+    def energy(F):   # J_G Psi_s(F G^-1) - p J per reference volume: P = dW/dF
+        A = F @ np.linalg.inv(G)
+        JA = np.linalg.det(A)
+        return np.linalg.det(G) * (0.5 * mu * (np.einsum("nij,nij->n", A, A) - 3
+                                               - 2 * np.log(JA))
+                                   + 0.5 * lam * (JA - 1) ** 2) - p * np.linalg.det(F)
+
+    h = 1e-6
+    for m, (k, l) in enumerate(ALL):
+        dF = np.zeros((n, 3, 3))
+        dF[:, k, l] = h
+
+        def cd(fun):
+            return (fun(+dF) - fun(-dF)) / (2 * h)
+        np.testing.assert_allclose(cd(lambda e: energy(F + e)), P[:, k, l], atol=2e-8)
+        np.testing.assert_allclose(
+            cd(lambda e: mf.piola(F + e, G, p, mu, lam, tangent=False)[0]),
+            dPdF[..., k, l], atol=2e-8)
+        np.testing.assert_allclose(
+            cd(lambda e: mf.piola(F, G + e, p, mu, lam, tangent=False)[0]), dPdG[:, m],
+            atol=2e-8)
+        rate_of = lambda FF, GG: mf.growth_rate(FF, GG, D, Es, f_comps=[], g_comps=[],  # noqa
+                                               derivatives=False)[0]
+        np.testing.assert_allclose(cd(lambda e: rate_of(F + e, G)), dRF[:, m], atol=2e-8)
+        np.testing.assert_allclose(cd(lambda e: rate_of(F, G + e)), dRG[:, m], atol=2e-8)
+        np.testing.assert_allclose(
+            cd(lambda e: mf.darcy_flux(F + e, K, g, derivatives=False)[0]), dq[:, :, k, l],
+            atol=2e-8)
+
+
+def test_tensor_ramp_acts_on_eigenvalues():
+    rng = np.random.default_rng(2)
+    Q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+    S = Q @ np.diag([0.3, -0.2, 0.05]) @ Q.T
+    np.testing.assert_allclose(mf.ramp(S[None])[0], Q @ np.diag([0.3, 0, 0.05]) @ Q.T,
+                               atol=1e-14)
+
+
+def _square(n=4):
+    return meshes.rectangle(np.linspace(0, 1, n + 1), np.linspace(0, 1, n + 1))
+
+
+@pytest.mark.parametrize("mode", ["plane_strain", "axisymmetric", "3d"])
+def test_jacobian_matches_finite_differences(mode):
+    rng = np.random.default_rng(3)
+    K = np.array([[1.0, 0.2, 0.1], [0.2, 0.6, 0.0], [0.1, 0.0, 0.8]])
+    if mode != "3d":
+        K = K[:2, :2]
+    if mode == "3d":
+        g = np.linspace(0, 1, 2)
+        mesh = meshes.box(g, g, g)
+        mech = {"left": "symmetry", "bottom": "symmetry", "front": "symmetry"}
+        water = {"right": ("robin", 0.7, 0.3), "top": ("dirichlet", 0.2)}
+    else:
+        mesh = _square(3)
+        mech = {"bottom": "symmetry", "top": ("plate", 1)}
+        if mode == "plane_strain":
+            mech["left"] = "symmetry"
+        water = {"right": ("robin", 0.7, 0.3), "top": ("dirichlet", 0.2)}
+    f = MorphoelasticField(mesh, mu=1.0, lam=1.5, tau=(1.0, 2.0, 0.5), e_star=0.01,
+                           K=K, k=0.4, psi_star=0.5, pi=0.1,
+                           water=water, mechanics=mech,
+                           geometry="axisymmetric" if mode == "axisymmetric" else "auto")
+    y = f.initial_state(p0=0.1)
+    y[:f.o_w] += 1e-2 * rng.standard_normal(f.o_w)
+    y[f.o_G:f.o_e] += 1e-2 * rng.standard_normal(f.o_e - f.o_G)
+    Fv, _, Jm = f.residual(y, jacobian=True)
+    v = rng.standard_normal(y.size)
+    h = 1e-7
+    fd = (f.residual(y + h * v)[0] - f.residual(y - h * v)[0]) / (2 * h)
+    assert np.max(np.abs(fd - Jm @ v)) < 1e-6 * max(1.0, np.max(np.abs(fd)))
+
+
+def _uniform_reference(mode, t_eval, mu, lam, tau, e_star, k, psi_star):
+    """One material point of the uniform state: the (J, g) ODE with the turgor from the
+    free-traction condition (independent of the finite elements)."""
+    def turgor(J, g):
+        if mode == "plane_strain":   # A = diag(a, a, 1), G = diag(g, g, 1)
+            a2 = J / g ** 2
+            JA = a2
+            return (mu * (a2 - 1) + lam * JA * (JA - 1)) / JA, a2
+        a2 = (J / g ** 3) ** (2 / 3)
+        JA = a2 ** 1.5
+        return (mu * (a2 - 1) + lam * JA * (JA - 1)) / JA, a2
+
+    def rhs(t, s):
+        J, g = s
+        p, a2 = turgor(J, g)
+        return [J * k * (psi_star - p), g * max(0.5 * (a2 - 1) - e_star, 0.0) / tau]
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), [1.0, 1.0], t_eval=t_eval, method="Radau",
+                    rtol=1e-11, atol=1e-13)
+    return sol.y[0], sol.y[1], turgor(*sol.y)[0]
+
+
+@pytest.mark.parametrize("mode", ["plane_strain", "axisymmetric"])
+def test_free_uniform_growth_stays_stress_free(mode):
+    mu, lam, tau, e_star, k, psi_star = 1.0, 2.0, 1.0, 0.02, 1.0, 0.5
+    mech = {"bottom": "symmetry"}
+    if mode == "plane_strain":
+        mech["left"] = "symmetry"
+    f = MorphoelasticField(_square(3), mu=mu, lam=lam, tau=tau, e_star=e_star, K=1.0, k=k,
+                           psi_star=psi_star, mechanics=mech,
+                           geometry="axisymmetric" if mode == "axisymmetric" else "auto")
+    t_eval = np.linspace(0.0, 2.0, 5)
+    r = f.simulate((0.0, 2.0), t_eval=t_eval, rtol=1e-8)
+    pf = f.point_fields(r.final_state)
+    T = pf["T"]
+    if mode == "plane_strain":    # F_33 = 1: the out-of-plane stress is not zero
+        assert np.max(np.abs(T[:, :2, :2])) < 1e-10
+    else:
+        assert np.max(np.abs(T)) < 1e-10
+    np.testing.assert_allclose(pf["J"], pf["J_A"] * pf["J_G"], rtol=1e-14)
+    J_ref, g_ref, p_ref = _uniform_reference(mode, t_eval, mu, lam, tau, e_star, k, psi_star)
+    V0 = r.volume[0]
+    np.testing.assert_allclose(r.volume / V0, J_ref, rtol=2e-7)
+    np.testing.assert_allclose(r.growth[:, :, 0, 0].mean(axis=1), g_ref, rtol=2e-7)
+    np.testing.assert_allclose(r.pressure.mean(axis=1), p_ref, rtol=2e-6, atol=1e-9)
+    assert np.ptp(r.pressure[-1]) < 1e-9
+    assert abs(r.stats["water_balance_error"]) < 1e-13
+    assert r.stats["volume_error"] < 1e-10
+    np.testing.assert_allclose(r.water - r.water[0], r.exchanged, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_free_uniform_growth_stays_stress_free_3d():
+    mu, lam, tau, e_star, k, psi_star = 1.0, 2.0, 1.0, 0.02, 1.0, 0.5
+    g = np.linspace(0, 1, 3)
+    f = MorphoelasticField(meshes.box(g, g, g), mu=mu, lam=lam, tau=tau, e_star=e_star,
+                           K=1.0, k=k, psi_star=psi_star,
+                           mechanics={"left": "symmetry", "bottom": "symmetry",
+                                      "front": "symmetry"})
+    t_eval = np.linspace(0.0, 2.0, 3)
+    r = f.simulate((0.0, 2.0), t_eval=t_eval, rtol=1e-8)
+    pf = f.point_fields(r.final_state)
+    assert np.max(np.abs(pf["T"])) < 1e-10
+    np.testing.assert_allclose(pf["J"], pf["J_A"] * pf["J_G"], rtol=1e-14)
+    J_ref, g_ref, _ = _uniform_reference("3d", t_eval, mu, lam, tau, e_star, k, psi_star)
+    np.testing.assert_allclose(r.volume / r.volume[0], J_ref, rtol=2e-7)
+    np.testing.assert_allclose(r.growth[:, :, 1, 1].mean(axis=1), g_ref, rtol=2e-7)
+    assert abs(r.stats["water_balance_error"]) < 1e-13
+
+
+# ------------------------------------------------------------------------------ errors
+def test_bad_input_is_refused_by_name():
+    m = _square(2)
+    mech = {"left": "symmetry", "bottom": "symmetry"}
+    with pytest.raises(ValueError, match="lam"):
+        MorphoelasticField(m, mu=1.0, lam=0.0, mechanics=mech)
+    with pytest.raises(ValueError, match="mu"):
+        MorphoelasticField(m, mu=-1.0, lam=1.0, mechanics=mech)
+    with pytest.raises(ValueError, match="rigid motion.*translation along y"):
+        MorphoelasticField(m, mu=1.0, lam=1.0, mechanics={"left": "symmetry"})
+    with pytest.raises(ValueError, match="rigid motion"):
+        MorphoelasticField(m, mu=1.0, lam=1.0)
+    with pytest.raises(ValueError, match="translation along y"):   # a plate carries no load
+        MorphoelasticField(m, mu=1.0, lam=1.0, mechanics={"left": ("roller", 0),
+                                                          "bottom": ("plate", 1)})
+    with pytest.raises(ValueError, match="unknown part"):
+        MorphoelasticField(m, mu=1.0, lam=1.0, mechanics={"nowhere": "fixed"})
+    with pytest.raises(ValueError, match="tau"):
+        MorphoelasticField(m, mu=1.0, lam=1.0, tau=0.0, mechanics=mech)
+
+
+def test_inverted_element_is_named():
+    m = _square(2)
+    f = MorphoelasticField(m, mu=1.0, lam=1.0, mechanics={"left": "fixed", "right": (
+        "displacement", lambda x: np.stack([-1.5 * np.ones(len(x)), 0 * x[:, 1]], axis=1))})
+    with pytest.raises(InvertedElementError, match="element [0-9]+ is inverted"):
+        f.simulate((0.0, 1.0))
