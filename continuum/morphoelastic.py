@@ -67,14 +67,9 @@ from ._morpho_assembly import Discretisation
 from .field import _parse_boundary, _permeability_at
 from .meshes import as_mesh, mesh_size
 
-try:  # the restructured layout
-    from cellnet.numerics import _kernels as RK
-    from cellnet.numerics import validation
-    from cellnet.numerics.errors import IntegrationError
-except ImportError:  # pragma: no cover - the layout before the move
-    from cellnet import _kernels as RK
-    from cellnet import validation
-    from cellnet.errors import IntegrationError
+from cellnet.numerics import _kernels as RK
+from cellnet.numerics import validation
+from cellnet.numerics.errors import IntegrationError
 
 __all__ = ["MorphoelasticField", "MorphoelasticResult", "InvertedElementError"]
 
