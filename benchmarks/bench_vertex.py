@@ -48,11 +48,12 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np
 import scipy
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from scipy.integrate import solve_ivp
 
 import cellnet
-from cellnet.vertex import model as vx
+from cellnet.vertex.assembly import _factor
+from cellnet.vertex.model import VertexTissue
+from cellnet.vertex.stepper import _newton, _pressure_guess
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
@@ -78,8 +79,8 @@ class NewtonODE:
         l0 = np.hypot(*(X[cx.wall_vertices[:, 1]] - X[cx.wall_vertices[:, 0]]).T)
         self.asm = model._setup(X, model._osmolyte_values(model.volume))
         self.y = self.asm.state(X, np.zeros(cx.n_cells), model.volume, l0 / (1 + STRAIN0))
-        self.y[self.asm.oP:self.asm.oP + cx.n_cells] = vx._pressure_guess(self.asm, self.y)
-        vx._newton(self.asm, self.y, tol=1e-12, max_iterations=50, t=None, where="start")
+        self.y[self.asm.oP:self.asm.oP + cx.n_cells] = _pressure_guess(self.asm, self.y)
+        _newton(self.asm, self.y, tol=1e-12, max_iterations=50, t=None, where="start")
         self.z0 = self.y[self.asm.oV:].copy()
         self.newton = 0
         self.calls = 0
@@ -87,7 +88,7 @@ class NewtonODE:
     def _solve(self, z):
         a = self.asm
         self.y[a.oV:] = z
-        self.newton += vx._newton(a, self.y, tol=1e-12, max_iterations=50, t=None,
+        self.newton += _newton(a, self.y, tol=1e-12, max_iterations=50, t=None,
                                   where="rhs")
         self.calls += 1
 
@@ -103,7 +104,7 @@ class NewtonODE:
         na = a.na
         Jaa, Jad = J[:na, :na], J[:na, na:].toarray()
         Jda, Jdd = J[na:, :na], J[na:, na:].toarray()
-        return Jdd - Jda @ vx._factor(Jaa).solve(Jad)
+        return Jdd - Jda @ _factor(Jaa).solve(Jad)
 
 
 def run_vertex(model, rtol, t_end=1.0):
@@ -143,7 +144,7 @@ def work_precision(sizes, rtols, repeat):
     rows = []
     for nx in sizes:
         cx, params = scene(nx, nx)
-        model = vx.VertexTissue(cx, **params)
+        model = VertexTissue(cx, **params)
         V_ref, L_ref, _ = run_vertex(model, 1e-11)
         Vr, Lr, _ = run_radau(model, 1e-11)
         rows.append(dict(cells=nx * nx, method="radau-check", rtol=1e-11,
@@ -162,7 +163,7 @@ def scale(sides, repeat):
     rows = []
     for nx in sides:
         cx, params = scene(nx, nx)
-        model = vx.VertexTissue(cx, **params)
+        model = VertexTissue(cx, **params)
         sec, (_, _, st) = best_time(lambda: run_vertex(model, 1e-6), repeat)
         n = nx * nx
         tried = st["steps"] + st["rejected_steps"]
@@ -205,7 +206,7 @@ def stage_split(sides, repeat):
     rows = []
     for nx in sides:
         cx, params = scene(nx, nx)
-        ode = NewtonODE(vx.VertexTissue(cx, **params))
+        ode = NewtonODE(VertexTissue(cx, **params))
         asm, y = ode.asm, ode.y
         data = asm.jacobian(y)
         S = 100.0 * asm._mass_data - data  # sigma = 1 / (h gamma) for h ~ 4e-2 tau
@@ -218,7 +219,7 @@ def stage_split(sides, repeat):
             na = asm.na
             d_inv = 1.0 / R[na:, na:].diagonal()
             S_ad, S_da = R[:na, na:], R[na:, :na]
-            lu = vx._factor(R[:na, :na] - S_ad @ sp.diags(d_inv) @ S_da)
+            lu = _factor(R[:na, :na] - S_ad @ sp.diags(d_inv) @ S_da)
             for _ in range(6):
                 k_a = lu.solve(b[:na] - S_ad @ (d_inv * b[na:]))
                 k = np.concatenate([k_a, d_inv * (b[na:] - S_da @ k_a)])

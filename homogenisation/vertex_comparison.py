@@ -62,11 +62,11 @@ def kappa_for(lh_over_l):
 
 def _models(nx, ny, lh_over_l, *, Y_cell, tau_cell, e_star_cell):
     import cellnet
-    from cellnet.vertex import model as vx
+    from cellnet.vertex.model import VertexTissue
 
     net_geo = cellnet.hex_lattice(nx, ny, spacing=CENTRE)
     kappa = kappa_for(lh_over_l)
-    vt = vx.VertexTissue(net_geo, Y=Y_cell, tau=tau_cell, e_star=e_star_cell, kappa=kappa,
+    vt = VertexTissue(net_geo, Y=Y_cell, tau=tau_cell, e_star=e_star_cell, kappa=kappa,
                          k=K_BULK, psi_star=PSI_STAR, outer_wall_factor=0.5)
     # the network's grown volumes are the vertex tissue's rest areas
     net = cellnet.hex_lattice(nx, ny, spacing=CENTRE / (1.0 + STRAIN0))

@@ -1,7 +1,7 @@
 """The Voronoi tissue builder as it was before it was vectorised (reference for tests and
 ``benchmarks/bench_voronoi.py``; not part of the public API).
 
-The Qhull step (:func:`cellnet.tissues.network._voronoi_ridges`) is shared with the fast builder; what
+The Qhull step (:func:`cellnet.tissues.voronoi._voronoi_ridges`) is shared with the fast builder; what
 is kept here is the per-face Python path after it: one occurrence per facet and cell, vertices
 merged by a k-d tree over every occurrence, faces matched by their centroids
 (:func:`cellnet.tissues.geometry.assemble`, the lattices' path), and the cells, areas and moments
@@ -129,7 +129,7 @@ class ReferenceComplex:
 
 def _faces(points, box, periodic):
     """Each kept cell's Voronoi facets as occurrences (cell, coordinates, outward normal)."""
-    from .network import _voronoi_ridges
+    from .voronoi import _voronoi_ridges
 
     r = _voronoi_ridges(points, box, periodic)
     pts, cell, V, flat, ptr = r["pts"], r["cell"], r["vertices"], r["flat"], r["ptr"]

@@ -46,8 +46,6 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-import scipy.sparse
-import scipy.sparse.csgraph
 
 __all__ = ["CellComplex"]
 

@@ -7,7 +7,7 @@ import scipy.spatial
 
 import cellnet
 from cellnet import CellComplex
-from cellnet.tissues.network import _voronoi_cells
+from cellnet.tissues.voronoi import _voronoi_cells
 
 BUILDERS = {
     "square": lambda: cellnet.square_lattice(4, 3, spacing=0.5),

@@ -5,16 +5,11 @@ import numpy as np
 import pytest
 import scipy.sparse
 
-from cellnet.tissues.network import (
-    CellNetwork,
-    chain,
-    cubic_lattice,
-    from_networkx,
-    hex_lattice,
-    square_lattice,
-    voronoi_tissue,
-)
-from cellnet.tissues.network import _voronoi_cells
+from cellnet.tissues.graphs import from_networkx
+from cellnet.tissues.lattices import chain, cubic_lattice, hex_lattice, square_lattice
+from cellnet.tissues.network import CellNetwork
+from cellnet.tissues.voronoi import voronoi_tissue
+from cellnet.tissues.voronoi import _voronoi_cells
 
 SQ3 = np.sqrt(3.0)
 ARRAYS = ("volume", "position", "edges", "wall_area", "distance", "outer_area", "offset")
@@ -336,7 +331,7 @@ def test_voronoi_margin_matches_full_tiling(monkeypatch, periodic, clustered):
     # only the images within a margin of the box enter Qhull; the result must equal the full
     # 3 x 3 tiling (or full mirroring), also when the margin has to grow (clustered points
     # leave big empty cells)
-    import cellnet.tissues.network as network
+    import cellnet.tissues.voronoi as network
 
     rng = np.random.default_rng(7)
     box = (1.0, 0.8)

@@ -9,9 +9,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import cellnet
-from cellnet.vertex import _reference as ref
-from cellnet.vertex import model as vx
 from cellnet.vertex import LossOfStability, VertexTissue
+from cellnet.vertex import _kernels as VK
+from cellnet.vertex import _reference as ref
+from cellnet.vertex.division import _divide_cell, errera_cut
+from cellnet.vertex.model import network_parameters
+from cellnet.vertex.stepper import _newton, _pressure_guess, _Rodas
+from cellnet.vertex.topology import _regular_polygon_complex
 
 
 def honeycomb(nx=3, ny=3, side=1.0):
@@ -31,8 +35,8 @@ def random_state(model, strain0=0.05, seed=0):
     l0 = np.hypot(*(X[cx.wall_vertices[:, 1]] - X[cx.wall_vertices[:, 0]]).T)
     asm = model._setup(X, model._osmolyte_values(model.volume))
     y = asm.state(X, np.zeros(cx.n_cells), model.volume, l0 / (1 + strain0))
-    y[asm.oP:asm.oP + cx.n_cells] = vx._pressure_guess(asm, y)
-    vx._newton(asm, y, tol=1e-12, max_iterations=30, t=None, where="test")
+    y[asm.oP:asm.oP + cx.n_cells] = _pressure_guess(asm, y)
+    _newton(asm, y, tol=1e-12, max_iterations=30, t=None, where="test")
     y += 1e-3 * rng.standard_normal(y.size) * np.abs(y).mean()
     return asm, y
 
@@ -86,7 +90,7 @@ def test_stage_solves_on_the_fixed_pattern_match_a_dense_solve(osmolytes):
     S = 37.0 * asm._mass_data - data
     S_dense = asm.matrix(S).toarray()
     b = np.random.default_rng(3).standard_normal(asm.N)
-    stepper = vx._Rodas(asm, y, rtol=1e-6, atol=1e-9, counters=dict(
+    stepper = _Rodas(asm, y, rtol=1e-6, atol=1e-9, counters=dict(
         rhs_evaluations=0, assembly_seconds=0.0, factor_seconds=0.0, solve_seconds=0.0))
     assert stepper.reduce == (osmolytes == "fixed")
     x = stepper._factor_stage(S).solve(b)
@@ -130,7 +134,7 @@ def polygon_ode(n, Y, tau, e_star, k, psi_star, pi0, V0, kappa_outer, psi_outer,
 def test_regular_polygon_matches_two_ode_reduction(n, conserved):
     side, Y, tau, e_star, k, psi_star = 1.0, 2.0, 1.5, 0.02, 0.7, 0.02
     kappa_outer, psi_outer, pi0, strain0 = 0.2, 0.1, 0.3, 0.06
-    model = VertexTissue(vx._regular_polygon_complex(n, side, centre=(3.0, -2.0)), Y=Y,
+    model = VertexTissue(_regular_polygon_complex(n, side, centre=(3.0, -2.0)), Y=Y,
                          tau=tau, e_star=e_star, k=k, psi_star=psi_star, pi=pi0,
                          kappa_outer=kappa_outer, psi_outer=psi_outer,
                          osmolytes="conserved" if conserved else "fixed")
@@ -164,7 +168,7 @@ def honeycomb_pair(strain, nx=4, ny=4, side=1.0):
     res = model.simulate((0.0, 2.0), strain0=strain, t_eval=t_eval, rtol=1e-9)
     # the network's grown volume is the vertex tissue's rest area: sides shorter by 1 + strain
     net = cellnet.hex_lattice(nx, ny, spacing=np.sqrt(3.0) * side / (1.0 + strain))
-    mapped = vx.network_parameters(Y, tau, e_star, side)
+    mapped = network_parameters(Y, tau, e_star, side)
     tissue = cellnet.Tissue(net, k=k, psi_star=psi_star, pi=pi, **mapped)
     eps_A0 = (1.0 + strain) ** 2 - 1.0  # areal strain of walls strained by `strain`
     net_res = tissue.simulate((0.0, 2.0), strain0=eps_A0, t_eval=t_eval, rtol=1e-9)
@@ -325,7 +329,7 @@ def test_loss_of_tension_stops_with_a_named_wall_and_partial_result():
 
 
 def test_unpressurised_start_is_reported_not_a_traceback():
-    model = VertexTissue(vx._regular_polygon_complex(6))
+    model = VertexTissue(_regular_polygon_complex(6))
     with pytest.raises(LossOfStability, match="initial equilibrium"):
         model.simulate((0.0, 1.0), strain0=0.0)
 
@@ -388,12 +392,12 @@ def test_bad_run_arguments_are_named(kw, match):
 
 def test_errera_cut_is_the_shortest_chord_through_the_centroid():
     side = 1.3
-    cx = vx._regular_polygon_complex(6, side)
-    length, (j1, lam1), (j2, lam2) = vx.errera_cut(cx.vertices[cx.cell_vertices[0]])
+    cx = _regular_polygon_complex(6, side)
+    length, (j1, lam1), (j2, lam2) = errera_cut(cx.vertices[cx.cell_vertices[0]])
     assert length == pytest.approx(np.sqrt(3.0) * side, rel=1e-9)  # between opposite edges
     assert lam1 == pytest.approx(0.5, abs=1e-6) and lam2 == pytest.approx(0.5, abs=1e-6)
     rect = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 1.0], [0.0, 1.0]])
-    length, _, _ = vx.errera_cut(rect)
+    length, _, _ = errera_cut(rect)
     assert length == pytest.approx(1.0, rel=1e-9)
 
 
@@ -401,14 +405,14 @@ def test_division_conserves_water_osmolytes_and_rest_lengths():
     model = VertexTissue(honeycomb(2, 2), Y=np.array([1.0, 1.5, 2.0, 1.2]), k=1.0,
                          psi_star=0.05, pi=0.2, osmolytes="conserved", division=True)
     asm, y = random_state(model, seed=3)
-    vx._newton(asm, y, tol=1e-12, max_iterations=30, t=None, where="test")
+    _newton(asm, y, tol=1e-12, max_iterations=30, t=None, where="test")
     osm = model._osmolyte_values(model.volume)
     birth = model.volume.copy()
     nc, nw = model.complex.n_cells, model.complex.n_walls
     strain = np.empty(nw)
-    vx.VK.wall_strain(y, asm.nv, nc, model.complex.wall_vertices, strain)
+    VK.wall_strain(y, asm.nv, nc, model.complex.wall_vertices, strain)
     i = 1
-    child, (X, p, V, L), osm2, birth2 = vx._divide_cell(model, y, osm, birth, i)
+    child, (X, p, V, L), osm2, birth2 = _divide_cell(model, y, osm, birth, i)
     V0 = y[asm.oV:asm.oV + nc]
     assert child.complex.n_cells == nc + 1 and child.complex.n_walls == nw + 3
     assert V.sum() == pytest.approx(V0.sum(), rel=1e-15)

@@ -9,7 +9,7 @@ import cellnet
 from cellnet import CellComplex
 from cellnet.tissues import _voronoi_reference as reference
 from cellnet.tissues.geometry import _rebuild
-from cellnet.tissues.network import _voronoi_complex
+from cellnet.tissues.voronoi import _voronoi_complex
 
 
 def _points(n, dim, seed, kind):

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import cellnet
-from cellnet.tissues.network import _voronoi_cells
+from cellnet.tissues.voronoi import _voronoi_cells
 from homogenisation import effective_permeability
 from homogenisation.permeability import wiener_bounds
 

@@ -59,10 +59,10 @@ def describe(scene):
 
 def build_network(scene):
     """The :func:`cellnet.chain` of the scene."""
-    from cellnet.tissues import network as nw
+    import cellnet
 
     c = scene["chain"]
-    return nw.chain(c["n"], c["cell_length"])
+    return cellnet.chain(c["n"], c["cell_length"])
 
 
 def build(scene):

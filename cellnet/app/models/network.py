@@ -136,19 +136,19 @@ def cross_check(given, out):
 def build_network(scene, polygons=False):
     """The :class:`cellnet.CellNetwork` of the scene's ``[network]`` table (a label image's
     with its polygonal complex attached when ``polygons``: the vertex model's)."""
-    from cellnet.tissues import network as nw
+    import cellnet
 
     n = scene["network"]
     kind = n["kind"]
     if kind == "square":
-        return nw.square_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
+        return cellnet.square_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
     if kind == "hex":
-        return nw.hex_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
+        return cellnet.hex_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
     if kind == "cubic":
-        return nw.cubic_lattice(n["nx"], n["ny"], n["nz"], n["spacing"],
+        return cellnet.cubic_lattice(n["nx"], n["ny"], n["nz"], n["spacing"],
                                 periodic=n["periodic"])
     if kind == "voronoi":
-        return nw.voronoi_tissue(n["n"], box=tuple(n["box"]), seed=n["seed"],
+        return cellnet.voronoi_tissue(n["n"], box=tuple(n["box"]), seed=n["seed"],
                                  lloyd_iterations=n["lloyd_iterations"],
                                  periodic=n["periodic"])
     if kind == "label_image":
@@ -163,7 +163,7 @@ def build_network(scene, polygons=False):
                                     polygons=polygons)
         except ValueError as exc:
             raise SceneError("network.path", f"{n['path']}: {exc}") from exc
-    return nw.chain(n["n"], n["spacing"], periodic=n["periodic"])
+    return cellnet.chain(n["n"], n["spacing"], periodic=n["periodic"])
 
 
 def read_label_image(path):
