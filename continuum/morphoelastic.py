@@ -667,15 +667,23 @@ class MorphoelasticField:
         return self._rscale
 
     # ------------------------------------------------------------ initial state
-    def initial_state(self, *, p0=0.0, G0=None, t=0.0):
-        """The consistent state with the turgor ``p0`` (vertices; Dirichlet nodes take their
-        value) and growth ``G0`` (``None``: identity; a scalar ``g``: ``g 1``; a ``(3, 3)``
-        tensor; or a callable of the points returning ``(N, 3, 3)``): the mechanics is solved
-        by Newton at that turgor and the water contents are taken from the result."""
+    def _lift(self, y):
+        """Interior displacement that carries the prescribed boundary displacements in by the
+        linear elasticity of the undeformed state (a Newton start that keeps small elements
+        near a displaced boundary upright)."""
+        if not np.any(self.u_fix):
+            return y
         d = self.disc
-        verts = np.ascontiguousarray(self.mesh.p.T)
-        p = validation.per_item("p0", p0, d.n_p, verts).copy()
-        p[self.dry] = self.p_b[self.dry]
+        u0 = np.zeros(d.n_u)
+        G = d.growth_tensor(y[self.o_G:self.o_e])
+        p = y[self.o_p:self.o_w]
+        K = d.evaluate(u0, p, G, self.par, jacobian=True)["Kuu"]
+        y = y.copy()
+        y[:self.o_p] = spla.spsolve((self.PT @ K @ self.P).tocsc(), -(self.PT @ (K @ self.u_fix)))
+        return y
+
+    def _growth0(self, G0):
+        d = self.disc
         if G0 is None:
             G = np.broadcast_to(np.eye(3), (d.N, 3, 3)).copy()
         elif callable(G0):
@@ -692,11 +700,23 @@ class MorphoelasticField:
             G = np.broadcast_to(g, (d.N, 3, 3)).copy()
         if not np.all(np.isfinite(G)) or np.any(np.linalg.det(G) <= 0):
             raise ValueError("G0: must be finite with det G > 0 at every point")
+        return G
+
+    def initial_state(self, *, p0=0.0, G0=None, t=0.0):
+        """The consistent state with the turgor ``p0`` (vertices; Dirichlet nodes take their
+        value) and growth ``G0`` (``None``: identity; a scalar ``g``: ``g 1``; a ``(3, 3)``
+        tensor; or a callable of the points returning ``(N, 3, 3)``): the mechanics is solved
+        by Newton at that turgor and the water contents are taken from the result."""
+        d = self.disc
+        verts = np.ascontiguousarray(self.mesh.p.T)
+        p = validation.per_item("p0", p0, d.n_p, verts).copy()
+        p[self.dry] = self.p_b[self.dry]
+        G = self._growth0(G0)
         y = np.zeros(self.n_y)
         y[self.o_p:self.o_w] = p
         y[self.o_G:self.o_e] = d.growth_components(G)
         # mechanics at the given turgor: solve the momentum rows with p fixed
-        y = self._mechanics_at_pressure(y, t)
+        y = self._mechanics_at_pressure(self._lift(y), t)
         W, _ = d.water_content(self.P @ y[:self.o_p] + self.u_fix)
         y[self.o_w:self.o_G] = W[self.wet]
         return y
@@ -735,23 +755,44 @@ class MorphoelasticField:
         the water for ``tau = inf``; for manufactured solutions). Returns ``(u, p)``: the
         full P2 displacement coefficients and the nodal turgor.
         """
-        y = self.initial_state(p0=p_guess, G0=G0)
-        n, na = self.n_red, self.n_alg
         d = self.disc
+        verts = np.ascontiguousarray(self.mesh.p.T)
+        y = np.zeros(self.n_y)
+        p = validation.per_item("p_guess", p_guess, d.n_p, verts).copy()
+        p[self.dry] = self.p_b[self.dry]
+        y[self.o_p:self.o_w] = p
+        y[self.o_G:self.o_e] = d.growth_components(self._growth0(G0))
+        y = self._lift(y)
+        n, na = self.n_red, self.n_alg
         wet = self.wet
         rows = np.concatenate([np.arange(n), self.o_p + self.dry,
                                self.o_w + np.arange(wet.size)])
-        cols = np.arange(na)
+        scale = self._residual_scale()
+        rscale = np.concatenate([scale[:n], scale[n + self.dry], scale[n + wet]])
+        L = mesh_size(self.mesh)
         for _ in range(max_iterations):
             Fv, ev, Jm = self.residual(y, jacobian=True)
             msg = self._inverted(ev["J"])
             if msg:
                 raise InvertedElementError(f"steady state: {msg}")
             r = Fv[rows]
-            A = Jm[rows][:, cols].tocsc()
+            nr = np.max(np.abs(r) / rscale)
+            A = Jm[rows][:, :na].tocsc()
             dx = spla.spsolve(A, -r)
-            y[:na] += dx
-            if np.max(np.abs(dx[:n])) < tol * mesh_size(self.mesh) and \
+            lam = 1.0
+            while True:   # damped: keep every element upright and the residual decreasing
+                yt = y.copy()
+                yt[:na] += lam * dx
+                Ft, evt = self.residual(yt)
+                if np.all(evt["J"] > 0) and (np.max(np.abs(Ft[rows]) / rscale) < nr
+                                             or lam == 1.0 and nr < 1e-8):
+                    break
+                lam *= 0.5
+                if lam < 1e-4:
+                    raise IntegrationError("steady state: Newton found no descent (residual "
+                                           f"{nr:.3g})")
+            y = yt
+            if lam == 1.0 and np.max(np.abs(dx[:n])) < tol * L and \
                     np.max(np.abs(dx[n:])) < tol * max(1.0, np.max(np.abs(y[n:na]))):
                 u = self.P @ y[:n] + self.u_fix
                 return u, y[n:na].copy()

@@ -200,3 +200,133 @@ def test_inverted_element_is_named():
         "displacement", lambda x: np.stack([-1.5 * np.ones(len(x)), 0 * x[:, 1]], axis=1))})
     with pytest.raises(InvertedElementError, match="element [0-9]+ is inverted"):
         f.simulate((0.0, 1.0))
+
+
+# ------------------------------------------------------------------ manufactured solutions
+# A finite-strain solution (u, p) with a fixed, non-uniform growth tensor G; the body force
+# -Div P and the water source -Div q it needs come from the pointwise laws, F by complex step
+# (exact) and the divergences by fourth-order central differences (error ~1e-10).
+MMS_MU, MMS_LAM = 1.0, 1.5
+
+
+def _mms_u(X):
+    x = X.T
+    if X.shape[1] == 2:
+        return np.stack([0.1 * np.sin(np.pi * x[0]) * np.cos(np.pi * x[1]) + 0.05 * x[0],
+                         0.08 * np.cos(np.pi * x[0]) * np.sin(np.pi * x[1])
+                         - 0.03 * x[1] * x[0]], axis=1)
+    return np.stack([0.1 * np.sin(np.pi * x[0]) * np.cos(np.pi * x[1])
+                     * np.cos(0.5 * np.pi * x[2]) + 0.05 * x[0],
+                     0.08 * np.cos(np.pi * x[0]) * np.sin(np.pi * x[1]) - 0.03 * x[1] * x[2],
+                     0.06 * np.sin(np.pi * x[2]) * np.cos(np.pi * x[0] * x[1])], axis=1)
+
+
+def _mms_p_varying(X):
+    x = X.T
+    extra = 0.05 * x[2] if X.shape[1] == 3 else 0.0
+    return 0.2 + 0.1 * np.sin(np.pi * x[0]) * np.cos(0.7 * np.pi * x[1]) + extra
+
+
+def _mms_p_uniform(X):
+    return 0.2 + 0.0 * X[:, 0]
+
+
+def _mms_G(X):
+    x = X.T
+    G = np.broadcast_to(np.eye(3), (X.shape[0], 3, 3)).copy()
+    G[:, 0, 0] += 0.1 * x[0]
+    G[:, 1, 1] += 0.05 * x[1]
+    G[:, 0, 1] += 0.04 * x[0] * x[1]
+    if X.shape[1] == 3:
+        G[:, 2, 2] += 0.07 * x[2]
+        G[:, 2, 0] += 0.03 * x[1]
+    return G
+
+
+def _mms_K(dim):
+    return np.array([[1.0, 0.2, 0.1], [0.2, 0.6, 0.0], [0.1, 0.0, 0.8]])[:dim, :dim]
+
+
+def _grad_cs(f, X, h=1e-30):
+    out = []
+    for k in range(X.shape[1]):
+        Xc = X.astype(complex)
+        Xc[:, k] += 1j * h
+        out.append(np.imag(f(Xc)) / h)
+    return np.stack(out, axis=-1)
+
+
+def _mms_F(X):
+    d = X.shape[1]
+    F = np.broadcast_to(np.eye(3), (X.shape[0], 3, 3)).copy()
+    F[:, :d, :d] += _grad_cs(_mms_u, X)
+    return F
+
+
+def _div_fd(fun, X, h=1e-3):
+    tot = 0.0
+    for k in range(X.shape[1]):
+        e = np.zeros(X.shape[1])
+        e[k] = h
+        f = lambda s: fun(X + s * e)[..., k]   # noqa: E731
+        tot = tot + (-f(2) + 8 * f(1) - 8 * f(-1) + f(-2)) / (12 * h)
+    return tot
+
+
+def _mms_errors(n, dim, p_ex):
+    d_ = dim
+    N_ = lambda X: X.shape[0]   # noqa: E731
+
+    def P_of(X):
+        return mf.piola(_mms_F(X), _mms_G(X), p_ex(X), np.full(N_(X), MMS_MU),
+                        np.full(N_(X), MMS_LAM), tangent=False)[0][:, :d_, :d_]
+
+    def q_of(X):
+        K3 = np.zeros((N_(X), 3, 3))
+        K3[:, :d_, :d_] = _mms_K(d_)
+        gp = np.zeros((N_(X), 3))
+        gp[:, :d_] = _grad_cs(p_ex, X)
+        return mf.darcy_flux(_mms_F(X), K3, gp, derivatives=False)[0][:, :d_]
+
+    g = np.linspace(0, 1, n + 1)
+    mesh = meshes.rectangle(g, g) if dim == 2 else meshes.box(g, g, g)
+    parts = list(mesh.boundaries)
+    f = MorphoelasticField(mesh, mu=MMS_MU, lam=MMS_LAM, tau=np.inf, K=_mms_K(dim), k=0.0,
+                           water={pt: ("dirichlet", p_ex) for pt in parts},
+                           mechanics={pt: ("displacement", _mms_u) for pt in parts},
+                           body_force=lambda X, t: -_div_fd(P_of, X),
+                           water_source=lambda X, t: -_div_fd(q_of, X))
+    u, p = f.steady_state(G0=_mms_G)
+    d = f.disc
+    uq = np.einsum("na,nai->ni", np.repeat(u[d.udofs], d.n_q, axis=0), d.Vu)
+    e_u = np.sqrt(np.sum(d.w[:, None] * (uq - _mms_u(d.xq)) ** 2))
+    e_F = np.sqrt(np.sum(d.w[:, None, None] * (d.deformation(u) - _mms_F(d.xq)) ** 2))
+    e_p = np.sqrt(np.sum(d.w * (d.p1_at_points(p) - p_ex(d.xq)) ** 2))
+    return np.array([e_u, e_F, e_p])
+
+
+def _orders(ns, dim, p_ex):
+    E = np.array([_mms_errors(n, dim, p_ex) for n in ns])
+    return E, np.log(E[:-1] / E[1:]) / np.log(np.array(ns[1:]) / np.array(ns[:-1]))[:, None]
+
+
+def test_manufactured_solution_2d_converges_at_the_elements_orders():
+    # mechanics at a uniform turgor: P2 displacement, L2 error h^3, gradient h^2
+    E, rates = _orders([4, 8, 16], 2, _mms_p_uniform)
+    assert rates[-1, 0] > 2.9 and rates[-1, 1] > 1.95
+    assert E[-1, 2] < 1e-12   # a uniform turgor is represented exactly
+    # coupled water and mechanics (Darcy through F): F and p at h^2; the displacement's L2
+    # error is held at h^2 by the Darcy tensor's dependence on F (2.78, 2.49 measured,
+    # 2.21 from 16 to 32)
+    E, rates = _orders([4, 8, 16], 2, _mms_p_varying)
+    assert np.all(rates[:, 1] > 1.95) and np.all(rates[:, 2] > 1.95)
+    assert np.all(rates[:, 0] > 2.0)
+    assert E[-1, 2] < 3e-4
+
+
+@pytest.mark.slow
+def test_manufactured_solution_3d_converges_at_the_elements_orders():
+    E, rates = _orders([2, 4, 6], 3, _mms_p_uniform)
+    assert rates[-1, 0] > 2.9 and rates[-1, 1] > 1.9     # measured 3.05, 1.95
+    E, rates = _orders([2, 4], 3, _mms_p_varying)
+    assert rates[-1, 1] > 1.8 and rates[-1, 2] > 1.8     # measured 1.87, 1.85
