@@ -200,6 +200,11 @@ def _parse_mechanics(mechanics, mesh, dim):
         if isinstance(spec, str) and spec.lower() in ("fixed", "clamped"):
             parsed[part] = ("displacement", _vector_function(where, np.zeros(dim), dim))
             continue
+        if isinstance(spec, (tuple, list)) and len(spec) == 3 and str(spec[0]).lower() == "plate":
+            force = validation.scalar(f"{where} force", spec[2])
+            spec = spec[:2]
+        else:
+            force = 0.0
         if not isinstance(spec, (tuple, list)) or len(spec) != 2:
             raise ValueError(f"{where}: expected 'free', 'symmetry', 'fixed', ('traction', t0)"
                              f", ('displacement', u_b), ('roller', axis) or ('plate', axis), "
@@ -215,7 +220,7 @@ def _parse_mechanics(mechanics, mesh, dim):
                     or not 0 <= axis < dim:
                 raise ValueError(f"{where}: the axis must be an integer in [0, {dim}), got "
                                  f"{axis!r}")
-            parsed[part] = (kind, int(axis))
+            parsed[part] = (kind, int(axis)) if kind == "roller" else (kind, (int(axis), force))
         else:
             raise ValueError(f"{where}: unknown condition {spec[0]!r}; expected 'traction', "
                              "'displacement', 'roller' or 'plate'")
@@ -314,7 +319,8 @@ class MorphoelasticField:
         ``{part: condition}``: ``"free"`` (default), ``("traction", t0)`` (a dead load per
         reference area), ``("displacement", u_b)``, ``"fixed"``, ``"symmetry"`` (rollers on
         a plane normal to a coordinate axis), ``("roller", axis)``, ``("plate", axis)`` (the
-        ``axis`` displacement shared by the part, no net force: a free end cap). Rigid
+        ``axis`` displacement shared by the part, no net force: a free end cap) or
+        ``("plate", axis, force)`` (the plate carries that total force along ``axis``). Rigid
         motions must be fixed by them (``ValueError`` otherwise).
     geometry : {"auto", "plane_strain", "axisymmetric"}
         Triangles: plane strain (default) or axisymmetric ``(R, Z)``, ``R >= 0``.
@@ -410,7 +416,7 @@ class MorphoelasticField:
                 fixed[nodes] = True
                 u_fix[nodes] = vals[np.arange(nodes.size), d.dof_comp[nodes]]
             else:
-                axis = val
+                axis, force = (val, 0.0) if kind == "roller" else val
                 facets = self._part_facets(part)
                 normals = self._facet_normals(facets)
                 if axis is None:  # symmetry: the part must be a plane normal to an axis
@@ -424,12 +430,14 @@ class MorphoelasticField:
                     fixed[sel] = True
                     u_fix[sel] = 0.0
                 else:
-                    plates.append((part, axis, sel))
+                    plates.append((part, axis, sel, force))
         if self.mode == "axisymmetric":  # u_R = 0 on the axis
             on_axis = (np.abs(d.doflocs[:, 0]) <= 1e-12 * mesh_size(self.mesh)) & (
                 d.dof_comp == 0)
             fixed[on_axis] = True
             u_fix[on_axis] = 0.0
+        self.plate_force = np.array([pl[3] for pl in plates], dtype=float)
+        plates = [pl[:3] for pl in plates]
         for part, axis, sel in plates:
             if np.any(fixed[sel]):
                 raise ValueError(f"mechanics[{part!r}]: the plate's displacement is fixed "
@@ -571,6 +579,8 @@ class MorphoelasticField:
         ev = d.evaluate(u, p, G, self.par, t=t, jacobian=jacobian)
         Fv = np.empty(self.n_y)
         Fv[:self.o_p] = self.PT @ ev["Ru"]
+        if self.plate_force.size:
+            Fv[self.n_red - self.plate_force.size:self.o_p] -= self.plate_force
         cons = ev["W"].copy()
         cons[self.wet] -= w
         cons[self.dry] = p[self.dry] - self.p_b[self.dry]
@@ -808,6 +818,11 @@ class MorphoelasticField:
         pq = d.p1_at_points(p)
         T, J, JA, JG = mf.cauchy_stress(F, G, pq, self.par["mu"], self.par["lam"])
         return dict(F=F, G=G, p=pq, T=T, J=J, J_A=JA, J_G=JG, X=d.xq, w=d.w, u=u)
+
+    def plate_displacements(self, y):
+        """The displacement of each rigid plate (in the order of ``mechanics``), length."""
+        k = self.plate_force.size
+        return np.array(y[self.n_red - k:self.n_red])
 
     def displacement_at(self, y, X):
         """Displacement (n, dim) at material points ``X`` (n, dim) of a state ``y``."""

@@ -330,3 +330,66 @@ def test_manufactured_solution_3d_converges_at_the_elements_orders():
     assert rates[-1, 0] > 2.9 and rates[-1, 1] > 1.9     # measured 3.05, 1.95
     E, rates = _orders([2, 4], 3, _mms_p_varying)
     assert rates[-1, 1] > 1.8 and rates[-1, 2] > 1.8     # measured 1.87, 1.85
+
+
+# ------------------------------------------------------------------ the stem (Sec. 4)
+def _stem(A, dtau, nR, t_end=50.0, rtol=1e-8):
+    """The axisymmetric field on a slice of the stem, run from a uniform turgor to its steady
+    elongation; returns the errors against continuum.Cylinder(A, dtau).steady():
+    zeta_dot (relative), max |T_z| (mu), the mean pressure (mu), M_z (relative)."""
+    import continuum
+    ref = continuum.Cylinder(A, dtau).steady(tol=1e-12)
+    H = A / nR      # z-uniform: one layer of elements, a rigid plate on top (free end cap)
+    mesh = meshes.rectangle(np.linspace(0, A, nR + 1), np.array([0.0, H]))
+
+    def tau_z(X):
+        return 1.0 + dtau * (X[:, 0] / A) ** 2
+    kw = dict(mu=1.0, lam=1.0, tau=(np.inf, tau_z, np.inf), e_star=0.0, K=1.0,
+              geometry="axisymmetric")
+    f = MorphoelasticField(mesh, water={"right": ("dirichlet", ref.params["p_a"])},
+                           mechanics={"bottom": "symmetry", "top": ("plate", 1)}, **kw)
+    r = f.simulate((0.0, t_end), t_eval=[0.0, t_end - 1.0, t_end], rtol=rtol, p0=0.3)
+    y = r.final_state
+    pf = f.point_fields(y)
+    F, G = pf["F"], pf["G"]
+    A_el = F @ np.linalg.inv(G)
+    rate = 0.5 * (A_el[:, 1, 1] ** 2 - 1.0) / tau_z(pf["X"])   # dG_zz/dt / G_zz
+    area = pf["w"] * F[:, 2, 2] * F[:, 0, 0]                    # current cross-section
+    zeta = np.sum(area * rate) / np.sum(area)
+    prof = ref.profile(pf["X"][:, 0])
+    e_T = np.max(np.abs(pf["T"][:, 1, 1] - prof["T_z"]))
+    e_p = abs(np.sum(area * pf["p"]) / np.sum(area) - ref.mean_pressure)
+    # apparent axial modulus: growth frozen, water trapped (no flux anywhere), a force +-df
+    # on the plate; M_z = dF / (dl/l)
+    lengths = []
+    df = 1e-4
+    for force in (df, -df):
+        f2 = MorphoelasticField(mesh, mechanics={"bottom": "symmetry",
+                                                 "top": ("plate", 1, force)}, **kw)
+        y2 = np.zeros(f2.n_y)
+        y2[:f2.o_w] = y[:f.o_w]
+        y2[f2.o_w:f2.o_G] = f2.disc.water_content(f2._split(y2)[0])[0]
+        y2[f2.o_G:f2.o_e] = y[f.o_G:f.o_e]
+        z, _ = f2._newton(y2)
+        lengths.append(H + f2.plate_displacements(z)[0])
+    l0 = H + f.plate_displacements(y)[0]
+    M_z = 2 * df / ((lengths[0] - lengths[1]) / l0)
+    assert abs(r.stats["water_balance_error"]) < 1e-13
+    assert np.ptp(r.growth[-2:, :, 1, 1].mean(axis=1) / np.exp(ref.zeta_dot * np.array(
+        [t_end - 1.0, t_end]))) / r.growth[-1, :, 1, 1].mean() < 1e-3   # steady elongation
+    return np.array([abs(zeta / ref.zeta_dot - 1), e_T, e_p, abs(M_z / ref.M_z - 1)])
+
+
+def test_stem_steady_elongation_matches_the_cylinder():
+    # measured at nR = 8: 2.6e-5, 1.5e-4, 7.4e-6, 1.4e-6
+    e = _stem(1.0, 2.0, 8)
+    assert e[0] < 1e-4 and e[1] < 3e-4 and e[2] < 2e-5 and e[3] < 5e-6
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("A, dtau", [(0.5, 0.0), (1.0, 2.0), (2.0, 5.0)])
+def test_stem_converges_to_the_cylinder_at_second_order(A, dtau):
+    E = np.array([_stem(A, dtau, n) for n in (4, 8, 16)])
+    rates = np.log2(E[:-1] / E[1:])
+    assert np.all(rates[-1, [0, 2, 3]] > 1.8), rates    # zeta_dot, mean p, M_z
+    assert rates[-1, 1] > 1.4, rates     # T_z in the max norm at the points (1.54-1.97)
