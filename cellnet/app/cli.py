@@ -45,6 +45,14 @@ It is a :class:`cellnet.numerics.trackers.ProgressTracker` given to the model's 
 rod's ``progress`` argument), and checkpoints are a
 :class:`cellnet.numerics.trackers.CheckpointTracker`; the result is the same with and without them.
 
+No command destroys what it reads: ``run``, ``sweep``, ``plot`` and ``export`` check every
+file they will write before any work (``_output_problem``): its folder exists and takes a new
+file, it is none of the command's inputs (the scene, a checkpoint and its scene, the run file,
+a label image named in the scene) under any name, its suffix is of its kind (a figure's
+``.png``, ``.pdf``, ...; an export's ``.pvd``), and an existing file there is of the kind
+written (a cellnet result, a checkpoint, a figure, a ParaView collection), never a scene, an
+image or someone else's file. A refusal exits 2 with nothing written.
+
 Exit codes: 0 success, 2 bad scene or arguments (nothing written), 3 numerical failure (the
 partial result is still written), 1 anything else.
 """
@@ -138,6 +146,102 @@ def _writable_output(out):
     return None
 
 
+#: the figure formats ``cellnet plot -o`` writes (matplotlib's, by the file name's suffix)
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".tif", ".tiff", ".eps", ".ps",
+                   ".webp")
+
+
+def _output_problem(outputs, inputs=()):
+    """None if every output may be written, else why not (the caller exits 2 before any work).
+
+    ``outputs`` are ``(path, kind)`` with kind ``"result"`` (a cellnet HDF5 result file),
+    ``"checkpoint"``, ``"figure"`` (format by suffix), ``"pvd"`` or ``"json"``; ``inputs``
+    are ``(path, what)``, the files the command reads (the scene, a checkpoint, a run file,
+    an image named in the scene). An output is refused when its folder is missing or takes
+    no new file, when it is an existing folder, when it is one of the inputs (the same file
+    under any name), when its suffix is not of its kind, or when it exists and is a file of
+    another kind (a scene, an image, a checkpoint where a result goes, ...): a command never
+    replaces what it reads, nor a file it did not write."""
+    def sniff(path):
+        try:
+            with open(path, "rb") as fh:
+                head = fh.read(2048)
+        except OSError:
+            return "an unreadable file"
+        if head.startswith(b"\x89HDF\r\n\x1a\n"):
+            import h5py
+
+            try:
+                with h5py.File(path, "r") as f:
+                    if "checkpoint" in f.attrs:
+                        return "checkpoint"
+                    return "result" if "model" in f.attrs else "an HDF5 file (not cellnet's)"
+            except OSError:
+                return "a damaged HDF5 file"
+        text = head.lstrip()
+        for magic, kind in ((b"\x89PNG", ".png"), (b"%PDF", ".pdf"), (b"\xff\xd8", ".jpg"),
+                            (b"%!PS", ".ps"), (b"II*\x00", ".tif"), (b"MM\x00*", ".tif"),
+                            (b"RIFF", ".webp"), (b"\x93NUMPY", "a NumPy array (.npy)"),
+                            (b"PK\x03\x04", "a zip archive (.npz)")):
+            if head.startswith(magic):
+                return kind
+        if b"<VTKFile" in head:
+            return "pvd"
+        if b"<svg" in head:
+            return ".svg"
+        if text.startswith(b"{"):
+            return "json"
+        return "a text or other file"
+
+    same = {".jpeg": ".jpg", ".tiff": ".tif", ".eps": ".ps"}
+    names = {"result": "a cellnet result file", "checkpoint": "a cellnet checkpoint",
+             "pvd": "a ParaView collection (.pvd)", "json": "a JSON file"}
+    for path, kind in outputs:
+        problem = _writable_output(path)
+        if problem:
+            return problem
+        suffix = os.path.splitext(path)[1].lower()
+        if kind == "figure" and suffix not in FIGURE_SUFFIXES:
+            return (f"output {path!r}: a figure is written as {', '.join(FIGURE_SUFFIXES)} "
+                    f"(by the name's suffix), not {suffix or 'a name without suffix'!r}")
+        if kind == "pvd" and suffix != ".pvd":
+            return f"output {path!r}: the export is a ParaView collection, expected a .pvd name"
+        for given, what in inputs:
+            if given and os.path.exists(given) and os.path.exists(path) \
+                    and os.path.samefile(given, path):
+                return (f"output {path!r} is the {what} this command reads ({given}); "
+                        "choose another output name (nothing was written)")
+        if os.path.isfile(path):
+            found = sniff(path)
+            wanted = same.get(suffix, suffix) if kind == "figure" else kind
+            if found != wanted:
+                shown = names.get(found, found if not found.startswith(".") else
+                                  f"a {found[1:].upper()} image")
+                return (f"output {path!r} exists and is {shown}, not "
+                        f"{names.get(kind, 'a figure of its suffix')}; cellnet replaces only "
+                        "a file of the kind it writes (remove it or choose another name)")
+    return None
+
+
+def _scene_files(scene):
+    """``(path, "file named in the scene")`` for every string of the scene that names an
+    existing file (its TOML source, a label image), the inputs a run must not overwrite."""
+    found = []
+
+    def walk(value):
+        if isinstance(value, dict):
+            for v in value.values():
+                walk(v)
+        elif isinstance(value, (list, tuple)):
+            for v in value:
+                walk(v)
+        elif isinstance(value, str) and value and os.path.isfile(value):
+            found.append((value, "scene" if value.endswith(".toml") else
+                          "file named in the scene"))
+    walk(scene)
+    return found
+
+
 def _probe_prefix(out):
     from cellnet.numerics._files import temporary_prefix
 
@@ -193,7 +297,16 @@ def _output_and_checkpoint(args, scene, side):
     from .registry import adapter
 
     out = args.output or (side["output"] if side else None) or f"{scene['name']}.h5"
-    problem = _writable_output(out)
+    outputs = [(out, "result")]
+    if not args.no_plot:
+        outputs.append((os.path.splitext(out)[0] + ".png", "figure"))
+    if args.checkpoint_every and args.restart is None:
+        ckpt = os.path.splitext(out)[0] + ".ckpt.h5"
+        outputs += [(ckpt, "checkpoint"), (_sidecar(ckpt), "json")]
+    inputs = _scene_files(scene)
+    if args.restart:
+        inputs += [(args.restart, "checkpoint"), (_sidecar(args.restart), "checkpoint's scene")]
+    problem = _output_problem(outputs, inputs)
     if problem:
         return out, None, problem
     if (args.checkpoint_every or args.restart) and \
@@ -323,6 +436,10 @@ def cmd_sweep(args) -> int:
               file=sys.stderr)
         return EXIT_ERROR
     out = args.output or f"{scene['name']}_sweep.h5"
+    problem = _output_problem([(out, "result")], _scene_files(scene))
+    if problem:
+        print(f"cellnet sweep: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
     def progress(done, total):
         if not args.quiet:
@@ -438,6 +555,10 @@ def cmd_plot(args) -> int:
         print(f"cellnet plot: cannot read {args.file}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     out = args.output or os.path.splitext(args.file)[0] + "_plot.png"
+    problem = _output_problem([(out, "figure")], [(args.file, "run file")])
+    if problem:
+        print(f"cellnet plot: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if (args.field is None) != (args.times is None):
         print("cellnet plot: --field and --times go together (a field drawn on the cells "
               "at those times)", file=sys.stderr)
@@ -474,8 +595,14 @@ def cmd_export(args) -> int:
         model, data = read_run(args.file)
         with h5py.File(args.file, "r") as f:
             scene = json.loads(f.attrs.get("scene", "{}"))
+        if not isinstance(scene, dict):
+            raise ValueError(f"expected a JSON table, got {type(scene).__name__}")
     except OSError as exc:
         print(f"cellnet export: cannot read {args.file}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ValueError as exc:  # the stored scene (attribute 'scene') is not a JSON table
+        print(f"cellnet export: {args.file}: its stored scene (attribute 'scene') is not "
+              f"readable JSON ({exc})", file=sys.stderr)
         return EXIT_BAD_INPUT
     if model not in MODELS or not hasattr(adapter(model), "vtk_frames"):
         able = [m for m in MODELS if hasattr(adapter(m), "vtk_frames")]
@@ -485,6 +612,12 @@ def cmd_export(args) -> int:
         return EXIT_BAD_INPUT
     out = args.output or os.path.splitext(args.file)[0] + ".pvd"
     extra = getattr(adapter(model), "vtk_extra", None)
+    outputs = [(out, "pvd")] + ([(os.path.splitext(out)[0] + "_walls.pvd", "pvd")]
+                                if extra is not None else [])
+    problem = _output_problem(outputs, [(args.file, "run file")] + _scene_files(scene))
+    if problem:
+        print(f"cellnet export: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         geometry, t, fields, points = adapter(model).vtk_frames(scene, data)
         # the further series first: a refusal of either leaves nothing written
