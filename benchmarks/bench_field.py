@@ -6,7 +6,7 @@ is the time-integration error: the max over nodes of ``|p(t_end) - p_ref(t_end)|
 
 - ``rodas4``: cellnet's network Rodas4 loop (``HydraulicField.simulate``), rtol 1e-3 ... 1e-8;
 - ``rodas4-superlu``: the same loop forced onto the former per-step SuperLU factorisation
-  (``cellnet.numerics.integrate.FORCE_SOLVER = "superlu"``), the previous path as a peer;
+  (``HydraulicField.simulate(..., solver="superlu")``), the previous path as a peer;
 - ``BDF``: ``scipy.integrate.solve_ivp`` on the same system with its exact sparse Jacobian
   (``HydraulicField.semi_discretisation``), rtol 1e-3 ... 1e-7.
 
@@ -128,16 +128,11 @@ def run(field, method, rtol):
     """``method``: ``rodas4`` (the network loop's default stage solver, the compiled LDL^T),
     ``rodas4-superlu`` (the same loop forced onto the former per-step SuperLU path) or
     ``BDF``."""
-    from cellnet.numerics import integrate
-
-    forced = integrate.FORCE_SOLVER
+    solver = "auto"
     if method == "rodas4-superlu":
-        integrate.FORCE_SOLVER, method = "superlu", "rodas4"
-    try:
-        return field.simulate((0.0, PROBLEM["t_end"]), strain0=PROBLEM["strain0"], rtol=rtol,
-                              t_eval=[PROBLEM["t_end"]], method=method)
-    finally:
-        integrate.FORCE_SOLVER = forced
+        solver, method = "superlu", "rodas4"
+    return field.simulate((0.0, PROBLEM["t_end"]), strain0=PROBLEM["strain0"], rtol=rtol,
+                          t_eval=[PROBLEM["t_end"]], method=method, solver=solver)
 
 
 def timed(fn, repeat):

@@ -51,7 +51,6 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
-DEFAULT_THRESHOLD = None  # integrate.AMG_THRESHOLD unset: the integrator's own rule
 STEP_H = 1e-2            # step size (units of tau) that sets the diagonal shift s
 BYTES_PER_NNZ = 12       # SuperLU stores a double and (at most) one int32 index per entry
 
@@ -135,8 +134,8 @@ def child(dim, side, solver_name, repeats, mem_limit_gib):
     K.stage_coefficients(jac, 1.0 / (STEP_H * K.RODAS_GAMMA), coef)
     s = coef[K.NCF_S]
     rhs = np.random.default_rng(0).normal(size=(6, n))
-    integrate.AMG_THRESHOLD = 10**12 if solver_name == "LU" else 0
-    solver = integrate._SparseStageSolver(net.edges, tissue.conductance, n)
+    solver = integrate._SparseStageSolver(net.edges, tissue.conductance, n,
+                                          use_amg=solver_name != "LU")
     A = (-solver.laplacian + sp.diags(s)).tocsr()
     build_seconds = time.perf_counter() - t0
     rss_before = _max_rss_bytes()
@@ -240,8 +239,8 @@ def h_scan(cases, hs=(1e-3, 1e-2, 1e-1, 1.0)):
             jac, coef = np.empty((6, n)), np.empty((4, n))
             K.jacobian_diagonals(V, G, tissue._parameter_array(None), False, False, jac)
             rhs = np.random.default_rng(0).normal(size=(6, n))
-            integrate.AMG_THRESHOLD = 0
-            solver = integrate._SparseStageSolver(net.edges, tissue.conductance, n)
+            solver = integrate._SparseStageSolver(net.edges, tissue.conductance, n,
+                                                  use_amg=True)
             for h in hs:
                 K.stage_coefficients(jac, 1.0 / (h * K.RODAS_GAMMA), coef)
                 solver._amg = None
@@ -256,7 +255,6 @@ def h_scan(cases, hs=(1e-3, 1e-2, 1e-1, 1.0)):
                 print(rows[-1], flush=True)
     finally:
         integrate.spla.cg = cg
-        integrate.AMG_THRESHOLD = DEFAULT_THRESHOLD
     return rows
 
 
@@ -380,23 +378,20 @@ def crossover(rows, dim, amg_key, lu_key="step_seconds"):
 
 
 def work_precision(side, rtols, repeats):
-    from cellnet.numerics import integrate
-
     rows = []
     ref_t = lattice_tissue(side)
     ref = ref_t.simulate((0.0, 1.0), strain0=0.03, rtol=1e-10, t_eval=[1.0]).volume[-1]
-    for name, threshold in (("sparse LU", 10**12), ("AMG-CG", 0)):
-        integrate.AMG_THRESHOLD = threshold
+    for name, solver in (("sparse LU", "ldl"), ("AMG-CG", "amg")):
         tissue = lattice_tissue(side)
         for rtol in rtols:
-            runs = [tissue.simulate((0.0, 1.0), strain0=0.03, rtol=rtol, t_eval=[1.0])
+            runs = [tissue.simulate((0.0, 1.0), strain0=0.03, rtol=rtol, t_eval=[1.0],
+                                    solver=solver)
                     for _ in range(repeats + 1)]
             err = float(np.max(np.abs(runs[0].volume[-1] / ref - 1.0)))
             rows.append(dict(solver=name, n=side * side, rtol=rtol, error=err,
                              run_seconds=min(r.stats["run_seconds"] for r in runs[1:]),
                              steps=runs[0].stats["steps"]))
             print(rows[-1], flush=True)
-    integrate.AMG_THRESHOLD = DEFAULT_THRESHOLD
     return rows
 
 

@@ -261,18 +261,18 @@ def loop_split_case(kind, n, kernels=("supernodal", "uplooking")):
     for kernel in kernels:
         saved = _ldl.SUPERNODAL_MIN_FILL
         _ldl.SUPERNODAL_MIN_FILL = 0.0 if kernel == "supernodal" else np.inf
-        integrate.FORCE_SOLVER = "ldl"  # the direct path even where the rule picks AMG
-        try:
-            small.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3], check_conservation=False)
+        try:  # the direct path even where the rule picks AMG
+            small.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3], check_conservation=False,
+                           solver="ldl")
             integrate._ANALYSED.clear()
             tissue = make_tissue(net)
             t = time.perf_counter()
-            res = tissue.simulate((0.0, 1.0), strain0=0.02, rtol=1e-6, t_eval=[0.0, 1.0])
+            res = tissue.simulate((0.0, 1.0), strain0=0.02, rtol=1e-6, t_eval=[0.0, 1.0],
+                                  solver="ldl")
             wall = time.perf_counter() - t
             M = next(iter(integrate._ANALYSED.values()))
         finally:
             _ldl.SUPERNODAL_MIN_FILL = saved
-            integrate.FORCE_SOLVER = None
             integrate._ANALYSED.clear()
         tk = M.ticks
         loop = tk[_ldl.TICK_LOOP]
@@ -461,15 +461,16 @@ def run_case(kind, n, solver, rtol=1e-6, t_end=1.0):
                     peak_rss_mib=rss1 / 1024.0, peak_rss_kib_per_cell=rss1 / n,
                     linear_solver="scipy BDF (analytic sparse J): splu of I - h gamma J",
                     success=ok)
-    integrate.FORCE_SOLVER = solver
     small = make_tissue(build_network("cubic" if net.dim == 3 else kind, 216))
-    small.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3], check_conservation=False)
+    small.simulate((0.0, 1e-3), strain0=0.02, t_eval=[1e-3], check_conservation=False,
+                   solver=solver)
     integrate._ANALYSED.clear()
     integrate._HIERARCHY.clear()
     for key in integrate._AMG_STATS:
         integrate._AMG_STATS[key] = 0
     t = time.perf_counter()
-    res = tissue.simulate((0.0, t_end), strain0=0.02, rtol=rtol, t_eval=[0.0, t_end])
+    res = tissue.simulate((0.0, t_end), strain0=0.02, rtol=rtol, t_eval=[0.0, t_end],
+                          solver=solver)
     wall = time.perf_counter() - t
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     st = res.stats
@@ -634,10 +635,9 @@ def workprecision(kind="voronoi_periodic", n=2_000, quick=False):
     tissue = make_tissue(net)
     t_end, strain0 = 1.0, 0.02
     run = dict(strain0=strain0, t_eval=[t_end], check_conservation=False)
-    integrate.FORCE_SOLVER = "ldl"
-    tissue.simulate((0.0, 1e-3), **{**run, "t_eval": [1e-3]})
+    tissue.simulate((0.0, 1e-3), **{**run, "t_eval": [1e-3]}, solver="ldl")
     ref_rtol = 1e-10 if net.dim == 3 else 1e-11
-    ref = tissue.simulate((0.0, t_end), rtol=ref_rtol, **run).volume[-1]
+    ref = tissue.simulate((0.0, t_end), rtol=ref_rtol, **run, solver="ldl").volume[-1]
     rows = []
     ref_radau = None
     if not quick and net.dim == 2:
@@ -653,10 +653,9 @@ def workprecision(kind="voronoi_periodic", n=2_000, quick=False):
         scipy_methods = ("Radau",) if quick else ("BDF", "Radau")
     for rtol in rtols:
         for solver in solvers:
-            integrate.FORCE_SOLVER = solver
             integrate._HIERARCHY.clear()
             t = time.perf_counter()
-            res = tissue.simulate((0.0, t_end), rtol=rtol, **run)
+            res = tissue.simulate((0.0, t_end), rtol=rtol, **run, solver=solver)
             wall = time.perf_counter() - t
             err = float(np.max(np.abs(res.volume[-1] - ref) / np.abs(ref)))
             rows.append(dict(kind=kind, n=net.n_cells, method=f"Rodas4 + {solver}", rtol=rtol,
@@ -671,7 +670,6 @@ def workprecision(kind="voronoi_periodic", n=2_000, quick=False):
                              method=f"scipy {method} (analytic sparse J)", rtol=rtol,
                              wall_s=wall, error=err, steps=nfev, reference_rtol=ref_rtol,
                              reference_vs_radau=ref_radau))
-    integrate.FORCE_SOLVER = None
     return rows
 
 

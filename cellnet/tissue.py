@@ -244,7 +244,7 @@ class Tissue:
     def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
                  max_steps=10**6, first_step=None, fixed_step=None,
                  check_conservation=True, checkpoint=None, checkpoint_steps=100,
-                 restart=None, on_checkpoint=None, callbacks=None):
+                 restart=None, on_checkpoint=None, callbacks=None, solver="auto"):
         """Integrate the network with the adaptive Rodas4 scheme.
 
         Parameters
@@ -285,6 +285,14 @@ class Tissue:
             and at pauses of the loop every ``steps`` accepted steps (the smallest ``steps``
             attribute among them; ``kind = "pause"``, also ``checkpoint``, a function
             returning the restart record). Pauses change no result bit.
+        solver : {"auto", "ldl", "amg", "superlu", "amg_python"}
+            The stage solver (:data:`cellnet.numerics.integrate.NETWORK_SOLVERS`).
+            ``"auto"``: the tridiagonal (Thomas) solve on a chain, otherwise the rule of
+            :func:`cellnet.numerics.integrate.stage_solver`. A name forces that solver, a
+            chain then running as a general network (not with ``division``):
+            ``"ldl"`` the sparse LDL^T, ``"amg"`` AMG-preconditioned CG (both in the
+            compiled loop), ``"superlu"`` and ``"amg_python"`` the former Python-loop
+            references. ``stats["linear_solver"]`` names the one that ran.
 
         Returns
         -------
@@ -299,7 +307,7 @@ class Tissue:
         """
         run = self._checked_run(t_span, strain0, t_eval, rtol, atol, max_steps, first_step,
                                 fixed_step, check_conservation, checkpoint, checkpoint_steps,
-                                restart, on_checkpoint, callbacks)
+                                restart, on_checkpoint, callbacks, solver)
         self._set_up(run)
         status, failure = self._integrate(run)
         result = self._finish(run, status, failure)
@@ -312,7 +320,7 @@ class Tissue:
 
     def _checked_run(self, t_span, strain0, t_eval, rtol, atol, max_steps, first_step,
                      fixed_step, check_conservation, checkpoint, checkpoint_steps, restart,
-                     on_checkpoint, callbacks):
+                     on_checkpoint, callbacks, solver="auto"):
         """The arguments of :meth:`simulate`, checked (in their order) before any work, and
         the initial volumes: a :class:`_Run` not yet set up."""
         t0, t1 = validation.time_span(t_span)
@@ -324,6 +332,10 @@ class Tissue:
         fixed_step = validation.optional_positive("fixed_step", fixed_step)
         checkpoint_steps = validation.integer("checkpoint_steps", checkpoint_steps, minimum=1)
         check_conservation = validation.boolean("check_conservation", check_conservation)
+        solver = integrate.checked_solver(solver)
+        if self.division and solver != "auto":
+            raise ValueError(f"solver: a dividing chain runs the tridiagonal solve; "
+                             f"solver={solver!r} needs division=False")
         if on_checkpoint is not None and not callable(on_checkpoint):
             raise ValueError(f"on_checkpoint: expected a callable, got {on_checkpoint!r}")
         if restart is not None and not os.path.isfile(restart):
@@ -335,7 +347,8 @@ class Tissue:
         return _Run(t0=t0, t1=t1, t_eval=t_eval, strain0=strain0, V=V, G=G, rtol=rtol,
                     atol=atol, max_steps=max_steps, first_step=first_step,
                     fixed_step=fixed_step, check_conservation=check_conservation,
-                    restart=restart, callbacks=callbacks)
+                    restart=restart, callbacks=callbacks, solver=solver,
+                    chain=self.is_chain and solver == "auto")
 
     def _set_up(self, run):
         """Compile the kernels, then the run's parameter array, first step, step floor and
@@ -344,7 +357,7 @@ class Tissue:
         run.cond = np.ascontiguousarray(self.conductance)
         run.osm_conserved = self.osmolytes == "conserved"
         run.green = self.growth == "green"
-        run.compile_seconds = _warm_up(self.is_chain)
+        run.compile_seconds = _warm_up(run.chain)
         run.start = time.perf_counter()
         run.edges = np.ascontiguousarray(self.network.edges)
         run.h0 = self._first_step(run)
@@ -353,7 +366,7 @@ class Tissue:
         run.h_min = min(1e-13 * max(run.t1 - run.t0, abs(run.t1)), 0.5 * run.h0)
         run.total0 = float(run.V.sum())
         run.rows = []  # one (V, G, osmolyte row, E row) per output time written so far
-        run.solver_name = "tridiagonal (compiled Thomas)" if self.is_chain else ""
+        run.solver_name = "tridiagonal (compiled Thomas)" if run.chain else ""
         run.divisions = 0
         run.birth = run.G.copy()
         run.fingerprint = self._fingerprint(run.t0, run.t1, run.t_eval, run.rtol, run.atol,
@@ -367,7 +380,7 @@ class Tissue:
         the initial right-hand side."""
         V, G = run.V, run.G
         fV, fG, psi = np.empty_like(V), np.empty_like(V), np.empty_like(V)
-        if self.is_chain:  # a chain run loads the chain kernels only
+        if run.chain:  # a chain run loads the chain kernels only
             K.chain_rhs(V, G, run.cond, run.P, run.osm_conserved, run.green, fV, fG, psi)
         else:
             K.network_rhs(V, G, run.edges, run.cond, run.P, run.osm_conserved, run.green,
@@ -416,7 +429,7 @@ class Tissue:
     def _segment(self, run, sub_t, out_V, out_G, local, every):
         """One call of the compiled loop (chain or network) from ``local``; its status."""
         remaining = int(run.max_steps - run.state.counters[0])
-        if self.is_chain:
+        if run.chain:
             return integrate.run_chain(
                 run.V, run.G, run.cond, run.P, run.osm_conserved, run.green, run.t1, local,
                 rtol=run.rtol, atol=run.atol, h_min=run.h_min, t_eval=sub_t, out_V=out_V,
@@ -426,7 +439,7 @@ class Tissue:
             run.V, run.G, run.edges, run.cond, run.P, run.osm_conserved, run.green, run.t1,
             local, rtol=run.rtol, atol=run.atol, h_min=run.h_min, t_eval=sub_t, out_V=out_V,
             out_G=out_G, max_steps=remaining, fixed_step=run.fixed_step or 0.0,
-            checkpoint_steps=every, dim=self.network.dim)
+            checkpoint_steps=every, dim=self.network.dim, solver=run.solver)
         run.solver_name = local.linear_solver
         return status
 
@@ -587,6 +600,8 @@ class _Run:
     check_conservation: bool
     restart: object
     callbacks: list
+    solver: str = "auto"
+    chain: bool = False
     P: np.ndarray = None
     cond: np.ndarray = None
     edges: np.ndarray = None

@@ -559,7 +559,7 @@ class HydraulicField:
     # -- runs -------------------------------------------------------------------------------
     def simulate(self, t_span, *, strain0=0.0, t_eval=None, rtol=1e-6, atol=None,
                  max_steps=10**6, first_step=None, fixed_step=None, callbacks=None,
-                 check_conservation=True, method="rodas4"):
+                 check_conservation=True, method="rodas4", solver="auto"):
         """Integrate the semi-discrete field (cellnet's network Rodas4 loop by default).
 
         Parameters
@@ -592,6 +592,11 @@ class HydraulicField:
             with its exact sparse Jacobian (:meth:`semi_discretisation`), an independent
             integrator for checks and benchmarks; callbacks then see the outputs after the
             solve, and ``fixed_step``/``max_steps`` do not apply.
+        solver : {"auto", "ldl", "amg", "superlu", "amg_python"}
+            The stage solver of ``method="rodas4"``
+            (:data:`cellnet.numerics.integrate.NETWORK_SOLVERS`): ``"auto"`` applies the
+            rule of :func:`cellnet.numerics.integrate.stage_solver`, a name forces that
+            solver; ``stats["linear_solver"]`` names the one that ran.
 
         Returns
         -------
@@ -617,6 +622,7 @@ class HydraulicField:
             first_step = validation.positive("first_step", first_step)
         if method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+        integrate.checked_solver(solver)
         if method != "rodas4":
             return self._solve_ivp(V_all, G_all, t0, t1, t_eval, method, rtol, atol,
                                    first_step, callbacks, check_conservation)
@@ -649,7 +655,7 @@ class HydraulicField:
                 V, G, self.edges, self.conductance, P, False, green, t1, state, rtol=rtol,
                 atol=atol, h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G,
                 max_steps=remaining, fixed_step=fixed_step or 0.0,
-                checkpoint_steps=every, dim=self.dim)
+                checkpoint_steps=every, dim=self.dim, solver=solver)
             while reported < state.i_out and failure is None:
                 Vn, Gn = self._full_state(out_V[reported], out_G[reported], G_all, rates,
                                           t_eval[reported], t0)

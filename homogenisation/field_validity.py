@@ -392,22 +392,15 @@ def tissue_permeability(kind, *, aspect=4.0, k_samples=3, pixels_per_cell=PIXELS
 
 
 def _run_field(mesh, K, scene, dim, rtol):
-    from cellnet.numerics import integrate
     from continuum.field import HydraulicField
 
     f = HydraulicField(mesh, E=_stiffness(scene, dim), tau=1.0, eps_star=scene["eps_star"],
                        K=K, k=scene["k"], psi_star=scene["psi_star"])
-    forced = integrate.FORCE_SOLVER
-    if dim == 3 and forced is None:
-        # the direct solver on tetrahedra, not the network rule's AMG-CG above 3000 nodes:
-        # level in CPU time on 4913 nodes (1.9-2.4 s against 2.6 s, the same 25 steps,
-        # loaded machine), and a run on AMG-CG of 35937 nodes held 8 GB after 5 minutes
-        integrate.FORCE_SOLVER = "ldl"
-    try:
-        res = f.simulate((0.0, scene["t_end"]), strain0=scene["strain0"], rtol=rtol,
-                         t_eval=[scene["t_end"]])
-    finally:
-        integrate.FORCE_SOLVER = forced
+    # the direct solver on tetrahedra, not the network rule's AMG-CG above 3000 nodes:
+    # level in CPU time on 4913 nodes (1.9-2.4 s against 2.6 s, the same 25 steps, loaded
+    # machine), and a run on AMG-CG of 35937 nodes held 8 GB after 5 minutes
+    res = f.simulate((0.0, scene["t_end"]), strain0=scene["strain0"], rtol=rtol,
+                     t_eval=[scene["t_end"]], solver="ldl" if dim == 3 else "auto")
     return f, res
 
 

@@ -37,6 +37,42 @@ Jacobian pieces, stage coefficients and Thomas factors), two sweeps per stage
 right-hand side at the accepted state. A parameter row equal in every cell is read at one
 index (:func:`parameter_steps`), and the exchange terms are skipped when no cell exchanges
 water with the outside (:func:`has_exchange`).
+
+Plugging a model into the loop
+------------------------------
+:func:`rodas_integrate` is the one compiled Rodas4 loop; a model and its stage solver plug
+into it as a *problem*, as a solver class plugs into scipy's ``OdeSolver``. The rules:
+
+1. A problem is a ``collections.namedtuple`` type of its own (:data:`ChainProblem`,
+   :data:`NetworkProblem`, :data:`NetworkAMGProblem`, ``continuum._rod_kernels.RodProblem``)
+   whose fields are arrays and scalars only, allocated once by the caller (no allocation
+   per step or stage). numba compiles one specialisation of the loop per problem type, so a
+   run compiles nothing of the others.
+2. The type is registered by overloads of :func:`problem_rhs`, :func:`problem_setup` and
+   :func:`problem_stage` (and of :func:`problem_interrupt` when its setup can refuse for a
+   reason the caller must handle; the default never interrupts), each selected by the
+   problem's ``instance_class`` at typing time and written with
+   ``jit_options={"cache": True}``; they may live in the model's own module (the rod's do).
+3. The state is two arrays ``V, G`` of one length; the loop owns them between calls and
+   ``combine_stages`` rejects a step whose new values are not positive and finite.
+4. ``problem_rhs(problem, V, G, fV, fG)`` writes ``f(V, G)`` into ``fV, fG`` and returns the
+   water taken up from the outside per unit time (the ledger's flux); it changes nothing
+   else the loop reads.
+5. ``problem_setup(problem, V, G, sigma)`` evaluates the Jacobian at ``(V, G)`` and
+   factorises (or prepares) the stage matrix ``sigma I - J`` with ``sigma = 1/(h gamma)``; it
+   returns False to have the step retried four times shorter, and then
+   ``problem_interrupt(problem)`` may return a ``STATUS_*`` code that ends the call instead
+   (e.g. ``STATUS_AMG_REBUILD``).
+6. ``problem_stage(problem, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG, keep_stage)``
+   forms the stage value ``Y_s = y0 + sum_j A_sj K_j`` in ``YV, YG`` (stage 0: ``y0`` and
+   ``f(y0) = fV0, fG0``), its right-hand side ``f(Y_s) + sum_j C_sj K_j / h``, solves the
+   stage system and writes ``KV[s], KG[s]``; it returns ``(ok, flux, lin)``: ``ok`` False
+   for a stage value outside the model's domain (the step is retried shorter), ``flux`` the
+   exchange flux at ``Y_s`` (``s > 0``) and ``lin`` the exchange part of ``J K_s``; with
+   ``keep_stage`` (the last stage of a stiffly accurate tableau) ``YV, YG`` must hold ``Y_s``
+   on return.
+7. Error control, step decision, dense output, the water ledger, divisions and checkpoints
+   belong to the loop; a problem never sees accepted or rejected steps.
 """
 from collections import namedtuple
 
@@ -608,6 +644,18 @@ def hermite(t0, t1, y0, f0, y1, f1, t, out):
 
 
 @njit(cache=True)
+def keep_positive(y0, y1, t0, t1, t, out):
+    """Where the interpolant ``out`` of a volume at ``t`` in ``[t0, t1]`` is not positive and
+    finite, the linear interpolant of the step's ends instead (positive, since both ends passed
+    the step's physical check): the dense output never leaves the physical domain (a cubic
+    between two small positive volumes can dip below zero when the step is long)."""
+    th = (t - t0) / (t1 - t0)
+    for i in range(out.size):
+        if not out[i] > 0.0 or not np.isfinite(out[i]):
+            out[i] = (1.0 - th) * y0[i] + th * y1[i]
+
+
+@njit(cache=True)
 def next_step_size(h, err, accepted_last_rejected):
     """Elementary step-size controller for an order-3 error estimate.
 
@@ -847,7 +895,9 @@ def rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out
     problem type, so a chain run compiles nothing of the network path.
 
     Advances ``V, G`` (modified in place) from ``t`` towards ``t_end``, writing the state at
-    ``t_eval[i_out:]`` into ``out_V, out_G`` rows ``i_out...`` by Hermite interpolation.
+    ``t_eval[i_out:]`` into ``out_V, out_G`` rows ``i_out...`` by Hermite interpolation
+    (volumes kept positive by :func:`keep_positive`: a fixed step, which no error control
+    checks, can be long enough for the cubic between two small volumes to dip below zero).
 
     Parameters
     ----------
@@ -973,6 +1023,7 @@ def rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out
         counters[C_EXCHANGED] += total_q
         while i_out < n_out and t_eval[i_out] <= t_new:
             hermite(t, t_new, Vc, fV0, V1, fV1, t_eval[i_out], out_V[i_out])
+            keep_positive(Vc, V1, t, t_new, t_eval[i_out], out_V[i_out])
             hermite(t, t_new, Gc, fG0, G1, fG1, t_eval[i_out], out_G[i_out])
             monotone_between(Gc, G1, out_G[i_out])
             i_out += 1

@@ -58,19 +58,18 @@ from . import _ldl
 #:   the crossover lies near 10^5 cells: 150 000 (10^4-cell periodic Voronoi: 0.50 s direct).
 AMG_THRESHOLD_2D = 150_000
 AMG_THRESHOLD_3D = 5_000
-#: When set (an int), one threshold for every dimension and no fill fallback: tests and
-#: benchmarks force a path with it (0: always AMG; a huge number: always the direct solver).
-AMG_THRESHOLD = None
 #: Direct-solver guard for graphs that fill in more than a lattice of their dimension would:
 #: a network whose LDL^T (known from the symbolic analysis, before any factorisation) holds
 #: more than this many nonzeros per cell runs with AMG instead, when it has more than
 #: ``AMG_THRESHOLD_3D`` cells.
 LU_FILL_LIMIT = 150
-#: ``None`` (the rule of :func:`stage_solver`) or one of ``"ldl"``, ``"amg"``, ``"superlu"``,
-#: ``"amg_python"`` to force a path (benchmarks compare them; ``"superlu"`` is the former
-#: per-step SuperLU factorisation with a fresh MMD ordering and ``"amg_python"`` the former
-#: pyamg-preconditioned scipy CG to 1e-12, both in the Python loop).
-FORCE_SOLVER = None
+#: The stage solvers a model's ``simulate(solver=...)`` can name: ``"auto"`` applies the rule
+#: of :func:`stage_solver`; ``"ldl"`` (compiled loop, sparse LDL^T) and ``"amg"`` (compiled
+#: loop, AMG-preconditioned CG) force a path; ``"superlu"`` (the former per-step SuperLU
+#: factorisation with a fresh MMD ordering) and ``"amg_python"`` (the former
+#: pyamg-preconditioned scipy CG to 1e-12), both in the Python loop, are the benchmarks'
+#: references.
+NETWORK_SOLVERS = ("auto", "ldl", "amg", "superlu", "amg_python")
 #: AMG-preconditioned CG (compiled, :func:`cellnet.numerics._kernels.network_amg_stage`): each stage
 #: solve stops when the error it leaves in every cell's stage increment is below this fraction
 #: of the error control's unit ``atol + rtol |y|`` (a bound through the residual, see
@@ -101,28 +100,34 @@ class LinearSolveError(RuntimeError):
     """A stage solve of the iterative (AMG-CG) path did not converge."""
 
 
+def checked_solver(solver, choices=NETWORK_SOLVERS):
+    """``solver`` if it is one of ``choices``, else a ValueError naming the parameter."""
+    if not isinstance(solver, str) or solver not in choices:
+        raise ValueError(f"solver: expected one of {choices}, got {solver!r}")
+    return solver
+
+
 def uses_amg(n, dim):
     """Whether a network of ``n`` cells in ``dim`` dimensions starts with AMG-CG, not LU."""
-    if AMG_THRESHOLD is not None:
-        return n > AMG_THRESHOLD
     return n > (AMG_THRESHOLD_3D if dim >= 3 else AMG_THRESHOLD_2D)
 
 
-def stage_solver(n, dim, fill=None):
+def stage_solver(n, dim, fill=None, solver="auto"):
     """The stage solver a network of ``n`` cells in ``dim`` dimensions runs with.
 
-    The one place the choice is made. Returns ``"ldl"`` (compiled loop, sparse LDL^T
-    refactorised numerically each step), ``"amg"`` (compiled loop, AMG-preconditioned CG) or,
-    only when forced by :data:`FORCE_SOLVER`, ``"superlu"`` or ``"amg_python"``. ``fill`` (nonzeros of the
-    factor per cell, from the symbolic analysis), when given, applies the
+    The one place the choice is made. ``solver`` is the caller's (``simulate(solver=...)``,
+    one of :data:`NETWORK_SOLVERS`): any name but ``"auto"`` is returned as it is. With
+    ``"auto"`` the rule returns ``"ldl"`` (compiled loop, sparse LDL^T refactorised
+    numerically each step) or ``"amg"`` (compiled loop, AMG-preconditioned CG); ``fill``
+    (nonzeros of the factor per cell, from the symbolic analysis), when given, applies the
     :data:`LU_FILL_LIMIT` guard.
     """
-    if FORCE_SOLVER is not None:
-        return FORCE_SOLVER
+    checked_solver(solver)
+    if solver != "auto":
+        return solver
     if uses_amg(n, dim):
         return "amg"
-    if (fill is not None and AMG_THRESHOLD is None and n > AMG_THRESHOLD_3D
-            and fill > LU_FILL_LIMIT):
+    if fill is not None and n > AMG_THRESHOLD_3D and fill > LU_FILL_LIMIT:
         return "amg"
     return "ldl"
 
@@ -209,7 +214,7 @@ class _SparseStageSolver:
     ``AMG_THRESHOLD_3D`` cells) hands the following steps to AMG. ``name`` says which ran.
     """
 
-    def __init__(self, edges, cond, n, dim=2):
+    def __init__(self, edges, cond, n, dim=2, use_amg=None):
         self.n = n
         i, j = edges[:, 0], edges[:, 1]
         lap = sp.coo_matrix((np.concatenate([cond, cond]), (np.concatenate([i, j]),
@@ -222,7 +227,7 @@ class _SparseStageSolver:
         self._base = base
         self._neg_lap_diag = -lap.diagonal()
         self._diag_pos = self._locate_diagonal(base)
-        self.use_amg = uses_amg(n, dim)
+        self.use_amg = uses_amg(n, dim) if use_amg is None else bool(use_amg)
         self.lu_fill = None  # nonzeros of L + U per cell, once factorised
         self.switched = False
         self.guarded_fill = None  # set when the LDL^T's fill sent this network to AMG
@@ -269,8 +274,7 @@ class _SparseStageSolver:
             lu = spla.splu(mat, permc_spec="MMD_AT_PLUS_A")
             self._solve = lu.solve
             self.lu_fill = (lu.L.nnz + lu.U.nnz) / self.n
-            if (AMG_THRESHOLD is None and self.n > AMG_THRESHOLD_3D
-                    and self.lu_fill > LU_FILL_LIMIT):
+            if self.n > AMG_THRESHOLD_3D and self.lu_fill > LU_FILL_LIMIT:
                 self.use_amg = True  # this step still uses its factors; AMG from the next
                 self.switched = True
 
@@ -384,7 +388,7 @@ def _run_network_amg(V, G, edges, cond, P, osm_conserved, green, t_end, state, *
                 f"AMG-preconditioned CG did not converge in {AMG_MAXITER} iterations in the "
                 f"step from t={t:.6g} (h={h * 4.0:.3g}): the stage matrix is too ill "
                 f"conditioned for the iterative solver (force the direct one with "
-                f"cellnet.numerics.integrate.FORCE_SOLVER = 'ldl')")
+                f"simulate(..., solver='ldl'))")
         if status != K.STATUS_AMG_REBUILD:
             break
         hier = amg_hierarchy(edges, cond, n, coef[K.NCF_S].copy())
@@ -407,35 +411,34 @@ _AMG_STATS = dict(setups=0, iterations=0, solves=0, max_iterations=0)
 
 
 def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rtol, atol,
-                h_min, t_eval, out_V, out_G, max_steps, solver=None, fixed_step=0.0,
+                h_min, t_eval, out_V, out_G, max_steps, solver="auto", fixed_step=0.0,
                 checkpoint_steps=0, dim=2):
     """Advance a general network with the Rodas4 loop.
 
-    The stage solver is chosen by :func:`stage_solver` (``dim`` the network's dimension):
-    by default the whole loop runs compiled (:func:`cellnet.numerics._kernels.network_integrate`)
-    with the sparse LDL^T of :func:`stage_matrix`; AMG-preconditioned CG (large 3D
-    networks, or a factor that would fill in too much) and the forced SuperLU reference run
-    in :func:`_run_network_python`, as does an explicitly passed ``solver``. Returns a
-    ``STATUS_*`` code and updates ``V, G`` and ``state`` in place; ``state.linear_solver``
-    names the solver that ran.
+    The stage solver is chosen by :func:`stage_solver` from ``solver`` (one of
+    :data:`NETWORK_SOLVERS`; ``"auto"`` the rule, ``dim`` the network's dimension): the
+    sparse LDL^T of :func:`stage_matrix` and AMG-preconditioned CG run the whole loop
+    compiled (:func:`cellnet.numerics._kernels.network_integrate`,
+    :func:`cellnet.numerics._kernels.network_amg_integrate`); the ``"superlu"`` and
+    ``"amg_python"`` references run in :func:`_run_network_python`. Returns a ``STATUS_*``
+    code and updates ``V, G`` and ``state`` in place; ``state.linear_solver`` names the
+    solver that ran.
     """
     n = V.size
     run = dict(rtol=rtol, atol=atol, h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G,
                max_steps=max_steps, fixed_step=fixed_step, checkpoint_steps=checkpoint_steps)
-    choice = stage_solver(n, dim)
+    choice = stage_solver(n, dim, solver=solver)
     matrix = None
-    if solver is None and choice == "ldl":
+    if choice == "ldl":
         matrix = stage_matrix(edges, cond, n)
-        choice = stage_solver(n, dim, matrix.fill)
-    if solver is None and choice == "amg":
+        choice = stage_solver(n, dim, matrix.fill, solver=solver)
+    if choice == "amg":
         return _run_network_amg(V, G, edges, cond, P, osm_conserved, green, t_end, state,
                                 guarded_fill=None if matrix is None else matrix.fill, **run)
-    if solver is not None or choice != "ldl":
-        if solver is None:
-            solver = _SparseStageSolver(edges, cond, n, dim)
-            solver.use_amg = choice == "amg_python"
+    if choice in ("superlu", "amg_python"):
+        reference = _SparseStageSolver(edges, cond, n, dim, use_amg=choice == "amg_python")
         return _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state,
-                                   solver=solver, **run)
+                                   solver=reference, **run)
     pivot = np.full(1, -1, dtype=np.int64)
     status, t, h, i_out = K.network_integrate(
         V, G, np.ascontiguousarray(edges, dtype=np.int64), cond, P, osm_conserved, green,

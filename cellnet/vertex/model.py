@@ -78,6 +78,10 @@ from .stepper import _newton, _pressure_guess
 from .topology import _as_complex, _cell_centroids, _Complex, _complex_from_polygons
 
 OSMOLYTE_MODES = ("fixed", "conserved")
+#: The stage solvers of :meth:`VertexTissue.simulate` (``solver=``): ``"auto"`` the rule,
+#: ``"superlu"`` SuperLU on the stage matrix with its diagonal ``(V, L)`` block eliminated
+#: (fixed osmolytes only), ``"superlu_full"`` SuperLU on the whole stage matrix.
+VERTEX_SOLVERS = ("auto", "superlu", "superlu_full")
 
 _COMPILED = {}
 
@@ -317,7 +321,7 @@ class VertexTissue:
     # -- runs ---------------------------------------------------------------------------------
     def simulate(self, t_span, *, strain0=0.05, t_eval=None, rtol=1e-6, atol=None,
                  max_steps=100_000, first_step=None, fixed_step=None, callbacks=None,
-                 _warm=False):
+                 solver="auto", _warm=False):
         """Integrate the tissue with Rodas4 on the index-1 DAE.
 
         Parameters
@@ -347,6 +351,12 @@ class VertexTissue:
             current arrays (``vertices``, ``volume``, ``pressure``, ``rest_length``,
             ``wall_strain``; read only). One that raises stops the run with
             :class:`IntegrationError` (the exception chained) carrying the partial result.
+        solver : {"auto", "superlu", "superlu_full"}
+            The stage solver (:data:`VERTEX_SOLVERS`): ``"auto"`` eliminates the diagonal
+            ``(V, L)`` block with fixed osmolytes (``"superlu"``) and factorises the whole
+            stage matrix with conserved ones (``"superlu_full"``, whose ``(V, L)`` block
+            is not diagonal); ``"superlu"`` falls back to the whole matrix at a step whose
+            diagonal has no safe pivot. ``stats["linear_solver"]`` names what ran.
 
         Returns
         -------
@@ -361,24 +371,30 @@ class VertexTissue:
             Step-size collapse, too many steps, or a callback that raised.
         """
         run = self._run_arguments(t_span, strain0, t_eval, rtol, atol, max_steps,
-                                  first_step, fixed_step, callbacks)
+                                  first_step, fixed_step, callbacks, solver)
         compile_seconds = 0.0 if _warm else _warm_up()
         return _Run(self, run, compile_seconds).integrate()
 
     def _run_arguments(self, t_span, strain0, t_eval, rtol, atol, max_steps, first_step,
-                       fixed_step, callbacks):
+                       fixed_step, callbacks, solver="auto"):
         """The checked arguments of :meth:`simulate` (errors name the argument)."""
         t0, t1 = validation.time_span(t_span)
         strain = validation.per_item("strain0", strain0, self.complex.n_walls, None,
                                      lower=-1.0, strict=True)
         rtol, atol = validation.tolerances(rtol, atol, np.mean(self.volume))
+        if not isinstance(solver, str) or solver not in VERTEX_SOLVERS:
+            raise ValueError(f"solver: expected one of {VERTEX_SOLVERS}, got {solver!r}")
+        if solver == "superlu" and self.osmolytes == "conserved":
+            raise ValueError("solver: 'superlu' eliminates the (V, L) block, which is not "
+                             "diagonal with conserved osmolytes; use 'auto' or "
+                             "'superlu_full'")
         callbacks = tuple(() if callbacks is None else callbacks)
         for i, cb in enumerate(callbacks):
             if not callable(cb):
                 raise ValueError(f"callbacks: item {i} is not callable ({cb!r})")
         return SimpleNamespace(
             t0=t0, t1=t1, t_eval=validation.output_times(t_eval, t0, t1), strain=strain,
-            rtol=rtol, atol=atol,
+            rtol=rtol, atol=atol, solver=solver,
             max_steps=validation.integer("max_steps", max_steps, minimum=1),
             callbacks=callbacks,
             fixed_step=None if fixed_step is None else validation.positive("fixed_step",

@@ -41,15 +41,19 @@ class _Run:
         self._initial_equilibrium(asm, y)
         self.division = model.division
         self.model, self.asm, self.y0 = model, asm, y
-        self.stepper = _Rodas(asm, y, rtol=run.rtol, atol=run.atol, counters=self.counters)
+        self.stepper = _Rodas(asm, y, rtol=run.rtol, atol=run.atol, counters=self.counters,
+                              solver=run.solver)
         self.total0 = float(y[asm.oV:asm.oV + nc].sum())
         self.birth = V0.copy()
         self.ledger = dict(exchanged=0.0, step_residual=0.0)  # segments before divisions
         self.extra = dict(
             compile_seconds=compile_seconds,
             method="Rodas4 (index-1 DAE, singular mass matrix)",
-            linear_solver="sparse LU (SuperLU) of the stage matrix, (V, L) eliminated with "
-                          "fixed osmolytes, METIS ordering once per topology",
+            linear_solver=("sparse LU (SuperLU) of the stage matrix, (V, L) eliminated "
+                           "with fixed osmolytes, METIS ordering once per topology"
+                           if self.stepper.reduce else
+                           "sparse LU (SuperLU) of the whole stage matrix, METIS ordering "
+                           "once per topology"),
             unknowns=asm.N, rtol=run.rtol, atol=run.atol)
 
     def _initial_equilibrium(self, asm, y):
@@ -118,7 +122,7 @@ class _Run:
             self.fail(LossOfStability, str(exc))
         self.counters["divisions"] += int(due.size)
         self.stepper = _Rodas(self.asm, y, rtol=self.run.rtol, atol=self.run.atol,
-                              counters=self.counters)
+                              counters=self.counters, solver=self.run.solver)
         self.rec.set_segment(self.model, self.asm)
 
     def _first_step(self):

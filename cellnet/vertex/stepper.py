@@ -114,7 +114,7 @@ def _diagnose(asm, y):
 class _Rodas:
     """Rodas4 steps of ``M y' = F(y)`` with the full sparse Jacobian (one LU per step)."""
 
-    def __init__(self, asm, y, *, rtol, atol, counters):
+    def __init__(self, asm, y, *, rtol, atol, counters, solver="auto"):
         self.asm = asm
         self.y = y.copy()
         self.rtol, self.atol = rtol, atol
@@ -135,7 +135,7 @@ class _Rodas:
         self.step_residual = 0.0
         # with fixed osmolytes the (V, L) block of the stage matrix is diagonal: it is
         # eliminated before the LU (about 40 % fewer unknowns, 1.7x faster at 4e3 cells)
-        self.reduce = not asm.args[14]
+        self.reduce = not asm.args[14] and solver != "superlu_full"
 
     def _factor_stage(self, S):
         a = self.asm

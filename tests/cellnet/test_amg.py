@@ -66,9 +66,9 @@ def _tissue(net, **kw):
 
 
 def _run(monkeypatch, tissue, solver, **kw):
-    monkeypatch.setattr(integrate, "FORCE_SOLVER", solver)
     integrate._HIERARCHY.clear()
-    return tissue.simulate((0.0, 1.0), strain0=0.02, t_eval=[0.0, 0.5, 1.0], **kw)
+    return tissue.simulate((0.0, 1.0), strain0=0.02, t_eval=[0.0, 0.5, 1.0], solver=solver,
+                           **kw)
 
 
 @pytest.mark.parametrize("kind", ["cubic", "voronoi3d"])
@@ -127,3 +127,38 @@ def test_rebuilds_and_pauses_change_no_bit(monkeypatch):
     np.testing.assert_array_equal(paused.volume, plain.volume)
     np.testing.assert_array_equal(paused.grown_volume, plain.grown_volume)
     assert paused.stats["steps"] == plain.stats["steps"]
+
+
+def test_solver_is_chosen_per_call_and_checked_by_name():
+    """``simulate(solver=...)`` forces a stage solver for that call only: every path gives
+    the same trajectory far below rtol, a chain forced onto the general path agrees with
+    its tridiagonal solve, and an unknown name is refused by the parameter's name before
+    any work."""
+    net = cellnet.square_lattice(12, 10)
+    tissue = _tissue(net, kappa_outer=1.0, psi_outer=0.05)
+    rtol = 1e-7
+    runs = {s: tissue.simulate((0.0, 1.0), strain0=0.02, t_eval=[1.0], rtol=rtol, solver=s)
+            for s in ("auto", "ldl", "amg", "superlu", "amg_python")}
+    assert runs["auto"].stats["linear_solver"].startswith("sparse LU, symmetric (LDL^T")
+    assert runs["amg"].stats["linear_solver"].startswith("CG + smoothed-aggregation AMG "
+                                                         "(pyamg): compiled")
+    assert runs["superlu"].stats["linear_solver"] == "sparse LU (SuperLU)"
+    assert runs["amg_python"].stats["linear_solver"] == "CG + smoothed-aggregation AMG (pyamg)"
+    for s, res in runs.items():
+        rel = np.abs(res.volume - runs["ldl"].volume).max() / runs["ldl"].volume.max()
+        assert rel < 1e-2 * rtol, s
+    # the choice is the call's: the next default run is back on the rule's solver
+    again = tissue.simulate((0.0, 1.0), strain0=0.02, t_eval=[1.0], rtol=rtol)
+    assert again.stats["linear_solver"] == runs["auto"].stats["linear_solver"]
+    chain = cellnet.Tissue(cellnet.chain(40), kappa=30.0, k=1.0, psi_star=0.05)
+    thomas = chain.simulate((0.0, 1.0), strain0=0.02, t_eval=[1.0])
+    general = chain.simulate((0.0, 1.0), strain0=0.02, t_eval=[1.0], solver="ldl")
+    assert thomas.stats["linear_solver"] == "tridiagonal (compiled Thomas)"
+    assert general.stats["linear_solver"].startswith("sparse LU, symmetric (LDL^T")
+    np.testing.assert_allclose(general.volume, thomas.volume, rtol=1e-12)
+    with pytest.raises(ValueError, match="^solver: expected one of"):
+        tissue.simulate((0.0, 1.0), solver="cholmod")
+    with pytest.raises(ValueError, match="^solver: a dividing chain"):
+        cellnet.Tissue(cellnet.chain(4), division=True).simulate((0.0, 1.0), solver="amg")
+    with pytest.raises(ValueError, match="^solver: expected one of"):
+        integrate.stage_solver(10, 2, solver=None)

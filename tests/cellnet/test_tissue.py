@@ -288,17 +288,14 @@ def test_failed_run_reports_where_and_keeps_partial_result():
     assert partial.t.size >= 1 and np.all(np.isfinite(partial.volume))
 
 
-def test_amg_path_matches_sparse_lu(monkeypatch):
+def test_amg_path_matches_sparse_lu():
     """The large-network path (CG + smoothed-aggregation AMG) on a forced small case."""
-    from cellnet.numerics import integrate
-
     net = cellnet.hex_lattice(15, 12)
     x = net.position[:, 0]
     tissue = cellnet.Tissue(net, E=np.where(x < 7, 1.0, 0.7), kappa=50.0, kappa_outer=1.0,
                             psi_outer=0.05, eps_star=0.01)
     lu = tissue.simulate((0.0, 1.0), strain0=0.03, rtol=1e-7, t_eval=[1.0])
-    monkeypatch.setattr(integrate, "AMG_THRESHOLD", 10)
-    amg = tissue.simulate((0.0, 1.0), strain0=0.03, rtol=1e-7, t_eval=[1.0])
+    amg = tissue.simulate((0.0, 1.0), strain0=0.03, rtol=1e-7, t_eval=[1.0], solver="amg")
     assert amg.stats["linear_solver"].startswith("CG")
     np.testing.assert_allclose(amg.volume, lu.volume, rtol=1e-9)
     assert abs(amg.stats["water_balance_error"]) < 1e-9

@@ -388,6 +388,25 @@ def test_bad_run_arguments_are_named(kw, match):
         VertexTissue(honeycomb(2, 2)).simulate(**args)
 
 
+def test_stage_solver_is_chosen_per_call():
+    """The reduced (``(V, L)`` eliminated) and the whole stage matrix give the same run;
+    a solver the model does not have, or a reduction it cannot do, is refused by name."""
+    model = wavy_model("fixed")
+    kw = dict(strain0=0.05, rtol=1e-7, t_eval=[0.0, 0.5, 1.0])
+    reduced = model.simulate((0.0, 1.0), solver="superlu", **kw)
+    full = model.simulate((0.0, 1.0), solver="superlu_full", **kw)
+    auto = model.simulate((0.0, 1.0), **kw)
+    assert "eliminated" in reduced.stats["linear_solver"]
+    assert "whole stage matrix" in full.stats["linear_solver"]
+    assert auto.stats["linear_solver"] == reduced.stats["linear_solver"]
+    np.testing.assert_allclose(full.volume, reduced.volume, rtol=1e-10)
+    np.testing.assert_allclose(full.vertices, reduced.vertices, rtol=0, atol=1e-10)
+    with pytest.raises(ValueError, match="^solver: expected one of"):
+        model.simulate((0.0, 1.0), solver="ldl_amg")
+    with pytest.raises(ValueError, match="^solver: 'superlu' eliminates"):
+        wavy_model("conserved").simulate((0.0, 1.0), solver="superlu")
+
+
 # -- division (Errera's rule) ------------------------------------------------------------------
 
 def test_errera_cut_is_the_shortest_chord_through_the_centroid():

@@ -399,3 +399,20 @@ def test_closed_form_p1_assembly_is_scikit_fems(dim):
     S0, S1 = generic.stiffness, closed.stiffness
     assert abs(S0 - S1).max() <= 1e-13 * abs(S0).max()
     assert np.allclose(generic.node_volume, closed.node_volume, rtol=1e-14, atol=0)
+
+
+def test_stage_solver_is_chosen_per_call():
+    """The direct and the AMG-CG stage solvers on one 3D field give the same run far below
+    rtol (the stage solves' error is kept below 1e-3 of the error control's unit); an
+    unknown solver is refused by name."""
+    mesh = meshes.box(*(np.linspace(0, 1, 6),) * 3)
+    f = HydraulicField(mesh, E=1.0, tau=1.0, eps_star=0.01, K=np.diag([1.0, 0.5, 0.2]),
+                       k=1.0, psi_star=0.1, boundary=("robin", 2.0, 0.1))
+    kw = dict(strain0=0.02, rtol=1e-6, t_eval=[0.5])
+    ldl = f.simulate((0.0, 0.5), solver="ldl", **kw)
+    amg = f.simulate((0.0, 0.5), solver="amg", **kw)
+    assert ldl.stats["linear_solver"].startswith("sparse LU, symmetric (LDL^T")
+    assert amg.stats["linear_solver"].startswith("CG + smoothed-aggregation AMG")
+    assert np.abs(amg.volume - ldl.volume).max() < 1e-9 * np.abs(ldl.volume).max()
+    with pytest.raises(ValueError, match="^solver: expected one of"):
+        f.simulate((0.0, 0.5), solver="pardiso")
