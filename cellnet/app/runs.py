@@ -68,8 +68,14 @@ def save_outcome(path, scene: dict, outcome: Outcome):
     if hasattr(ad, "save"):
         return ad.save(path, scene, stored, outcome)
     datasets, groups = ad.datasets(scene, outcome, stored)
+    units = None
+    if getattr(ad, "UNITS", False):  # computed in the scene's [units]
+        from .models._tissue import run_units
+
+        units = run_units(scene, outcome.tissue)
     return storage.save_datasets(path, datasets, scene=stored, model=outcome.model,
-                                 success=outcome.ok, message=outcome.message, groups=groups)
+                                 success=outcome.ok, message=outcome.message, groups=groups,
+                                 units=units)
 
 
 def summary_lines(scene: dict, outcome: Outcome) -> list:

@@ -53,9 +53,14 @@ def _fill_given(schema, scene, out):
             continue
         if key in ("model", "sweep"):
             continue
+        if key == "units":
+            out["units"] = _units_table(out["model"], value)
+            continue
         if key not in schema:
+            extra = ["sweep"] + (["units"] if getattr(adapter(out["model"]), "UNITS", False)
+                                 else [])
             raise SceneError(key, f"unknown table for model {out['model']!r} (expected one "
-                                  f"of {sorted(schema) + ['sweep']})")
+                                  f"of {sorted(schema) + extra})")
         if not isinstance(value, dict):
             raise SceneError(key, f"expected a table, got {value!r}")
         for sub, v in value.items():
@@ -64,6 +69,23 @@ def _fill_given(schema, scene, out):
                 raise SceneError(f"{key}.{sub}", f"unknown key (expected one of "
                                                  f"{sorted(schema[key])})")
             out[key][sub] = spec[0](f"{key}.{sub}", v)
+
+
+def _units_table(model, value):
+    """The ``[units]`` table (``length``, ``time``, ``pressure``: CF unit symbols, missing
+    ones ``"1"``) of a model computed in the units of its scene (its adapter's ``UNITS``);
+    the nondimensional models refuse it."""
+    from cellnet.io.units import check_units
+
+    if not getattr(adapter(model), "UNITS", False):
+        raise SceneError("units", f"model {model!r} is nondimensional (the paper's scales: "
+                                  "lengths in L_h, times in tau, pressures in E0) and takes "
+                                  "no [units] table")
+    try:
+        check_units(value)
+    except ValueError as exc:
+        raise SceneError(str(exc)) from exc
+    return dict(value)  # the given names only: a missing length may come from an image
 
 
 def _output_times_within_run(out):

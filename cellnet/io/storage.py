@@ -75,7 +75,8 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
         The full scene description, stored as a JSON attribute.
     units : dict, optional
         Names of the unit system, e.g. ``{"length": "um", "time": "s", "pressure": "MPa"}``;
-        default: nondimensional.
+        default: nondimensional (``"1"``). Every dataset's ``units`` attribute is written
+        in the CF spelling (:mod:`cellnet.io.units`: ``"um2"``, ``"um s-1 MPa-1"``).
     fields : sequence of str, optional
         The cell fields to store (names of :data:`FIELDS`); default all.
     model : str
@@ -92,9 +93,11 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
     unknown = [f for f in fields if f not in FIELDS]
     if unknown:
         raise ValueError(f"fields: unknown {unknown} (known: {list(FIELDS)})")
-    units = units or {"length": "1", "time": "1", "pressure": "1"}
-    unit_of = {"volume": f"{units['length']}^dim", "pressure": units["pressure"],
-               "time": units["time"]}
+    from cellnet.io.units import check_units, unit
+
+    units = check_units(units)
+    dim = network.dim if network is not None else 1
+    unit_of = {kind: unit(units, kind, dim) for kind in ("volume", "pressure", "time")}
     with atomic_h5(path) as f:
         f.attrs["model"] = model
         f.attrs["cellnet_version"] = __version__
@@ -129,10 +132,9 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
             if data.shape[1] == cell.shape[0]:
                 d.dims[1].attach_scale(cell)
         if parameters:
-            units_of = dict(unit_of, **{
-                "1": "1", "conductance": _quotient(units["length"], units["time"],
-                                                   units["pressure"]),
-                "rate": _quotient("1", units["time"], units["pressure"])})
+            units_of = dict(unit_of, **{"1": "1",
+                                        "conductance": unit(units, "conductance"),
+                                        "rate": unit(units, "exchange")})
             g = f.require_group("network/parameters")
             for name, (values, kind, description) in parameters.items():
                 d = g.create_dataset(name, data=np.asarray(values, dtype=float))
@@ -146,10 +148,11 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
             side = _scale(g, "side", np.arange(2), "1", "the two cells of a wall")
             dims = {"volume": (gcell,), "position": (gcell, axis), "edges": (wall, side),
                     "wall_area": (wall,), "distance": (wall,), "outer_area": (gcell,)}
-            length = units["length"]
-            geometry_units = {"volume": f"{length}^dim", "position": length, "edges": "1",
-                              "wall_area": f"{length}^(dim-1)", "distance": length,
-                              "outer_area": f"{length}^(dim-1)"}
+            length = unit(units, "length")
+            area = unit(units, "wall_area", network.dim)
+            geometry_units = {"volume": unit(units, "volume", network.dim),
+                              "position": length, "edges": "1", "wall_area": area,
+                              "distance": length, "outer_area": area}
             for name in ("volume", "position", "edges", "wall_area", "distance",
                          "outer_area"):
                 d = g.create_dataset(name, data=np.asarray(getattr(network, name)))
@@ -163,14 +166,6 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
             attach_dims(f["network/parameters"], {
                 name: ("wall",) if name == "kappa" else ("cell",) for name in parameters})
     return path
-
-
-def _quotient(top, *bottom):
-    """The unit name ``top/(b1 b2 ...)``, leaving out the factors ``1``."""
-    bottom = [b for b in bottom if b != "1"]
-    if not bottom:
-        return top
-    return f"{top}/{bottom[0]}" if len(bottom) == 1 else f"{top}/({' '.join(bottom)})"
 
 
 def _store_polygons(g, network, axis, length):
@@ -188,7 +183,7 @@ def _store_polygons(g, network, axis, length):
     d.dims[0].attach_scale(pts)
     d.dims[1].attach_scale(axis)
     d = g.create_dataset("cell_polygon_start", data=start)
-    d.attrs.update(description="first vertex of each cell's polygon (and the total)")
+    d.attrs.update(units="1", description="first vertex of each cell's polygon (and the total)")
     d.dims[0].attach_scale(bound)
 
 
@@ -228,7 +223,7 @@ def load_result(path):
 
 
 def save_datasets(path, datasets, *, scene=None, model="", success=True, message="",
-                  groups=None):
+                  groups=None, units=None):
     """Write named arrays to one HDF5 file atomically (continuum runs, studies).
 
     Parameters
@@ -245,7 +240,11 @@ def save_datasets(path, datasets, *, scene=None, model="", success=True, message
     model : str
         The ``model`` attribute.
     groups : dict, optional
-        ``group -> {name: scalar}``: scalars stored as 0-d datasets (and as group attributes).
+        ``group -> {name: scalar}``: scalars stored as 0-d datasets (and as group attributes),
+        each with the ``units`` of :func:`cellnet.io.units.summary_unit`.
+    units : dict, optional
+        The run's unit names ``{length, time, pressure}``, stored as the ``units``
+        attribute (JSON) as :func:`save_result` does; default nondimensional.
 
     Examples
     --------
@@ -254,6 +253,7 @@ def save_datasets(path, datasets, *, scene=None, model="", success=True, message
     ...     "p": (p, "E0", "pressure", True, ("time", "cell"))})
     """
     from cellnet import __version__
+    from cellnet.io.units import check_units, summary_unit
 
     path = os.fspath(path)
     dims = {}
@@ -269,7 +269,9 @@ def save_datasets(path, datasets, *, scene=None, model="", success=True, message
         f.attrs["scene"] = json.dumps(scene or {}, default=_json_default)
         f.attrs["success"] = bool(success)
         f.attrs["message"] = message
-        for name, (data, units, description, time_first, *_) in datasets.items():
+        run_units = check_units(units)
+        f.attrs["units"] = json.dumps(run_units)
+        for name, (data, unit_name, description, time_first, *_) in datasets.items():
             data = np.asarray(data)
             kw = {}
             if time_first and data.ndim >= 1:
@@ -277,11 +279,16 @@ def save_datasets(path, datasets, *, scene=None, model="", success=True, message
                 if data.ndim == 2 and data.size:
                     kw.update(compression="gzip", compression_opts=4)
             d = f.create_dataset(name, data=data, **kw)
-            d.attrs.update(units=units, description=description)
+            d.attrs.update(units=unit_name, description=description)
         for group, values in (groups or {}).items():
             g = f.require_group(group)
+            dim = values.get("dim")
             for k, v in values.items():
-                g.create_dataset(k, data=v)
+                d = g.create_dataset(k, data=v)
+                try:
+                    d.attrs["units"] = summary_unit(run_units, k, dim)
+                except ValueError:  # a volume of unknown dimension
+                    d.attrs["units"] = "1" if run_units["length"] == "1" else ""
                 g.attrs[k] = v
         attach_dims(f, dims)
     return path

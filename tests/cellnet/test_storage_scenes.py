@@ -173,10 +173,10 @@ def test_meristem_run_file_stores_its_length_unit(tmp_path):
     with h5py.File(path, "r") as f:
         assert json.loads(f.attrs["units"]) == {"length": "um", "time": "1", "pressure": "1"}
         assert f["network/position"].attrs["units"] == "um"
-        assert f["network/wall_area"].attrs["units"] == "um^(dim-1)"
+        assert f["network/wall_area"].attrs["units"] == "um"  # 2D: wall lengths
         assert f["network/cell_polygon_points"].attrs["units"] == "um"
-        assert f["volume"].attrs["units"] == "um^dim"
-        assert f["network/parameters/kappa"].attrs["units"] == "um"  # um/(1 1)
+        assert f["volume"].attrs["units"] == "um2"
+        assert f["network/parameters/kappa"].attrs["units"] == "um"  # um s-1 MPa-1 with time, pressure "1"
         assert f["network/parameters/k"].attrs["units"] == "1"
     assert read_run(path)[1].length_unit == "um"
     other = dict(scene, network=dict(scene["network"], spacing=0.5))  # a spacing of one's own
@@ -196,7 +196,7 @@ def test_parameter_units_of_a_dimensional_run(tmp_path):
     path = save_result(tmp_path / "d.h5", res, network=net, parameters=tissue_parameters(
         tissue), units={"length": "um", "time": "s", "pressure": "MPa"})
     with h5py.File(path, "r") as f:
-        assert f["network/parameters/kappa"].attrs["units"] == "um/(s MPa)"
-        assert f["network/parameters/k"].attrs["units"] == "1/(s MPa)"
+        assert f["network/parameters/kappa"].attrs["units"] == "um s-1 MPa-1"
+        assert f["network/parameters/k"].attrs["units"] == "s-1 MPa-1"
         assert f["network/parameters/E"].attrs["units"] == "MPa"
         assert f["network/distance"].attrs["units"] == "um"

@@ -11,6 +11,7 @@ from cellnet.app.schema import SceneError, model_error, output_times_of
 
 TISSUE_FIELDS = ("volume", "grown_volume", "pressure", "water_potential", "osmotic_pressure")
 CHECKPOINTS = True  # chain and network runs take --checkpoint-every and --restart
+UNITS = True  # computed in the units of the scene's [units] table
 
 
 def _available_memory():
@@ -106,19 +107,25 @@ def save(path, scene, stored, outcome):
 
     return storage.save_result(path, outcome.result, network=outcome.tissue.network,
                                scene=stored, fields=scene["output"]["fields"],
-                               model=outcome.model, units=run_units(scene),
+                               model=outcome.model,
+                               units=run_units(scene, outcome.tissue.network),
                                parameters=tissue_parameters(outcome.tissue))
 
 
-def run_units(scene):
-    """The unit names of a tissue run's file: lengths in um for the shipped meristem image
-    at its own spacing (um per pixel), time and pressure as given (nondimensional); None
-    (all nondimensional) otherwise."""
-    net = scene.get("network", {})
-    if net.get("kind") == "label_image" and net.get("path") == "builtin:meristem" \
-            and net.get("spacing") == 1.0:  # the default spacing defers to the image's
-        return {"length": "um", "time": "1", "pressure": "1"}
-    return None
+def run_units(scene, network=None):
+    """The unit names of a tissue run's file: the scene's ``[units]`` table (missing names
+    ``"1"``, nondimensional), the length taken from a label image's pixel size when the
+    table names none (``network.length_unit``, set by the network adapter's reader;
+    ``network`` may be the model object holding it)."""
+    from cellnet.io.units import check_units
+
+    given = scene.get("units") or {}
+    units = check_units(given)
+    image_unit = getattr(network, "length_unit", None) or \
+        getattr(getattr(network, "network", None), "length_unit", None)  # a Tissue's
+    if "length" not in given and image_unit:
+        units["length"] = image_unit
+    return units
 
 
 def tissue_parameters(tissue):

@@ -12,8 +12,8 @@ from cellnet.app.builtin import DEFAULT_SCENE
 from cellnet.app.outcome import Outcome
 from cellnet.app.schema import (AT_LEAST_2, NONNEGATIVE, POSITIVE, SceneError, boolean, choice,
                       number, output_table, run_table)
-from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, check_memory, final_profiles, plot, run,
-                      save, simulated_time, summarise_network)
+from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, UNITS, check_memory, final_profiles, plot,
+                      run, save, simulated_time, summarise_network)
 
 __all__ = ["SCHEMA", "DEFAULTS", "CHECKPOINTS", "build", "compute", "save", "plot",
            "plot_run", "final_profiles", "simulated_time", "summary_lines", "summarise"]

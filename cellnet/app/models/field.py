@@ -35,10 +35,12 @@ from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, bad, boundary
                       output_table, output_times_of, run_table)
 
 FIELD_FIELDS = ("pressure", "volume", "grown_volume", "water_potential")
-_UNITS = {"pressure": ("E0", "turgor p at the nodes"),
-          "volume": ("L_h^dim", "nodal water volume V_i = m_i v_i"),
-          "grown_volume": ("L_h^dim", "nodal grown volume G_i = m_i g_i"),
-          "water_potential": ("E0", "water potential psi = p - pi at the nodes")}
+#: quantity (:data:`cellnet.io.units.QUANTITIES`, in the scene's ``[units]``) and description
+_UNITS = {"pressure": ("pressure", "turgor p at the nodes"),
+          "volume": ("volume", "nodal water volume V_i = m_i v_i"),
+          "grown_volume": ("volume", "nodal grown volume G_i = m_i g_i"),
+          "water_potential": ("pressure", "water potential psi = p - pi at the nodes")}
+UNITS = True  # computed in the units of the scene's [units] table
 DOMAINS = ("rectangle", "box", "disc", "file", "tissue")
 TISSUE_KINDS = ("square", "hex", "cubic", "voronoi")
 
@@ -228,21 +230,28 @@ def datasets(scene, outcome, stored):
     Every dataset names its axes as netCDF dimensions (``time``, whose coordinate holds the
     output times, ``node``, ``axis``, ``element``, ``element_vertex``), so the file opens in
     xarray with ``engine="h5netcdf"``."""
+    from cellnet.io.units import check_units, unit
+
     res, out = outcome.result, {}
     field = outcome.tissue
-    out["points"] = (np.ascontiguousarray(field.x), "L_h", "mesh node coordinates (node, dim)",
-                     False, ("node", "axis"))
+    units = check_units(scene.get("units"))
+    dim = field.dim
+    out["points"] = (np.ascontiguousarray(field.x), unit(units, "length"),
+                     "mesh node coordinates (node, dim)", False, ("node", "axis"))
     out["elements"] = (np.ascontiguousarray(field.mesh.t.T), "1",
                        "node indices of each triangle/tetrahedron (element, dim + 1)", False,
                        ("element", "element_vertex"))
-    out["node_volume"] = (field.node_volume, "L_h^dim", "lumped reference volume per node",
-                          False, ("node",))
+    out["node_volume"] = (field.node_volume, unit(units, "volume", dim),
+                          "lumped reference volume per node", False, ("node",))
     if res is not None:
-        out["time"] = (res.t, "tau", "output time (the coordinate of the time dimension)",
+        seconds = unit(units, "time")
+        out["time"] = (res.t, seconds, "output time (the coordinate of the time dimension)",
                        True, ("time",))
-        out["t"] = (res.t, "tau", "output time", True, ("time",))
+        out["t"] = (res.t, seconds, "output time", True, ("time",))
         for name in scene["output"]["fields"]:
-            out[name] = (getattr(res, name), *_UNITS[name], True, ("time", "node"))
+            quantity, description = _UNITS[name]
+            out[name] = (getattr(res, name), unit(units, quantity, dim), description, True,
+                         ("time", "node"))
     return out, {}
 
 

@@ -15,8 +15,8 @@ import numpy as np
 from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, field_value,
                       integer, is_number, make_field, model_error, number, numbers,
                       output_table, run_table)
-from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, check_memory, compute, final_profiles,
-                      plot, save, simulated_time)
+from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, UNITS, check_memory, compute,
+                      final_profiles, plot, save, simulated_time)
 
 __all__ = ["SCHEMA", "CHECKPOINTS", "build", "compute", "save", "plot", "final_profiles",
            "simulated_time", "vtk_frames", "cell_fields", "NETWORK_KINDS"]
@@ -155,15 +155,79 @@ def build_network(scene, polygons=False):
         from cellnet.tissues.label_image import from_label_image
 
         labels, file_spacing = read_label_image(n["path"])
-        spacing = n["spacing"]
-        if file_spacing is not None and spacing == 1.0:
-            spacing = file_spacing  # the default spacing defers to the file's
+        spacing, length_unit = image_spacing(scene, file_spacing)
+        check_background(labels, n["background"], n["path"])
         try:
-            return from_label_image(labels, spacing=spacing, background=n["background"],
-                                    polygons=polygons)
+            net = from_label_image(labels, spacing=spacing, background=n["background"],
+                                   polygons=polygons)
         except ValueError as exc:
             raise SceneError("network.path", f"{n['path']}: {exc}") from exc
+        net.length_unit = length_unit  # the run file's length unit (run_units)
+        return net
     return cellnet.chain(n["n"], n["spacing"], periodic=n["periodic"])
+
+
+class LengthUnitWarning(UserWarning):
+    """A label image's lengths stay in pixels: neither the scene's ``network.spacing`` nor
+    the file states the pixel size."""
+
+
+#: the length unit of a pixel size read from a file (OME-TIFF's default, ImageJ's micron, the
+#: shipped meristem's)
+FILE_LENGTH_UNIT = "um"
+
+
+def image_spacing(scene, file_spacing):
+    """``(spacing, length unit or None)`` of a label-image scene.
+
+    The scene's ``network.spacing`` when given (not its default 1), in the scene's length
+    unit; else the file's pixel size (micrometres), converted to the scene's
+    ``units.length`` when that names another known length unit; else 1 with a
+    :class:`LengthUnitWarning` that lengths are in pixels.
+    """
+    import warnings
+
+    from cellnet.io.units import LENGTH_IN_METRES
+
+    n = scene["network"]
+    spacing = n["spacing"]
+    wanted = (scene.get("units") or {}).get("length")
+    if spacing != 1.0:  # the default spacing defers to the file's
+        return spacing, None
+    if file_spacing is None:
+        warnings.warn(f"network.spacing: {n['path']} states no pixel size and the scene "
+                      "gives none: lengths (positions, volumes, wall areas) are in pixels"
+                      + (f", not in {wanted}" if wanted else "")
+                      + "; set network.spacing (one length, or one per image axis)",
+                      LengthUnitWarning, stacklevel=2)
+        return spacing, None
+    spacing = np.asarray(file_spacing, dtype=float)
+    if wanted is None or wanted == FILE_LENGTH_UNIT:
+        return spacing.tolist(), FILE_LENGTH_UNIT
+    if wanted in LENGTH_IN_METRES:
+        factor = LENGTH_IN_METRES[FILE_LENGTH_UNIT] / LENGTH_IN_METRES[wanted]
+        return (spacing * factor).tolist(), wanted
+    raise SceneError("units.length", f"{wanted!r}: the pixel size of {n['path']} is in "
+                                     f"{FILE_LENGTH_UNIT}, which cannot be converted to it "
+                                     f"(known: {', '.join(LENGTH_IN_METRES)}); give "
+                                     f"network.spacing in {wanted}")
+
+
+def check_background(labels, background, path):
+    """A background label that no pixel carries is an error (the outside would otherwise
+    become a cell, or vanish unnoticed); the default 0 on an image without it means that
+    every label is a cell."""
+    if background is None or background == 0:
+        return
+    arr = np.asarray(labels)
+    if not np.any(arr == background):
+        present = np.unique(arr)
+        shown = ", ".join(str(int(v)) for v in present[:8]) + (", ..." if present.size > 8
+                                                              else "")
+        raise SceneError("network.background", f"label {background} does not occur in "
+                                               f"{path} (labels {shown}); give the label "
+                                               "of the outside (the default 0 when every "
+                                               "label is a cell)")
 
 
 def read_label_image(path):

@@ -25,20 +25,20 @@ VERTEX_FIELDS = ("vertices", "volume", "pressure", "water_potential", "osmotic_p
                  "rest_length", "wall_length", "wall_strain", "tension")
 #: the stored fields with one value per wall (the others are per cell, or ``vertices``)
 WALL_FIELDS = ("rest_length", "wall_length", "wall_strain", "tension")
-#: unit and description of each stored field; a vertex scene's numbers are nondimensional (in
-#: the units its parameters are given in), so every unit is "1" as in the network model's
-#: files, and the description names the quantity
+#: quantity (a name of :data:`cellnet.io.units.QUANTITIES`, written in the scene's
+#: ``[units]``) and description of each stored field
 _DESCRIPTIONS = {
-    "vertices": ("1", "vertex positions (time, vertex, xy)"),
-    "volume": ("1", "cell water volume (area, unit thickness) (time, cell)"),
-    "pressure": ("1", "cell turgor, the multiplier of the area constraint (time, cell)"),
-    "water_potential": ("1", "cell water potential p - pi (time, cell)"),
-    "osmotic_pressure": ("1", "cell osmotic pressure pi (time, cell)"),
-    "rest_length": ("1", "wall rest length (time, wall)"),
-    "wall_length": ("1", "wall length between its vertices (time, wall)"),
+    "vertices": ("length", "vertex positions (time, vertex, xy)"),
+    "volume": ("area", "cell water volume (area, unit thickness) (time, cell)"),
+    "pressure": ("pressure", "cell turgor, the multiplier of the area constraint (time, cell)"),
+    "water_potential": ("pressure", "cell water potential p - pi (time, cell)"),
+    "osmotic_pressure": ("pressure", "cell osmotic pressure pi (time, cell)"),
+    "rest_length": ("length", "wall rest length (time, wall)"),
+    "wall_length": ("length", "wall length between its vertices (time, wall)"),
     "wall_strain": ("1", "wall elastic strain l/L - 1 (time, wall)"),
-    "tension": ("1", "wall tension Y e (time, wall)"),
+    "tension": ("tension", "wall tension Y e, force per unit thickness (time, wall)"),
 }
+UNITS = True  # computed in the units of the scene's [units] table
 KINDS_2D = ("hex", "square", "voronoi", "label_image")
 
 SCHEMA = {
@@ -85,11 +85,13 @@ def build(scene):
     # fields of position: the model evaluates Y, tau, e_star, kappa at wall midpoints and
     # the rest at cell centroids, so a field table works for every parameter
     try:
-        return VertexTissue(net, **fields, osmolytes=phys["osmolytes"],
-                            outer_wall_factor=phys["outer_wall_factor"],
-                            division=phys["division"])
+        model = VertexTissue(net, **fields, osmolytes=phys["osmolytes"],
+                             outer_wall_factor=phys["outer_wall_factor"],
+                             division=phys["division"])
     except ValueError as exc:
         raise model_error(exc) from exc
+    model.length_unit = getattr(net, "length_unit", None)  # a label image's (run_units)
+    return model
 
 
 def _summary(model, res):
@@ -159,20 +161,26 @@ def datasets(scene, outcome, stored):
     output times, ``cell``, ``vertex``, ``wall``, ``axis``, ``corner``; in a topology group
     ``epoch_cell``, ``epoch_wall``, ``epoch_corner`` and ``end``, that epoch's counts), so
     the file opens in xarray with ``engine="h5netcdf"``."""
+    from cellnet.io.units import unit
+
+    from ._tissue import run_units
+
     res = outcome.result
     if res is None or len(res.t) == 0:
         return {}, {}
-    out = {"time": (res.t, "1", "output time (the coordinate of the time dimension)",
+    units = run_units(scene, outcome.tissue)
+    seconds = unit(units, "time")
+    out = {"time": (res.t, seconds, "output time (the coordinate of the time dimension)",
                     True, ("time",)),
-           "t": (res.t, "1", "output time", True, ("time",)),
+           "t": (res.t, seconds, "output time", True, ("time",)),
            "n_cells": (res.n_cells, "1", "number of cells at each output", True, ("time",))}
     for name in scene["output"]["fields"]:
-        units, desc = _DESCRIPTIONS[name]
+        quantity, desc = _DESCRIPTIONS[name]
         value = getattr(res, name)
         if isinstance(value, list):
             value = _padded(value, np.nan)
             desc += ", NaN-padded where cells divided"
-        out[name] = (np.asarray(value, dtype=float), units, desc, True,
+        out[name] = (np.asarray(value, dtype=float), unit(units, quantity, 2), desc, True,
                      ("time",) + _DIMS.get(name, ("cell",)))
     index = np.asarray(res.topology if res.topology is not None else np.zeros(len(res.t)),
                        dtype=np.int64)
