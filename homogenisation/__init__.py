@@ -29,6 +29,8 @@ _PUBLIC = {
     "tip_study": "compare",
     "disc_study": "compare",
     "field_validity_study": "field_validity",
+    "tissue_validity": "tissue_validity",
+    "bounded_permeability": "tissue_validity",
     "rectangular_lattice": "lattices",
     "triangular_cell_lattice": "lattices",
     "brick_lattice": "lattices",
