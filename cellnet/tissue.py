@@ -468,6 +468,12 @@ class Tissue:
             result = self._assemble(run.t_eval, run.rows[:kept], stats)
             raise trackers.stopped(exc, result.t[-1] if kept else state.t, result) from exc
         result = self._assemble(run.t_eval, run.rows, stats)
+        bad = integrate.unphysical_output(result.t, volume=result.volume,
+                                          grown_volume=result.grown_volume)
+        if bad is not None:  # never reported as a success (the loop's outputs stay positive)
+            result.success = False
+            result.message = f"the output left the physical domain: {bad}"
+            raise IntegrationError(result.message, partial=result)
         if status != K.STATUS_DONE:
             result.success = False
             result.message = (f"integration stopped at t={state.t:.6g}: "

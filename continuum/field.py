@@ -685,6 +685,12 @@ class HydraulicField:
             result.message = (f"stopped by a callback at t={t_eval[reported]:.6g}: "
                               f"{failure!r}")
             raise IntegrationError(result.message, partial=result) from failure
+        bad = integrate.unphysical_output(result.t, where="node", volume=result.volume,
+                                          grown_volume=result.grown_volume)
+        if bad is not None:  # never reported as a success (the loop's outputs stay positive)
+            result.success = False
+            result.message = f"the output left the physical domain: {bad}"
+            raise IntegrationError(result.message, partial=result)
         if status != CK.STATUS_DONE:
             reason = {CK.STATUS_STEP_COLLAPSE: f"step size collapsed below {h_min:.3g}",
                       CK.STATUS_MAX_STEPS: f"max_steps={max_steps} reached"}.get(

@@ -656,6 +656,20 @@ def keep_positive(y0, y1, t0, t1, t, out):
 
 
 @njit(cache=True)
+def bounded_output(y0, y1, t0, t1, t, out, fixed_step):
+    """The dense output of a volume kept physical: with ``fixed_step > 0`` (no error control
+    checks the step, which may be far longer than the fastest relaxation, so that the cubic's
+    end slopes overshoot) the Hermite value is clipped into the range of the step's ends
+    (:func:`monotone_between`: exact at the ends, positive between); adaptive outputs fall
+    back to the linear interpolant only where the cubic is not positive (:func:`keep_positive`).
+    """
+    if fixed_step > 0.0:
+        monotone_between(y0, y1, out)
+    else:
+        keep_positive(y0, y1, t0, t1, t, out)
+
+
+@njit(cache=True)
 def next_step_size(h, err, accepted_last_rejected):
     """Elementary step-size controller for an order-3 error estimate.
 
@@ -896,7 +910,7 @@ def rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out
 
     Advances ``V, G`` (modified in place) from ``t`` towards ``t_end``, writing the state at
     ``t_eval[i_out:]`` into ``out_V, out_G`` rows ``i_out...`` by Hermite interpolation
-    (volumes kept positive by :func:`keep_positive`: a fixed step, which no error control
+    (volumes kept physical by :func:`bounded_output`: a fixed step, which no error control
     checks, can be long enough for the cubic between two small volumes to dip below zero).
 
     Parameters
@@ -1023,7 +1037,7 @@ def rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval, i_out
         counters[C_EXCHANGED] += total_q
         while i_out < n_out and t_eval[i_out] <= t_new:
             hermite(t, t_new, Vc, fV0, V1, fV1, t_eval[i_out], out_V[i_out])
-            keep_positive(Vc, V1, t, t_new, t_eval[i_out], out_V[i_out])
+            bounded_output(Vc, V1, t, t_new, t_eval[i_out], out_V[i_out], fixed_step)
             hermite(t, t_new, Gc, fG0, G1, fG1, t_eval[i_out], out_G[i_out])
             monotone_between(Gc, G1, out_G[i_out])
             i_out += 1

@@ -39,30 +39,45 @@ from . import _amg
 from . import _kernels as K
 from . import _ldl
 
-#: Stage solvers of a general network. Both run in the compiled loop: a sparse LDL^T whose
-#: nested-dissection ordering and symbolic analysis are done once per topology and whose numeric
-#: factorisation is redone every step (:mod:`cellnet.numerics._ldl`), or, above the sizes below, CG
-#: preconditioned by a compiled smoothed-aggregation V-cycle (:mod:`cellnet.numerics._amg`). Fitted on
-#: one tau of the network model at rtol 1e-6 (``benchmarks/bench_network.py``, runs study;
-#: benchmarks/README.md, network section), each run in its own process on the idle 2-core
-#: machine, the supernodal LDL^T against AMG-CG with the cells in reverse Cuthill-McKee order
-#: (wall times, direct / AMG):
+#: Stage solvers of a general network (and of a field's mesh, the same matrix): both run in
+#: the compiled loop, a sparse LDL^T whose nested-dissection ordering and symbolic analysis
+#: are done once per topology and whose numeric factorisation is redone every step
+#: (:mod:`cellnet.numerics._ldl`), or CG preconditioned by a compiled smoothed-aggregation
+#: V-cycle (:mod:`cellnet.numerics._amg`). :func:`stage_solver` picks the one whose cost per
+#: step, estimated from the counts below, is lower (:class:`StageCosts`). Seconds per unit
+#: of work, fitted (relative least squares, within 13 % on every matrix) on the stage
+#: matrices of periodic square lattices and 2D Voronoi tissues (10^4 and 10^5 cells), a cubic
+#: lattice and a 3D Voronoi tissue (10^4), P1 fields on a 25^3 box and a 317^2 square (one
+#: process, best of three, ``benchmarks/bench_network.py --only rule``):
 #:
-#: - 3D Voronoi tissues: 3 000 cells 0.45 / 0.65 s, 5 000 cells 1.00 / 1.27 s, 10^4 cells
-#:   3.02 / 2.88 s (fill 145 per cell), 10^5 cells 144 / 45 s (fill 400: the fill guard below);
-#: - cubic lattices: 2 744 cells 0.17 / 0.15 s, 4 913 cells 0.54 / 0.26 s, 10 648 cells
-#:   1.43 / 0.61 s (CG needs 2.7 iterations per solve there against 4-6 on Voronoi tissues).
-#:   The crossover is ~2 700 cells on cubic lattices and ~10^4 on Voronoi tissues, so one size
-#:   cannot fit both: 5 000 costs at most 2x on either side of it;
-#: - 2D, 10^5 cells: periodic Voronoi 7.05 / 12.9 s, periodic square lattice 6.14 / 4.32 s;
-#:   the crossover lies near 10^5 cells: 150 000 (10^4-cell periodic Voronoi: 0.50 s direct).
-AMG_THRESHOLD_2D = 150_000
-AMG_THRESHOLD_3D = 5_000
-#: Direct-solver guard for graphs that fill in more than a lattice of their dimension would:
-#: a network whose LDL^T (known from the symbolic analysis, before any factorisation) holds
-#: more than this many nonzeros per cell runs with AMG instead, when it has more than
-#: ``AMG_THRESHOLD_3D`` cells.
-LU_FILL_LIMIT = 150
+#: - the supernodal factorisation: ``COST_FACTOR_FLOP`` per flop ``sum_j c_j^2`` (``c_j``
+#:   the nonzeros of column ``j`` of ``L``) plus ``COST_FACTOR_ENTRY`` per nonzero of ``L``
+#:   (the scatter and the small blocks' overhead); the up-looking kernel (thin factors)
+#:   ``COST_UPLOOKING_FLOP`` per flop;
+#: - one solve (forward and backward): ``COST_SOLVE_ENTRY`` per nonzero of ``L`` (1.7-9.7
+#:   ns measured, the larger values at 10^5 cells, out of cache);
+#: - one CG iteration (a V-cycle with symmetric Gauss-Seidel, a product, the vector
+#:   updates): ``COST_AMG_ENTRY`` per nonzero of all levels (28-57 ns measured, the lattices
+#:   at the low end), ``AMG_COMPLEXITY`` times those of the fine level before the hierarchy
+#:   is built (measured 1.15-1.50);
+#: - one pyamg hierarchy build: ``COST_AMG_SETUP_ENTRY`` per nonzero of the fine level,
+#:   ``AMG_SETUPS_PER_STEP`` builds per step (two per run of ~30 steps at the drift limit 10).
+COST_FACTOR_FLOP = 2.3e-10
+COST_FACTOR_ENTRY = 5.3e-8
+COST_UPLOOKING_FLOP = 2.2e-9
+COST_SOLVE_ENTRY = 6e-9
+COST_AMG_ENTRY = 4.4e-8
+COST_AMG_SETUP_ENTRY = 1.8e-6
+AMG_COMPLEXITY = 1.3
+AMG_SETUPS_PER_STEP = 0.07
+#: CG iterations per stage solve: what AMG costs depends on the problem class (2.6 per solve
+#: measured on P1 tetrahedra with anisotropic K, 2.7 on cubic lattices, 4.5-6.1 on 3D
+#: Voronoi tissues, up to 14 in one solve on stiff anisotropic fields). When the direct
+#: solver is cheaper than AMG at the low end of this range, or dearer than AMG at its high
+#: end, the choice is made from the counts alone; in between, one probe step of the AMG path
+#: measures the iterations on this problem (:func:`amg_probe`: the hierarchy it builds is
+#: kept for the run).
+AMG_ITERATIONS = (2.0, 12.0)
 #: The stage solvers a model's ``simulate(solver=...)`` can name: ``"auto"`` applies the rule
 #: of :func:`stage_solver`; ``"ldl"`` (compiled loop, sparse LDL^T) and ``"amg"`` (compiled
 #: loop, AMG-preconditioned CG) force a path; ``"superlu"`` (the former per-step SuperLU
@@ -107,29 +122,127 @@ def checked_solver(solver, choices=NETWORK_SOLVERS):
     return solver
 
 
-def uses_amg(n, dim):
-    """Whether a network of ``n`` cells in ``dim`` dimensions starts with AMG-CG, not LU."""
-    return n > (AMG_THRESHOLD_3D if dim >= 3 else AMG_THRESHOLD_2D)
+@dataclass
+class StageCosts:
+    """What the symbolic analysis knows of a network's stage matrix, and the cost per step
+    of each stage solver estimated from it (seconds, on the fitted constants ``COST_*``).
+
+    Attributes
+    ----------
+    n, nnz_A : int
+        Unknowns, and nonzeros of the stage matrix ``diag(s) - L`` (both triangles).
+    nnz_L, flops : float
+        Nonzeros of the Cholesky factor (diagonal included) and ``sum_j c_j^2``, from the
+        column counts of :func:`cellnet.numerics._ldl.factor_counts`.
+    perm : (n,) int64 array
+        The fill-reducing order those counts are for (:class:`cellnet.numerics._ldl.StageMatrix`
+        takes it).
+    """
+
+    n: int
+    nnz_A: int
+    nnz_L: float
+    flops: float
+    perm: np.ndarray
+
+    @property
+    def fill(self):
+        """Nonzeros of the factor per unknown."""
+        return self.nnz_L / max(self.n, 1)
+
+    def direct(self):
+        """One numeric factorisation and six solves (s)."""
+        if self.fill >= _ldl.SUPERNODAL_MIN_FILL:
+            factor = COST_FACTOR_FLOP * self.flops + COST_FACTOR_ENTRY * self.nnz_L
+        else:
+            factor = COST_UPLOOKING_FLOP * self.flops
+        return factor + K.RODAS_STAGES * COST_SOLVE_ENTRY * self.nnz_L
+
+    def amg(self, iterations):
+        """Six CG solves of ``iterations`` each and the share of a hierarchy build (s)."""
+        per_iteration = COST_AMG_ENTRY * AMG_COMPLEXITY * self.nnz_A
+        return (K.RODAS_STAGES * iterations * per_iteration
+                + AMG_SETUPS_PER_STEP * COST_AMG_SETUP_ENTRY * self.nnz_A)
+
+    def crossover(self):
+        """CG iterations per solve at which the two paths cost the same."""
+        per = K.RODAS_STAGES * COST_AMG_ENTRY * AMG_COMPLEXITY * self.nnz_A
+        return (self.direct() - AMG_SETUPS_PER_STEP * COST_AMG_SETUP_ENTRY * self.nnz_A) / per
 
 
-def stage_solver(n, dim, fill=None, solver="auto"):
-    """The stage solver a network of ``n`` cells in ``dim`` dimensions runs with.
+_COSTS = {}  # the last topology's StageCosts, keyed like _ANALYSED
 
-    The one place the choice is made. ``solver`` is the caller's (``simulate(solver=...)``,
-    one of :data:`NETWORK_SOLVERS`): any name but ``"auto"`` is returned as it is. With
-    ``"auto"`` the rule returns ``"ldl"`` (compiled loop, sparse LDL^T refactorised
-    numerically each step) or ``"amg"`` (compiled loop, AMG-preconditioned CG); ``fill``
-    (nonzeros of the factor per cell, from the symbolic analysis), when given, applies the
-    :data:`LU_FILL_LIMIT` guard.
+
+def stage_costs(edges, cond, n):
+    """The :class:`StageCosts` of a topology (ordering and column counts, once per topology)."""
+    key = _topology_key(edges, cond, n)
+    costs = _COSTS.get(key)
+    if costs is None:
+        _COSTS.clear()
+        perm, counts = _ldl.factor_counts(edges, cond, n)
+        c = counts.astype(np.float64) - 1.0
+        costs = StageCosts(int(n), int(n + 2 * np.asarray(edges).shape[0]),
+                           float(counts.sum()), float(np.dot(c, c)), perm)
+        _COSTS[key] = costs
+    return costs
+
+
+def stage_solver(costs, solver="auto", probe=None):
+    """The stage solver a network (or a field's mesh) runs with: the one place the choice is made.
+
+    Parameters
+    ----------
+    costs : StageCosts
+        What the symbolic analysis knows (:func:`stage_costs`).
+    solver : str
+        The caller's (``simulate(solver=...)``, one of :data:`NETWORK_SOLVERS`); any name
+        but ``"auto"`` is returned as it is.
+    probe : callable, optional
+        ``probe() -> CG iterations per solve`` on this problem (:func:`amg_probe`), called
+        only when the counts alone cannot decide (see :data:`AMG_ITERATIONS`); without
+        it the middle of the range is assumed.
+
+    Returns
+    -------
+    choice : str
+        ``"ldl"`` or ``"amg"`` with ``"auto"`` (else ``solver``).
+    reason : str
+        The estimates the choice rests on (empty for a forced solver).
     """
     checked_solver(solver)
     if solver != "auto":
-        return solver
-    if uses_amg(n, dim):
-        return "amg"
-    if fill is not None and n > AMG_THRESHOLD_3D and fill > LU_FILL_LIMIT:
-        return "amg"
-    return "ldl"
+        return solver, ""
+    low, high = AMG_ITERATIONS
+    direct = costs.direct()
+    if direct <= costs.amg(low):
+        iterations, how = low, "at least"
+    elif direct >= costs.amg(high):
+        iterations, how = high, "at most"
+    else:
+        iterations = probe() if probe is not None else 0.5 * (low + high)
+        how = "probed" if probe is not None else "assumed"
+    amg = costs.amg(iterations)
+    choice = "ldl" if direct <= amg else "amg"
+    reason = (f"rule: direct {1e3 * direct:.3g} ms per step against AMG {1e3 * amg:.3g} ms "
+              f"at {iterations:.3g} CG iterations per solve ({how}; equal at "
+              f"{costs.crossover():.3g})")
+    return choice, reason
+
+
+def unphysical_output(t, where="cell", **arrays):
+    """The first output that leaves the physics, or None: a message naming the quantity, its
+    value, the ``where`` (cell, node) and the time of the first value among ``arrays`` (each a
+    ``(n_t, n)`` array or a list of rows of varying length, one per output time ``t``) that
+    is not positive and finite. A run whose outputs this finds has failed (issue 23 S5: a
+    volume below zero was once reported as success)."""
+    for k, tk in enumerate(np.asarray(t, dtype=float)):
+        for name, rows in arrays.items():
+            row = np.asarray(rows[k], dtype=float)
+            bad = ~(np.isfinite(row) & (row > 0.0))
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                return f"{name} = {row[i]:.4g} in {where} {i} at t = {tk:.6g}"
+    return None
 
 
 def water_balance(total0, total1, exchanged):
@@ -549,6 +662,8 @@ def _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state
         counters[5] += dq
         while state.i_out < t_eval.size and t_eval[state.i_out] <= t_new:
             K.hermite(t, t_new, V, fV0, V1, fV, t_eval[state.i_out], out_V[state.i_out])
+            K.bounded_output(V, V1, t, t_new, t_eval[state.i_out], out_V[state.i_out],
+                             fixed_step)
             K.hermite(t, t_new, G, fG0, G1, fG, t_eval[state.i_out], out_G[state.i_out])
             K.monotone_between(G, G1, out_G[state.i_out])
             state.i_out += 1

@@ -15,8 +15,9 @@ from .stepper import _newton
 class _Recorder:
     """Output rows (Newton-polished onto the equilibrium manifold) and the callbacks."""
 
-    def __init__(self, model, asm, t_eval):
+    def __init__(self, model, asm, t_eval, fixed_step=0.0):
         self.t_eval = t_eval
+        self.fixed_step = float(fixed_step or 0.0)  # outputs inside fixed steps are clipped
         self.segments = []
         self.set_segment(model, asm)
         self.i_out = 0
@@ -65,6 +66,8 @@ class _Recorder:
             out = np.empty(a.N - a.oV)
             RK.hermite(t0, t1, y0[a.oV:], stepper.F_prev[a.oV:], y1[a.oV:],
                        stepper.F0[a.oV:], t, out)
+            # volumes and rest lengths stay physical (RK.bounded_output)
+            RK.bounded_output(y0[a.oV:], y1[a.oV:], t0, t1, t, out, self.fixed_step)
             z[a.oV:] = out
         self._emit(t, z, counters, callbacks, fail)
 

@@ -37,7 +37,7 @@ class _Run:
                              rhs_evaluations=0, jacobian_evaluations=0, newton_iterations=0,
                              divisions=0, assembly_seconds=0.0, factor_seconds=0.0,
                              solve_seconds=0.0)
-        self.rec = _Recorder(model, asm, run.t_eval)
+        self.rec = _Recorder(model, asm, run.t_eval, run.fixed_step)
         self._initial_equilibrium(asm, y)
         self.division = model.division
         self.model, self.asm, self.y0 = model, asm, y
@@ -177,5 +177,14 @@ class _Run:
         self.extra.update(run_seconds=time.perf_counter() - self.start)
         self.extra.update(self.balance())
         self.extra.update(unknowns=self.asm.N)
-        return rec.result(counters, self.extra, success=True,
-                          message="reached the end of t_span")
+        result = rec.result(counters, self.extra, success=True,
+                            message="reached the end of t_span")
+        from cellnet.numerics.integrate import unphysical_output
+
+        bad = unphysical_output(result.t, volume=result.volume,
+                                rest_length=result.rest_length)
+        if bad is not None:  # never reported as a success (the outputs stay positive)
+            result.success = False
+            result.message = f"the output left the physical domain: {bad}"
+            raise IntegrationError(result.message, partial=result)
+        return result

@@ -83,3 +83,66 @@ def test_grown_volume_never_decreases_across_the_threshold(make):
     # some cells sit below the threshold for part of the run, some grow
     strain = res.volume / G - 1.0
     assert (strain < 0.04).any() and (G[-1] > G[0] * (1 + 1e-3)).any()
+
+
+# --- issue 23 S5: outputs never leave the physics ----------------------------------------
+
+def _shrinking(kind):
+    """Runs whose fixed step of 1.0 is far longer than the relaxation (the cubic between the
+    step ends once overshot to volumes of -0.12 in the chain and -0.0065 in the field)."""
+    if kind == "field":
+        from continuum.field import HydraulicField
+        from continuum.meshes import rectangle
+
+        return HydraulicField(rectangle(np.linspace(0, 1, 6), np.linspace(0, 1, 6)),
+                              k=10.0, psi_star=-0.5)
+    net = cellnet.chain(10) if kind == "chain" else cellnet.square_lattice(4, 4)
+    return cellnet.Tissue(net, k=10.0, psi_star=-0.5)
+
+
+@pytest.mark.parametrize("kind", ["chain", "network", "field"])
+def test_fixed_step_outputs_stay_between_the_step_ends(kind):
+    model = _shrinking(kind)
+    ends = model.simulate((0.0, 10.0), fixed_step=1.0, t_eval=np.arange(11.0))
+    fine = model.simulate((0.0, 10.0), fixed_step=1.0, t_eval=np.linspace(0.0, 10.0, 101))
+    assert ends.success and fine.success
+    V_end, V = np.asarray(ends.volume), np.asarray(fine.volume)
+    assert np.all(V > 0) and np.all(np.isfinite(V))
+    # the outputs do not change the steps: the outputs at shared times agree to round-off
+    np.testing.assert_allclose(V[::10], V_end, rtol=1e-12)
+    # a step of 1.0 undershoots (the true volumes fall monotonically from 1 to 0.5); the
+    # outputs inside the steps stay within their ends' range: none below the end of the
+    # first step (t = 1), where the cubic once went below zero
+    assert V.min() >= V_end[1].min() - 1e-15
+
+
+def test_an_unphysical_output_is_named_by_quantity_cell_and_time():
+    V = np.ones((3, 4))
+    assert integrate.unphysical_output([0.0, 1.0, 2.0], volume=V) is None
+    V[2, 3] = -0.2
+    G = [np.ones(4), np.array([1.0, np.nan, 1.0, 1.0]), np.ones(5)]  # ragged rows too
+    msg = integrate.unphysical_output([0.0, 1.0, 2.0], volume=V, grown_volume=G)
+    assert msg == "grown_volume = nan in cell 1 at t = 1"
+    msg = integrate.unphysical_output([0.0, 1.0, 2.0], where="node", volume=V)
+    assert msg == "volume = -0.2 in node 3 at t = 2"
+
+
+def test_a_vertex_output_that_leaves_the_physics_fails_the_run(monkeypatch):
+    from cellnet.vertex import VertexTissue
+
+    vt = VertexTissue(cellnet.hex_lattice(2, 2), k=1.0, psi_star=0.05)
+    ok = vt.simulate((0.0, 0.5), fixed_step=0.1)
+    assert ok.success and np.all(np.asarray(ok.volume) > 0)
+
+    from cellnet.vertex import recorder
+
+    original = recorder._Recorder.result
+
+    def broken(self, *args, **kwargs):  # an output as the unguarded cubic once gave
+        res = original(self, *args, **kwargs)
+        res.volume[1][0] = -1.0
+        return res
+
+    monkeypatch.setattr(recorder._Recorder, "result", broken)
+    with pytest.raises(cellnet.IntegrationError, match=r"volume = -1 in cell 0 at t = 0.25"):
+        vt.simulate((0.0, 0.5), fixed_step=0.1, t_eval=[0.0, 0.25, 0.5])
