@@ -75,7 +75,11 @@ tests against a central finite difference of the exact nonlinear axial force
 
 Dynamic regime
 --------------
-See :meth:`Cylinder.simulate` (method of lines on the same material collocation grid).
+See :meth:`Cylinder.simulate`: the method of lines on the same material collocation grid, an
+index-1 DAE (water contents and growth stretches differential; ``l/L`` algebraic, enforcing
+the free end caps) on cellnet's compiled Rodas4 loop with the exact Jacobian
+(:mod:`continuum._cylinder_kernels`); the former nested-Newton ODE path stays available as
+``method="nested"``.
 """
 
 from __future__ import annotations
@@ -667,40 +671,89 @@ def steady_map(A_values, dtau_values, *, processes=None, tol=1e-8, **params):
 # dynamic regime (Sec. 4.3.2, Fig. 7)
 # --------------------------------------------------------------------------------------------
 #
-# Method of lines on the material collocation grid s_k = (R_k/A)^2 of :func:`cheb`.
-# State (differential): ln q_k (k < N), ln gamma_r, ln gamma_theta, ln gamma_z (all nodes), with
-# q = u^2 l/L = r^2 e^zeta/(A^2 s), i.e. pi A^2 q(s) is the volume of the material cylinder of
-# reference radius R per unit reference length.  The integrated mass balance
-# (eqn integrated-balance-mass-tube), v = p_r + (xi_f - zeta_dot) r/2, gives zeta_dot-free
+# Method of lines on the material collocation grid s_k = (R_k/A)^2 of :func:`cheb`, with
+# q = u^2 l/L = r^2 e^zeta/(A^2 s): pi A^2 s q(s) is the water (= tissue) volume inside the
+# material radius R per unit reference length.  The integrated mass balance
+# (eqn integrated-balance-mass-tube), v = p_r + (xi_f - zeta_dot) r/2, gives the zeta_dot-free
 #
 #     dq/dt = e^zeta u (4 p_s / (A^2 r') + xi_f u),      r' = dr/dR = u + 2 s u_s,
 #
-# regular at the axis.  Algebraic: ln q_N and zeta, from t_r(a) = p_a (eqns ptrB, fluxB2) and
-# the free end caps (eqn tzintegral); they are eliminated inside the right-hand side by a 2x2
-# Newton solve, so the semi-discrete system is an ODE integrated by scipy's BDF (implicit,
-# adaptive).  The pressure follows from equilibrium, p = t_r - T_r with
-# T_r(s) = -int_s^1 r' (t_theta - t_r)/(2 s u) ds, where at s = 0 the removable singularity
-# (t_theta - t_r)/s is replaced by its limit d(t_theta - t_r)/ds (series at the axis; with
-# gamma_r = gamma_theta on the axis, t_theta = t_r there).
-# The radial growth law is gdot_r/g_r = (alpha_r^2 - alpha*^2)_+ / (2 tau_r) (the paper's closed
-# system omits the factor 1/(2 tau_r); docs/theory/errata.rst).
+# regular at the axis.  The pressure follows from equilibrium, p = t_r - T_r with
+# T_r(s) = -int_s^1 r' (t_theta - t_r)/(2 s u) ds (traction-free surface), where at s = 0 the
+# removable singularity (t_theta - t_r)/s is replaced by its limit d(t_theta - t_r)/ds (with
+# gamma_r = gamma_theta on the axis, t_theta = t_r there).  The radial growth law is
+# gdot_r/g_r = (alpha_r^2 - alpha*^2)_+ / (2 tau_r) (the paper's closed system omits the
+# factor 1/(2 tau_r); docs/theory/errata.rst).
+#
+# method="rodas4" (default): the index-1 DAE M y' = f(y) of :mod:`continuum._cylinder_kernels`
+# (differential q_k, gamma_r, gamma_theta, gamma_z; algebraic l/L = e^zeta for the end caps and,
+# with boundary="strong", q_N for t_r(1) = p_a) on cellnet's compiled Rodas4 loop with the
+# exact dense Jacobian.  method="nested" (or "BDF"/"Radau"): the former path, ln q_N and zeta
+# eliminated by a nested Newton inside the right-hand side of an ODE for scipy's solve_ivp.
 
 
 @dataclasses.dataclass
 class DynamicCylinder:
-    """Time-dependent stem.  Arrays are time-first ``(n_t, n_R)``; nondimensional units.
+    """Time-dependent stem (:meth:`Cylinder.simulate`). Nondimensional units (module docstring:
+    lengths ``L_h``, time ``tau0``, stresses ``mu``).
+
+    Profiles are time-first arrays ``(n_t, N + 1)`` on the collocation nodes, ordered from the
+    axis (``R[0] = 0``) to the surface (``R[-1] = A``); they are the values of a polynomial of
+    degree ``N`` in ``s = (R/A)^2``, to be interpolated in ``s`` (not in ``R``): with
+    ``c = chebyshev_coefficients(profile[i])``, ``numpy.polynomial.chebyshev.chebval(2 (R/A)^2
+    - 1, c)`` is the profile at any ``R`` in ``[0, A]``.
 
     Attributes
     ----------
-    t : (n_t,) times (``tau0``).
-    R : (n_R,) material (reference) radii of the collocation nodes, axis to surface (``L_h``).
-    r, p, t_r, t_theta, t_z, T_z : current radius, turgor, partial and total axial stress.
-    alpha_r, alpha_theta, alpha_z, gamma_r, gamma_theta, gamma_z : elastic and growth stretches.
-    a, zeta, zeta_dot : surface radius, ``ln(l/L)``, relative elongation rate, each (n_t,).
-    mean_pressure, central_pressure : (n_t,).
-    water : (n_t,) water (= tissue) volume per unit reference length, ``pi a^2 l/L``.
-    influx : (n_t,) water inflow rate through the surface per unit reference length.
-    stats : dict (solver statistics, grid size).
+    t : (n_t,)
+        Output times (``tau0``).
+    R : (N + 1,)
+        Material (reference) radii of the nodes, axis to surface (``L_h``).
+    r : (n_t, N + 1)
+        Current radii of the material points (``L_h``).
+    p : (n_t, N + 1)
+        Turgor pressure (``mu``).
+    t_r, t_theta, t_z : (n_t, N + 1)
+        Partial (solid) Cauchy stresses (``mu``).
+    T_r, T_theta, T_z : (n_t, N + 1)
+        Total stresses ``t_i - p`` (``mu``); ``T_r(A) = 0`` (traction-free surface).
+    alpha_r, alpha_theta, alpha_z, gamma_r, gamma_theta, gamma_z : (n_t, N + 1)
+        Elastic and growth stretches (``r' = alpha_r gamma_r``, ``r/R = alpha_theta
+        gamma_theta``, ``l/L = alpha_z gamma_z``).
+    a : (n_t,)
+        Surface radius ``r(A)`` (``L_h``).
+    zeta, zeta_dot : (n_t,)
+        ``ln(l/L)`` and the relative elongation rate ``d zeta/dt`` (``1/tau0``).
+    mean_pressure, central_pressure : (n_t,)
+        Turgor averaged over the current cross-section, and on the axis (``mu``).
+    water : (n_t,)
+        Water (= tissue) volume per unit reference length, ``pi a^2 l/L`` (``L_h^2``).
+    influx : (n_t,)
+        Water inflow rate per unit reference length (``L_h^2/tau0``): the surface Darcy flux
+        plus the bulk source ``xi_f`` times the water.
+    exchanged : (n_t,)
+        Water taken up since ``t[0]`` (``L_h^2``): ``method="rodas4"``, the loop's ledger (the
+        inflow integrated by the same Rosenbrock stages as the state); the former path,
+        Simpson's rule on the output times.
+    axial_force : (n_t,)
+        Axial force on a cross-section, ``2 pi int_0^a T_z r dr`` (``mu L_h^2``); zero by the
+        free end caps (the residual of that constraint).
+    surface_pressure : (n_t,)
+        ``p`` at the surface node (``mu``); ``p_a`` up to the discretisation error with the weak
+        boundary (``boundary="weak"``), to round-off with the strong one.
+    M_z, M_z0 : (n_t,)
+        Apparent axial modulus of the state (its instantaneous response to an incompressible
+        axial stretch, water trapped; the corrected incremental moduli of the steady stem's
+        :attr:`SteadyCylinder.M_z`) and its unstressed value ``3 pi mu a^2`` (``mu L_h^2``).
+    stats : dict
+        Solver statistics: ``N``, ``method``, ``boundary``, step and evaluation counts,
+        ``water_balance_error`` (largest over the outputs of ``(W - W(0) - exchanged)/(W(0)
+        + |exchanged|)``, :func:`cellnet.numerics.integrate.water_balance`),
+        ``axial_force_error`` (largest ``|axial_force|/(pi a^2 max|T_z|)``) and
+        ``surface_pressure_error`` (largest ``|p(a) - p_a|``).
+
+    Properties ``delta_T_z`` (``T_z(A) - T_z(0)`` over time) and the method
+    :meth:`water_balance_error`.
     """
 
     t: np.ndarray
@@ -724,18 +777,36 @@ class DynamicCylinder:
     central_pressure: np.ndarray
     water: np.ndarray
     influx: np.ndarray
+    T_r: np.ndarray
+    T_theta: np.ndarray
+    exchanged: np.ndarray
+    axial_force: np.ndarray
+    surface_pressure: np.ndarray
+    M_z: np.ndarray
+    M_z0: np.ndarray
     stats: dict
 
-    def water_balance_error(self):
-        """Max over time of ``|W(t) - W(0) - int_0^t influx|`` relative to ``W(0)``.
+    @property
+    def delta_T_z(self):
+        """``T_z(A) - T_z(0)`` at each output time (``mu``), (n_t,)."""
+        return self.T_z[:, -1] - self.T_z[:, 0]
 
-        The time integral uses Simpson's rule on the output times (use a fine ``t_eval``).
-        The surface inflow is computed from the pressure gradient at the surface node, where the
-        volume equation is not collocated, so this measures the spatial discretisation error.
+    def water_balance_error(self):
+        """Largest over the output times of ``|W(t) - W(t0) - exchanged(t)| / (W(t0) +
+        |exchanged(t)|)`` (:func:`cellnet.numerics.integrate.water_balance`).
+
+        With ``method="rodas4"`` and the weak boundary this is round-off (the water is a
+        differential unknown that changes by exactly the ledger's inflow); with the strong
+        boundary it is the spatial discretisation error of the surface flux; on the former
+        path it also holds the error of Simpson's rule on the output times.
         """
-        from scipy.integrate import cumulative_simpson
-        flow = cumulative_simpson(self.influx, x=self.t, initial=0.0)
-        return float(np.max(np.abs(self.water - self.water[0] - flow)) / self.water[0])
+        from cellnet.numerics.integrate import water_balance
+
+        if self.t.size == 0:
+            return 0.0
+        errs = [abs(water_balance(self.water[0], w, q)[0])
+                for w, q in zip(self.water, self.exchanged)]
+        return float(max(errs))
 
 
 #: Largest number of Chebyshev intervals :meth:`Cylinder.simulate` accepts (see its ``N``).
@@ -843,49 +914,59 @@ class _DynamicModel:
         return np.concatenate([dq[: self.N], dg])
 
 
-def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
-              method="BDF", progress=None, callbacks=None):
-    from scipy.integrate import solve_ivp
-
-    from cellnet.numerics import trackers
-
-    from continuum.rod import Progress
-
-    report = Progress(progress)
-    callbacks = trackers.checked_callbacks(callbacks)
-    N = _v.integer("N", N, minimum=4)
-    if N > MAX_DYNAMIC_N:
-        raise ValueError(
-            f"N must be <= {MAX_DYNAMIC_N} for Cylinder.simulate, got {N}: the right-hand "
-            "side solves the two algebraic constraints (surface stress, free end caps) by a "
-            "nested Newton at every call and the implicit integrator differentiates it "
-            "numerically, so from N = 20 on the runs drift to wrong states (large water-"
-            "balance errors) or the dense numerical Jacobian stalls (N = 100 ran past 60 s); "
-            f"N = 12 is converged for the paper's runs")
-    t0, t1 = _v.time_span(t_span)
-    t_eval = _v.output_times(t_eval, t0, t1, default=201)
-    rtol = _v.in_range("rtol", rtol, 1e-13, 1.0)
-    atol = _positive("atol", atol)
-    _v.choice("method", method, ("BDF", "Radau"))
-    m = _DynamicModel(cyl, N)
-    s = m.s
+def _initial_nodes(cyl, s, initial):
+    """``(u, alpha_z)`` at the nodes ``s`` of the initial state (``l/L = 1``,
+    ``gamma_r = gamma_theta = 1``, ``gamma_z = 1/alpha_z``)."""
     if isinstance(initial, SteadyCylinder):
         st = initial
-    elif initial == "steady":
+    elif isinstance(initial, str) and initial == "steady":
         st = Cylinder(cyl.A, cyl.dtau, **cyl.params).steady()
-    elif initial == "uniform":
+    elif isinstance(initial, str) and initial == "uniform":
         st = None
     else:
-        raise ValueError("initial must be 'steady', 'uniform' or a SteadyCylinder")
+        raise ValueError(f"initial must be 'steady', 'uniform' or a SteadyCylinder, got "
+                         f"{initial!r}")
     if st is not None:
-        u = _C.chebval(2 * s - 1, chebyshev_coefficients(st.nodes_u))
         if abs(st.A - cyl.A) > 1e-12 * cyl.A:
-            raise ValueError("initial: the steady state must have the same radius A")
+            raise ValueError(f"initial: the steady state must have the same radius A "
+                             f"({st.A} != {cyl.A})")
+        u = _C.chebval(2 * s - 1, chebyshev_coefficients(st.nodes_u))
         az = np.sqrt(st.params["alpha_star"] ** 2 + 2.0 * (1.0 + st.dtau * s) * st.zeta_dot)
     else:   # uniform isotropic swelling, growth stretches chosen so alpha_z = alpha_r
         e0 = cyl.p_a / (2.0 * cyl.mu + 3.0 * cyl.lam)
-        u = np.full(N + 1, 1.0 + e0)
-        az = np.full(N + 1, 1.0 + e0)
+        u = np.full(s.size, 1.0 + e0)
+        az = np.full(s.size, 1.0 + e0)
+    return u, az
+
+
+#: Largest ``N`` of the former path (``method="nested"``); the default path has no limit.
+MAX_NESTED_N = MAX_DYNAMIC_N
+
+#: The methods of :meth:`Cylinder.simulate`: the DAE on the Rodas4 loop, and the former
+#: nested path (``"nested"`` is ``"BDF"``).
+DYNAMIC_METHODS = ("rodas4", "nested", "BDF", "Radau")
+BOUNDARIES = ("weak", "strong")
+
+
+def _simulate_nested(cyl, t0, t1, t_eval, *, N, rtol, atol, initial, method, report,
+                     callbacks):
+    """The former path: the algebraic unknowns eliminated by a nested Newton inside the
+    right-hand side of an ODE integrated by scipy's ``solve_ivp`` (``method``)."""
+    from scipy.integrate import solve_ivp
+
+    if N > MAX_NESTED_N:
+        raise ValueError(
+            f"N must be <= {MAX_NESTED_N} with method={method!r} (the former nested path), got "
+            f"{N}: its right-hand side solves the two algebraic constraints (surface stress, "
+            "free end caps) by a nested Newton at every call and the implicit integrator "
+            "differentiates it numerically, so from N = 20 on the runs drift to wrong states "
+            "(large water-balance errors) or the dense numerical Jacobian stalls; "
+            "method='rodas4' (the default) takes any N")
+    if method == "nested":
+        method = "BDF"
+    m = _DynamicModel(cyl, N)
+    s = m.s
+    u, az = _initial_nodes(cyl, s, initial)
     lq0 = 2.0 * np.log(u)                    # zeta(0) = 0
     lg0 = np.concatenate([np.zeros(N + 1), np.zeros(N + 1), -np.log(az)])
     m.z_last = np.array([lq0[-1], 0.0])
@@ -897,11 +978,9 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
     if sol.status < 0:
         raise RuntimeError(f"dynamic cylinder: integration failed: {sol.message}")
     nt = sol.t.size
-    out = {k: np.empty((nt, N + 1)) for k in ("r", "p", "t_r", "t_theta", "t_z", "T_z",
-                                              "alpha_r", "alpha_theta", "alpha_z", "gamma_r",
-                                              "gamma_theta", "gamma_z")}
-    sc = {k: np.empty(nt) for k in ("a", "zeta", "zeta_dot", "mean_pressure",
-                                    "central_pressure", "water", "influx")}
+    out = {k: np.empty((nt, N + 1)) for k in _PROFILES}
+    sc = {k: np.empty(nt) for k in _SCALARS}
+    sc["exchanged"][:] = np.nan   # filled at the end (Simpson's rule on the marching grid)
     A = cyl.A
     Rn = A * np.sqrt(s)
     m.z_last = np.array([lq0[-1], 0.0])     # follow the algebraic branch from t0
@@ -949,6 +1028,8 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
         out["p"][i] = f["p"]
         out["t_r"][i], out["t_theta"][i], out["t_z"][i] = f["tr"], f["tt"], f["tz"]
         out["T_z"][i] = f["tz"] - f["p"]
+        out["T_r"][i] = f["tr"] - f["p"]
+        out["T_theta"][i] = f["tt"] - f["p"]
         out["alpha_r"][i], out["alpha_theta"][i], out["alpha_z"][i] = f["ar"], f["at"], f["az"]
         out["gamma_r"][i], out["gamma_theta"][i], out["gamma_z"][i] = np.exp(lg)
         a = A * u[-1]
@@ -959,12 +1040,15 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
         sc["mean_pressure"][i] = (m.w @ (f["p"] * u * f["rp"])) * A * A / (a * a)
         sc["water"][i] = np.pi * A * A * np.exp(lq[-1])
         sc["influx"][i] = np.pi * A * A * np.exp(lq[-1]) * dq[-1]
+        sc["axial_force"][i] = np.pi * A * A * (m.w @ ((f["tz"] - f["p"]) * u * f["rp"]))
+        sc["surface_pressure"][i] = f["p"][-1]
+        sc["M_z"][i], sc["M_z0"][i] = _apparent_modulus(m.w, A, u, f["rp"], f["ar"], f["at"],
+                                                        f["az"], cyl.mu, cyl.lam)
         fine.append((sol.t[i], sc["water"][i], sc["influx"][i]))
         report(sol.t[i])
         _notify_output(callbacks, sol, i, Rn, out, sc, N)
-    if sol.status == 0:
-        report(t1)
-    stats = dict(N=N, nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_unknowns=ny,
+    stats = dict(N=N, method=f"nested Newton in the right-hand side, scipy {method}",
+                 boundary="strong", p_a=cyl.p_a, nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_unknowns=ny,
                  message=sol.message)
     result = DynamicCylinder(t=sol.t, R=Rn, stats=stats, **out, **sc)
     # Report, never hide: the nested algebraic solves can drift to a wrong state at large N,
@@ -977,13 +1061,17 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
         inflow = cumulative_simpson(fine[:, 2], x=fine[:, 0], initial=0.0)
         balance = float(np.max(np.abs(fine[:, 1] - fine[0, 1] - inflow)) / fine[0, 1])
         stats["water_balance_error"] = balance
+        result.exchanged[:] = np.interp(result.t, fine[:, 0], inflow)
         if not np.isfinite(balance) or balance > 1e-3:
             import warnings
 
             warnings.warn(f"Cylinder.simulate: water balance off by {balance:.3g} (relative) "
                           f"with N={N}; the run is not trustworthy (the nested algebraic "
                           "solves drifted, seen for N >= 20: use a smaller N)", RuntimeWarning,
-                          stacklevel=3)
+                          stacklevel=4)
+    _balance_stats(result)
+    if sol.status == 0:
+        report(t1)
     return result
 
 
@@ -998,7 +1086,7 @@ def _notify_output(callbacks, sol, i, R, out, sc, N):
              **{k: v[i] for k, v in sc.items()}}
     exc = trackers.notify(callbacks, float(sol.t[i]), state)
     if exc is not None:
-        stats = dict(N=N, nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu,
+        stats = dict(N=N, method="nested", nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu,
                      message="stopped by a callback")
         partial = DynamicCylinder(t=sol.t[:i + 1], R=R, stats=stats,
                                   **{k: v[:i + 1] for k, v in out.items()},
@@ -1006,51 +1094,346 @@ def _notify_output(callbacks, sol, i, R, out, sc, N):
         raise trackers.stopped(exc, float(sol.t[i]), partial) from exc
 
 
+_PROFILES = ("r", "p", "t_r", "t_theta", "t_z", "T_r", "T_theta", "T_z", "alpha_r",
+             "alpha_theta", "alpha_z", "gamma_r", "gamma_theta", "gamma_z")
+_SCALARS = ("a", "zeta", "zeta_dot", "mean_pressure", "central_pressure", "water", "influx",
+            "exchanged", "axial_force", "surface_pressure", "M_z", "M_z0")
+
+
+def _apparent_modulus(w, A, u, rp, ar, at, az, mu, lam):
+    """``(M_z, 3 pi mu a^2)`` of a state on the collocation nodes (``r dr = A^2 u r' ds/2``;
+    see the module docstring: the free end caps make the geometric term vanish)."""
+    Tr_, Tt_, Tz_ = incremental_moduli(ar, at, az, mu, lam)
+    M_z = 2.0 * np.pi * 0.5 * A * A * (w @ ((Tz_ - 0.5 * (Tr_ + Tt_)) * u * rp))
+    a = A * u[-1]
+    return float(M_z), float(3.0 * np.pi * mu * a * a)
+
+
+def _balance_stats(result):
+    """The water, axial-force and surface-pressure checks of a run into its ``stats``."""
+    from cellnet.numerics.integrate import WATER_BALANCE_DEFINITION
+
+    st = result.stats
+    if result.t.size == 0:
+        return
+    if np.all(np.isfinite(result.exchanged)):
+        st.setdefault("water_balance_error", result.water_balance_error())
+        st.setdefault("water_balance_definition", WATER_BALANCE_DEFINITION + ", largest over "
+                      "the output times")
+    scale = np.pi * result.a ** 2 * np.max(np.abs(result.T_z), axis=1)
+    st["axial_force_error"] = float(np.max(np.abs(result.axial_force) / scale))
+    p_a = st.get("p_a")
+    if p_a is not None:
+        st["surface_pressure_error"] = float(np.max(np.abs(result.surface_pressure - p_a)))
+
+
+class _StemDAE:
+    """The stem's DAE on ``N`` Chebyshev intervals (:mod:`continuum._cylinder_kernels`):
+    operators, parameters, the mass matrix, the consistent algebraic state and the outputs."""
+
+    def __init__(self, cyl, N, boundary):
+        from . import _cylinder_kernels as CK
+
+        self.K = CK
+        self.cyl, self.N, self.n1 = cyl, N, N + 1
+        s, D, w, Itail, _ = cheb(N)
+        Qm = np.zeros((N + 1, N + 1))
+        Qm[0] = D[0]                       # (t_theta - t_r)/s at the axis: its s-derivative
+        Qm[np.arange(1, N + 1), np.arange(1, N + 1)] = 1.0 / s[1:]
+        tz = 1.0 + cyl.dtau * s
+        inv2tau = np.zeros((3, N + 1))
+        for i, rel in enumerate((cyl.tau_r, cyl.tau_theta, 1.0)):
+            if np.isfinite(rel):
+                inv2tau[i] = 1.0 / (2.0 * rel * tz)
+        strong = boundary == "strong"
+        P = np.zeros(CK.N_P)
+        P[[CK.P_A, CK.P_PA, CK.P_MU, CK.P_LAM, CK.P_ASTAR, CK.P_XI, CK.P_STRONG]] = (
+            cyl.A, cyl.p_a, cyl.mu, cyl.lam, cyl.alpha_star, cyl.xi_f, float(strong))
+        self.ops = tuple(np.ascontiguousarray(a, dtype=float)
+                         for a in (s, D, w, Itail, Qm, inv2tau)) + (P,)
+        self.s, self.w = s, w
+        self.n = 4 * (N + 1) + 2
+        self.iE = 4 * (N + 1)
+        self.alg = np.array([self.iE] + ([N] if strong else []))
+        self.diff = np.setdiff1d(np.arange(self.n), self.alg)
+        self.mass = np.ones(self.n)
+        self.mass[self.alg] = 0.0
+
+    def state(self, u, az):
+        """The state with ``l/L = 1``, ``gamma_r = gamma_theta = 1``, ``gamma_z = 1/alpha_z``."""
+        n1 = self.n1
+        y = np.empty(self.n)
+        y[:n1] = u * u
+        y[n1:3 * n1] = 1.0
+        y[3 * n1:4 * n1] = 1.0 / az
+        y[self.iE] = 1.0
+        y[self.iE + 1] = 1.0
+        return y
+
+    def rhs(self, y):
+        f = np.empty(self.n)
+        F = np.empty((self.K.N_F, self.n1))
+        flux = self.K.cylinder_rhs(y, *self.ops, F, f)
+        return f, flux, F
+
+    def consistent(self, y, t, where):
+        """Put ``y``'s algebraic unknowns on the constraints (Newton, in place); returns
+        ``(f, inflow, fields, Jacobian)`` there (the Jacobian at the state before)."""
+        f, _, Jm, _, _ = self.K.cylinder_rhs_jacobian(y, *self.ops)
+        a = self.alg
+        Jaa = Jm[np.ix_(a, a)]
+        if not (np.all(np.isfinite(Jaa)) and abs(np.linalg.det(Jaa)) > 0):
+            raise _integration_error(f"Cylinder.simulate: {where} at t={t:.6g}: the "
+                                     "algebraic Jacobian (end caps, surface) is singular or "
+                                     "not finite")
+        y0 = y.copy()
+        step = np.inf
+        for _ in range(25):
+            r = f[a]
+            if not np.all(np.isfinite(r)):
+                break
+            dy = np.linalg.solve(Jaa, r)
+            y[a] -= dy
+            f, flux, F = self.rhs(y)
+            step = np.max(np.abs(dy) / np.maximum(np.abs(y[a]), 1e-300))
+            if step < 4e-16:
+                break
+        r = f[a]
+        # converged: Newton's last step at round-off (the residual itself sits at the
+        # round-off of the collocation derivatives inside it, growing with N)
+        scale = np.max(np.abs(F[self.K.F_TZ] - F[self.K.F_P])) + abs(self.cyl.p_a)
+        if not (np.all(np.isfinite(r)) and step < 1e-12 and np.all(y[a] > 0)
+                and np.max(np.abs(r)) < 1e-8 * max(scale, 1e-300)):
+            y[:] = y0
+            raise _integration_error(f"Cylinder.simulate: {where} at t={t:.6g}: Newton on "
+                                     f"the algebraic constraints did not converge (residual "
+                                     f"{np.max(np.abs(r)):.3g}, last relative step "
+                                     f"{step:.3g})")
+        return f, flux, F, Jm
+
+    def row(self, y, t, exchanged, where):
+        """The output row at the state ``y`` (algebraic unknowns polished on a copy)."""
+        K, cyl, n1 = self.K, self.cyl, self.n1
+        z = y.copy()
+        f, flux, F, Jm = self.consistent(z, t, where)
+        a, d = self.alg, self.diff
+        # d(y_a)/dt from the constraints along the flow: J_aa y_a' + J_ad f_d = 0
+        ya_dot = -np.linalg.solve(Jm[np.ix_(a, a)], Jm[np.ix_(a, d)] @ f[d])
+        A = cyl.A
+        u, rp, p = F[K.F_U], F[K.F_RP], F[K.F_P]
+        E = z[self.iE]
+        prof = dict(r=A * np.sqrt(self.s) * u, p=p.copy(), t_r=F[K.F_TR].copy(),
+                    t_theta=F[K.F_TT].copy(), t_z=F[K.F_TZ].copy(), T_r=F[K.F_TRT].copy(),
+                    T_theta=F[K.F_TT] - p, T_z=F[K.F_TZ] - p, alpha_r=F[K.F_AR].copy(),
+                    alpha_theta=F[K.F_AT].copy(), alpha_z=F[K.F_AZ].copy(),
+                    gamma_r=z[n1:2 * n1].copy(), gamma_theta=z[2 * n1:3 * n1].copy(),
+                    gamma_z=z[3 * n1:4 * n1].copy())
+        a_s = A * u[-1]
+        sc = dict(a=a_s, zeta=float(np.log(E)), zeta_dot=float(ya_dot[0] / E),
+                  mean_pressure=float(self.w @ (p * u * rp) * A * A / (a_s * a_s)),
+                  central_pressure=float(p[0]), water=float(np.pi * A * A * z[self.N]),
+                  influx=float(flux), exchanged=float(exchanged),
+                  axial_force=float(np.pi * A * A * f[self.iE]),
+                  surface_pressure=float(p[-1]))
+        sc["M_z"], sc["M_z0"] = _apparent_modulus(self.w, A, u, rp, prof["alpha_r"],
+                                                  prof["alpha_theta"], prof["alpha_z"],
+                                                  cyl.mu, cyl.lam)
+        return prof, sc
+
+
+def _integration_error(message, partial=None):
+    from cellnet.numerics.errors import IntegrationError
+
+    return IntegrationError(message, partial=partial)
+
+
+_LOOP_STATUS = {2: "the step size fell below its floor (the stage matrix kept failing or the "
+                   "error test could not be met)",
+                3: "the step budget max_steps was spent",
+                5: "the state left the finite floats"}
+
+
+def _simulate_rodas(cyl, t0, t1, t_eval, *, N, rtol, atol, initial, boundary, fixed_step,
+                    max_steps, report, callbacks):
+    """The index-1 DAE on cellnet's compiled Rodas4 loop (see :meth:`Cylinder.simulate`)."""
+    from cellnet.numerics import _kernels as RK
+    from cellnet.numerics import trackers
+    from cellnet.numerics.integrate import COUNTER_NAMES, initial_step
+
+    from . import _cylinder_kernels as CK
+
+    dae = _StemDAE(cyl, N, boundary)
+    y = dae.state(*_initial_nodes(cyl, dae.s, initial))
+    dae.consistent(y, t0, "consistent initial state")
+    nv = dae.n // 2
+    V, G, fV, fG = (np.empty(nv) for _ in range(4))
+    CK.split(y, V, G)
+    f, _, _ = dae.rhs(y)
+    CK.split(f, fV, fG)
+    span = t1 - t0
+    h = float(fixed_step) if fixed_step else initial_step(V, G, fV, fG, rtol, atol, span)
+    h_min = min(1e-13 * max(span, abs(t1)), 0.5 * h)
+    counters = np.zeros(RK.N_COUNTERS)
+    nt = t_eval.size
+    R = cyl.A * np.sqrt(dae.s)
+    out = {k: np.full((nt, N + 1), np.nan) for k in _PROFILES}
+    sc = {k: np.full(nt, np.nan) for k in _SCALARS}
+    stats = dict(N=N, method=f"Rodas4 (cellnet's compiled loop), index-1 DAE, {boundary} "
+                 "surface condition, exact dense Jacobian", boundary=boundary, p_a=cyl.p_a,
+                 n_unknowns=dae.n, rtol=rtol, atol=atol)
+
+    def result(k, message):
+        st = dict(stats, message=message)
+        st.update({name: int(counters[i]) for i, name in enumerate(COUNTER_NAMES)})
+        res = DynamicCylinder(t=t_eval[:k].copy(), R=R, stats=st,
+                              **{name: v[:k] for name, v in out.items()},
+                              **{name: v[:k] for name, v in sc.items()})
+        _balance_stats(res)
+        return res
+
+    t = t0
+    report(t0)
+    for i, te in enumerate(t_eval):
+        if te > t:
+            status, t, h = CK.cylinder_integrate(
+                V, G, *dae.ops, dae.mass, t, float(te), h, rtol, atol, h_min,
+                max_steps - int(counters[RK.C_STEPS]), counters, RK.RODAS_A, RK.RODAS_C,
+                RK.RODAS_M, RK.RODAS_GAMMA, float(fixed_step or 0.0))
+            if status != RK.STATUS_DONE:
+                why = _LOOP_STATUS.get(status, f"loop status {status}")
+                raise _integration_error(
+                    f"Cylinder.simulate: stopped at t={t:.6g} before the output time "
+                    f"{te:.6g}: {why} (N={N}, rtol={rtol:g})", partial=result(i, why))
+        CK.join(V, G, y)
+        prof, row = dae.row(y, float(te), counters[RK.C_EXCHANGED], "output")
+        for k, v in prof.items():
+            out[k][i] = v
+        for k, v in row.items():
+            sc[k][i] = v
+        report(float(te))
+        if callbacks:
+            state = {"kind": "output", **prof, **row}
+            exc = trackers.notify(callbacks, float(te), state)
+            if exc is not None:
+                raise trackers.stopped(exc, float(te), result(i + 1, "stopped by a callback")
+                                       ) from exc
+    res = result(nt, "reached the end of t_span")
+    report(t1)
+    return res
+
+
+def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
+              method="rodas4", boundary="weak", fixed_step=None, max_steps=1_000_000,
+              progress=None, callbacks=None):
+    from cellnet.numerics import trackers
+
+    from continuum.rod import Progress
+
+    report = Progress(progress)
+    callbacks = trackers.checked_callbacks(callbacks)
+    N = _v.integer("N", N, minimum=4)
+    t0, t1 = _v.time_span(t_span)
+    t_eval = _v.output_times(t_eval, t0, t1, default=201)
+    rtol = _v.in_range("rtol", rtol, 1e-13, 1.0)
+    atol = _positive("atol", atol)
+    _v.choice("method", method, DYNAMIC_METHODS)
+    _v.choice("boundary", boundary, BOUNDARIES)
+    max_steps = _v.integer("max_steps", max_steps, minimum=1)
+    if fixed_step is not None:
+        fixed_step = _positive("fixed_step", fixed_step)
+    if method == "rodas4":
+        return _simulate_rodas(cyl, t0, t1, t_eval, N=N, rtol=rtol, atol=atol, initial=initial,
+                               boundary=boundary, fixed_step=fixed_step, max_steps=max_steps,
+                               report=report, callbacks=callbacks)
+    if fixed_step is not None:
+        raise ValueError(f"fixed_step: only with method='rodas4', not {method!r}")
+    return _simulate_nested(cyl, t0, t1, t_eval, N=N, rtol=rtol, atol=atol, initial=initial,
+                            method=method, report=report, callbacks=callbacks)
+
+
 def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="steady",
-                  method="BDF", progress=None, callbacks=None):
+                  method="rodas4", boundary="weak", fixed_step=None, max_steps=1_000_000,
+                  progress=None, callbacks=None):
     """Dynamic regime (Sec. 4.3.2, Fig. 7): radial, hoop and axial growth.
+
+    The method of lines on the material Chebyshev grid ``s = (R/A)^2`` gives an index-1
+    differential-algebraic system: differential the water content ``q = u^2 l/L`` and the three
+    growth stretches at every node, algebraic the axial stretch ``l/L`` (free end caps) and,
+    with ``boundary="strong"``, the surface water (``t_r(a) = p_a``). It is integrated by
+    cellnet's compiled adaptive Rodas4 loop (L-stable, order 4, embedded order 3 for the error
+    control) with the singular mass matrix and the exact dense Jacobian; no Newton iteration
+    sits inside a step. Newton on the algebraic unknowns gives the consistent initial state
+    and puts every output exactly on the constraints (:doc:`/theory/cylinder`).
 
     Parameters
     ----------
     t_span : (t0, t1)
         Time interval (``tau0``).
     N : int
-        Chebyshev intervals of the material grid ``s = (R/A)^2`` (spectral convergence).
-        ``4 <= N <= 19`` (``MAX_DYNAMIC_N``); a larger ``N`` is refused with the reason: the
-        nested algebraic solves inside the implicit right-hand side become unreliable from
-        ``N = 20`` on (wrong end states, large water-balance errors) and the numerical
-        Jacobian of that right-hand side stalls at larger ``N``. The default 12 is converged
-        for the Fig. 7 runs.
+        Chebyshev intervals of the material grid (``N + 1`` nodes, spectral convergence),
+        ``>= 4``; limited only by memory and time (the Jacobian is dense: ``(4 N + 6)^2``
+        entries, one LU of that size per step). The default 12 is converged to ~1e-9 for the
+        Fig. 7 runs (:doc:`/theory/cylinder` has the convergence study).
     t_eval : array_like, optional
-        Output times (default: 201 uniform times). The post-processing follows the algebraic
-        branch through the dense output between them, so coarse output times are safe.
+        Output times in ``t_span`` (default: 201 uniform times). The loop steps to each
+        output time exactly (no interpolation), so outputs cap the step size.
     rtol, atol : float
-        Tolerances of the implicit BDF integrator (scipy ``solve_ivp``) on the log-variables.
+        Tolerances of the error control (max norm of the scaled embedded error estimate, on
+        every unknown: water contents, growth stretches, ``l/L``).
     initial : 'steady' | 'uniform' | SteadyCylinder
         Initial state: the steady solution at radius ``A`` (default; ``l/L = 1``,
         ``gamma_r = gamma_theta = 1``), or a uniform isotropic swelling (not in equilibrium
         with the growth law: a transient).
-    method : str
-        ``solve_ivp`` implicit method (``"BDF"`` or ``"Radau"``).
+    method : {"rodas4", "nested", "BDF", "Radau"}
+        ``"rodas4"`` (default): the DAE above. ``"nested"`` (= ``"BDF"``) or ``"Radau"``: the
+        former path kept for comparison, an ODE for scipy's ``solve_ivp`` whose right-hand
+        side solves the two constraints by a nested Newton, with a numerical Jacobian;
+        ``N <= 19`` there (from 20 on it drifts to wrong states), the surface condition
+        strong, and its water balance only as good as its quadrature (~1e-4).
+    boundary : {"weak", "strong"}
+        How ``method="rodas4"`` imposes the surface turgor ``p(a) = p_a``. ``"weak"``
+        (default): every node keeps its water balance and ``p_a`` enters the surface node's
+        Darcy flux in place of the surface pressure, so the stem's water changes by exactly
+        the surface inflow (the water ledger closes to round-off) and ``p(a) - p_a`` is a
+        spatial discretisation error (``stats["surface_pressure_error"]``: 1.6e-12 at the
+        Fig. 7 default ``N = 12``). ``"strong"``: ``t_r(a) = p_a`` is an algebraic row, exact,
+        and the water balance carries the spatial error of the surface flux instead (3e-8 at
+        ``N = 12``). Both converge spectrally to the same solution.
+    fixed_step : float, optional
+        ``method="rodas4"``: steps of this size (``tau0``, the last one of each output
+        interval shortened) without error control, for convergence studies.
+    max_steps : int
+        Budget of accepted steps (``method="rodas4"``).
     progress : callable, optional
         ``progress(t)`` with the simulated time (``tau0``), strictly increasing: ``t0``
-        first, then each output time once the result's row there is computed (the
-        post-processing along the algebraic branch, most of the work: measured 1.07 s of
-        1.31 s for Fig. 7; none during the integration that precedes it), and
+        first, then each output time once the result's row there is computed, and
         ``t_span[1]`` at the end. The result is bit for bit the same as without it.
     callbacks : sequence of callable, optional
-        Trackers (:mod:`cellnet.numerics.trackers`), each called as ``cb(t, state)`` at every output
-        time once its row is computed (``state``: ``kind = "output"``, the profiles ``r, p,
-        t_r, ...`` and scalars ``a, zeta, zeta_dot, ...`` there); no pauses. A callback that
-        raises stops the run: :class:`cellnet.IntegrationError` with the rows so far.
+        Trackers (:mod:`cellnet.numerics.trackers`), each called as ``cb(t, state)`` at every
+        output time once its row is computed (``state``: ``kind = "output"``, the profiles
+        ``r, p, t_r, ...`` and scalars ``a, zeta, zeta_dot, ...`` there); no pauses. A
+        callback that raises stops the run: :class:`cellnet.IntegrationError` with the rows
+        so far.
 
     Returns
     -------
-    DynamicCylinder (time-first arrays).  The growth times are ``tau_r * tau_z(R)`` and
-    ``tau_theta * tau_z(R)`` (Fig. 7: ``tau_r = tau_theta = 10``); ``inf`` switches off.
+    DynamicCylinder
+        Profiles from the axis to the surface at every output time, ``zeta_dot(t)``, the
+        mean pressure, ``T_z``, the water and its ledger (see its attributes). The growth
+        times are ``tau_r * tau_z(R)`` and ``tau_theta * tau_z(R)`` (Fig. 7:
+        ``tau_r = tau_theta = 10``); ``inf`` switches that growth off.
+
+    Raises
+    ------
+    ValueError
+        A bad argument, named, before any work.
+    cellnet.IntegrationError
+        The loop stopped (step-size collapse, step budget, non-finite state) or the
+        constraints had no solution at an output; ``.partial`` holds the rows before.
     """
     return _simulate(self, t_span, N=N, t_eval=t_eval, rtol=rtol, atol=atol, initial=initial,
-                     method=method, progress=progress, callbacks=callbacks)
+                     method=method, boundary=boundary, fixed_step=fixed_step,
+                     max_steps=max_steps, progress=progress, callbacks=callbacks)
 
 
 Cylinder.simulate = _cyl_simulate

@@ -111,9 +111,10 @@ def test_cylinder_steady_arguments(kwargs, match):
 
 
 def test_cylinder_simulate_refuses_large_N_with_the_reason():
-    # refused at once with the reason: a large N would run past 60 s (scipy's numerical Jacobian)
-    with pytest.raises(ValueError, match=r"N must be <= 19 .*nested Newton"):
-        Cylinder(1.0, 0.5).simulate((0.0, 1.0), N=100)
+    # the former nested path refuses at once with the reason (a large N would run past 60 s
+    # with scipy's numerical Jacobian); the default DAE path takes any N
+    with pytest.raises(ValueError, match=r"N must be <= 19 with method='nested'.*nested Newton"):
+        Cylinder(1.0, 0.5).simulate((0.0, 1.0), N=100, method="nested")
 
 
 @pytest.mark.parametrize("kwargs, match", [

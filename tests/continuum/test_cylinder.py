@@ -158,6 +158,72 @@ def test_validation(kw, match):
         Cylinder(**kw)
 
 
+# ------------------------------------------------------------------------------------------
+# dynamics: the index-1 DAE on the Rodas4 loop
+# ------------------------------------------------------------------------------------------
+
+def _balances_closed(d):
+    """Water ledger and free end caps closed to round-off. The ledger's round-off grows as
+    eps N^4 (the surface row of the stage matrix holds the collocation's second derivative):
+    measured 2e-15 at N = 12, 7e-13 at N = 40."""
+    water = 1e-13 * max(d.stats["N"] / 12.0, 1.0) ** 4
+    assert d.stats["water_balance_error"] < water, d.stats["water_balance_error"]
+    assert d.water_balance_error() == d.stats["water_balance_error"]
+    assert d.stats["axial_force_error"] < 1e-12, d.stats["axial_force_error"]
+    assert np.all(np.isfinite(d.exchanged))
+
+
+@pytest.mark.parametrize("boundary", ["weak", "strong"])
+@pytest.mark.parametrize("xi_f,tau", [(0.0, 10.0), (0.02, 3.0), (0.0, np.inf)])
+def test_dae_jacobian_is_exact(boundary, xi_f, tau):
+    """The compiled Jacobian and inflow gradient against the complex-step derivative of the
+    plain numpy right-hand side, on a state away from equilibrium with every growth active."""
+    from continuum import _cylinder_kernels as K
+    from continuum._cylinder_numpy import rhs_numpy
+    from continuum.cylinder import _StemDAE, _initial_nodes
+
+    cyl = Cylinder(1.5, 2.0, xi_f=xi_f, tau_r=tau, tau_theta=tau, alpha_star=1.01)
+    dae = _StemDAE(cyl, 9, boundary)
+    y = dae.state(*_initial_nodes(cyl, dae.s, "steady"))
+    rng = np.random.default_rng(3)
+    y[:-1] *= 1.0 + 0.02 * rng.random(y.size - 1)
+    f, flux, Jm, dflux, _ = K.cylinder_rhs_jacobian(y, *dae.ops)
+    f2, flux2 = rhs_numpy(y, *dae.ops)
+    assert np.max(np.abs(f - f2)) < 1e-13 and flux == pytest.approx(flux2, rel=1e-14)
+    h = 1e-30
+    Jc = np.empty_like(Jm)
+    gc = np.empty(y.size)
+    for j in range(y.size):
+        yc = y.astype(complex)
+        yc[j] += 1j * h
+        fc, qc = rhs_numpy(yc, *dae.ops)
+        Jc[:, j] = fc.imag / h
+        gc[j] = qc.imag / h
+    # row by row, relative to the row's largest entry (the water rows reach ~N^4 / A^2)
+    row_scale = np.maximum(np.max(np.abs(Jc), axis=1, keepdims=True), 1e-300)
+    assert np.max(np.abs(Jm - Jc) / row_scale) < 1e-11
+    assert np.max(np.abs(dflux - gc)) < 1e-11 * np.max(np.abs(gc))
+    radial_hoop = Jm[dae.n1:3 * dae.n1]
+    assert np.all(radial_hoop == 0.0) if tau == np.inf else np.any(radial_hoop != 0.0)
+
+
+def test_dense_lu_kernel():
+    from continuum import _cylinder_kernels as K
+
+    rng = np.random.default_rng(0)
+    for n in (5, 31, 32, 33, 97):
+        M = rng.standard_normal((n, n))
+        M[0, 0] = 0.0                                  # needs pivoting
+        b = rng.standard_normal(n)
+        LU = M.copy()
+        piv = np.empty(n, np.int64)
+        assert K.lu_factor(LU, piv)
+        x = np.empty(n)
+        K.lu_solve(LU, piv, b, x)
+        assert np.max(np.abs(M @ x - b)) < 1e-12 * np.max(np.abs(M)) * np.max(np.abs(x))
+    assert not K.lu_factor(np.zeros((4, 4)), np.empty(4, np.int64))
+
+
 def test_dynamic_without_radial_growth_converges_to_steady():
     cyl = Cylinder(1.0, 1.0, tau_r=np.inf, tau_theta=np.inf)
     st = cyl.steady(tol=1e-12)
@@ -171,8 +237,24 @@ def test_dynamic_without_radial_growth_converges_to_steady():
     assert np.max(np.abs(d.p[-1] - prof["p"])) < 1e-8
     assert np.max(np.abs(d.r[-1] - prof["r"])) < 1e-8
     assert np.max(np.abs(d.T_z[-1] - prof["T_z"])) < 1e-7   # gamma_z relaxes at rate ~1
-    # water balance: volume change equals the integrated surface inflow
-    assert d.water_balance_error() < 2e-4   # measured 7e-5 and 1.5e-5 (N=12)
+    _balances_closed(d)
+
+
+@pytest.mark.parametrize("N", [12, 16, 40])
+def test_steady_start_with_growth_off_stays_steady(N):
+    """tau_r = tau_theta = inf and the steady state as start: the run stays on it (the former
+    path failed here at N = 12 and 16)."""
+    cyl = Cylinder(1.0, 1.0, tau_r=np.inf, tau_theta=np.inf)
+    st = cyl.steady(tol=1e-13)
+    d = cyl.simulate((0.0, 10.0), N=N, t_eval=np.linspace(0, 10, 11), rtol=1e-9, atol=1e-12)
+    # to the time integration's error (measured: 1.4e-8 at N = 40, 3e-10 at N = 12)
+    np.testing.assert_allclose(d.zeta_dot, st.zeta_dot, rtol=5e-8)
+    np.testing.assert_allclose(d.mean_pressure, st.mean_pressure, rtol=1e-10)
+    np.testing.assert_allclose(d.delta_T_z, st.delta_T_z, rtol=5e-8)
+    np.testing.assert_allclose(d.zeta, st.zeta_dot * d.t, rtol=5e-8, atol=1e-12)
+    np.testing.assert_array_equal(d.gamma_r, 1.0)
+    assert d.stats["surface_pressure_error"] < 1e-10
+    _balances_closed(d)
 
 
 def test_dynamic_with_radial_growth_fig7():
@@ -182,7 +264,10 @@ def test_dynamic_with_radial_growth_fig7():
     assert d.central_pressure[-1] < d.central_pressure[0]
     assert np.all(d.zeta_dot > 0)
     assert np.all(d.gamma_r[-1] >= 1) and np.all(d.gamma_r[-1] > 1.0 + 1e-3)
-    assert d.water_balance_error() < 2e-4   # measured 7e-5 and 1.5e-5 (N=12)
+    assert np.all(np.abs(d.T_r[:, -1]) < 1e-12)          # traction-free surface
+    # the water is the tissue volume pi a^2 l/L
+    np.testing.assert_allclose(d.water, np.pi * d.a ** 2 * np.exp(d.zeta), rtol=1e-13)
+    _balances_closed(d)
 
 
 def test_default_outputs_give_the_tested_trajectory_and_a_clean_balance():
@@ -194,8 +279,130 @@ def test_default_outputs_give_the_tested_trajectory_and_a_clean_balance():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         d = cyl.simulate((0.0, 5.0), N=12)
-    assert d.stats["water_balance_error"] < 1e-4
+    assert d.t.size == 201
     assert 0.0 < d.zeta_dot[-1] < 1.0
+    _balances_closed(d)
+
+
+def test_coarse_outputs_change_nothing():
+    """The loop steps to every output time: coarse outputs give the same rows (to the error
+    control) and the same closed balances."""
+    cyl = Cylinder(1.0, 1.0)
+    fine = cyl.simulate((0.0, 6.0), N=10, t_eval=np.linspace(0, 6, 61), rtol=1e-9)
+    coarse = cyl.simulate((0.0, 6.0), N=10, t_eval=[0.0, 3.0, 6.0], rtol=1e-9)
+    for name in ("zeta_dot", "mean_pressure", "a", "water", "exchanged"):
+        # two step sequences at rtol 1e-9: measured 7e-8 apart in zeta_dot
+        np.testing.assert_allclose(getattr(coarse, name), getattr(fine, name)[::30],
+                                   rtol=5e-7, err_msg=name)
+    _balances_closed(coarse)
+
+
+def test_weak_and_strong_surface_conditions_converge_together():
+    """Both ways of imposing p(a) = p_a converge spectrally in N to one solution: the weak
+    surface's pressure defect and the strong surface's water-balance defect fall
+    geometrically, while the other stays at round-off."""
+    cyl = Cylinder(1.0, 1.0)
+    kw = dict(t_eval=[0.0, 1.0, 2.0], rtol=1e-10, atol=1e-13)
+    p_def, w_def, zd = [], [], []
+    for N in (6, 8, 10, 12):
+        weak = cyl.simulate((0.0, 2.0), N=N, **kw)
+        strong = cyl.simulate((0.0, 2.0), N=N, boundary="strong", **kw)
+        _balances_closed(weak)
+        assert strong.stats["surface_pressure_error"] < 1e-12
+        p_def.append(weak.stats["surface_pressure_error"])
+        w_def.append(strong.stats["water_balance_error"])
+        zd.append((weak.zeta_dot[-1], strong.zeta_dot[-1]))
+    # measured: p(a) - p_a 1.3e-8, 2.6e-10, 5.6e-12, 6.5e-13 (round-off at N = 12)
+    assert np.all(np.diff(np.log10(p_def[:3])) < -1.5) and p_def[-1] < 2e-12
+    assert np.all(np.diff(np.log10(w_def)) < -1.0) and w_def[-1] < 1e-7
+    assert abs(zd[-1][0] - zd[-1][1]) < 1e-9
+
+
+def test_former_nested_path_agrees_at_small_N():
+    """Where the former path was right (N <= 19), the DAE reproduces it (to its tolerance
+    and its water balance, ~1e-5); it keeps its limit on N."""
+    cyl = Cylinder(1.0, 1.0)
+    t_eval = np.linspace(0.0, 5.0, 51)
+    new = cyl.simulate((0.0, 5.0), N=10, t_eval=t_eval, rtol=1e-9, atol=1e-12)
+    old = cyl.simulate((0.0, 5.0), N=10, t_eval=t_eval, method="nested", rtol=1e-9,
+                       atol=1e-12)
+    assert old.stats["method"].startswith("nested")
+    # from t = 0.1 on: at t = 0 radial growth switches on and the surface answers in a
+    # diffusive layer that the weak surface resolves over its last node (zeta_dot(0) differs
+    # from the strong surface's by 3.9e-4, 1.5e-4, 6.8e-5 at N = 10, 16, 24; gone by
+    # t ~ 1e-3)
+    for name, tol in (("zeta_dot", 1e-6), ("mean_pressure", 1e-7), ("a", 1e-8),
+                      ("delta_T_z", 1e-6)):
+        np.testing.assert_allclose(getattr(new, name)[1:], getattr(old, name)[1:], rtol=tol,
+                                   err_msg=name)
+    np.testing.assert_allclose(new.T_z[1:], old.T_z[1:], atol=1e-7)
+    assert new.zeta_dot[0] == pytest.approx(old.zeta_dot[0], rel=1e-3)
+    assert old.water_balance_error() > 1e3 * new.water_balance_error()
+    with pytest.raises(ValueError, match="N must be <= 19 with method='nested'"):
+        cyl.simulate((0.0, 1.0), N=20, method="nested")
+
+
+def test_apparent_modulus_of_the_dynamic_stem():
+    """M_z of the dynamic state: the steady stem's at the start, its unstressed value
+    3 pi mu a^2 as the turgor vanishes."""
+    st = Cylinder(2.0, 1.0).steady(tol=1e-12)
+    d = Cylinder(2.0, 1.0).simulate((0.0, 1.0), N=16, t_eval=[0.0, 1.0])
+    assert d.M_z[0] == pytest.approx(st.M_z, rel=1e-9)
+    assert d.M_z0[0] == pytest.approx(st.M_z0, rel=1e-9)
+    ratios = []
+    for p_a in (1e-2, 1e-4):
+        dd = Cylinder(1.0, 1.0, p_a=p_a, mu=2.0).simulate((0.0, 1.0), N=8, t_eval=[0.0, 1.0])
+        np.testing.assert_allclose(dd.M_z0, 3 * np.pi * 2.0 * dd.a ** 2, rtol=1e-14)
+        ratios.append(abs(dd.M_z[-1] / dd.M_z0[-1] - 1))
+    assert ratios[1] < 1e-4 and ratios[1] < 0.02 * ratios[0]
+
+
+def test_failed_run_names_the_reason_and_keeps_the_rows():
+    import cellnet
+
+    cyl = Cylinder(1.0, 1.0)
+    with pytest.raises(cellnet.IntegrationError, match="max_steps") as info:
+        cyl.simulate((0.0, 5.0), N=8, t_eval=np.linspace(0, 5, 6), max_steps=3)
+    part = info.value.partial
+    assert 1 <= part.t.size < 6 and np.all(np.isfinite(part.zeta_dot))
+
+
+@pytest.mark.parametrize("kw,match", [(dict(boundary="dirichlet"), "^boundary"),
+                                      (dict(fixed_step=0.0), "^fixed_step"),
+                                      (dict(max_steps=0), "^max_steps"),
+                                      (dict(initial="flat"), "^initial"),
+                                      (dict(method="nested", fixed_step=0.1), "^fixed_step")])
+def test_simulate_arguments(kw, match):
+    with pytest.raises(ValueError, match=match):
+        Cylinder(1.0, 1.0).simulate((0.0, 1.0), N=4, **kw)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("A,dtau", [(0.05, 0.0), (0.05, 10.0), (20.0, 0.0), (20.0, 10.0)])
+def test_extreme_stems_close_their_balances(A, dtau):
+    """The stationarity grid of the stress tests with radial growth on and off: balances
+    closed, the steady start stationary when radial and hoop growth are off."""
+    off = Cylinder(A, dtau, tau_r=np.inf, tau_theta=np.inf)
+    st = off.steady()
+    d = off.simulate((0.0, 2.0), t_eval=np.linspace(0.0, 2.0, 21), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(d.zeta_dot, st.zeta_dot, rtol=1e-7)
+    _balances_closed(d)
+    on = Cylinder(A, dtau).simulate((0.0, 2.0), t_eval=np.linspace(0.0, 2.0, 21))
+    _balances_closed(on)
+
+
+@pytest.mark.slow
+def test_convergence_in_N_to_128():
+    """Fixed steps (the same time discretisation for every N): zeta_dot, T_z(a) - T_z(0) and
+    the mean pressure at t = 4 converge geometrically in N and stay put to N = 128."""
+    cyl = Cylinder(1.0, 1.0)
+    runs = {N: cyl.simulate((0.0, 4.0), N=N, t_eval=[0.0, 4.0], fixed_step=0.1)
+            for N in (4, 6, 8, 128)}
+    ref = runs[128]
+    _balances_closed(ref)
+    for name in ("zeta_dot", "delta_T_z", "mean_pressure"):
+        err = [abs(getattr(runs[N], name)[-1] - getattr(ref, name)[-1]) for N in (4, 6, 8)]
+        assert err[0] > 10 * err[1] > 100 * err[2], (name, err)
 
 
 def test_simulate_progress_reports_increasing_times_and_changes_nothing():
