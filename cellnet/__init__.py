@@ -21,6 +21,7 @@ _PUBLIC = {
     "voronoi_tissue": "tissues.voronoi",
     "from_networkx": "tissues.graphs",
     "from_label_image": "tissues.label_image",
+    "read_label_image": "tissues.label_image",
     "draw_tissue": "io.drawing",
     "write_vtk": "io.export",
     "write_vertex_vtk": "io.export",

@@ -42,7 +42,7 @@ html_title = f"cellnet {release}"
 html_theme_options = {"description": "Hydromechanics of plant growth", "fixed_sidebar": True}
 
 
-# -- two directives that keep the user guide in step with the code ---------------------------
+# -- directives that keep the user guide in step with the code ---------------------------
 import contextlib  # noqa: E402
 import io  # noqa: E402
 
@@ -94,6 +94,29 @@ class CommandHelp(Directive):
         return [block]
 
 
+class TissueSources(Directive):
+    """``.. cellnet-tissue-sources::``: the table of tissue sources
+    (:data:`cellnet.tissues.sources.SOURCES`): each kind, its options with default and
+    bound, as every scene's ``[network]`` (and a field's ``tissue``) takes them."""
+
+    def run(self):
+        from cellnet.tissues.sources import SOURCES
+
+        lines = [".. list-table::", "   :header-rows: 1", "   :widths: 14 86", "",
+                 "   * - ``kind``", "     - options (default; what a value must be)"]
+        for source in SOURCES.values():
+            lines += [f"   * - ``{source.kind}``", f"     - {_escape(source.help)}", ""]
+            for key in source.keys:
+                default = ("required" if key.required else "absent unless given"
+                           if key.default is None else f"default ``{key.default!r}``")
+                lines.append(f"       * ``{key.name}``: {_escape(key.help)} ({default}; "
+                             f"{_escape(key.expected)})")
+        container = nodes.container()
+        self.state.nested_parse(StringList(lines), self.content_offset, container)
+        return container.children
+
+
 def setup(app):
     app.add_directive("cellnet-scenes", BuiltinScenes)
     app.add_directive("cellnet-help", CommandHelp)
+    app.add_directive("cellnet-tissue-sources", TissueSources)

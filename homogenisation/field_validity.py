@@ -107,7 +107,8 @@ import numpy as np
 __all__ = ["SOFT_PATCH", "SOFT_PATCH_3D", "rectangle_tissue", "cuboid_tissue", "brick_sides",
            "brick_ratios", "stretched_voronoi_label_image", "tissue_network",
            "tissue_permeability", "continuum_reference", "compare_tissue",
-           "field_validity_study", "seed_statistics", "randomness_floor"]
+           "field_validity_study", "tissue_field_study", "run_tissue_field_study",
+           "seed_statistics", "randomness_floor"]
 
 #: The default scene (see the module docstring).
 SOFT_PATCH = dict(side=4.0, eta=0.3, width=0.6, k=1.0, psi_star=0.15, eps_star=0.1,
@@ -311,6 +312,7 @@ def tissue_network(kind, l, *, scene=None, aspect=4.0, seed=0, periodic=False,
     :func:`stretched_voronoi_label_image` (``pixels_per_cell`` pixels per ``l``).
     """
     import cellnet
+    from cellnet.tissues.sources import build_tissue
 
     if scene is None:
         scene = SOFT_PATCH_3D if kind in KINDS_3D else SOFT_PATCH
@@ -324,7 +326,8 @@ def tissue_network(kind, l, *, scene=None, aspect=4.0, seed=0, periodic=False,
     if kind == "hex":
         s = l * (2.0 / np.sqrt(3.0)) ** 0.5  # hexagon area sqrt(3)/2 s^2 = l^2
         n = int(round(X / s))
-        return cellnet.hex_lattice(n, int(round(X / (s * np.sqrt(3) / 2))), spacing=s)
+        return build_tissue({"kind": "hex", "nx": n, "ny": int(round(X / (s * np.sqrt(3) / 2))),
+                             "spacing": s})
     if kind in ("voronoi", "voronoi3d"):
         dim = 2 if kind == "voronoi" else 3
         return _stretched_voronoi(int(round((X / l) ** dim)), X, aspect, dim, seed, periodic)
@@ -335,7 +338,7 @@ def tissue_network(kind, l, *, scene=None, aspect=4.0, seed=0, periodic=False,
         return cellnet.from_label_image(labels, spacing=spacing, background=None)
     if kind == "cubic":
         n = int(round(X / l))
-        return cellnet.cubic_lattice(n, n, n, spacing=X / n)
+        return build_tissue({"kind": "cubic", "nx": n, "ny": n, "nz": n, "spacing": X / n})
     if kind == "brick":
         sides = brick_sides(l, aspect)
         counts = np.round(X / sides).astype(int)
@@ -356,6 +359,7 @@ def tissue_permeability(kind, *, aspect=4.0, k_samples=3, pixels_per_cell=PIXELS
     :func:`cellnet.from_label_image`), so that ``K`` carries the image's wall estimator.
     """
     import cellnet
+    from cellnet.tissues.sources import build_tissue
     from homogenisation.lattices import rectangular_lattice
     from homogenisation.permeability import effective_permeability
 
@@ -364,8 +368,8 @@ def tissue_permeability(kind, *, aspect=4.0, k_samples=3, pixels_per_cell=PIXELS
         return effective_permeability(rectangular_lattice(a, b), kappa=1.0), 0.0
     if kind == "hex":
         s = (2.0 / np.sqrt(3.0)) ** 0.5
-        K = effective_permeability(cellnet.hex_lattice(1, 2, spacing=s, periodic=True),
-                                   kappa=1.0)
+        K = effective_permeability(build_tissue({"kind": "hex", "nx": 1, "ny": 2, "spacing": s,
+                                                 "periodic": True}), kappa=1.0)
         return K, 0.0
     if kind in ("voronoi", "voronoi3d"):
         dim = 2 if kind == "voronoi" else 3
@@ -383,8 +387,8 @@ def tissue_permeability(kind, *, aspect=4.0, k_samples=3, pixels_per_cell=PIXELS
 
         return _sample_permeability(sample, k_samples)
     if kind == "cubic":
-        return effective_permeability(cellnet.cubic_lattice(1, 1, 1, periodic=True),
-                                      kappa=1.0), 0.0
+        return effective_permeability(build_tissue({"kind": "cubic", "nx": 1, "ny": 1, "nz": 1,
+                                                    "periodic": True}), kappa=1.0), 0.0
     if kind == "brick":  # l = 1
         net = cuboid_tissue((2, 2, 2), brick_sides(1.0, aspect), periodic=True)
         return effective_permeability(net, kappa=1.0), 0.0
@@ -605,6 +609,147 @@ def field_validity_study(kind="rectangle", ratios=(1 / 2, 1 / 4, 1 / 8, 1 / 16),
         summary["seed_table"] = seed_statistics(rows)
         summary["floor_l_over_Lh"] = randomness_floor(summary["seed_table"])
     return rows, summary
+
+
+def _in_study_units(network, mesh, scale):
+    """The bounded ``network`` and its outline ``mesh`` with lengths multiplied by ``scale``
+    and moved so that the outline's bounding box is centred in ``[0, X]^dim``; ``X`` (the
+    box's largest side) is returned as the scene's ``side`` (the soft patch at its centre)."""
+    import cellnet
+
+    d = network.dim
+    low, high = mesh.p.min(axis=1) * scale, mesh.p.max(axis=1) * scale
+    side = float(np.max(high - low))
+    shift = side / 2.0 - (low + high) / 2.0
+    pos = network.position * scale
+    outer = None if network.outer_area is None else network.outer_area * scale ** (d - 1)
+    net = cellnet.CellNetwork(network.volume * scale ** d, pos + shift, network.edges,
+                              network.wall_area * scale ** (d - 1), network.distance * scale,
+                              outer)
+    moved = type(mesh)(mesh.p * scale + shift[:, None], mesh.t)
+    return net, moved, side
+
+
+def tissue_field_study(network, ratios=(1 / 2, 1 / 4, 1 / 8), *, scene=None, refinements=1,
+                       rtol=1e-8):
+    """The soft-patch scene on a given tissue (a scene's, ``cellnet compare field --tissue``)
+    against the continuum on the tissue's own outline, at cell sizes ``l/L_h`` in ``ratios``.
+
+    The tissue keeps its shape; for each ratio its lengths are scaled so that its cell size
+    ``l = (mean cell volume)^(1/dim)`` is ``ratio`` (``L_h = 1``) and it is centred in the
+    scene's square (cube) of side ``X``, its outline's largest extent: the patch
+    ``E = 1 - eta exp(-|x - c|^2 / (2 w^2))`` sits at its centre. The continuum runs on the
+    mesh of the tissue's outline (:func:`continuum.meshes.from_cell_complex`, ``refinements``
+    halvings, then one more for the Richardson pair) with ``K = kappa l I`` (``kappa = 1/l``:
+    ``K = I``): a tissue of its own has no periodic sample for the cell problem, so this is
+    the isotropic guess, exact for square and hexagonal cells, first order in the anisotropy
+    for others. Errors as in :func:`field_validity_study`; one tissue gives no order (its size
+    against ``L_h`` changes with the ratio as much as its cell size does).
+
+    Parameters
+    ----------
+    network : cellnet.CellNetwork
+        Bounded, 2D or 3D, carrying its cell complex (:attr:`cellnet.CellNetwork.geometry`;
+        a label image with ``polygons=True``).
+    ratios : sequence of float
+    scene : dict, optional
+        Overrides of :data:`SOFT_PATCH` (``side`` is the tissue's).
+    refinements : int
+    rtol : float
+
+    Returns
+    -------
+    (rows, summary)
+        As :func:`field_validity_study` (``kind = "tissue"``, ``K`` the identity).
+    """
+    from continuum import meshes
+
+    if network.periodic or network.dim not in (2, 3):
+        raise ValueError("network: expected a bounded 2D or 3D tissue (the continuum runs on "
+                         f"its outline), got a {'periodic ' if network.periodic else ''}"
+                         f"{network.dim}D one")
+    if network.geometry is None:
+        raise ValueError("network: carries no cell complex, so its outline cannot be meshed "
+                         "(a label image: build it with polygons=True)")
+    dim = network.dim
+    sc = dict(SOFT_PATCH if dim == 2 else SOFT_PATCH_3D)
+    if scene:
+        unknown = set(scene) - set(sc) | ({"side"} & set(scene))
+        if unknown:
+            raise ValueError(f"scene: unknown keys {sorted(unknown)} (side is the tissue's)")
+        sc.update(scene)
+    mesh, _ = meshes.from_cell_complex(network, refinements=refinements)
+    l0 = float(np.mean(network.volume)) ** (1.0 / dim)
+    K = np.eye(dim)
+    rows = []
+    for ratio in ratios:
+        net, moved, side = _in_study_units(network, mesh, ratio / l0)
+        sc["side"] = side
+        ref = continuum_reference(K, scene=sc, dim=dim, mesh=moved, rtol=rtol)
+        row = dict(kind="tissue", l_over_Lh=ratio, seed=0, isotropic=True, dim=dim,
+                   side_over_Lh=side)
+        row.update(compare_tissue(net, ref, scene=sc, rtol=rtol))
+        row.update(K=K.tolist(), continuum_err_p=ref["err_p"] / ref["p_range"],
+                   continuum_err_g=ref["err_g"] / ref["g_range"],
+                   continuum_nodes=ref["n_nodes"])
+        rows.append(row)
+    # one tissue at several l/L_h: its size against L_h changes too, so no order is fitted
+    summary = dict(kind="tissue", dim=dim, periodic=False, aspect=None, isotropic=True,
+                   K=K.tolist(), K_spread=0.0, anisotropy=1.0, ratios=list(ratios),
+                   n_cells=int(network.n_cells),
+                   side_over_Lh=[float(r["side_over_Lh"]) for r in rows])
+    for key in ("err_p", "err_p_rms", "err_g", "err_g_rms"):
+        summary[f"mean_{key}"] = [float(r[key]) for r in rows]
+    return rows, summary
+
+
+def _tissue_answer(s):
+    """In words: the errors of one tissue at each ``l/L_h`` and its size in ``L_h``."""
+    sizes = "; ".join(f"l/L_h = {r:.3g} (the tissue {x:.3g} L_h across): {p:.3g}, growth {g:.3g}"
+                      for r, x, p, g in zip(s["ratios"], s["side_over_Lh"],
+                                            s["mean_err_p_rms"], s["mean_err_g_rms"]))
+    return (f"{s['study']} ({s['n_cells']} cells, {s['dim']}D) with K = kappa l I: RMS "
+            f"pressure error relative to the continuum's range at {sizes}")
+
+
+def run_tissue_field_study(out_dir, network, *, quick=False, name="tissue", **options):
+    """:func:`tissue_field_study` into ``out_dir``: ``field_validity_tissue.csv`` and
+    ``.json`` (rows, summary with the answer in words); quick: ``l/L_h = 1/2, 1/4``.
+
+    Returns
+    -------
+    dict
+        ``rows``, ``summaries`` (one), ``answers`` (the lines to print), ``files``.
+    """
+    import csv
+    import json
+    from pathlib import Path
+
+    if quick:
+        options.setdefault("ratios", (1 / 2, 1 / 4))
+    rows, summary = tissue_field_study(network, **options)
+    for row in rows:
+        row["study"] = name
+    summary["study"] = name
+    summary["answer"] = _tissue_answer(summary)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "field_validity_tissue.csv"
+    keys = ["study"] + [k for k in COLUMNS if k != "K"] + ["side_over_Lh", "K"]
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: (json.dumps(row[k]) if k == "K" else row.get(k)) for k in keys})
+    json_path = out / "field_validity_tissue.json"
+    json_path.write_text(json.dumps(dict(scene=SOFT_PATCH if summary["dim"] == 2 else
+                                         SOFT_PATCH_3D, columns=dict(
+                                             COLUMNS, side_over_Lh="side of the scene's "
+                                             "square: the tissue's largest extent (L_h)"),
+                                         summaries=[summary], answers=[summary["answer"]],
+                                         rows=rows), indent=1, default=float))
+    return dict(rows=rows, summaries=[summary], answers=[summary["answer"]],
+                files=[path, json_path])
 
 
 def seed_statistics(rows, keys=("err_p_rms", "err_p", "err_g_rms", "err_g"), level=0.95):

@@ -520,11 +520,36 @@ def cmd_compare(args) -> int:
     return EXIT_OK
 
 
+def scene_tissue(source):
+    """The bounded tissue of a scene (``cellnet compare field --tissue SCENE``): the network
+    of a network or vertex scene, the outline tissue of a field scene (``domain =
+    "tissue"``), with its cell complex (a 2D label image's polygons), made by its tissue
+    source. SceneError if the scene names no tissue."""
+    from . import scene as scenes
+    from .registry import adapter
+
+    sc = scenes.load_scene(source)
+    build = getattr(adapter(sc["model"]), "build_network", None)
+    if build is None:
+        raise scenes.SceneError("--tissue", f"{source}: a {sc['model']!r} scene has no tissue "
+                                            "(expected a network, vertex or field scene)")
+    return build(sc, polygons=True)
+
+
 def _compare_field(args) -> int:
-    """``cellnet compare field [--dim 3] [--set studies=[...]] [--set seeds=8] [--set n=N]``."""
-    from homogenisation.field_validity import run_field_study
+    """``cellnet compare field [--dim 3] [--set studies=[...]] [--set seeds=8] [--set n=N]``,
+    or ``cellnet compare field --tissue SCENE [--h H ...]`` (the scene's own tissue)."""
+    from homogenisation.field_validity import run_field_study, run_tissue_field_study
 
     try:
+        if args.tissue:
+            if args.set or args.axis is not None:
+                raise ValueError("--set, --axis: not with --tissue (the field study on a "
+                                 "scene's tissue takes --h and --quick)")
+            net = scene_tissue(args.tissue)
+            options = {"ratios": tuple(args.h)} if args.h else {}
+            report = run_tissue_field_study(args.output, net, quick=args.quick, **options)
+            return _print_field_report(args, report)
         params = {}
         for item in args.set or []:
             key, sep, text = item.partition("=")
@@ -536,6 +561,10 @@ def _compare_field(args) -> int:
     except ValueError as exc:
         print(f"cellnet compare: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    return _print_field_report(args, report)
+
+
+def _print_field_report(args, report):
     if not args.quiet:
         for line in report["answers"]:
             print(line)
@@ -738,7 +767,9 @@ def _parser(with_studies=False):
     compare.add_argument("--set", action="append", metavar="KEY=VALUE",
                          help="any other knob of the study (JSON value), e.g. --set k=2")
     compare.add_argument("--tissue", metavar="SCENE",
-                         help="tissue study: a chain or network scene (name or TOML file)")
+                         help="tissue study: a chain or network scene; field study: a "
+                              "network, vertex or field scene whose tissue is compared "
+                              "(name or TOML file)")
     compare.add_argument("--axis", type=int, help="tissue study: axis of the stiffness field")
     compare.add_argument("--dim", type=int, choices=(2, 3), default=2,
                          help="field study: 2D or 3D tissues")

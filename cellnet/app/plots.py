@@ -39,10 +39,12 @@ def save_figure(fig, png) -> bool:
 class RunData(dict):
     """The datasets of a stored run (name -> array), with ``units`` (name -> the dataset's
     ``units`` attribute, where it has one) and ``length_unit`` (the run's length unit, or
-    ``""``) so that figures can label their axes and colour bars."""
+    ``""``) so that figures can label their axes and colour bars, and ``scene`` (the stored
+    scene, ``{}`` if none) so that an adapter can rebuild what the file does not store."""
 
     units: dict
     length_unit: str
+    scene: dict
 
 
 def read_run(path):
@@ -65,6 +67,10 @@ def read_run(path):
             data.length_unit = _text(json.loads(f.attrs.get("units", "{}")).get("length", ""))
         except (TypeError, ValueError):
             data.length_unit = ""
+        try:
+            data.scene = json.loads(f.attrs.get("scene", "{}"))
+        except (TypeError, ValueError):
+            data.scene = {}
     return model, data
 
 

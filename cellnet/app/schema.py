@@ -328,3 +328,78 @@ def model_error(exc, table="parameters"):
     if name == "t_eval":
         return SceneError("output.times", message)
     return SceneError(f"{table}.{name}" if message else table, message or str(exc))
+
+
+# ------------------------------------------------------------------------------------------
+# tissue tables: the checkers of the library's tissue sources (cellnet.tissues.sources)
+# ------------------------------------------------------------------------------------------
+
+def source_checker(key):
+    """The scene checker of one option of a tissue source (a
+    :class:`cellnet.tissues.sources.Key`): its own check, the error a :class:`SceneError`
+    naming the scene key."""
+    def check(name, v):
+        try:
+            return key.check(v)
+        except ValueError as exc:
+            raise SceneError(name, str(exc)) from None
+    check.expected = key.expected
+    return check
+
+
+def source_schema(kinds, default_kind):
+    """A scene table ``{kind = ..., options}`` of the tissue sources ``kinds``: ``kind``
+    and every option of those kinds (a value any of them takes, the default of the first
+    kind that has it); :func:`complete_source` then checks the given options against the
+    kind's own keys and keeps only those."""
+    from cellnet.tissues.sources import SOURCES
+
+    table, keys = {"kind": (choice(*kinds), default_kind)}, {}
+    for kind in kinds:
+        for key in SOURCES[kind].keys:
+            keys.setdefault(key.name, []).append(key)
+    for name, same in keys.items():
+        distinct = [k for i, k in enumerate(same) if k not in same[:i]]
+        checks = [source_checker(k) for k in distinct]
+
+        def check(key, v, checks=checks):  # what any kind takes; its own kind's next
+            for c in checks[1:]:
+                try:
+                    return c(key, v)
+                except SceneError:
+                    pass
+            return checks[0](key, v)
+        table[name] = (check, same[0].default)
+    return table
+
+
+def complete_source(table, given, completed):
+    """The options of a tissue table as its kind has them (``given``: the table as written,
+    ``completed`` with the defaults of every kind): a given option of another kind, a bad
+    value for this kind or a missing required option raise :class:`SceneError` on
+    ``table.option``. Returns ``{kind, options}`` with the kind's own defaults."""
+    from cellnet.tissues.sources import complete_options
+
+    spec = dict(given or {}, kind=completed["kind"])
+    try:
+        return complete_options(spec)
+    except ValueError as exc:
+        raise model_error(exc, table) from exc
+
+
+def build_source(table, spec, *, geometry=False, image=None):
+    """The :class:`cellnet.CellNetwork` of a completed tissue table (``table`` names it in
+    errors): a reader's or builder's ``ValueError("option: ...")`` becomes a
+    :class:`SceneError` on ``table.option`` (a label image's other errors on
+    ``table.path``, with the file named); ``image``: a label image read already."""
+    from cellnet.tissues.sources import SOURCES, build_tissue
+
+    try:
+        return build_tissue(spec, geometry=geometry, image=image)
+    except ValueError as exc:
+        name, _, message = str(exc).partition(": ")
+        if spec["kind"] == "label_image" and name != "path":
+            raise SceneError(f"{table}.path", f"{spec['path']}: {exc}") from exc
+        if message and name in SOURCES[spec["kind"]].names:
+            raise SceneError(f"{table}.{name}", message) from exc
+        raise SceneError(table, str(exc)) from exc

@@ -45,6 +45,12 @@ Polygons (2D, not periodic)
     reflex corners walls in tension cannot hold (the vertex model then stops at its initial
     equilibrium, naming the wall).
 
+Files
+    :func:`read_label_image` reads a label image and the pixel size its file records
+    (``.npy``, ``.npz`` with ``labels`` and ``spacing``, ``.tif`` through tifffile), or a
+    built-in image (``"builtin:meristem"``); :mod:`cellnet.tissues.sources` makes the
+    network of such a file as every scene and study names it.
+
 Hand-written here: the face bookkeeping (a vectorised comparison of each voxel with its
 neighbour along each axis, grouped by label pair with :func:`numpy.unique`), the oriented
 (vector-area) sum and the periodic offsets. scikit-image does the connected components
@@ -58,10 +64,13 @@ shrink) at the cost of one contour per cell.
 from __future__ import annotations
 
 import numbers
+import os
+import pathlib
 
 import numpy as np
 
-__all__ = ["from_label_image", "cell_labels", "merge_fragments", "polygon_complex"]
+__all__ = ["from_label_image", "cell_labels", "merge_fragments", "polygon_complex",
+           "read_label_image"]
 
 
 def _check_labels(labels):
@@ -804,3 +813,93 @@ def voronoi_label_image(points, box, shape, *, periodic=False, first_label=1):
         _, k = tree.query(q, workers=-1)
         out[i] = (k + first_label).reshape(shape[1:])
     return out
+
+
+# ------------------------------------------------------------------------------------------
+# reading label-image files
+# ------------------------------------------------------------------------------------------
+
+#: ``builtin:NAME`` label images shipped with the package: name -> file
+BUILTIN_IMAGES = {"meristem": pathlib.Path(__file__).parents[1] / "data" / "meristem_2d.npz"}
+
+
+def _tiff_spacing(tif, ndim):
+    """The pixel size ``(..., y, x)`` a TIFF file records, or None.
+
+    x and y from the ``XResolution``/``YResolution`` tags (pixels per unit, so the size is
+    their inverse), z from ImageJ's ``spacing``; None where the file records neither the
+    resolution nor, for a stack, the z step. The unit itself (``ResolutionUnit``, ImageJ's
+    ``unit``) is not read here.
+    """
+    tags = tif.pages[0].tags
+    size = []
+    for name in ("YResolution", "XResolution"):
+        tag = tags.get(name)
+        if tag is None:
+            return None
+        num, den = tag.value
+        if not num or not den:
+            return None
+        size.append(den / num)
+    if ndim == 2:
+        return np.array(size)
+    z = (tif.imagej_metadata or {}).get("spacing") if ndim == 3 else None
+    if z is None:
+        return None
+    return np.array([float(z)] + size)
+
+
+def read_label_image(path):
+    """A label image and its pixel size from a file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        ``.npy`` (the labels), ``.npz`` (an array ``labels`` and optionally ``spacing``) or
+        ``.tif``/``.tiff`` (needs :mod:`tifffile`; the pixel size from its resolution tags
+        and, for a stack, ImageJ's ``spacing``); ``"builtin:meristem"`` reads the synthetic
+        meristem image shipped with the package.
+
+    Returns
+    -------
+    labels : ndarray of int (2D or 3D)
+    spacing : ndarray (dim,) or None
+        The pixel size along each axis ``[L]`` as the file records it, None when it does not
+        (then :func:`cellnet.from_label_image` takes 1).
+
+    Raises
+    ------
+    ValueError
+        ``"path: ..."``: no such file, an unknown suffix, an ``.npz`` without ``labels``,
+        or a TIFF file without :mod:`tifffile`.
+    """
+    text = os.fspath(path)
+    if isinstance(text, str) and text.startswith("builtin:"):
+        name = text[len("builtin:"):]
+        if name not in BUILTIN_IMAGES:
+            raise ValueError(f"path: unknown built-in image {text!r} (available: "
+                             f"{', '.join('builtin:' + n for n in BUILTIN_IMAGES)})")
+        p = BUILTIN_IMAGES[name]
+    else:
+        p = pathlib.Path(text)
+    if not p.is_file():
+        raise ValueError(f"path: no such file: {text}")
+    suffix = p.suffix.lower()
+    if suffix == ".npy":
+        return np.load(p), None
+    if suffix == ".npz":
+        with np.load(p) as d:
+            if "labels" not in d:
+                raise ValueError(f"path: {text}: expected an array 'labels' (found "
+                                 f"{sorted(d.files)})")
+            return d["labels"], (d["spacing"] if "spacing" in d else None)
+    if suffix in (".tif", ".tiff"):
+        try:
+            import tifffile
+        except ImportError as exc:
+            raise ValueError(f"path: {text}: reading TIFF files needs tifffile "
+                             "(pip install tifffile)") from exc
+        with tifffile.TiffFile(p) as tif:
+            labels = tif.asarray()
+            return labels, _tiff_spacing(tif, labels.ndim)
+    raise ValueError(f"path: expected a .npy, .npz or .tif file, got {text}")

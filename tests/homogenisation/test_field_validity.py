@@ -128,3 +128,37 @@ def test_label_image_study_converges():
     assert 7.0 < s["anisotropy"] < 12.0
     assert all(abs(r["water_balance_error"]) < 1e-10 for r in rows)
     assert all(r["continuum_err_p"] < 0.5 * r["err_p"] for r in rows)
+
+
+def test_the_study_on_a_given_tissue_is_the_rectangle_study_on_a_square_lattice():
+    """tissue_field_study on an 8 x 8 square lattice of spacing 1/2 (side 4, the scene's) is
+    the rectangle study with aspect 1 at l/L_h = 1/2: the same cells, the same scene; only
+    the continuum's meshes differ (the tissue's outline refined against the box grid), so the
+    errors agree to the references' own error."""
+    from cellnet.tissues.sources import build_tissue
+    from homogenisation.field_validity import field_validity_study, tissue_field_study
+
+    net = build_tissue({"kind": "square", "nx": 8, "ny": 8, "spacing": 0.5})
+    rows, summary = tissue_field_study(net, (1 / 2,), refinements=2)
+    ref_rows, _ = field_validity_study("rectangle", (1 / 2,), aspect=1.0, n=32)
+    row, ref = rows[0], ref_rows[0]
+    assert row["side_over_Lh"] == pytest.approx(4.0) and row["n_cells"] == 64
+    # measured 8.91e-3 against 8.66e-3 (RMS), 4.34e-3 against 4.20e-3 (growth); the
+    # references' own estimated errors (max norm) are 1.2e-3 and 1.0e-3
+    for key in ("err_p_rms", "err_g_rms"):
+        assert abs(row[key] - ref[key]) < 0.05 * ref[key]
+    assert summary["mean_err_p_rms"] == [row["err_p_rms"]]
+    # in the study's units: scaled about the origin, the outline's box centred in [0, X]^2
+    from continuum import meshes
+
+    mesh, _ = meshes.from_cell_complex(net)
+    moved_net, moved, side = FV._in_study_units(net, mesh, 2.0)
+    assert side == pytest.approx(8.0)
+    assert np.allclose(moved.p.min(axis=1), 0.0) and np.allclose(moved.p.max(axis=1), 8.0)
+    assert np.allclose(moved_net.position, 2.0 * net.position)
+    assert np.allclose(moved_net.volume, 4.0 * net.volume)
+    assert np.allclose(moved_net.wall_area, 2.0 * net.wall_area)
+    with pytest.raises(ValueError, match="no cell complex"):
+        tissue_field_study(build_tissue({"kind": "label_image", "path": "builtin:meristem"}))
+    with pytest.raises(ValueError, match="bounded 2D or 3D"):
+        tissue_field_study(build_tissue({"kind": "hex", "periodic": True}))

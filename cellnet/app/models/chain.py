@@ -57,12 +57,13 @@ def describe(scene):
             f"left modulus E = {p['E']:g}), bulk water supply k = {p['k']:g}")
 
 
-def build_network(scene):
-    """The :func:`cellnet.chain` of the scene."""
-    import cellnet
+def build_network(scene, polygons=False):
+    """The :func:`cellnet.chain` of the scene (the ``chain`` tissue source; ``polygons`` as
+    the other adapters take it: a chain has no cell polygons)."""
+    from cellnet.tissues.sources import build_tissue
 
     c = scene["chain"]
-    return cellnet.chain(c["n"], c["cell_length"])
+    return build_tissue({"kind": "chain", "n": c["n"], "spacing": c["cell_length"]})
 
 
 def build(scene):

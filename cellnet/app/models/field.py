@@ -10,6 +10,8 @@ Scene::
     cells = [32, 32]              # grid cells per side (rectangle/box); disc: [refinements]
     mesh = "tissue.msh"           # domain = "file": any triangle/tetrahedron mesh meshio reads
     tissue = {kind = "hex", nx = 8, ny = 8, spacing = 0.5}   # domain = "tissue": its outline
+    # (any bounded tissue source: square, hex, cubic, voronoi, label_image; a 2D label
+    # image, e.g. {kind = "label_image", path = "builtin:meristem"}, by its cell polygons)
     refinements = 1               # domain = "tissue": refinements of the cut cells
     growth = "linear"
     boundary = {left = {type = "robin", coefficient = 1.0, psi = 0.2}}   # parts by name
@@ -42,7 +44,8 @@ _UNITS = {"pressure": ("pressure", "turgor p at the nodes"),
           "water_potential": ("pressure", "water potential psi = p - pi at the nodes")}
 UNITS = True  # computed in the units of the scene's [units] table
 DOMAINS = ("rectangle", "box", "disc", "file", "tissue")
-TISSUE_KINDS = ("square", "hex", "cubic", "voronoi")
+#: the tissue sources whose outline the ``tissue`` domain meshes (:mod:`cellnet.tissues.sources`)
+TISSUE_KINDS = ("square", "hex", "cubic", "voronoi", "label_image")
 
 
 def _string(key, v):
@@ -60,23 +63,20 @@ def _boundaries(key, v):
 
 
 def _tissue_table(key, v):
+    """A tissue description of :mod:`cellnet.tissues.sources` whose cells have an outline
+    (a bounded 2D/3D tissue), checked and completed with its kind's defaults."""
+    from cellnet.tissues.sources import complete_options
+
     if not isinstance(v, dict) or v.get("kind") not in TISSUE_KINDS:
         bad(key, f"a table {{kind = one of {list(TISSUE_KINDS)}, ...}}", v)
-    out = {"kind": v["kind"]}
-    for sub, x in v.items():
-        if sub == "kind":
-            continue
-        if sub in ("nx", "ny", "nz", "n", "seed", "lloyd_iterations"):
-            out[sub] = integer("an integer >= 0", lambda a: a >= 0)(f"{key}.{sub}", x)
-        elif sub == "spacing":
-            out[sub] = number(*POSITIVE)(f"{key}.{sub}", x)
-        elif sub == "box":
-            out[sub] = numbers("a list of 2 or 3 numbers > 0", lambda a: a > 0)(f"{key}.{sub}",
-                                                                               x)
-        else:
-            raise SceneError(f"{key}.{sub}", "unknown key of a tissue outline (expected kind, "
-                                             "nx, ny, nz, n, spacing, box, seed, "
-                                             "lloyd_iterations)")
+    try:
+        out = complete_options(v)
+    except ValueError as exc:
+        name, _, message = str(exc).partition(": ")
+        raise SceneError(f"{key}.{name}", message) from exc
+    if out.get("periodic"):
+        raise SceneError(f"{key}.periodic", "expected false: a periodic tissue has no outline "
+                                            "to mesh")
     return out
 
 
@@ -148,24 +148,24 @@ def _mesh(f):
         return meshes.disc(f["size"][0], refinements=int(f["cells"][0]))
     if dom == "file":
         return f["mesh"]
-    import cellnet
-
-    t = dict(f["tissue"])
-    kind = t.pop("kind")
-    builder = {"square": cellnet.square_lattice, "hex": cellnet.hex_lattice,
-               "cubic": cellnet.cubic_lattice}.get(kind)
+    net = build_network({"field": f})
     try:
-        if builder is not None:
-            net = builder(**t)
-        else:
-            n = t.pop("n", 50)
-            if "box" in t:
-                t["box"] = tuple(t["box"])
-            net = cellnet.voronoi_tissue(n, periodic=False, **t)
         mesh, _ = meshes.from_cell_complex(net, refinements=f["refinements"])
-    except (TypeError, ValueError) as exc:
+    except ValueError as exc:
         raise SceneError("field.tissue", str(exc)) from exc
     return mesh
+
+
+def build_network(scene, polygons=True):
+    """The tissue whose outline a ``domain = "tissue"`` scene meshes (with its cell complex;
+    SceneError for the other domains)."""
+    from cellnet.app.schema import build_source
+
+    f = scene["field"]
+    if f["domain"] != "tissue":
+        raise SceneError("field.domain", f"the scene's domain is {f['domain']!r}, not a "
+                                         "tissue (domain = 'tissue')")
+    return build_source("field.tissue", f["tissue"], geometry=True)
 
 
 def build(scene):

@@ -2,49 +2,30 @@
 or 3D, chain, a segmented label image) and the full :class:`cellnet.Tissue`, parameters as
 numbers, per-cell lists or fields.
 
+The ``[network]`` table is a tissue description of :mod:`cellnet.tissues.sources` (its
+``kind`` and that kind's options, with their defaults and checks from the table).
 ``kind = "label_image"`` reads ``path``: a ``.npy`` array, a ``.npz`` with ``labels`` (and
 optionally ``spacing``), a ``.tif``/``.tiff`` stack (tifffile), or ``"builtin:meristem"`` for
-the synthetic meristem-like image shipped with the package; relative paths are relative to the
-working directory. ``spacing`` (a length or one per axis) overrides the file's unless left at
-its default 1.
+the synthetic meristem-like image shipped with the package
+(:func:`cellnet.read_label_image`); relative paths are relative to the working directory.
+``spacing`` (a length or one per axis) overrides the file's unless left at its default 1;
+``outline_tolerance`` (pixels) attaches the cells' polygons (2D images), their outer walls
+following the outline.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, field_value,
-                      integer, is_number, make_field, model_error, number, numbers,
-                      output_table, run_table)
+from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, build_source, choice,
+                      complete_source, field_value, is_number, make_field, model_error,
+                      output_table, run_table, source_schema)
+from cellnet.tissues.sources import KINDS as NETWORK_KINDS
+from cellnet.tissues.sources import SOURCES
 from ._tissue import (CHECKPOINTS, TISSUE_FIELDS, UNITS, check_memory, compute,
                       final_profiles, plot, save, simulated_time)
 
 __all__ = ["SCHEMA", "CHECKPOINTS", "build", "compute", "save", "plot", "final_profiles",
            "simulated_time", "vtk_frames", "cell_fields", "NETWORK_KINDS"]
-
-NETWORK_KINDS = ("square", "hex", "cubic", "voronoi", "chain", "label_image")
-KIND_KEYS = {
-    "square": ("nx", "ny", "spacing", "periodic"),
-    "hex": ("nx", "ny", "spacing", "periodic"),
-    "cubic": ("nx", "ny", "nz", "spacing", "periodic"),
-    "voronoi": ("n", "box", "seed", "lloyd_iterations", "periodic"),
-    "chain": ("n", "spacing", "periodic"),
-    "label_image": ("path", "spacing", "background"),
-}
-_AT_LEAST_1 = integer("an integer >= 1", lambda x: x >= 1)
-
-
-def _text(key, v):
-    if not isinstance(v, str) or not v:
-        raise SceneError(key, f"expected a non-empty string (a file path), got {v!r}")
-    return v
-
-
-def _spacing(key, v):
-    """A length > 0 or a list of them (one per image axis)."""
-    if isinstance(v, list):
-        return numbers("a list of numbers > 0", lambda x: x > 0)(key, v)
-    return number(*POSITIVE)(key, v)
-_NONNEG_INT = integer("an integer >= 0", lambda x: x >= 0)
 
 
 def cell_parameters(stiffness, threshold):
@@ -63,17 +44,7 @@ def cell_parameters(stiffness, threshold):
             "psi_outer": (field_value(), 0.0)}
 
 SCHEMA = {
-    "network": {"kind": (choice(*NETWORK_KINDS), "square"),
-                "nx": (_AT_LEAST_1, 10), "ny": (_AT_LEAST_1, 10), "nz": (_AT_LEAST_1, 4),
-                "n": (integer("an integer >= 2", lambda x: x >= 2), 50),
-                "spacing": (_spacing, 1.0),
-                "periodic": (boolean(), False),
-                "box": (numbers("a list of 2 or 3 numbers > 0 (2D or 3D)", lambda x: x > 0),
-                        [7.0, 7.0]),
-                "path": (_text, None),
-                "background": (integer(), 0),
-                "seed": (_NONNEG_INT, 0),
-                "lloyd_iterations": (_NONNEG_INT, 0)},
+    "network": source_schema(NETWORK_KINDS, "square"),
     "parameters": cell_parameters("E", "eps_star"),
     "physics": {"growth": (choice("linear", "green"), "linear"),
                 "osmolytes": (choice("fixed", "conserved"), "fixed"),
@@ -84,38 +55,23 @@ SCHEMA = {
 
 
 def _check_kind_keys(given, out):
-    """Keep only the keys of the network's kind (refusing others that were given)."""
-    net = out["network"]
-    kind = net["kind"]
-    for sub in given.get("network", {}):
-        if sub != "kind" and sub not in KIND_KEYS[kind]:
-            raise SceneError(f"network.{sub}", f"not used by kind {kind!r} (its keys: "
-                                               f"{', '.join(('kind',) + KIND_KEYS[kind])})")
-    out["network"] = {k: v for k, v in net.items()  # the completed table: its keys only
-                      if k == "kind" or k in KIND_KEYS[kind]}
-    return net
+    """Keep only the options of the network's kind, with that kind's defaults and checks
+    (refusing others that were given, and a missing required one)."""
+    out["network"] = complete_source("network", given.get("network"), out["network"])
+    return out["network"]
 
 
 def cross_check(given, out):
     """Kind keys, division on open chains only, field axes within the network's dimension,
-    a positive ``pi`` with conserved osmolytes."""
+    a positive ``pi`` with conserved osmolytes, a run that fits in memory."""
     net = _check_kind_keys(given, out)
     kind = net["kind"]
+    source = SOURCES[kind]
     if out["physics"]["division"] and (kind != "chain" or net["periodic"]):
         raise SceneError("physics.division", "expected false unless network.kind = "
                                              "'chain' (division is implemented for open "
                                              "chains only)")
-    if kind != "label_image" and isinstance(net.get("spacing"), list):
-        raise SceneError("network.spacing", f"expected a number for kind {kind!r}")
-    if kind == "voronoi" and len(net["box"]) not in (2, 3):
-        raise SceneError("network.box", f"expected 2 or 3 numbers (a 2D or 3D tissue), got "
-                                        f"{len(net['box'])}")
-    if kind == "label_image" and "path" not in net:
-        raise SceneError("network.path", "required for kind 'label_image' (a .npy, .npz or "
-                                         ".tif file, or 'builtin:meristem')")
-    dim = {"chain": 1, "cubic": 3, "label_image": 3}.get(kind, 2)
-    if kind == "voronoi":
-        dim = len(net["box"])
+    dim = source.dimension(net) or 3  # a label image's is known once it is read
     for sub, v in out["parameters"].items():
         if isinstance(v, dict) and v.get("axis", 0) >= dim:
             raise SceneError(f"parameters.{sub}.axis", f"expected an axis < {dim} (the "
@@ -126,45 +82,37 @@ def cross_check(given, out):
         if is_number(pi) and pi <= 0:
             raise SceneError("parameters.pi", "expected > 0 with physics.osmolytes = "
                                               "'conserved'")
-    size_keys = {"square": ("nx", "ny"), "hex": ("nx", "ny"), "cubic": ("nx", "ny", "nz"),
-                 "voronoi": ("n",), "chain": ("n",)}.get(kind)
-    if size_keys:  # a label image's size is known only once it is read
-        n_cells = float(np.prod([float(net[k]) for k in size_keys]))
-        check_memory(out, n_cells, dim, f"network.{size_keys[0]}")
+    n_cells = source.cells(net)
+    if n_cells is not None:  # a label image's size is known only once it is read
+        check_memory(out, n_cells, dim, f"network.{source.count_key}")
 
 
 def build_network(scene, polygons=False):
-    """The :class:`cellnet.CellNetwork` of the scene's ``[network]`` table (a label image's
-    with its polygonal complex attached when ``polygons``: the vertex model's)."""
-    import cellnet
-
+    """The :class:`cellnet.CellNetwork` of the scene's ``[network]`` table, made by its
+    tissue source (:mod:`cellnet.tissues.sources`; a 2D label image's with its polygons
+    attached when ``polygons``: the vertex model's, the field's outline, the export's)."""
     n = scene["network"]
-    kind = n["kind"]
-    if kind == "square":
-        return cellnet.square_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
-    if kind == "hex":
-        return cellnet.hex_lattice(n["nx"], n["ny"], n["spacing"], periodic=n["periodic"])
-    if kind == "cubic":
-        return cellnet.cubic_lattice(n["nx"], n["ny"], n["nz"], n["spacing"],
-                                periodic=n["periodic"])
-    if kind == "voronoi":
-        return cellnet.voronoi_tissue(n["n"], box=tuple(n["box"]), seed=n["seed"],
-                                 lloyd_iterations=n["lloyd_iterations"],
-                                 periodic=n["periodic"])
-    if kind == "label_image":
-        from cellnet.tissues.label_image import from_label_image
+    if n["kind"] != "label_image":
+        return build_source("network", n, geometry=polygons)
+    labels, file_spacing = read_image(n["path"])
+    spacing, length_unit = image_spacing(scene, file_spacing)
+    check_background(labels, n["background"], n["path"])
+    net = build_source("network", dict(n, spacing=spacing), geometry=polygons,
+                       image=(labels, None))
+    net.length_unit = length_unit  # the run file's length unit (run_units)
+    return net
 
-        labels, file_spacing = read_label_image(n["path"])
-        spacing, length_unit = image_spacing(scene, file_spacing)
-        check_background(labels, n["background"], n["path"])
-        try:
-            net = from_label_image(labels, spacing=spacing, background=n["background"],
-                                   polygons=polygons)
-        except ValueError as exc:
-            raise SceneError("network.path", f"{n['path']}: {exc}") from exc
-        net.length_unit = length_unit  # the run file's length unit (run_units)
-        return net
-    return cellnet.chain(n["n"], n["spacing"], periodic=n["periodic"])
+
+def read_image(path):
+    """``(labels, spacing or None)`` of a label-image scene's file
+    (:func:`cellnet.read_label_image`); its errors are :class:`SceneError` on
+    ``network.path``."""
+    from cellnet.tissues.sources import read_label_image
+
+    try:
+        return read_label_image(path)
+    except ValueError as exc:
+        raise SceneError("network.path", str(exc).partition(": ")[2]) from exc
 
 
 class LengthUnitWarning(UserWarning):
@@ -230,35 +178,6 @@ def check_background(labels, background, path):
                                                "label is a cell)")
 
 
-def read_label_image(path):
-    """``(labels, spacing or None)`` from a label-image file (see the module notes)."""
-    import pathlib
-
-    import numpy as np
-
-    if path == "builtin:meristem":
-        from cellnet.data import meristem_image
-
-        return meristem_image()
-    p = pathlib.Path(path)
-    if not p.is_file():
-        raise SceneError("network.path", f"no such file: {path}")
-    suffix = p.suffix.lower()
-    if suffix == ".npy":
-        return np.load(p), None
-    if suffix == ".npz":
-        with np.load(p) as d:
-            if "labels" not in d:
-                raise SceneError("network.path", f"{path}: expected an array 'labels' "
-                                                 f"(found {sorted(d.files)})")
-            return d["labels"], (d["spacing"] if "spacing" in d else None)
-    if suffix in (".tif", ".tiff"):
-        import tifffile
-
-        return tifffile.imread(p), None
-    raise SceneError("network.path", f"expected a .npy, .npz or .tif file, got {path}")
-
-
 def build(scene):
     """The :class:`cellnet.Tissue` with the scene's parameters and fields."""
     from cellnet.tissue import Tissue
@@ -275,13 +194,14 @@ def build(scene):
 
 def vtk_frames(scene, data):
     """What ``cellnet export --vtk`` writes (:func:`cellnet.write_vtk`'s arguments): the
-    tissue rebuilt from the stored scene, the output times and the stored per-cell fields;
-    fixed geometry (``points`` None). ValueError says why a run cannot be exported."""
+    tissue rebuilt from the stored scene by its tissue source (a 2D label image as its cell
+    polygons), the output times and the stored per-cell fields; fixed geometry (``points``
+    None). ValueError says why a run cannot be exported."""
     from cellnet.io.storage import FIELDS
 
     if "network" not in scene or "t" not in data:
         raise ValueError("it stores no tissue run (no scene network or no output times)")
-    net = build_network(scene)
+    net = build_network(scene, polygons=scene["network"].get("kind") == "label_image")
     if net.geometry is None:
         raise ValueError(f"its tissue (kind {scene['network'].get('kind')!r}) has no cell "
                          "geometry to export")
@@ -293,16 +213,34 @@ def vtk_frames(scene, data):
 
 def cell_fields(data):
     """What ``cellnet plot --field/--times`` draws: the stored cells of a 2D tissue
-    (:class:`cellnet.app.plots.StoredCells`) and the stored per-cell fields, name ->
-    ``(n_t, n_cells)``. FieldPlotError if the run stores no cell polygons (chains, 3D
-    tissues, label images, graph-only networks)."""
+    (:class:`cellnet.app.plots.StoredCells`; a 2D label image's polygons rebuilt from the
+    stored scene by its tissue source, as the file stores none) and the stored per-cell
+    fields, name -> ``(n_t, n_cells)``. FieldPlotError if the run has no cell polygons
+    (chains, 3D tissues, graph-only networks, an image no longer where the scene says)."""
     from cellnet.app.plots import FieldPlotError, StoredCells
     from cellnet.io.storage import FIELDS
 
-    if "network/cell_polygon_points" not in data or "t" not in data:
-        raise FieldPlotError("the run stores no cell polygons (only 2D tissues built from "
-                             "geometry are drawn as cells)")
-    cells = StoredCells(data["network/cell_polygon_points"], data["network/cell_polygon_start"])
+    if "t" not in data:
+        raise FieldPlotError("the run stores no output times")
+    if "network/cell_polygon_points" in data:
+        cells = StoredCells(data["network/cell_polygon_points"],
+                            data["network/cell_polygon_start"])
+    else:
+        cells = _image_cells(getattr(data, "scene", None) or {}, FieldPlotError, StoredCells)
     shape = (data["t"].size, cells.n_cells)
     return cells, {name: data[name] for name in FIELDS
                    if name in data and data[name].shape == shape}
+
+
+def _image_cells(scene, error, stored_cells):
+    """The cell polygons of a 2D label-image run, rebuilt from its stored scene."""
+    net = scene.get("network") or {}
+    if net.get("kind") != "label_image":
+        raise error("the run stores no cell polygons (only 2D tissues built from geometry "
+                    "and 2D label images are drawn as cells)")
+    try:
+        g = build_network(scene, polygons=True).geometry
+    except ValueError as exc:
+        raise error(f"its label image cannot be drawn as cells: {exc}") from exc
+    start = np.concatenate([[0], np.cumsum([len(c) for c in g.cell_vertices])])
+    return stored_cells(np.asarray(g.vertices)[np.concatenate(g.cell_vertices)], start)

@@ -2,7 +2,9 @@
 (hexagonal, square or Voronoi cells, or a 2D label image's polygons, see
 :func:`cellnet.tissues.label_image.polygon_complex`), parameters as numbers, per-cell lists or fields.
 
-The ``[network]`` table is the network model's (2D bounded kinds only); ``[parameters]``
+The ``[network]`` table is the network model's, a tissue source of
+:mod:`cellnet.tissues.sources` (2D bounded kinds only; a label image's ``outline_tolerance``
+shapes its outer walls); ``[parameters]``
 holds the wall modulus ``Y``, ``tau``, ``e_star`` (per cell, or fields of position: walls
 take their cells' mean), the conductances and the water sources; ``[physics]`` the osmolyte
 mode, the outer-wall modulus factor and division (Errera's rule).
@@ -13,8 +15,8 @@ import numpy as np
 
 from cellnet.app.outcome import Outcome
 from cellnet.app.schema import (POSITIVE, SceneError, boolean, choice, is_number, make_field,
-                      model_error, number, output_table, output_times_of, run_table)
-from .network import SCHEMA as _NETWORK_SCHEMA
+                      model_error, number, output_table, output_times_of, run_table,
+                      source_schema)
 from .network import _check_kind_keys, build_network, cell_parameters
 
 __all__ = ["SCHEMA", "build", "compute", "datasets", "plot", "final_profiles",
@@ -42,7 +44,7 @@ UNITS = True  # computed in the units of the scene's [units] table
 KINDS_2D = ("hex", "square", "voronoi", "label_image")
 
 SCHEMA = {
-    "network": dict(_NETWORK_SCHEMA["network"], kind=(choice(*KINDS_2D), "hex")),
+    "network": source_schema(KINDS_2D, "hex"),
     "parameters": cell_parameters("Y", "e_star"),
     "physics": {"osmolytes": (choice("fixed", "conserved"), "fixed"),
                 "outer_wall_factor": (number(*POSITIVE), 1.0),
@@ -56,7 +58,7 @@ def cross_check(given, out):
     """Kind keys of the network, a bounded tissue, a positive ``pi`` with conserved
     osmolytes, a positive initial strain (a tissue at zero tension is a mechanism)."""
     net = _check_kind_keys(given, out)
-    if net["periodic"]:
+    if net.get("periodic"):
         raise SceneError("network.periodic", "expected false: the vertex model needs a "
                                              "bounded tissue")
     if out["physics"]["osmolytes"] == "conserved":
