@@ -831,8 +831,8 @@ def tissue_validity(tissue, *, cells_per_Lh=None, mode="simulate", t_end=None, s
         (:func:`homogenisation.lengths.cell_size`).
     cells_per_Lh : sequence of float, optional
         The ``L_h/l`` values compared (every wall's ``kappa`` scaled by ``(ratio/own)^2``);
-        default the tissue's own value times ``1/4, 1/2, 1, 2, 4``. ``mode="steady"`` with
-        ``tau = inf`` compares the tissue as given only.
+        default the tissue's own value times ``1/4, 1/2, 1, 2, 4``; ``"own"``: the tissue as
+        given only. ``mode="steady"`` with ``tau = inf`` compares the tissue as given only.
     mode : {"simulate", "steady"}
         ``"simulate"``: both models from the same start to ``t_end`` (default the mean
         ``tau``); ``"steady"``: the elastic steady states (needs exchange with the outside).
@@ -898,7 +898,11 @@ def tissue_validity(tissue, *, cells_per_Lh=None, mode="simulate", t_end=None, s
     kbar = float(np.linalg.det(K_ref)) ** (1.0 / dim)
     E_mean, tau_mean = float(np.mean(tissue.E)), float(np.mean(tissue.tau))
     own = math.sqrt(kbar * E_mean * tau_mean) / l if np.isfinite(tau_mean) else math.inf
-    if cells_per_Lh is None:
+    if isinstance(cells_per_Lh, str):
+        if cells_per_Lh != "own":
+            raise ValueError(f"cells_per_Lh: expected numbers or 'own', got {cells_per_Lh!r}")
+        ratios = [own]
+    elif cells_per_Lh is None:
         ratios = [own] if not np.isfinite(own) else [own * f for f in (0.25, 0.5, 1, 2, 4)]
     else:
         ratios = sorted(float(r) for r in np.atleast_1d(cells_per_Lh))
