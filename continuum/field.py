@@ -451,6 +451,15 @@ class HydraulicField:
                     raise ValueError(f"{where}: k_out = inf on only some nodes; split the part")
             if kind == "dirichlet":
                 val = _nodal(f"{where} psi_b", a, x)
+                prior = nodes[~np.isnan(psi_b[nodes])]  # a corner shared with another part
+                clash = prior[~np.isclose(psi_b[prior], val[prior], rtol=1e-12, atol=0.0)]
+                if clash.size:
+                    i = int(clash[0])
+                    raise ValueError(
+                        f"{where}: the Dirichlet potential {val[i]:.6g} at node {i} (x = "
+                        f"{tuple(float(c) for c in x[i])}) conflicts with "
+                        f"{psi_b[i]:.6g} of part {dirichlet_part[i]!r}, which shares the node "
+                        f"({clash.size} such node(s)); give both parts the same value there")
                 psi_b[nodes] = val[nodes]
                 dirichlet_part[nodes] = part
                 self.boundary_parts[part] = ("dirichlet", nodes)
@@ -851,6 +860,7 @@ class HydraulicField:
                 and not np.any(self.k > 0)):
             raise ValueError("steady_state: needs a Dirichlet or Robin boundary part or a "
                              "bulk exchange k > 0; otherwise the steady state is not unique")
+        self._check_anchored()
         E, pi, k, ps = self.E[f], self.pi[f], self.k[f], self.psi_star[f]
         Gf, ce, pe, src = G[f], self.outer_conductance, self.outer_potential, (
             self.node_volume * q)[f]
@@ -883,6 +893,30 @@ class HydraulicField:
         return FieldSteadyState(volume=V_all, pressure=p, water_potential=psi_all,
                                 stretch=V_all / G, boundary_inflow=inflow,
                                 newton_iterations=it, residual=float(np.max(np.abs(F))))
+
+    def _check_anchored(self):
+        """Refuse a steady state that is not unique on some connected piece of the mesh: a
+        piece with no Dirichlet node, no Robin (or Dirichlet-coupled) exchange and no bulk
+        exchange ``k > 0`` has a potential fixed only up to a constant (the whole-mesh check
+        once let such a piece come out at psi = 0)."""
+        from continuum.meshes import connected_parts
+
+        n_parts, labels = connected_parts(self.mesh)
+        if n_parts == 1:
+            return
+        anchored = np.zeros(n_parts, dtype=bool)
+        anchored[labels[self.dirichlet]] = True
+        anchored[labels[self.free[self.outer_conductance != 0]]] = True
+        anchored[labels[self.k > 0]] = True
+        if not anchored.all():
+            piece = int(np.flatnonzero(~anchored)[0])
+            nodes = np.flatnonzero(labels == piece)
+            raise ValueError(
+                f"steady_state: the mesh has {n_parts} connected pieces and piece {piece} "
+                f"({nodes.size} nodes, e.g. node {int(nodes[0])} at x = "
+                f"{tuple(float(c) for c in self.x[nodes[0]])}) has no Dirichlet or Robin "
+                "boundary and no bulk exchange k > 0: its steady state is not unique (any "
+                "constant potential there); give that piece a boundary condition or remove it")
 
     def _boundary_inflow(self, psi, V, q):
         """Water entering each Dirichlet/Robin part at steady state (volume/time).

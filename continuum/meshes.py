@@ -17,7 +17,9 @@ the boundary conditions refer to.
 - :func:`mesh_size`: the longest edge ``h`` (the mesh size of convergence studies).
 
 Written here by hand (nothing in scikit-fem or meshio does it): the validation of what is
-given (simplices only, positive volumes) with errors naming the argument.
+given (simplices only, positive volumes, every vertex in some element, no two vertices at one
+position: duplicated vertices crack the mesh and are refused, not merged) with errors naming
+the argument; :func:`connected_parts` for the steady state's uniqueness per piece.
 """
 from __future__ import annotations
 
@@ -26,7 +28,7 @@ import os
 import numpy as np
 
 __all__ = ["as_mesh", "rectangle", "box", "disc", "with_parts", "mesh_size",
-           "element_volumes", "from_cell_complex"]
+           "element_volumes", "from_cell_complex", "connected_parts"]
 
 
 def _skfem():
@@ -124,11 +126,52 @@ def _check(mesh, name):
     if bad.any():
         raise ValueError(f"{name}: element {int(np.flatnonzero(bad)[0])} is degenerate "
                          f"(volume {vol[bad][0]:.3g})")
-    used = np.zeros(mesh.nvertices, dtype=bool)
+    # every stored point, not scikit-fem's nvertices (which counts up to the largest index
+    # the elements use, so that a last point in no element went unnoticed)
+    n_points = mesh.p.shape[1]
+    used = np.zeros(n_points, dtype=bool)
     used[mesh.t.ravel()] = True
     if not used.all():
         raise ValueError(f"{name}: vertex {int(np.flatnonzero(~used)[0])} belongs to no "
                          "element (remove unused vertices, e.g. mesh.remove_unused_nodes())")
+    _check_duplicates(mesh, name)
+
+
+#: points closer than this fraction of the mesh size are the same point given twice
+DUPLICATE_TOLERANCE = 1e-9
+
+
+def _check_duplicates(mesh, name):
+    """Refuse two vertices at one position (closer than ``DUPLICATE_TOLERANCE`` times the
+    mesh size): elements on either side of such a pair share no node, so the mesh is cracked
+    there and the crack acts as an internal no-flux wall (a pressure 30 % off the conforming
+    mesh's was measured). They are refused, not merged: merging renumbers the vertices that
+    per-node arrays refer to."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(mesh.p.T).query_pairs(DUPLICATE_TOLERANCE * mesh_size(mesh),
+                                          output_type="ndarray")
+    if len(pairs):
+        i, j = (int(v) for v in np.sort(pairs[np.lexsort(pairs.T[::-1])][0]))
+        where = ", ".join(f"{c:.6g}" for c in mesh.p[:, i])
+        raise ValueError(f"{name}: vertices {i} and {j} are duplicates (both at ({where}); "
+                         f"{len(pairs)} such pair(s)): the elements on either side share no "
+                         "vertex, a crack that acts as an internal no-flux wall. Merge them "
+                         "(one vertex index for both) before building the field")
+
+
+def connected_parts(mesh):
+    """``(n_parts, labels)``: the connected pieces of the mesh (elements joined through
+    shared vertices) and each vertex's piece (0 ... n_parts - 1)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    t = mesh.t
+    n = mesh.p.shape[1]
+    rows = np.repeat(t[0], t.shape[0] - 1)
+    cols = t[1:].T.ravel()
+    graph = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
+    return connected_components(graph, directed=False)
 
 
 def mesh_size(mesh):

@@ -654,7 +654,11 @@ def cmd_export(args) -> int:
     except ValueError as exc:
         print(f"cellnet export: {args.file} cannot be exported: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    series.insert(0, (write_vtk(out, geometry, fields, times=t, points=points), fields))
+    try:  # write_vtk checks what it writes (a damaged mesh) before its first file
+        series.insert(0, (write_vtk(out, geometry, fields, times=t, points=points), fields))
+    except ValueError as exc:
+        print(f"cellnet export: {args.file} cannot be exported: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if not args.quiet:
         for files, names in series:
             print(f"wrote {files[-1]} ({len(files) - 1} frames, fields {', '.join(names)})")

@@ -269,7 +269,18 @@ def _write_mesh_frames(path, mesh, fields, times):
 
     pts = _points3(np.asarray(mesh.points, dtype=np.float64))
     n = pts.shape[0]
+    if not np.all(np.isfinite(pts)):
+        i = int(np.flatnonzero(~np.all(np.isfinite(pts), axis=1))[0])
+        raise ValueError(f"mesh: point {i} has non-finite coordinates {tuple(pts[i])}")
     cells = [meshio.CellBlock(b.type, b.data) for b in mesh.cells]
+    for block in cells:  # a damaged file's elements pointing past the points: no VTK of it
+        idx = np.asarray(block.data)
+        bad = (idx < 0) | (idx >= n)
+        if bad.any():
+            e = int(np.flatnonzero(bad.any(axis=1))[0])
+            raise ValueError(f"mesh: {block.type} element {e} refers to point "
+                             f"{int(idx[e][bad[e]][0])}, but there are {n} points "
+                             f"(0 ... {n - 1}); {int(bad.any(axis=1).sum())} such element(s)")
     shape = (n,) if times is None else (np.size(times), n)
     arrays = {}
     for name, v in fields.items():

@@ -152,3 +152,21 @@ def test_field_run_opens_in_xarray_with_named_dimensions(tmp_path):
         with h5py.File(out, "r") as f:
             assert np.array_equal(ds["pressure"].values, f["pressure"][...])
             assert np.array_equal(ds["time"].values, f["t"][...])
+
+
+def test_export_refuses_a_stored_mesh_whose_elements_point_past_the_points(tmp_path, capsys):
+    """issue 23 S10: a damaged field file once exported as an invalid VTK with exit 0."""
+    scene = tmp_path / "f.toml"
+    scene.write_text(SCENE)
+    h5 = tmp_path / "f.h5"
+    assert main(["run", str(scene), "-o", str(h5), "--no-plot", "-q"]) == EXIT_OK
+    with h5py.File(h5, "r+") as f:
+        n = f["points"].shape[0]
+        elements = f["elements"][...]
+        elements[3, 1] = n + 7
+        f["elements"][...] = elements
+    capsys.readouterr()
+    assert main(["export", str(h5), "--vtk", "-q"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert f"triangle element 3 refers to point {n + 7}, but there are {n} points" in err
+    assert not list(tmp_path.glob("f*.vtu")) and not (tmp_path / "f.pvd").exists()

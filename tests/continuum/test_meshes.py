@@ -60,3 +60,79 @@ def test_generators_name_their_boundary_parts():
         meshes.rectangle([0, 0], [0, 1])
     with pytest.raises(ValueError, match="radius"):
         meshes.disc(-1.0)
+
+
+# --- issue 23 S6-S8: cracked meshes, unused vertices, conflicting corners, pieces ---------
+
+def _grid():
+    m = meshes.rectangle(np.linspace(0, 1, 5), np.linspace(0, 1, 5))
+    return m.p.T.copy(), m.t.T.copy()
+
+
+def _cracked():
+    """The unit square cut along x = 0.5: the elements right of it get their own copies of
+    the five vertices on the line (the same positions), so no element joins the halves."""
+    p, t = _grid()
+    on_line = np.flatnonzero(p[:, 0] == 0.5)
+    copy = {int(v): p.shape[0] + k for k, v in enumerate(on_line)}
+    right = p[t].mean(axis=1)[:, 0] > 0.5
+    t = t.copy()
+    t[right] = [[copy.get(int(v), int(v)) for v in e] for e in t[right]]
+    return np.vstack([p, p[on_line]]), t
+
+
+def test_duplicated_vertices_are_refused_naming_them():
+    p, t = _cracked()
+    with pytest.raises(ValueError, match=r"mesh: vertices 10 and 25 are duplicates \(both at "
+                                         r"\(0.5, 0\); 5 such pair"):
+        meshes.as_mesh((p, t))
+    # the crack is real: without the check the halves share no vertex
+    import skfem
+
+    n_parts, _ = meshes.connected_parts(skfem.MeshTri(p.T, t.T))
+    assert n_parts == 2
+
+
+def test_a_last_vertex_in_no_element_is_refused():
+    # scikit-fem counts vertices up to the largest index the elements use: a last unused
+    # point once passed the check and divided by zero in simulate
+    p, t = _grid()
+    with pytest.raises(ValueError, match="vertex 25 belongs to no element"):
+        meshes.as_mesh((np.vstack([p, [[3.0, 3.0]]]), t))
+    import skfem
+
+    with pytest.raises(ValueError, match="vertex 25 belongs to no element"):
+        meshes.as_mesh(skfem.MeshTri(np.vstack([p, [[3.0, 3.0]]]).T, t.T))
+
+
+def test_conflicting_dirichlet_values_at_a_shared_corner_are_refused():
+    from continuum.field import HydraulicField
+
+    m = meshes.rectangle(np.linspace(0, 1, 5), np.linspace(0, 1, 5))
+    with pytest.raises(ValueError, match=r"boundary\['bottom'\]: the Dirichlet potential 1 at "
+                                         r"node 0 \(x = \(0.0, 0.0\)\) conflicts with 0 of "
+                                         r"part 'left'"):
+        HydraulicField(m, boundary={"left": ("dirichlet", 0.0), "bottom": ("dirichlet", 1.0)})
+    # equal values at the corner, or a position-dependent value that agrees there, are fine
+    HydraulicField(m, boundary={"left": ("dirichlet", 0.0), "bottom": ("dirichlet", 0.0)})
+    f = HydraulicField(m, boundary={"left": ("dirichlet", lambda x: x[:, 1]),
+                                    "bottom": ("dirichlet", lambda x: x[:, 0])})
+    assert f.steady_state().water_potential[0] == 0.0
+
+
+def test_steady_state_uniqueness_is_checked_per_connected_piece():
+    from continuum.field import HydraulicField
+
+    p, t = _grid()
+    two = meshes.with_parts(meshes.as_mesh((np.vstack([p, p + [5.0, 0.0]]),
+                                            np.vstack([t, t + p.shape[0]]))),
+                            left=lambda x: x[0] < 1e-9)
+    assert meshes.connected_parts(two)[0] == 2
+    f = HydraulicField(two, boundary={"left": ("dirichlet", 0.1)})
+    with pytest.raises(ValueError, match=r"piece 1 \(25 nodes, e.g. node 25 at x = \(5.0, "
+                                         r"0.0\)\) has no Dirichlet or Robin boundary"):
+        f.steady_state()
+    # a bulk exchange anchors the second piece: it relaxes to psi* = 0, the first to 0.1
+    s = HydraulicField(two, boundary={"left": ("dirichlet", 0.1)}, k=1.0).steady_state()
+    assert np.all(s.water_potential[25:] == pytest.approx(0.0, abs=1e-12))
+    assert np.all((s.water_potential[:25] > 0) & (s.water_potential[:25] <= 0.1 + 1e-12))
