@@ -191,7 +191,7 @@ class Discretisation:
     def water_content(self, u):
         """``W_i = int phi_i J dX`` for every P1 node and ``J`` at the points."""
         F = self.deformation(u)
-        J = np.linalg.det(F)
+        J = mf.det3(F)
         We = self._per_element((self.w * J)[:, None] * self.phi)
         return np.bincount(self.pdofs.ravel(), We.ravel(), minlength=self.n_p), J
 
@@ -245,8 +245,7 @@ class Discretisation:
         robin = []
         for fd, kb, psib in self.robin:
             Ff = self.deformation(u, fd["B"], fd["udofs"], fd["nq"])
-            Jf = np.linalg.det(Ff)
-            Finv = np.linalg.inv(Ff)
+            Finv, Jf = mf.inv3(Ff)
             nvec = np.einsum("nji,nj->ni", Finv, fd["N"])     # F^-T N
             s = np.linalg.norm(nvec, axis=1)
             pf = np.einsum("na,na->n", p[np.repeat(fd["pdofs"], fd["nq"], axis=0)], fd["phi"])
@@ -288,12 +287,8 @@ class Discretisation:
         out["Bw"] = Bw
         out["Kup"] = -Bw.T.tocsr()
         # dRu/dG
-        dPdG_f = dPdG[:, :, :, :]                                  # (N, n_gc, 3, 3)
-        KuG = np.einsum("n,nmij,naij->nam", w, dPdG_f, Bu)        # (N, n_ld, n_gc)
-        rows = np.repeat(np.repeat(ud, nq, axis=0)[:, :, None], self.n_gc, axis=2)
-        cols = np.broadcast_to((np.arange(N)[:, None] * self.n_gc
-                                + np.arange(self.n_gc)[None, :])[:, None, :], KuG.shape)
-        out["KuG"] = _coo(rows, cols, KuG, (nu, N * self.n_gc))
+        # per point: rows the element's displacement functions, columns the G components
+        out["KuG"] = np.einsum("n,nmij,naij->nam", w, dPdG, Bu, optimize=True)
         # water: Darcy part
         pdq = np.repeat(pd, nq, axis=0)
         dq_f = dq[:, :, fi[:, 0], fi[:, 1]]                       # (N, 3, n_fc)
@@ -336,14 +331,25 @@ class Discretisation:
         out.update(Dwu=Dwu, Dwp=Dwp, Xu=Xu, Xp=Xp)
         # growth
         gsel = dRF[:, :, gi[:, 0], gi[:, 1]]                       # (N, n_fc, n_gc)
-        GGu = np.einsum("nfm,naf->nma", gsel, Bf)                   # (N, n_gc, n_ld)
-        rows = np.broadcast_to((np.arange(N)[:, None] * self.n_gc
-                                + np.arange(self.n_gc)[None, :])[:, :, None], GGu.shape)
-        cols = np.broadcast_to(np.repeat(ud, nq, axis=0)[:, None, :], GGu.shape)
-        out["GGu"] = _coo(rows, cols, GGu, (N * self.n_gc, nu))
-        GGG = dRG[:, :, gi[:, 0], gi[:, 1]]                        # (N, n_gc in, n_gc out)
-        base = np.arange(N)[:, None, None] * self.n_gc
-        rows = np.broadcast_to(base + np.arange(self.n_gc)[None, None, :], GGG.shape)
-        cols = np.broadcast_to(base + np.arange(self.n_gc)[None, :, None], GGG.shape)
-        out["GGG"] = _coo(rows, cols, GGG, (N * self.n_gc, N * self.n_gc))
+        out["GGu"] = np.einsum("nfm,naf->nma", gsel, Bf)            # (N, n_gc, n_ld)
+        # (N, n_gc out, n_gc in): the 5x5 (2D) or 9x9 (3D) block of each point
+        out["GGG"] = np.ascontiguousarray(np.swapaxes(dRG[:, :, gi[:, 0], gi[:, 1]], 1, 2))
         return out
+
+    def scatter_u(self, per_point):
+        """Sum a per-point array over the element's displacement functions (N, n_ld) into
+        the global displacement vector (n_u)."""
+        el = self._per_element(per_point)
+        return np.bincount(self.udofs.ravel(), el.ravel(), minlength=self.n_u)
+
+    def gather_u(self, u):
+        """The element's displacement coefficients at each point (N, n_ld)."""
+        return np.repeat(u[self.udofs], self.n_q, axis=0)
+
+    def element_matrix(self, per_point):
+        """Sum per-point (N, n_ld, n_ld) matrices into the global (n_u, n_u) sparse matrix."""
+        el = self._per_element(per_point)
+        ud = self.udofs
+        rows = np.repeat(ud[:, :, None], self.n_ld, axis=2)
+        cols = np.repeat(ud[:, None, :], self.n_ld, axis=1)
+        return _coo(rows, cols, el, (self.n_u, self.n_u))

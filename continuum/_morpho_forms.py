@@ -20,13 +20,38 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["piola", "growth_rate", "darcy_flux", "cauchy_stress", "ramp", "EYE"]
+__all__ = ["piola", "growth_rate", "darcy_flux", "cauchy_stress", "ramp", "det3", "inv3", "EYE"]
 
 EYE = np.eye(3)
 
 
 def _T(X):
     return np.swapaxes(X, -1, -2)
+
+
+def det3(F):
+    """Determinants of a stack of 3x3 matrices (N, 3, 3), by cofactors."""
+    return (F[:, 0, 0] * (F[:, 1, 1] * F[:, 2, 2] - F[:, 1, 2] * F[:, 2, 1])
+            - F[:, 0, 1] * (F[:, 1, 0] * F[:, 2, 2] - F[:, 1, 2] * F[:, 2, 0])
+            + F[:, 0, 2] * (F[:, 1, 0] * F[:, 2, 1] - F[:, 1, 1] * F[:, 2, 0]))
+
+
+def inv3(F):
+    """Inverses of a stack of 3x3 matrices (N, 3, 3) by the adjugate (several times faster
+    than a batched LAPACK call for 3x3), and their determinants."""
+    C = np.empty_like(F)
+    C[:, 0, 0] = F[:, 1, 1] * F[:, 2, 2] - F[:, 1, 2] * F[:, 2, 1]
+    C[:, 0, 1] = F[:, 0, 2] * F[:, 2, 1] - F[:, 0, 1] * F[:, 2, 2]
+    C[:, 0, 2] = F[:, 0, 1] * F[:, 1, 2] - F[:, 0, 2] * F[:, 1, 1]
+    C[:, 1, 0] = F[:, 1, 2] * F[:, 2, 0] - F[:, 1, 0] * F[:, 2, 2]
+    C[:, 1, 1] = F[:, 0, 0] * F[:, 2, 2] - F[:, 0, 2] * F[:, 2, 0]
+    C[:, 1, 2] = F[:, 0, 2] * F[:, 1, 0] - F[:, 0, 0] * F[:, 1, 2]
+    C[:, 2, 0] = F[:, 1, 0] * F[:, 2, 1] - F[:, 1, 1] * F[:, 2, 0]
+    C[:, 2, 1] = F[:, 0, 1] * F[:, 2, 0] - F[:, 0, 0] * F[:, 2, 1]
+    C[:, 2, 2] = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
+    d = F[:, 0, 0] * C[:, 0, 0] + F[:, 0, 1] * C[:, 1, 0] + F[:, 0, 2] * C[:, 2, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return C / d[:, None, None], d
 
 
 def piola(F, G, p, mu, lam, *, g_comps=(), tangent=True):
@@ -52,11 +77,9 @@ def piola(F, G, p, mu, lam, *, g_comps=(), tangent=True):
     dPdG : (N, len(g_comps), 3, 3)
     J : (N,)
     """
-    Gi = np.linalg.inv(G)
+    Gi, JG = inv3(G)
     Cgi = Gi @ _T(Gi)
-    JG = np.linalg.det(G)
-    J = np.linalg.det(F)
-    Finv = np.linalg.inv(F)
+    Finv, J = inv3(F)
     FinvT = _T(Finv)
     beta = -mu * JG + lam * J * (J / JG - 1.0) - p * J
     FC = F @ Cgi
@@ -83,11 +106,11 @@ def piola(F, G, p, mu, lam, *, g_comps=(), tangent=True):
 
 def cauchy_stress(F, G, p, mu, lam):
     """Total Cauchy stress ``T = T_s - p 1`` (``N, 3, 3``) and ``(J, J_A, J_G)``."""
-    A = F @ np.linalg.inv(G)
-    JA = np.linalg.det(A)
-    JG = np.linalg.det(G)
+    Gi, JG = inv3(G)
+    A = F @ Gi
+    JA = det3(A)
     Ts = (mu / JA)[:, None, None] * (A @ _T(A) - EYE) + (lam * (JA - 1.0))[:, None, None] * EYE
-    return Ts - p[:, None, None] * EYE, np.linalg.det(F), JA, JG
+    return Ts - p[:, None, None] * EYE, det3(F), JA, JG
 
 
 def ramp(S):
@@ -132,7 +155,7 @@ def growth_rate(F, G, D, Estar, *, f_comps, g_comps, derivatives=True):
     rate : (N, 3, 3)
     dF : (N, len(f_comps), 3, 3), dG : (N, len(g_comps), 3, 3)  (None without derivatives)
     """
-    Gi = np.linalg.inv(G)
+    Gi, _ = inv3(G)
     A = F @ Gi
     E = 0.5 * (_T(A) @ A - EYE)
     R, V, Gam = _ramp_and_derivative_data(E - Estar)
@@ -181,8 +204,7 @@ def darcy_flux(F, K, grad_psi, *, derivatives=True):
     q : (N, 3), Q : (N, 3, 3), dq_dF : (N, 3, 3, 3) ``dq_a/dF_kL`` (None without derivatives),
     J : (N,)
     """
-    J = np.linalg.det(F)
-    Finv = np.linalg.inv(F)
+    Finv, J = inv3(F)
     Q = J[:, None, None] * (Finv @ K @ _T(Finv))
     q = np.einsum("nab,nb->na", Q, grad_psi)
     if not derivatives:

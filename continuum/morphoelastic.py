@@ -596,10 +596,11 @@ class MorphoelasticField:
         Iw = sp.csr_matrix((np.ones(wet.size), (wet, np.arange(wet.size))),
                            shape=(n_p, wet.size))
         Cp = sp.csr_matrix((np.ones(dry.size), (dry, dry)), shape=(n_p, n_p))
-        Bw = ev["Bw"].tolil()
+        Bw = ev["Bw"]
         if dry.size:
-            Bw[dry, :] = 0.0
-        Bw = Bw.tocsr()
+            keep = np.ones(n_p)
+            keep[dry] = 0.0
+            Bw = sp.diags(keep) @ Bw
         Dwu = ev["Dwu"] + ev["Xu"]
         Dwp = ev["Dwp"] + ev["Xp"]
         ewet = np.zeros(n_p)
@@ -608,16 +609,13 @@ class MorphoelasticField:
         edry[dry] = 1.0
         e_u = (ewet @ ev["Xu"] - edry @ ev["Dwu"]) @ P
         e_p = ewet @ ev["Xp"] - edry @ ev["Dwp"]
-        blocks = [
-            [PT @ ev["Kuu"] @ P, PT @ ev["Kup"], None, PT @ ev["KuG"], None],
-            [Bw @ P, Cp, -Iw, None, None],
-            [Dwu[wet] @ P, Dwp[wet], None, None, None],
-            [ev["GGu"] @ P, None, None, ev["GGG"], None],
-            [sp.csr_matrix(e_u[None, :]), sp.csr_matrix(e_p[None, :]), None, None,
-             sp.csr_matrix((1, 1))],
-        ]
-        Jm = sp.bmat(blocks, format="csc")
-        return Fv, ev, Jm
+        Jxx = sp.bmat([
+            [PT @ ev["Kuu"] @ P, PT @ ev["Kup"], None],
+            [Bw @ P, Cp, -Iw],
+            [Dwu[wet] @ P, Dwp[wet], None],
+        ], format="csc")
+        e_row = np.concatenate([e_u, e_p, np.zeros(wet.size)])
+        return Fv, ev, _Jacobian(self, Jxx, e_row, ev["KuG"], ev["GGu"], ev["GGG"])
 
     # ------------------------------------------------------------ Newton on the mechanics
     def _newton(self, y, *, t=0.0, tol=1e-11, max_iterations=30, what="equilibrium"):
@@ -917,6 +915,68 @@ class MorphoelasticField:
         return rec.result(stepper, True)
 
 
+class _Jacobian:
+    """``dF/dy`` in blocks: ``Jxx`` over ``x = (u~, p, w)`` (sparse), the ledger's row over
+    ``x``, and per quadrature point the couplings of ``G`` with the element's displacement
+    functions (``KuG`` (N, n_ld, n_gc): mechanics rows; ``GGu`` (N, n_gc, n_ld) and ``GGG``
+    (N, n_gc, n_gc): growth rows). The growth block is block-diagonal, so the stage solves
+    eliminate it point by point (:meth:`stage`)."""
+
+    def __init__(self, model, Jxx, e_row, KuG, GGu, GGG):
+        self.m, self.Jxx, self.e_row = model, Jxx, e_row
+        self.KuG, self.GGu, self.GGG = KuG, GGu, GGG
+
+    def __getitem__(self, key):   # the algebraic block for Newton: J[:na, :na]
+        return self.Jxx[key]
+
+    def __matmul__(self, v):
+        m, d = self.m, self.m.disc
+        nx = m.o_G
+        vx, vg = v[:nx], v[m.o_G:m.o_e].reshape(d.N, d.n_gc)
+        out = np.zeros(m.n_y)
+        out[:nx] = self.Jxx @ vx
+        out[:m.o_p] += m.PT @ d.scatter_u(np.einsum("nam,nm->na", self.KuG, vg))
+        ue = d.gather_u(m.P @ vx[:m.o_p])
+        out[m.o_G:m.o_e] = (np.einsum("nma,na->nm", self.GGu, ue)
+                            + np.einsum("nmk,nk->nm", self.GGG, vg)).ravel()
+        out[m.o_e] = self.e_row @ vx
+        return out
+
+    def stage(self, sigma):
+        """The factorised stage matrix ``sigma M - J``: a solver of ``(sigma M - J) K = R``."""
+        return _Stage(self, sigma)
+
+
+class _Stage:
+    def __init__(self, jac, sigma):
+        m, d = jac.m, jac.m.disc
+        self.j, self.sigma = jac, sigma
+        eye = np.eye(d.n_gc)
+        self.Sgg_inv = np.linalg.inv(sigma * eye[None] - jac.GGG)       # (N, n_gc, n_gc)
+        C = np.einsum("nam,nmk,nkb->nab", jac.KuG, self.Sgg_inv, jac.GGu, optimize=True)
+        Cx = m.PT @ d.element_matrix(C) @ m.P
+        nx = m.o_G
+        Mx = sp.diags(sigma * m.mass[:nx])
+        Cpad = sp.block_diag((Cx, sp.csr_matrix((nx - m.o_p, nx - m.o_p))))
+        self.lu = spla.splu((Mx - jac.Jxx - Cpad).tocsc(), permc_spec="COLAMD")
+
+    def solve(self, R):
+        j, m, d = self.j, self.j.m, self.j.m.disc
+        nx = m.o_G
+        Rg = R[m.o_G:m.o_e].reshape(d.N, d.n_gc)
+        zg = np.einsum("nmk,nk->nm", self.Sgg_inv, Rg)
+        rx = R[:nx].copy()
+        rx[:m.o_p] += m.PT @ d.scatter_u(np.einsum("nam,nm->na", j.KuG, zg))
+        Kx = self.lu.solve(rx)
+        ue = d.gather_u(m.P @ Kx[:m.o_p])
+        Kg = np.einsum("nmk,nk->nm", self.Sgg_inv, Rg + np.einsum("nma,na->nm", j.GGu, ue))
+        out = np.empty(m.n_y)
+        out[:nx] = Kx
+        out[m.o_G:m.o_e] = Kg.ravel()
+        out[m.o_e] = (R[m.o_e] + j.e_row @ Kx) / self.sigma
+        return out
+
+
 class _Rodas:
     """Rodas4 steps of ``M y' = F(y)`` with the exact sparse Jacobian (one LU per step)."""
 
@@ -950,12 +1010,14 @@ class _Rodas:
         return s
 
     def initial_step(self, span):
-        d = self.diff & np.isfinite(self.scale(self.y, self.y))
-        sc = self.scale(self.y, self.y)[d]
-        d1 = np.max(np.abs(self.F0[d]) / sc) if d.any() else 0.0
-        if d1 <= 1e-300:
+        """``0.01 |y|/|y'|`` in the scaled max norm of the differential unknowns."""
+        sc = self.scale(self.y, self.y)
+        d = self.diff & np.isfinite(sc)
+        d0 = np.max(np.abs(self.y[d]) / sc[d]) if d.any() else 0.0
+        d1 = np.max(np.abs(self.F0[d]) / sc[d]) if d.any() else 0.0
+        if d1 <= 1e-300 or d0 <= 1e-300:
             return 0.1 * span
-        return float(min(0.1 * span, 0.05 / d1 * 0.2))
+        return float(min(0.1 * span, 0.01 * d0 / d1))
 
     def try_step(self, t, h):
         m = self.m
@@ -966,9 +1028,8 @@ class _Rodas:
             _, _, self.Jm = m.residual(y0, t=t, jacobian=True)
             self.c["jacobian_evaluations"] += 1
         sigma = 1.0 / (h * gamma)
-        S = (sp.diags(sigma * m.mass) - self.Jm).tocsc()
         try:
-            lu = spla.splu(S, permc_spec="COLAMD")
+            lu = self.Jm.stage(sigma)
         except RuntimeError:
             return False, np.inf, None
         self.c["factorisations"] += 1
@@ -989,7 +1050,9 @@ class _Rodas:
         if not np.all(np.isfinite(K)):
             return False, np.inf, None
         y1 = y0 + Mw @ K
-        err = float(np.max(np.abs(K[ns - 1]) / self.scale(y0, y1)))
+        scaled = np.abs(K[ns - 1]) / self.scale(y0, y1)
+        err = float(np.max(scaled))
+        self.worst = int(np.argmax(scaled))
         return True, err, y1
 
     def accept(self, t_new, y1):

@@ -307,7 +307,9 @@ def _mms_errors(n, dim, p_ex):
 
 def _orders(ns, dim, p_ex):
     E = np.array([_mms_errors(n, dim, p_ex) for n in ns])
-    return E, np.log(E[:-1] / E[1:]) / np.log(np.array(ns[1:]) / np.array(ns[:-1]))[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):   # a uniform turgor is exact
+        rates = np.log(E[:-1] / E[1:]) / np.log(np.array(ns[1:]) / np.array(ns[:-1]))[:, None]
+    return E, rates
 
 
 def test_manufactured_solution_2d_converges_at_the_elements_orders():
