@@ -1,8 +1,8 @@
-r"""Validity of the continuum on the user's own tissue, in 2D and 3D (:doc:`/theory/homogenisation`).
+r"""Validity of the continuum on the user's own tissue, 2D and 3D (:doc:`/theory/homogenisation`).
 
 The question: *does the continuum* :class:`continuum.HydraulicField` *with the tissue's
 permeability tensor describe this tissue, with these parameters, at this* ``L_h/l``?
-:func:`tissue_validity` answers it on any bounded :class:`cellnet.Tissue` whose network has a
+:func:`tissue_validity_study` answers it on any bounded :class:`cellnet.Tissue` whose network has a
 shape: a polygonal cell complex (lattices, Voronoi tissues, ``polygons=True`` label images),
 a label image (2D or 3D, passed as ``labels``), or a mesh the user gives.
 
@@ -42,9 +42,9 @@ potential ``psi = x_a``, one solve per axis ``a``; the potential of the other ce
 outer layer, default 2) the mean flux density ``J = (1/|core|) sum_b w_b q_b d_b`` (``q_b``
 the flux across wall ``b`` along its bond ``d_b``, ``w_b = 1`` for a wall between two core
 cells and ``1/2`` for a wall with one) and the mean gradient ``G`` (volume-weighted
-least-squares fit of ``psi`` on the core) give the full tensor ``K = -[J_1 .. J_d] [G_1 .. G_d]^-1``,
-symmetrised (its asymmetry is reported). On a lattice the affine potential solves the
-network exactly and ``K`` is exact; on irregular tissues it is the finite-window estimate of
+least-squares fit of ``psi`` on the core) give the full tensor
+``K = -[J_1 .. J_d] [G_1 .. G_d]^-1``, symmetrised (its asymmetry is reported). On a lattice
+the affine potential solves the network exactly and ``K`` is exact; on irregular tissues it is the finite-window estimate of
 the homogenised tensor, with a boundary-layer bias that shrinks with the core.
 ``method="measured"``: the same averages from ``d`` independent bath-to-bath experiments
 (:func:`homogenisation.measure_permeability` along each axis, what a user assembles by
@@ -82,7 +82,7 @@ stopped shrinking.
 A 1D reduction (``cellnet compare tissue``)
 -------------------------------------------
 A 1D profile along an axis describes the tissue only when the continuum's solution varies
-along that axis alone. :func:`tissue_validity` reports, for each axis, the RMS over cells of
+along that axis alone. :func:`tissue_validity_study` reports, for each axis, the RMS over cells of
 the reference continuum's deviation from its mean over slabs one cell thick across that axis
 (the error of the best possible 1D profile, relative to the range) and the variation of the
 slabs' cross-section (a dome's width); when every axis's deviation exceeds the tolerance,
@@ -102,7 +102,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["DEFAULT_TOLERANCE", "bounded_permeability", "tissue_mesh", "tissue_validity",
+__all__ = ["DEFAULT_TOLERANCE", "bounded_permeability", "tissue_mesh", "tissue_validity_study",
            "TissueValidity", "run_tissue_validity", "K_METHODS"]
 
 #: Default tolerance of the verdict: RMS over cells of the turgor and growth errors, each
@@ -598,7 +598,7 @@ def _robin_nodes(mesh, owner, network, kappa_outer, psi_outer):
 
 @dataclass
 class TissueValidity:
-    """Result of :func:`tissue_validity`.
+    """Result of :func:`tissue_validity_study`.
 
     Attributes
     ----------
@@ -813,7 +813,7 @@ def _one_d(network, p_ref, tissue, tolerance, p_range, l):
     return out
 
 
-def tissue_validity(tissue, *, cells_per_Lh=None, mode="simulate", t_end=None, strain0=None,
+def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=None, strain0=None,
                     fields=None, K=None, labels=None, spacing=None, background=0, mesh=None,
                     block=None, nodes=None, boundary="robin", tolerance=DEFAULT_TOLERANCE,
                     depth=2, rtol=1e-7):
@@ -1185,7 +1185,7 @@ COLUMNS = {
 
 
 def run_tissue_validity(out_dir, tissue, **options):
-    """:func:`tissue_validity` into ``out_dir``: ``tissue_validity.csv`` (one row per
+    """:func:`tissue_validity_study` into ``out_dir``: ``tissue_validity.csv`` (one row per
     ``L_h/l``), ``tissue_validity.json`` (rows, ``K``, 1D check, verdict, words, column
     meanings), ``tissue_validity_cells.csv`` (the per-cell errors), ``tissue_validity.png``
     (the error per cell and the errors against ``L_h/l``; with matplotlib).
@@ -1199,7 +1199,7 @@ def run_tissue_validity(out_dir, tissue, **options):
     import json
     from pathlib import Path
 
-    res = tissue_validity(tissue, **options)
+    res = tissue_validity_study(tissue, **options)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = []

@@ -9,7 +9,7 @@ from homogenisation.lattices import rectangular_lattice
 from homogenisation.permeability import effective_permeability
 from homogenisation.tissue_validity import (DEFAULT_TOLERANCE, bounded_permeability,
                                             run_tissue_validity, tissue_mesh,
-                                            tissue_validity)
+                                            tissue_validity_study)
 
 X = 4.0
 
@@ -60,17 +60,17 @@ def test_bounded_permeability_of_a_rotated_voronoi_tissue_is_a_full_tensor():
 def test_bad_input_is_named():
     t = lattice_tissue(6)
     with pytest.raises(ValueError, match="tissue: expected a cellnet.Tissue"):
-        tissue_validity(t.network)
+        tissue_validity_study(t.network)
     with pytest.raises(ValueError, match="mode"):
-        tissue_validity(t, mode="fast")
+        tissue_validity_study(t, mode="fast")
     with pytest.raises(ValueError, match="tolerance"):
-        tissue_validity(t, tolerance=0)
+        tissue_validity_study(t, tolerance=0)
     with pytest.raises(ValueError, match="fields: unknown 'kappa'"):
-        tissue_validity(t, fields=dict(kappa=1.0))
+        tissue_validity_study(t, fields=dict(kappa=1.0))
     with pytest.raises(ValueError, match="boundary: 'dirichlet'"):
-        tissue_validity(t, boundary="dirichlet")
+        tissue_validity_study(t, boundary="dirichlet")
     with pytest.raises(ValueError, match="no cell geometry"):
-        tissue_validity(cellnet.Tissue(rectangle_tissue(6, 6, 1.0, 1.0)))
+        tissue_validity_study(cellnet.Tissue(rectangle_tissue(6, 6, 1.0, 1.0)))
     with pytest.raises(ValueError, match="method"):
         bounded_permeability(t.network, method="guess")
     periodic = cellnet.square_lattice(4, 4, periodic=True)
@@ -110,7 +110,7 @@ def test_lattice_converges_at_order_two():
     # error falls as (l/L_h)^2 (measured with 32 too: 1.6e-2, 4.2e-3, 1.1e-3, order 1.9)
     errs, errs_g = [], []
     for n in (8, 16):
-        res = tissue_validity(lattice_tissue(n), cells_per_Lh="own", strain0=0.15,
+        res = tissue_validity_study(lattice_tissue(n), cells_per_Lh="own", strain0=0.15,
                               nodes=1500, rtol=1e-7)
         r = res.rows[0]
         assert r["own"] and r["mesh_p"] < 0.1 * r["err_p_rms"]
@@ -138,7 +138,7 @@ def test_disc_reproduces_the_disc_study(ratio):
     tissue = cellnet.Tissue(geo["network"], E=1e9, tau=np.inf, kappa=geo["kappa"],
                             kappa_outer=geo["kappa_outer"], psi_outer=0.0, k=1.0 / M,
                             psi_star=-M)
-    res = tissue_validity(tissue, mode="steady", boundary="dirichlet",
+    res = tissue_validity_study(tissue, mode="steady", boundary="dirichlet",
                           mesh=meshes.disc(1.0, refinements=6))
     rows, _ = disc_study((ratio,), radius=1.0, q=1.0, p_a=0.0, rims=("cut",))
     r = res.rows[0]
@@ -177,14 +177,14 @@ def test_meristem_step_error_is_the_step_drawn_at_cell_scale():
 
     labels, spacing = meristem_image()
     net = cellnet.from_label_image(labels, spacing=spacing)
-    half = 0.5 * labels.shape[0] * spacing[0]
+    half = 0.5 * (net.position[:, 0].min() + net.position[:, 0].max())
 
     def step(x):
         return np.where(np.asarray(x)[:, 0] < half, 1.0, 0.6)
 
     tissue = cellnet.Tissue(net, E=step, tau=1.0, eps_star=0.1, kappa=1.0, k=1.0,
                             psi_star=0.15)
-    res = tissue_validity(tissue, cells_per_Lh=[3.7, 11.6, 23.0], labels=labels,
+    res = tissue_validity_study(tissue, cells_per_Lh=[3.7, 11.6, 23.0], labels=labels,
                           spacing=spacing, fields=dict(E=step), rtol=1e-6, nodes=3000)
     user = [r["user_p"] for r in res.rows]
     model = [r["err_p_rms"] for r in res.rows]
