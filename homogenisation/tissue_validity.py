@@ -44,8 +44,8 @@ the flux across wall ``b`` along its bond ``d_b``, ``w_b = 1`` for a wall betwee
 cells and ``1/2`` for a wall with one) and the mean gradient ``G`` (volume-weighted
 least-squares fit of ``psi`` on the core) give the full tensor
 ``K = -[J_1 .. J_d] [G_1 .. G_d]^-1``, symmetrised (its asymmetry is reported). On a lattice
-the affine potential solves the network exactly and ``K`` is exact; on irregular tissues it is the finite-window estimate of
-the homogenised tensor, with a boundary-layer bias that shrinks with the core.
+the affine potential solves the network exactly and ``K`` is exact; on irregular tissues it
+is the finite-window estimate of the homogenised tensor, with a boundary-layer bias that shrinks with the core.
 ``method="measured"``: the same averages from ``d`` independent bath-to-bath experiments
 (:func:`homogenisation.measure_permeability` along each axis, what a user assembles by
 hand), on the core without the bath cells.
