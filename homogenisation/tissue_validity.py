@@ -45,7 +45,8 @@ cells and ``1/2`` for a wall with one) and the mean gradient ``G`` (volume-weigh
 least-squares fit of ``psi`` on the core) give the full tensor
 ``K = -[J_1 .. J_d] [G_1 .. G_d]^-1``, symmetrised (its asymmetry is reported). On a lattice
 the affine potential solves the network exactly and ``K`` is exact; on irregular tissues it
-is the finite-window estimate of the homogenised tensor, with a boundary-layer bias that shrinks with the core.
+is the finite-window estimate of the homogenised tensor, with a boundary-layer bias that
+shrinks with the core.
 ``method="measured"``: the same averages from ``d`` independent bath-to-bath experiments
 (:func:`homogenisation.measure_permeability` along each axis, what a user assembles by
 hand), on the core without the bath cells.
