@@ -64,7 +64,7 @@ def errors(pts, box, N, periodic=True):
     dim = len(box)
     ref = centroid_network(pts, box, periodic)
     image = voronoi_label_image(pts, box, (N,) * dim, periodic=periodic)
-    spacing = np.asarray(box) / N
+    spacing = (np.asarray(box) / N)[::-1]  # per image axis: (dy, dx) / (dz, dy, dx)
     out = {}
     for est in ("vector", "count"):
         net = cellnet.from_label_image(image, spacing=spacing, periodic=periodic,

@@ -266,7 +266,8 @@ def stretched_voronoi_label_image(l, *, side=SOFT_PATCH["side"], aspect=4.0, see
     Returns
     -------
     (labels, spacing)
-        ``labels``: int32 array of shape ``(N, N)``, axis ``d`` coordinate ``d``, with
+        ``labels``: int32 array of shape ``(N, N)``, indexed ``(row, col) = (y, x)`` as
+        :func:`cellnet.from_label_image` reads images, with
         ``N = round(side pixels_per_cell / l)``; ``spacing``: the pixel size ``side / N``,
         ``[L]``, so that the image covers the square exactly.
 

@@ -90,8 +90,10 @@ BUILTIN_SCENES = {
                        "water supplied through the dome's outer wall, softer cells at the "
                        "summit",
         "network": {"kind": "label_image", "path": "builtin:meristem"},
-        "parameters": {"E": {"type": "step", "axis": 1, "at": 20.0, "left": 1.0,
-                             "right": 0.6},
+        # the image is indexed (y, x) with y down (apex up as imshow shows it): the summit's
+        # cells are those above y = 20 um from the top
+        "parameters": {"E": {"type": "step", "axis": 1, "at": 20.0, "left": 0.6,
+                             "right": 1.0},
                        "kappa": 2.0, "kappa_outer": 0.5, "psi_outer": 0.05},
         "run": {"t_end": 1.0, "n_output": 6, "strain0": 0.02},
     },

@@ -6,6 +6,12 @@ surface and a Lloyd-relaxed irregular corpus inside, outside the dome the backgr
 (label 0). The labels are the cells' indices plus 1, shuffled (segmentations do not number
 cells in order), so the image exercises non-contiguous handling only through the shuffle.
 
+The image is stored as scikit-image, napari and tifffile index images, ``(row, col) = (y,
+x)``, apex up: ``imshow(labels)`` shows the dome standing on its base, and
+:func:`cellnet.from_label_image` puts its cells at ``(x, y)`` with ``y`` growing downwards
+(the dome's base at ``y = 40`` um, its summit near ``y = 10`` um). It is built in a frame with
+``y`` up from the base and turned into that image at the end.
+
 Deterministic: ``python -m cellnet.data.make_meristem`` rewrites the same file (seed 7).
 Spacing: 0.25 um per pixel (stored in the file as ``spacing``).
 """
@@ -16,7 +22,7 @@ import numpy as np
 from cellnet.tissues.label_image import voronoi_label_image
 
 OUT = pathlib.Path(__file__).with_name("meristem_2d.npz")
-SHAPE = (240, 160)          # pixels along x, y
+SHAPE = (240, 160)          # pixels along x, y of the frame it is built in (image: 160 x 240)
 SPACING = 0.25              # um per pixel
 SEMI_AXES = (26.0, 30.0)    # dome half-width and height, um
 L1_DEPTH = 3.0              # thickness of the outer layer, um
@@ -40,7 +46,8 @@ def make(seed=7):
     pts = pts[inside(pts, L1_DEPTH * 1.2)][:110]
     box = (Lx, Ly)
     for _ in range(8):
-        lab = voronoi_label_image(np.concatenate([l1, pts]), box, SHAPE, first_label=0)
+        lab = np.ascontiguousarray(voronoi_label_image(  # indexed (x, y)
+            np.concatenate([l1, pts]), box, SHAPE[::-1], first_label=0).T)
         xs = (np.indices(SHAPE).reshape(2, -1).T + 0.5) * SPACING
         own = lab.ravel()
         keep = inside(xs, L1_DEPTH) & (own >= len(l1))
@@ -51,12 +58,13 @@ def make(seed=7):
         ok = cnt > 0
         pts[ok] = moved[ok] / cnt[ok, None]
     gen = np.concatenate([l1, pts])
-    lab = voronoi_label_image(gen, box, SHAPE, first_label=1)
+    lab = np.ascontiguousarray(voronoi_label_image(gen, box, SHAPE[::-1], first_label=1).T)
     xs = (np.indices(SHAPE).reshape(2, -1).T + 0.5) * SPACING
     lab.ravel()[~inside(xs)] = 0
     # shuffle the labels, as a segmentation numbers cells in no particular order
     perm = np.concatenate([[0], rng.permutation(len(gen)) + 1])
-    return perm[lab].astype(np.int32)
+    # the image: rows are y from the top (the summit) down to the base, columns x
+    return np.ascontiguousarray(perm[lab].astype(np.int32).T[::-1])
 
 
 def main():

@@ -11,7 +11,60 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["draw_tissue", "draw_tissue_series", "draw_label_image", "cell_polygons"]
+__all__ = ["draw_tissue", "draw_tissue_series", "draw_label_image", "cell_polygons",
+           "number_text", "time_title", "add_colorbar", "colour_range"]
+
+
+def number_text(x, digits=4):
+    """``x`` as a reader writes it: ``1000``, ``0.25``, ``1.5e-05`` (at most ``digits``
+    significant digits, no exponent between 1e-3 and 1e5, none of ``1e+03``)."""
+    x = float(x)
+    if not np.isfinite(x) or x == 0.0:
+        return "0" if x == 0.0 else str(x)
+    if 1e-3 <= abs(x) < 1e5:
+        return np.format_float_positional(x, precision=digits, unique=True, fractional=False,
+                                          trim="-")
+    mantissa, exponent = f"{x:.{digits - 1}e}".split("e")
+    mantissa = mantissa.rstrip("0").rstrip(".")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def time_title(t, unit=None):
+    """``"t = 1000 s"`` (``"t = 1000"`` when the unit is empty or ``"1"``)."""
+    return f"t = {number_text(t)}" + (f" {unit}" if unit and unit != "1" else "")
+
+
+def colour_range(values, vmin=None, vmax=None):
+    """``(lo, hi, uniform)``: the colour range of ``values`` (or the given bounds); a field
+    uniform to round-off (its spread within 1e-9 of its size) gets a range of +-5 % around
+    its value (+-1 at zero) and ``uniform`` its value, else ``uniform`` is None."""
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    lo = float(vmin) if vmin is not None else (float(v.min()) if v.size else 0.0)
+    hi = float(vmax) if vmax is not None else (float(v.max()) if v.size else 1.0)
+    scale = max(abs(lo), abs(hi))
+    if hi - lo <= 1e-9 * scale or scale == 0.0:
+        mid = 0.5 * (lo + hi)
+        half = 0.05 * abs(mid) if mid != 0.0 else 1.0
+        return mid - half, mid + half, mid
+    return lo, hi, None
+
+
+def add_colorbar(mappable, ax, label="", *, uniform=None, **kw):
+    """A colour bar of ``mappable`` beside ``ax`` (an axes or a list of them) labelled
+    ``label``, with plain tick labels (no offset such as ``1e-15+2.505e-1``); for a uniform
+    field (``uniform`` its value, see :func:`colour_range`) the label says so."""
+    fig = (ax[0] if isinstance(ax, (list, tuple)) else ax).figure
+    if uniform is not None:
+        label = f"{label} (uniform: {number_text(uniform)})".strip()
+    cb = fig.colorbar(mappable, ax=ax, label=label, **kw)
+    formatter = cb.ax.yaxis.get_major_formatter()
+    if hasattr(formatter, "set_useOffset"):
+        formatter.set_useOffset(False)
+    if uniform is not None:
+        cb.set_ticks([uniform])
+        cb.set_ticklabels([number_text(uniform)])
+    return cb
 
 
 def cell_polygons(network):
@@ -38,7 +91,7 @@ def cell_polygons(network):
 
 def draw_tissue(network, values=None, *, ax=None, label=None, units=None, cmap="viridis",
                 vmin=None, vmax=None, colorbar=True, edgecolor="k", linewidth=0.4,
-                length_unit=None):
+                length_unit=None, y_down=None):
     """Draw a 2D tissue as its cells, coloured by ``values``.
 
     Parameters
@@ -59,6 +112,10 @@ def draw_tissue(network, values=None, *, ax=None, label=None, units=None, cmap="
         Cell outlines.
     length_unit : str, optional
         Unit of the axes (``x [unit]``, ``y [unit]``).
+    y_down : bool, optional
+        Draw ``y`` growing downwards, as ``imshow`` shows an image's rows (default: the
+        network's ``y_down``, true for tissues read from a label image, whose ``y`` is the
+        row coordinate), so a tissue looks as its image does.
 
     Returns
     -------
@@ -78,8 +135,8 @@ def draw_tissue(network, values=None, *, ax=None, label=None, units=None, cmap="
         if v.shape != (network.n_cells,):
             raise ValueError(f"values: expected shape ({network.n_cells},), got {v.shape}")
         coll.set_array(v)
-        coll.set_clim(vmin if vmin is not None else np.nanmin(v),
-                      vmax if vmax is not None else np.nanmax(v))
+        lo, hi, uniform = colour_range(v, vmin, vmax)
+        coll.set_clim(lo, hi)
     else:
         coll.set_facecolor("none")
     ax.add_collection(coll)
@@ -88,13 +145,17 @@ def draw_tissue(network, values=None, *, ax=None, label=None, units=None, cmap="
     pad = 0.02 * (hi - lo)
     ax.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
     ax.set_ylim(lo[1] - pad[1], hi[1] + pad[1])
+    if y_down is None:
+        y_down = bool(getattr(network, "y_down", False))
+    if y_down:
+        ax.invert_yaxis()
     ax.set_aspect("equal")
     suffix = f" [{length_unit}]" if length_unit else ""
     ax.set_xlabel("x" + suffix)
     ax.set_ylabel("y" + suffix)
     coll.colorbar = None
     if values is not None and colorbar:
-        coll.colorbar = ax.figure.colorbar(coll, ax=ax, label=_colorbar_label(label, units))
+        coll.colorbar = add_colorbar(coll, ax, _colorbar_label(label, units), uniform=uniform)
     return coll
 
 
@@ -106,7 +167,7 @@ def _colorbar_label(label, units):
 
 
 def draw_tissue_series(network, values, times, *, ncols=3, label=None, units=None,
-                       time_unit=None, cmap="viridis", length_unit=None):
+                       time_unit=None, cmap="viridis", length_unit=None, y_down=None):
     """A grid of panels, one per output time, of a 2D tissue drawn as its cells.
 
     Parameters
@@ -122,7 +183,7 @@ def draw_tissue_series(network, values, times, *, ncols=3, label=None, units=Non
         The times, written in each panel's title (``t = ... time_unit``).
     ncols : int
         Panels per row.
-    label, units, cmap, length_unit
+    label, units, cmap, length_unit, y_down
         As for :func:`draw_tissue`; one colour range and one colour bar for all panels.
 
     Returns
@@ -154,16 +215,16 @@ def draw_tissue_series(network, values, times, *, ncols=3, label=None, units=Non
     fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols + 1.0, 3.0 * nrows),
                              squeeze=False, constrained_layout=True)
     drawn = np.concatenate([np.ravel(row) for row in v])
-    lo, hi = float(np.nanmin(drawn)), float(np.nanmax(drawn))
+    lo, hi, uniform = colour_range(drawn)
     coll = None
     for k, ax in enumerate(axes.ravel()):
         if k >= t.size:
             ax.set_axis_off()
             continue
         coll = draw_tissue(nets[k], v[k], ax=ax, cmap=cmap, vmin=lo, vmax=hi, colorbar=False,
-                           length_unit=length_unit)
-        ax.set_title(f"t = {t[k]:.3g}" + (f" {time_unit}" if time_unit else ""))
-    fig.colorbar(coll, ax=axes.ravel().tolist(), label=_colorbar_label(label, units))
+                           length_unit=length_unit, y_down=y_down)
+        ax.set_title(time_title(t[k], time_unit))
+    add_colorbar(coll, axes.ravel().tolist(), _colorbar_label(label, units), uniform=uniform)
     return fig
 
 
@@ -171,17 +232,19 @@ def draw_label_image(labels, values, *, spacing=1.0, background=0, ax=None, labe
                      units=None, cmap="viridis", length_unit=None):
     """Draw a 2D label image with each cell's pixels coloured by its value.
 
-    For tissues read by :func:`cellnet.from_label_image`, which have no polygons: cell ``k``
-    is the ``k``-th smallest label (as there), the background is left blank.
+    For tissues read by :func:`cellnet.from_label_image`: cell ``k`` is the ``k``-th
+    smallest label (as there), the background is left blank. The image is shown as
+    ``imshow`` shows it (row 0 at the top), on axes in the tissue's coordinates (``x`` along
+    the columns, ``y`` down the rows).
 
     Parameters
     ----------
-    labels : array_like of int, shape (n_x, n_y)
-        The label image (axis 0 is x).
+    labels : array_like of int, shape (n_y, n_x)
+        The label image, indexed ``(row, col) = (y, x)``.
     values : array_like, shape (n_cells,)
         One value per cell.
     spacing : float or (float, float)
-        Pixel size, ``[L]``.
+        Pixel size ``(dy, dx)``, ``[L]``.
 
     Returns
     -------
@@ -205,10 +268,11 @@ def draw_label_image(labels, values, *, spacing=1.0, background=0, ax=None, labe
         import matplotlib.pyplot as plt
 
         _, ax = plt.subplots()
-    im = ax.imshow(img.T, origin="lower", cmap=cmap, interpolation="nearest",
-                   extent=(0.0, arr.shape[0] * h[0], 0.0, arr.shape[1] * h[1]))
+    lo, hi, uniform = colour_range(v)
+    im = ax.imshow(img, origin="upper", cmap=cmap, interpolation="nearest", vmin=lo, vmax=hi,
+                   extent=(0.0, arr.shape[1] * h[1], arr.shape[0] * h[0], 0.0))
     suffix = f" [{length_unit}]" if length_unit else ""
     ax.set_xlabel("x" + suffix)
     ax.set_ylabel("y" + suffix)
-    im.colorbar = ax.figure.colorbar(im, ax=ax, label=_colorbar_label(label, units))
+    im.colorbar = add_colorbar(im, ax, _colorbar_label(label, units), uniform=uniform)
     return im

@@ -3,12 +3,20 @@
 A label image holds one integer label per pixel/voxel: every cell its own label, the outside
 the ``background`` label. :func:`from_label_image` turns it into a :class:`cellnet.CellNetwork`:
 
+Axes
+    As scikit-image, napari and tifffile: a 2D image is indexed ``(row, col) = (y, x)``, a 3D
+    one ``(z, y, x)``; ``spacing`` is given in the same order (``(dy, dx)``,
+    ``(dz, dy, dx)``, as tifffile reports a stack's voxel size). Positions, outlines and
+    polygon vertices are ``(x, y[, z])``: pixel ``[r, c]`` has its centre at
+    ``x = (c + 1/2) dx``, ``y = (r + 1/2) dy`` (the image's corner at the origin), so ``y``
+    grows downwards as the rows do, and a tissue drawn with its ``y`` axis pointing down
+    (:func:`cellnet.io.drawing.draw_tissue` does so for label-image tissues) looks as
+    ``imshow`` shows its image.
 Cells
     The distinct labels other than ``background``, in increasing order: cell ``k`` is the
     ``k``-th smallest label (the labels need not be contiguous; ``cell_labels`` returns them).
     Volume: voxel count times the voxel volume ``prod(spacing)``. Position: the centroid of the
-    voxel centres, voxel ``(i_0, i_1, ...)`` having its centre at ``(i + 1/2) * spacing`` (the
-    image's corner at the origin).
+    voxel centres.
 Walls between two cells
     The voxel faces between the two labels. Counting them overestimates an oblique wall's
     area: a plane with unit normal ``n`` is cut by ``A |n_d|`` of faces normal to axis ``d``,
@@ -96,6 +104,14 @@ def _check_spacing(spacing, dim):
     if s.shape != (dim,) or not (np.isfinite(s).all() and (s > 0).all()):
         raise ValueError(f"spacing: must be a length > 0 or {dim} of them (got {spacing!r})")
     return s
+
+
+def _image_to_xyz(arr, spacing):
+    """The image ``arr`` (indexed ``(row, col)`` / ``(z, y, x)``) as an array indexed
+    ``(x, y[, z])`` and its spacing in that order (the given one is in the image's order)."""
+    dim = arr.ndim
+    h = _check_spacing(spacing, dim)[::-1].copy()
+    return np.ascontiguousarray(arr.transpose(tuple(range(dim))[::-1])), h
 
 
 def cell_labels(labels, background=0):
@@ -223,10 +239,12 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
 
     Parameters
     ----------
-    labels : array_like of int, shape (n_0, n_1) or (n_0, n_1, n_2)
-        One label per pixel / voxel; axis ``d`` of the array is coordinate ``d``.
+    labels : array_like of int, shape (n_y, n_x) or (n_z, n_y, n_x)
+        One label per pixel / voxel, indexed ``(row, col)`` / ``(z, y, x)`` as scikit-image
+        and napari (see the module notes: positions come out as ``(x, y[, z])``).
     spacing : float or sequence of float
-        Voxel size along each axis, ``[L]`` (anisotropic voxels: one length per axis).
+        Voxel size along each array axis, ``[L]``, in the array's order (``(dy, dx)`` or
+        ``(dz, dy, dx)``; anisotropic voxels: one length per axis).
     background : int or None
         The label of the outside (not a cell); None when every label is a cell.
     periodic : bool
@@ -253,7 +271,8 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     -------
     CellNetwork
         ``dim = labels.ndim``; 2D cells have unit thickness (volume = area, wall area =
-        length). No :attr:`~cellnet.CellNetwork.geometry` unless ``polygons`` (a voxel image
+        length); positions ``(x, y[, z])``; ``y_down`` is True (figures draw ``y``
+        downwards, as ``imshow`` shows the image). No :attr:`~cellnet.CellNetwork.geometry` unless ``polygons`` (a voxel image
         is not a polygonal complex).
 
     Raises
@@ -265,9 +284,9 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
         ``polygons``, a 3D or periodic image, the errors of :func:`polygon_complex`, or two
         cells that meet along two separate walls (the network has one wall per pair).
     """
-    arr = _check_labels(labels)
-    dim = arr.ndim
-    h = _check_spacing(spacing, dim)
+    image = _check_labels(labels)
+    dim = image.ndim
+    arr, h = _image_to_xyz(image, spacing)  # indexed (x, y[, z]) from here on
     _check_options(background, wall_area, smoothing)
     periodic = bool(periodic)
     if periodic and background is not None and np.any(arr == background):
@@ -317,7 +336,7 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     outlines = cell_outlines(idx, n, h) if dim == 2 and not periodic else None
     geometry = None
     if polygons:
-        geometry = polygon_complex(arr, spacing=h, background=background,
+        geometry = polygon_complex(image, spacing=spacing, background=background,
                                    outline_tolerance=outline_tolerance)
         inner = geometry.wall_cells[geometry.wall_cells[:, 1] >= 0]
         if inner.shape != edges.shape or not np.array_equal(inner, edges):
@@ -327,10 +346,12 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
                              + (f"(cells {int(i)} and {int(j)} meet along {count.max()} "
                                 f"separate walls); use polygon_complex for the vertex model"
                                 if i is not None else "walls"))
-    return CellNetwork(volume, position, edges, area, distance,
-                       outer_area=None if periodic else outer, periodic=periodic,
-                       lattice_vectors=np.diag(box) if periodic else None, offset=offset,
-                       outlines=outlines, geometry=geometry)
+    net = CellNetwork(volume, position, edges, area, distance,
+                      outer_area=None if periodic else outer, periodic=periodic,
+                      lattice_vectors=np.diag(box) if periodic else None, offset=offset,
+                      outlines=outlines, geometry=geometry)
+    net.y_down = True  # y is the image's row coordinate: drawn downwards, as imshow shows it
+    return net
 
 
 def polygon_complex(labels, *, spacing=1.0, background=0, outline_tolerance=None):
@@ -338,10 +359,10 @@ def polygon_complex(labels, *, spacing=1.0, background=0, outline_tolerance=None
 
     Parameters
     ----------
-    labels : array_like of int, shape (n_0, n_1)
-        One label per pixel; axis ``d`` of the array is coordinate ``d``.
+    labels : array_like of int, shape (n_y, n_x)
+        One label per pixel, indexed ``(row, col) = (y, x)`` (see the module notes).
     spacing : float or sequence of 2 floats
-        Pixel size along each axis, ``[L]``.
+        Pixel size along each array axis, ``(dy, dx)``, ``[L]``.
     background : int or None
         The label of the outside (not a cell); None when every label is a cell.
     outline_tolerance : float, optional
@@ -357,9 +378,9 @@ def polygon_complex(labels, *, spacing=1.0, background=0, outline_tolerance=None
     -------
     CellComplex
         Bounded, 2D: cell ``k`` is the ``k``-th smallest label (as in
-        :func:`from_label_image`); vertices ``[L]``, the pixel corners ``(a, b) * spacing``
-        (pixel ``(i0, i1)`` spans ``[i0, i0 + 1] x [i1, i1 + 1]`` times ``spacing``, the
-        image's corner at the origin); inner walls sorted by their cells ``(i, j)``, ``i < j``,
+        :func:`from_label_image`); vertices ``(x, y)`` ``[L]``, the pixel corners
+        ``(a dx, b dy)`` (pixel ``[r, c]`` spans ``[c, c + 1] dx x [r, r + 1] dy``, the
+        image's corner at the origin), counter-clockwise in ``(x, y)``; inner walls sorted by their cells ``(i, j)``, ``i < j``,
         then the outer walls sorted by cell.
 
     Notes
@@ -406,7 +427,7 @@ def polygon_complex(labels, *, spacing=1.0, background=0, outline_tolerance=None
     if arr.ndim != 2:
         raise ValueError(f"labels: must be a 2D array for a polygonal complex (got "
                          f"{arr.ndim} dimensions, shape {arr.shape})")
-    h = _check_spacing(spacing, 2)
+    arr, h = _image_to_xyz(arr, spacing)  # indexed (x, y) from here on
     _check_options(background, "vector", 1.0)
     if outline_tolerance is not None and (
             isinstance(outline_tolerance, bool)
@@ -427,7 +448,7 @@ def polygon_complex(labels, *, spacing=1.0, background=0, outline_tolerance=None
         a, b = np.argwhere(pinch)[0]
         c = q00[a, b] if q00[a, b] == q11[a, b] and q00[a, b] >= 0 else q01[a, b]
         raise ValueError(f"labels: cell {int(cells[c])} touches itself across the pixel corner "
-                         f"{(int(a), int(b))} (diagonal pixels): its outline is not a simple "
+                         f"(row, col) = {(int(b), int(a))} (diagonal pixels): its outline is not a simple "
                          f"polygon (merge_fragments(labels, connectivity=1) gives such "
                          f"pixels to their neighbours)")
     junction = distinct >= 3
@@ -608,7 +629,7 @@ def _centroids(idx, cells, counts, h, periodic):
             wide = hi_d - lo_d >= box[d] - 2.5 * h[d]
             if np.any(wide):
                 raise ValueError(f"labels: cell {int(cells[np.argmax(wide)])} wraps around the "
-                                 f"whole periodic image along axis {d}; a periodic image "
+                                 f"whole periodic image along {'xyz'[d]}; a periodic image "
                                  f"needs cells smaller than its period")
         centroid[:, d] = np.bincount(w, weights=xd, minlength=n) / counts
     return centroid
@@ -780,18 +801,22 @@ def _background_normals(bg, h, smoothing):
 def voronoi_label_image(points, box, shape, *, periodic=False, first_label=1):
     """Rasterise the Voronoi tessellation of ``points`` in ``box`` into a label image.
 
-    Voxel ``i`` (centre ``(i + 1/2) box / shape``) gets the label ``first_label + k`` of its
-    nearest generator ``k`` (periodic: nearest image), so the image is the tessellation of
-    :func:`cellnet.voronoi_tissue` with the same points sampled at the voxel centres.
+    Each voxel gets the label ``first_label + k`` of the generator ``k`` nearest its centre
+    (periodic: nearest image), so the image is the tessellation of
+    :func:`cellnet.voronoi_tissue` with the same points sampled at the voxel centres. The
+    image is indexed as :func:`from_label_image` reads it (``(row, col) = (y, x)``, or
+    ``(z, y, x)``), so ``from_label_image(image, spacing=...)`` gives back the tessellation
+    in the points' coordinates.
 
     Parameters
     ----------
     points : array_like, shape (n, dim)
-        Generators inside the box, ``[L]``.
+        Generators inside the box, ``(x, y[, z])``, ``[L]``.
     box : sequence of dim floats
-        Side lengths, ``[L]``.
+        Side lengths along ``x, y[, z]``, ``[L]``.
     shape : sequence of dim ints
-        Voxels along each axis (spacing ``box / shape``).
+        The image's array shape, ``(n_y, n_x)`` or ``(n_z, n_y, n_x)`` (voxel size
+        ``box / shape[::-1]`` along ``x, y[, z]``).
 
     Returns
     -------
@@ -801,7 +826,8 @@ def voronoi_label_image(points, box, shape, *, periodic=False, first_label=1):
 
     pts = np.asarray(points, dtype=np.float64)
     box = np.asarray(box, dtype=np.float64)
-    shape = tuple(int(s) for s in shape)
+    image_shape = tuple(int(s) for s in shape)
+    shape = image_shape[::-1]  # voxels along x, y[, z]
     h = box / np.array(shape)
     axes = [(np.arange(s) + 0.5) * h[d] for d, s in enumerate(shape)]
     tree = scipy.spatial.cKDTree(pts, boxsize=box if periodic else None)
@@ -812,7 +838,7 @@ def voronoi_label_image(points, box, shape, *, periodic=False, first_label=1):
         q = np.column_stack([np.full(rest.shape[0], x0), rest])
         _, k = tree.query(q, workers=-1)
         out[i] = (k + first_label).reshape(shape[1:])
-    return out
+    return np.ascontiguousarray(out.transpose(tuple(range(len(shape)))[::-1]))
 
 
 # ------------------------------------------------------------------------------------------

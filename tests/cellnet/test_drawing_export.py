@@ -164,12 +164,14 @@ def test_draw_label_image_colours_each_cell():
                           length_unit="um")
     img = im.get_array()
     blank = np.ma.getmaskarray(img) | np.isnan(np.ma.getdata(img))
-    np.testing.assert_array_equal(blank, labels.T == 0)  # the background is left blank
+    np.testing.assert_array_equal(blank, labels == 0)  # the background is left blank
     img = np.ma.getdata(img)
     # every cell's pixels carry its value (cells in increasing label order)
     lab = np.sort(np.unique(labels[labels > 0]))
     k = 17
-    np.testing.assert_array_equal(img[labels.T == lab[k]], k)
+    np.testing.assert_array_equal(img[labels == lab[k]], k)
     assert im.colorbar.ax.get_ylabel() == "cell [1]"
-    assert im.get_extent() == [0.0, 60.0, 0.0, 40.0]
+    # as imshow shows the image: x to the right, y (the rows) downwards
+    assert im.get_extent() == [0.0, 60.0, 40.0, 0.0]
+    assert im.axes.yaxis_inverted() and not im.axes.xaxis_inverted()
     plt.close(im.axes.figure)

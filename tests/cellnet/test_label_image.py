@@ -19,7 +19,8 @@ centroid_network, errors, wall_error = _conv.centroid_network, _conv.errors, _co
 
 
 def blocks(shape, block):
-    """Label image of a grid of blocks (labels 0..), x index fastest."""
+    """A grid of blocks (labels 0.., x fastest) indexed ``(x, y[, z])``: ``.T`` is its image,
+    indexed ``(y, x)`` / ``(z, y, x)`` as ``from_label_image`` reads images."""
     idx = np.indices(shape)
     nb = [s // b for s, b in zip(shape, block)]
     lab = np.zeros(shape, dtype=np.int64)
@@ -38,8 +39,8 @@ def sorted_walls(net):
 @pytest.mark.parametrize("periodic", [False, True])
 def test_blocks_2d_anisotropic_spacing(periodic):
     # 3 x 3 cells of 4 x 2 voxels, voxels 0.5 x 2: cells are 2 wide and 4 high
-    lab = blocks((12, 6), (4, 2)) * 7 + 100  # labels not contiguous
-    net = cellnet.from_label_image(lab, spacing=(0.5, 2.0), background=None,
+    lab = blocks((12, 6), (4, 2)).T * 7 + 100  # labels not contiguous; (y, x) = (6, 12)
+    net = cellnet.from_label_image(lab, spacing=(2.0, 0.5), background=None,
                                    periodic=periodic)
     assert net.n_cells == 9 and net.dim == 2
     np.testing.assert_allclose(net.volume, 8.0)
@@ -61,8 +62,8 @@ def test_blocks_2d_anisotropic_spacing(periodic):
 
 @pytest.mark.parametrize("periodic", [False, True])
 def test_blocks_3d_equal_the_cubic_lattice(periodic):
-    lab = blocks((9, 9, 6), (3, 3, 2))
-    net = cellnet.from_label_image(lab, spacing=(0.5, 0.5, 0.75), background=None,
+    lab = blocks((9, 9, 6), (3, 3, 2)).T  # (z, y, x) = (6, 9, 9), spacing (dz, dy, dx)
+    net = cellnet.from_label_image(lab, spacing=(0.75, 0.5, 0.5), background=None,
                                    periodic=periodic)
     ref = cellnet.cubic_lattice(3, 3, 3, spacing=1.5, periodic=periodic)
     np.testing.assert_allclose(net.volume, ref.volume)
@@ -111,7 +112,7 @@ def test_rasterised_voronoi_3d_converges():
 def test_bounded_rasterised_voronoi_matches_the_complex():
     pts = np.random.default_rng(6).uniform(size=(25, 2)) * (2.0, 1.0)
     ref = centroid_network(pts, (2.0, 1.0), False)
-    lab = voronoi_label_image(pts, (2.0, 1.0), (400, 200))
+    lab = voronoi_label_image(pts, (2.0, 1.0), (200, 400))  # (rows, cols) = (y, x)
     net = cellnet.from_label_image(lab, spacing=0.005)
     assert wall_error(ref, net) < 0.03
     np.testing.assert_allclose(net.volume, ref.volume, rtol=0.02)
@@ -194,9 +195,10 @@ def test_2d_label_images_carry_counter_clockwise_outlines_of_their_cells():
         # counter-clockwise, the cell's area less the four half-pixel corner cuts
         assert 0 < v - a <= 4 * 0.5 * 0.5 * 2.0 / 2 + 1e-12
         assert np.all(q.min(0) < x) and np.all(x < q.max(0))  # around its centroid
-    # cell 0 (label 5) spans rows 2..19 and columns 3..14: its outline spans that box
-    assert np.allclose(net.outlines[0].min(0), [1.0, 6.0])
-    assert np.allclose(net.outlines[0].max(0), [10.0, 30.0])
+    # cell 0 (label 5) spans rows 2..19 (y, dy = 0.5) and columns 3..14 (x, dx = 2): its
+    # outline spans that box in (x, y)
+    assert np.allclose(net.outlines[0].min(0), [6.0, 1.0])
+    assert np.allclose(net.outlines[0].max(0), [30.0, 10.0])
 
 
 def test_outlines_are_drawn_and_stored(tmp_path):

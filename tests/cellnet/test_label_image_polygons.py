@@ -28,7 +28,8 @@ def test_blocks_with_a_background_hole_are_exact():
     idx = np.indices((12, 6))
     lab = (idx[0] // 4) * 3 + idx[1] // 2 + 10
     lab[4:8, 2:4] = 0
-    cx = polygon_complex(lab, spacing=(0.5, 2.0), background=0)
+    lab = lab.T  # the image, indexed (y, x): (6, 12) pixels of (dy, dx) = (2, 0.5)
+    cx = polygon_complex(lab, spacing=(2.0, 0.5), background=0)
     assert cx.n_cells == 8 and cx.dim == 2 and not cx.periodic
     np.testing.assert_allclose(cx.cell_volumes(), 8.0)
     # junctions: the 16 corners of the block grid minus none (the hole's corners are where

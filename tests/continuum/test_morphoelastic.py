@@ -395,3 +395,58 @@ def test_stem_converges_to_the_cylinder_at_second_order(A, dtau):
     rates = np.log2(E[:-1] / E[1:])
     assert np.all(rates[-1, [0, 2, 3]] > 1.8), rates    # zeta_dot, mean p, M_z
     assert rates[-1, 1] > 1.4, rates     # T_z in the max norm at the points (1.54-1.97)
+
+
+# ------------------------------------------------------------------ the hollow sphere (Sec. 5)
+def _shell_mesh(A, B, nr, nt):
+    """Quarter annulus of the shell in (R, Z) (polar grid, straight-sided triangles) with the
+    parts inner, outer, equator (Z = 0) and axis (R = 0)."""
+    import skfem
+    m = meshes.rectangle(np.linspace(A, B, nr + 1), np.linspace(0, np.pi / 2, nt + 1))
+    rho, th = m.p
+    p = np.stack([rho * np.sin(th), rho * np.cos(th)])
+    p[0, np.abs(p[0]) < 1e-15] = 0.0
+    t = m.t.copy()
+    e1, e2 = p[:, t[1]] - p[:, t[0]], p[:, t[2]] - p[:, t[0]]
+    neg = e1[0] * e2[1] - e1[1] * e2[0] < 0
+    t[:, neg] = t[[0, 2, 1]][:, neg]
+    dr = (B - A) / nr
+    return skfem.MeshTri(p, t).with_boundaries({
+        "inner": lambda x: np.hypot(x[0], x[1]) < A + dr / 4,
+        "outer": lambda x: np.hypot(x[0], x[1]) > B - dr / 4,
+        "equator": lambda x: np.abs(x[1]) < 1e-12, "axis": lambda x: np.abs(x[0]) < 1e-12})
+
+
+def test_hollow_sphere_flow_through_state_matches_the_sphere():
+    """The ungrown shell with water flowing from the inner face to a drier outside (Fig. 8's
+    shell, psi_ev = -0.1): inner and outer radii and the turgor profile of
+    continuum.Sphere.elastic_steady (finite volumes, N = 512, converged to 1e-10) at second
+    order. The sphere's osmolytes move with the solid; with growth frozen they stay at pi_a,
+    which is what the field (pi fixed) assumes."""
+    import continuum
+    A, B = 0.03, 0.1
+    ref = continuum.Sphere(A, B, psi_ev=-0.1).elastic_steady(N=512)
+    errs = []
+    for nr in (2, 4, 8):
+        m = _shell_mesh(A, B, nr, 4 * nr)
+        f = MorphoelasticField(m, mu=1.0, lam=1.0, tau=np.inf, K=1.0, pi=0.2,
+                               geometry="axisymmetric", mechanics={"equator": "symmetry"},
+                               water={"inner": ("dirichlet", 0.0),
+                                      "outer": ("robin", 0.5, -0.1)})
+        u, p = f.steady_state(p_guess=0.2)
+        nd = f.disc.bu.nodal_dofs
+
+        def vertex(R, Z):
+            return int(np.argmin(np.hypot(m.p[0] - R, m.p[1] - Z)))
+        a = A + u[nd[0, vertex(A, 0.0)]]
+        b = B + u[nd[0, vertex(B, 0.0)]]
+        a_pole = A + u[nd[1, vertex(0.0, A)]]         # spherical symmetry: the same radius
+        eq = np.flatnonzero(np.abs(m.p[1]) < 1e-12)
+        e_p = np.max(np.abs(p[eq] - np.interp(m.p[0, eq], ref.R, ref.p)))
+        errs.append([abs(a - ref.inner_radius), abs(b - ref.outer_radius),
+                     abs(a_pole - ref.inner_radius), e_p])
+    errs = np.array(errs)
+    rates = np.log2(errs[:-1] / errs[1:])
+    # measured: a 1.3e-5, 3.7e-6, 9.4e-7; b 3.4e-5, 1.0e-5, 2.8e-6; p 1.5e-3, 4.6e-4, 1.3e-4
+    assert np.all(rates[-1] > 1.8), rates
+    assert errs[-1, 0] < 2e-6 and errs[-1, 1] < 5e-6 and errs[-1, 3] < 3e-4
