@@ -420,12 +420,12 @@ def _shell_mesh(A, B, nr, nt):
 def test_hollow_sphere_flow_through_state_matches_the_sphere():
     """The ungrown shell with water flowing from the inner face to a drier outside (Fig. 8's
     shell, psi_ev = -0.1): inner and outer radii and the turgor profile of
-    continuum.Sphere.elastic_steady (finite volumes, N = 512, converged to 1e-10) at second
+    continuum.Sphere.elastic_steady (finite volumes, N = 128: its radii within 3e-10 of N = 512) at second
     order. The sphere's osmolytes move with the solid; with growth frozen they stay at pi_a,
     which is what the field (pi fixed) assumes."""
     import continuum
     A, B = 0.03, 0.1
-    ref = continuum.Sphere(A, B, psi_ev=-0.1).elastic_steady(N=512)
+    ref = continuum.Sphere(A, B, psi_ev=-0.1).elastic_steady(N=128)
     errs = []
     for nr in (2, 4, 8):
         m = _shell_mesh(A, B, nr, 4 * nr)
