@@ -125,8 +125,8 @@ def _permeability_at(K, dim, x_q, n_el, n_q):
                              f"for {N} points, got {val.shape}")
         Kq = val.reshape(n_el, n_q, dim, dim)
     else:
-        try:
-            val = np.asarray(K, dtype=float)
+        try:  # booleans and strings refused by name, as everywhere ("1" is no number)
+            val = validation.numeric_array("K", K)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"K: expected a number, a ({dim}, {dim}) tensor, per-element "
                              f"values or a callable, got {K!r}") from exc

@@ -94,8 +94,10 @@ def _check_labels(labels):
 
 
 def _check_spacing(spacing, dim):
-    try:
-        s = np.array(spacing, dtype=np.float64)
+    from cellnet.numerics.validation import numeric_array
+
+    try:  # booleans and strings refused by name, as everywhere ("1" is no length)
+        s = np.array(numeric_array("spacing", spacing), dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"spacing: must be a length > 0 or {dim} of them "
                          f"(got {spacing!r})") from None
@@ -272,7 +274,8 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     CellNetwork
         ``dim = labels.ndim``; 2D cells have unit thickness (volume = area, wall area =
         length); positions ``(x, y[, z])``; ``y_down`` is True (figures draw ``y``
-        downwards, as ``imshow`` shows the image). No :attr:`~cellnet.CellNetwork.geometry` unless ``polygons`` (a voxel image
+        downwards, as ``imshow`` shows the image); ``cell_label`` holds each cell's label
+        and ``label_image`` the image. No :attr:`~cellnet.CellNetwork.geometry` unless ``polygons`` (a voxel image
         is not a polygonal complex).
 
     Raises
@@ -329,6 +332,13 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     if periodic:
         bond = bond + offset * box
     distance = np.linalg.norm(bond, axis=1)
+    close = distance <= 1e-9 * float(np.min(h))
+    if close.any():  # a cell enclosed by another with the same centroid (a disc in a ring)
+        i, j = (int(cells[c]) for c in edges[np.argmax(close)])
+        raise ValueError(f"labels: the cells labelled {i} and {j} share a wall but have the same "
+                         "centroid (one encloses the other, as a disc inside a ring): the "
+                         "network's distance between them is zero; split the enclosing cell "
+                         "or give the pair its own distance")
 
     from .network import CellNetwork, _canonical
 
@@ -351,6 +361,8 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
                       lattice_vectors=np.diag(box) if periodic else None, offset=offset,
                       outlines=outlines, geometry=geometry)
     net.y_down = True  # y is the image's row coordinate: drawn downwards, as imshow shows it
+    net.cell_label = cells  # each cell's segmentation label
+    net.label_image = image  # the image itself, for regions of a second image and exports
     return net
 
 
@@ -911,21 +923,38 @@ def read_label_image(path):
     if not p.is_file():
         raise ValueError(f"path: no such file: {text}")
     suffix = p.suffix.lower()
-    if suffix == ".npy":
-        return np.load(p), None
-    if suffix == ".npz":
-        with np.load(p) as d:
-            if "labels" not in d:
-                raise ValueError(f"path: {text}: expected an array 'labels' (found "
-                                 f"{sorted(d.files)})")
-            return d["labels"], (d["spacing"] if "spacing" in d else None)
+    if suffix not in (".npy", ".npz", ".tif", ".tiff"):
+        raise ValueError(f"path: expected a .npy, .npz or .tif file, got {text}")
     if suffix in (".tif", ".tiff"):
         try:
             import tifffile
         except ImportError as exc:
             raise ValueError(f"path: {text}: reading TIFF files needs tifffile "
                              "(pip install tifffile)") from exc
+    key = "the array" if suffix == ".npy" else "the image"
+    try:  # a damaged file: name the file and what was being read, whatever the reader raised
+        if suffix == ".npy":
+            return np.load(p, allow_pickle=False), None
+        if suffix == ".npz":
+            key = "the archive"
+            with np.load(p, allow_pickle=False) as d:
+                if "labels" not in d:
+                    raise _Missing(f"path: {text}: expected an array 'labels' (found "
+                                   f"{sorted(d.files)})")
+                key = "its array 'labels'"
+                labels = d["labels"]
+                key = "its array 'spacing'"
+                return labels, (d["spacing"] if "spacing" in d else None)
         with tifffile.TiffFile(p) as tif:
             labels = tif.asarray()
+            key = "its pixel size tags"
             return labels, _tiff_spacing(tif, labels.ndim)
-    raise ValueError(f"path: expected a .npy, .npz or .tif file, got {text}")
+    except _Missing:
+        raise
+    except Exception as exc:  # noqa: BLE001 - numpy, zipfile and tifffile raise many kinds
+        raise ValueError(f"path: {text}: cannot read {key} of this {suffix} file, damaged or "
+                         f"not a label image ({type(exc).__name__}: {exc})") from exc
+
+
+class _Missing(ValueError):
+    """A readable file without the array a label image needs (passed on as it is)."""

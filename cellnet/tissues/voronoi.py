@@ -386,8 +386,10 @@ def voronoi_tissue(n_cells, *, box=(1.0, 1.0), seed=0, lloyd_iterations=0, perio
         attached as ``geometry``. Vertices closer than ``1e-10 (|box| / n_cells)^(1/dim)``
         (degenerate Voronoi vertices) are merged, which drops the facets that vanish.
     """
-    try:
-        box_arr = np.array(box, dtype=np.float64)
+    from cellnet.numerics.validation import numeric_array
+
+    try:  # booleans and strings refused by name, as everywhere ("1" is no length)
+        box_arr = np.array(numeric_array("box", box), dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"box: must be two finite lengths > 0 (2D) or three (3D) "
                          f"(got {box!r})") from None
@@ -411,6 +413,14 @@ def voronoi_tissue(n_cells, *, box=(1.0, 1.0), seed=0, lloyd_iterations=0, perio
             k = int(np.argmin(inside))
             raise ValueError(f"points: must lie in the box {box_arr.tolist()} (got "
                              f"{points[k].tolist()} at point {k})")
+        if not periodic:  # a generator on a side coincides with its own mirror image
+            side = np.any((points == 0) | (points == box_arr), axis=1)
+            if side.any():
+                k = int(np.argmax(side))
+                raise ValueError(f"points: point {k} ({points[k].tolist()}) lies on a side of "
+                                 f"the box {box_arr.tolist()}; a bounded tissue's generators "
+                                 "must lie strictly inside (the box's sides are the mirror "
+                                 "planes of the cells' outer walls)")
         if n > 1:
             import scipy.spatial
 

@@ -91,10 +91,57 @@ def _as_complex(geometry):
         if not area > 0:
             raise ValueError(f"{name}: cell {i} has area {area:.3g}: its vertex cycle must be "
                              "counter-clockwise")
+    _check_joined(name, X, wv, wc, nc)
     ptr = np.zeros(nc + 1, dtype=np.int64)
     ptr[1:] = np.cumsum([c.size for c in cells_v])
     X.setflags(write=False)
     return _Complex(X, wv, wc, ptr, np.concatenate(cells_v), np.concatenate(cells_w))
+
+
+def _check_joined(name, X, wv, wc, nc):
+    """Geometry the mechanics cannot hold, named before any solve (it once surfaced as a
+    ZeroDivisionError or a "singular Jacobian ... near a bifurcation"): a wall of zero length,
+    a vertex on no wall, a hinge (cells that meet at a single vertex: more than two outer walls
+    end there) and cells in separate pieces (not joined through shared walls)."""
+    length = np.hypot(*(X[wv[:, 1]] - X[wv[:, 0]]).T)
+    scale = float(np.ptp(X, axis=0).max()) or 1.0
+    short = np.flatnonzero(length <= 1e-12 * scale)
+    if short.size:
+        w = int(short[0])
+        raise ValueError(f"{name}: wall {w} (vertices {wv[w, 0]}-{wv[w, 1]}, between cells "
+                         f"{_cells_of(wc[w])}) has zero length; merge its two vertices")
+    nv = X.shape[0]
+    on_wall = np.zeros(nv, dtype=bool)
+    on_wall[wv.ravel()] = True
+    if not on_wall.all():
+        raise ValueError(f"{name}: vertex {int(np.argmin(on_wall))} lies on no wall; remove "
+                         "the unused vertex")
+    outer = (wc == -1).any(axis=1)
+    n_outer = np.bincount(wv[outer].ravel(), minlength=nv)
+    hinge = np.flatnonzero(n_outer > 2)
+    if hinge.size:
+        v = int(hinge[0])
+        cells = sorted({int(c) for c in wc[(wv == v).any(axis=1)].ravel() if c >= 0})
+        raise ValueError(f"{name}: vertex {v} is a hinge: cells {cells} meet there at a single "
+                         f"point ({int(n_outer[v])} outer walls end at it), which bears no "
+                         "load; join the cells along a wall or separate them")
+    inner = wc[(wc >= 0).all(axis=1)]
+    if nc > 1:
+        import scipy.sparse as sp
+        from scipy.sparse.csgraph import connected_components
+
+        graph = sp.coo_matrix((np.ones(len(inner)), (inner[:, 0], inner[:, 1])),
+                              shape=(nc, nc))
+        n_pieces, labels = connected_components(graph, directed=False)
+        if n_pieces > 1:
+            first = [int(np.flatnonzero(labels == k)[0]) for k in range(n_pieces)]
+            raise ValueError(f"{name}: the cells form {n_pieces} separate pieces (first cells "
+                             f"{first[:5]}), joined by no wall: each piece would float freely; "
+                             "simulate each piece as its own tissue")
+
+
+def _cells_of(pair):
+    return " and ".join("the outside" if c < 0 else str(int(c)) for c in pair)
 
 
 def _cell_centroids(X, ptr, cyc):
