@@ -111,10 +111,19 @@ FIELD_KEYS = {
 
 
 def _field_table(key, v, expected, ok, one_dimensional):
-    """The validated field table ``v`` (``{type = ...}``) of the parameter ``key``."""
+    """The validated field table ``v`` (``{type = ...}``) of the parameter ``key``: a field
+    of :data:`FIELD_KEYS` or a region (:mod:`cellnet.app.regions`)."""
+    from .regions import REGION_KEYS, check_region
+
     kind = v.get("type")
+    if kind in REGION_KEYS:
+        if one_dimensional:
+            raise SceneError(f"{key}.type", f"expected one of {sorted(FIELD_KEYS)} (regions "
+                                            f"are for 2D/3D tissues), got {kind!r}")
+        return check_region(key, v, expected, ok)
     if kind not in FIELD_KEYS:
-        raise SceneError(f"{key}.type", f"expected one of {sorted(FIELD_KEYS)}, got {kind!r}")
+        raise SceneError(f"{key}.type", f"expected one of {sorted(FIELD_KEYS)} or a region "
+                                        f"{sorted(REGION_KEYS)}, got {kind!r}")
     spec = FIELD_KEYS[kind]
     out = {"type": kind}
     for sub, x in v.items():
@@ -162,7 +171,8 @@ def _per_cell_list(key, v, what, expected, ok, allow_inf):
 def field_value(expected="", ok=lambda x: True, allow_inf=False, one_dimensional=False):
     """A checker of a number, a list of numbers (per cell) or a field table ``{type = ...}``."""
     what = f"a number{' ' + expected if expected else ''}, a per-cell list or a field table " \
-           "{type = 'step' | 'exponential' | 'random', ...}"
+           "{type = 'step' | 'exponential' | 'random' | 'labels' | 'disc' | 'ball' | 'box' " \
+           "| 'ellipse' | 'image', ...}"
     scalar = number(expected or "a finite number", ok, allow_inf)
 
     def check(key, v):
@@ -286,17 +296,38 @@ def _coordinate(positions, axis):
     return pos if pos.ndim == 1 else pos[:, axis]
 
 
-def make_field(spec):
+def make_field(spec, network=None, key="parameters", walls=None):
     """A callable of positions ``(n, dim)`` (or material coordinates ``(n,)``) from a field
     table; a number or a list passes through as an array.
 
     Fields: ``step`` (``left`` where ``x[axis] < at``, else ``right``; ``f.interfaces`` holds
     ``(at,)``), ``exponential`` (``base + amplitude exp(-(x[axis] - origin)/length)``) and
-    ``random`` (uniform on ``[low, high)``, reproducible through ``seed``).
+    ``random`` (uniform on ``[low, high)``, reproducible through ``seed``); the geometric
+    regions ``disc``, ``ball``, ``box``, ``ellipse`` (:mod:`cellnet.app.regions`). The
+    regions of cells, ``labels`` and ``image``, need the tissue ``network`` and give the
+    per-cell values (per wall, the mean of a wall's two cells, when ``walls``, the wall's
+    cells ``(m, 2)``, are given); ``key`` names the parameter in errors.
     """
     if not isinstance(spec, dict):
         return np.asarray(spec, dtype=float) if isinstance(spec, list) else spec
     kind = spec["type"]
+    from .regions import CELL_REGIONS, REGION_KEYS, per_wall, region_callable, \
+        region_cell_values
+
+    if kind in CELL_REGIONS:
+        if network is None:
+            raise SceneError(f"{key}.type", f"a {kind!r} region needs a tissue of cells "
+                                            "(the network and vertex models)")
+        values = region_cell_values(spec, network, key)
+        return values if walls is None else per_wall(values, walls)
+    if kind in REGION_KEYS:
+        coords = spec.get("centre", spec.get("low"))
+        dim = getattr(network, "dim", None)
+        if dim is not None and len(coords) != dim:
+            raise SceneError(f"{key}.{'centre' if 'centre' in spec else 'low'}",
+                             f"expected {dim} coordinates (the tissue is {dim}-D), got "
+                             f"{coords}")
+        return region_callable(spec)
     if kind == "step":
         def f(pos):
             return np.where(_coordinate(pos, spec["axis"]) < spec["at"], spec["left"],

@@ -450,3 +450,50 @@ def test_hollow_sphere_flow_through_state_matches_the_sphere():
     # measured: a 1.3e-5, 3.7e-6, 9.4e-7; b 3.4e-5, 1.0e-5, 2.8e-6; p 1.5e-3, 4.6e-4, 1.3e-4
     assert np.all(rates[-1] > 1.8), rates
     assert errs[-1, 0] < 2e-6 and errs[-1, 1] < 5e-6 and errs[-1, 3] < 3e-4
+
+
+def _dynamic_stem(nR, A=1.0, dtau=1.0, T=2.0):
+    """Fig. 7's dynamics: the stem from its steady state with radial and hoop growth on
+    (tau_r = tau_theta = 10 tau_z), against Cylinder.simulate (Chebyshev N = 12, rtol 1e-10).
+    Returns the largest errors over the outputs of the surface radius a(t) and of the
+    elongation zeta(t) - zeta(0)."""
+    import continuum
+    cyl = continuum.Cylinder(A, dtau, tau_r=10.0, tau_theta=10.0)
+    t_eval = np.linspace(0.0, T, 5)
+    ref = cyl.simulate((0.0, T), t_eval=t_eval, rtol=1e-10, atol=1e-12)
+    st = cyl.steady(tol=1e-12)
+    H = A / nR
+    mesh = meshes.rectangle(np.linspace(0, A, nR + 1), np.array([0.0, H]))
+
+    def tau_z(X):
+        return 1.0 + dtau * (X[:, 0] / A) ** 2
+
+    def G0(X):     # the steady state at l/L = 1: gamma_z = 1/alpha_z(R)
+        G = np.broadcast_to(np.eye(3), (X.shape[0], 3, 3)).copy()
+        G[:, 1, 1] = 1.0 / st.profile(X[:, 0])["alpha_z"]
+        return G
+    f = MorphoelasticField(mesh, mu=1.0, lam=1.0, e_star=0.0, K=1.0, geometry="axisymmetric",
+                           tau=(lambda X: 10 * tau_z(X), tau_z, lambda X: 10 * tau_z(X)),
+                           water={"right": ("dirichlet", 0.3)},
+                           mechanics={"bottom": "symmetry", "top": ("plate", 1)})
+    r = f.simulate((0.0, T), t_eval=t_eval, rtol=1e-8, G0=G0,
+                   p0=lambda x: st.profile(x[:, 0])["p"])
+    assert abs(r.stats["water_balance_error"]) < 1e-13
+    surface = int(np.argmin(np.hypot(mesh.p[0] - A, mesh.p[1])))
+    top = int(np.argmin(np.hypot(mesh.p[0], mesh.p[1] - H)))
+    a = A + r.displacement[:, surface, 0]
+    zeta = np.log((H + r.displacement[:, top, 1]) / H)
+    assert ref.zeta[-1] > 0.08 and ref.a[-1] - ref.a[0] > 8e-3   # it grows
+    return np.max(np.abs(a - ref.a)), np.max(np.abs(zeta - zeta[0] - ref.zeta))
+
+
+def test_dynamic_stem_follows_cylinder_simulate():
+    e_a, e_z = _dynamic_stem(4)
+    assert e_a < 4e-5 and e_z < 1e-5     # measured 2.8e-5, 7.2e-6 (8: 6.6e-6, 1.8e-6; 16: 1.6e-6, 4.4e-7)
+
+
+@pytest.mark.slow
+def test_dynamic_stem_converges_at_second_order():
+    E = np.array([_dynamic_stem(n) for n in (4, 8, 16)])
+    rates = np.log2(E[:-1] / E[1:])
+    assert np.all(rates[-1] > 1.8), (E, rates)

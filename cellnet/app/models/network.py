@@ -184,8 +184,10 @@ def build(scene):
 
     net = build_network(scene)
     p, phys = scene["parameters"], scene["physics"]
+    fields = {k: make_field(v, net, f"parameters.{k}",  # regions: SceneError on their key
+                            walls=net.edges if k == "kappa" else None) for k, v in p.items()}
     try:
-        return Tissue(net, **{k: make_field(v) for k, v in p.items()},
+        return Tissue(net, **fields,
                       growth=phys["growth"], osmolytes=phys["osmolytes"],
                       division=phys["division"])
     except ValueError as exc:

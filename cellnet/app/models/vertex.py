@@ -83,7 +83,9 @@ def build(scene):
 
     net = build_network(scene, polygons=True)
     p, phys = scene["parameters"], scene["physics"]
-    fields = {k: make_field(v) for k, v in p.items()}
+    fields = {k: make_field(v, net, f"parameters.{k}",
+                            walls=net.geometry.wall_cells if k == "kappa" else None)
+              for k, v in p.items()}
     # fields of position: the model evaluates Y, tau, e_star, kappa at wall midpoints and
     # the rest at cell centroids, so a field table works for every parameter
     try:
