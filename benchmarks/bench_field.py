@@ -79,6 +79,28 @@ def build(n_nodes, split=None):
     return field
 
 
+#: The 3D field of the stage-solver rule's table (issue 24): P1 tetrahedra on the box
+#: ``[0, 4]^3`` of ``m^3`` nodes (25^3: 15 625), the soft patch at the centre, a full
+#: anisotropic ``K`` (positive off-diagonal stiffness entries on 16 % of the edges), growth
+#: above ``eps* = 0.1``, bulk exchange and a Robin wall on the left.
+PROBLEM_3D = dict(PROBLEM, K=[[1.5, 0.3, 0.1], [0.3, 0.7, 0.2], [0.1, 0.2, 1.0]])
+
+
+def build_3d(m):
+    """The benchmark's 3D field (:data:`PROBLEM_3D`) on ``m^3`` nodes."""
+    P = PROBLEM_3D
+    g = np.linspace(0.0, P["side"], m)
+    c = P["side"] / 2
+
+    def stiffness(x):
+        return 1.0 - P["eta"] * np.exp(-((x[:, 0] - c) ** 2 + (x[:, 1] - c) ** 2
+                                         + (x[:, 2] - c) ** 2) / P["width2"])
+
+    return HydraulicField(meshes.box(g, g, g), E=stiffness, tau=1.0, eps_star=P["eps_star"],
+                          K=np.array(P["K"]), k=P["k"], psi_star=P["psi_star"],
+                          boundary={"left": ("robin", P["k_out"], P["psi_out"])})
+
+
 def step_split(field, res, wall):
     """Where a Rodas4 (LDL^T) run's wall time went: the once-per-mesh analysis (ordering and
     symbolic factorisation), the numeric factorisations, the stage solves and right-hand

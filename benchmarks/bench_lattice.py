@@ -570,9 +570,9 @@ def main(argv=None):
                 loadavg_end=os.getloadavg(), scaling_seconds=scaling_seconds,
                 total_seconds=time.perf_counter() - t0, work_precision_rerun=wp_rerun,
                 crossover=cross, skipped=skips,
-                integrator_rule=dict(amg_threshold_2d=integrate.AMG_THRESHOLD_2D,
-                                     amg_threshold_3d=integrate.AMG_THRESHOLD_3D,
-                                     lu_fill_limit=integrate.LU_FILL_LIMIT))
+                integrator_rule=dict(amg_iterations=integrate.AMG_ITERATIONS,
+                                     cost_factor_flop=integrate.COST_FACTOR_FLOP,
+                                     cost_amg_entry=integrate.COST_AMG_ENTRY))
     solver_fields = ["dim", "side", "n", "solver", "step_seconds", "step_reused_seconds",
                      "us_per_cell", "step_cpu_seconds", "step_reused_cpu_seconds", "factor_seconds", "setup_seconds", "assembly_seconds",
                      "solve6_seconds", "cg_iterations", "residual", "lu_nnz", "lu_nnz_bytes",

@@ -683,6 +683,87 @@ QUICK_WORKPRECISION_CASES = [("voronoi3d", 2_000)]
 # driver
 # ----------------------------------------------------------------------------------------------
 
+#: The stage-solver rule's table (``--only rule``): (model, kind, size), each case run one
+#: tau at rtol 1e-6 with the solver forced each way and by the rule, in one process.
+RULE_CASES = [("network", "voronoi_periodic", 10_000), ("network", "square_periodic", 10_000),
+              ("network", "cubic", 2_744), ("network", "cubic", 4_913),
+              ("network", "cubic", 10_648), ("network", "voronoi3d", 3_000),
+              ("network", "voronoi3d", 5_000), ("network", "voronoi3d", 10_000),
+              ("field", "field3d", 25), ("field", "field2d", 317),
+              ("network", "square_periodic", 100_000),
+              ("network", "voronoi_periodic", 100_000),
+              ("vertex", "honeycomb", 32)]
+QUICK_RULE_CASES = [("network", "voronoi_periodic", 2_000), ("network", "cubic", 4_913),
+                    ("field", "field3d", 17), ("vertex", "honeycomb", 12)]
+
+
+def rule_case(model, kind, size, rtol=1e-6, repeats=3):
+    """One row of the rule's table: one tau with each candidate forced (``solver=``) and with
+    ``"auto"``, in this process, each paying its own analysis (caches cleared), after a
+    warm-up that compiles every path, ``repeats`` times interleaved (once when a forced run
+    takes over 10 s); the best times, the rule's choice and its cost over the faster forced
+    path's."""
+    from cellnet.numerics import integrate
+
+    if model == "vertex":
+        import cellnet
+        from cellnet.vertex import VertexTissue
+
+        geo = cellnet.hex_lattice(size, size, spacing=np.sqrt(3.0)).geometry
+        obj = VertexTissue(geo, Y=1.0, tau=1.0, e_star=0.01, kappa=1.0, k=1.0, psi_star=0.05,
+                           outer_wall_factor=0.5)
+        small = VertexTissue(cellnet.hex_lattice(3, 3, spacing=np.sqrt(3.0)).geometry, k=1.0)
+        candidates = ("superlu", "superlu_full")
+        args = dict(strain0=0.05, t_eval=[1.0])
+        n = obj.complex.n_cells
+    elif model == "field":
+        import bench_field as F
+
+        obj = F.build_3d(size) if kind == "field3d" else F.build(size * size)
+        small = F.build_3d(5) if kind == "field3d" else F.build(100)
+        candidates = ("ldl", "amg")
+        args = dict(strain0=F.PROBLEM["strain0"], t_eval=[1.0])
+        n = obj.n_nodes
+    else:
+        net = build_network(kind, size)
+        obj, small = make_tissue(net), make_tissue(build_network("cubic", 216))
+        candidates = ("ldl", "amg")
+        args = dict(strain0=0.02, t_eval=[1.0], check_conservation=False)
+        n = net.n_cells
+    for solver in candidates:  # compile every path first
+        small.simulate((0.0, 1e-2), **{**args, "t_eval": [1e-2]}, solver=solver)
+    row = dict(model=model, kind=kind, n=n, rtol=rtol)
+    results = {}
+    times = {}
+    for rep in range(repeats):  # interleaved, the best of each: the machine is shared
+        for solver in candidates + ("auto",):
+            for cache in (integrate._ANALYSED, integrate._HIERARCHY, integrate._COSTS,
+                          integrate._CHOICES):
+                cache.clear()
+            t = time.perf_counter()
+            res = obj.simulate((0.0, 1.0), rtol=rtol, solver=solver, **args)
+            times.setdefault(solver, []).append(time.perf_counter() - t)
+            row[f"{solver}_steps"] = res.stats["steps"]
+            results[solver] = res
+        if rep == 0 and min(times[candidates[0]] + times[candidates[1]]) > 10.0:
+            break  # long runs: their noise is a smaller share
+    for solver, ts in times.items():
+        row[f"{solver}_s"] = min(ts)
+    row["repeats"] = len(times["auto"])
+    name = results["auto"].stats["linear_solver"]
+    for solver in candidates:
+        if results[solver].stats["linear_solver"].split(";")[0] == name.split(";")[0]:
+            row["choice"] = solver
+    row["rule"] = name.split("; rule: ", 1)[1] if "; rule: " in name else ""
+    fastest = min(row[f"{s}_s"] for s in candidates)
+    row["faster_path"] = min(candidates, key=lambda s: row[f"{s}_s"])
+    row["choice_over_faster"] = row[f"{row.get('choice', candidates[0])}_s"] / fastest
+    row["auto_over_faster"] = row["auto_s"] / fastest
+    a, b = (results[s].volume[-1] for s in candidates)
+    row["max_rel_difference"] = float(np.max(np.abs(a - b) / np.abs(b)))
+    return row
+
+
 def _subprocess(call, timeout):
     code = ("import json, sys; sys.path.insert(0, %r); import bench_network as B; "
             "print('ROW' + json.dumps(%s))" % (HERE, call))
@@ -712,7 +793,7 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only", type=lambda v: set(v.split(",")),
                     help="comma-separated studies among solvers, factor, runs, workprecision, "
-                         "targets")
+                         "targets, rule")
     ap.add_argument("--timeout", type=float, default=240.0, help="per subprocess, seconds")
     args = ap.parse_args()
     os.makedirs(RESULTS, exist_ok=True)
@@ -780,6 +861,17 @@ def main():
                 r["vs_chain"] = r["us_per_cell_step"] / chains[near]
         name = "network_runs_targets.csv" if study == "targets" else f"network_runs{suffix}.csv"
         write_csv(os.path.join(RESULTS, name), rows)
+    if args.only is not None and "rule" in args.only:
+        rows = []
+        for model, kind, size in (QUICK_RULE_CASES if args.quick else RULE_CASES):
+            r = _subprocess(f"B.rule_case({model!r}, {kind!r}, {size})", 4 * args.timeout)
+            r.setdefault("model", model)
+            r.setdefault("kind", kind)
+            r.setdefault("size", size)
+            rows.append(r)
+            print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()},
+                  flush=True)
+            write_csv(os.path.join(RESULTS, f"stage_solver_rule{suffix}.csv"), rows)
     if args.only is None or "workprecision" in args.only:
         rows = []
         for kind, n in (QUICK_WORKPRECISION_CASES if args.quick else WORKPRECISION_CASES):

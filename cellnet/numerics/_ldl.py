@@ -690,6 +690,42 @@ def stage_solve(n, perm, Lp, Li, Lx, Dinv, sup_ptr, rows_ptr, rows, vals_ptr, X,
         ldl_solve(n, Lp, Li, Lx, Dinv, perm, b, x, work)
 
 
+def factor_counts(edges, cond, n, ordering="nested_dissection"):
+    """What the symbolic analysis of ``diag(s) - L`` knows before any factorisation.
+
+    The fill-reducing order of the network's graph (:func:`fill_reducing_order`) and the
+    column counts of its Cholesky factor (:func:`ldl_symbolic`), in O(nnz(L)) time and O(n)
+    memory: the stage-solver rule (:func:`cellnet.numerics.integrate.stage_costs`) reads
+    the factor's nonzeros and flops from them, and :class:`StageMatrix` takes the order
+    (``perm``) so that it is computed once.
+
+    Returns
+    -------
+    perm : (n,) int64 array
+    counts : (n,) int64 array
+        Nonzeros of each column of the factor, diagonal included.
+    """
+    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    cond = np.asarray(cond, dtype=np.float64)
+    i, j = edges[:, 0], edges[:, 1]
+    off = sp.coo_matrix((np.concatenate([cond, cond]), (np.concatenate([i, j]),
+                                                        np.concatenate([j, i]))),
+                        shape=(n, n)).tocsr()
+    off.sum_duplicates()
+    perm = fill_reducing_order(off, ordering)  # as StageMatrix orders it
+    inv = np.empty(n, dtype=np.int64)
+    inv[perm] = np.arange(n)
+    r, c = inv[np.concatenate([i, np.arange(n)])], inv[np.concatenate([j, np.arange(n)])]
+    lo, hi = np.minimum(r, c), np.maximum(r, c)
+    upper = sp.csc_matrix((np.ones(lo.size), (lo, hi)), shape=(n, n))
+    upper.sum_duplicates()
+    upper.sort_indices()
+    Lnz = np.empty(n, dtype=np.int64)
+    ldl_symbolic(n, upper.indptr.astype(np.int64), upper.indices.astype(np.int64), Lnz,
+                 np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64))
+    return perm, Lnz + 1
+
+
 #: The kernels :class:`StageMatrix` can use (see its ``kernel`` parameter).
 KERNELS = ("auto", "supernodal", "uplooking")
 #: ``kernel="auto"`` takes the supernodal factorisation from this many nonzeros of ``L``
@@ -711,6 +747,9 @@ class StageMatrix:
         Number of cells.
     ordering : str
         Passed to :func:`fill_reducing_order`.
+    perm : (n,) int array, optional
+        A fill-reducing order computed before (:func:`factor_counts`'s); ``ordering`` is
+        then not used.
     kernel : {"auto", "supernodal", "uplooking"}
         The numeric factorisation: the supernodal Cholesky ``L L^T``
         (:func:`supernodal_cholesky`, dense blocks through BLAS) or the up-looking
@@ -733,7 +772,8 @@ class StageMatrix:
         ``L`` strictly lower in CSC.
     """
 
-    def __init__(self, edges, cond, n, ordering="nested_dissection", kernel="auto"):
+    def __init__(self, edges, cond, n, ordering="nested_dissection", kernel="auto",
+                 perm=None):
         if kernel not in KERNELS:
             raise ValueError(f"kernel: expected one of {KERNELS}, got {kernel!r}")
         edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
@@ -744,7 +784,8 @@ class StageMatrix:
                             shape=(n, n)).tocsr()
         off.sum_duplicates()
         self.degree = np.asarray(off.sum(axis=1)).ravel()   # sum_j c_ij: -L's diagonal
-        self.perm = fill_reducing_order(off, ordering)
+        self.perm = (fill_reducing_order(off, ordering) if perm is None
+                     else np.asarray(perm, dtype=np.int64))
         inv = np.empty(n, dtype=np.int64)
         inv[self.perm] = np.arange(n)
         # permuted matrix -L + I (the identity only marks the diagonal), upper triangle

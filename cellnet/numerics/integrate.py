@@ -12,22 +12,25 @@ The stage systems ``(diag(s) - L) x = b`` (see :mod:`cellnet.numerics._kernels`)
 - on any other network by a sparse LDL^T whose fill-reducing ordering (METIS nested
   dissection) and symbolic analysis are done once per topology, and whose numeric
   factorisation is redone each step (:mod:`cellnet.numerics._ldl`);
-- on large 3D networks (or graphs whose factor would fill in too much) by conjugate
-  gradients preconditioned by a compiled V-cycle of smoothed-aggregation algebraic multigrid
-  whose hierarchy pyamg builds (:mod:`cellnet.numerics._amg`), solved only as far as the error
+- or, where that is estimated to cost more per step (:func:`stage_solver`: large 3D
+  networks and meshes, lattices whose factor fills in), by conjugate gradients
+  preconditioned by a compiled V-cycle of smoothed-aggregation algebraic multigrid whose
+  hierarchy pyamg builds (:mod:`cellnet.numerics._amg`), solved only as far as the error
   control needs (:data:`AMG_SOLVE_FRACTION`).
 
 The chain, the LDL^T network and the AMG network run the same compiled time loop,
 :func:`cellnet.numerics._kernels.rodas_integrate`, each with its own stage solver; the former per-step
 SuperLU factorisation and the former pyamg-preconditioned scipy CG, kept as benchmark
 references, run a Python loop around compiled kernels. :func:`stage_solver` is the one place
-the choice is made.
+the choice is made, from each candidate's cost per step estimated on what the symbolic
+analysis knows (:class:`StageCosts`); ``simulate(solver=...)`` overrides it per call.
 
 Both return the same status codes; the caller (``Tissue.simulate``) handles division and
 reporting.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 from dataclasses import dataclass
 
@@ -57,16 +60,16 @@ from . import _ldl
 #: - one solve (forward and backward): ``COST_SOLVE_ENTRY`` per nonzero of ``L`` (1.7-9.7
 #:   ns measured, the larger values at 10^5 cells, out of cache);
 #: - one CG iteration (a V-cycle with symmetric Gauss-Seidel, a product, the vector
-#:   updates): ``COST_AMG_ENTRY`` per nonzero of all levels (28-57 ns measured, the lattices
-#:   at the low end), ``AMG_COMPLEXITY`` times those of the fine level before the hierarchy
-#:   is built (measured 1.15-1.50);
+#:   updates): ``COST_AMG_ENTRY`` per nonzero of all levels (28-57 ns measured: a cubic
+#:   lattice 0.63x the fit, a 2D Voronoi tissue of 10^5 cells 1.3x), ``AMG_COMPLEXITY``
+#:   times those of the fine level before the hierarchy is built (measured 1.15-1.50);
 #: - one pyamg hierarchy build: ``COST_AMG_SETUP_ENTRY`` per nonzero of the fine level,
 #:   ``AMG_SETUPS_PER_STEP`` builds per step (two per run of ~30 steps at the drift limit 10).
 COST_FACTOR_FLOP = 2.3e-10
 COST_FACTOR_ENTRY = 5.3e-8
 COST_UPLOOKING_FLOP = 2.2e-9
-COST_SOLVE_ENTRY = 6e-9
-COST_AMG_ENTRY = 4.4e-8
+COST_SOLVE_ENTRY = 4e-9
+COST_AMG_ENTRY = 4.0e-8
 COST_AMG_SETUP_ENTRY = 1.8e-6
 AMG_COMPLEXITY = 1.3
 AMG_SETUPS_PER_STEP = 0.07
@@ -78,6 +81,11 @@ AMG_SETUPS_PER_STEP = 0.07
 #: measures the iterations on this problem (:func:`amg_probe`: the hierarchy it builds is
 #: kept for the run).
 AMG_ITERATIONS = (2.0, 12.0)
+#: A run's mean CG iterations per solve over the probe step's (the probe is a step at the
+#: start, where the transient is fastest): 0.65 on a cubic lattice of 4 913 cells, 0.77 on a
+#: 17^3 field, 0.67 on a periodic square lattice of 10^5 cells (probe 4.0/3.0/3.83, runs
+#: 2.61/2.30/2.56, one tau at rtol 1e-6).
+PROBE_RUN_RATIO = 0.7
 #: The stage solvers a model's ``simulate(solver=...)`` can name: ``"auto"`` applies the rule
 #: of :func:`stage_solver`; ``"ldl"`` (compiled loop, sparse LDL^T) and ``"amg"`` (compiled
 #: loop, AMG-preconditioned CG) force a path; ``"superlu"`` (the former per-step SuperLU
@@ -158,15 +166,16 @@ class StageCosts:
             factor = COST_UPLOOKING_FLOP * self.flops
         return factor + K.RODAS_STAGES * COST_SOLVE_ENTRY * self.nnz_L
 
-    def amg(self, iterations):
-        """Six CG solves of ``iterations`` each and the share of a hierarchy build (s)."""
-        per_iteration = COST_AMG_ENTRY * AMG_COMPLEXITY * self.nnz_A
+    def amg(self, iterations, complexity=AMG_COMPLEXITY):
+        """Six CG solves of ``iterations`` each and the share of a hierarchy build (s), with
+        the hierarchy's operator ``complexity`` when it is known."""
+        per_iteration = COST_AMG_ENTRY * complexity * self.nnz_A
         return (K.RODAS_STAGES * iterations * per_iteration
                 + AMG_SETUPS_PER_STEP * COST_AMG_SETUP_ENTRY * self.nnz_A)
 
-    def crossover(self):
+    def crossover(self, complexity=AMG_COMPLEXITY):
         """CG iterations per solve at which the two paths cost the same."""
-        per = K.RODAS_STAGES * COST_AMG_ENTRY * AMG_COMPLEXITY * self.nnz_A
+        per = K.RODAS_STAGES * COST_AMG_ENTRY * complexity * self.nnz_A
         return (self.direct() - AMG_SETUPS_PER_STEP * COST_AMG_SETUP_ENTRY * self.nnz_A) / per
 
 
@@ -198,9 +207,9 @@ def stage_solver(costs, solver="auto", probe=None):
         The caller's (``simulate(solver=...)``, one of :data:`NETWORK_SOLVERS`); any name
         but ``"auto"`` is returned as it is.
     probe : callable, optional
-        ``probe() -> CG iterations per solve`` on this problem (:func:`amg_probe`), called
-        only when the counts alone cannot decide (see :data:`AMG_ITERATIONS`); without
-        it the middle of the range is assumed.
+        ``probe() -> (CG iterations per solve, operator complexity)`` of the AMG path on
+        this problem (:func:`amg_probe`), called only when the counts alone cannot decide
+        (see :data:`AMG_ITERATIONS`); without it the middle of the range is assumed.
 
     Returns
     -------
@@ -214,18 +223,20 @@ def stage_solver(costs, solver="auto", probe=None):
         return solver, ""
     low, high = AMG_ITERATIONS
     direct = costs.direct()
+    complexity = AMG_COMPLEXITY
     if direct <= costs.amg(low):
         iterations, how = low, "at least"
     elif direct >= costs.amg(high):
         iterations, how = high, "at most"
+    elif probe is not None:
+        (iterations, complexity), how = probe(), "probed"
     else:
-        iterations = probe() if probe is not None else 0.5 * (low + high)
-        how = "probed" if probe is not None else "assumed"
-    amg = costs.amg(iterations)
+        iterations, how = 0.5 * (low + high), "assumed"
+    amg = costs.amg(iterations, complexity)
     choice = "ldl" if direct <= amg else "amg"
     reason = (f"rule: direct {1e3 * direct:.3g} ms per step against AMG {1e3 * amg:.3g} ms "
               f"at {iterations:.3g} CG iterations per solve ({how}; equal at "
-              f"{costs.crossover():.3g})")
+              f"{costs.crossover(complexity):.3g})")
     return choice, reason
 
 
@@ -322,12 +333,12 @@ def run_chain(V, G, cond, P, osm_conserved, green, t_end, state, *, rtol, atol, 
 class _SparseStageSolver:
     """Factorise and solve ``(diag(s) - L) x = b`` on a general network.
 
-    Sparse LU or AMG-preconditioned CG by size and dimension (:func:`uses_amg`); an LU
-    whose fill exceeds ``LU_FILL_LIMIT`` nonzeros per cell (on more than
-    ``AMG_THRESHOLD_3D`` cells) hands the following steps to AMG. ``name`` says which ran.
+    The former paths, kept as the benchmarks' references: SuperLU with a fresh MMD ordering
+    every step, or (``use_amg``) pyamg's hierarchy as the preconditioner of scipy's CG to
+    1e-12. ``name`` says which ran.
     """
 
-    def __init__(self, edges, cond, n, dim=2, use_amg=None):
+    def __init__(self, edges, cond, n, dim=2, use_amg=False):
         self.n = n
         i, j = edges[:, 0], edges[:, 1]
         lap = sp.coo_matrix((np.concatenate([cond, cond]), (np.concatenate([i, j]),
@@ -340,10 +351,8 @@ class _SparseStageSolver:
         self._base = base
         self._neg_lap_diag = -lap.diagonal()
         self._diag_pos = self._locate_diagonal(base)
-        self.use_amg = uses_amg(n, dim) if use_amg is None else bool(use_amg)
+        self.use_amg = bool(use_amg)
         self.lu_fill = None  # nonzeros of L + U per cell, once factorised
-        self.switched = False
-        self.guarded_fill = None  # set when the LDL^T's fill sent this network to AMG
         self._solve = None
         self._amg = None
         self._amg_scale = 1.0
@@ -387,9 +396,6 @@ class _SparseStageSolver:
             lu = spla.splu(mat, permc_spec="MMD_AT_PLUS_A")
             self._solve = lu.solve
             self.lu_fill = (lu.L.nnz + lu.U.nnz) / self.n
-            if self.n > AMG_THRESHOLD_3D and self.lu_fill > LU_FILL_LIMIT:
-                self.use_amg = True  # this step still uses its factors; AMG from the next
-                self.switched = True
 
     def solve(self, b):
         return self._solve(b)
@@ -397,31 +403,24 @@ class _SparseStageSolver:
     @property
     def name(self):
         """The linear solver, for ``stats['linear_solver']``."""
-        amg = "CG + smoothed-aggregation AMG (pyamg)"
-        if self.guarded_fill is not None:
-            return (f"{amg}: the sparse LDL^T would fill {self.guarded_fill:.0f} per cell "
-                    f"(over LU_FILL_LIMIT={LU_FILL_LIMIT})")
-        if self.switched:
-            return f"sparse LU (fill {self.lu_fill:.0f} per cell), then {amg}"
-        return amg if self.use_amg else "sparse LU (SuperLU)"
+        return "CG + smoothed-aggregation AMG (pyamg)" if self.use_amg else "sparse LU (SuperLU)"
 
 
 _ANALYSED = {}  # the last topology's StageMatrix, keyed by a digest of its walls
 
 
-def stage_matrix(edges, cond, n):
+def stage_matrix(edges, cond, n, perm=None):
     """The ordered and analysed stage matrix of a topology (:class:`cellnet.numerics._ldl.StageMatrix`).
 
     Computed once per topology: a run continued after a checkpoint, or a second run on the
     same network, reuses the last one (the key is a digest of ``edges`` and ``cond``).
+    ``perm``: the fill-reducing order when it is known already (:class:`StageCosts`).
     """
-    digest = hashlib.blake2b(np.ascontiguousarray(edges).tobytes(), digest_size=16)
-    digest.update(np.ascontiguousarray(cond, dtype=np.float64).tobytes())
-    key = (int(n), digest.hexdigest())
+    key = _topology_key(edges, cond, n)
     matrix = _ANALYSED.get(key)
     if matrix is None:
         _ANALYSED.clear()
-        matrix = _ldl.StageMatrix(edges, cond, n)
+        matrix = _ldl.StageMatrix(edges, cond, n, perm=perm)
         _ANALYSED[key] = matrix
     return matrix
 
@@ -466,7 +465,7 @@ def _shift_for(V, G, P, osm_conserved, green, h):
 
 def _run_network_amg(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rtol, atol,
                      h_min, t_eval, out_V, out_G, max_steps, fixed_step=0.0,
-                     checkpoint_steps=0, guarded_fill=None):
+                     checkpoint_steps=0):
     """The compiled Rodas4 loop with AMG-preconditioned CG (:func:`K.network_amg_integrate`).
 
     The hierarchy (:func:`amg_hierarchy`) is reused from the previous call on the same
@@ -509,13 +508,46 @@ def _run_network_amg(V, G, edges, cond, P, osm_conserved, green, t_end, state, *
     _AMG_STATS["iterations"] += int(info[1])
     _AMG_STATS["solves"] += int(info[2])
     _AMG_STATS["max_iterations"] = max(_AMG_STATS["max_iterations"], int(info[3]))
-    name = (f"CG + smoothed-aggregation AMG (pyamg): compiled V-cycle, {hier.levels} levels, "
-            f"operator complexity {hier.complexity:.2f}")
-    if guarded_fill is not None:
-        name = (f"CG + smoothed-aggregation AMG (pyamg): the sparse LDL^T would fill "
-                f"{guarded_fill:.0f} per cell (over LU_FILL_LIMIT={LU_FILL_LIMIT})")
-    state.linear_solver = name
+    state.linear_solver = (f"CG + smoothed-aggregation AMG (pyamg): compiled V-cycle, "
+                           f"{hier.levels} levels, operator complexity {hier.complexity:.2f}")
     return status
+
+
+def amg_probe(V, G, edges, cond, P, osm_conserved, green, h, *, rtol, atol, h_build=None):
+    """CG iterations per stage solve of the AMG path on this problem: one probe step.
+
+    Builds the hierarchy for the shift of a step of size ``h_build`` (default ``h``) from
+    ``(V, G)`` (:func:`amg_hierarchy`: it stays cached for the run that may follow) and
+    takes one fixed step of size ``h`` of the compiled AMG loop on copies of the state, the
+    six stage solves to the run's own stopping rule. Returns the mean iterations per solve
+    expected of a run (the probe's times :data:`PROBE_RUN_RATIO`; ``AMG_MAXITER`` when a
+    solve fails or the step is refused: the iterative path is then no candidate) and the
+    hierarchy's operator complexity. ``h_build`` is kept within half the drift limit of
+    ``h`` (:data:`AMG_REBUILD_DRIFT`), so that the probe step is not refused for drift.
+    """
+    n = V.size
+    edges = np.ascontiguousarray(edges, dtype=np.int64)
+    h_build = h if h_build is None else min(h, max(h_build, 2.0 * h / AMG_REBUILD_DRIFT))
+    hier = amg_hierarchy(edges, cond, n, _shift_for(V, G, P, osm_conserved, green, h_build))
+    info = np.zeros(4, dtype=np.int64)
+    finfo = np.zeros(5)
+    finfo[4] = hier.s_ref_sum
+    empty = np.empty((0, n))
+    status, t, _, _ = K.network_amg_integrate(
+        V.copy(), G.copy(), edges, cond, P, osm_conserved, green, 0.0, h, h, rtol, atol,
+        0.0, np.empty(0), 0, empty, empty.copy(), 1, np.zeros(K.N_COUNTERS), K.RODAS_A,
+        K.RODAS_C, K.RODAS_M, K.RODAS_GAMMA, float(h), 0, np.empty((K.N_NCF, n)),
+        AMG_SOLVE_FRACTION, AMG_MAXITER, AMG_REBUILD_DRIFT, info, finfo, *hier.arrays)
+    if status != K.STATUS_DONE or info[2] < K.RODAS_STAGES or t < h:
+        return float(AMG_MAXITER), hier.complexity
+    return PROBE_RUN_RATIO * float(info[1]) / float(info[2]), hier.complexity
+
+
+#: Probe steps are this share of the span still to run (at least the next step): a run of
+#: one tau at rtol 1e-6 takes 25-40 steps, and CG needs more iterations on longer steps.
+PROBE_SPAN = 1.0 / 30.0
+
+_CHOICES = {}  # the rule's choice for the last topology: (solver, reason), keyed like _ANALYSED
 
 
 #: Totals of the AMG path since the last reset (benchmarks read them): hierarchy setups,
@@ -540,18 +572,34 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
     n = V.size
     run = dict(rtol=rtol, atol=atol, h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G,
                max_steps=max_steps, fixed_step=fixed_step, checkpoint_steps=checkpoint_steps)
-    choice = stage_solver(n, dim, solver=solver)
-    matrix = None
-    if choice == "ldl":
-        matrix = stage_matrix(edges, cond, n)
-        choice = stage_solver(n, dim, matrix.fill, solver=solver)
+    choice, reason = stage_solver(None, solver) if solver != "auto" else (None, "")
+    costs = None
+    if choice is None:  # the rule, once per topology (a paused run keeps its solver)
+        key = _topology_key(edges, cond, n)
+        if key not in _CHOICES:
+            costs = stage_costs(edges, cond, n)
+            span = t_end - state.t
+            h_probe = min(span, max(state.h, PROBE_SPAN * span))
+            # the hierarchy for the geometric mean of the first and the probe step (within
+            # the drift limit of both when they are <= 25x apart): the run starts on it
+            probe = functools.partial(amg_probe, V, G, edges, cond, P, osm_conserved, green,
+                                      h_probe, rtol=rtol, atol=atol,
+                                      h_build=float(np.sqrt(state.h * h_probe)))
+            _CHOICES.clear()
+            _CHOICES[key] = stage_solver(costs, "auto", probe)
+        choice, reason = _CHOICES[key]
+        costs = _COSTS.get(key)
     if choice == "amg":
-        return _run_network_amg(V, G, edges, cond, P, osm_conserved, green, t_end, state,
-                                guarded_fill=None if matrix is None else matrix.fill, **run)
+        status = _run_network_amg(V, G, edges, cond, P, osm_conserved, green, t_end, state,
+                                  **run)
+        if reason:
+            state.linear_solver += f"; {reason}"
+        return status
     if choice in ("superlu", "amg_python"):
         reference = _SparseStageSolver(edges, cond, n, dim, use_amg=choice == "amg_python")
         return _run_network_python(V, G, edges, cond, P, osm_conserved, green, t_end, state,
                                    solver=reference, **run)
+    matrix = stage_matrix(edges, cond, n, None if costs is None else costs.perm)
     pivot = np.full(1, -1, dtype=np.int64)
     status, t, h, i_out = K.network_integrate(
         V, G, np.ascontiguousarray(edges, dtype=np.int64), cond, P, osm_conserved, green,
@@ -560,7 +608,8 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
         float(fixed_step), int(checkpoint_steps), *matrix.arrays, pivot)
     state.t, state.h, state.i_out = t, h, i_out
     state.linear_solver = (f"sparse LU, symmetric (LDL^T: nested dissection once, numeric "
-                           f"refactorisation each step; fill {matrix.fill:.0f} per cell)")
+                           f"refactorisation each step; fill {matrix.fill:.0f} per cell)"
+                           + (f"; {reason}" if reason else ""))
     return status
 
 

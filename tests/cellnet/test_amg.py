@@ -161,4 +161,60 @@ def test_solver_is_chosen_per_call_and_checked_by_name():
     with pytest.raises(ValueError, match="^solver: a dividing chain"):
         cellnet.Tissue(cellnet.chain(4), division=True).simulate((0.0, 1.0), solver="amg")
     with pytest.raises(ValueError, match="^solver: expected one of"):
-        integrate.stage_solver(10, 2, solver=None)
+        integrate.stage_solver(None, solver=None)
+
+
+def test_stage_solver_rule_decides_from_the_analysis_and_probes_in_between():
+    """The rule compares the estimated cost per step of the LDL^T (flops and nonzeros of the
+    factor, from the column counts alone) with AMG-CG's at a number of CG iterations: the
+    counts decide when AMG would lose even at the low end of the iteration range or win
+    even at its high end; in between one probe step measures the iterations."""
+    from cellnet.numerics import _ldl
+
+    def no_probe():
+        raise AssertionError("the counts alone decide this case")
+
+    # the column counts are the factor's: the ordering and fill StageMatrix then uses
+    net = cellnet.voronoi_tissue(400, box=(20.0, 20.0), seed=1, periodic=True)
+    cond = net.wall_area * 3.0
+    perm, counts = _ldl.factor_counts(net.edges, cond, net.n_cells)
+    M = _ldl.StageMatrix(net.edges, cond, net.n_cells, perm=perm)
+    assert np.array_equal(counts - 1, M.Lnz) and np.array_equal(M.perm, perm)
+    assert np.array_equal(_ldl.StageMatrix(net.edges, cond, net.n_cells).perm, perm)
+    # a 2D tissue: the direct solver costs less than one CG iteration per solve
+    costs = integrate.stage_costs(net.edges, cond, net.n_cells)
+    assert costs.fill == pytest.approx(M.fill) and costs.nnz_A == 400 + 2 * net.n_walls
+    assert costs.flops == pytest.approx(np.sum((counts - 1.0) ** 2))
+    assert integrate.stage_solver(costs, "auto", no_probe)[0] == "ldl"
+    # a factor that fills in far beyond a lattice's: AMG without a probe
+    dense = integrate.StageCosts(1000, 7000, 1e6, 1e10, np.arange(1000))
+    assert dense.direct() > dense.amg(integrate.AMG_ITERATIONS[1])
+    assert integrate.stage_solver(dense, "auto", no_probe)[0] == "amg"
+    # a cubic lattice of 4 913 cells lies in between: the probe decides, either way
+    cube = cellnet.cubic_lattice(17, 17, 17)
+    costs = integrate.stage_costs(cube.edges, cube.wall_area * 100.0, cube.n_cells)
+    low, high = integrate.AMG_ITERATIONS
+    assert low < costs.crossover() < high
+    assert integrate.stage_solver(costs, "auto", lambda: (low, 1.3))[0] == "amg"
+    choice, reason = integrate.stage_solver(costs, "auto", lambda: (high - 1.0, 1.3))
+    assert choice == "ldl" and "probed" in reason
+    assert integrate.stage_solver(costs, "ldl", no_probe) == ("ldl", "")
+
+
+def test_amg_probe_measures_the_runs_iterations_and_keeps_its_hierarchy():
+    """The probe step's CG iterations per solve are those of an AMG run (the same stopping
+    rule), and the hierarchy it built stays cached for the run that may follow."""
+    net = cellnet.cubic_lattice(10, 10, 10)
+    tissue = _tissue(net)
+    V, G = net.volume * 1.02, np.array(net.volume, dtype=float)
+    P = tissue._parameter_array(tissue.pi * V)
+    integrate._HIERARCHY.clear()
+    its, complexity = integrate.amg_probe(V, G, net.edges, tissue.conductance, P, False,
+                                          False, 0.03, rtol=1e-6, atol=1e-9)
+    assert 1.0 <= its <= 10.0 and 1.0 < complexity < 2.0
+    assert integrate.amg_hierarchy(net.edges, tissue.conductance, net.n_cells) is not None
+    for key in ("iterations", "solves"):
+        integrate._AMG_STATS[key] = 0
+    tissue.simulate((0.0, 0.1), strain0=0.02, t_eval=[0.1], rtol=1e-6, solver="amg")
+    run_its = integrate._AMG_STATS["iterations"] / integrate._AMG_STATS["solves"]
+    assert abs(run_its - its) < 2.0

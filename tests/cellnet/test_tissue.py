@@ -311,35 +311,6 @@ def test_voronoi_tissue_runs_on_the_sparse_path():
     assert res.volume[-1].sum() > res.volume[0].sum()
 
 
-def test_stage_solver_choice_follows_the_measured_crossovers(monkeypatch):
-    """LU for 2D networks up to AMG_THRESHOLD_2D, AMG for 3D ones above AMG_THRESHOLD_3D, and
-    a network whose LU would fill in beyond LU_FILL_LIMIT per cell runs with AMG, named in
-    stats."""
-    from cellnet.numerics import integrate
-
-    assert not integrate.uses_amg(10**5, 2) and integrate.uses_amg(2 * 10**5, 2)
-    assert not integrate.uses_amg(4_000, 3) and integrate.uses_amg(6_000, 3)
-    cube = cellnet.Tissue(cellnet.cubic_lattice(12, 12, 12), kappa=20.0)  # 1728 cells: LU
-    assert cube.simulate((0.0, 0.1), strain0=0.03, t_eval=[0.1]).stats[
-        "linear_solver"].startswith("sparse LU, symmetric (LDL^T")
-    net = cellnet.square_lattice(40, 40)
-    x = net.position[:, 0]
-    tissue = cellnet.Tissue(net, E=np.where(x < 20, 1.0, 0.7), kappa=50.0, kappa_outer=1.0,
-                            psi_outer=0.05)
-    run = dict(strain0=0.03, rtol=1e-8, t_eval=[0.5])
-    lu = tissue.simulate((0.0, 0.5), **run)
-    assert lu.stats["linear_solver"].startswith("sparse LU, symmetric (LDL^T")
-    # a forced low fill limit: the symbolic analysis finds the fill too high, AMG-CG runs
-    monkeypatch.setattr(integrate, "AMG_THRESHOLD_3D", 1_000)
-    monkeypatch.setattr(integrate, "LU_FILL_LIMIT", 5)
-    switched = tissue.simulate((0.0, 0.5), **run)
-    name = switched.stats["linear_solver"]
-    assert name.startswith("CG + smoothed-aggregation AMG (pyamg): the sparse LDL^T would "
-                           "fill") and name.endswith("(over LU_FILL_LIMIT=5)")
-    np.testing.assert_allclose(switched.volume, lu.volume, rtol=1e-9)
-    assert abs(switched.stats["water_balance_error"]) < 1e-9
-
-
 def test_a_chain_run_compiles_only_the_chain_kernels():
     """In a fresh process a chain simulation compiles (or loads) the compiled chain loop and
     its right-hand side, nothing of the network path, and imports no continuum solver."""
