@@ -749,7 +749,7 @@ class DynamicCylinder:
         Solver statistics: ``N``, ``method``, ``boundary``, step and evaluation counts,
         ``water_balance_error`` (largest over the outputs of ``(W - W(0) - exchanged)/(W(0)
         + |exchanged|)``, :func:`cellnet.numerics.integrate.water_balance`),
-        ``axial_force_error`` (largest ``|axial_force|/(pi a^2 max|T_z|)``) and
+        ``axial_force_error`` (largest ``|axial_force|/(pi a^2 max(|t_z| + |p|))``) and
         ``surface_pressure_error`` (largest ``|p(a) - p_a|``).
 
     Properties ``delta_T_z`` (``T_z(A) - T_z(0)`` over time) and the method
@@ -1120,7 +1120,8 @@ def _balance_stats(result):
         st.setdefault("water_balance_error", result.water_balance_error())
         st.setdefault("water_balance_definition", WATER_BALANCE_DEFINITION + ", largest over "
                       "the output times")
-    scale = np.pi * result.a ** 2 * np.max(np.abs(result.T_z), axis=1)
+    # relative to the terms the end-cap integral sums (t_z and p cancel in T_z = t_z - p)
+    scale = np.pi * result.a ** 2 * np.max(np.abs(result.t_z) + np.abs(result.p), axis=1)
     st["axial_force_error"] = float(np.max(np.abs(result.axial_force) / scale))
     p_a = st.get("p_a")
     if p_a is not None:

@@ -29,14 +29,19 @@ def main(argv=None):
     args = ap.parse_args(argv)
     t1, N = (10.0, 8) if args.quick else (args.t1, 12)
     cyl = Cylinder(1.0, args.dtau, tau_r=10.0, tau_theta=10.0)
-    # output times 0.1 apart: the water-balance check integrates the inflow over them
+    # the index-1 DAE on the compiled Rodas4 loop (the default method), outputs 0.1 apart
     d = cyl.simulate((0.0, t1), N=N, t_eval=np.linspace(0, t1, int(round(10 * t1)) + 1))
     balance = d.water_balance_error()
-    print(f"water balance error {balance:.2e}; stats {d.stats}")
+    print(f"water balance error {balance:.2e} (the loop's ledger), axial force "
+          f"{d.stats['axial_force_error']:.1e}, p(a) - p_a {d.stats['surface_pressure_error']:.1e}"
+          f"; {d.stats['steps']} steps")
     numbers = {"zeta_dot(0)": float(d.zeta_dot[0]), "zeta_dot(t1)": float(d.zeta_dot[-1]),
                "a(t1)": float(d.a[-1]), "mean pressure(t1)": float(d.mean_pressure[-1]),
                "central pressure(t1)": float(d.central_pressure[-1]),
-               "water_balance_error": float(balance)}
+               "delta T_z(t1)": float(d.delta_T_z[-1]),
+               "water_balance_error": float(balance),
+               "axial_force_error": float(d.stats["axial_force_error"]),
+               "surface_pressure_error": float(d.stats["surface_pressure_error"])}
     snaps = np.linspace(0, len(d.t) - 1, 5).astype(int)
     fig = plt.figure(figsize=(14, 6))
     amax = d.a[-1]

@@ -186,10 +186,10 @@ BUILTIN_SCENES = {
     "fig7-dynamic-cylinder": {
         "name": "fig7-dynamic-cylinder", "model": "cylinder",
         "description": "paper Fig. 7: dynamic growth of the stem (A = 1, dtau = 1, "
-                       "tau_r = tau_theta = 10), N = 12, t in [0, 30] (the figure script: "
-                       "[0, 60]) at 301 output times",
-        "cylinder": {"A": 1.0, "dtau": 1.0, "dynamic": True, "t_end": 30.0,
-                     "n_output": 301, "N": 12, "tau_r": 10.0, "tau_theta": 10.0},
+                       "tau_r = tau_theta = 10), N = 12, t in [0, 60] at 601 output times "
+                       "(the figure script's span and resolution)",
+        "cylinder": {"A": 1.0, "dtau": 1.0, "dynamic": True, "t_end": 60.0,
+                     "n_output": 601, "N": 12, "tau_r": 10.0, "tau_theta": 10.0},
     },
     "fig8b-sphere": {
         "name": "fig8b-sphere", "model": "sphere",

@@ -121,8 +121,8 @@ Fields are functions of the cell position (of the wall midpoint for ``kappa``): 
     [cylinder]                   # A, dtau, p_a, mu, lam, alpha_star, xi_f as above
     dynamic = true
     t_end = 30.0                 # tau0 (default 30)
-    n_output = 301               # uniform output times; at most 0.1 apart (default: so)
-    N = 12                       # Chebyshev intervals, 4..19 (default 12)
+    n_output = 301               # uniform output times (default: 0.1 apart)
+    N = 12                       # Chebyshev intervals, >= 4 (default 12)
     tau_r = 10.0                 # radial and hoop growth times (default 10; inf: off)
     tau_theta = 10.0
     rtol = 1e-6

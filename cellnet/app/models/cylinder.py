@@ -2,9 +2,9 @@
 (:meth:`continuum.Cylinder.steady`, optionally with :func:`continuum.steady_map` over an
 ``(A, dtau)`` grid) or growing (``dynamic = true``, :meth:`continuum.Cylinder.simulate`).
 
-Output spacing of a dynamic cylinder: coarser output times broke the water balance of
-``Cylinder.simulate`` (measured: N = 12, A = dtau = 1, dt = 0.25 off by 3e4, dt = 0.1 by
-5e-5), so output times more than :data:`CYLINDER_MAX_OUTPUT_STEP` apart are refused.
+Output times of a dynamic cylinder: by default the fewest at most
+:data:`CYLINDER_MAX_OUTPUT_STEP` apart (``n_output`` sets them). ``Cylinder.simulate`` steps
+to every output time and keeps its water ledger in the loop, so coarser ones are as exact.
 """
 from __future__ import annotations
 
@@ -42,8 +42,7 @@ SCHEMA = {
                  "dynamic": (boolean(), False),
                  "t_end": (optional(number(*POSITIVE)), None),
                  "n_output": (optional(AT_LEAST_2), None),
-                 "N": (optional(integer("an integer in [4, 19] (N >= 20 is unreliable, see "
-                                        "Cylinder.simulate)", lambda x: 4 <= x <= 19)), None),
+                 "N": (optional(integer("an integer >= 4", lambda x: x >= 4)), None),
                  "tau_r": (optional(number("> 0 (inf: no radial growth)", lambda x: x > 0,
                                            allow_inf=True)), None),
                  "tau_theta": (optional(number("> 0 (inf: no hoop growth)", lambda x: x > 0,
@@ -71,26 +70,18 @@ def output_count(c):
 
 
 def _check_dynamic(out):
-    """A dynamic stem: no map, the dynamic defaults, output times close enough."""
+    """A dynamic stem: no map, the dynamic defaults."""
     c = out["cylinder"]
     if "map" in out:
         raise SceneError("map", "expected no [map] with cylinder.dynamic = true (the map is "
                                 "of steady solutions)")
     for sub, default in _DYNAMIC_DEFAULTS:
         c.setdefault(sub, default)
-    step = CYLINDER_MAX_OUTPUT_STEP
-    fewest = output_count({"t_end": c["t_end"]})
-    if "n_output" in c and c["t_end"] / (c["n_output"] - 1) > step * (1 + 1e-9):
-        raise SceneError("cylinder.n_output", f"expected output times at most {step} apart "
-                                              f"(n_output >= {fewest} for t_end = "
-                                              f"{c['t_end']}): coarser output times broke "
-                                              "the water balance of Cylinder.simulate, "
-                                              "measured")
 
 
 def cross_check(given, out):
-    """Dynamic keys only with ``dynamic = true`` (then their defaults, no map, fine enough
-    output times); a map needs both lists."""
+    """Dynamic keys only with ``dynamic = true`` (then their defaults, no map); a map needs
+    both lists."""
     c = out["cylinder"]
     if not c["dynamic"]:
         for sub in DYNAMIC_KEYS:
