@@ -20,15 +20,27 @@ Cells
 Walls between two cells
     The voxel faces between the two labels. Counting them overestimates an oblique wall's
     area: a plane with unit normal ``n`` is cut by ``A |n_d|`` of faces normal to axis ``d``,
-    so the count is ``A ||n||_1`` (up to ``sqrt(dim)`` times too much). The default estimator
+    so the count is ``A ||n||_1`` (up to ``sqrt(dim)`` times too much). The vector estimator
     (``wall_area="vector"``) sums the faces with their orientation instead (``+`` when the
     first cell lies on the low side along ``d``, ``-`` otherwise): each axis gives the signed
     projected area ``S_d = A n_d`` of the wall, exactly for a plane apart from the wall's rim,
     and the area is ``|S|``. It has no staircase bias for flat walls (an error of order one
     voxel times the wall's perimeter remains) and underestimates a curved wall by the
     difference between its area and its vector area (second order in the wall's curvature
-    times its size: small for the nearly flat walls between cells). ``wall_area="count"`` gives
-    the plain face count for comparison.
+    times its size: small for the nearly flat walls between cells, but a half-disc's wall
+    comes out at 2/pi of its length and a disc's inside a C-shaped ring at the chord of the
+    gap). ``wall_area="normal"`` weights every face normal to axis ``d`` by ``|n_d|``, the
+    wall's unit normal there estimated from the Gaussian-smoothed densities of the faces
+    (``smoothing`` voxels): ``dA`` holds ``dA |n_d|`` faces along ``d``, so the weights sum to
+    ``dA``, curved or not. The default ``wall_area="auto"`` takes the vector area unless it
+    falls more than ``CURVED_WALL`` (3 %) below the normal-weighted one (a curved wall), then
+    the latter: measured on discs, C-rings, half-discs (4-64 pixels of radius) and balls
+    (4-16 voxels) within 2 % (``tests/cellnet/test_curved_walls.py``), and equal to the
+    vector area on the straight walls of rasterised Voronoi tissues. ``wall_area="count"``
+    gives the plain face count for comparison. Whatever the estimator, a wall's face count
+    ``C`` bounds its area (``A <= C <= sqrt(dim) A`` for any surface): a wall whose estimate
+    lies outside ``[C / sqrt(dim), C]`` by more than ``WALL_BOUND_SLACK`` (5 %) and one face
+    is named, by its cells' labels, in a :class:`WallAreaWarning`.
 Outer walls
     Faces on the image border are counted (they are axis-aligned, so the count is exact).
     Faces against the background (a curved outer surface, for which a vector area would be
@@ -235,7 +247,7 @@ def merge_fragments(labels, *, background=0, periodic=False, connectivity=None):
 
 
 def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
-                     wall_area="vector", smoothing=1.5, polygons=False,
+                     wall_area="auto", smoothing=1.5, polygons=False,
                      outline_tolerance=None):
     """A :class:`cellnet.CellNetwork` from a 2D or 3D label image (see the module notes).
 
@@ -253,9 +265,12 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
         The image is one period of a periodic tissue: walls join cells across opposite sides
         (with image offsets) and there are no outer walls. Lattice vectors
         ``diag(shape * spacing)``.
-    wall_area : {"vector", "count"}
-        Estimator of the area of a wall between two cells: the oriented face sum (default,
-        no staircase bias for flat walls) or the plain face count (biased, for comparison).
+    wall_area : {"auto", "vector", "normal", "count"}
+        Estimator of the area of a wall between two cells (module notes): ``"auto"``
+        (default) the oriented face sum, or for a curved wall the faces weighted by the
+        smoothed normal; ``"vector"`` the oriented face sum only (no staircase bias for flat
+        walls, short for curved ones); ``"normal"`` the weighted faces only; ``"count"`` the
+        plain face count (biased, for comparison).
     smoothing : float
         Width, in voxels, of the Gaussian whose derivative gives the normals of the outer
         surface against the background (> 0).
@@ -308,17 +323,28 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
     box = np.array(arr.shape) * h
     centroid = _centroids(idx, cells, counts, h, periodic)
 
-    keys, areas_v, areas_c = [], [], []
+    keys, areas_v, areas_c, where, lows, axes = [], [], [], [], [], []
     outer = np.zeros(n)
     normals = []  # of the smoothed background, computed when first needed
     for d in range(dim):
-        key, vec, cnt, out = _axis_faces(idx, d, n, h, periodic, centroid, smoothing, normals)
+        key, vec, cnt, out, p, lo = _axis_faces(idx, d, n, h, periodic, centroid, smoothing,
+                                                normals)
         keys.append(key)
         areas_v.append(vec)
         areas_c.append(cnt)
         outer += out
-    edges, offset, area = _walls_from_faces(np.concatenate(keys), np.concatenate(areas_v),
-                                            np.concatenate(areas_c), n, dim, wall_area)
+        where.append(p)
+        lows.append(lo)
+        axes.append(np.full(lo.size, d))
+    weights = None
+    if wall_area in ("normal", "auto"):
+        weights = _normal_weights(idx, np.concatenate(axes), np.concatenate(where),
+                                  np.concatenate(lows), h, periodic, smoothing)
+    edges, offset, area, count = _walls_from_faces(
+        np.concatenate(keys), np.concatenate(areas_v), np.concatenate(areas_c), n, dim,
+        wall_area, weights)
+    _warn_wall_bounds(edges, area, count, cells, dim, float(np.prod(h) / np.min(h)),
+                      wall_area)
     _check_connected(edges, n, cells)
 
     position = centroid
@@ -583,8 +609,9 @@ def _check_options(background, wall_area, smoothing):
     if background is not None and (isinstance(background, bool)
                                    or not isinstance(background, numbers.Integral)):
         raise ValueError(f"background: must be an integer label or None (got {background!r})")
-    if wall_area not in ("vector", "count"):
-        raise ValueError(f"wall_area: must be 'vector' or 'count' (got {wall_area!r})")
+    if wall_area not in ("auto", "vector", "normal", "count"):
+        raise ValueError(f"wall_area: must be 'auto', 'vector', 'normal' or 'count' (got "
+                         f"{wall_area!r})")
     if isinstance(smoothing, bool) or not isinstance(smoothing, numbers.Real) \
             or not (np.isfinite(smoothing) and smoothing > 0):
         raise ValueError(f"smoothing: must be a number of voxels > 0 (got {smoothing!r})")
@@ -714,10 +741,82 @@ def _axis_faces(idx, d, n, h, periodic, centroid, smoothing, normals):
             side = np.take(idx, end, axis=d).ravel()
             side = side[side >= 0]
             outer += np.bincount(side, minlength=n) * face_area
-    return key, vec, np.full(lo.size, face_area), outer
+    # the voxel on the low side of each cell-cell face (its neighbour is one step along d)
+    return key, vec, np.full(lo.size, face_area), outer, np.argwhere(diff)[both], lo
 
 
-def _walls_from_faces(key, vec, cnt_area, n, dim, wall_area):
+#: ``wall_area="auto"``: a wall whose vector area is more than this fraction below its
+#: normal-weighted area is curved, and takes the latter
+CURVED_WALL = 0.03
+#: a wall's estimate may lie this fraction outside its pixel boundary's bounds (the face count
+#: ``C`` of an area ``A`` lies in ``[A, sqrt(dim) A]``) before :class:`WallAreaWarning` names it
+WALL_BOUND_SLACK = 0.05
+
+
+class WallAreaWarning(UserWarning):
+    """Walls whose area estimate disagrees with their pixel boundary: outside
+    ``[C / sqrt(dim), C]`` (``C`` the face count, ``A <= C <= sqrt(dim) A`` for any surface)
+    by more than ``WALL_BOUND_SLACK`` and one voxel face."""
+
+
+def _warn_wall_bounds(edges, area, count, cells, dim, face, wall_area):
+    """Warn (naming the cells' labels) about walls whose estimate no surface can have."""
+    low = count / np.sqrt(dim) * (1.0 - WALL_BOUND_SLACK) - face
+    high = count * (1.0 + WALL_BOUND_SLACK) + face
+    bad = np.flatnonzero((area < low) | (area > high))
+    if bad.size == 0:
+        return
+    import warnings
+
+    shown = "; ".join(f"cells {int(cells[edges[k, 0]])} and {int(cells[edges[k, 1]])}: "
+                      f"{area[k]:.4g} against a pixel boundary of {count[k]:.4g}"
+                      for k in bad[:5])
+    warnings.warn(f"wall_area={wall_area!r}: {bad.size} wall(s) disagree with their pixel "
+                  f"boundary C beyond the bounds of any surface (C/sqrt({dim}) ... C, "
+                  f"{WALL_BOUND_SLACK:.0%} and one voxel face of slack): {shown}"
+                  + (" ..." if bad.size > 5 else "") + " (labels; a curved wall's vector "
+                  "area misses it: use wall_area='auto' or 'normal')", WallAreaWarning,
+                  stacklevel=3)
+
+
+def _normal_weights(idx, d_of, p, lo, h, periodic, smoothing):
+    """``|n_d|`` of every cell-cell face (``p``: its low-side voxel, ``d_of``: its axis;
+    ``lo`` unused, kept for the callers), with ``n`` the wall's unit normal there estimated
+    from the local face densities: a surface element ``dA`` with normal ``n`` holds
+    ``dA |n_d|`` faces normal to axis ``d``, so the Gaussian-smoothed densities ``D_d`` of the
+    cell-cell faces (``smoothing`` voxels) are proportional to ``|n_d|`` and
+    ``|n_d| = D_d / |D|``, signs not needed. Weighting each face by it sums to
+    ``dA sum_d n_d^2 = dA``, curved or not (the outer walls' weighting, without a normal
+    field per pair). Walls closer than the filter mix their densities: walls nearly parallel
+    (a thin cell) share their normal; at junctions the error is of order the filter's width
+    times the number of junctions."""
+    import scipy.ndimage
+
+    dim = idx.ndim
+    D = np.empty((dim,) + idx.shape)
+    for d in range(dim):
+        b = np.roll(idx, -1, axis=d)
+        face = (idx != b) & (idx >= 0) & (b >= 0)
+        if not periodic:
+            sl = [slice(None)] * dim
+            sl[d] = -1
+            face[tuple(sl)] = False  # no face across the image's side
+        f = face.astype(np.float64)
+        f = 0.5 * (f + np.roll(f, 1, axis=d))  # each face shared by its two voxels
+        D[d] = scipy.ndimage.gaussian_filter(f, smoothing,
+                                             mode="wrap" if periodic else "constant")
+        D[d] /= float(np.prod(np.delete(h, d)))  # faces per unit area -> per unit volume
+    q = p.copy()
+    q[np.arange(len(p)), d_of] += 1
+    if periodic:
+        q %= np.array(idx.shape)
+    Dm = 0.5 * (D[(slice(None),) + tuple(p.T)] + D[(slice(None),) + tuple(q.T)])
+    norm = np.linalg.norm(Dm, axis=0)
+    along = Dm[d_of, np.arange(len(p))]
+    return np.where(norm > 0, along / np.where(norm > 0, norm, 1.0), 1.0)
+
+
+def _walls_from_faces(key, vec, cnt_area, n, dim, wall_area, weights=None):
     """Group the faces by their key into walls: ``(edges, offset, area)`` with the area of
     the ``wall_area`` estimator (the oriented sum's norm, or the face count)."""
     uniq, inv = np.unique(key, return_inverse=True)
@@ -731,16 +830,23 @@ def _walls_from_faces(key, vec, cnt_area, n, dim, wall_area):
         code //= 3
     edges = np.stack([pair // n, pair % n], axis=1)
     count = np.bincount(inv, weights=cnt_area, minlength=m)
-    if wall_area == "vector":
+    if wall_area in ("normal", "auto"):
+        normal = np.bincount(inv, weights=cnt_area * weights, minlength=m)
+    if wall_area == "normal":
+        area = normal
+    elif wall_area in ("vector", "auto"):
         S = np.stack([np.bincount(inv, weights=vec[:, k], minlength=m) for k in range(dim)],
                      axis=1)
         area = np.linalg.norm(S, axis=1)
         # a wall whose faces cancel (a patch folded back on itself): keep its count
         tiny = area <= 1e-12 * count
         area[tiny] = count[tiny]
+        if wall_area == "auto":  # a curved wall: its vector area falls short of its area
+            curved = tiny | (area < (1.0 - CURVED_WALL) * normal)
+            area[curved] = normal[curved]
     else:
         area = count
-    return edges, offset, area
+    return edges, offset, area, count
 
 
 def _check_connected(edges, n, cells):
