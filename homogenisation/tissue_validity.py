@@ -61,8 +61,9 @@ The error and its parts (relative to the continuum's range of the quantity over 
 * ``K``: the continuum with the ``measured`` tensor against the one with the ``interior``
   tensor (how much the estimator of ``K`` moves the answer).
 * ``fields`` (when given): the continuum on the user's smooth fields against the one on the
-  cells' values (a stiffness step drawn by the cells is jagged at cell scale; the smooth
-  field's step is not).
+  cells' values, on the refined mesh (a stiffness step drawn by the cells is jagged at cell
+  scale; the smooth field's step is not); ``fields_coarse`` the same on the unrefined mesh,
+  where a step sampled at the nodes also depends on whether it falls on a node line.
 * ``outer`` / ``inner``: the model error over the outer layer of cells and over the rest (a
   boundary layer shows as ``outer >> inner``).
 * ``user``: network against the continuum a user builds by hand (measured ``K``, the smooth
@@ -833,7 +834,8 @@ def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=N
     cells_per_Lh : sequence of float, optional
         The ``L_h/l`` values compared (every wall's ``kappa`` scaled by ``(ratio/own)^2``);
         default the tissue's own value times ``1/4, 1/2, 1, 2, 4``; ``"own"``: the tissue as
-        given only. ``mode="steady"`` with ``tau = inf`` compares the tissue as given only.
+        given only; ``"quick"``: its own times ``1/2, 1, 2``. ``mode="steady"`` with
+        ``tau = inf`` compares the tissue as given only.
     mode : {"simulate", "steady"}
         ``"simulate"``: both models from the same start to ``t_end`` (default the mean
         ``tau``); ``"steady"``: the elastic steady states (needs exchange with the outside).
@@ -900,9 +902,11 @@ def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=N
     E_mean, tau_mean = float(np.mean(tissue.E)), float(np.mean(tissue.tau))
     own = math.sqrt(kbar * E_mean * tau_mean) / l if np.isfinite(tau_mean) else math.inf
     if isinstance(cells_per_Lh, str):
-        if cells_per_Lh != "own":
-            raise ValueError(f"cells_per_Lh: expected numbers or 'own', got {cells_per_Lh!r}")
-        ratios = [own]
+        if cells_per_Lh not in ("own", "quick"):
+            raise ValueError(f"cells_per_Lh: expected numbers, 'own' or 'quick', got "
+                             f"{cells_per_Lh!r}")
+        ratios = [own] if cells_per_Lh == "own" or not np.isfinite(own) else [
+            own * f for f in (0.5, 1, 2)]
     elif cells_per_Lh is None:
         ratios = [own] if not np.isfinite(own) else [own * f for f in (0.25, 0.5, 1, 2, 4)]
     else:
@@ -988,13 +992,18 @@ def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=N
         pc, gc = run_field(coarse, owner, K_ref * s, False)
         pf, gf = run_field(fine, fine_owner, K_ref * s, False)
         p_rng, g_rng = float(np.ptp(pf)), float(np.ptp(gf))
-        p_den = p_rng if p_rng > 1e-12 * max(1.0, float(np.max(np.abs(pf)))) else float("nan")
-        g_den = g_rng if g_rng > 1e-12 else float("nan")
+        # a uniform field has no range to measure errors by: relative to its level instead
+        p_level, g_level = float(np.max(np.abs(pf))), float(np.max(np.abs(gf)))
+        p_uniform = not p_rng > 1e-9 * p_level
+        g_uniform = not g_rng > 1e-9 * g_level
+        p_den = p_rng if not p_uniform else (p_level if p_level > 0 else 1.0)
+        g_den = g_rng if not g_uniform else (g_level if g_level > 0 else 1.0)
         p_ref = (4.0 * (Pf @ pf) - Pc @ pc) / 3.0
         g_ref = (4.0 * (Pf @ gf) - Pc @ gc) / 3.0
         ep, eg = (p_net - p_ref) / p_den, (g_net - g_ref) / g_den
         row = dict(cells_per_Lh=ratio, L_h=ratio * l, scale=s, own=bool(np.isclose(ratio, own)),
                    n_cells=net.n_cells, p_range=p_rng, g_range=g_rng,
+                   p_uniform=p_uniform, g_uniform=g_uniform and mode == "simulate",
                    err_p=float(np.max(np.abs(ep))), err_p_rms=rms(ep),
                    err_g=float(np.max(np.abs(eg))) if mode == "simulate" else float("nan"),
                    err_g_rms=rms(eg) if mode == "simulate" else float("nan"),
@@ -1013,11 +1022,17 @@ def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=N
             ps, gs = run_field(coarse, owner, (K_ref if K_meas["K"] is None else K_meas["K"])
                                * s, True)
             pcs, gcs = run_field(coarse, owner, K_ref * s, True)
-            row.update(fields_p=rms(Pc @ (pcs - pc) / p_den),
-                       fields_g=rms(Pc @ (gcs - gc) / g_den))
+            pfs, gfs = run_field(fine, fine_owner, K_ref * s, True)
+            # on the refined mesh: a discontinuous field sampled at the nodes moves with them
+            # (a step on a node line or between two), which the unrefined mesh's part mixes in
+            row.update(fields_p=rms(Pf @ (pfs - pf) / p_den),
+                       fields_g=rms(Pf @ (gfs - gf) / g_den),
+                       fields_coarse_p=rms(Pc @ (pcs - pc) / p_den),
+                       fields_coarse_g=rms(Pc @ (gcs - gc) / g_den))
         else:
             ps, gs = pm, gm
-            row.update(fields_p=float("nan"), fields_g=float("nan"))
+            row.update(fields_p=float("nan"), fields_g=float("nan"),
+                       fields_coarse_p=float("nan"), fields_coarse_g=float("nan"))
         row.update(user_p=rms((p_net - Pc @ ps) / p_den),
                    user_g=rms((g_net - Pc @ gs) / g_den),
                    user_p_max=float(np.max(np.abs(p_net - Pc @ ps))) / p_den)
@@ -1078,6 +1093,11 @@ def _words(res, cells_across, l, seconds):
                      "outer walls but have no facet on the mesh's outline: their exchange is "
                      "lost in the continuum")
     for r in rows:
+        if r["p_uniform"]:
+            lines.append(f"L_h/l = {r['cells_per_Lh']:.3g}: the continuum's turgor is uniform "
+                         f"across the tissue (range {r['p_range']:.3g}): nothing varies to "
+                         "compare, so the errors below are relative to its level, not its "
+                         "range")
         where = res.network.position[r["worst_cell"]]
         text = (f"L_h/l = {r['cells_per_Lh']:.3g}{' (yours)' if r['own'] else ''}: the "
                 f"network's turgor differs from the continuum's by {_pc(r['err_p_rms'])} RMS "
@@ -1087,7 +1107,8 @@ def _words(res, cells_across, l, seconds):
         if res.mode == "simulate":
             text += f"; growth G/G0 {_pc(r['err_g_rms'])} RMS (max {_pc(r['err_g'])})"
         text += (f". Parts: mesh {_pc(r['mesh_p'])}, K estimator {_pc(r['K_p'])}"
-                 + (f", stiffness/fields drawn per cell vs smooth {_pc(r['fields_p'])}"
+                 + (f", stiffness/fields drawn per cell vs smooth {_pc(r['fields_p'])} "
+                    f"({_pc(r['fields_coarse_p'])} on the unrefined mesh)"
                     if np.isfinite(r["fields_p"]) else "")
                  + f"; outer layer of cells {_pc(r['outer_p'])} against {_pc(r['inner_p'])} "
                    f"inside" + (" (a boundary layer)" if r["outer_p"] > 2 * r["inner_p"] else "")
@@ -1098,7 +1119,7 @@ def _words(res, cells_across, l, seconds):
         lines.append(text)
     errs = [r["err_p_rms"] for r in rows]
     if len(rows) > 1:
-        drops = [b < 0.9 * a for a, b in zip(errs, errs[1:])]
+        drops = [b < 0.9 * a or a < 1e-8 for a, b in zip(errs, errs[1:])]
         if not all(drops):
             k = drops.index(False)
             lines.append(
@@ -1130,7 +1151,7 @@ def _words(res, cells_across, l, seconds):
                  "err_p_rms": r["err_p_rms"]}
         named = {k: v for k, v in named.items() if np.isfinite(v)}
         top = max(named, key=named.get)
-        if r["user_p"] > tol or top != "err_p_rms":
+        if r["user_p"] > 1e-6 and (r["user_p"] > tol or top != "err_p_rms"):
             what = {"mesh_p": "the mesh (refine it)", "K_p": "the estimator of K",
                     "fields_p": "the smooth fields against the cells' own values (a step "
                                 "drawn by the cells is jagged at cell scale: give the "
@@ -1173,6 +1194,8 @@ COLUMNS = {
     "fields_p": "RMS change of the continuum's turgor with the user's smooth fields instead "
                 "of the cells' values",
     "fields_g": "the same for the growth",
+    "fields_coarse_p": "fields_p on the unrefined mesh (a step sampled at its nodes)",
+    "fields_coarse_g": "the same for the growth",
     "outer_p": "RMS turgor error over the outer layer of cells",
     "inner_p": "RMS turgor error over the other cells",
     "outer_g": "RMS growth error over the outer layer", "inner_g": "over the other cells",
@@ -1182,6 +1205,8 @@ COLUMNS = {
     "user_p_max": "max turgor error against the by-hand continuum",
     "worst_cell": "cell of the largest turgor error",
     "valid": "err_p_rms and err_g_rms within the tolerance",
+    "p_uniform": "True: the continuum's turgor is uniform; errors relative to its level",
+    "g_uniform": "the same for the growth",
 }
 
 

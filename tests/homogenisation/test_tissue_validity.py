@@ -168,16 +168,17 @@ def test_files_and_the_drawing(tmp_path):
 
 @pytest.mark.slow
 def test_meristem_step_error_is_the_step_drawn_at_cell_scale():
-    # the issue's experiment on the shipped meristem: an E step across x at the middle,
-    # compared at 3.7, 11.6 and 23 cells per L_h. Measured: by hand (measured K, the smooth
-    # step, unrefined mesh) 2.5 %, 4.3 %, 13 %: no convergence; the step drawn smooth
-    # against the cells' own step 2.7 %, 4.9 %, 15 %; the continuum with the cells' values
-    # 0.75 %, 1.1 %, 1.4 %
+    # the issue's experiment on the shipped meristem: E steps from 1 to 0.6 at x = 30 um, the
+    # image's middle (a pixel edge, so a node line of the pixel mesh), compared at 3.7, 11.6
+    # and 23 cells per L_h. Measured (nodes=3000, blocks of 3 pixels): by hand (measured K,
+    # the straight step, the unrefined mesh) 3.1 %, 5.4 %, 16 %: no convergence; the straight
+    # step against the cells' own step 2.5 %, 4.7 %, 14 % (refined mesh; 3.6 %, 6.6 %, 19 %
+    # unrefined); the continuum with the cells' own values 0.79 %, 1.2 %, 2.0 %
     from cellnet.data import meristem_image
 
-    labels, spacing = meristem_image()
+    labels, spacing = meristem_image()  # (row, col) = (y, x)
     net = cellnet.from_label_image(labels, spacing=spacing)
-    half = 0.5 * (net.position[:, 0].min() + net.position[:, 0].max())
+    half = 0.5 * labels.shape[-1] * spacing[-1]
 
     def step(x):
         return np.where(np.asarray(x)[:, 0] < half, 1.0, 0.6)
@@ -185,14 +186,17 @@ def test_meristem_step_error_is_the_step_drawn_at_cell_scale():
     tissue = cellnet.Tissue(net, E=step, tau=1.0, eps_star=0.1, kappa=1.0, k=1.0,
                             psi_star=0.15)
     res = tissue_validity_study(tissue, cells_per_Lh=[3.7, 11.6, 23.0], labels=labels,
-                          spacing=spacing, fields=dict(E=step), rtol=1e-6, nodes=3000)
+                                spacing=spacing, fields=dict(E=step), rtol=1e-6,
+                                nodes=3000)
     user = [r["user_p"] for r in res.rows]
     model = [r["err_p_rms"] for r in res.rows]
-    step_part = [r["fields_p"] for r in res.rows]
-    assert user[2] > user[0]  # the by-hand error grows with L_h/l
-    for u, m, f in zip(user, model, step_part):
-        assert f > 2 * m and u > 2 * m  # the step dominates the by-hand error
-    assert max(model) < DEFAULT_TOLERANCE
+    for r in res.rows:
+        assert r["fields_p"] > 2 * r["err_p_rms"]  # the straight step is another tissue
+        assert r["fields_coarse_p"] > r["fields_p"]  # and sampled at nodes, mesh-dependent
+        assert r["user_p"] > 2 * r["err_p_rms"]
+        assert r["mesh_p"] < 0.5 * r["err_p_rms"]
+    assert user[2] > 3 * user[0]  # by hand the error grows with L_h/l
+    assert max(model) < DEFAULT_TOLERANCE < user[2]
     assert any("stops shrinking" in line for line in res.lines)
     assert not res.one_d["applies"]
     assert any("cross-section varies" in r for r in res.one_d["reasons"])
