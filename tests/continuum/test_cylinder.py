@@ -401,9 +401,9 @@ def test_extreme_stems_close_their_balances(A, dtau):
 def test_convergence_in_N_to_128():
     """Fixed steps (the same time discretisation for every N): zeta_dot, T_z(a) - T_z(0) and
     the mean pressure converge geometrically in N, and N = 128 runs with closed balances and
-    agrees. Beyond N ~ 48 the fixed step's error in zeta_dot grows with the stiffness (~N^4;
-    benchmarks/README.md: 5e-8 at N = 128 with steps of 0.01), so N = 128 is compared at that
-    level and the geometric decay below N = 24."""
+    agrees. zeta_dot goes through the collocation's second derivative and carries its
+    round-off, ~eps N^4 (benchmarks/README.md: 5e-8 at N = 128), so N = 128 is compared at
+    that level and the geometric decay below N = 24."""
     cyl = Cylinder(1.0, 1.0)
     runs = {N: cyl.simulate((0.0, 4.0), N=N, t_eval=[0.0, 4.0], fixed_step=0.05)
             for N in (4, 6, 8, 24, 128)}
