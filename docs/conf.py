@@ -116,7 +116,72 @@ class TissueSources(Directive):
         return container.children
 
 
+class Studies(Directive):
+    """``.. cellnet-studies::``: the table of validity studies
+    (:data:`homogenisation.studies.STUDIES`): each study, what it compares, its knobs with
+    their defaults (and quick defaults) and the command-line flags that set them."""
+
+    def run(self):
+        from homogenisation.studies import STUDIES
+
+        lines = [".. list-table::", "   :header-rows: 1", "   :widths: 14 86", "",
+                 "   * - study", "     - what it compares; knobs (default, quick default)"]
+        for study in STUDIES.values():
+            lines += [f"   * - ``{study.name}``", f"     - {_escape(study.help)}", ""]
+            flags = {knob: flag for flag, knob in study.flags.items()}
+            for knob, default in study.knobs.items():
+                text = ("required" if knob in study.required else "the study's own"
+                        if default is None else f"``{default!r}``")
+                if knob in study.quick:
+                    text += f", quick ``{study.quick[knob]!r}``"
+                if knob in flags:
+                    text += f"; ``{flags[knob]}``"
+                lines.append(f"       * ``{knob}``: {text}")
+        container = nodes.container()
+        self.state.nested_parse(StringList(lines), self.content_offset, container)
+        return container.children
+
+
+class SceneReference(Directive):
+    """``.. cellnet-scene-reference::``: every key of every model's scene, read from the
+    adapters' schemas (:mod:`cellnet.app.registry`): default and what a value must be."""
+
+    def run(self):
+        import json
+
+        from cellnet.app.registry import MODELS, adapter
+
+        lines = []
+        for model in MODELS:
+            ad = adapter(model)
+            lines += [f".. rubric:: model = \"{model}\"", "", ".. list-table::",
+                      "   :header-rows: 1", "   :widths: 26 22 52", "",
+                      "   * - key", "     - default", "     - value"]
+            for table, keys in ad.SCHEMA.items():
+                given = ad.defaults.get(table, {})
+                absent = ("absent unless given" if table in ad.optional_tables
+                          else "")
+                for key, (check, default) in keys.items():
+                    default = given.get(key, default)
+                    shown = (f"``{json.dumps(default)}``" if default is not None
+                             else "required" if getattr(check, "required", False)
+                             else "absent unless given")
+                    what = getattr(check, "expected", "") or getattr(check, "__doc__", "") \
+                        or ""
+                    what = " ".join(what.split()).split(". ")[0]
+                    if absent:
+                        what = f"{what} (the table: {absent})" if what else absent
+                    lines += [f"   * - ``{table}.{key}``", f"     - {shown}",
+                              f"     - {_escape(what)}"]
+            lines.append("")
+        container = nodes.container()
+        self.state.nested_parse(StringList(lines), self.content_offset, container)
+        return container.children
+
+
 def setup(app):
     app.add_directive("cellnet-scenes", BuiltinScenes)
     app.add_directive("cellnet-help", CommandHelp)
     app.add_directive("cellnet-tissue-sources", TissueSources)
+    app.add_directive("cellnet-studies", Studies)
+    app.add_directive("cellnet-scene-reference", SceneReference)

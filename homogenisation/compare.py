@@ -1188,35 +1188,13 @@ def _figures(out_dir, rows, orders, etas, hs, params):
     return files
 
 
-SCENES = ("competition", "tip", "disc", "tissue", "vertex")
+from .studies import STUDIES as _STUDIES  # noqa: E402  (the table of studies)
 
-#: Studies built on top of this module (they import it), found by import path so that this
-#: module does not import them back: ``name -> "module:function"``, the function taking
-#: ``out_dir``, ``quick`` and the study's knobs and returning the report dict.
-STUDIES_BY_PATH = {"vertex": "homogenisation.vertex_comparison:validity_report"}
-
-
-def _study_by_path(name):
-    """The report function of a study listed in :data:`STUDIES_BY_PATH`."""
-    import importlib
-
-    module, function = STUDIES_BY_PATH[name].split(":")
-    return getattr(importlib.import_module(module), function)
+#: The study names (:data:`homogenisation.studies.STUDIES`, the one table of studies).
+SCENES = tuple(_STUDIES)
 
 #: One line per study: what it compares and the knobs ``run_validity_study`` takes.
-STUDY_HELP = {
-    "competition": "stiffness step on a chain vs the exact continuum (paper Sec. 3.2); "
-                   "knobs: etas, hs, k, p_star, eps_star, half_length",
-    "tip": "apical growth zone on chains vs continuum.tip_growth (Sec. 3.3); knobs: hs, k, "
-           "eta, sigma, eps_star, p_star, s_max",
-    "disc": "2D disc of cells fed at its rim vs the stem's parabola (Sec. 4); knobs: "
-            "ratios, radius, q, p_a, cylinder, rims",
-    "tissue": "your own cellnet.Tissue (network and stiffness field) vs the 1D continuum "
-              "along an axis; knobs: tissue (required), axis, K, stiffness, n_continuum",
-    "vertex": "one honeycomb in the vertex model, the mapped network model and the "
-              "continuum (stiffness step, soft patch, fast-growing region; "
-              "homogenisation.vertex_comparison); knobs: lh_values",
-}
+STUDY_HELP = {name: s.line for name, s in _STUDIES.items()}
 
 
 def _extra_figures(out_dir, name, rows, orders):
@@ -1251,22 +1229,18 @@ def _extra_figures(out_dir, name, rows, orders):
     return [path]
 
 
-def _run_extra(name, out_dir, quick, params):
-    if name == "tip":
-        defaults = dict(hs=(1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), k=1.0, eta=0.3, sigma=1.0,
-                        eps_star=0.105, p_star=0.1, s_max=None)
-        if quick:
-            defaults.update(hs=(1.0, 0.5, 0.25))
-    else:
-        defaults = dict(ratios=(1 / 4, 1 / 8, 1 / 16, 1 / 32, 1 / 64), radius=None, q=None,
-                        p_a=None, cylinder=None, rims=("cut", "wall"))
-        if quick:
-            defaults.update(ratios=(1 / 4, 1 / 8, 1 / 16))
-    unknown = set(params) - set(defaults)
-    if unknown:
-        raise ValueError(f"params: unknown {sorted(unknown)} (known: {sorted(defaults)})")
-    defaults.update(params)
-    p = dict(defaults)
+def tip_report(out_dir, quick, **p):
+    """The ``tip`` study (:func:`tip_study`) with its tables and figure in ``out_dir``."""
+    return _run_extra("tip", out_dir, p)
+
+
+def disc_report(out_dir, quick, **p):
+    """The ``disc`` study (:func:`disc_study`) with its tables and figure in ``out_dir``."""
+    return _run_extra("disc", out_dir, p)
+
+
+def _run_extra(name, out_dir, p):
+    p = dict(p)
     if name == "tip":
         hs = tuple(p.pop("hs"))
         rows, orders = tip_study(hs, **p)
@@ -1303,13 +1277,9 @@ def _finish_report(out_dir, report):
     return report
 
 
-def _run_tissue(out_dir, params):
-    known = {"tissue", "axis", "K", "stiffness", "n_continuum"}
-    unknown = set(params) - known
-    if unknown:
-        raise ValueError(f"params: unknown {sorted(unknown)} (known: {sorted(known)})")
-    if "tissue" not in params:
-        raise ValueError("tissue: the 'tissue' study needs tissue=cellnet.Tissue(...)")
+def tissue_report(out_dir, quick, **params):
+    """The ``tissue`` study (:func:`tissue_study`) with its tables in ``out_dir``."""
+    params = {k: v for k, v in params.items() if v is not None}
     res = tissue_study(**params)
     row = {k: v for k, v in res.items() if np.ndim(v) == 0 and not isinstance(v, dict)}
     os.makedirs(out_dir, exist_ok=True)
@@ -1328,8 +1298,13 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
 
     Parameters
     ----------
-    name : {"competition", "tip", "disc", "tissue"}
-        The scene (one line each in ``STUDY_HELP``). ``"tissue"`` (:func:`tissue_study`,
+    name : str
+        A study of :data:`homogenisation.studies.STUDIES` (its function, knobs and their
+        defaults; one line each in ``STUDY_HELP``): ``"competition"``, ``"tip"``,
+        ``"disc"``, ``"tissue"``, ``"vertex"``
+        (:func:`homogenisation.vertex_comparison.validity_report`) or ``"field"``
+        (:func:`homogenisation.field_validity.run_field_study`, whose report holds
+        ``answers`` rather than ``orders``). ``"tissue"`` (:func:`tissue_study`,
         see ``TISSUE_DOC``; ``**params``: ``tissue`` (required), ``axis, K, stiffness,
         n_continuum``) writes ``tissue_table.csv`` and ``tissue_profile.csv``. ``"tip"`` (:func:`tip_study`, see ``TIP_DOC``; ``**params``: ``hs, k,
         eta, sigma, eps_star, p_star, s_max``; quick: ``h = 1, 0.5, 0.25``) and ``"disc"``
@@ -1357,23 +1332,15 @@ def run_validity_study(name="competition", out_dir=".", quick=False, **params):
         ``name``, ``parameters``, ``rows`` (the table), ``orders``, ``files``, ``columns``
         (column -> meaning), ``summary`` (lines in plain words).
     """
-    if name not in SCENES:
-        raise ValueError(f"name: unknown validity study {name!r} (available: {SCENES})")
-    if name in ("tip", "disc"):
-        return _run_extra(name, out_dir, quick, params)
-    if name == "tissue":
-        return _run_tissue(out_dir, params)
-    if name in STUDIES_BY_PATH:
-        return _study_by_path(name)(out_dir=out_dir, quick=quick, **params)
-    defaults = dict(etas=(0.05, 0.3), hs=(2.0, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125), k=1.0, p_star=0.1,
-                    eps_star=0.1, half_length=16.0)
-    if quick:
-        defaults.update(etas=(0.3,), hs=(1.0, 0.5, 0.25))
-    unknown = set(params) - set(defaults)
-    if unknown:
-        raise ValueError(f"params: unknown {sorted(unknown)} (known: {sorted(defaults)})")
-    defaults.update(params)
-    p = defaults
+    from .studies import study
+
+    return study(name).run(out_dir, quick, **params)
+
+
+def competition_report(out_dir, quick, **p):
+    """The ``competition`` study (:func:`competition_study`) with its tables and figures in
+    ``out_dir`` (``quick``: no centre-placement runs)."""
+    name = "competition"
     rows, orders = competition_study(tuple(p["etas"]), tuple(p["hs"]), k=p["k"],
                                      p_star=p["p_star"], eps_star=p["eps_star"],
                                      half_length=p["half_length"], centre=not quick)

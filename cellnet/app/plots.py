@@ -30,8 +30,8 @@ def six_times(n_times):
 
 
 def save_figure(fig, png) -> bool:
-    """Write ``fig`` to ``png`` (120 dpi) and close it; True."""
-    fig.savefig(png, dpi=120)
+    """Write ``fig`` to ``png`` (120 dpi, cropped to what is drawn) and close it; True."""
+    fig.savefig(png, dpi=120, bbox_inches="tight")
     pyplot().close(fig)
     return True
 
@@ -40,11 +40,15 @@ class RunData(dict):
     """The datasets of a stored run (name -> array), with ``units`` (name -> the dataset's
     ``units`` attribute, where it has one) and ``length_unit`` (the run's length unit, or
     ``""``) so that figures can label their axes and colour bars, and ``scene`` (the stored
-    scene, ``{}`` if none) so that an adapter can rebuild what the file does not store."""
+    scene, ``{}`` if none) so that an adapter can rebuild what the file does not store;
+    ``time_unit`` (the unit of the output times) and ``y_down`` (the tissue came from a
+    label image: figures draw ``y`` downwards, as ``imshow`` shows the image)."""
 
     units: dict
     length_unit: str
     scene: dict
+    time_unit: str = ""
+    y_down: bool = False
 
 
 def read_run(path):
@@ -71,12 +75,23 @@ def read_run(path):
             data.scene = json.loads(f.attrs.get("scene", "{}"))
         except (TypeError, ValueError):
             data.scene = {}
+    data.time_unit = data.units.get("t", data.units.get("time", ""))
+    data.y_down = image_tissue(data.scene)
     return model, data
 
 
+def image_tissue(scene):
+    """Whether a stored scene's tissue is a label image (drawn with ``y`` downwards)."""
+    if not isinstance(scene, dict):
+        return False
+    tables = [scene.get("network"), (scene.get("field") or {}).get("tissue")]
+    return any(isinstance(t, dict) and t.get("kind") == "label_image" for t in tables)
+
+
 def labelled(name, unit):
-    """``"name [unit]"``, or ``name`` alone when the unit is empty."""
-    return f"{name} [{unit}]" if unit else name
+    """``"name [unit]"``, or ``name`` alone when the unit is empty or ``"1"``
+    (dimensionless, or a nondimensional run)."""
+    return f"{name} [{unit}]" if unit and unit != "1" else name
 
 
 def plot_file(path, png) -> bool:
@@ -187,10 +202,13 @@ def field_figure(path, field, times, *, ncols=3):
             (cells[0] if isinstance(cells, list) else cells).length_unit
     time_unit = _text(time_unit)
     pyplot()  # the Agg backend before draw_tissue_series makes its figure
+    unit, length_unit = _text(unit), _text(length_unit)
     return draw_tissue_series(cells, fields[field][k], data["t"][k], ncols=ncols, label=field,
-                              units=_text(unit), length_unit=_text(length_unit),
+                              units=None if unit == "1" else unit,
+                              length_unit=None if length_unit == "1" else length_unit,
                               # "t = 1" rather than "t = 1 1" in dimensionless runs
-                              time_unit=None if time_unit in ("", "1") else time_unit)
+                              time_unit=None if time_unit in ("", "1") else time_unit,
+                              y_down=data.y_down)
 
 
 def _text(attr):

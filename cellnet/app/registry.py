@@ -10,8 +10,8 @@ the chain kernels (no continuum, no homogenisation).
 1. Write the adapter, e.g. ``cellnet/app/models/vertex.py``, importing the model lazily
    (inside the functions), never at module level::
 
-       from cellnet.schema import POSITIVE, number, run_table, output_table
-       from cellnet.outcome import Outcome
+       from cellnet.app.schema import POSITIVE, number, run_table, output_table
+       from cellnet.app.outcome import Outcome
 
        SCHEMA = {                              # table -> key -> (checker, default)
            "vertex": {"nx": (number(*POSITIVE), 6)},
@@ -41,24 +41,9 @@ the chain kernels (no continuum, no homogenisation).
        def final_profiles(result):             # sweeps: the last pressure/volume profile
            return {"pressure": ..., "volume": ...}
 
-   Optional: ``OPTIONAL_TABLES`` (tables that stay absent unless given), ``DEFAULTS`` (a base
-   scene whose values override the schema defaults), ``cross_check(given, out)`` (checks
-   across keys, ``given`` the scene as written, ``out`` the completed one),
-   ``check_sweep(name, scene)`` (refuse a swept key), ``NO_SWEEP`` (a reason: the model
-   cannot be swept), ``summary_lines(scene, outcome)``, ``save(path, scene, stored,
-   outcome)`` (instead of ``datasets``), ``plot_run(png, scene, outcome)`` (a figure drawn
-   from the live result), ``CHECKPOINTS = True`` (the run takes ``--checkpoint-every``) and
-   ``vtk_frames(scene, data)`` (``cellnet export --vtk``: the tissue, times, per-cell fields
-   and per-time vertex positions or None, as :func:`cellnet.write_vtk` takes them; a
-   ValueError saying why a stored run cannot be exported), ``vtk_extra(scene, data, out)``
-   (with ``vtk_frames``: further series that ``cellnet export`` writes beside the cells'
-   ``.pvd`` ``out``, e.g. a vertex run's walls; called before the cells are written, it
-   returns ``[(files written, .pvd last; field names), ...]``, listed in the message, or a
-   ValueError before writing anything) and ``cell_fields(data)`` (``cellnet plot
-   --field/--times``: the stored 2D cells, as :class:`cellnet.app.plots.StoredCells`, or a
-   list of one per stored output for cells that move, and the drawable per-cell fields,
-   name -> ``(n_t, n_cells)``; a :class:`cellnet.app.plots.FieldPlotError` saying why a run
-   has no cells to draw).
+   Optional: every other hook of :class:`Adapter` (its docstring lists them with their
+   defaults); the layer asks the :class:`Adapter`, never the module, so a hook a module
+   leaves out takes its default in one place.
 2. Add one line to :data:`ADAPTERS` below.
 
 That is all: validation, ``cellnet run``, ``cellnet sweep``, ``cellnet plot`` and the stored
@@ -66,7 +51,9 @@ file follow from the adapter. Tests of the adapter go beside the model's tests.
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from importlib import import_module
+from typing import Protocol
 
 #: model name -> import path of its adapter (the order is the order of ``--list`` and errors)
 ADAPTERS = {
@@ -85,12 +72,144 @@ ADAPTERS = {
 MODELS = tuple(ADAPTERS)
 
 
-def adapter(model: str):
-    """The adapter module of ``model`` (imported on first use).
+class AdapterModule(Protocol):
+    """What an adapter module must define (the optional hooks: :class:`Adapter`)."""
+
+    SCHEMA: dict
+
+    def compute(self, scene, prepared, context): ...
+
+    def simulated_time(self, scene): ...
+
+    def plot(self, data, png): ...
+
+
+#: the required parts of an adapter module
+REQUIRED = ("SCHEMA", "compute", "simulated_time", "plot")
+
+
+class Adapter:
+    """One model's adapter module behind one interface: its required parts and every
+    optional hook with its default, so that the application layer asks here and never
+    probes the module.
+
+    Required in the module (:class:`AdapterModule`): ``SCHEMA``, ``compute``,
+    ``simulated_time``, ``plot``, and ``save`` or ``datasets``. Optional, with the default
+    the layer uses when the module leaves it out:
+
+    ==========================  =================================================  ==========
+    hook                        what                                               default
+    ==========================  =================================================  ==========
+    ``DEFAULTS``                a base scene over the schema's defaults             ``{}``
+    ``OPTIONAL_TABLES``         tables that stay absent unless given                ``()``
+    ``cross_check(given, out)`` checks across keys                                  none
+    ``build(scene)``            the model object (the last part of validation)     ``None``
+    ``check_sweep(name, sc)``   refuse a swept key                                  none
+    ``NO_SWEEP``                why the model cannot be swept                       ``None``
+    ``CHECKPOINTS``             the run takes ``--checkpoint-every``                ``False``
+    ``UNITS``                   computed in the scene's ``[units]``                 ``False``
+    ``save(...)``               write the run itself (instead of ``datasets``)      datasets
+    ``summary_lines(sc, out)``  the printed summary                                 generic
+    ``plot_run(png, sc, out)``  a figure drawn from the live result                 the file's
+    ``final_profiles(res)``     sweeps: the last profiles                           none
+    ``vtk_frames(sc, data)``    ``cellnet export`` (with ``vtk_extra``)             refused
+    ``cell_fields(data)``       ``cellnet plot --field``                            refused
+    ``build_network(sc, ...)``  the scene's tissue (``compare field --tissue``)     refused
+    ==========================  =================================================  ==========
+    """
+
+    def __init__(self, model, module):
+        missing = [name for name in REQUIRED if not hasattr(module, name)]
+        if not (hasattr(module, "save") or hasattr(module, "datasets")):
+            missing.append("save or datasets")
+        if missing:
+            raise TypeError(f"adapter {module.__name__} of model {model!r} lacks "
+                            f"{', '.join(missing)}")
+        self.model, self.module = model, module
+        m = module
+        self.SCHEMA = m.SCHEMA
+        self.defaults = getattr(m, "DEFAULTS", {})
+        self.optional_tables = tuple(getattr(m, "OPTIONAL_TABLES", ()))
+        self.no_sweep = getattr(m, "NO_SWEEP", None)
+        self.checkpoints = bool(getattr(m, "CHECKPOINTS", False))
+        self.units = bool(getattr(m, "UNITS", False))
+        self.compute = m.compute
+        self.simulated_time = m.simulated_time
+        self.plot = m.plot
+        self.final_profiles = getattr(m, "final_profiles", None)
+        self.vtk_frames = getattr(m, "vtk_frames", None)
+        self.vtk_extra = getattr(m, "vtk_extra", None)
+        self.cell_fields = getattr(m, "cell_fields", None)
+        self.build_network = getattr(m, "build_network", None)
+
+    def __repr__(self):
+        return f"Adapter({self.model!r}, {self.module.__name__})"
+
+    def build(self, scene):
+        """The model object of a validated scene (None for models that build none)."""
+        build = getattr(self.module, "build", None)
+        return build(scene) if build is not None else None
+
+    def cross_check(self, given, out):
+        """The module's checks across keys (none by default)."""
+        check = getattr(self.module, "cross_check", None)
+        if check is not None:
+            check(given, out)
+
+    def check_sweep(self, name, scene):
+        """Refuse a swept key (the module's ``check_sweep``; none by default)."""
+        check = getattr(self.module, "check_sweep", None)
+        if check is not None:
+            check(name, scene)
+
+    def save(self, path, scene, outcome):
+        """Write an outcome to one HDF5 file: the module's ``save``, or its ``datasets``
+        through :func:`cellnet.io.storage.save_datasets` (with the run's units)."""
+        from cellnet.io import storage
+
+        stored = dict(scene, summary=outcome.summary)
+        own = getattr(self.module, "save", None)
+        if own is not None:
+            return own(path, scene, stored, outcome)
+        datasets, groups = self.module.datasets(scene, outcome, stored)
+        units = None
+        if self.units:  # computed in the scene's [units]
+            from .models._tissue import run_units
+
+            units = run_units(scene, outcome.tissue)
+        return storage.save_datasets(path, datasets, scene=stored, model=outcome.model,
+                                     success=outcome.ok, message=outcome.message,
+                                     groups=groups, units=units)
+
+    def summary_lines(self, scene, outcome):
+        """The printed lines of a run's summary (the generic ``key value`` lines unless the
+        module has its own)."""
+        own = getattr(self.module, "summary_lines", None)
+        if own is not None:
+            return own(scene, outcome)
+        from .outcome import generic_summary_lines
+
+        return generic_summary_lines(outcome)
+
+    def plot_run(self, png, scene, outcome):
+        """The figure drawn from the live result (True/False), or None when the module draws
+        from the stored file only."""
+        own = getattr(self.module, "plot_run", None)
+        return own(png, scene, outcome) if own is not None else None
+
+
+def models_with(hook):
+    """The models whose adapter has ``hook`` (an optional one: ``vtk_frames``, ...)."""
+    return [m for m in MODELS if getattr(adapter(m), hook) is not None]
+
+
+@lru_cache(maxsize=None)
+def adapter(model: str) -> Adapter:
+    """The :class:`Adapter` of ``model`` (its module imported on first use, once).
 
     Raises
     ------
     KeyError
         For a model that is not registered (scenes check the name first).
     """
-    return import_module(ADAPTERS[model])
+    return Adapter(model, import_module(ADAPTERS[model]))

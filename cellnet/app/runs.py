@@ -2,7 +2,7 @@
 through its adapter (:mod:`cellnet.app.registry`)."""
 from __future__ import annotations
 
-from .outcome import Outcome, RunContext, generic_summary_lines
+from .outcome import Outcome, RunContext
 from .registry import adapter
 from .validate import prepare
 
@@ -61,26 +61,9 @@ def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100
 def save_outcome(path, scene: dict, outcome: Outcome):
     """Write an :class:`Outcome` to one HDF5 file (atomically), storing only the requested
     fields at the requested times."""
-    from cellnet.io import storage
-
-    ad = adapter(outcome.model)
-    stored = dict(scene, summary=outcome.summary)
-    if hasattr(ad, "save"):
-        return ad.save(path, scene, stored, outcome)
-    datasets, groups = ad.datasets(scene, outcome, stored)
-    units = None
-    if getattr(ad, "UNITS", False):  # computed in the scene's [units]
-        from .models._tissue import run_units
-
-        units = run_units(scene, outcome.tissue)
-    return storage.save_datasets(path, datasets, scene=stored, model=outcome.model,
-                                 success=outcome.ok, message=outcome.message, groups=groups,
-                                 units=units)
+    return adapter(outcome.model).save(path, scene, outcome)
 
 
 def summary_lines(scene: dict, outcome: Outcome) -> list:
     """Human-readable lines of a run's summary (the chain keeps its classic report)."""
-    ad = adapter(outcome.model)
-    if hasattr(ad, "summary_lines"):
-        return ad.summary_lines(scene, outcome)
-    return generic_summary_lines(outcome)
+    return adapter(outcome.model).summary_lines(scene, outcome)

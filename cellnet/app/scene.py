@@ -48,12 +48,13 @@ file.
 
 ``model = "network"`` (any cellnet geometry and the full :class:`cellnet.Tissue`)::
 
-    [network]
-    kind = "square"              # square | hex | cubic | voronoi | chain
+    [network]                    # a tissue source (cellnet.tissues.sources)
+    kind = "square"              # square | hex | cubic | voronoi | chain | label_image
     nx = 20                      # square, hex, cubic (and ny; nz for cubic)
     spacing = 1.0                # square, hex, cubic, chain (length)
     periodic = false
-    # voronoi: n (cells), box = [lx, ly], seed, lloyd_iterations; chain: n, spacing
+    # voronoi: n (cells), box = [lx, ly], seed, lloyd_iterations; chain: n, spacing;
+    # label_image: path, spacing, background, outline_tolerance
     [parameters]                 # each: a number, a per-cell list (kappa: per wall), or a field
     E = {type = "step", axis = 0, at = 10.0, left = 1.0, right = 0.7}
     tau = 1.0                    # inf: no growth
@@ -194,13 +195,48 @@ Stored: ``k``, ``Sigma_full``, ``Sigma_asymptotic``, ``v_inf_full``, ``v_inf_asy
 ``model = "comparison"`` (a validity study, :func:`homogenisation.compare.run_validity_study`)::
 
     [comparison]
-    study = "competition"
-    quick = true
-    # optional overrides (competition only): etas, hs (lists), k, p_star, eps_star,
-    # half_length; study = "tip" or "disc" runs the other validity studies with defaults
+    study = "competition"        # any of homogenisation.studies.STUDIES: competition, tip,
+    quick = true                 # disc, tissue, vertex, field
+    # the study's own knobs (its entry in the table of studies), e.g. etas, hs, k, p_star,
+    # eps_star, half_length for the competition; tissue = "SCENE" for the tissue study
+
+``model = "vertex"`` (:class:`cellnet.VertexTissue`, a bounded 2D tissue)::
+
+    [network]                    # a tissue source (cellnet.tissues.sources): hex, square,
+    kind = "hex"                 # voronoi (2D box) or label_image (with outline_tolerance)
+    nx = 6
+    ny = 6
+    [parameters]                 # numbers, per-cell lists or fields (walls: their cells' mean)
+    Y = 1.0                      # wall modulus
+    tau = 1.0
+    e_star = 0.0
+    kappa = 1.0                  # and k, psi_star, pi, kappa_outer, psi_outer
+    [physics]
+    osmolytes = "fixed"          # or "conserved"
+    outer_wall_factor = 1.0
+    division = false
+    [run]                        # t_end, n_output, rtol, strain0 (> 0: walls in tension)
+    [output]
+    fields = ["vertices", "volume", "pressure", "wall_strain"]
+
+``model = "field"`` (:class:`continuum.HydraulicField` on a 2D/3D mesh)::
+
+    [field]
+    domain = "rectangle"         # "rectangle" | "box" | "disc" | "file" | "tissue"
+    size = [4.0, 4.0]
+    cells = [32, 32]
+    tissue = {kind = "label_image", path = "builtin:meristem"}   # domain = "tissue"
+    boundary = {left = {type = "robin", coefficient = 1.0, psi = 0.2}}
+    [parameters]                 # E, tau, eps_star, k, psi_star, pi; K a number or a tensor
+    K = 1.0
+    [run]                        # t_end, n_output, rtol, strain0, method
+
+Every key of every model, with its default and what a value must be, is listed in the user
+guide's scene reference, generated from the adapters' schemas (:doc:`/guide/scenes`).
 
 Every scene is validated in full before any work starts (:func:`validate_scene`, then
-:func:`prepare`, which builds the model objects and checks per-cell values); a problem raises
+:func:`prepare`, which builds the model objects and checks per-cell values; a run builds its
+model once, ``load_scene(source, prepared=True)``); a problem raises
 :class:`SceneError` naming the key as ``table.key``, its line in the TOML file when the scene
 was read from one, and what was expected.
 

@@ -55,7 +55,7 @@ def number(expected="a finite number", ok=lambda x: True, allow_inf=False):
         if not ok(float(v)):
             bad(key, what, v)
         return float(v)
-    check.expected = expected
+    check.expected = what
     return check
 
 
@@ -65,6 +65,7 @@ def integer(expected="an integer", ok=lambda x: True):
         if isinstance(v, bool) or not isinstance(v, int) or not ok(v):
             bad(key, expected, v)
         return int(v)
+    check.expected = expected
     return check
 
 
@@ -74,6 +75,7 @@ def boolean():
         if not isinstance(v, bool):
             bad(key, "true or false", v)
         return v
+    check.expected = "true or false"
     return check
 
 
@@ -83,6 +85,7 @@ def choice(*options):
         if v not in options:
             bad(key, "one of " + ", ".join(repr(o) for o in options), v)
         return v
+    check.expected = "one of " + ", ".join(repr(o) for o in options)
     return check
 
 
@@ -98,6 +101,7 @@ def numbers(expected="a non-empty list of finite numbers", ok=lambda x: True, le
                     or "a finite number", x)
             out.append(float(x))
         return out
+    check.expected = expected
     return check
 
 
@@ -186,6 +190,7 @@ def field_value(expected="", ok=lambda x: True, allow_inf=False, one_dimensional
         if isinstance(v, dict):
             return _field_table(key, v, expected, ok, one_dimensional)
         bad(key, what, v)
+    check.expected = what
     return check
 
 
@@ -217,6 +222,8 @@ def boundary():
                 raise SceneError(f"{key}.{sub}", f"missing (a {kind!r} condition needs "
                                                  f"{list(need)})")
         return out
+    check.expected = ("'no-flux', {type = 'dirichlet', psi = ...} or {type = 'robin', "
+                      "coefficient = ..., psi = ...}")
     return check
 
 
@@ -229,6 +236,7 @@ def field_names(options):
             if name not in options:
                 bad(f"{key}[{i}]", f"one of {list(options)}", name)
         return list(v)
+    check.expected = f"a list of distinct names from {list(options)}"
     return check
 
 
@@ -244,6 +252,7 @@ def output_times():
         if any(b < a for a, b in zip(out, out[1:])):
             bad(key, "times sorted in increasing order", v)
         return out
+    check.expected = "a count >= 2 or a sorted list of times >= 0"
     return check
 
 
@@ -252,6 +261,7 @@ def optional(check):
     def opt(key, v):
         return check(key, v)
     opt.optional = True
+    opt.expected = getattr(check, "expected", "")
     return opt
 
 
@@ -400,6 +410,8 @@ def source_schema(kinds, default_kind):
                 except SceneError:
                     pass
             return checks[0](key, v)
+        check.expected = " or ".join(dict.fromkeys(k.expected for k in distinct)) + \
+            f" (kind {' or '.join(dict.fromkeys(k for k in kinds if name in SOURCES[k].names))})"
         table[name] = (check, same[0].default)
     return table
 

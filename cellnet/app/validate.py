@@ -31,10 +31,10 @@ def _model_of(scene):
 def _completed_tables(model, ad, scene):
     """The completed scene before the given values: top-level keys and every table's
     defaults (the adapter's ``DEFAULTS`` over the schema's)."""
-    defaults = getattr(ad, "DEFAULTS", {})
+    defaults = ad.defaults
     out = {"name": defaults.get("name", model), "model": model,
            "description": defaults.get("description", "")}
-    optional = getattr(ad, "OPTIONAL_TABLES", ())
+    optional = ad.optional_tables
     for table, keys in ad.SCHEMA.items():
         if table in optional and table not in scene:
             continue
@@ -57,8 +57,7 @@ def _fill_given(schema, scene, out):
             out["units"] = _units_table(out["model"], value)
             continue
         if key not in schema:
-            extra = ["sweep"] + (["units"] if getattr(adapter(out["model"]), "UNITS", False)
-                                 else [])
+            extra = ["sweep"] + (["units"] if adapter(out["model"]).units else [])
             raise SceneError(key, f"unknown table for model {out['model']!r} (expected one "
                                   f"of {sorted(schema) + extra})")
         if not isinstance(value, dict):
@@ -77,7 +76,7 @@ def _units_table(model, value):
     the nondimensional models refuse it."""
     from cellnet.io.units import check_units
 
-    if not getattr(adapter(model), "UNITS", False):
+    if not adapter(model).units:
         raise SceneError("units", f"model {model!r} is nondimensional (the paper's scales: "
                                   "lengths in L_h, times in tau, pressures in E0) and takes "
                                   "no [units] table")
@@ -118,8 +117,7 @@ def validate_scene(scene: dict, *, sweep_points=True) -> dict:
     out = _completed_tables(model, ad, scene)
     _fill_given(ad.SCHEMA, scene, out)
     _output_times_within_run(out)
-    if hasattr(ad, "cross_check"):
-        ad.cross_check(scene, out)
+    ad.cross_check(scene, out)
     if "sweep" in scene:
         out["sweep"] = _validate_sweep(scene["sweep"], out)
         if sweep_points:
@@ -141,8 +139,8 @@ def _validate_sweep(sweep, scene) -> dict:
         The completed scene (without its sweep) whose keys are swept.
     """
     ad = adapter(scene["model"])
-    if getattr(ad, "NO_SWEEP", None):
-        raise SceneError("sweep", ad.NO_SWEEP)
+    if ad.no_sweep:
+        raise SceneError("sweep", ad.no_sweep)
     schema = ad.SCHEMA
     if not isinstance(sweep, dict) or not sweep:
         raise SceneError("sweep", "expected a table of 'table.key' = [values, ...]")
@@ -154,8 +152,7 @@ def _validate_sweep(sweep, scene) -> dict:
                                               f"table in {sorted(schema)})")
         if not isinstance(values, list) or not values:
             raise SceneError(f"sweep.{name}", "expected a non-empty list of values")
-        if hasattr(ad, "check_sweep"):
-            ad.check_sweep(name, scene)
+        ad.check_sweep(name, scene)
         out[name] = list(values)
     return out
 
@@ -188,8 +185,7 @@ def prepare(scene: dict):
     This is the last part of validation: per-cell list lengths and field values are checked
     here, and the constructors' own checks become :class:`SceneError` on the scene key.
     """
-    build = getattr(adapter(scene["model"]), "build", None)
-    return build(scene) if build is not None else None
+    return adapter(scene["model"]).build(scene)
 
 
 # ------------------------------------------------------------------------------------------
@@ -256,24 +252,44 @@ def _read_toml(source):
                          int(m.group(1)) if m else None) from exc
 
 
-def load_scene(source) -> dict:
+def load_scene(source, *, prepared=False, build=True):
     """A validated scene from a dict, a built-in name or a TOML file path.
 
-    Errors of a file name the key's line (``SceneError.line``).
+    Errors of a file name the key's line (``SceneError.line``). A file's scene is also built
+    (:func:`prepare`: per-cell values and model constructors, everything before any work),
+    once: with ``prepared`` the built model object comes back with the scene, so that a run
+    does not build it again.
+
+    Parameters
+    ----------
+    source : dict, str or path
+    prepared : bool
+        Return ``(scene, model object)``: the model built once, for every kind of source.
+    build : bool
+        False: validate only (a caller that builds a part of the scene itself, e.g. its
+        tissue).
     """
+    text = None
     if isinstance(source, dict):
-        return validate_scene(source)
-    source = os.fspath(source)
-    if source in BUILTIN_SCENES:
-        return validate_scene(BUILTIN_SCENES[source])
-    if not os.path.exists(source):
-        raise SceneError("scene", f"{source!r} is neither a built-in scene "
-                                  f"({', '.join(BUILTIN_SCENES)}) nor an existing file")
-    data, text = _read_toml(source)
+        data = source
+    else:
+        source = os.fspath(source)
+        if source in BUILTIN_SCENES:
+            data = BUILTIN_SCENES[source]
+        elif not os.path.exists(source):
+            raise SceneError("scene", f"{source!r} is neither a built-in scene "
+                                      f"({', '.join(BUILTIN_SCENES)}) nor an existing file")
+        else:
+            data, text = _read_toml(source)
+    model = None
     try:
         scene = validate_scene(data)
-        prepare(scene)  # per-cell values and model constructors: everything before any work
+        if build and (prepared or text is not None):
+            model = prepare(scene)
     except SceneError as exc:
+        if text is None:
+            raise
         raise SceneError(exc.key, exc.message, line_of(exc.key, key_lines(text))) from exc
-    scene["source"] = os.path.abspath(source)
-    return scene
+    if text is not None:
+        scene["source"] = os.path.abspath(source)
+    return (scene, model) if prepared else scene

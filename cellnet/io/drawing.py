@@ -57,7 +57,12 @@ def add_colorbar(mappable, ax, label="", *, uniform=None, **kw):
     fig = (ax[0] if isinstance(ax, (list, tuple)) else ax).figure
     if uniform is not None:
         label = f"{label} (uniform: {number_text(uniform)})".strip()
-    cb = fig.colorbar(mappable, ax=ax, label=label, **kw)
+    if isinstance(ax, (list, tuple)):
+        cb = fig.colorbar(mappable, ax=ax, label=label, **kw)
+    else:  # beside the axes, as tall as they are drawn (equal-aspect tissues too)
+        kw.pop("shrink", None)
+        cax = ax.inset_axes([1.03, 0.0, 0.045, 1.0])
+        cb = fig.colorbar(mappable, cax=cax, label=label, **kw)
     formatter = cb.ax.yaxis.get_major_formatter()
     if hasattr(formatter, "set_useOffset"):
         formatter.set_useOffset(False)

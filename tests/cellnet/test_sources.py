@@ -179,8 +179,8 @@ def test_cellnet_compare_field_runs_on_a_scenes_tissue(tmp_path, capsys):
 
     from cellnet.app.cli import main
 
-    scene = tmp_path / "hex.toml"
-    scene.write_text('model = "network"\n[network]\nkind = "hex"\nnx = 6\nny = 6\n')
+    scene = tmp_path / "hex.toml"  # a vertex scene: the soft-patch study on its tissue
+    scene.write_text('model = "vertex"\n[network]\nkind = "hex"\nnx = 6\nny = 6\n')
     out = tmp_path / "study"
     assert main(["compare", "field", "--tissue", str(scene), "--h", "0.5", "-o",
                  str(out)]) == 0

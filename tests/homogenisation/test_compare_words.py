@@ -114,3 +114,31 @@ def test_tissue_study_needs_a_tissue():
         run_validity_study("tissue", out_dir=".")
     with pytest.raises(ValueError, match="^tissue: expected a cellnet.Tissue"):
         tissue_study(cellnet.chain(3))
+
+
+def test_one_table_of_studies_feeds_the_command_the_scenes_and_the_help():
+    """Every reader of the studies reads homogenisation.studies.STUDIES: the names, the help
+    lines, the comparison scene's choices and knobs, cellnet compare --help."""
+    import contextlib
+    import io
+
+    from cellnet.app.cli import main
+    from cellnet.app.models import comparison
+    from homogenisation.studies import STUDIES, study
+
+    assert tuple(STUDIES) == SCENES and set(STUDY_HELP) == set(STUDIES)
+    for name, s in STUDIES.items():
+        assert set(comparison.study_knobs(name)) <= set(s.knobs)
+        assert set(s.flags.values()) <= set(s.knobs) and set(s.quick) <= set(s.knobs)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        main(["compare", "--help"])
+    for name, s in STUDIES.items():
+        assert f"  {name:12s} {s.line}" in out.getvalue().replace("\n  ", "\n  ")
+    competition = study("competition")
+    assert competition.knob_values(True, {"k": 2.0})["hs"] == (1.0, 0.5, 0.25)
+    assert competition.knob_values(False, {"k": 2.0})["k"] == 2.0
+    with pytest.raises(ValueError, match="params: unknown"):
+        competition.knob_values(False, {"kk": 1})
+    with pytest.raises(ValueError, match="available: competition, tip"):
+        study("nope")

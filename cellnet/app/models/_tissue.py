@@ -151,25 +151,32 @@ def final_profiles(result) -> dict:
 
 
 def _plot_line(data, t, name):
-    """Profiles at six times and the space-time map of ``name`` along a chain."""
-    from cellnet.app.plots import six_times, two_panels
+    """Profiles at six times and the space-time map of ``name`` along a chain, the axes and
+    the colour bar labelled with the stored units."""
+    from cellnet.app.plots import labelled, six_times, two_panels
+    from cellnet.io.drawing import add_colorbar, colour_range, time_title
 
+    units = getattr(data, "units", {})
+    length = getattr(data, "length_unit", "")
+    time_unit = getattr(data, "time_unit", "")
     p = data[name]
     fig, (ax1, ax2) = two_panels(4)
     if "volume" in data:
         V = data["volume"]
         x = np.nancumsum(V, axis=1) - 0.5 * V  # current cell centres
-        xlabel = "position"
+        xlabel = labelled("position", length)
     else:
         x = np.broadcast_to(np.arange(p.shape[1]), p.shape)
         xlabel = "cell index"
     for i in six_times(t.size):
-        ax1.plot(x[i], p[i], label=f"t = {t[i]:.3g}")
-    ax1.set(xlabel=xlabel, ylabel=name)
+        ax1.plot(x[i], p[i], label=time_title(t[i], time_unit))
+    ax1.set(xlabel=xlabel, ylabel=labelled(name, units.get(name, "")))
+    ax1.yaxis.get_major_formatter().set_useOffset(False)
     ax1.legend(fontsize=8)
-    mesh = ax2.pcolormesh(np.arange(p.shape[1]), t, p, shading="auto")
-    ax2.set(xlabel="cell index", ylabel="time", title=name)
-    fig.colorbar(mesh, ax=ax2)
+    lo, hi, uniform = colour_range(p)
+    mesh = ax2.pcolormesh(np.arange(p.shape[1]), t, p, shading="auto", vmin=lo, vmax=hi)
+    ax2.set(xlabel="cell index", ylabel=labelled("time", time_unit), title=name)
+    add_colorbar(mesh, ax2, labelled(name, units.get(name, "")), uniform=uniform)
     return fig
 
 
@@ -195,13 +202,16 @@ def plot(data, png) -> bool:
 
 def _plot_cells(data, t, name, pos):
     """``name`` at the last time on the cells of a 2D tissue (dots at the centres of a 3D or
-    graph-only one), the axes and the colour bar labelled with the stored units."""
+    graph-only one), the axes and the colour bar labelled with the stored units; a tissue
+    read from a label image is drawn with ``y`` downwards, as ``imshow`` shows the image."""
     from cellnet.app.plots import labelled, pyplot
+    from cellnet.io.drawing import add_colorbar, colour_range, time_title
 
     units = getattr(data, "units", {})
     length = getattr(data, "length_unit", "")
     fig, ax = pyplot().subplots(figsize=(6, 5), constrained_layout=True)
     last = data[name][-1][: pos.shape[0]]
+    lo, hi, uniform = colour_range(last)
     if "network/cell_polygon_points" in data and last.size + 1 == \
             data["network/cell_polygon_start"].size:
         # the tissue drawn as its cells
@@ -211,11 +221,15 @@ def _plot_cells(data, t, name, pos):
         sc = PolyCollection([p[s[c]:s[c + 1]] for c in range(last.size)],
                             edgecolors="k", linewidths=0.3)
         sc.set_array(last)
+        sc.set_clim(lo, hi)
         ax.add_collection(sc)
         ax.autoscale_view()
     else:
-        sc = ax.scatter(pos[:, 0], pos[:, 1], c=last, s=20)
-    ax.set(aspect="equal", title=f"{name} at t = {t[-1]:.3g}",
+        sc = ax.scatter(pos[:, 0], pos[:, 1], c=last, s=20, vmin=lo, vmax=hi)
+    if getattr(data, "y_down", False):
+        ax.invert_yaxis()
+    ax.set(aspect="equal",
+           title=f"{name}, {time_title(t[-1], getattr(data, 'time_unit', ''))}",
            xlabel=labelled("x", length), ylabel=labelled("y", length))
-    fig.colorbar(sc, ax=ax, label=labelled(name, units.get(name, "")))
+    add_colorbar(sc, ax, labelled(name, units.get(name, "")), uniform=uniform)
     return fig

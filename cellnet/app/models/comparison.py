@@ -8,10 +8,17 @@ import os
 import numpy as np
 
 from cellnet.app.outcome import Outcome
-from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, integer, number,
-                      numbers, optional)
+from cellnet.app.schema import (NONNEGATIVE, POSITIVE, SceneError, boolean, choice, field_names,
+                      integer, number, numbers, optional)
 
 NO_SWEEP = "not available for model 'comparison' (a validity study is its own sweep)"
+
+def _field_studies():
+    """The names of the 2D and 3D field studies (``study = "field"``, knob ``studies``)."""
+    from homogenisation.field_validity import STUDIES, STUDIES_3D
+
+    return list(STUDIES) + list(STUDIES_3D)
+
 
 def _text(key, v):
     if not isinstance(v, str) or not v:
@@ -21,29 +28,61 @@ def _text(key, v):
 
 _text.optional = True
 
-SCHEMA = {
-    "comparison": {"study": (choice("competition", "tip", "disc", "tissue"), "competition"),
-                   "quick": (boolean(), True),
-                   "etas": (optional(numbers("a non-empty list of numbers in [0, 1)",
-                                             lambda x: 0 <= x < 1)), None),
-                   "hs": (optional(numbers("a non-empty list of numbers > 0",
-                                           lambda x: x > 0)), None),
-                   "k": (optional(number(*POSITIVE)), None),
-                   "p_star": (optional(number(*NONNEGATIVE)), None),
-                   "eps_star": (optional(number(*NONNEGATIVE)), None),
-                   "half_length": (optional(number(*POSITIVE)), None),
-                   # study = "tissue": the user's own chain or network scene (its network
-                   # and stiffness field) against the 1D continuum along ``axis``
-                   "tissue": (_text, None),
-                   "axis": (optional(integer("an integer >= 0", lambda x: x >= 0)), None),
-                   "K": (optional(number(*POSITIVE)), None)},
+def _studies():
+    from homogenisation.studies import STUDIES
+
+    return STUDIES
+
+
+_POSITIVE_LIST = numbers("a non-empty list of numbers > 0", lambda x: x > 0)
+
+#: The checker of each knob a scene may set (the table of studies,
+#: :data:`homogenisation.studies.STUDIES`, says which study takes which knob; knobs that
+#: take Python objects, a cylinder or a stiffness function, are set from Python only)
+KNOB_CHECKS = {
+    "etas": optional(numbers("a non-empty list of numbers in [0, 1)", lambda x: 0 <= x < 1)),
+    "hs": optional(_POSITIVE_LIST),
+    "k": optional(number(*POSITIVE)),
+    "p_star": optional(number(*NONNEGATIVE)),
+    "eps_star": optional(number(*NONNEGATIVE)),
+    "half_length": optional(number(*POSITIVE)),
+    "eta": optional(number("in [0, 1)", lambda x: 0 <= x < 1)),
+    "sigma": optional(number(*POSITIVE)),
+    "s_max": optional(number(*POSITIVE)),
+    "ratios": optional(_POSITIVE_LIST),
+    "radius": optional(number(*POSITIVE)),
+    "q": optional(number(*POSITIVE)),
+    "p_a": optional(number()),
+    "rims": optional(field_names(("cut", "wall"))),
+    # study = "tissue": the user's own chain or network scene (its network and stiffness
+    # field) against the 1D continuum along ``axis``
+    "tissue": _text,
+    "axis": optional(integer("an integer >= 0", lambda x: x >= 0)),
+    "K": optional(number(*POSITIVE)),
+    "n_continuum": optional(integer("an integer >= 100", lambda x: x >= 100)),
+    "lh_values": optional(_POSITIVE_LIST),
+    "studies": optional(lambda key, v: field_names(_field_studies())(key, v)),
+    "seeds": optional(integer("an integer >= 1", lambda x: x >= 1)),
+    "n": optional(integer("an integer >= 2", lambda x: x >= 2)),
+    "dim": optional(choice(2, 3)),
 }
 
-#: The knobs each study takes from the ``[comparison]`` table.
-STUDY_KNOBS = {"competition": ("etas", "hs", "k", "p_star", "eps_star", "half_length"),
-               "tip": ("hs", "k", "p_star", "eps_star"),
-               "disc": (),
-               "tissue": ("tissue", "axis", "K")}
+def _study(key, v):
+    """A study of the table of studies (read when a scene names one: importing this adapter
+    loads no homogenisation)."""
+    return choice(*_studies())(key, v)
+
+
+SCHEMA = {
+    "comparison": dict({"study": (_study, "competition"), "quick": (boolean(), True)},
+                       **{knob: (check, None) for knob, check in KNOB_CHECKS.items()}),
+}
+
+
+def study_knobs(study):
+    """The knobs ``study`` takes from the ``[comparison]`` table: its knobs in the table of
+    studies that a scene can set (:data:`KNOB_CHECKS`)."""
+    return tuple(k for k in _studies()[study].knobs if k in KNOB_CHECKS)
 
 
 def cross_check(given, out):
@@ -55,35 +94,34 @@ def cross_check(given, out):
         raise SceneError("comparison.p_star", f"expected >= comparison.eps_star "
                                               f"({c['eps_star']}), got {c['p_star']}")
     study = c["study"]
+    knobs = study_knobs(study)
     for key in (given.get("comparison") or {}):
-        if key not in ("study", "quick") + STUDY_KNOBS[study]:
+        if key not in ("study", "quick") + knobs:
             raise SceneError(f"comparison.{key}", f"not used by study {study!r} (its keys: "
-                                                  f"{', '.join(STUDY_KNOBS[study])})")
+                                                  f"{', '.join(knobs)})")
     if study == "tissue" and not c.get("tissue"):
         raise SceneError("comparison.tissue", "the 'tissue' study needs a chain or network "
                                               "scene (a built-in name or a TOML file)")
     if "description" not in given:
-        from homogenisation.compare import STUDY_HELP
-
-        out["description"] = f"validity study '{study}': " + STUDY_HELP[study].split(";")[0]
+        out["description"] = f"validity study '{study}': " + _studies()[study].help
 
 
 def _tissue_of(scene):
     """The :class:`cellnet.Tissue` of the chain or network scene a tissue study names."""
-    from cellnet.app.validate import load_scene, prepare
+    from cellnet.app.validate import load_scene
 
     name = scene["comparison"]["tissue"]
     base = os.path.dirname(scene["source"]) if scene.get("source") else "."
     path = name if os.path.isabs(name) or not os.path.exists(os.path.join(base, name)) \
         else os.path.join(base, name)
     try:
-        sub = load_scene(path)
+        sub, tissue = load_scene(path, prepared=True)  # built once
     except SceneError as exc:
         raise SceneError(f"comparison.tissue: {exc.key}", exc.message) from exc
     if sub["model"] not in ("chain", "network"):
         raise SceneError("comparison.tissue", f"expected a chain or network scene, got "
                                               f"model {sub['model']!r}")
-    return prepare(sub)
+    return tissue
 
 
 def simulated_time(scene):
@@ -97,7 +135,7 @@ def compute(scene, prepared, context):
 
     c = dict(scene["comparison"])
     study, quick = c.pop("study"), c.pop("quick")
-    params = {k: v for k, v in c.items() if v is not None and k in STUDY_KNOBS[study]}
+    params = {k: v for k, v in c.items() if v is not None and k in study_knobs(study)}
     if study == "tissue":
         params["tissue"] = _tissue_of(scene)
         quick = False
@@ -106,7 +144,7 @@ def compute(scene, prepared, context):
     except ValueError as exc:  # a tissue the study cannot compare, said by the study
         raise SceneError("comparison", str(exc)) from exc
     summary = {}
-    for row in report["orders"]:
+    for row in report.get("orders") or report.get("summaries", []):
         label = ",".join(f"{key}={row[key]}" for key in ("eta", "rim")
                          if row.get(key) is not None)
         for k, v in row.items():
@@ -119,8 +157,10 @@ def datasets(scene, outcome, stored):
     """The study's table and orders, one dataset per column (named dimension ``row`` in each
     group); the files it wrote."""
     report, out = outcome.result, {}
-    for group, rows in (("table", report["rows"]), ("orders", report["orders"])):
-        for col in rows[0] if rows else []:
+    orders = report.get("orders") or report.get("summaries", [])  # field: a summary a study
+    for group, rows in (("table", report["rows"]), ("orders", orders)):
+        columns = list(dict.fromkeys(col for row in rows for col in row))
+        for col in columns:
             values = [row.get(col) for row in rows]
             if all(isinstance(v, (int, float, np.number)) or v is None for v in values):
                 data = np.array([np.nan if v is None else v for v in values], dtype=float)
@@ -129,13 +169,13 @@ def datasets(scene, outcome, stored):
             meaning = report.get("columns", {}).get(col, f"{group} column {col}")
             out[f"{group}/{col}"] = (data, "", meaning, False, ("row",))
     stored["files"] = [os.fspath(f) for f in report["files"]]
-    stored["summary_lines"] = list(report.get("summary", []))
+    stored["summary_lines"] = list(report.get("summary", []) + report.get("answers", []))
     return out, {}
 
 
 def summary_lines(scene, outcome):
     """The study's answer in words: the error per cell size, then the fitted orders."""
-    lines = list(outcome.result.get("summary", []))
+    lines = list(outcome.result.get("summary", []) + outcome.result.get("answers", []))
     if outcome.result.get("files"):
         folder = os.path.dirname(os.path.abspath(os.fspath(outcome.result["files"][0])))
         lines.append(f"tables, figures  {folder} (column meanings in *_columns.csv)")

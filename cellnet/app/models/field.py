@@ -291,21 +291,29 @@ def final_profiles(result):
 def plot(data, png):
     """The first stored field at the first and last output times on the mesh (2D), or on
     the nodes near the mid-plane ``z`` (3D)."""
-    from cellnet.app.plots import save_figure, two_panels
+    from cellnet.app.plots import labelled, save_figure, two_panels
+    from cellnet.io.drawing import add_colorbar, colour_range, time_title
 
     name = next((n for n in FIELD_FIELDS if n in data), None)
     if name is None or "t" not in data or data["t"].size == 0 or "points" not in data:
         return False
     x, y, t = data["points"], data[name], data["t"]
+    units = getattr(data, "units", {})
+    length = units.get("points", "")
     fig, axes = two_panels(4)
     for ax, i in zip(axes, (0, t.size - 1)):
+        lo, hi, uniform = colour_range(y[i])
         if x.shape[1] == 2:
-            art = ax.tripcolor(x[:, 0], x[:, 1], data["elements"], y[i], shading="gouraud")
+            art = ax.tripcolor(x[:, 0], x[:, 1], data["elements"], y[i], shading="gouraud",
+                               vmin=lo, vmax=hi)
         else:
             z = x[:, 2]
             mid = np.abs(z - np.median(z)) <= 0.5 * (np.ptp(z) / max(len(np.unique(z)) - 1,
                                                                       1)) + 1e-12
-            art = ax.scatter(x[mid, 0], x[mid, 1], c=y[i][mid], s=8)
-        ax.set(xlabel="x", ylabel="y", title=f"{name}, t = {t[i]:.3g}", aspect="equal")
-        fig.colorbar(art, ax=ax)
+            art = ax.scatter(x[mid, 0], x[mid, 1], c=y[i][mid], s=8, vmin=lo, vmax=hi)
+        if getattr(data, "y_down", False):  # a label image's outline, as imshow shows it
+            ax.invert_yaxis()
+        ax.set(xlabel=labelled("x", length), ylabel=labelled("y", length),
+               title=f"{name}, {time_title(t[i], units.get('t'))}", aspect="equal")
+        add_colorbar(art, ax, labelled(name, units.get(name, "")), uniform=uniform)
     return save_figure(fig, png)

@@ -292,6 +292,7 @@ def plot(data, png):
     from matplotlib.collections import PolyCollection
 
     from cellnet.app.plots import labelled, save_figure, two_panels
+    from cellnet.io.drawing import add_colorbar, colour_range, time_title
 
     if "t" not in data or data["t"].size == 0 or "vertices" not in data \
             or "cell_vertices" not in data:
@@ -309,11 +310,17 @@ def plot(data, png):
                             linewidths=0.4)
         ax.add_collection(pc)
         ax.autoscale_view()
-        ax.set(aspect="equal", title=f"t = {t[i]:.3g}, {len(polys)} cells",
+        if getattr(data, "y_down", False):  # a label image's cells, as imshow shows it
+            ax.invert_yaxis()
+        ax.set(aspect="equal", title=f"{time_title(t[i], units.get('t'))}, "
+                                     f"{len(polys)} cells",
                xlabel=labelled("x", units.get("vertices", "")),
                ylabel=labelled("y", units.get("vertices", "")))
         if values is not None:
-            fig.colorbar(pc, ax=ax, shrink=0.8, label=labelled(name, units.get(name, "")))
+            lo, hi, uniform = colour_range(values)
+            pc.set_clim(lo, hi)
+            add_colorbar(pc, ax, labelled(name, units.get(name, "")), uniform=uniform,
+                         shrink=0.8)
     return save_figure(fig, png)
 
 
