@@ -280,16 +280,16 @@ def _read_run_scene(args, scenes):
                                         f"{_sidecar(args.restart)}, is unreadable ({exc}); "
                                         "give the scene on the command line") from exc
     if args.scene is None and side is not None:
-        scene = scenes.validate_scene(side["scene"])
+        scene, prepared = scenes.load_scene(side["scene"], prepared=True)
         source = side.get("source")
         if source and side.get("source_sha256") and not args.quiet \
                 and _source_digest(source) != side["source_sha256"]:
             print(f"cellnet run: warning: {source} has changed since the checkpoint was "
                   f"written; continuing the scene stored with it ({_sidecar(args.restart)})",
                   file=sys.stderr)
-    else:
-        scene = scenes.load_scene(args.scene or "default")
-    return scene, scenes.prepare(scene), side
+    else:  # the model built once, here
+        scene, prepared = scenes.load_scene(args.scene or "default", prepared=True)
+    return scene, prepared, side
 
 
 def _output_and_checkpoint(args, scene, side):
@@ -309,8 +309,7 @@ def _output_and_checkpoint(args, scene, side):
     problem = _output_problem(outputs, inputs)
     if problem:
         return out, None, problem
-    if (args.checkpoint_every or args.restart) and \
-            not getattr(adapter(scene["model"]), "CHECKPOINTS", False):
+    if (args.checkpoint_every or args.restart) and not adapter(scene["model"]).checkpoints:
         return out, None, (f"checkpoints are available for chain and network models, not "
                            f"{scene['model']!r}")
     every = args.checkpoint_every or (side or {}).get("checkpoint_steps")
@@ -327,27 +326,28 @@ def _output_and_checkpoint(args, scene, side):
     return out, (checkpoint, every), None
 
 
-def _trackers(args, scene, checkpointing):
-    """The progress line (or None) and the checkpoint tracker (or None) of a run."""
-    from cellnet.numerics.trackers import CheckpointTracker, ProgressTracker
+def _progress(args, scene):
+    """The progress line of a run (or None)."""
+    from cellnet.numerics.trackers import ProgressTracker
 
     from . import scene as scenes
 
-    checkpoint, every = checkpointing
     t_end = scenes.simulated_time(scene)
-    progress = None
     if not args.quiet and t_end is not None and (args.progress or sys.stderr.isatty()):
-        progress = ProgressTracker(t_end, delay=0.0 if args.progress else PROGRESS_DELAY)
-    saver = CheckpointTracker(checkpoint, int(every)) if checkpoint is not None else None
-    return progress, saver
+        return ProgressTracker(t_end, delay=0.0 if args.progress else PROGRESS_DELAY)
+    return None
 
 
 def _compute_with_progress(args, scenes, scene, prepared, out, checkpointing):
-    """Run the scene with its trackers: the progress line, the checkpoints."""
-    progress, saver = _trackers(args, scene, checkpointing)
+    """Run the scene with its trackers: the progress line, the checkpoints (the one
+    :class:`cellnet.numerics.trackers.CheckpointTracker` :func:`cellnet.app.runs.compute`
+    makes)."""
+    progress = _progress(args, scene)
+    checkpoint, every = checkpointing
     try:
         outcome = scenes.compute(scene, prepared=prepared, restart=args.restart,
-                                 progress=progress, callbacks=[saver] if saver else None,
+                                 progress=progress, checkpoint=checkpoint,
+                                 checkpoint_steps=int(every) if every else 100,
                                  out_dir=os.path.splitext(out)[0] + "_study")
         if progress is not None and outcome.ok:
             progress(progress.t_end)  # the line ends at 100 % (outputs may end earlier)
@@ -372,8 +372,7 @@ def _store_and_report(args, scenes, scene, outcome, out, checkpoint):
     png = os.path.splitext(out)[0] + ".png"
     plotted = False
     if not args.no_plot:
-        plot_run = getattr(adapter(scene["model"]), "plot_run", None)
-        plotted = plot_run(png, scene, outcome) if plot_run is not None else None
+        plotted = adapter(scene["model"]).plot_run(png, scene, outcome)
         if plotted is None:
             plotted = plot_file(out, png)
     if not args.quiet:
@@ -455,14 +454,35 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if not failed else EXIT_NUMERICAL
 
 
-def _compare_params(args):
-    """The study's knobs given on the command line (``--h``, ``--eta``, ``--set K=V``)."""
+def _flag_value(study, flag, knob, values):
+    """A knob given by a command-line flag: a list for a knob that takes one (its default is
+    a list), else the flag's one value."""
+    if not isinstance(values, list):
+        return values
+    if isinstance(study.knobs.get(knob), (tuple, list)):
+        return list(values)
+    if len(values) != 1:
+        raise ValueError(f"{flag}: the {study.name!r} study takes one value ({knob}), got "
+                         f"{len(values)}")
+    return values[0]
+
+
+def _compare_params(args, study):
+    """The study's knobs given on the command line: its flags (``--h``, ``--eta``,
+    ``--axis``, ``--dim``, ``--tissue``, as the table of studies maps them) and ``--set
+    KEY=VALUE`` (a JSON value, else the text; a bare name for ``studies`` is a list of one)."""
     params = {}
-    if args.h:
-        params["ratios" if args.study == "disc" else "hs"] = list(args.h)
-    if args.eta:
-        params["etas" if args.study == "competition" else "eta"] = (
-            list(args.eta) if args.study == "competition" else args.eta[0])
+    flags = {"--h": args.h, "--eta": args.eta, "--axis": args.axis, "--dim": args.dim,
+             "--tissue": args.tissue}
+    for flag, values in flags.items():
+        if values is None:
+            continue
+        knob = study.flags.get(flag)
+        if knob is None:
+            able = [n for n, s in _studies().items() if flag in s.flags]
+            raise ValueError(f"{flag}: not a knob of the {study.name!r} study (only of "
+                             f"{', '.join(able)})")
+        params[knob] = _flag_value(study, flag, knob, values)
     for item in args.set or []:
         key, sep, text = item.partition("=")
         if not sep or not key:
@@ -470,47 +490,56 @@ def _compare_params(args):
         try:
             params[key] = json.loads(text)
         except ValueError:
-            params[key] = text
-    if args.study == "tissue":
-        if not args.tissue:
-            raise ValueError("--tissue: the 'tissue' study needs a chain or network scene "
-                             "(a built-in name or a TOML file)")
+            params[key] = [text] if key == "studies" else text
+    for flag, knob in study.flags.items():
+        if knob in study.required and params.get(knob) is None:
+            what = ("a chain or network scene, a built-in name or a TOML file"
+                    if knob == "tissue" else "required")
+            raise ValueError(f"{flag}: the {study.name!r} study needs it ({knob}: {what})")
+    if study.name == "tissue" and "tissue" in params:
         from .models.comparison import _tissue_of
 
-        params["tissue"] = _tissue_of({"comparison": {"tissue": args.tissue}})
-        if args.axis is not None:
-            params["axis"] = args.axis
-    elif args.tissue or args.axis is not None:
-        raise ValueError("--tissue, --axis: only for the 'tissue' study")
+        params["tissue"] = _tissue_of({"comparison": {"tissue": params["tissue"]}})
     return params
 
 
-def cmd_compare(args) -> int:
-    """``cellnet compare``: one discrete-vs-continuum validity study."""
-    from homogenisation.compare import SCENES, run_validity_study  # lazy: optional layer
+def _studies():
+    """The table of validity studies (:data:`homogenisation.studies.STUDIES`), imported on
+    use: only ``cellnet compare`` loads homogenisation."""
+    from homogenisation.studies import STUDIES
 
-    if args.study == "field":  # 2D/3D tissues against the continuum (homogenisation.field_validity)
-        return _compare_field(args)
-    if args.study not in SCENES:
+    return STUDIES
+
+
+def cmd_compare(args) -> int:
+    """``cellnet compare``: one discrete-vs-continuum validity study of the table of studies
+    (``cellnet compare field --tissue SCENE``: the field study on a scene's tissue)."""
+    from homogenisation.compare import run_validity_study  # lazy: optional layer
+
+    studies = _studies()
+    if args.study not in studies:
         print(f"cellnet compare: unknown study {args.study!r} (available: "
-              f"{', '.join(SCENES + ('field',))})", file=sys.stderr)
+              f"{', '.join(studies)})", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        params = _compare_params(args)
         problem = None if os.path.isdir(args.output) or not os.path.exists(args.output) \
             else f"output {args.output!r} exists and is not a folder"
         if problem:
             raise ValueError(problem)
-        report = run_validity_study(args.study, out_dir=args.output, quick=args.quick,
-                                    **params)
+        if args.study == "field" and args.tissue:
+            report = _compare_field_tissue(args)
+        else:
+            params = _compare_params(args, studies[args.study])
+            report = run_validity_study(args.study, out_dir=args.output, quick=args.quick,
+                                        **params)
     except ValueError as exc:
         print(f"cellnet compare: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if not args.quiet:
-        for line in report.get("summary", []):
+        for line in report.get("summary", []) + report.get("answers", []):
             print(line)
         variable = "l/a (cell size over disc radius)" if args.study == "disc" else "l/L_h"
-        for row in report["orders"]:
+        for row in report.get("orders", []):
             shown = ", ".join(f"{k[len('order_'):]} {v:.2f}" for k, v in row.items()
                               if k.startswith("order_") and not k.startswith("order_all"))
             label = "".join(f"{key} = {row[key]}: " for key in ("eta", "rim")
@@ -528,48 +557,36 @@ def scene_tissue(source):
     from . import scene as scenes
     from .registry import adapter
 
-    sc = scenes.load_scene(source)
-    build = getattr(adapter(sc["model"]), "build_network", None)
+    sc = scenes.load_scene(source, build=False)  # the tissue alone is built, below
+    build = adapter(sc["model"]).build_network
     if build is None:
         raise scenes.SceneError("--tissue", f"{source}: a {sc['model']!r} scene has no tissue "
                                             "(expected a network, vertex or field scene)")
     return build(sc, polygons=True)
 
 
-def _compare_field(args) -> int:
-    """``cellnet compare field [--dim 3] [--set studies=[...]] [--set seeds=8] [--set n=N]``,
-    or ``cellnet compare field --tissue SCENE [--h H ...]`` (the scene's own tissue)."""
-    from homogenisation.field_validity import run_field_study, run_tissue_field_study
+def _compare_field_tissue(args):
+    """``cellnet compare field --tissue SCENE [--h H ...] [--quick]``: a network scene's
+    tissue with its own parameters (:mod:`cellnet.app.tissue_study`), or the soft-patch study
+    on the tissue of a vertex or field scene
+    (:func:`homogenisation.field_validity.run_tissue_field_study`)."""
+    from homogenisation.field_validity import run_tissue_field_study
 
-    try:
-        if args.tissue:
-            if args.set or args.axis is not None:
-                raise ValueError("--set, --axis: not with --tissue (the field study on a "
-                                 "scene's tissue takes --h and --quick)")
-            net = scene_tissue(args.tissue)
-            options = {"ratios": tuple(args.h)} if args.h else {}
-            report = run_tissue_field_study(args.output, net, quick=args.quick, **options)
-            return _print_field_report(args, report)
-        params = {}
-        for item in args.set or []:
-            key, sep, text = item.partition("=")
-            if key not in ("studies", "seeds", "n") or not sep:
-                raise ValueError(f"--set: the field study takes studies=[...], seeds=N or "
-                                 f"n=N, got {item!r}")
-            params[key] = json.loads(text) if text[:1] in "[0123456789" else [text]
-        report = run_field_study(args.output, quick=args.quick, dim=args.dim, **params)
-    except ValueError as exc:
-        print(f"cellnet compare: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    return _print_field_report(args, report)
+    from .tissue_study import scene_tissue_validity  # a network scene: its own tissue
 
-
-def _print_field_report(args, report):
-    if not args.quiet:
-        for line in report["answers"]:
-            print(line)
-        print("wrote " + ", ".join(str(f) for f in report["files"]))
-    return EXIT_OK
+    if args.eta or args.axis is not None or args.dim is not None:
+        raise ValueError("--eta, --axis, --dim: not with --tissue (the field study on a "
+                         "scene's tissue takes --h, --quick and --set)")
+    report = scene_tissue_validity(args.tissue, args.output, h=args.h, quick=args.quick,
+                                   settings=args.set)
+    if report is not None:
+        return report
+    if args.set:
+        raise ValueError("--set: the study on a vertex or field scene's tissue takes --h and "
+                         "--quick")
+    options = {"ratios": tuple(args.h)} if args.h else {}
+    return run_tissue_field_study(args.output, scene_tissue(args.tissue), quick=args.quick,
+                                  **options)
 
 
 def cmd_plot(args) -> int:
@@ -618,7 +635,7 @@ def cmd_export(args) -> int:
     from cellnet.io.export import write_vtk
 
     from .plots import read_run
-    from .registry import MODELS, adapter
+    from .registry import MODELS, adapter, models_with
 
     try:
         model, data = read_run(args.file)
@@ -633,14 +650,14 @@ def cmd_export(args) -> int:
         print(f"cellnet export: {args.file}: its stored scene (attribute 'scene') is not "
               f"readable JSON ({exc})", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if model not in MODELS or not hasattr(adapter(model), "vtk_frames"):
-        able = [m for m in MODELS if hasattr(adapter(m), "vtk_frames")]
+    if model not in MODELS or adapter(model).vtk_frames is None:
+        able = models_with("vtk_frames")
         print(f"cellnet export: {args.file} is a run of model {model!r}; only runs of "
               f"{', '.join(repr(m) for m in able)} (tissues built from geometry) can be "
               "exported", file=sys.stderr)
         return EXIT_BAD_INPUT
     out = args.output or os.path.splitext(args.file)[0] + ".pvd"
-    extra = getattr(adapter(model), "vtk_extra", None)
+    extra = adapter(model).vtk_extra
     outputs = [(out, "pvd")] + ([(os.path.splitext(out)[0] + "_walls.pvd", "pvd")]
                                 if extra is not None else [])
     problem = _output_problem(outputs, [(args.file, "run file")] + _scene_files(scene))
@@ -745,14 +762,8 @@ def _parser(with_studies=False):
     sweep.add_argument("-q", "--quiet", action="store_true")
     studies = ""
     if with_studies:  # only for the compare command: other runs never load homogenisation
-        from homogenisation.compare import STUDY_HELP
-
-        lines = dict(STUDY_HELP, field=(
-            "2D/3D tissues (rectangles, hexagons, Voronoi, a label image; --dim 3: bricks, 3D "
-            "Voronoi) vs continuum.HydraulicField with the cell problem's K "
-            "(homogenisation.field_validity); knobs: studies, seeds, n"))
-        studies = "studies:\n" + "\n".join(f"  {name:12s} {text}"
-                                            for name, text in lines.items())
+        studies = "studies:\n" + "\n".join(f"  {name:12s} {s.line}"
+                                            for name, s in _studies().items())
     compare = sub.add_parser(
         "compare", help="discrete-vs-continuum validity study",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -775,8 +786,8 @@ def _parser(with_studies=False):
                               "network, vertex or field scene whose tissue is compared "
                               "(name or TOML file)")
     compare.add_argument("--axis", type=int, help="tissue study: axis of the stiffness field")
-    compare.add_argument("--dim", type=int, choices=(2, 3), default=2,
-                         help="field study: 2D or 3D tissues")
+    compare.add_argument("--dim", type=int, choices=(2, 3),
+                         help="field study: 2D or 3D tissues (default 2)")
     compare.add_argument("-q", "--quiet", action="store_true")
     plot = sub.add_parser("plot", help="standard figures of a stored run")
     plot.add_argument("file", help="HDF5 file written by cellnet run")
