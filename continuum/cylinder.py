@@ -809,8 +809,12 @@ class DynamicCylinder:
         return float(max(errs))
 
 
-#: Largest number of Chebyshev intervals :meth:`Cylinder.simulate` accepts (see its ``N``).
+#: Largest number of Chebyshev intervals of the former path (``method="nested"``).
 MAX_DYNAMIC_N = 19
+
+#: With the weak surface the water ledger closes to round-off (~eps N^4 / A^2 of the water);
+#: a run past this relative defect warns (:class:`cellnet.ConservationWarning`).
+WATER_BALANCE_WARN = 1e-8
 
 
 class _DynamicModel:
@@ -1319,6 +1323,16 @@ def _simulate_rodas(cyl, t0, t1, t_eval, *, N, rtol, atol, initial, boundary, fi
                 raise trackers.stopped(exc, float(te), result(i + 1, "stopped by a callback")
                                        ) from exc
     res = result(nt, "reached the end of t_span")
+    wb = res.stats.get("water_balance_error", 0.0)
+    if boundary == "weak" and not wb <= WATER_BALANCE_WARN:
+        import warnings
+
+        from cellnet.numerics.errors import ConservationWarning
+
+        warnings.warn(f"Cylinder.simulate: the water balance is off by {wb:.3g} of the water "
+                      f"(N={N}, A={cyl.A}): more than the round-off of the ledger "
+                      f"({WATER_BALANCE_WARN:g}); the stage solves lost accuracy",
+                      ConservationWarning, stacklevel=4)
     report(t1)
     return res
 
