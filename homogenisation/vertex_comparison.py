@@ -129,7 +129,8 @@ def _polygon_areas(geo, X):
 
 
 def morphoelastic_run(geo, lh_over_l, *, Y_cell, tau_cell, e_star_cell, t_eval, far_from,
-                      rtol=1e-5, intorder=2, area_tol=1e-5, max_start_iterations=12):
+                      rtol=1e-5, intorder=2, area_tol=1e-5, max_start_iterations=12,
+                      fields="walls"):
     """The scene in the poromorphoelastic continuum (:class:`continuum.MorphoelasticField`).
 
     The mesh is the tissue's outline cut into triangles nested in the cells
@@ -152,9 +153,15 @@ def morphoelastic_run(geo, lh_over_l, *, Y_cell, tau_cell, e_star_cell, t_eval, 
     Rigid motions: one outer facet, the one farthest from ``far_from``, is clamped (the
     field's conditions act on boundary parts; see the module notes).
 
+    ``fields="cells"`` gives every triangle its cell's values instead (the parameter field of
+    the network model), to tell the shared walls' mechanics from the smearing of the
+    parameters over the walls between unlike cells.
+
     Returns ``dict(area (n_t, n_cells), pressure (n_t, n_cells) at the cell centres,
     seconds, start_iterations, start_error, stats)``.
     """
+    if fields not in ("walls", "cells"):
+        raise ValueError(f"fields: expected 'walls' or 'cells', got {fields!r}")
     from continuum.meshes import from_cell_complex
     from continuum.morphoelastic import MorphoelasticField
 
@@ -169,6 +176,8 @@ def morphoelastic_run(geo, lh_over_l, *, Y_cell, tau_cell, e_star_cell, t_eval, 
     other = np.where(wc[:, 1] >= 0, wc[:, 1], wc[:, 0])
 
     def on_walls(v):
+        if fields == "cells":
+            return v[ecell]
         return (0.5 * (v[wc[:, 0]] + v[other]))[ewall]
 
     Ye, ee = on_walls(Yc), on_walls(ec)
