@@ -1356,6 +1356,15 @@ def _simulate(cyl, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, initial="
     max_steps = _v.integer("max_steps", max_steps, minimum=1)
     if fixed_step is not None:
         fixed_step = _positive("fixed_step", fixed_step)
+    if cyl.tau_r != cyl.tau_theta:
+        import warnings
+
+        warnings.warn(f"Cylinder.simulate: tau_r = {cyl.tau_r} != tau_theta = {cyl.tau_theta}: "
+                      "the growth is anisotropic in the plane on the axis, where the radial and "
+                      "hoop directions coincide, so t_theta - t_r does not vanish at R = 0 and "
+                      "the stress has a logarithmic singularity there that the collocation "
+                      "does not represent (its axis row takes the regular limit); the result "
+                      "is not the solution near the axis", RuntimeWarning, stacklevel=3)
     if method == "rodas4":
         return _simulate_rodas(cyl, t0, t1, t_eval, N=N, rtol=rtol, atol=atol, initial=initial,
                                boundary=boundary, fixed_step=fixed_step, max_steps=max_steps,
@@ -1429,6 +1438,15 @@ def _cyl_simulate(self, t_span, *, N=12, t_eval=None, rtol=1e-6, atol=1e-9, init
         ``r, p, t_r, ...`` and scalars ``a, zeta, zeta_dot, ...`` there); no pauses. A
         callback that raises stops the run: :class:`cellnet.IntegrationError` with the rows
         so far.
+
+    Warns
+    -----
+    RuntimeWarning
+        ``tau_r != tau_theta``: growth anisotropic in the plane on the axis makes the stress
+        singular there (``dT_r/dr = (T_theta - T_r)/r`` with ``T_theta != T_r`` at
+        ``r = 0``), which the regular collocation does not represent.
+    cellnet.ConservationWarning
+        The weak surface's water ledger off by more than ``WATER_BALANCE_WARN``.
 
     Returns
     -------

@@ -369,6 +369,17 @@ def test_failed_run_names_the_reason_and_keeps_the_rows():
     assert 1 <= part.t.size < 6 and np.all(np.isfinite(part.zeta_dot))
 
 
+@pytest.mark.parametrize("tau_r,tau_theta", [(np.inf, 10.0), (5.0, 20.0)])
+def test_anisotropic_growth_on_the_axis_warns(tau_r, tau_theta):
+    """tau_r != tau_theta: the hoop and radial stresses differ on the axis (a logarithmic
+    singularity of T_r there); the run says so."""
+    cyl = Cylinder(1.0, 1.0, tau_r=tau_r, tau_theta=tau_theta)
+    with pytest.warns(RuntimeWarning, match="singularity"):
+        d = cyl.simulate((0.0, 5.0), N=8, t_eval=[0.0, 5.0])
+    assert abs(d.T_r[-1, 0] - d.T_theta[-1, 0]) > 1e-3     # what the warning is about
+    _balances_closed(d)
+
+
 @pytest.mark.parametrize("kw,match", [(dict(boundary="dirichlet"), "^boundary"),
                                       (dict(fixed_step=0.0), "^fixed_step"),
                                       (dict(max_steps=0), "^max_steps"),
