@@ -776,11 +776,14 @@ def _check_inputs(tissue, mode, boundary, tolerance, fields, t_end):
                          "exchanges through its outer walls, but kappa_outer is zero")
 
 
-def _one_d(network, p_ref, tissue, tolerance, p_range, l):
-    """The error of the best 1D profile along each axis, the width variation, and whether
-    the 1D study would apply."""
+def _one_d(network, p_ref, tissue, tolerance, p_range, l, mesh):
+    """The error of the best 1D profile along each axis, the width variation (the mesh's
+    volume per slab one cell thick, the outer slabs left out), and whether the 1D study
+    would apply."""
     out = dict(axes=[], applies=False, reasons=[])
     vol = np.asarray(network.volume, float)
+    ev = _element_volumes(mesh)
+    ec = mesh.p[:, mesh.t].mean(axis=1).T
     for a in range(network.dim):
         x = network.position[:, a]
         bins = np.floor((x - x.min()) / l).astype(int)
@@ -790,7 +793,12 @@ def _one_d(network, p_ref, tissue, tolerance, p_range, l):
                                                                                  1.0)
         dev = (p_ref - mean[bins]) / p_range if p_range > 0 else np.zeros_like(p_ref)
         rms = float(np.sqrt(np.average(dev ** 2, weights=vol)))
-        inner = wsum[max(1, nb // 10):max(2, nb - nb // 10)]
+        lo, hi = ec[:, a].min(), ec[:, a].max()
+        mb = max(1, int(round((hi - lo) / l)))
+        slab = np.bincount(np.minimum(((ec[:, a] - lo) / (hi - lo) * mb).astype(int), mb - 1),
+                           weights=ev, minlength=mb)
+        cut = max(1, mb // 10)
+        inner = slab[cut:mb - cut] if mb > 2 * cut else slab
         inner = inner[inner > 0]
         var = float(inner.max() / inner.min()) if inner.size else 1.0
         out["axes"].append(dict(axis=a, best_1d_rms=rms, width_variation=var))
@@ -1046,7 +1054,7 @@ def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=N
         errs_p.append(ep)
         errs_g.append(eg)
         if one_d is None or row["own"]:
-            one_d = _one_d(net, p_ref, tissue, tolerance, p_rng, l)
+            one_d = _one_d(net, p_ref, tissue, tolerance, p_rng, l, coarse)
     extent = net.position.max(axis=0) - net.position.min(axis=0) + l
     cells_across = float(np.min(extent) / l)
     K_info = dict(interior={k: v for k, v in K_int.items() if k != "core"},

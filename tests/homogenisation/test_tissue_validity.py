@@ -200,3 +200,31 @@ def test_meristem_step_error_is_the_step_drawn_at_cell_scale():
     assert any("stops shrinking" in line for line in res.lines)
     assert not res.one_d["applies"]
     assert any("cross-section varies" in r for r in res.one_d["reasons"])
+
+
+def test_cellnet_compare_field_tissue_runs_a_network_scene_with_its_own_parameters(
+        tmp_path, capsys):
+    import json
+
+    from cellnet.app.cli import main
+
+    scene = tmp_path / "hexstep.toml"
+    scene.write_text('model = "network"\n[network]\nkind = "hex"\nnx = 6\nny = 6\n'
+                     '[parameters]\nE = {type = "step", axis = 0, at = 3.0, left = 1.0, '
+                     'right = 0.6}\nkappa = 4.0\nk = 1.0\npsi_star = 0.15\neps_star = 0.1\n'
+                     'kappa_outer = 0.5\npsi_outer = 0.1\n[run]\nt_end = 1.0\nstrain0 = 0.1\n')
+    out = tmp_path / "study"
+    assert main(["compare", "field", "--tissue", str(scene), "--h", "0.5", "--set",
+                 "nodes=200", "--set", "tolerance=0.2", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "verdict: VALID" in text and "tolerance 20 %" in text
+    assert "stiffness/fields drawn per cell vs smooth" in text  # the scene's step is a field
+    report = json.loads((out / "tissue_validity.json").read_text())
+    (row,) = report["rows"]
+    assert row["cells_per_Lh"] == pytest.approx(2.0) and row["n_cells"] == 36
+    assert 0 < row["err_p_rms"] < 0.2 and np.isfinite(row["fields_p"])
+    assert (out / "tissue_validity_cells.csv").exists()
+    assert main(["compare", "field", "--tissue", str(scene), "--set", "speed=1", "-o",
+                 str(out)]) == 2
+    assert "--set: the study on a network scene's tissue takes tolerance" in \
+        capsys.readouterr().err
