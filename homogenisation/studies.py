@@ -114,7 +114,9 @@ STUDIES = {s.name: s for s in (
           dict(studies=None, seeds=None, n=None, dim=2),
           "2D/3D tissues (rectangles, hexagons, Voronoi, a label image; dim = 3: bricks, 3D "
           "Voronoi) vs continuum.HydraulicField with the cell problem's K "
-          "(homogenisation.field_validity); --tissue SCENE: the scene's own tissue",
+          "(homogenisation.field_validity); --tissue SCENE: a network scene's own tissue, "
+          "parameters and boundary conditions (homogenisation.tissue_validity; a vertex or "
+          "field scene's tissue: the soft patch)",
           flags={"--dim": "dim"}),
 )}
 
