@@ -23,15 +23,16 @@ import functools
 import os
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from .numerics import _kernels as K
+from .numerics import loop as K
 from .numerics import integrate
 from .numerics import trackers
 from .numerics import validation
-from .numerics._files import padded_rows
+from .numerics.files import padded_rows
+from .numerics.results import RunResult
 from .numerics.errors import ConservationWarning, IntegrationError
 from .numerics.validation import per_item as _as_values
 from .tissues.network import CellNetwork
@@ -50,7 +51,7 @@ def _is_chain(network: CellNetwork) -> bool:
 
 
 @dataclass
-class TissueResult:
+class TissueResult(RunResult):
     """Trajectory of a :meth:`Tissue.simulate` run (time-first arrays).
 
     Attributes
@@ -80,9 +81,6 @@ class TissueResult:
     water_potential: object
     osmotic_pressure: object
     n_cells: np.ndarray
-    stats: dict = field(default_factory=dict)
-    success: bool = True
-    message: str = ""
 
     @property
     def strain(self):
@@ -103,36 +101,10 @@ class SteadyState:
     residual: float
 
 
-_COMPILED = {}
-
-
 def _warm_up(chain: bool) -> float:
-    """Compile (or load from the numba cache) the kernels once per process; return seconds."""
-    if chain in _COMPILED:
-        return 0.0
-    start = time.perf_counter()
-    net_V = np.array([1.1, 1.05])
-    net_G = np.ones(2)
-    P = np.zeros((K.N_PARAMS, 2))
-    P[K.P_E] = 1.0
-    P[K.P_INV_TAU] = 1.0
-    out = np.empty((1, 2))
-    counters = np.zeros(6)
-    # one call compiles (or loads) every kernel: the mode switches are runtime booleans,
-    # not types, so all modes share one compiled specialisation
-    state = integrate.StepperState(0.0, 1e-3, 0, counters)
-    if chain:
-        integrate.run_chain(net_V.copy(), net_G.copy(), np.ones(1), P, False, False, 1e-2,
-                            state, rtol=1e-3, atol=1e-6, h_min=1e-14, t_eval=np.array([1e-2]),
-                            out_V=out, out_G=out.copy(), birth_G=net_G.copy(), divide=False,
-                            max_steps=100)
-    else:
-        integrate.run_network(net_V.copy(), net_G.copy(), np.array([[0, 1]]), np.ones(1), P,
-                              False, False, 1e-2, state, rtol=1e-3, atol=1e-6, h_min=1e-14,
-                              t_eval=np.array([1e-2]), out_V=out, out_G=out.copy(),
-                              max_steps=100)
-    _COMPILED[chain] = time.perf_counter() - start
-    return _COMPILED[chain]
+    """Compile (or load from the numba cache) the kernels once per process; return seconds
+    (:func:`cellnet.numerics.loop.warm_up_network`, shared with the field)."""
+    return K.warm_up_network(chain)
 
 
 class Tissue:
@@ -449,8 +421,7 @@ class Tissue:
         a numerical failure."""
         state = run.state
         run_seconds = time.perf_counter() - run.start
-        stats = dict(zip(integrate.COUNTER_NAMES, (int(c) for c in state.counters[:5])))
-        exchanged = float(state.counters[5])
+        stats, exchanged = K.loop_stats(state.counters)
         with np.errstate(over="ignore", invalid="ignore"):
             balance, balance_scale = integrate.water_balance(run.total0, float(run.V.sum()),
                                                              exchanged)
@@ -468,19 +439,10 @@ class Tissue:
             result = self._assemble(run.t_eval, run.rows[:kept], stats)
             raise trackers.stopped(exc, result.t[-1] if kept else state.t, result) from exc
         result = self._assemble(run.t_eval, run.rows, stats)
-        bad = integrate.unphysical_output(result.t, volume=result.volume,
-                                          grown_volume=result.grown_volume)
-        if bad is not None:  # never reported as a success (the loop's outputs stay positive)
-            result.success = False
-            result.message = f"the output left the physical domain: {bad}"
-            raise IntegrationError(result.message, partial=result)
-        if status != K.STATUS_DONE:
-            result.success = False
-            result.message = (f"integration stopped at t={state.t:.6g}: "
-                              f"{_stop_reason(run, status)}")
-            raise IntegrationError(result.message, partial=result)
-        result.message = "reached the end of t_span"
-        return result
+        stopped = None if status == K.STATUS_DONE else (
+            f"integration stopped at t={state.t:.6g}: {_stop_reason(run, status)}")
+        return K.finish_run(result, stopped, outputs=dict(volume=result.volume,
+                                                          grown_volume=result.grown_volume))
 
     def _assemble(self, t_eval, rows, stats):
         """Turn the output rows into a result (ragged lists when cells divided)."""

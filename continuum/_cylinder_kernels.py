@@ -55,7 +55,7 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
-from cellnet.numerics import _kernels as CK
+from cellnet.numerics import loop as CK
 
 # rows of the parameter array P
 P_A = 0          # reference radius A (L_h)

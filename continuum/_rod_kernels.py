@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
-from cellnet.numerics import _kernels as CK
+from cellnet.numerics import loop as CK
 
 # rows of the per-cell parameter array: cellnet's layout, plus the permeability
 R_E = CK.P_E              # stiffness f (units E0)

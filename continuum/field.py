@@ -72,14 +72,15 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
-from cellnet.numerics import _kernels as CK
+from cellnet.numerics import loop as CK
 from cellnet.numerics import integrate
 from cellnet.numerics import validation
+from cellnet.numerics.results import RunResult
 from cellnet.tissue import ConservationWarning, IntegrationError
 
 from continuum.meshes import as_mesh, mesh_size
@@ -197,7 +198,7 @@ def _parse_boundary(boundary, mesh):
 # ------------------------------------------------------------------------------------------
 
 @dataclass
-class FieldResult:
+class FieldResult(RunResult):
     """Trajectory of :meth:`HydraulicField.simulate` (time-first, one column per mesh node).
 
     Attributes
@@ -227,9 +228,6 @@ class FieldResult:
     water_potential: np.ndarray
     node_volume: np.ndarray
     mesh: object
-    stats: dict = field(default_factory=dict)
-    success: bool = True
-    message: str = ""
 
     @property
     def stretch(self):
@@ -276,24 +274,10 @@ class FieldSteadyState:
 # the model
 # ------------------------------------------------------------------------------------------
 
-_COMPILE = {}
-
-
 def _warm_up():
-    """Compile (or load) the network kernels once per process; return seconds spent."""
-    if "network" in _COMPILE:
-        return 0.0
-    start = time.perf_counter()
-    P = np.zeros((CK.N_PARAMS, 2))
-    P[CK.P_E] = 1.0
-    P[CK.P_INV_TAU] = 1.0
-    out = np.empty((1, 2))
-    state = integrate.StepperState(0.0, 1e-3, 0, np.zeros(6))
-    integrate.run_network(np.array([1.1, 1.05]), np.ones(2), np.array([[0, 1]]), np.ones(1), P,
-                          False, False, 1e-2, state, rtol=1e-3, atol=1e-6, h_min=1e-14,
-                          t_eval=np.array([1e-2]), out_V=out, out_G=out.copy(), max_steps=100)
-    _COMPILE["network"] = time.perf_counter() - start
-    return _COMPILE["network"]
+    """Compile (or load) the network kernels once per process; return seconds spent
+    (:func:`cellnet.numerics.loop.warm_up_network`, shared with the network model)."""
+    return CK.warm_up_network()
 
 
 def _p1_stiffness(mesh, K):
@@ -523,15 +507,11 @@ class HydraulicField:
     # -- parameters as the network kernels want them ------------------------------------------
     def _parameter_array(self):
         f = self.free
-        P = np.empty((CK.N_PARAMS, f.size))
-        P[CK.P_E] = self.E[f]
-        P[CK.P_INV_TAU] = 1.0 / self.tau[f]
-        P[CK.P_EPS_STAR] = self.eps_star[f]
-        P[CK.P_K] = self.k[f]
-        P[CK.P_PSI_STAR] = self.psi_star[f]
-        P[CK.P_CE] = self.outer_conductance
-        P[CK.P_PSI_E] = self.outer_potential
-        P[CK.P_OSM] = self.pi[f]
+        P = CK.cell_parameters(f.size, empty=True, E=self.E[f], inv_tau=1.0 / self.tau[f],
+                               eps_star=self.eps_star[f], k=self.k[f],
+                               psi_star=self.psi_star[f],
+                               outer_conductance=self.outer_conductance,
+                               outer_potential=self.outer_potential, osmotic=self.pi[f])
         return np.ascontiguousarray(P)
 
     @property
@@ -680,8 +660,7 @@ class HydraulicField:
                 break
         run_seconds = time.perf_counter() - start
         n_done = reported if failure is not None else state.i_out
-        stats = dict(zip(integrate.COUNTER_NAMES, (int(c) for c in state.counters[:5])))
-        exchanged = float(state.counters[5])
+        stats, exchanged = CK.loop_stats(state.counters)
         balance = (float(V.sum()) - total0 - exchanged) / total0
         stats.update(exchanged_volume=exchanged, water_balance_error=balance, method="Rodas4",
                      linear_solver=state.linear_solver, n_free=int(f.size),
@@ -694,12 +673,7 @@ class HydraulicField:
             result.message = (f"stopped by a callback at t={t_eval[reported]:.6g}: "
                               f"{failure!r}")
             raise IntegrationError(result.message, partial=result) from failure
-        bad = integrate.unphysical_output(result.t, where="node", volume=result.volume,
-                                          grown_volume=result.grown_volume)
-        if bad is not None:  # never reported as a success (the loop's outputs stay positive)
-            result.success = False
-            result.message = f"the output left the physical domain: {bad}"
-            raise IntegrationError(result.message, partial=result)
+        stopped = None
         if status != CK.STATUS_DONE:
             reason = {CK.STATUS_STEP_COLLAPSE: f"step size collapsed below {h_min:.3g}",
                       CK.STATUS_MAX_STEPS: f"max_steps={max_steps} reached"}.get(
@@ -708,10 +682,9 @@ class HydraulicField:
             i = int(np.argmin(a))
             reason += (f"; smallest stretch V/G = {a[i]:.4g} at node {int(f[i])} "
                        f"(x = {self.x[f[i]]})")
-            result.success = False
-            result.message = f"integration stopped at t={state.t:.6g}: {reason}"
-            raise IntegrationError(result.message, partial=result)
-        result.message = "reached the end of t_span"
+            stopped = f"integration stopped at t={state.t:.6g}: {reason}"
+        CK.finish_run(result, stopped, where="node",
+                      outputs=dict(volume=result.volume, grown_volume=result.grown_volume))
         if check_conservation and not abs(balance) <= 1e-9:  # a NaN balance warns too
             warnings.warn(f"water balance violated: relative error {balance:.3e} at t={t1}",
                           ConservationWarning, stacklevel=2)

@@ -56,7 +56,7 @@ strain domains are slabs of unit thickness.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -67,9 +67,10 @@ from ._morpho_assembly import Discretisation
 from .field import _parse_boundary, _permeability_at
 from .meshes import as_mesh, mesh_size
 
-from cellnet.numerics import _kernels as RK
+from cellnet.numerics import loop as RK
 from cellnet.numerics import validation
 from cellnet.numerics.errors import IntegrationError
+from cellnet.numerics.results import RunResult
 
 __all__ = ["MorphoelasticField", "MorphoelasticResult", "InvertedElementError"]
 
@@ -232,7 +233,7 @@ def _parse_mechanics(mechanics, mesh, dim):
 # ------------------------------------------------------------------------------------------
 
 @dataclass
-class MorphoelasticResult:
+class MorphoelasticResult(RunResult):
     """Trajectory of :meth:`MorphoelasticField.simulate` (time first).
 
     Attributes
@@ -278,9 +279,6 @@ class MorphoelasticResult:
     mesh: object
     mode: str
     final_state: np.ndarray
-    stats: dict = field(default_factory=dict)
-    success: bool = True
-    message: str = ""
 
 
 # ------------------------------------------------------------------------------------------

@@ -101,14 +101,15 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-from cellnet.numerics import _kernels as CK
+from cellnet.numerics import loop as CK
 from cellnet.numerics import trackers
 from cellnet.numerics import validation
 from cellnet.numerics.integrate import WATER_BALANCE_DEFINITION, water_balance
 from cellnet.numerics.errors import IntegrationError
+from cellnet.numerics.results import RunResult
 
 # the rod by concern: compiled kernels, their numpy twins, stiffness fields and boundary
 # conditions; every name stays importable from continuum.rod
@@ -377,7 +378,7 @@ def osmolyte_jacobian_fd(fun, y, f0, scale):
 # ------------------------------------------------------------------------------------------
 
 @dataclass
-class RodResult:
+class RodResult(RunResult):
     """Trajectory of :meth:`Rod.simulate` (time-first arrays, ``n`` material cells).
 
     Attributes
@@ -428,21 +429,18 @@ class RodResult:
     grown_length: np.ndarray
     length: np.ndarray
     inflow: np.ndarray
-    stats: dict = field(default_factory=dict)
-    success: bool = True
-    message: str = ""
     pi: np.ndarray | None = None
     osmolyte: np.ndarray | None = None
 
 
-_COMPILED = {"done": False}
-
-
 def _warm_up():
-    """Compile (or load from cache) the rod kernels once; returns the seconds it took."""
-    if _COMPILED["done"]:
-        return 0.0
-    start = time.perf_counter()
+    """Compile (or load from cache) the rod kernels once; returns the seconds it took
+    (:func:`cellnet.numerics.loop.warm_up`)."""
+    return CK.warm_up("rod", _compile_rod)
+
+
+def _compile_rod():
+    """One short rod run: compiles the rod's kernels."""
     n = 3
     V = np.full(n, 1.1)
     G = np.ones(n)
@@ -452,8 +450,6 @@ def _warm_up():
     rod_integrate(V, G, P, bc, True, np.zeros(n + 1), False, 0.0, 1e-3, 1e-3, 1e-6, 1e-9,
                   1e-12, np.array([1e-3]), 0, out, out.copy(), 10, np.zeros(6), CK.RODAS_A,
                   CK.RODAS_C, CK.RODAS_M, CK.RODAS_GAMMA, 0.0)
-    _COMPILED["done"] = True
-    return time.perf_counter() - start
 
 
 def uniform_faces(domain, n_cells, interfaces=()):
@@ -1065,11 +1061,7 @@ class Rod:
             psi=psi, v=0.5 * (v_faces[:, 1:] + v_faces[:, :-1]), v_faces=v_faces,
             cell_length=out_V, grown_length=out_G, length=cum[:, -1], inflow=inflow,
             stats=stats, pi=pi, osmolyte=out_N)
-        if status:
-            result.success = False
-            result.message = f"integration stopped: {status}"
-            raise RodIntegrationError(result.message, partial=result)
-        result.message = "reached the end of t_span"
+        CK.finish_run(result, f"integration stopped: {status}" if status else None)
         if check_conservation and not abs(balance) <= 1e-9:  # NaN warns too
             warnings.warn(f"rod water balance off by {balance:.3e} (relative)",
                           RuntimeWarning, stacklevel=3)

@@ -76,22 +76,10 @@ def _sidecar(checkpoint):
 
 
 def _write_json_atomic(path, data):
-    """Write ``data`` as JSON to ``path`` atomically (temporary file, then rename)."""
-    import tempfile
+    """Write ``data`` as JSON to ``path`` atomically (:func:`cellnet.numerics.files.write_json`)."""
+    from cellnet.numerics.files import write_json
 
-    from cellnet.numerics._files import honour_umask, temporary_prefix as _temporary_prefix
-
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=_temporary_prefix(path), suffix=".json", dir=folder)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh)
-        honour_umask(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    write_json(path, data)
 
 
 def _source_digest(path):
@@ -243,7 +231,7 @@ def _scene_files(scene):
 
 
 def _probe_prefix(out):
-    from cellnet.numerics._files import temporary_prefix
+    from cellnet.numerics.files import temporary_prefix
 
     return temporary_prefix(out)
 

@@ -44,7 +44,7 @@ import os
 
 import numpy as np
 
-from cellnet.numerics._files import (atomic_h5, json_default as _json_default, padded_rows as _padded,
+from cellnet.numerics.files import (atomic_h5, json_default as _json_default, padded_rows as _padded,
                             remove_stale_temporaries)
 from cellnet.numerics.trackers import load_checkpoint, save_checkpoint
 

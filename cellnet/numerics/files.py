@@ -1,8 +1,14 @@
-"""Writing HDF5 files safely: atomically (never a half-written file where a finished one is
-expected, nor a stray temporary one), and numpy values in JSON attributes."""
+"""Writing files safely: atomically (never a half-written file where a finished one is
+expected, nor a stray temporary one), HDF5 and JSON, and numpy values in JSON attributes.
+
+:func:`atomic_path` is the one atomic write (a temporary beside the target, renamed over it
+only on success, with the umask's permissions); :func:`atomic_h5` and :func:`write_json`
+write through it.
+"""
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import tempfile
 
@@ -68,28 +74,45 @@ def remove_stale_temporaries(path):
 
 
 @contextlib.contextmanager
-def atomic_h5(path):
-    """Open a temporary HDF5 file beside ``path``; rename it over ``path`` only on success.
+def atomic_path(path, suffix):
+    """A temporary file name beside ``path`` to write; renamed over ``path`` only when the
+    block ends without an exception (else removed).
 
-    The temporary is ``.NAME.tmp-PID-XXXX.h5`` (found and removed by
+    The temporary is ``.NAME.tmp-PID-XXXX<suffix>`` (found and removed by
     :func:`remove_stale_temporaries` if its writer is killed); the file gets the permissions
     of the umask, like any file the user creates.
     """
-    import h5py
-
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=temporary_prefix(path), suffix=".h5", dir=folder)
+    fd, tmp = tempfile.mkstemp(prefix=temporary_prefix(path), suffix=suffix, dir=folder)
     os.close(fd)
     try:
-        with h5py.File(tmp, "w") as f:
-            yield f
+        yield tmp
         honour_umask(tmp)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+@contextlib.contextmanager
+def atomic_h5(path):
+    """Open a temporary HDF5 file beside ``path``; rename it over ``path`` only on success
+    (:func:`atomic_path`)."""
+    import h5py
+
+    with atomic_path(path, ".h5") as tmp:
+        with h5py.File(tmp, "w") as f:
+            yield f
+
+
+def write_json(path, data):
+    """Write ``data`` as JSON to ``path`` atomically (:func:`atomic_path`; numpy values
+    through :func:`json_default`)."""
+    with atomic_path(path, ".json") as tmp:
+        with open(tmp, "w") as fh:
+            json.dump(data, fh, default=json_default)
 
 
 def padded_rows(rows):

@@ -33,7 +33,7 @@ import time
 
 import numpy as np
 
-from ._files import atomic_h5, json_default
+from .files import atomic_h5, json_default
 from .errors import IntegrationError
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from cellnet.numerics._ldl import fill_reducing_order
+from cellnet.numerics.loop import fill_reducing_order
 
 from . import _kernels as VK
 from .topology import _align

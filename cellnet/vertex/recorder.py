@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cellnet.numerics import _kernels as RK
+from cellnet.numerics import loop as RK
 from cellnet.tissue import IntegrationError
 
 from . import _kernels as VK

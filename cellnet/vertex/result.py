@@ -7,12 +7,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cellnet.numerics.results import RunResult
 from cellnet.tissue import IntegrationError
 
 
 # -- results -------------------------------------------------------------------------------
 @dataclass
-class VertexResult:
+class VertexResult(RunResult):
     """Trajectory of a :meth:`VertexTissue.simulate` run (time-first arrays).
 
     Attributes
@@ -63,9 +64,6 @@ class VertexResult:
     wall_length: np.ndarray
     wall_strain: np.ndarray
     tension: np.ndarray
-    stats: dict = field(default_factory=dict)
-    success: bool = True
-    message: str = ""
     cell_vertices: list = field(default_factory=list)
     n_cells: np.ndarray = None
     wall_vertices: object = None

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from cellnet.numerics import _kernels as RK
+from cellnet.numerics import loop as RK
 from cellnet.tissue import IntegrationError
 
 from .assembly import _SingularJacobian

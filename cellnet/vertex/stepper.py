@@ -8,7 +8,7 @@ import time
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from cellnet.numerics import _kernels as RK
+from cellnet.numerics import loop as RK
 
 from . import _kernels as VK
 from .assembly import _NoElimination, _SingularJacobian
