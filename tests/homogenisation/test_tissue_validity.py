@@ -228,3 +228,39 @@ def test_cellnet_compare_field_tissue_runs_a_network_scene_with_its_own_paramete
                  str(out)]) == 2
     assert "--set: the study on a network scene's tissue takes tolerance" in \
         capsys.readouterr().err
+
+
+def test_3d_voxel_mesh_is_conforming_and_the_cubic_lattice_runs():
+    from continuum.meshes import element_volumes
+    from cellnet.tissues.label_image import merge_fragments, voronoi_label_image
+
+    rng = np.random.default_rng(0)
+    labels = merge_fragments(voronoi_label_image(rng.uniform(0, 1, (10, 3)), np.ones(3),
+                                                 (12, 10, 8), first_label=1), background=None)
+    net3 = cellnet.from_label_image(labels, spacing=(0.1, 0.1, 0.125), background=None)
+    geo = tissue_mesh(net3, labels=labels, spacing=(0.1, 0.1, 0.125), background=None,
+                      block=1)
+    m = geo["mesh"]
+    assert np.allclose(np.bincount(geo["element_cell"], weights=np.abs(element_volumes(m))),
+                       net3.volume, rtol=1e-12)
+    # 6 tetrahedra per voxel in one pattern: the only boundary faces are the box's, two
+    # triangles per exposed voxel face (a non-conforming cut would expose inner faces)
+    assert m.boundary_facets().size == 2 * 2 * (12 * 10 + 10 * 8 + 12 * 8)
+    # a cubic lattice (3D cell complex) with outer-wall exchange: K exact, the study runs
+    pytest.importorskip("matplotlib")
+    l = 0.5
+    net = cellnet.cubic_lattice(4, 4, 4, spacing=l)
+
+    def E(x):
+        return 1.0 - 0.3 * np.exp(-np.sum((np.asarray(x) - 1.0) ** 2, axis=1) / 0.5)
+
+    tissue = cellnet.Tissue(net, E=E, tau=1.0, eps_star=0.1, kappa=1 / l, k=1.0,
+                            psi_star=0.15, kappa_outer=0.3, psi_outer=0.1)
+    res = tissue_validity_study(tissue, cells_per_Lh="own", nodes=100, rtol=1e-6)
+    assert np.allclose(res.K["used"], np.eye(3), atol=1e-12)
+    assert res.K["interior"]["depth"] == 1  # 4 cells across: the core is the inner 2^3
+    r = res.rows[0]
+    assert np.isfinite(r["err_p_rms"]) and r["mesh_p"] < r["err_p_rms"]
+    assert not res.one_d["applies"]
+    fig = res.draw()
+    assert fig.axes[0].name == "3d"
