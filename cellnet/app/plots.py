@@ -193,6 +193,15 @@ def field_figure(path, field, times, *, ncols=3):
         raise FieldPlotError(f"--field: {field!r} is not a stored cell field of {path} "
                              f"(available: {', '.join(fields) or 'none'})")
     k = nearest_times(data["t"], times)
+    if getattr(cells, "dim", 2) == 3:  # a 3D tissue: three orthogonal sections per time
+        from cellnet.io.sections import draw_sections_series
+
+        pyplot()
+        unit = data.units.get(field, "")
+        return draw_sections_series(cells, fields[field][k], data["t"][k], label=field,
+                                    units=None if unit == "1" else unit,
+                                    time_unit=data.time_unit,
+                                    length_unit=data.length_unit)
     if isinstance(cells, list):  # one set of cells per stored output: the chosen ones
         cells = [cells[i] for i in k]
     with h5py.File(path, "r") as f:

@@ -19,7 +19,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-__all__ = ["write_vtk", "write_vertex_vtk", "tissue_mesh"]
+__all__ = ["write_vtk", "write_vertex_vtk", "write_label_volume", "tissue_mesh"]
 
 #: per-cell fields of a :class:`cellnet.VertexResult` written by :func:`write_vertex_vtk`
 VERTEX_CELL_FIELDS = ("volume", "pressure", "water_potential", "osmotic_pressure")
@@ -49,6 +49,10 @@ def tissue_mesh(network):
 def _tissue_mesh(network):
     """:func:`tissue_mesh`, and for each written point the complex's vertex it copies and
     the period shift added to it (``points = vertices[source] + shift``)."""
+    from cellnet.io.sections import CellMesh
+
+    if isinstance(network, CellMesh):  # the cells a run file keeps
+        return _stored_mesh(network)
     g = network if hasattr(network, "cell_vertices") else getattr(network, "geometry", None)
     if g is None:
         raise ValueError("network: has no cell geometry (built from a graph); only networks "
@@ -96,6 +100,106 @@ def _tissue_mesh(network):
     return pts, blocks, np.array(order, dtype=np.int64), source, shift
 
 
+def _stored_mesh(mesh):
+    """:func:`_tissue_mesh` of a :class:`cellnet.io.sections.CellMesh` (points written as
+    they are: no period shifts)."""
+    groups = {}
+    for c, faces in enumerate(mesh.cells):
+        if mesh.dim == 2:
+            groups.setdefault(("polygon", faces[0].size), []).append((c, faces[0]))
+        else:
+            nverts = np.unique(np.concatenate(faces)).size
+            groups.setdefault((f"polyhedron{nverts}", nverts), []).append((c, faces))
+    blocks, order = [], []
+    for key in sorted(groups, key=lambda k: (k[0][:7], k[1])):
+        members = groups[key]
+        if key[0] == "polygon":
+            blocks.append(("polygon", np.array([ids for _, ids in members])))
+        else:
+            blocks.append((key[0], [faces for _, faces in members]))
+        order += [c for c, _ in members]
+    n = mesh.points.shape[0]
+    return (_points3(mesh.points), blocks, np.array(order, dtype=np.int64),
+            np.arange(n), np.zeros((n, mesh.dim)))
+
+
+def write_label_volume(path, volume, fields=None, *, times=None):
+    """Write a label image and per-cell fields mapped to its voxels as VTK image data
+    (``.vti``, which ParaView opens), with ``times`` one frame per time and a ``.pvd``.
+
+    Parameters
+    ----------
+    path : str or path
+        The ``.vti`` file, or with ``times`` the ``.pvd`` collection (frames
+        ``<stem>_<k>.vti`` beside it).
+    volume : cellnet.io.sections.LabelVolume
+        2D or 3D; voxel ``[z, y, x]`` is the VTK cell ``(x, y, z)`` of size ``spacing``.
+    fields : dict of str -> array_like
+        Per-cell values ``(n_cells,)``, or ``(n_times, n_cells)`` with ``times``; NaN on
+        voxels outside the cells. Every frame also holds ``cell_label``, each voxel's label
+        (the segmentation's: background as it is in the image).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (the ``.pvd`` last).
+    """
+    import base64
+
+    path = pathlib.Path(path)
+    fields = {} if fields is None else dict(fields)
+    shape = (volume.n_cells,) if times is None else (np.size(times), volume.n_cells)
+    arrays = {}
+    for name, v in fields.items():
+        a = np.asarray(v, dtype=np.float64)
+        if a.shape != shape:
+            raise ValueError(f"fields: {name!r} must have shape {shape}, got {a.shape}")
+        arrays[name] = a
+    idx = volume.cell_index()
+    lab = volume.labels
+    h = volume.spacing[::-1]  # (dx, dy[, dz])
+    dims = lab.shape[::-1] + (1,) * (3 - lab.ndim)  # cells along x, y, z
+    spacing = tuple(h) + (1.0,) * (3 - lab.ndim)
+
+    def data_array(name, a, vtype):
+        raw = np.ascontiguousarray(a).ravel().tobytes()  # C order of (z, y, x): x fastest
+        head = np.array([len(raw)], dtype=np.uint32).tobytes()
+        text = base64.b64encode(head + raw).decode()
+        return (f'        <DataArray type="{vtype}" Name={quoteattr(name)} '
+                f'format="binary">{text}</DataArray>')
+
+    def write(file, values):
+        parts = [data_array("cell_label", lab.astype(np.int32), "Int32")]
+        for name, v in values.items():
+            parts.append(data_array(name, np.where(idx >= 0, v[np.maximum(idx, 0)], np.nan)
+                                    .astype(np.float64), "Float64"))
+        extent = " ".join(f"0 {d}" for d in dims)
+        text = ('<?xml version="1.0"?>\n<VTKFile type="ImageData" version="1.0" '
+                'byte_order="LittleEndian" header_type="UInt32">\n'
+                f'  <ImageData WholeExtent="{extent}" Origin="0 0 0" '
+                f'Spacing="{" ".join(repr(float(s)) for s in spacing)}">\n'
+                f'    <Piece Extent="{extent}">\n      <CellData Scalars="cell_label">\n'
+                + "\n".join(parts) + '\n      </CellData>\n    </Piece>\n'
+                '  </ImageData>\n</VTKFile>\n')
+        tmp = file.with_name(file.name + ".tmp")
+        tmp.write_text(text)
+        os.replace(tmp, file)
+
+    if times is None:
+        write(path, arrays)
+        return [path]
+    t = np.asarray(times, dtype=np.float64).ravel()
+    written, entries = [], []
+    for k, tk in enumerate(t):
+        frame = path.with_name(f"{path.stem}_{k:04d}.vti")
+        write(frame, {name: a[k] for name, a in arrays.items()})
+        written.append(frame)
+        entries.append(f'    <DataSet timestep="{float(tk)!r}" part="0" '
+                       f'file={quoteattr(os.path.basename(frame))}/>')
+    _write_pvd(path, entries)
+    return written + [path]
+
+
 def _points3(x):
     """Points as VTK wants them, 3 coordinates (2D tissues at ``z = 0``)."""
     return x if x.shape[1] == 3 else np.column_stack([x, np.zeros(len(x))])
@@ -122,7 +226,9 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
         Without ``times``: the ``.vtu`` file. With ``times``: the ``.pvd`` collection; the
         frames go beside it as ``<stem>_<k>.vtu``.
     network : cellnet.CellNetwork or cellnet.CellComplex, or a list of them, or meshio.Mesh
-        A 2D or 3D network with a cell complex, or the complex itself. With ``times`` also a
+        A 2D or 3D network with a cell complex, or the complex itself, or the cells a run
+        file keeps (:class:`cellnet.io.sections.CellMesh`), or a label image
+        (:class:`cellnet.io.sections.LabelVolume`: written by :func:`write_label_volume`). With ``times`` also a
         list of one per time, for a tissue whose cells change (a vertex tissue whose cells
         divide): each frame is written with its own cells. Or a mesh (the triangles or
         tetrahedra of a continuum field), whose fields are then per mesh point:
@@ -146,8 +252,15 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
     """
     import meshio
 
+    from cellnet.io.sections import LabelVolume
+
     path = pathlib.Path(path)
     fields = {} if fields is None else dict(fields)
+    if isinstance(network, LabelVolume):
+        if points is not None:
+            raise ValueError("points: a label image's voxels do not move")
+        return write_label_volume(path.with_suffix(".vti") if times is None else path,
+                                  network, fields, times=times)
     if isinstance(network, meshio.Mesh):
         if points is not None:
             raise ValueError("points: a mesh's frames share its points")

@@ -11,6 +11,9 @@ Layout::
     /n_cells           (n_t,)            number of cells at each time
     /network/{volume, position, edges, wall_area, distance, outer_area}
     /network/{cell_polygon_points, cell_polygon_start}   2D tissues with a cell complex
+    /network/cell_label  (n_cells,)      each cell's segmentation label (else its index)
+    /network/mesh/{points, face_points, face_start, cell_face_start}   3D cells (polyhedra)
+    /network/{label_image, image_spacing}   a label-image tissue's image and pixel size
     /network/parameters/{E, tau, eps_star, k, psi_star, pi, kappa_outer, psi_outer}
                        (n_cells,) and /network/parameters/kappa (n_walls,): the per-cell
                        (per-wall) values of the tissue
@@ -162,6 +165,7 @@ def save_result(path, result, *, network=None, scene=None, units=None, fields=No
             if network.dim == 2 and (network.geometry is not None
                                      or network.outlines is not None):
                 _store_polygons(g, network, axis, units["length"])
+            _store_cells(g, network, gcell, length)
         if parameters:  # per cell, kappa per wall: the dimensions of /network
             attach_dims(f["network/parameters"], {
                 name: ("wall",) if name == "kappa" else ("cell",) for name in parameters})
@@ -185,6 +189,48 @@ def _store_polygons(g, network, axis, length):
     d = g.create_dataset("cell_polygon_start", data=start)
     d.attrs.update(units="1", description="first vertex of each cell's polygon (and the total)")
     d.dims[0].attach_scale(bound)
+
+
+def _store_cells(g, network, cell, length):
+    """What a run needs to be drawn and exported without its source: each cell's
+    segmentation label (``cell_label``: a label image's labels, else the cell index), a 3D
+    tissue's cells as polyhedra (``mesh/``: :class:`cellnet.io.sections.CellMesh`) and a
+    label image itself (``label_image``, ``image_spacing`` in the image's axis order)."""
+    from cellnet.io.sections import CellMesh
+
+    labels = getattr(network, "cell_label", None)
+    labels = np.arange(network.n_cells) if labels is None else np.asarray(labels)
+    d = g.create_dataset("cell_label", data=labels.astype(np.int64))
+    d.attrs.update(units="1", description="segmentation label of each cell (a label "
+                                          "image's; else the cell index)")
+    d.dims[0].attach_scale(cell)
+    if network.dim == 3 and network.geometry is not None:
+        mesh = CellMesh.of(network)
+        m = g.require_group("mesh")
+        meta = {"points": (length, "points of the cells' faces (point, axis)"),
+                "face_points": ("1", "point indices of every face, face after face"),
+                "face_start": ("1", "first entry of each face in face_points (and the "
+                                    "total)"),
+                "cell_face_start": ("1", "first face of each cell (and the total): cell c "
+                                         "is faces cell_face_start[c]:cell_face_start[c+1]")}
+        for name, values in mesh.arrays().items():
+            d = m.create_dataset(name, data=values)
+            d.attrs.update(units=meta[name][0], description=meta[name][1])
+        attach_dims(m, {"points": ("mesh_point", "mesh_axis"), "face_points": ("entry",),
+                        "face_start": ("face_bound",), "cell_face_start": ("cell_bound",)})
+    image = getattr(network, "label_image", None)
+    if image is not None:
+        d = g.create_dataset("label_image", data=np.asarray(image), compression="gzip",
+                             compression_opts=4, chunks=True)
+        d.attrs.update(units="1", description="the tissue's label image, indexed (y, x) or "
+                                              "(z, y, x)")
+        attach_dims(g, {"label_image": tuple(f"image_{a}" for a in "zyx"[3 - d.ndim:])})
+        spacing = getattr(network, "image_spacing", None)
+        if spacing is not None:
+            d = g.create_dataset("image_spacing", data=np.asarray(spacing, dtype=float))
+            d.attrs.update(units=length, description="pixel size along each image axis, "
+                                                     "(dy, dx) or (dz, dy, dx)")
+            attach_dims(g, {"image_spacing": ("image_axis",)})
 
 
 def _scale(group, name, values, units, description, resizable=False):

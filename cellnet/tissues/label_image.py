@@ -388,6 +388,7 @@ def from_label_image(labels, *, spacing=1.0, background=0, periodic=False,
                       outlines=outlines, geometry=geometry)
     net.y_down = True  # y is the image's row coordinate: drawn downwards, as imshow shows it
     net.cell_label = cells  # each cell's segmentation label
+    net.image_spacing = h[::-1].copy()  # the pixel size in the image's axis order
     net.label_image = image  # the image itself, for regions of a second image and exports
     return net
 

@@ -92,8 +92,9 @@ def test_default_plot_labels_the_colour_bar_and_axes_with_the_stored_units(store
     model, data = read_run(stored)
     assert data.units["pressure"] == "MPa"
     fig = _plot_cells(data, data["t"], "pressure", data["network/position"])
-    tissue_ax, bar_ax = fig.axes
-    assert bar_ax.get_ylabel() == "pressure [MPa]"
+    (tissue_ax,) = fig.axes
+    (bar_ax,) = tissue_ax.child_axes  # the colour bar beside the tissue, at its height
+    assert bar_ax.get_ylabel().startswith("pressure [MPa]")  # uniform here: says so
     assert len(tissue_ax.collections[0].get_paths()) == 12  # drawn as its 12 cells
     assert tissue_ax.get_xlabel().startswith("x")
     pyplot().close(fig)

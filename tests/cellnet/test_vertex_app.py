@@ -52,11 +52,11 @@ def test_vertex_figure_labels_its_axes_and_colour_bar(tmp_path, monkeypatch):
 
     panels = [ax for ax in fig.axes
               if ax.collections and isinstance(ax.collections[0], PolyCollection)]
-    bars = [ax for ax in fig.axes if ax not in panels]
+    bars = [bar for ax in panels for bar in ax.child_axes]  # beside each panel
     assert len(panels) == 2 and len(bars) == 2
-    for ax in panels:
-        assert ax.get_xlabel() == "x [1]" and ax.get_ylabel() == "y [1]"
-    assert all(bar.get_ylabel() == "pressure [1]" for bar in bars)
+    for ax in panels:  # a nondimensional run: no "[1]"
+        assert ax.get_xlabel() == "x" and ax.get_ylabel() == "y"
+    assert all(bar.get_ylabel() == "pressure" for bar in bars)
     plots.pyplot().close(fig)
 
 

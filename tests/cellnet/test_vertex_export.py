@@ -81,14 +81,23 @@ def test_cellnet_export_of_a_vertex_run(tmp_path, capsys):
             np.testing.assert_allclose(poly, X[k][row[row >= 0]], rtol=0, atol=1e-12)
         np.testing.assert_allclose(data["pressure"], p[k][order], rtol=1e-14)
 
-    # stored cells the stored scene does not rebuild, a file that is not a run and a run
-    # without stored vertices are refused by name, before anything is written
+    # the export reads the cells the file keeps, never the tissue's source: a stored scene
+    # that no longer builds the tissue exports the same cells, with their labels
+    import json
     with h5py.File(path, "r+") as f:
-        f["cell_vertices"][0] = np.roll(f["cell_vertices"][0], 1)
+        sc = json.loads(f.attrs["scene"])
+        sc["network"]["nx"] = 7
+        f.attrs["scene"] = json.dumps(sc)
     capsys.readouterr()
-    assert main(["export", str(path), "--vtk", "-q", "-o", str(tmp_path / "r.pvd")]) == 2
-    assert "does not rebuild the stored cells" in capsys.readouterr().err
-    assert not list(tmp_path.glob("r*"))
+    assert main(["export", str(path), "--vtk", "-q", "-o", str(tmp_path / "r.pvd")]) == 0
+    again, first = meshio.read(tmp_path / "r_0000.vtu"), meshio.read(tmp_path / "v_0000.vtu")
+    np.testing.assert_array_equal(again.points, first.points)
+    np.testing.assert_array_equal(np.concatenate(again.cell_data["cell_label"]),
+                                  np.concatenate(first.cell_data["cell_label"]))
+    for f in tmp_path.glob("r*"):
+        f.unlink()
+    # a file that is not a run and a run without stored vertices are refused by name,
+    # before anything is written
     bad = tmp_path / "bad.h5"
     bad.write_text("not hdf5")
     capsys.readouterr()
@@ -237,7 +246,7 @@ def test_cellnet_export_writes_the_walls_with_the_stored_wall_fields(tmp_path, c
     capsys.readouterr()
     assert main(["export", str(path)]) == 0
     out = capsys.readouterr().out
-    assert f"wrote {tmp_path / 'v.pvd'} (3 frames, fields pressure)" in out
+    assert f"wrote {tmp_path / 'v.pvd'} (3 frames, fields pressure, cell_label)" in out
     assert f"wrote {tmp_path / 'v_walls.pvd'} (3 frames, fields rest_length, wall_length)" \
         in out
     assert (tmp_path / "v_walls.pvd").read_text().count("<DataSet") == 3
@@ -312,13 +321,13 @@ def test_vertex_run_drawn_as_its_deforming_cells(tmp_path, capsys):
               isinstance(ax.collections[0], PolyCollection)]
     assert len(panels) == 2
     (bar,) = [ax for ax in fig.axes if ax not in panels]
-    assert bar.get_ylabel() == "pressure [1]"  # the unit the run file stores
+    assert bar.get_ylabel() == "pressure"  # the run file stores "1": nondimensional
     for ax, k in zip(panels, (0, 2)):
         coll = ax.collections[0]
         assert [path.vertices[:len(c)].tolist() for path, c in
                 zip(coll.get_paths(), cycles)] == [X[k][c].tolist() for c in cycles]
         np.testing.assert_array_equal(coll.get_array(), p[k])
-        assert ax.get_xlabel() == "x [1]" and ax.get_ylabel() == "y [1]"
+        assert ax.get_xlabel() == "x" and ax.get_ylabel() == "y"
         assert f"t = {t[k]:.3g}" in ax.get_title()
     assert np.ptp(X[2] - X[0]) > 1e-3  # the two panels' cells differ
     pyplot().close(fig)

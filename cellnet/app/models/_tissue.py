@@ -195,9 +195,34 @@ def plot(data, png) -> bool:
     pos = data.get("network/position")
     if (pos.shape[1] if pos is not None else 1) == 1:
         fig = _plot_line(data, t, name)
+    elif pos.shape[1] == 3 and _sections(data) is not None:
+        fig = _plot_sections(data, t, name, _sections(data))
     else:
         fig = _plot_cells(data, t, name, pos)
     return save_figure(fig, png)
+
+
+def _sections(data):
+    """The 3D cells the run file keeps (polyhedra or a label image), or None."""
+    from cellnet.io.sections import stored_cells
+
+    cells = stored_cells(data)
+    return cells if cells is not None and cells.dim == 3 else None
+
+
+def _plot_sections(data, t, name, cells):
+    """``name`` at the last time on three orthogonal sections through the 3D tissue."""
+    from cellnet.app.plots import pyplot
+    from cellnet.io.drawing import time_title
+    from cellnet.io.sections import draw_sections
+
+    pyplot()
+    unit = getattr(data, "units", {}).get(name, "")
+    last = np.asarray(data[name][-1])[:cells.n_cells]
+    fig = draw_sections(cells, last, label=name, units=None if unit == "1" else unit,
+                        length_unit=getattr(data, "length_unit", ""))
+    fig.suptitle(f"{name}, {time_title(t[-1], getattr(data, 'time_unit', ''))}")
+    return fig
 
 
 def _plot_cells(data, t, name, pos):

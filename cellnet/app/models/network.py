@@ -203,6 +203,15 @@ def vtk_frames(scene, data):
 
     if "network" not in scene or "t" not in data:
         raise ValueError("it stores no tissue run (no scene network or no output times)")
+    stored = stored_tissue(data)
+    if stored is not None:  # the cells the file keeps: no source is read again
+        t = data["t"]
+        fields = {name: data[name] for name in FIELDS
+                  if name in data and data[name].shape == (t.size, stored.n_cells)}
+        if "network/cell_label" in data and not hasattr(stored, "labels"):
+            fields["cell_label"] = np.broadcast_to(
+                np.asarray(data["network/cell_label"], dtype=float), (t.size, stored.n_cells))
+        return stored, t, fields, None
     net = build_network(scene, polygons=scene["network"].get("kind") == "label_image")
     if net.geometry is None:
         raise ValueError(f"its tissue (kind {scene['network'].get('kind')!r}) has no cell "
@@ -211,6 +220,22 @@ def vtk_frames(scene, data):
     fields = {name: data[name] for name in FIELDS
               if name in data and data[name].shape == (t.size, net.n_cells)}
     return net, t, fields, None
+
+
+def stored_tissue(data):
+    """The cells a run file keeps (:mod:`cellnet.io.sections`): a 2D tissue's polygons or a
+    3D one's polyhedra (:class:`~cellnet.io.sections.CellMesh`), a 3D label image
+    (:class:`~cellnet.io.sections.LabelVolume`); None for files without them (chains,
+    graph-only networks, files of older versions)."""
+    from cellnet.io.sections import CellMesh, LabelVolume, stored_cells
+
+    if "network/cell_polygon_points" in data:
+        p, s = data["network/cell_polygon_points"], data["network/cell_polygon_start"]
+        return CellMesh(p, [[np.arange(s[c], s[c + 1])] for c in range(s.size - 1)])
+    cells = stored_cells(data)
+    if isinstance(cells, LabelVolume) and cells.dim == 2:
+        return None
+    return cells
 
 
 def cell_fields(data):
@@ -224,6 +249,11 @@ def cell_fields(data):
 
     if "t" not in data:
         raise FieldPlotError("the run stores no output times")
+    stored = stored_tissue(data)
+    if stored is not None and stored.dim == 3:  # drawn as sections
+        shape = (data["t"].size, stored.n_cells)
+        return stored, {name: data[name] for name in FIELDS
+                        if name in data and data[name].shape == shape}
     if "network/cell_polygon_points" in data:
         cells = StoredCells(data["network/cell_polygon_points"],
                             data["network/cell_polygon_start"])

@@ -95,6 +95,7 @@ def build(scene):
     except ValueError as exc:
         raise model_error(exc) from exc
     model.length_unit = getattr(net, "length_unit", None)  # a label image's (run_units)
+    model.cell_label = getattr(net, "cell_label", None)  # the segmentation's labels
     return model
 
 
@@ -200,6 +201,11 @@ def datasets(scene, outcome, stored):
         out[f"topology/{k}/wall_vertices"] = (
             np.asarray(walls, dtype=np.int64), "1", "the two vertices of each wall", False,
             ("epoch_wall", "end"))
+    labels = getattr(outcome.tissue, "cell_label", None)
+    n0 = int(np.asarray(res.n_cells)[0])
+    out["cell_label"] = (np.arange(n0) if labels is None else np.asarray(labels), "1",
+                         "segmentation label of each initial cell (a label image's; else "
+                         "the cell index)", False, ("initial_cell",))
     cycles = res.cell_vertices[-1] if res.divided else res.cell_vertices
     out["cell_vertices"] = (_table(cycles), "1", "counter-clockwise vertex cycle of each "
                             "cell at the last output (-1 padded)", False, ("cell", "corner"))
@@ -337,7 +343,11 @@ def vtk_frames(scene, data):
     fields = {name: data[name] for name in VERTEX_CELL_FIELDS if name in data}
     topo = stored_topologies(data)
     n = np.asarray(data.get("n_cells", [len(data["cell_vertices"])]))
-    if len({id(c) for c, _ in topo}) > 1 or np.any(n != n[0]):
+    if "cell_label" in data and np.all(n == len(data["cell_label"])):
+        fields["cell_label"] = np.broadcast_to(np.asarray(data["cell_label"], dtype=float),
+                                               (len(n), len(data["cell_label"])))
+    if len({id(c) for c, _ in topo}) > 1 or np.any(n != n[0]) or "topology_index" in data:
+        # the cells the file keeps, each output with its topology: no source read again
         X = data["vertices"]
         shared = {}
         frames = []
