@@ -108,7 +108,8 @@ class Adapter:
     ``NO_SWEEP``                why the model cannot be swept                       ``None``
     ``CHECKPOINTS``             the run takes ``--checkpoint-every``                ``False``
     ``UNITS``                   computed in the scene's ``[units]``                 ``False``
-    ``save(...)``               write the run itself (instead of ``datasets``)      datasets
+    ``save(...)``               write the run itself (``own_save``; else the        datasets
+                                ``datasets`` through ``runs.save_outcome``)
     ``summary_lines(sc, out)``  the printed summary                                 generic
     ``plot_run(png, sc, out)``  a figure drawn from the live result                 the file's
     ``final_profiles(res)``     sweeps: the last profiles                           none
@@ -137,6 +138,10 @@ class Adapter:
         self.simulated_time = m.simulated_time
         self.plot = m.plot
         self.final_profiles = getattr(m, "final_profiles", None)
+        #: the module's own writer of a run (``save``), or None: its ``datasets`` are
+        #: written by :func:`cellnet.app.runs.save_outcome`
+        self.own_save = getattr(m, "save", None)
+        self.datasets = getattr(m, "datasets", None)
         self.vtk_frames = getattr(m, "vtk_frames", None)
         self.vtk_extra = getattr(m, "vtk_extra", None)
         self.cell_fields = getattr(m, "cell_fields", None)
@@ -162,24 +167,6 @@ class Adapter:
         if check is not None:
             check(name, scene)
 
-    def save(self, path, scene, outcome):
-        """Write an outcome to one HDF5 file: the module's ``save``, or its ``datasets``
-        through :func:`cellnet.io.storage.save_datasets` (with the run's units)."""
-        from cellnet.io import storage
-
-        stored = dict(scene, summary=outcome.summary)
-        own = getattr(self.module, "save", None)
-        if own is not None:
-            return own(path, scene, stored, outcome)
-        datasets, groups = self.module.datasets(scene, outcome, stored)
-        units = None
-        if self.units:  # computed in the scene's [units]
-            from .models._tissue import run_units
-
-            units = run_units(scene, outcome.tissue)
-        return storage.save_datasets(path, datasets, scene=stored, model=outcome.model,
-                                     success=outcome.ok, message=outcome.message,
-                                     groups=groups, units=units)
 
     def summary_lines(self, scene, outcome):
         """The printed lines of a run's summary (the generic ``key value`` lines unless the

@@ -61,7 +61,21 @@ def compute(scene: dict, *, prepared=None, checkpoint=None, checkpoint_steps=100
 def save_outcome(path, scene: dict, outcome: Outcome):
     """Write an :class:`Outcome` to one HDF5 file (atomically), storing only the requested
     fields at the requested times."""
-    return adapter(outcome.model).save(path, scene, outcome)
+    from cellnet.io import storage
+
+    ad = adapter(outcome.model)
+    stored = dict(scene, summary=outcome.summary)
+    if ad.own_save is not None:
+        return ad.own_save(path, scene, stored, outcome)
+    datasets, groups = ad.datasets(scene, outcome, stored)
+    units = None
+    if ad.units:  # computed in the scene's [units]
+        from .models._tissue import run_units
+
+        units = run_units(scene, outcome.tissue)
+    return storage.save_datasets(path, datasets, scene=stored, model=outcome.model,
+                                 success=outcome.ok, message=outcome.message, groups=groups,
+                                 units=units)
 
 
 def summary_lines(scene: dict, outcome: Outcome) -> list:

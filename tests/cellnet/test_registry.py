@@ -17,10 +17,9 @@ def test_each_adapter_has_the_parts_the_layer_calls(model):
         for key, (check, _default) in keys.items():
             assert callable(check), f"{model}: {table}.{key}"
     for name in ("compute", "plot", "simulated_time", "build", "cross_check", "check_sweep",
-                 "save", "summary_lines", "plot_run"):
+                 "summary_lines", "plot_run"):
         assert callable(getattr(ad, name)), f"{model}: {name}"
-    assert callable(getattr(ad.module, "save", None)) or \
-        callable(getattr(ad.module, "datasets", None))
+    assert callable(ad.own_save) or callable(ad.datasets)
     if not ad.no_sweep:
         assert callable(ad.final_profiles), f"{model}: final_profiles (sweeps)"
     for hook in ("vtk_frames", "vtk_extra", "cell_fields", "build_network"):
