@@ -764,6 +764,82 @@ def rule_case(model, kind, size, rtol=1e-6, repeats=3):
     return row
 
 
+#: The PARDISO peer table (``--only pardiso``): (kind, size) of every network and field
+#: stage-matrix family (the vertex model's is in ``bench_vertex.py --only structure``).
+PARDISO_CASES = [("voronoi_periodic", 10_000), ("voronoi_periodic", 100_000),
+                 ("square_periodic", 100_000), ("cubic", 10_648), ("voronoi3d", 10_000),
+                 ("field2d", 317), ("field3d", 25)]
+
+
+def pardiso_case(kind, size, repeats=3):
+    """The project's numeric factorisation (:class:`cellnet.numerics._ldl.StageMatrix`, the
+    kernel its rule picks) beside MKL PARDISO's (pypardiso, the ``bench`` extra; mtype -2,
+    symmetric indefinite LDL^T: through pypardiso mtype 2 returned wrong solutions, residual
+    0.44 on a tridiagonal matrix, and crashed at exit; analysis once, single thread) of the
+    same stage matrix
+    ``diag(s) - L`` (stiff step), repeats interleaved in this process, the best of each; one
+    solve each, the factors' nonzeros and the agreement of the two solutions."""
+    import scipy.sparse as sp
+
+    from bench_vertex import Pardiso
+    from cellnet.numerics import _kernels as K
+    from cellnet.numerics import _ldl
+
+    if kind.startswith("field"):
+        import bench_field as F
+
+        field = F.build_3d(size) if kind == "field3d" else F.build(size * size)
+        fr = field.free
+        V0, G0 = field.initial_state(F.PROBLEM["strain0"])
+        V, G = V0[fr].copy(), G0[fr].copy()
+        P = field._parameter_array()
+        edges, cond, n = field.edges, field.conductance, fr.size
+        jac, coef = np.empty((K.N_NJ, n)), np.empty((K.N_NCF, n))
+        K.jacobian_diagonals(V, G, P, False, False, jac)
+        K.stage_coefficients(jac, 1.0 / (STEP_H * K.RODAS_GAMMA), coef)
+        s = coef[K.NCF_S].copy()
+    else:
+        net = build_network(kind, size)
+        cond, s = stage_matrix_parts(net)
+        edges, n = net.edges, net.n_cells
+    t = time.perf_counter()
+    M = _ldl.StageMatrix(edges, cond, n)
+    analysis = time.perf_counter() - t
+    e = np.asarray(edges)
+    off = sp.coo_matrix((np.r_[cond, cond], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])),
+                        shape=(n, n)).tocsr()
+    A = (sp.diags(s + np.asarray(off.sum(axis=1)).ravel()) - off).tocsr()
+    t = time.perf_counter()
+    pardiso = Pardiso(A, -2)
+    pardiso_analysis = time.perf_counter() - t
+    b = np.random.default_rng(0).uniform(size=n)
+    times = dict(project=[], pardiso=[], project_solve=[], pardiso_solve=[])
+    for _ in range(repeats):
+        t = time.perf_counter()
+        M.factor(s)
+        times["project"].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        pardiso.factor()
+        times["pardiso"].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        x = M.solve(b)
+        times["project_solve"].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        xp = pardiso.solve(b)
+        times["pardiso_solve"].append(time.perf_counter() - t)
+    row = dict(kind=kind, n=n, kernel=M.kernel, fill_project=M.fill,
+               fill_pardiso=int(pardiso.solver.iparm[17]) / n, analysis_s=analysis,
+               pardiso_analysis_s=pardiso_analysis,
+               agree=float(np.max(np.abs(x - xp)) / np.max(np.abs(xp))),
+               residual=float(np.max(np.abs(A @ x - b)) / np.max(np.abs(b))))
+    for key, ts in times.items():
+        row[f"{key}_ms"] = 1e3 * min(ts)
+    row["factor_over_pardiso"] = row["project_ms"] / row["pardiso_ms"]
+    row["solve_over_pardiso"] = row["project_solve_ms"] / row["pardiso_solve_ms"]
+    pardiso.free()
+    return row
+
+
 def _subprocess(call, timeout):
     code = ("import json, sys; sys.path.insert(0, %r); import bench_network as B; "
             "print('ROW' + json.dumps(%s))" % (HERE, call))
@@ -793,7 +869,7 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only", type=lambda v: set(v.split(",")),
                     help="comma-separated studies among solvers, factor, runs, workprecision, "
-                         "targets, rule")
+                         "targets, rule, pardiso")
     ap.add_argument("--timeout", type=float, default=240.0, help="per subprocess, seconds")
     args = ap.parse_args()
     os.makedirs(RESULTS, exist_ok=True)
@@ -861,6 +937,15 @@ def main():
                 r["vs_chain"] = r["us_per_cell_step"] / chains[near]
         name = "network_runs_targets.csv" if study == "targets" else f"network_runs{suffix}.csv"
         write_csv(os.path.join(RESULTS, name), rows)
+    if args.only is not None and "pardiso" in args.only:
+        rows = []
+        for kind, size in (PARDISO_CASES[:1] if args.quick else PARDISO_CASES):
+            r = _subprocess(f"B.pardiso_case({kind!r}, {size})", args.timeout)
+            r.setdefault("kind", kind)
+            rows.append(r)
+            print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()},
+                  flush=True)
+            write_csv(os.path.join(RESULTS, f"network_pardiso{suffix}.csv"), rows)
     if args.only is not None and "rule" in args.only:
         rows = []
         for model, kind, size in (QUICK_RULE_CASES if args.quick else RULE_CASES):

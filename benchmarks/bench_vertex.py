@@ -251,6 +251,169 @@ def stage_split(sides, repeat):
     return rows
 
 
+class Pardiso:
+    """MKL PARDISO (pypardiso, the ``bench`` extra) on one matrix pattern: the analysis
+    (phase 11) once, then the numeric factorisation (phase 22) and solves (phase 33) timed
+    apart, as the integrator would use them. ``mtype`` 11 (real unsymmetric) takes the whole
+    matrix, -2 (real symmetric indefinite) its upper triangle."""
+
+    def __init__(self, A, mtype):
+        from pypardiso import PyPardisoSolver
+
+        self.mtype = mtype
+        self.A = self._form(A)
+        self.solver = PyPardisoSolver(mtype=mtype)
+        self.solver._check_A(self.A)
+        self.solver.set_phase(11)
+        self.solver._call_pardiso(self.A, np.zeros(self.A.shape[0]))
+
+    def _form(self, A):
+        """CSR with every diagonal entry stored (PARDISO needs them, zero or not)."""
+        T = (sp.triu(A) if self.mtype == -2 else sp.csr_matrix(A)).tocoo()
+        n = A.shape[0]
+        A = sp.csr_matrix((np.concatenate([T.data, np.zeros(n)]),
+                           (np.concatenate([T.row, np.arange(n)]),
+                            np.concatenate([T.col, np.arange(n)]))), shape=(n, n))
+        A.sum_duplicates()
+        A.sort_indices()
+        return A
+
+    def factor(self):
+        self.solver.set_phase(22)
+        self.solver._call_pardiso(self.A, np.zeros(self.A.shape[0]))
+
+    def solve(self, b):
+        self.solver.set_phase(33)
+        return self.solver._call_pardiso(self.A, np.ascontiguousarray(b, dtype=float))
+
+    def free(self):
+        self.solver.free_memory(everything=True)
+
+
+def _reduced_blocks(asm, S):
+    """The reduced stage matrix ``R = S_aa - S_ad S_dd^-1 S_da`` (fixed osmolytes: ``S_dd``
+    diagonal) on ``(x, p, mu)`` in the assembly's numbering, its symmetric counterpart (the
+    ``(p, x)`` block replaced by the transpose of the ``(x, p)`` block, the pressures scaled
+    by ``sqrt(d_V)`` so that ``-D_V^-1 Lap`` becomes ``-D_V^-1/2 Lap D_V^-1/2``) and the
+    scaling."""
+    M = asm.matrix(S).tocsr()
+    na, nv, nc = asm.na, asm.nv, asm.nc
+    d = M[na:, na:].diagonal()
+    R = (M[:na, :na] - M[:na, na:] @ sp.diags(1.0 / d) @ M[na:, :na]).tocsr()
+    R.eliminate_zeros()
+    p = slice(asm.oP, asm.oP + nc)
+    scale = np.ones(na)
+    scale[p] = np.sqrt(d[:nc])  # the V rows come first in the differential block
+    Rc = R.tocoo()
+    is_px = (Rc.row >= asm.oP) & (Rc.row < asm.oP + nc) & (Rc.col < 2 * nv)
+    keep = ~is_px
+    xp = (Rc.col >= asm.oP) & (Rc.col < asm.oP + nc) & (Rc.row < 2 * nv)
+    rows = np.concatenate([Rc.row[keep], Rc.col[xp]])
+    cols = np.concatenate([Rc.col[keep], Rc.row[xp]])
+    vals = np.concatenate([Rc.data[keep], Rc.data[xp]])
+    Rsym = sp.csr_matrix((vals, (rows, cols)), shape=R.shape)
+    Dh = sp.diags(scale)
+    Rsym = (Dh @ Rsym @ Dh).tocsr()
+    return R, Rsym, scale
+
+
+def structure(sides, repeat):
+    """The vertex stage system in the structure it has (issue 24 item 1), measured: the
+    reduced stage matrix ``R`` (``(V, L)`` eliminated) factorised as it is now (SuperLU,
+    METIS order once, numeric LU each step) and by PARDISO as the unsymmetric matrix it is
+    (mtype 11), against the symmetric indefinite route: PARDISO's LDL^T (mtype -2) of the
+    symmetric saddle-point part ``R_sym`` (the mechanics ``[[H', -B^T], [-B, -D^-1 Lap]]``,
+    pressures scaled), with the unsymmetric rest (the water flux's dependence on the wall
+    lengths, ``D^-1 dF_V/dx``) left to iterative refinement ``x += R_sym^-1 (b - R x)`` to a
+    relative residual of 1e-13. One numeric factorisation and six solves each, the best of
+    ``repeat`` alternated in one process; the fill, the refinement iterations per solve and
+    the agreement of the solutions with SuperLU's (relative, max norm; the backward error
+    each reaches is ~1e-14, the saddle point's condition number sets the forward error)."""
+    rows = []
+    for nx in sides:
+        cx, params = scene(nx, nx)
+        ode = NewtonODE(VertexTissue(cx, **params))
+        asm, y = ode.asm, ode.y
+        data = asm.jacobian(y)
+        S = 100.0 * asm._mass_data - data  # sigma = 1 / (h gamma) for h ~ 4e-2 tau
+        rng = np.random.default_rng(0)
+        B = rng.standard_normal((6, asm.N))
+        pattern = asm.stages(True)
+        R, Rsym, scale = _reduced_blocks(asm, S)
+        na = asm.na
+        M = asm.matrix(S).tocsr()
+        d_inv = 1.0 / M[na:, na:].diagonal()
+        S_ad = M[:na, na:]
+        Bred = [b[:na] - S_ad @ (d_inv * b[na:]) for b in B]  # what R x = b_red solves
+        R_max = abs(R).max()
+        asym = sp.linalg.norm(R - (sp.diags(1.0 / scale) @ Rsym @ sp.diags(1.0 / scale))
+                              ) / sp.linalg.norm(R)
+        unsym = Pardiso(R, 11)
+        sym = Pardiso(Rsym, -2)
+        refine_its = []
+
+        factor_s = {}
+
+        def superlu():
+            t = time.perf_counter()
+            lu = pattern.stage(S)
+            factor_s.setdefault("superlu", []).append(time.perf_counter() - t)
+            return [lu.solve(b)[:na] for b in B], lu.lu
+
+        def pardiso_unsym():
+            t = time.perf_counter()
+            unsym.factor()
+            factor_s.setdefault("pardiso_unsym", []).append(time.perf_counter() - t)
+            # the same reduced right-hand sides as the present path
+            return [unsym.solve(b) for b in Bred], None
+
+        def pardiso_sym():
+            t = time.perf_counter()
+            sym.factor()
+            factor_s.setdefault("pardiso_sym", []).append(time.perf_counter() - t)
+            out = []
+            for b in Bred:
+                x = scale * sym.solve(b * scale)
+                for it in range(1, 30):  # to a backward error of 1e-14 (SuperLU's order)
+                    r = b - R @ x
+                    if (np.max(np.abs(r)) <= 1e-14 * (R_max * np.max(np.abs(x))
+                                                      + np.max(np.abs(b)))):
+                        break
+                    x += scale * sym.solve(r * scale)
+                refine_its.append(it)
+                out.append(x)
+            return out, None
+
+        times = {name: [] for name in ("superlu", "pardiso_unsym", "pardiso_sym")}
+        out = {}
+        for _ in range(max(repeat, 2)):
+            for name, fn in (("superlu", superlu), ("pardiso_unsym", pardiso_unsym),
+                             ("pardiso_sym", pardiso_sym)):
+                t = time.perf_counter()
+                out[name] = fn()
+                times[name].append(time.perf_counter() - t)
+        xs_ref, lu = out["superlu"]
+        row = dict(cells=nx * nx, reduced=na, nnz_R=R.nnz,
+                   asymmetry=float(asym), fill_superlu=(lu.L.nnz + lu.U.nnz) / na,
+                   pardiso_unsym_fill=int(unsym.solver.iparm[17]) / na,
+                   pardiso_sym_fill=int(sym.solver.iparm[17]) / na,
+                   refinement_per_solve=float(np.mean(refine_its)))
+        for name in times:
+            row[f"{name}_ms"] = 1e3 * min(times[name])
+            row[f"{name}_factor_ms"] = 1e3 * min(factor_s[name])
+            if name != "superlu":
+                xs = out[name][0]
+                row[f"{name}_agree"] = float(max(np.max(np.abs(a - b)) / np.max(np.abs(b))
+                                                 for a, b in zip(xs, xs_ref)))
+        row["pardiso_unsym_over_superlu"] = row["pardiso_unsym_ms"] / row["superlu_ms"]
+        row["pardiso_sym_over_superlu"] = row["pardiso_sym_ms"] / row["superlu_ms"]
+        unsym.free()
+        sym.free()
+        rows.append(row)
+        print(row, flush=True)
+    return rows
+
+
 def write_csv(path, rows):
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -283,15 +446,27 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--large", action="store_true", help="add 1e4 cells to the scale study")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--only", choices=("all", "work_precision", "scale"), default="all",
-                    help="scale: the scale and stage studies only")
+    ap.add_argument("--only", choices=("all", "work_precision", "scale", "structure"),
+                    default="all", help="scale: the scale and stage studies only; "
+                    "structure: the stage system's factorisations against PARDISO")
     args = ap.parse_args(argv)
     os.makedirs(RESULTS, exist_ok=True)
     sizes = [6] if args.quick else [6, 10]
     rtols = [1e-3, 1e-5, 1e-7] if args.quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
     repeat = 1 if args.quick else args.repeat
-    wp = work_precision(sizes, rtols, repeat) if args.only != "scale" else []
+    wp = (work_precision(sizes, rtols, repeat) if args.only in ("all", "work_precision")
+          else [])
     sides = [16] if args.quick else ([32, 100] if args.large else [32])
+    if args.only == "structure":
+        rows = structure(sides, repeat)
+        write_csv(os.path.join(RESULTS, "vertex_structure.csv"), rows)
+        meta = dict(machine=platform.machine(), python=sys.version.split()[0],
+                    numpy=np.__version__, scipy=scipy.__version__, loadavg=os.getloadavg(),
+                    repeat=repeat, blas_threads=os.environ.get("OPENBLAS_NUM_THREADS"),
+                    mkl_threads=os.environ.get("MKL_NUM_THREADS"))
+        with open(os.path.join(RESULTS, "vertex_structure.json"), "w") as f:
+            json.dump(meta, f, indent=2)
+        return dict(structure=rows)
     sc, st = [], []
     if args.only != "work_precision":
         sc = scale(sides, repeat)

@@ -580,11 +580,10 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
             costs = stage_costs(edges, cond, n)
             span = t_end - state.t
             h_probe = min(span, max(state.h, PROBE_SPAN * span))
-            # the hierarchy for the geometric mean of the first and the probe step (within
-            # the drift limit of both when they are <= 25x apart): the run starts on it
+            # the hierarchy for the first step (moved towards the probe's only as far as
+            # the drift limit needs): the run starts on the hierarchy it would build itself
             probe = functools.partial(amg_probe, V, G, edges, cond, P, osm_conserved, green,
-                                      h_probe, rtol=rtol, atol=atol,
-                                      h_build=float(np.sqrt(state.h * h_probe)))
+                                      h_probe, rtol=rtol, atol=atol, h_build=state.h)
             _CHOICES.clear()
             _CHOICES[key] = stage_solver(costs, "auto", probe)
         choice, reason = _CHOICES[key]
