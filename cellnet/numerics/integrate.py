@@ -123,6 +123,32 @@ class LinearSolveError(RuntimeError):
     """A stage solve of the iterative (AMG-CG) path did not converge."""
 
 
+#: The stage solvers of the vertex model (``VertexTissue.simulate(solver=...)``):
+#: ``"superlu"`` factorises the stage matrix with its diagonal ``(V, L)`` block eliminated
+#: (fixed osmolytes only), ``"superlu_full"`` the whole matrix.
+VERTEX_SOLVERS = ("auto", "superlu", "superlu_full")
+
+
+def vertex_stage_solver(solver, conserved):
+    """The vertex model's branch of the rule: the solver a vertex tissue runs with.
+
+    Its candidates differ only in what is factorised. With fixed osmolytes the ``(V, L)``
+    block of the stage matrix is diagonal and is eliminated before the factorisation: 40 %
+    fewer unknowns and less fill per unknown, so its cost per step is below the whole
+    matrix's on every tissue (measured side by side: ``bench_network.py --only rule``);
+    with conserved osmolytes that block is not diagonal and only the whole matrix is a
+    candidate. No iterative candidate: the stage system is a saddle point (see
+    ``bench_vertex.py --only structure``).
+    """
+    checked_solver(solver, VERTEX_SOLVERS)
+    if solver == "superlu" and conserved:
+        raise ValueError("solver: 'superlu' eliminates the (V, L) block, which is not "
+                         "diagonal with conserved osmolytes; use 'auto' or 'superlu_full'")
+    if solver != "auto":
+        return solver
+    return "superlu_full" if conserved else "superlu"
+
+
 def checked_solver(solver, choices=NETWORK_SOLVERS):
     """``solver`` if it is one of ``choices``, else a ValueError naming the parameter."""
     if not isinstance(solver, str) or solver not in choices:

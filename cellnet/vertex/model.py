@@ -71,6 +71,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from cellnet.numerics import validation
+from cellnet.numerics.integrate import vertex_stage_solver
 
 from .assembly import _Assembly, _corner_cross
 from .run import _Run
@@ -78,10 +79,6 @@ from .stepper import _newton, _pressure_guess
 from .topology import _as_complex, _cell_centroids, _Complex, _complex_from_polygons
 
 OSMOLYTE_MODES = ("fixed", "conserved")
-#: The stage solvers of :meth:`VertexTissue.simulate` (``solver=``): ``"auto"`` the rule,
-#: ``"superlu"`` SuperLU on the stage matrix with its diagonal ``(V, L)`` block eliminated
-#: (fixed osmolytes only), ``"superlu_full"`` SuperLU on the whole stage matrix.
-VERTEX_SOLVERS = ("auto", "superlu", "superlu_full")
 
 _COMPILED = {}
 
@@ -352,8 +349,9 @@ class VertexTissue:
             ``wall_strain``; read only). One that raises stops the run with
             :class:`IntegrationError` (the exception chained) carrying the partial result.
         solver : {"auto", "superlu", "superlu_full"}
-            The stage solver (:data:`VERTEX_SOLVERS`): ``"auto"`` eliminates the diagonal
-            ``(V, L)`` block with fixed osmolytes (``"superlu"``) and factorises the whole
+            The stage solver (:data:`cellnet.numerics.integrate.VERTEX_SOLVERS`, the rule
+            :func:`cellnet.numerics.integrate.vertex_stage_solver`): ``"auto"`` eliminates
+            the diagonal ``(V, L)`` block with fixed osmolytes (``"superlu"``) and factorises the whole
             stage matrix with conserved ones (``"superlu_full"``, whose ``(V, L)`` block
             is not diagonal); ``"superlu"`` falls back to the whole matrix at a step whose
             diagonal has no safe pivot. ``stats["linear_solver"]`` names what ran.
@@ -382,12 +380,7 @@ class VertexTissue:
         strain = validation.per_item("strain0", strain0, self.complex.n_walls, None,
                                      lower=-1.0, strict=True)
         rtol, atol = validation.tolerances(rtol, atol, np.mean(self.volume))
-        if not isinstance(solver, str) or solver not in VERTEX_SOLVERS:
-            raise ValueError(f"solver: expected one of {VERTEX_SOLVERS}, got {solver!r}")
-        if solver == "superlu" and self.osmolytes == "conserved":
-            raise ValueError("solver: 'superlu' eliminates the (V, L) block, which is not "
-                             "diagonal with conserved osmolytes; use 'auto' or "
-                             "'superlu_full'")
+        solver = vertex_stage_solver(solver, self.osmolytes == "conserved")
         callbacks = tuple(() if callbacks is None else callbacks)
         for i, cb in enumerate(callbacks):
             if not callable(cb):

@@ -135,7 +135,7 @@ class _Rodas:
         self.step_residual = 0.0
         # with fixed osmolytes the (V, L) block of the stage matrix is diagonal: it is
         # eliminated before the LU (about 40 % fewer unknowns, 1.7x faster at 4e3 cells)
-        self.reduce = not asm.args[14] and solver != "superlu_full"
+        self.reduce = solver == "superlu"  # resolved by vertex_stage_solver
 
     def _factor_stage(self, S):
         a = self.asm
