@@ -417,10 +417,12 @@ def cmd_sweep(args) -> int:
         print(f"cellnet sweep: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
+        import dask.distributed  # noqa: F401  (the sweep extra)
+
         from .sweep import run_sweep
     except ImportError as exc:
-        print(f"cellnet sweep: needs dask.distributed ({exc}); pip install 'cellnet[sweep]'",
-              file=sys.stderr)
+        print(f"cellnet sweep: needs dask.distributed, the 'sweep' extra ({exc}); install "
+              "it with: pip install 'cellnet[sweep]'", file=sys.stderr)
         return EXIT_ERROR
     out = args.output or f"{scene['name']}_sweep.h5"
     problem = _output_problem([(out, "result")], _scene_files(scene))
@@ -428,15 +430,18 @@ def cmd_sweep(args) -> int:
         print(f"cellnet sweep: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
-    def progress(done, total):
+    tty = sys.stderr.isatty()
+
+    def progress(done, total):  # one line: rewritten on a terminal, else one per point
         if not args.quiet:
-            print(f"\r{done}/{total} points", end="", file=sys.stderr, flush=True)
+            print(f"\r{done}/{total} points" if tty else f"{done}/{total} points",
+                  end="" if tty else "\n", file=sys.stderr, flush=True)
 
     results = run_sweep(scene, out, address=args.address, n_workers=args.workers,
                         progress=progress)
     failed = [i for i, r in enumerate(results) if not r["ok"]]
     if not args.quiet:
-        print(f"\n{n_points} points, {len(failed)} failed; wrote {out}")
+        print(f"{chr(10) if tty else ''}{n_points} points, {len(failed)} failed; wrote {out}")
         for i in failed:
             print(f"  point {i}: {results[i]['error']}")
     return EXIT_OK if not failed else EXIT_NUMERICAL
@@ -593,6 +598,21 @@ def cmd_plot(args) -> int:
     if problem:
         print(f"cellnet plot: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    from .sweep import is_sweep_file, plot_sweep
+
+    if is_sweep_file(args.file):  # a summary quantity (--field) against the swept key
+        if args.times is not None:
+            print("cellnet plot: a sweep is drawn against its swept parameter: --field "
+                  "names the summary quantity, without --times", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        try:
+            plot_sweep(args.file, out, args.field)
+        except ValueError as exc:
+            print(f"cellnet plot: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if not args.quiet:
+            print(f"wrote {out}")
+        return EXIT_OK
     if (args.field is None) != (args.times is None):
         print("cellnet plot: --field and --times go together (a field drawn on the cells "
               "at those times)", file=sys.stderr)
@@ -781,7 +801,8 @@ def _parser(with_studies=False):
     plot.add_argument("file", help="HDF5 file written by cellnet run")
     plot.add_argument("-o", "--output", help="PNG file (default: FILE_plot.png)")
     plot.add_argument("--field", help="draw a 2D tissue as its cells coloured by this stored "
-                      "field (e.g. pressure), with --times")
+                      "field (e.g. pressure), with --times (3D: three sections); for a "
+                      "sweep file, the summary quantity drawn against the swept parameter")
     plot.add_argument("--times", type=float, nargs="+", metavar="T",
                       help="with --field: one panel per time (the nearest stored output "
                            "time), one shared colour range")

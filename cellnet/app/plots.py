@@ -95,7 +95,12 @@ def labelled(name, unit):
 
 
 def plot_file(path, png) -> bool:
-    """Draw the standard figure of a stored run into ``png``; False if nothing to draw."""
+    """Draw the standard figure of a stored run into ``png`` (a sweep's: its summary against
+    the swept parameter); False if nothing to draw."""
+    from .sweep import is_sweep_file, plot_sweep
+
+    if is_sweep_file(path):
+        return plot_sweep(path, png)
     model, data = read_run(path)
     if model not in MODELS:  # files of older versions: drawn as networks
         model = "network"

@@ -13,7 +13,16 @@ File layout (plain h5py): ``/grid/<table.key>`` (n_points,) parameter values,
 (NaN padded to the longest point, NaN for a failed point), ``/ok`` (n_points,) bool,
 ``/error`` (n_points,) strings; attributes: the scene JSON, the model and the version.
 Every dataset carries named netCDF-4 dimensions (``point``, then ``cell`` or ``node`` for the
-profiles, ``k`` and ``node`` for the models solved per ``k``), so the file opens in xarray.
+profiles, ``k`` and ``node`` for the models solved per ``k``), so the file opens in xarray,
+and its ``units`` (CF spelling, the scene's ``[units]``; ``"1"`` in nondimensional runs).
+The swept parameters are coordinates: each ``<table.key>`` is also stored beside the
+per-point variables (at the root and in ``/summary``) and named in their ``coordinates``
+attribute, so ``xarray.open_dataset(path, engine="h5netcdf", group="summary")`` gives
+``mean_pressure`` with ``parameters.k`` along ``point`` (``.set_index(point=[...])
+.unstack("point")`` turns a grid of several keys into one dimension per key). Tissue sweeps
+also store the cells' positions ``/position`` (point, cell, axis) at the last output.
+``cellnet plot`` of a sweep file draws a summary quantity against the first swept key (one
+line per value of the second), :func:`plot_sweep`.
 The final profiles, by model:
 
 * chain, network: ``/pressure``, ``/volume`` (n_points, n_cells), the last stored time;
@@ -44,14 +53,24 @@ def run_point(scene: dict) -> dict:
         ``profiles``: name -> array of the point's final profiles (layout by model in the
         module docstring; empty for a failed point).
     """
+    from .registry import adapter
     from .runs import compute
 
     try:
         outcome = compute(scene)
         if not outcome.ok:
             return _failed(outcome.message)
+        profiles = final_profiles(scene["model"], outcome.result)
+        network = getattr(outcome.tissue, "network", None)
+        if network is not None and getattr(network, "dim", 1) > 1:
+            profiles["position"] = np.asarray(network.position, dtype=float)
+        units = None
+        if adapter(scene["model"]).units:
+            from .models._tissue import run_units
+
+            units = run_units(scene, outcome.tissue)
         return {"ok": True, "error": "", "summary": outcome.summary,
-                "profiles": final_profiles(scene["model"], outcome.result)}
+                "profiles": profiles, "units": units}
     except (ValueError, RuntimeError, FloatingPointError, ArithmeticError) as exc:
         return _failed(f"{type(exc).__name__}: {exc}")
 
@@ -122,7 +141,11 @@ def run_sweep(scene: dict, output, *, address=None, n_workers=2, progress=None):
     list of dict
         The per-point results in grid order.
     """
-    from dask.distributed import Client, LocalCluster, as_completed
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError as exc:
+        raise ImportError(f"cellnet sweep needs dask.distributed ({exc}): pip install "
+                          "'cellnet[sweep]'") from exc
 
     from .validate import expand_sweep
 
@@ -160,14 +183,22 @@ def write_sweep(output, scene, points, results):
     from cellnet import __version__
 
     from cellnet.io.storage import _json_default, atomic_h5, attach_dims
+    from cellnet.io.units import check_units, summary_unit, unit
 
     grid = scene["sweep"]
+    units = next((r["units"] for r in results if r.get("units")), None)
+    units = check_units(units)
     names = sorted({k for r in results for k in r["summary"]})
     profiles = sorted({k for r in results for k in r["profiles"]})
     with atomic_h5(output) as f:
         f.attrs["cellnet_version"] = __version__
         f.attrs["model"] = scene["model"]
         f.attrs["scene"] = json.dumps(scene, default=_json_default)
+        f.attrs["kind"] = "sweep"
+        f.attrs["units"] = json.dumps(units)
+        f.attrs["swept"] = json.dumps(list(grid))
+        dim = next((r["profiles"]["position"].shape[1] for r in results
+                    if "position" in r.get("profiles", {})), None)
         for key in grid:
             table, _, sub = key.partition(".")
             values = [p[table][sub] for p in points]
@@ -176,16 +207,32 @@ def write_sweep(output, scene, points, results):
             except (TypeError, ValueError):  # strings, tables: stored as JSON text
                 data = np.array([json.dumps(v, default=_json_default) for v in values],
                                 dtype="S")
-            f.create_dataset(f"grid/{key}", data=data)
+            for where in (f"grid/{key}", key, f"summary/{key}"):  # coordinates beside
+                d = f.create_dataset(where, data=data)
+                d.attrs.update(units=_swept_unit(units, key, dim),
+                               description=f"the swept scene key {key} at each point")
         for name in names:
-            f.create_dataset(f"summary/{name}", data=np.array(
+            d = f.create_dataset(f"summary/{name}", data=np.array(
                 [float(r["summary"].get(name, np.nan)) if r["ok"] else np.nan
                  for r in results], dtype=float))
+            try:
+                d.attrs["units"] = summary_unit(units, name, dim)
+            except ValueError:
+                d.attrs["units"] = "1"
+            d.attrs["coordinates"] = " ".join(grid)
         if scene["model"] in ("self-similar", "tip"):
             f.create_dataset("k", data=np.asarray(scene[scene["model"]]["k"], dtype=float))
         for name in profiles:
-            f.create_dataset(name, data=padded_stack([r["profiles"].get(name, np.zeros(0))
-                                                      for r in results]))
+            d = f.create_dataset(name, data=padded_stack([r["profiles"].get(name, np.zeros(0))
+                                                          for r in results]))
+            quantity = {"pressure": "pressure", "position": "length", "s": "length",
+                        "volume": "volume" if scene["model"] in ("chain", "network",
+                                                                 "field") else "length"}
+            try:
+                d.attrs["units"] = unit(units, quantity.get(name, "1"), dim or 1)
+            except ValueError:
+                d.attrs["units"] = "1"
+            d.attrs["coordinates"] = " ".join(grid)
         f.create_dataset("ok", data=np.array([r["ok"] for r in results]))
         f.create_dataset("error", data=np.array([r["error"] for r in results], dtype="S"))
         per_point = ["ok", "error"] + [f"grid/{key}" for key in grid] + [
@@ -193,5 +240,106 @@ def write_sweep(output, scene, points, results):
         dims = dict.fromkeys(per_point, ("point",))
         along = PROFILE_DIMENSION.get(scene["model"], "cell")
         for name in profiles:
-            dims[name] = ("point", along) if f[name].ndim == 2 else ("point", "k", "node")
+            dims[name] = ("point", along) if f[name].ndim == 2 else (
+                ("point", "cell", "axis") if name == "position" else ("point", "k", "node"))
+        for key in grid:
+            dims[key] = dims[f"summary/{key}"] = ("point",)
         attach_dims(f, dims)
+
+
+def _swept_unit(units, key, dim):
+    """The unit of a swept scene key: the parameters' quantities of the tissue models
+    (:data:`SWEPT_QUANTITIES`), ``"1"`` otherwise."""
+    from cellnet.io.units import unit
+
+    quantity = SWEPT_QUANTITIES.get(key, "1")
+    try:
+        return unit(units, quantity, dim)
+    except ValueError:
+        return "1"
+
+
+#: the quantity of the swept keys that have one (tissue models, in the scene's [units])
+SWEPT_QUANTITIES = {"parameters.E": "pressure", "parameters.Y": "tension",
+                    "parameters.tau": "time", "parameters.k": "exchange",
+                    "parameters.kappa": "conductance", "parameters.kappa_outer": "conductance",
+                    "parameters.psi_star": "pressure", "parameters.psi_outer": "pressure",
+                    "parameters.pi": "pressure", "parameters.K": "permeability",
+                    "run.t_end": "time", "network.spacing": "length",
+                    "chain.cell_length": "length"}
+
+
+def is_sweep_file(path):
+    """Whether ``path`` is a file written by :func:`write_sweep`."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return f.attrs.get("kind") == "sweep" or ("grid" in f and "ok" in f and
+                                                   "summary" in f)
+
+
+#: summary quantities drawn by default, the first one the file has
+DEFAULT_QUANTITIES = ("mean_pressure", "max_pressure", "zeta_dot", "Sigma", "t_end")
+
+
+def plot_sweep(path, png, quantity=None):
+    """Draw a sweep's summary ``quantity`` (default: the first of
+    :data:`DEFAULT_QUANTITIES` the file has) against the first swept key, one line per
+    value of the second (further keys: one line per combination), axes labelled with the
+    units; points that failed are left out. Returns True.
+
+    Raises
+    ------
+    ValueError
+        ``quantity: ...`` for a quantity the file does not hold (the available ones are
+        listed), or a first swept key that is not numeric.
+    """
+    import h5py
+
+    from .plots import labelled, pyplot, save_figure
+
+    with h5py.File(path, "r") as f:
+        swept = json.loads(f.attrs.get("swept", "[]")) or sorted(f["grid"])
+        available = sorted(f["summary"]) if "summary" in f else []
+        available = [a for a in available if a not in swept]
+        if quantity is None:
+            quantity = next((q for q in DEFAULT_QUANTITIES if q in available),
+                            available[0] if available else None)
+        if quantity not in available:
+            raise ValueError(f"quantity: {quantity!r} is not a summary of {path} "
+                             f"(available: {', '.join(available) or 'none'})")
+        y = f[f"summary/{quantity}"][...]
+        y_unit = str(f[f"summary/{quantity}"].attrs.get("units", ""))
+        ok = f["ok"][...].astype(bool)
+        keys = [f[f"grid/{k}"] for k in swept]
+        x = keys[0][...]
+        x_unit = str(keys[0].attrs.get("units", ""))
+        rest = [k[...] for k in keys[1:]]
+    if x.dtype.kind not in "fiu":
+        raise ValueError(f"quantity: the first swept key {swept[0]} is not numeric")
+    fig, ax = pyplot().subplots(figsize=(6, 4), constrained_layout=True)
+    groups = {}
+    for i in range(x.size):
+        label = ", ".join(f"{k} = {_text(v[i])}" for k, v in zip(swept[1:], rest))
+        groups.setdefault(label, []).append(i)
+    for label, idx in groups.items():
+        idx = [i for i in idx if ok[i]]
+        order = np.argsort(x[idx])
+        ax.plot(x[idx][order], y[idx][order], "o-", label=label or None)
+    ax.set(xlabel=labelled(swept[0], x_unit), ylabel=labelled(quantity, y_unit),
+           title=f"{quantity} across the sweep ({int(ok.sum())} of {ok.size} points)")
+    ax.yaxis.get_major_formatter().set_useOffset(False)
+    if len(groups) > 1:
+        ax.legend(fontsize=8)
+    return save_figure(fig, png)
+
+
+def _text(v):
+    from cellnet.io.drawing import number_text
+
+    if isinstance(v, bytes):
+        return v.decode()
+    try:
+        return number_text(float(v))
+    except (TypeError, ValueError):
+        return str(v)
