@@ -64,6 +64,9 @@ The error and its parts (relative to the continuum's range of the quantity over 
   cells' values, on the refined mesh (a stiffness step drawn by the cells is jagged at cell
   scale; the smooth field's step is not); ``fields_coarse`` the same on the unrefined mesh,
   where a step sampled at the nodes also depends on whether it falls on a node line.
+* ``outline`` (a label image whose network also carries its cells' polygons,
+  ``from_label_image(polygons=True)``): the continuum on the polygons' outline (cells cut into
+  simplices) against the one on the image's pixels, both with the cells' values.
 * ``outer`` / ``inner``: the model error over the outer layer of cells and over the rest (a
   boundary layer shows as ``outer >> inner``).
 * ``user``: network against the continuum a user builds by hand (measured ``K``, the smooth
@@ -898,6 +901,14 @@ def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=N
     fine = type(coarse)(coarse.p, coarse.t).refined()  # no named parts to invalidate
     fine = fine.with_boundaries({"outline": lambda x: np.full(x.shape[1], True)})
     fine_owner = _fine_owner(coarse, owner, fine)
+    # a label image that also carries its cells' polygons: the polygons' outline as a second
+    # mesh (what a continuum on "the tissue's outline" built from them sees)
+    poly = None
+    if labels is not None and mesh is None and getattr(net, "geometry", None) is not None:
+        try:
+            poly = tissue_mesh(net, nodes=coarse.nvertices)
+        except ValueError as exc:
+            poly = dict(error=str(exc))
     K_int = bounded_permeability(net, tissue.kappa, method="interior", depth=depth)
     try:
         K_meas = bounded_permeability(net, tissue.kappa, method="measured", depth=depth)
@@ -1020,6 +1031,13 @@ def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=N
                    outer_p=rms(ep, outer), inner_p=rms(ep, ~outer),
                    outer_g=rms(eg, outer), inner_g=rms(eg, ~outer),
                    worst_cell=int(np.argmax(np.abs(ep))))
+        if poly is not None and "mesh" in poly:
+            Pp, _ = _probe_matrix(poly["mesh"], poly["element_cell"], net.position, net.n_cells)
+            po, go = run_field(poly["mesh"], poly["element_cell"], K_ref * s, False)
+            row.update(outline_p=rms((Pp @ po - Pc @ pc) / p_den),
+                       outline_g=rms((Pp @ go - Pc @ gc) / g_den))
+        else:
+            row.update(outline_p=float("nan"), outline_g=float("nan"))
         if K_meas["K"] is not None:
             pm, gm = run_field(coarse, owner, K_meas["K"] * s, False)
             row.update(K_p=rms(Pc @ (pm - pc) / p_den), K_g=rms(Pc @ (gm - gc) / g_den))
@@ -1060,6 +1078,11 @@ def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=N
     K_info = dict(interior={k: v for k, v in K_int.items() if k != "core"},
                   measured={k: v for k, v in K_meas.items() if k != "core"},
                   used=K_ref, source="given" if K is not None else "interior")
+    if poly is not None and "error" in poly:
+        geo = dict(geo, outline_error=poly["error"])
+    elif poly is not None:
+        geo = dict(geo, outline_source=poly["source"],
+                   outline_volume_mismatch=poly["volume_mismatch"])
     mesh_info = dict(geo, fine_nodes=fine.nvertices, coarse_nodes=coarse.nvertices,
                      cells_outside_mesh=out_c, cells_without_outline=lost)
     result = TissueValidity(rows=rows, cell_error_p=errs_p, cell_error_g=errs_g, K=K_info,
@@ -1096,6 +1119,11 @@ def _words(res, cells_across, l, seconds):
                  f"for the reference; its volume is the tissue's "
                  f"{'+' if res.mesh['volume_mismatch'] >= 0 else ''}"
                  f"{100 * res.mesh['volume_mismatch']:.2g} %")
+    if "outline_source" in res.mesh:
+        lines.append(f"the cells' polygons: {res.mesh['outline_source']}; their volume is the "
+                     f"tissue's {100 * res.mesh['outline_volume_mismatch']:+.2g} %")
+    elif "outline_error" in res.mesh:
+        lines.append(f"the cells' polygons could not be meshed: {res.mesh['outline_error']}")
     if res.mesh["cells_without_outline"]:
         lines.append(f"warning: {res.mesh['cells_without_outline']} cells exchange through "
                      "outer walls but have no facet on the mesh's outline: their exchange is "
@@ -1115,6 +1143,8 @@ def _words(res, cells_across, l, seconds):
         if res.mode == "simulate":
             text += f"; growth G/G0 {_pc(r['err_g_rms'])} RMS (max {_pc(r['err_g'])})"
         text += (f". Parts: mesh {_pc(r['mesh_p'])}, K estimator {_pc(r['K_p'])}"
+                 + (f", the cells' polygons' outline instead of the pixels "
+                    f"{_pc(r['outline_p'])}" if np.isfinite(r["outline_p"]) else "")
                  + (f", stiffness/fields drawn per cell vs smooth {_pc(r['fields_p'])} "
                     f"({_pc(r['fields_coarse_p'])} on the unrefined mesh)"
                     if np.isfinite(r["fields_p"]) else "")
@@ -1156,11 +1186,13 @@ def _words(res, cells_across, l, seconds):
     lines.append("verdict: " + verdict)
     for r in rows:
         named = {"mesh_p": r["mesh_p"], "K_p": r["K_p"], "fields_p": r["fields_p"],
-                 "err_p_rms": r["err_p_rms"]}
+                 "outline_p": r["outline_p"], "err_p_rms": r["err_p_rms"]}
         named = {k: v for k, v in named.items() if np.isfinite(v)}
         top = max(named, key=named.get)
         if r["user_p"] > 1e-6 and (r["user_p"] > tol or top != "err_p_rms"):
             what = {"mesh_p": "the mesh (refine it)", "K_p": "the estimator of K",
+                    "outline_p": "the outline of the cells' polygons against the image's "
+                                 "pixels",
                     "fields_p": "the smooth fields against the cells' own values (a step "
                                 "drawn by the cells is jagged at cell scale: give the "
                                 "continuum the cells' values)",
@@ -1207,6 +1239,9 @@ COLUMNS = {
     "outer_p": "RMS turgor error over the outer layer of cells",
     "inner_p": "RMS turgor error over the other cells",
     "outer_g": "RMS growth error over the outer layer", "inner_g": "over the other cells",
+    "outline_p": "RMS change of the continuum's turgor on the outline of the cells' "
+                 "polygons instead of the image's pixels (label images with polygons)",
+    "outline_g": "the same for the growth",
     "user_p": "RMS turgor error against the by-hand continuum (measured K, smooth fields, "
               "unrefined mesh)",
     "user_g": "the same for the growth",

@@ -177,7 +177,8 @@ def test_meristem_step_error_is_the_step_drawn_at_cell_scale():
     from cellnet.data import meristem_image
 
     labels, spacing = meristem_image()  # (row, col) = (y, x)
-    net = cellnet.from_label_image(labels, spacing=spacing)
+    net = cellnet.from_label_image(labels, spacing=spacing, polygons=True,
+                                   outline_tolerance=1.5)
     half = 0.5 * labels.shape[-1] * spacing[-1]
 
     def step(x):
@@ -195,6 +196,8 @@ def test_meristem_step_error_is_the_step_drawn_at_cell_scale():
         assert r["fields_coarse_p"] > r["fields_p"]  # and sampled at nodes, mesh-dependent
         assert r["user_p"] > 2 * r["err_p_rms"]
         assert r["mesh_p"] < 0.5 * r["err_p_rms"]
+        # the polygons' outline against the pixels' (measured 0.36 %, 0.68 %, 1.9 %)
+        assert 0 < r["outline_p"] < 0.5 * r["fields_p"]
     assert user[2] > 3 * user[0]  # by hand the error grows with L_h/l
     assert max(model) < DEFAULT_TOLERANCE < user[2]
     assert any("stops shrinking" in line for line in res.lines)
