@@ -171,11 +171,12 @@ def discrete_decay_rate(m, h):
 
 def _tissue(scene, h, interface, growing=True, **extra):
     import cellnet
+    from cellnet.tissues.sources import build_tissue
 
     n = int(round(2.0 * scene.L / h))
     if abs(n * h - 2.0 * scene.L) > 1e-9 * scene.L:
         raise ValueError(f"h: 2L/h must be an integer (L = {scene.L}, h = {h})")
-    net = cellnet.chain(n, h)
+    net = build_tissue({"kind": "chain", "n": n, "spacing": h})
     x = net.position[:, 0] - scene.L
     if interface == "face":
         soft = x > 0
@@ -734,7 +735,7 @@ def disc_study(ratios=(1 / 4, 1 / 8, 1 / 16, 1 / 32, 1 / 64), *, radius=None, q=
         ``err_p``, ``err_rms``, ``err_centre``, ``flux_balance``; ``orders``: one per rim with
         ``order_*``/``order_all_*`` against ``l/a`` (``eta`` is ``None``: no softening here).
     """
-    import cellnet
+    from cellnet.tissues.sources import build_tissue
     from homogenisation.permeability import effective_permeability
 
     stem_err = None
@@ -755,8 +756,9 @@ def disc_study(ratios=(1 / 4, 1 / 8, 1 / 16, 1 / 32, 1 / 64), *, radius=None, q=
     for rim in rims:
         for ratio in ratios:
             l = ratio * a
-            K_eff = effective_permeability(cellnet.hex_lattice(1, 2, spacing=l, periodic=True),
-                                           kappa=1.0 / l)[0, 0]
+            K_eff = effective_permeability(
+                build_tissue({"kind": "hex", "nx": 1, "ny": 2, "spacing": l, "periodic": True}),
+                kappa=1.0 / l)[0, 0]
             res = disc_cells(a, l, q=q, p_a=p_a, rim=rim)
             exact = p_a - q * (a * a - res["r"] ** 2) / (4.0 * K_eff)
             e = np.abs(res["p"] - exact) / drop
