@@ -742,7 +742,8 @@ def _tissue_like(tissue, scale):
                           psi_outer=tissue.psi_outer)
 
 
-def _check_inputs(tissue, mode, boundary, tolerance, fields, t_end):
+def _check_inputs(tissue, mode, boundary, tolerance, fields, t_end, cells_per_Lh=None,
+                  strain0=None):
     from cellnet import Tissue
 
     if not isinstance(tissue, Tissue):
@@ -762,8 +763,27 @@ def _check_inputs(tissue, mode, boundary, tolerance, fields, t_end):
         raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
     if boundary not in BOUNDARIES:
         raise ValueError(f"boundary: expected one of {BOUNDARIES}, got {boundary!r}")
-    if isinstance(tolerance, bool) or not (np.isfinite(tolerance) and tolerance > 0):
+    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float, np.number)) \
+            or not (np.isfinite(tolerance) and tolerance > 0):
         raise ValueError(f"tolerance: expected a number > 0, got {tolerance!r}")
+    if isinstance(cells_per_Lh, str):
+        if cells_per_Lh not in ("own", "quick"):
+            raise ValueError(f"cells_per_Lh: expected numbers, 'own' or 'quick', got "
+                             f"{cells_per_Lh!r}")
+    elif cells_per_Lh is not None:
+        try:
+            values = np.atleast_1d(np.asarray(cells_per_Lh, dtype=float))
+        except (TypeError, ValueError):
+            values = np.array([np.nan])
+        if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values) &
+                                                              (values > 0)):
+            raise ValueError(f"cells_per_Lh: expected numbers > 0, got {cells_per_Lh!r}")
+    if strain0 is not None:
+        n = tissue.network.n_cells
+        v = np.asarray(strain0, dtype=float)
+        if v.shape not in ((), (n,)) or not np.all(np.isfinite(v) & (v > -1)):
+            raise ValueError(f"strain0: expected a number or ({n},) values > -1, got shape "
+                             f"{v.shape}")
     for name in (fields or {}):
         if name not in FIELD_NAMES:
             raise ValueError(f"fields: unknown {name!r} (the continuum's fields: "
@@ -890,7 +910,7 @@ def tissue_validity_study(tissue, *, cells_per_Lh=None, mode="simulate", t_end=N
 
     from homogenisation.lengths import cell_size
 
-    _check_inputs(tissue, mode, boundary, tolerance, fields, t_end)
+    _check_inputs(tissue, mode, boundary, tolerance, fields, t_end, cells_per_Lh, strain0)
     start = time.perf_counter()
     net = tissue.network
     dim = net.dim

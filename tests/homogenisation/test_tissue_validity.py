@@ -71,6 +71,12 @@ def test_bad_input_is_named():
         tissue_validity_study(t, boundary="dirichlet")
     with pytest.raises(ValueError, match="no cell geometry"):
         tissue_validity_study(cellnet.Tissue(rectangle_tissue(6, 6, 1.0, 1.0)))
+    with pytest.raises(ValueError, match="cells_per_Lh: expected numbers > 0"):
+        tissue_validity_study(t, cells_per_Lh=[2.0, -1.0])
+    with pytest.raises(ValueError, match="cells_per_Lh: expected numbers, 'own'"):
+        tissue_validity_study(t, cells_per_Lh="all")
+    with pytest.raises(ValueError, match="strain0"):
+        tissue_validity_study(t, strain0=np.zeros(5))
     with pytest.raises(ValueError, match="method"):
         bounded_permeability(t.network, method="guess")
     periodic = cellnet.square_lattice(4, 4, periodic=True)
