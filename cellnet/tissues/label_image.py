@@ -968,14 +968,28 @@ def voronoi_label_image(points, box, shape, *, periodic=False, first_label=1):
 BUILTIN_IMAGES = {"meristem": pathlib.Path(__file__).parents[1] / "data" / "meristem_2d.npz"}
 
 
-def _tiff_spacing(tif, ndim):
-    """The pixel size ``(..., y, x)`` a TIFF file records, or None.
+#: micrometres per unit of the length units TIFF metadata name (ImageJ's ``unit``, OME's
+#: ``PhysicalSizeXUnit``, the TIFF ``ResolutionUnit`` centimetre)
+_UM_PER_UNIT = {"um": 1.0, "\u00b5m": 1.0, "\u03bcm": 1.0, "micron": 1.0, "microns": 1.0,
+                "micrometer": 1.0, "micrometre": 1.0, "nm": 1e-3, "nanometer": 1e-3,
+                "mm": 1e3, "millimeter": 1e3, "cm": 1e4, "centimeter": 1e4, "m": 1e6}
 
-    x and y from the ``XResolution``/``YResolution`` tags (pixels per unit, so the size is
-    their inverse), z from ImageJ's ``spacing``; None where the file records neither the
-    resolution nor, for a stack, the z step. The unit itself (``ResolutionUnit``, ImageJ's
-    ``unit``) is not read here.
+
+def _tiff_spacing(tif, ndim):
+    """The pixel size ``(..., y, x)`` in micrometres that a TIFF file records, or None.
+
+    In this order: OME-TIFF's ``PhysicalSizeX/Y/Z`` (with their units, micrometres by
+    default); ImageJ's resolution tags (pixels per ImageJ ``unit``) and its ``spacing`` (the
+    z step of a stack); plain resolution tags in pixels per centimetre (``ResolutionUnit``
+    3), or without a unit (``ResolutionUnit`` 1, as pipelines write pixels per micrometre:
+    taken as micrometres). None where the file records no physical size: no tags, a unit
+    that is no length (ImageJ's ``pixel``), resolution tags in dots per inch (TIFF's
+    default unit: a display resolution such as 72 dpi, not a microscope's pixel), or a
+    stack without its z step.
     """
+    ome = _ome_spacing(tif, ndim)
+    if ome is not None:
+        return ome
     tags = tif.pages[0].tags
     size = []
     for name in ("YResolution", "XResolution"):
@@ -986,12 +1000,49 @@ def _tiff_spacing(tif, ndim):
         if not num or not den:
             return None
         size.append(den / num)
+    ij = tif.imagej_metadata or {}
+    if ij:
+        # ImageJ writes micrometres as the escape text "\\u00B5m"
+        unit = str(ij.get("unit", "")).strip().lower().replace("\\u00b5", "\u00b5")
+        factor = _UM_PER_UNIT.get(unit)
+    else:
+        res_unit = tags.get("ResolutionUnit")
+        factor = {1: 1.0, 3: 1e4}.get(int(res_unit.value) if res_unit is not None else 2)
+        if factor == 1.0 and size == [1.0, 1.0]:  # tifffile's placeholder: nothing recorded
+            factor = None
+    if factor is None:
+        return None
+    size = [s * factor for s in size]
     if ndim == 2:
         return np.array(size)
-    z = (tif.imagej_metadata or {}).get("spacing") if ndim == 3 else None
+    z = ij.get("spacing") if ndim == 3 else None
     if z is None:
         return None
-    return np.array([float(z)] + size)
+    return np.array([float(z) * factor] + size)
+
+
+def _ome_spacing(tif, ndim):
+    """``PhysicalSize{Z,Y,X}`` of an OME-TIFF's first image in micrometres, or None."""
+    import xml.etree.ElementTree as ET
+
+    text = getattr(tif, "ome_metadata", None)
+    if not text:
+        return None
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError:
+        return None
+    pixels = next((e for e in root.iter() if e.tag.endswith("Pixels")), None)
+    if pixels is None:
+        return None
+    size = []
+    for axis in "ZYX"[3 - ndim:]:
+        value = pixels.get(f"PhysicalSize{axis}")
+        factor = _UM_PER_UNIT.get(pixels.get(f"PhysicalSize{axis}Unit", "\u00b5m").lower())
+        if value is None or factor is None:
+            return None
+        size.append(float(value) * factor)
+    return np.array(size)
 
 
 def read_label_image(path):
@@ -1009,8 +1060,10 @@ def read_label_image(path):
     -------
     labels : ndarray of int (2D or 3D)
     spacing : ndarray (dim,) or None
-        The pixel size along each axis ``[L]`` as the file records it, None when it does not
-        (then :func:`cellnet.from_label_image` takes 1).
+        The pixel size along each axis ``[L]`` as the file records it (TIFF files: in
+        micrometres, from OME-TIFF's or ImageJ's metadata or resolution tags per
+        centimetre, see :func:`_tiff_spacing`), None when it does not (then
+        :func:`cellnet.from_label_image` takes 1).
 
     Raises
     ------

@@ -94,7 +94,8 @@ def test_read_label_image_takes_the_pixel_size_from_tiff_tags(tmp_path):
     tifffile = pytest.importorskip("tifffile")
     lab = np.zeros((6, 4), dtype=np.uint16)
     lab[3:] = 2
-    tifffile.imwrite(tmp_path / "a.tif", lab, resolution=(1 / 0.25, 1 / 0.5))  # x, y px/unit
+    # x, y pixels per unit; no unit (1): micrometres (tifffile's default, inch, is refused)
+    tifffile.imwrite(tmp_path / "a.tif", lab, resolution=(1 / 0.25, 1 / 0.5), resolutionunit=1)
     labels, spacing = read_label_image(tmp_path / "a.tif")
     assert np.array_equal(labels, lab)
     assert np.allclose(spacing, [0.5, 0.25])  # (y, x)
