@@ -220,7 +220,7 @@ def bounded_permeability(network, kappa=1.0, *, method="interior", depth=2):
                          f"{network.dim}D tensor")
     if isinstance(depth, bool) or int(depth) != depth or depth < 1:
         raise ValueError(f"depth: expected an integer >= 1, got {depth!r}")
-    dim, n = network.dim, network.n_cells
+    dim = network.dim
     g = _kappa_array(network, kappa) * network.wall_area
     hops = _wall_depth(network)
     used = int(depth)

@@ -14,7 +14,7 @@ import json
 
 import numpy as np
 
-__all__ = ["scene_tissue_validity", "OPTIONS"]
+__all__ = ["OPTIONS", "scene_tissue_validity"]
 
 #: ``--set KEY=VALUE`` options of the study (passed to ``tissue_validity_study``).
 OPTIONS = ("tolerance", "mode", "boundary", "nodes", "block", "depth", "rtol", "t_end")
