@@ -8,29 +8,165 @@ import numpy as np
 from . import _kernels as VK
 from .result import LossOfStability
 from .stepper import _instability, _newton
-from .topology import _cell_centroids
+from .assembly import _corner_cross
+from .topology import _as_complex, _cell_centroids
 
 
 # -- division (Errera's rule) -----------------------------------------------------------------
+#: the new wall's strain after a cut, as a fraction of the mean strain of the mother's walls,
+#: is tried at 1, 1/2, 1/4, ... down to 2^-NEW_WALL_HALVINGS (see :func:`_divide_cells`)
+NEW_WALL_HALVINGS = 12
+
+
 def _divide_cells(model, asm, y, osm, birth, cells, t):
-    """Divide ``cells`` (indices in ``model``) one after the other; return the new tissue,
-    its assembly, its consistent state (equilibrium re-solved), osmolytes and birth volumes.
+    """Divide ``cells`` (indices in ``model``); return the new tissue, its assembly, its
+    consistent state (equilibrium re-solved), osmolytes and birth volumes.
 
     The state is first moved rigidly onto the output frame, which the new tissue then uses as
-    its reference, so that the outputs stay continuous across the division.
+    its reference, so that the outputs stay continuous across the division, and brought to its
+    equilibrium to round-off (a step ends with it to the integration tolerance only).
+
+    The rule that keeps the tissue in tension: the cut adds two vertices on the walls it
+    crosses and a new wall between them (:func:`_divide_cell`: the crossed walls' pieces keep
+    their strain, water and osmolytes go to the daughters by their areas, exactly). A new
+    vertex sits on a wall with a pressure jump across it, and the new wall pulls it along and
+    off that wall: the equilibrium after the cut moves the new vertices, kinking the crossed
+    walls, and the new wall's length changes with them. Tried in turn, until the equilibrium
+    exists with every wall in tension and no cell folded:
+
+    1. *mean strain* (all due cells at once): the new wall's rest length gives it the mean
+       strain of the mother's walls at the cut, before the vertices move (the regular
+       lattices divide so);
+    2. *born in tension* (one cell at a time, each cut from the equilibrium of the previous
+       one): the new wall's rest length is the one whose equilibrium (after the vertices have
+       moved) gives it the strain ``s`` times the mean of the mother's walls, found by
+       bracketing and bisection on the rest length (to 1 % of that strain), with ``s = 1,
+       1/2, ... 2^-NEW_WALL_HALVINGS``: a smaller pull moves the new vertices less along
+       the crossed walls, whose pieces would otherwise go slack.
+
+    LossOfStability (the last try's reason) when none gives a tensile equilibrium. Water
+    and osmolytes are the same in every try; only the new walls' rest lengths and the
+    equilibrium positions depend on the rule.
     """
-    y = y.copy()
-    y[:2 * asm.nv] = asm.aligned(y).ravel()
+    y0 = y.copy()
+    y0[:2 * asm.nv] = asm.aligned(y0).ravel()
+    _newton(asm, y0, tol=1e-11, max_iterations=50, t=t, where="equilibrium before division")
+    # rule 1
+    m, a, z, o, b = model, asm, y0, osm, birth
     for i in cells:
-        model, (X, p, V, L), osm, birth = _divide_cell(model, y, osm, birth, int(i))
-        asm = model._setup(X, osm)
-        y = asm.state(X, p, V, L)
-    _newton(asm, y, tol=1e-11, max_iterations=50, t=t, where="equilibrium after division")
-    problem = _instability(asm, y)
-    if problem is not None:
-        raise LossOfStability(f"after dividing cell(s) {list(map(int, cells))} at "
-                              f"t={t:.6g}: {problem}")
-    return model, asm, y, osm, birth
+        cx, params, (X, p, V, L), o, b, cut = _divide_cell(m, z, o, b, int(i))
+        m = model._divided(cx, **params)
+        a = m._setup(X, o)
+        z = a.state(X, p, V, L)
+    problem = _equilibrium_problem(a, z, t)
+    if problem is None:
+        return m, a, z, o, b
+    # rule 2
+    for k in range(NEW_WALL_HALVINGS + 1):
+        m, a, z, o, b = model, asm, y0, osm, birth
+        for i in cells:
+            cx, params, (X, p, V, L), o, b, cut = _divide_cell(m, z, o, b, int(i))
+            m = model._divided(cx, **params)
+            a = m._setup(X, o)
+            target = 0.5 ** k * _mean_mother_strain(L, X, cx, cut)
+            z, problem = _born_in_tension(a, a.state(X, p, V, L), cut, target, t)
+            if problem is not None:
+                break
+        if problem is None:
+            return m, a, z, o, b
+    raise LossOfStability(f"after dividing cell(s) {list(map(int, cells))} at t={t:.6g}: "
+                          f"{problem} (with the new wall at the mother's walls' mean strain, "
+                          f"and born in tension at 1 ... 2^-{NEW_WALL_HALVINGS} of it)")
+
+
+def _equilibrium_problem(asm, z, t):
+    """Solve the equilibrium in place; None if it exists in tension, else the reason."""
+    try:
+        _newton(asm, z, tol=1e-11, max_iterations=50, t=t, where="equilibrium after division")
+    except LossOfStability as exc:
+        return str(exc)
+    return _instability(asm, z)
+
+
+def _mean_mother_strain(L, X, cx, cut):
+    """The strain the cut gave the new wall (the mean of the mother's walls, rule 1)."""
+    w = cut[4]
+    a, b = cx.wall_vertices[w]
+    return float(np.hypot(*(X[b] - X[a])) / L[w] - 1.0)
+
+
+def _born_in_tension(asm, z, cut, target, t):
+    """Rule 2 of :func:`_divide_cells` for one cut: ``(state, None)`` with the new wall's
+    rest length chosen so that its strain at the equilibrium is ``target`` (within 1 %),
+    every wall in tension; ``(None, reason)`` when no such equilibrium was found. The
+    equilibrium strain grows as the rest length shrinks; the rest length is bracketed from
+    the one that gives the target at the cut's geometry, by factors ``1 + target`` up or
+    down (a pressure jump across a crossed wall can stretch the new wall even at the cut's
+    length), then bisected."""
+    w = cut[4]
+    oL = asm.oL
+    a, b = asm.args[2][w]
+    X = z[:2 * asm.nv].reshape(-1, 2)
+    slack = float(np.hypot(*(X[b] - X[a])))
+    e = np.empty(asm.nw)
+
+    def solve(L):
+        zz = z.copy()
+        zz[oL + w] = L
+        problem = _equilibrium_problem_any(asm, zz, t)
+        if problem is not None and not problem.startswith("slack"):
+            return None, None, problem
+        VK.wall_strain(zz, asm.nv, asm.nc, asm.args[2], e)
+        return zz, float(e[w]), problem
+
+    # bracket [lo, hi] of rest lengths with the strain above / below the target, stepping by
+    # factors 1 + target from the rest length that gives it before the vertices move
+    L = slack / (1.0 + target)
+    zz, ew, last = solve(L)
+    if zz is None:
+        return None, last
+    up = ew >= target
+    lo, hi = (L, None) if up else (None, L)
+    for _ in range(30):
+        L = L * (1.0 + target) if up else L / (1.0 + target)
+        zz, ew, problem = solve(L)
+        if up and (zz is None or ew < target):
+            hi = L
+            break
+        if not up and zz is not None and ew >= target:
+            lo = L
+            break
+        if zz is None:
+            return None, problem
+        if up:
+            lo = L
+        else:
+            hi = L
+    if lo is None or hi is None:
+        return None, last or "no rest length gives the new wall its strain"
+    for _ in range(40):  # bisect: the strain falls as the rest length grows
+        zz, ew, problem = solve(lo)
+        if zz is not None and ew - target <= 0.01 * target and problem is None:
+            return zz, None
+        mid = 0.5 * (lo + hi)
+        zm, em, _ = solve(mid)
+        if zm is not None and em >= target:
+            lo = mid
+        else:
+            hi = mid
+    zz, ew, problem = solve(lo)
+    return (zz, None) if zz is not None and problem is None else (None, problem or last)
+
+
+def _equilibrium_problem_any(asm, z, t):
+    """As :func:`_equilibrium_problem`, but a slack wall other than the cause of a failed
+    solve is reported as ``"slack: ..."`` (the bracketing goes on through such states)."""
+    try:
+        _newton(asm, z, tol=1e-11, max_iterations=50, t=t, where="equilibrium after division")
+    except LossOfStability as exc:
+        return str(exc)
+    problem = _instability(asm, z)
+    return None if problem is None else "slack: " + problem
 
 
 def _chord(P, c, theta):
@@ -88,16 +224,20 @@ def errera_cut(P):
     return r if r is not None and r[0] <= best[1][0] else best[1]
 
 
-def _divide_cell(model, y, osm, birth, i):
+def _divide_cell(model, y, osm, birth, i, new_wall_strain=1.0):
     """Split cell ``i`` of ``model`` (state ``y``) by :func:`errera_cut`.
 
-    Returns ``(new_model, y_new, osm_new, birth_new)``. The cut adds two vertices on the
-    walls it crosses, splitting each into two pieces that keep its parameters and share its
-    rest length in proportion to their lengths (same strain); the new wall between the
-    daughters gets the mean parameters of the mother's walls and the mean strain of them.
-    Water (and conserved osmolytes) are shared in proportion to the daughters' areas, so the
-    total is unchanged; the daughters' birth volumes are their volumes. The vertex positions
-    are not moved: the caller re-solves the equilibrium.
+    Returns ``(complex, params, (X, p, V, L), osm_new, birth_new, cut)``: the divided
+    complex, its per-wall and per-cell parameters (``model._divided(complex, **params)`` is
+    the divided tissue), its state and ``cut = (w1, w1b, w2, w2b, w_new, n1, n2)``: the two
+    pieces of each crossed wall, the new wall and the two new vertices. The cut adds
+    two vertices on the walls it crosses, splitting each into two pieces that keep its
+    parameters and share its rest length in proportion to their lengths (same strain); the
+    new wall between the daughters gets the mean parameters of the mother's walls and
+    ``new_wall_strain`` times their mean strain. Water (and conserved osmolytes) are shared in
+    proportion to the daughters' areas, so the total is unchanged; the daughters' birth
+    volumes are their volumes. The vertex positions are not moved: the caller re-solves the
+    equilibrium.
     """
     from cellnet.tissues.geometry import CellComplex
 
@@ -161,25 +301,25 @@ def _divide_cell(model, y, osm, birth, i):
     new_wv.append((n2, n1))
     new_wc.append(np.array([d_a, d_b]))
     length = float(np.hypot(*(P2 - P1)))
-    new_L.append(length / (1.0 + float(np.mean(strain[cw]))))
+    new_L.append(length / (1.0 + new_wall_strain * float(np.mean(strain[cw]))))
     new_par["Y"].append(float(np.mean(Yw)))
     new_par["tau"].append(float(1.0 / np.mean(1.0 / per_wall["tau"][cw])))
     new_par["e_star"].append(float(np.mean(per_wall["e_star"][cw])))
     new_par["kappa"].append(float(np.mean(per_wall["kappa"][cw])))
     X_new = np.vstack([X, P1, P2])
     complex_new = CellComplex(X_new, wv + new_wv, np.vstack([wc, np.array(new_wc)]), nc + 1)
-    from .model import VertexTissue  # the model imports this module (through its run)
-
-    child = VertexTissue.__new__(VertexTissue)
     per_cell = dict(kappa_outer=model.kappa_outer, psi_outer=model.psi_outer, k=model.k,
                     psi_star=model.psi_star, pi=model.pi)
-    walls = {key: np.concatenate([per_wall[key], new_par[key]]) for key in per_wall}
-    child._build(complex_new, osmolytes=model.osmolytes,
-                 outer_wall_factor=model.outer_wall_factor,
-                 per_wall=walls, per_cell={key: np.append(v, v[i]) for key, v in
-                                          per_cell.items()})
+    params = dict(per_wall={key: np.concatenate([per_wall[key], new_par[key]])
+                            for key in per_wall},
+                  per_cell={key: np.append(v, v[i]) for key, v in per_cell.items()})
+    # checked as any complex (a zero-length piece or a hinge is named); the areas as the
+    # model computes them, bit for bit
+    complex_new = _as_complex(complex_new)
+    A = np.bincount(np.repeat(np.arange(nc + 1), np.diff(complex_new.ptr)),
+                    _corner_cross(complex_new.vertices, complex_new.ptr, complex_new.cyc),
+                    minlength=nc + 1) * 0.5
     # state of the child: positions, pressures (the mother's for both), volumes, rest lengths
-    A = child.volume
     V = y[oV:oV + nc]
     share = A[d_a] / (A[d_a] + A[d_b])
     V_new = np.append(V, 0.0)
@@ -193,4 +333,5 @@ def _divide_cell(model, y, osm, birth, i):
     birth_new[d_a], birth_new[d_b] = V_new[d_a], V_new[d_b]
     p_new = np.append(y[oP:oP + nc], y[oP + i])
     L_new = np.concatenate([Lw, new_L])
-    return child, (X_new, p_new, V_new, L_new), osm_new, birth_new
+    cut = (int(cw[j1]), nw, int(cw[j2]), nw + 1, nw + 2, n1, n2)
+    return complex_new, params, (X_new, p_new, V_new, L_new), osm_new, birth_new, cut

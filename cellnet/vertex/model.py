@@ -152,7 +152,10 @@ class VertexTissue:
         ``1/tau``, threshold and conductance of the mother's walls, and their mean strain.
         Water and conserved osmolytes are shared in proportion to the daughters' areas (the
         total is unchanged); the daughters inherit the mother's per-cell parameters; the
-        equilibrium is solved again before the run goes on. Results then hold one array per
+        equilibrium is solved again before the run goes on, in tension (if the new wall at
+        that strain leaves no tensile equilibrium, it is born in tension: its rest length is
+        the one that gives it that strain, or 1/2 ... 2^-12 of it, at the equilibrium after
+        the cut; :mod:`cellnet.vertex.division`). Results then hold one array per
         output time (:attr:`VertexResult.divided`).
     """
 
@@ -219,6 +222,15 @@ class VertexTissue:
         self.volume = np.bincount(np.repeat(np.arange(nc), np.diff(cx.ptr)),
                                   _corner_cross(cx.vertices, cx.ptr, cx.cyc),
                                   minlength=nc) * 0.5
+
+    def _divided(self, cx, *, per_wall, per_cell):
+        """The tissue after a division (:mod:`cellnet.vertex.division` returns the divided
+        complex and its parameters): this model's settings on ``cx`` with the given per-wall
+        and per-cell values, already checked."""
+        child = object.__new__(type(self))
+        child._build(cx, osmolytes=self.osmolytes, outer_wall_factor=self.outer_wall_factor,
+                     per_wall=per_wall, per_cell=per_cell)
+        return child
 
     def _per_wall(self, name, value, *, lower, strict=False, allow_inf=False,
                   transform=None):

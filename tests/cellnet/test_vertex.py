@@ -431,7 +431,8 @@ def test_division_conserves_water_osmolytes_and_rest_lengths():
     strain = np.empty(nw)
     VK.wall_strain(y, asm.nv, nc, model.complex.wall_vertices, strain)
     i = 1
-    child, (X, p, V, L), osm2, birth2 = _divide_cell(model, y, osm, birth, i)
+    cx, params, (X, p, V, L), osm2, birth2, _ = _divide_cell(model, y, osm, birth, i)
+    child = model._divided(cx, **params)
     V0 = y[asm.oV:asm.oV + nc]
     assert child.complex.n_cells == nc + 1 and child.complex.n_walls == nw + 3
     assert V.sum() == pytest.approx(V0.sum(), rel=1e-15)
@@ -468,3 +469,79 @@ def test_dividing_tissue_keeps_its_water_balance_and_equilibrium():
     # no cell much beyond twice its birth size: the largest is below twice the initial one
     # plus what one step adds
     assert max(v.max() for v in res.volume) < 2.2 * model.volume.max()
+
+
+def test_division_returns_the_complex_and_state_not_a_model():
+    # issue 21 item 6: the division module computes, the model builds
+    import inspect
+
+    from cellnet.vertex import division
+    from cellnet.vertex.topology import _Complex
+
+    source = inspect.getsource(division)
+    assert "__new__" not in source and "VertexTissue" not in source
+    model = VertexTissue(honeycomb(2, 2), k=1.0, psi_star=0.05, division=True)
+    asm, y = random_state(model, seed=3)
+    _newton(asm, y, tol=1e-12, max_iterations=30, t=None, where="test")
+    cx, params, state, osm, birth, cut = _divide_cell(model, y, model.volume.copy(),
+                                                      model.volume.copy(), 0)
+    assert isinstance(cx, _Complex) and set(params) == {"per_wall", "per_cell"}
+    w1, w1b, w2, w2b, new, n1, n2 = cut
+    assert new == cx.n_walls - 1 and (n1, n2) == (asm.nv, asm.nv + 1)
+    assert set(cx.wall_vertices[new]) == {n1, n2}
+
+
+def _irregular(seed):
+    return VertexTissue(cellnet.voronoi_tissue(12, periodic=False, seed=seed), k=2.0,
+                        psi_star=0.3, tau=0.5, kappa=0.5, kappa_outer=0.2, psi_outer=0.1,
+                        division=True)
+
+
+def test_division_on_an_irregular_tissue_keeps_it_in_tension():
+    """issue 23 deliverable 6: this Voronoi tissue once lost its tension after its first
+    division (t = 3.4, 14 cells: the new wall pulled a new vertex along a crossed wall until
+    one piece went slack); the new wall born in tension (rule 2) carries it on."""
+    res = _irregular(2).simulate((0.0, 6.0), strain0=0.05, t_eval=np.linspace(0.0, 6.0, 7))
+    assert res.success and res.n_cells[-1] >= 24  # doubled
+    assert abs(res.stats["water_balance_error"]) < 1e-13
+    assert res.stats["equilibrium_residual"] < 1e-10
+    assert all(np.all(e > 0) for e in res.wall_strain)
+
+
+def test_a_new_wall_born_in_tension_has_its_target_strain_at_equilibrium():
+    from cellnet.vertex.division import _born_in_tension, _mean_mother_strain
+
+    model = _irregular(2)
+    cx, X = model.complex, model.complex.vertices
+    l0 = np.hypot(*(X[cx.wall_vertices[:, 1]] - X[cx.wall_vertices[:, 0]]).T)
+    asm = model._setup(X, model._osmolyte_values(model.volume))
+    y = asm.state(X, np.zeros(cx.n_cells), model.volume, l0 / 1.05)
+    y[asm.oP:asm.oP + cx.n_cells] = _pressure_guess(asm, y)
+    _newton(asm, y, tol=1e-12, max_iterations=50, t=None, where="test")
+    cx, params, (X, p, V, L), osm, birth, cut = _divide_cell(
+        model, y, model._osmolyte_values(model.volume), model.volume.copy(), 3)
+    child = model._divided(cx, **params)
+    a = child._setup(X, osm)
+    target = 0.5 * _mean_mother_strain(L, X, cx, cut)
+    z, problem = _born_in_tension(a, a.state(X, p, V, L), cut, target, 0.0)
+    assert problem is None
+    e = np.empty(a.nw)
+    VK.wall_strain(z, a.nv, a.nc, a.args[2], e)
+    assert e[cut[4]] == pytest.approx(target, rel=0.01) and np.all(e > 0)
+    assert a.scaled_residual(z) < 1e-10
+    assert V.sum() == pytest.approx(y[asm.oV:asm.oV + 12].sum(), rel=1e-15)  # water kept
+
+
+@pytest.mark.slow
+def test_irregular_tissues_and_the_meristem_grow_fourfold_by_division():
+    res = _irregular(2).simulate((0.0, 14.0), strain0=0.05, t_eval=np.linspace(0, 14, 8))
+    assert res.n_cells[-1] >= 4 * 12 and abs(res.stats["water_balance_error"]) < 1e-12
+    from cellnet.data import meristem_image
+    from cellnet.tissues.label_image import from_label_image
+
+    lab, sp = meristem_image()
+    net = from_label_image(lab, spacing=sp, polygons=True, outline_tolerance=1.5)
+    m = VertexTissue(net, k=2.0, psi_star=0.3, tau=0.5, kappa=0.5, kappa_outer=0.2,
+                     psi_outer=0.1, division=True)
+    res = m.simulate((0.0, 3.0), strain0=0.05, t_eval=np.linspace(0, 3, 4))
+    assert res.n_cells[-1] >= 4 * 148 and abs(res.stats["water_balance_error"]) < 1e-12
