@@ -33,6 +33,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import _morpho_forms as mf
+from . import _morpho_kernels as mk
 
 __all__ = ["Discretisation"]
 
@@ -108,6 +109,9 @@ class Discretisation:
             self.f_comps = [(i, j) for i in range(3) for j in range(3)]
             self.g_comps = list(self.f_comps)
         self.n_gc = len(self.g_comps)
+        self._fc = np.array(self.f_comps, dtype=np.int64)
+        self._gc = np.array(self.g_comps, dtype=np.int64)
+        self._none = np.zeros((0, 2), dtype=np.int64)
         fi = np.array(self.f_comps)
         self.Bf = self.Bu[:, :, fi[:, 0], fi[:, 1]]            # (N, n_ld, n_fc)
         self.robin = []        # list of facet data dicts
@@ -205,8 +209,9 @@ class Discretisation:
         """
         F = self.deformation(u)
         pq = self.p1_at_points(p)
-        P, dPdF, dPdp, dPdG, J = mf.piola(F, G, pq, par["mu"], par["lam"],
-                                          g_comps=self.g_comps, tangent=jacobian)
+        F = np.ascontiguousarray(F)
+        P, dPdF, dPdp, dPdG, J = mk.piola(F, G, pq, par["mu"], par["lam"],
+                                          self._gc if jacobian else self._none, jacobian)
         w = self.w
         Bu = self.Bu
         out = dict(J=J, F=F)
@@ -234,7 +239,7 @@ class Discretisation:
         gpsi = np.einsum("na,nai->ni", psi_nodes[np.repeat(self.pdofs, self.n_q, axis=0)],
                          self.gphi)
         psi_q = pq - pi_q
-        q, Q, dq, _ = mf.darcy_flux(F, par["K"], gpsi, derivatives=jacobian)
+        q, Q, dq, _ = mk.darcy_flux(F, par["K"], np.ascontiguousarray(gpsi), jacobian)
         src = J * par["k"] * (par["psi_star"] - psi_q)
         if par.get("source") is not None:
             src = src + par["source"](self.xq, t)
@@ -260,8 +265,8 @@ class Discretisation:
             robin.append((fd, kb, flux, Jf, Finv, nvec, s))
         out["Rw"] = out["darcy"] + out["exchange"]
         # growth
-        rate, dRF, dRG = mf.growth_rate(F, G, par["D"], par["Estar"], f_comps=self.f_comps,
-                                        g_comps=self.g_comps, derivatives=jacobian)
+        rate, dRF, dRG = mk.growth_rate(F, G, par["D"], par["Estar"], self._fc, self._gc,
+                                        jacobian)
         gi = np.array(self.g_comps)
         out["rate"] = rate[:, gi[:, 0], gi[:, 1]].reshape(-1)
         if not jacobian:

@@ -956,7 +956,17 @@ class _Stage:
         nx = m.o_G
         Mx = sp.diags(sigma * m.mass[:nx])
         Cpad = sp.block_diag((Cx, sp.csr_matrix((nx - m.o_p, nx - m.o_p))))
-        self.lu = spla.splu((Mx - jac.Jxx - Cpad).tocsc(), permc_spec="COLAMD")
+        S = (Mx - jac.Jxx - Cpad).tocsc()
+        # the water contents' block is sigma 1: eliminate it too, which puts the Darcy
+        # stiffness / sigma on the turgor's diagonal (a regularised saddle point, structurally
+        # symmetric: minimum degree on A + A^T with diagonal pivoting, 3x less fill than
+        # COLAMD's unsymmetric ordering)
+        nup = m.o_w
+        self.Suw = S[:nup, nup:].tocsr()
+        self.Swup = S[nup:, :nup].tocsr()
+        Sred = (S[:nup, :nup] - (self.Suw @ self.Swup) / sigma).tocsc()
+        self.lu = spla.splu(Sred, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.01,
+                            options=dict(SymmetricMode=True))
 
     def solve(self, R):
         j, m, d = self.j, self.j.m, self.j.m.disc
@@ -965,7 +975,10 @@ class _Stage:
         zg = np.einsum("nmk,nk->nm", self.Sgg_inv, Rg)
         rx = R[:nx].copy()
         rx[:m.o_p] += m.PT @ d.scatter_u(np.einsum("nam,nm->na", j.KuG, zg))
-        Kx = self.lu.solve(rx)
+        nup = m.o_w
+        Kx = np.empty(nx)
+        Kx[:nup] = self.lu.solve(rx[:nup] - self.Suw @ rx[nup:] / self.sigma)
+        Kx[nup:] = (rx[nup:] - self.Swup @ Kx[:nup]) / self.sigma
         ue = d.gather_u(m.P @ Kx[:m.o_p])
         Kg = np.einsum("nmk,nk->nm", self.Sgg_inv, Rg + np.einsum("nma,na->nm", j.GGu, ue))
         out = np.empty(m.n_y)

@@ -61,6 +61,29 @@ def test_pointwise_derivatives_match_central_differences():
             atol=2e-8)
 
 
+def test_compiled_kernels_match_the_numpy_reference():
+    from continuum import _morpho_kernels as mk
+    rng = np.random.default_rng(4)
+    F, G = _random_state(rng, 50)
+    n = F.shape[0]
+    p, mu, lam = rng.random(n), np.full(n, 1.3), np.full(n, 2.1)
+    comps = np.array(ALL)
+    D = np.broadcast_to(np.diag([1.0, 0.5, 0.2]), (n, 3, 3)).copy()
+    Es = np.broadcast_to(0.01 * np.eye(3), (n, 3, 3)).copy()
+    K = rng.standard_normal((n, 3, 3))
+    K = K @ np.swapaxes(K, 1, 2)
+    g = rng.standard_normal((n, 3))
+    F[0] = np.diag([1.1, 1.1, 0.9])     # repeated eigenvalues of the strain
+    G[0] = np.eye(3)
+    pairs = [(mf.piola(F, G, p, mu, lam, g_comps=ALL), mk.piola(F, G, p, mu, lam, comps, True)),
+             (mf.growth_rate(F, G, D, Es, f_comps=ALL, g_comps=ALL),
+              mk.growth_rate(F, G, D, Es, comps, comps, True)),
+             (mf.darcy_flux(F, K, g), mk.darcy_flux(F, K, g, True))]
+    for ref, got in pairs:
+        for a, b in zip(ref, got):
+            np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12)
+
+
 def test_tensor_ramp_acts_on_eigenvalues():
     rng = np.random.default_rng(2)
     Q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
@@ -441,7 +464,8 @@ def test_hollow_sphere_flow_through_state_matches_the_sphere():
         a = A + u[nd[0, vertex(A, 0.0)]]
         b = B + u[nd[0, vertex(B, 0.0)]]
         a_pole = A + u[nd[1, vertex(0.0, A)]]         # spherical symmetry: the same radius
-        eq = np.flatnonzero(np.abs(m.p[1]) < 1e-12)
+        eq = np.flatnonzero((np.abs(m.p[1]) < 1e-12) & (m.p[0] >= ref.R[0])
+                            & (m.p[0] <= ref.R[-1]))   # inside the reference's cell centres
         e_p = np.max(np.abs(p[eq] - np.interp(m.p[0, eq], ref.R, ref.p)))
         errs.append([abs(a - ref.inner_radius), abs(b - ref.outer_radius),
                      abs(a_pole - ref.inner_radius), e_p])
