@@ -276,7 +276,9 @@ def save_datasets(path, datasets, *, scene=None, model="", success=True, message
     ----------
     datasets : dict
         ``name -> (array, units, description, time_first[, dims])``; ``name`` may contain
-        ``/`` (groups). Time-first arrays are resizable along their first axis. ``dims``,
+        ``/`` (groups). ``units`` in the paper's scales (``"L_h"``, ``"E0/tau"``, ...: a
+        nondimensional model's, :func:`cellnet.io.units.paper_scale`) are stored as the CF
+        unit ``"1"`` with the scale in a ``scale`` attribute. Time-first arrays are resizable along their first axis. ``dims``,
         optional, names the array's axes as netCDF-4 dimensions (one name per axis, e.g.
         ``("time", "cell")``), attached by :func:`attach_dims`: a 1-D array whose ``dims`` is
         its own name is the coordinate of that dimension (``"time": (t, "s", "output time",
@@ -299,7 +301,7 @@ def save_datasets(path, datasets, *, scene=None, model="", success=True, message
     ...     "p": (p, "E0", "pressure", True, ("time", "cell"))})
     """
     from cellnet import __version__
-    from cellnet.io.units import check_units, summary_unit
+    from cellnet.io.units import check_units, paper_scale, summary_unit
 
     path = os.fspath(path)
     dims = {}
@@ -325,7 +327,11 @@ def save_datasets(path, datasets, *, scene=None, model="", success=True, message
                 if data.ndim == 2 and data.size:
                     kw.update(compression="gzip", compression_opts=4)
             d = f.create_dataset(name, data=data, **kw)
-            d.attrs.update(units=unit_name, description=description)
+            if paper_scale(unit_name):  # a pure number in the paper's scales: CF "1"
+                d.attrs.update(units="1", scale=unit_name,
+                               description=f"{description} (in units of {unit_name})")
+            else:
+                d.attrs.update(units=unit_name, description=description)
         for group, values in (groups or {}).items():
             g = f.require_group(group)
             dim = values.get("dim")

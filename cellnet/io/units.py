@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["BASE", "NONDIMENSIONAL", "QUANTITIES", "SUMMARY_QUANTITIES", "check_units",
-           "unit", "compose", "summary_unit", "LENGTH_IN_METRES"]
+__all__ = ["BASE", "NONDIMENSIONAL", "QUANTITIES", "SUMMARY_QUANTITIES", "PAPER_SCALES",
+           "check_units", "unit", "compose", "summary_unit", "paper_scale",
+           "LENGTH_IN_METRES"]
 
 #: the base quantities, in the order of a unit string's factors
 BASE = ("length", "time", "pressure")
@@ -126,3 +127,16 @@ def summary_unit(units, name, dim=None):
     """The CF unit string of the run summary scalar ``name`` (:data:`SUMMARY_QUANTITIES`,
     else ``"1"``); a volume needs the tissue's ``dim``."""
     return unit(units, SUMMARY_QUANTITIES.get(name, "1"), dim)
+
+
+#: the paper's scales that nondimensional models state their quantities in
+PAPER_SCALES = ("L_h", "E0", "mu", "tau", "tau0")
+_SCALE = re.compile(r"^(1/)?\(?(L_h|E0|mu|tau0|tau)(\^-?\d+)?(\s*[/ ]\s*(L_h|E0|mu|tau0|tau)"
+                    r"(\^-?\d+)?)*\)?$")
+
+
+def paper_scale(text):
+    """Whether a unit string is written in the paper's scales (``"L_h"``, ``"L_h/tau"``,
+    ``"1/tau"``, ``"L_h^3"``, ...): a nondimensional model's. Such a quantity is stored with
+    the CF unit ``"1"`` (it is a pure number) and its scale in a ``scale`` attribute."""
+    return isinstance(text, str) and bool(_SCALE.match(text.strip()))

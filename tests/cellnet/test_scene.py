@@ -132,7 +132,8 @@ def test_self_similar_and_tip_scenes_store_what_the_apis_return(tmp_path):
         np.testing.assert_allclose(f["k0/dv"][...], ref.dv)
         np.testing.assert_allclose(f["k0/p_asymptotic"][...], competition_asymptotic(
             ref.s, eta=0.3, k=2.0, p_star=0.15, eps_star=0.1))
-        assert f["k0/p"].attrs["units"] == "E0"
+        # a pure number in the paper's scale: CF unit "1", the scale beside it
+        assert f["k0/p"].attrs["units"] == "1" and f["k0/p"].attrs["scale"] == "E0"
     sc = scenes.validate_scene({"model": "tip", "tip": {"k": [1.0], "n_points": 21}})
     path = tmp_path / "tip.h5"
     scenes.save_outcome(path, sc, scenes.compute(sc))

@@ -80,7 +80,7 @@ def test_save_datasets_names_dimensions_coordinates_and_indices(tmp_path):
     np.testing.assert_array_equal(ds["time"].values, t)  # the coordinate's values
     np.testing.assert_array_equal(ds["cell"].values, [0, 1, 2])  # an index
     np.testing.assert_array_equal(ds["p"].values, p)
-    assert ds["time"].attrs["units"] == "tau"
+    assert ds["time"].attrs["units"] == "1" and ds["time"].attrs["scale"] == "tau"
     assert len([d for d in ds.sizes if d.startswith("phony_dim")]) == 1  # "plain" only
     ds.close()
     k0 = xr.open_dataset(path, engine="h5netcdf", group="k0", phony_dims="sort")

@@ -159,3 +159,30 @@ def test_a_background_label_that_is_not_in_the_image_is_an_error(tmp_path):
     with pytest.raises(SceneError, match="label 1 does not occur") as e:
         compute(scene)
     assert e.value.key == "network.background"
+
+
+_CF = __import__("re").compile(r"^(1|[A-Za-zµ_]+(-?\d+)?( [A-Za-zµ_]+(-?\d+)?)*)$")
+
+
+@pytest.mark.parametrize("name", ["rod-competition", "cylinder-steady", "fig2-competition",
+                                  "fig3-tip-growth", "meristem", "vertex-step", "field-patch"])
+def test_every_stored_unit_is_cf_spelled(tmp_path, name):
+    """Built-in scenes of every kind of model: each dataset's units attribute is a CF unit
+    string; the nondimensional models' quantities are "1" with the paper's scale beside."""
+    from cellnet.app.validate import load_scene
+
+    scene = load_scene(name)
+    path = save_outcome(tmp_path / "r.h5", scene, compute(scene, out_dir=str(tmp_path)))
+    scales = {}
+
+    def visit(key, obj):
+        if isinstance(obj, h5py.Dataset):
+            u = obj.attrs.get("units")
+            assert u is not None and _CF.match(str(u)), (key, u)
+            if "scale" in obj.attrs:
+                scales[key] = str(obj.attrs["scale"])
+    with h5py.File(path, "r") as f:
+        f.visititems(visit)
+    if scene["model"] in ("rod", "cylinder", "self-similar", "tip"):
+        assert scales and set(scales.values()) <= {"L_h", "E0", "mu", "tau", "tau0", "1/tau",
+                                                   "1/tau0", "L_h/tau", "L_h^2", "L_h^3"}

@@ -217,9 +217,10 @@ def _map_datasets(cmap):
     out = {"map/A_values": (cmap.A_values, "L_h", "reference radii", False, ("A_values",)),
            "map/dtau_values": (cmap.dtau_values, "tau0", "axial growth-time increments",
                                False, ("dtau_values",))}
-    for name in ("delta_T_z", "zeta_dot", "mean_pressure", "central_pressure", "M_z_ratio",
-                 "a", "inequality"):
-        out[f"map/{name}"] = (getattr(cmap, name), "", f"{name} over (dtau, A)", False,
+    scales = {"delta_T_z": "mu", "zeta_dot": "1/tau0", "mean_pressure": "mu",
+              "central_pressure": "mu", "M_z_ratio": "1", "a": "L_h", "inequality": "L_h^2"}
+    for name, scale in scales.items():
+        out[f"map/{name}"] = (getattr(cmap, name), scale, f"{name} over (dtau, A)", False,
                               ("dtau_values", "A_values"))
     return out
 
