@@ -967,7 +967,8 @@ def main():
             print(r, flush=True)
         write_csv(os.path.join(RESULTS, f"network_workprecision{suffix}.csv"), rows)
     meta["load_after"] = os.getloadavg()
-    with open(os.path.join(RESULTS, f"network{suffix}.json"), "w") as fh:
+    name = "network" if args.only is None else "network_" + "_".join(sorted(args.only))
+    with open(os.path.join(RESULTS, f"{name}{suffix}.json"), "w") as fh:
         json.dump(meta, fh, indent=1)
 
 

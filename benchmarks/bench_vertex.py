@@ -290,6 +290,15 @@ class Pardiso:
         self.solver.free_memory(everything=True)
 
 
+def _version(name):
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return None
+
+
 def _reduced_blocks(asm, S):
     """The reduced stage matrix ``R = S_aa - S_ad S_dd^-1 S_da`` (fixed osmolytes: ``S_dd``
     diagonal) on ``(x, p, mu)`` in the assembly's numbering, its symmetric counterpart (the
@@ -463,7 +472,8 @@ def main(argv=None):
         meta = dict(machine=platform.machine(), python=sys.version.split()[0],
                     numpy=np.__version__, scipy=scipy.__version__, loadavg=os.getloadavg(),
                     repeat=repeat, blas_threads=os.environ.get("OPENBLAS_NUM_THREADS"),
-                    mkl_threads=os.environ.get("MKL_NUM_THREADS"))
+                    mkl_threads=os.environ.get("MKL_NUM_THREADS"),
+                    pypardiso=_version("pypardiso"), mkl=_version("mkl"))
         with open(os.path.join(RESULTS, "vertex_structure.json"), "w") as f:
             json.dump(meta, f, indent=2)
         return dict(structure=rows)
