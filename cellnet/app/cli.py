@@ -668,12 +668,18 @@ def cmd_export(args) -> int:
     extra = adapter(model).vtk_extra
     outputs = [(out, "pvd")] + ([(os.path.splitext(out)[0] + "_walls.pvd", "pvd")]
                                 if extra is not None else [])
+    tif = getattr(args, "tif", None)
+    tif_path = os.path.splitext(out)[0] + f"_{tif}.tif" if tif else None
+    if tif:
+        outputs.append((tif_path, "figure"))  # an image: refused over another kind of file
     problem = _output_problem(outputs, [(args.file, "run file")] + _scene_files(scene))
     if problem:
         print(f"cellnet export: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         geometry, t, fields, points = adapter(model).vtk_frames(scene, data)
+        if tif:
+            _check_tif(geometry, fields, tif)
         # the further series first: a refusal of either leaves nothing written
         series = [] if extra is None else extra(scene, data, out)
     except ValueError as exc:
@@ -681,6 +687,11 @@ def cmd_export(args) -> int:
         return EXIT_BAD_INPUT
     try:  # write_vtk checks what it writes (a damaged mesh) before its first file
         series.insert(0, (write_vtk(out, geometry, fields, times=t, points=points), fields))
+        if tif:
+            from cellnet.io.export import write_label_tiff
+
+            series.append(([write_label_tiff(tif_path, geometry, fields[tif], times=t)],
+                           [tif]))
     except ValueError as exc:
         print(f"cellnet export: {args.file} cannot be exported: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -688,6 +699,16 @@ def cmd_export(args) -> int:
         for files, names in series:
             print(f"wrote {files[-1]} ({len(files) - 1} frames, fields {', '.join(names)})")
     return EXIT_OK
+
+
+def _check_tif(geometry, fields, name):
+    """``cellnet export --tif FIELD``: a label-image run that stores FIELD (ValueError)."""
+    if not hasattr(geometry, "labels"):
+        raise ValueError("--tif: only runs on a 3D label image are written on its voxels "
+                         "(this run's cells are polygons or polyhedra)")
+    if name not in fields:
+        raise ValueError(f"--tif: {name!r} is not a stored cell field (available: "
+                         f"{', '.join(fields) or 'none'})")
 
 
 def cmd_info(args) -> int:
@@ -813,6 +834,10 @@ def _parser(with_studies=False):
     export.add_argument("--vtk", action="store_true",
                         help="VTK unstructured grids, a .pvd of .vtu frames (the only format)")
     export.add_argument("-o", "--output", help="the .pvd file (default: FILE.pvd)")
+    export.add_argument("--tif", metavar="FIELD",
+                        help="label-image runs: also the stored cell field FIELD on the "
+                             "image's voxels as a TIFF stack (TZYX) that napari and Fiji "
+                             "open, OUTPUT_FIELD.tif")
     export.add_argument("-q", "--quiet", action="store_true")
     sub.add_parser("info", help="versions, threading layer, numba cache location")
     bench = sub.add_parser("bench", help="benchmarks (cellnet.app.bench), arguments passed on")

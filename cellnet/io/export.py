@@ -19,7 +19,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-__all__ = ["write_vtk", "write_vertex_vtk", "write_label_volume", "tissue_mesh"]
+__all__ = ["write_vtk", "write_vertex_vtk", "write_label_volume", "write_label_tiff",
+           "tissue_mesh"]
 
 #: per-cell fields of a :class:`cellnet.VertexResult` written by :func:`write_vertex_vtk`
 VERTEX_CELL_FIELDS = ("volume", "pressure", "water_potential", "osmotic_pressure")
@@ -198,6 +199,58 @@ def write_label_volume(path, volume, fields=None, *, times=None):
                        f'file={quoteattr(os.path.basename(frame))}/>')
     _write_pvd(path, entries)
     return written + [path]
+
+
+def write_label_tiff(path, volume, values, *, times=None):
+    """Write a per-cell field on the voxels of a label image as a TIFF stack that napari
+    and Fiji open over the segmentation: ImageJ hyperstack axes ``TZYX`` (``ZYX`` without
+    ``times``; 2D images ``TYX``/``YX``), float32, NaN outside the cells, the pixel size in
+    the resolution tags and ImageJ's z ``spacing`` (the volume's length unit).
+
+    Parameters
+    ----------
+    path : str or path
+        The ``.tif`` file.
+    volume : cellnet.io.sections.LabelVolume
+    values : array_like
+        ``(n_cells,)``, or ``(n_times, n_cells)`` with ``times``.
+    times : array_like, optional
+        The output times (stored in the ImageJ metadata as ``finterval`` when uniform).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    try:
+        import tifffile
+    except ImportError as exc:
+        raise ValueError("path: writing TIFF stacks needs tifffile (pip install "
+                         "'cellnet[images]')") from exc
+    path = pathlib.Path(path)
+    v = np.asarray(values, dtype=np.float64)
+    shape = (volume.n_cells,) if times is None else (np.size(times), volume.n_cells)
+    if v.shape != shape:
+        raise ValueError(f"values: expected shape {shape}, got {v.shape}")
+    idx = volume.cell_index()
+    rows = v[None] if times is None else v
+    data = np.stack([np.where(idx >= 0, r[np.maximum(idx, 0)], np.nan) for r in rows])
+    data = data.astype(np.float32)
+    axes = ("T" if times is not None else "") + "ZYX"[3 - volume.dim:]
+    if times is None:
+        data = data[0]
+    h = volume.spacing
+    metadata = {"axes": axes}
+    if volume.dim == 3:
+        metadata["spacing"] = float(h[0])
+    if times is not None and np.size(times) > 1:
+        dt = np.diff(np.asarray(times, dtype=float))
+        if np.allclose(dt, dt[0]):
+            metadata["finterval"] = float(dt[0])
+    tmp = path.with_name(path.name + ".tmp.tif")
+    tifffile.imwrite(tmp, data, imagej=True, resolution=(1.0 / h[-1], 1.0 / h[-2]),
+                     metadata=metadata)
+    os.replace(tmp, path)
+    return path
 
 
 def _points3(x):

@@ -134,3 +134,32 @@ def test_3d_label_image_runs_export_as_the_label_volume(tmp_path):
     assert np.all(np.isnan(voxel_p[lab == 0]))
     for k, label in enumerate(cell_label):
         np.testing.assert_array_equal(voxel_p[lab == label], p[2, k])
+    pytest.importorskip("tifffile")
+    import tifffile
+
+    assert main(["export", str(path), "-q", "-o", str(tmp_path / "w.pvd"),
+                 "--tif", "pressure"]) == 0
+    stack = tifffile.imread(tmp_path / "w_pressure.tif")
+    assert stack.shape == (3,) + lab.shape
+    np.testing.assert_allclose(stack[2][lab > 0], voxel_p[lab > 0], rtol=1e-6)
+    assert main(["export", str(path), "-q", "-o", str(tmp_path / "x.pvd"),
+                 "--tif", "nope"]) == 2
+    assert not list(tmp_path.glob("x*"))
+
+
+def test_a_field_on_the_label_image_as_a_tiff_stack_for_napari(tmp_path):
+    tifffile = pytest.importorskip("tifffile")
+    from cellnet.io.export import write_label_tiff
+
+    lab = np.zeros((4, 6, 10), dtype=np.int32)
+    lab[:, 1:, :5], lab[:, 1:, 5:] = 3, 8
+    vol = LabelVolume(lab, (2.0, 0.5, 0.5), [3, 8])
+    path = write_label_tiff(tmp_path / "p.tif", vol, [[1.0, 2.0], [3.0, 4.0]],
+                            times=[0.0, 0.5])
+    data = tifffile.imread(path)
+    assert data.shape == (2, 4, 6, 10) and data.dtype == np.float32
+    assert np.all(np.isnan(data[:, :, 0])) and np.all(data[1][lab == 8] == 4.0)
+    # the pixel size in the ImageJ tags (z spacing, pixels per unit in x and y)
+    with tifffile.TiffFile(path) as tif:
+        assert tif.imagej_metadata["spacing"] == 2.0
+        assert tif.pages[0].tags["XResolution"].value == (2, 1)
