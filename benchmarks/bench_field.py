@@ -101,6 +101,43 @@ def build_3d(m):
                           boundary={"left": ("robin", P["k_out"], P["psi_out"])})
 
 
+def timing_3d(m, rtol=1e-6, out=OUT):
+    """One tau of the 3D field (:data:`PROBLEM_3D`) on ``m^3`` nodes with the stage solver
+    the rule picks (``--at3d m``): wall time, steps, CG iterations per solve, the rule's
+    estimates; ``field3d_timing_<n>.json``."""
+    from cellnet.numerics import integrate
+
+    build_3d(5).simulate((0.0, 1e-2), strain0=PROBLEM_3D["strain0"], t_eval=[1e-2],
+                         solver="amg")  # compile
+    t = time.perf_counter()
+    field = build_3d(m)
+    setup = time.perf_counter() - t
+    for key in integrate._AMG_STATS:
+        integrate._AMG_STATS[key] = 0
+    t = time.perf_counter()
+    res = field.simulate((0.0, PROBLEM_3D["t_end"]), strain0=PROBLEM_3D["strain0"], rtol=rtol,
+                         t_eval=[PROBLEM_3D["t_end"]])
+    wall = time.perf_counter() - t
+    st = res.stats
+    amg = dict(integrate._AMG_STATS)
+    meta = dict(_meta(field, setup), n_nodes=field.n_nodes, rtol=rtol, run_seconds=wall,
+                setup_seconds=setup, steps=st["steps"], rejected=st["rejected_steps"],
+                linear_solver=st["linear_solver"], amg=amg,
+                cg_iterations_per_solve=amg["iterations"] / max(amg["solves"], 1),
+                us_per_node_step=1e6 * wall / (field.n_nodes * (st["steps"]
+                                                               + st["rejected_steps"])),
+                water_balance_error=st["water_balance_error"],
+                positive_off_diagonals=float(np.mean(field.conductance < 0)),
+                load_after=os.getloadavg())
+    Path(out).mkdir(parents=True, exist_ok=True)
+    (Path(out) / f"field3d_timing_{field.n_nodes}.json").write_text(
+        json.dumps(meta, indent=2, default=str))
+    print(json.dumps({k: meta[k] for k in ("n_nodes", "run_seconds", "steps",
+                                            "cg_iterations_per_solve", "linear_solver")},
+                     indent=1, default=str), flush=True)
+    return meta
+
+
 def step_split(field, res, wall):
     """Where a Rodas4 (LDL^T) run's wall time went: the once-per-mesh analysis (ordering and
     symbolic factorisation), the numeric factorisations, the stage solves and right-hand
@@ -294,7 +331,12 @@ def main(argv=None):
     ap.add_argument("--at", type=float, default=None,
                     help="timing only: one run of each method at this rtol, no reference; "
                          "writes field_timing_<n>.json with the two runs' difference")
+    ap.add_argument("--at3d", type=int, default=None,
+                    help="timing only: one tau of the 3D field on m^3 nodes with the rule's "
+                         "stage solver (field3d_timing_<n>.json)")
     args = ap.parse_args(argv)
+    if args.at3d is not None:
+        return timing_3d(args.at3d, out=args.out)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     n = 10_000 if args.quick else args.n
