@@ -47,3 +47,26 @@ def test_the_cases_can_be_listed():
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
     assert len(lines) > 200 and any(ln.startswith("api: Tissue ") for ln in lines)
+
+
+def test_checks_must_hold_or_the_run_is_wrong():
+    # issue 23: a silent defect returns a finite result that is still wrong
+    case = campaign.Case("p", "fixed step", None, ("check", lambda r: r.values.min() > 0,
+                                                   "every volume > 0"))
+    assert campaign.judge(case, ("returned", _Result(values=(1.0, 0.5))))[0] == "ok"
+    verdict, note = campaign.judge(case, ("returned", _Result(values=(1.0, -0.2))))
+    assert verdict == "wrong" and "every volume > 0" in note
+    from cellnet import IntegrationError
+
+    err = IntegrationError("integration stopped at t=1: the output left the physical domain")
+    assert campaign.judge(case, ("raised", err))[0] == "clear"
+    assert campaign.judge(case, ("raised", ZeroDivisionError("x")))[0] == "wrong"
+
+
+def test_the_issue23_cases_are_listed():
+    out = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "campaign.py"), "--list",
+                          "issue23"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    for part in ("silent defects", "tracebacks", "division"):
+        assert any(ln.startswith(f"issue23: {part}") for ln in lines)

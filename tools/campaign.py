@@ -21,7 +21,11 @@ How a case is judged
   non-finite result or a crash of another kind is *wrong*.
 * Every case runs in a worker process with a time limit (``--timeout``, default 60 s): one
   that exceeds it is a *hang* (the worker is killed and replaced).
-* The ``cli`` and ``kill9`` parts drive the ``cellnet`` command in subprocesses.
+* ``check`` cases (issue 23's silent defects) are runs whose result must also pass a check
+  (every output volume positive, a curved wall's area within 5 %, a tissue that grows 4x by
+  division); a result that fails it is *wrong*, an error is judged as for a ``run`` case.
+* The ``cli``, ``files`` and ``kill9`` parts drive the ``cellnet`` command in subprocesses;
+  a ``files`` case is also *wrong* when the command changed a file it was given.
 """
 from __future__ import annotations
 
@@ -428,6 +432,188 @@ def _extreme_cases():
 
 
 # ------------------------------------------------------------------------------------------
+# issue 23: silent defects, tracebacks and division on irregular tissues (in process)
+# ------------------------------------------------------------------------------------------
+
+def _check(part, label, fn, predicate, what):
+    """A run whose result must also satisfy ``predicate`` (``what`` says what it checks)."""
+    return Case(part, label, fn, ("check", predicate, what))
+
+
+def _complex(X, cells):
+    """A duck-typed 2D cell complex from vertex positions and counter-clockwise cycles."""
+    from types import SimpleNamespace
+
+    walls, wv, wc, cw = {}, [], [], []
+    for i, cyc in enumerate(cells):
+        ws = []
+        for a, b in zip(cyc, cyc[1:] + cyc[:1]):
+            key = tuple(sorted((a, b)))
+            if key not in walls:
+                walls[key] = len(wv)
+                wv.append(list(key))
+                wc.append([i, -1])
+            else:
+                wc[walls[key]][1] = i
+            ws.append(walls[key])
+        cw.append(ws)
+    return SimpleNamespace(vertices=np.array(X, float), wall_vertices=np.array(wv),
+                           wall_cells=np.array(wc), cell_vertices=[np.array(c) for c in cells],
+                           cell_walls=[np.array(w) for w in cw], dim=2, periodic=False)
+
+
+def _curved(kind, R):
+    """``(labels, a, b, true shared wall)`` of a curved-wall label image."""
+    n = int(4 * R)
+    c = n / 2
+    y, x = np.mgrid[:n, :n] + 0.5
+    r = np.hypot(x - c, y - c)
+    if kind == "disc":
+        lab = np.full((n, n), 2)
+        lab[np.hypot(x - 1.6 * R, y - 1.6 * R) < R] = 1
+        return lab, 2 * np.pi * R
+    if kind == "C-ring":
+        lab = np.zeros((n, n), int)
+        lab[r < 1.8 * R] = 2
+        lab[r < R] = 1
+        lab[(x > c) & (np.abs(y - c) < 0.2 * R) & (r >= R)] = 0
+        return lab, 2 * np.pi * R - 2 * R * np.arcsin(0.2)
+    if kind == "half-disc":
+        lab = np.zeros((n, n), int)
+        lab[y < c] = 2
+        lab[(y < c) & (r < R)] = 1
+        return lab, np.pi * R
+    n = int(3.5 * R)
+    z, y, x = np.mgrid[:n, :n, :n] + 0.5
+    lab = np.full((n, n, n), 2)
+    lab[np.sqrt((x - 1.5 * R) ** 2 + (y - 1.5 * R) ** 2 + (z - 1.5 * R) ** 2) < R] = 1
+    return lab, 4 * np.pi * R ** 2
+
+
+def _shared_wall(lab):
+    import cellnet
+
+    net = cellnet.from_label_image(lab)
+    return float(net.wall_area[(net.edges[:, 0] == 0) & (net.edges[:, 1] == 1)].sum())
+
+
+def _grid_mesh():
+    from continuum.meshes import rectangle
+
+    m = rectangle(np.linspace(0, 1, 5), np.linspace(0, 1, 5))
+    return m.p.T.copy(), m.t.T.copy()
+
+
+def _cracked_mesh():
+    p, t = _grid_mesh()
+    on_line = np.flatnonzero(p[:, 0] == 0.5)
+    copy = {int(v): p.shape[0] + k for k, v in enumerate(on_line)}
+    right = p[t].mean(axis=1)[:, 0] > 0.5
+    t = t.copy()
+    t[right] = [[copy.get(int(v), int(v)) for v in e] for e in t[right]]
+    return np.vstack([p, p[on_line]]), t
+
+
+def _issue23_cases():
+    import cellnet
+    from cellnet.vertex import VertexTissue
+    from continuum.field import HydraulicField
+    from continuum.meshes import as_mesh, rectangle, with_parts
+
+    cases = []
+    part = "issue23: silent defects"
+
+    def positive(res):
+        return all(np.all(np.asarray(v) > 0) for v in np.asarray(res.volume, dtype=object))
+
+    for kind in ("chain", "network", "field"):
+        def fn(kind=kind):
+            if kind == "field":
+                return HydraulicField(rectangle(np.linspace(0, 1, 6), np.linspace(0, 1, 6)),
+                                      k=10.0, psi_star=-0.5).simulate((0.0, 10.0),
+                                                                      fixed_step=1.0)
+            net = cellnet.chain(10) if kind == "chain" else cellnet.square_lattice(4, 4)
+            return cellnet.Tissue(net, k=10.0, psi_star=-0.5).simulate((0.0, 10.0),
+                                                                      fixed_step=1.0)
+        cases.append(_check(part, f"S5 {kind} fixed_step=1.0 outputs", fn, positive,
+                            "every output volume > 0"))
+    for kind, R in (("disc", 16), ("C-ring", 16), ("half-disc", 16), ("ball", 8)):
+        lab, true = _curved(kind, R)
+        cases.append(_check(part, f"S4 {kind} R={R} shared wall", lambda lab=lab:
+                            _shared_wall(lab), lambda area, true=true:
+                            abs(area / true - 1) < 0.05, f"within 5 % of {true:.4g}"))
+    cases.append(_refuse(part, "S6 duplicated mesh vertices",
+                         lambda: HydraulicField(_cracked_mesh()), "duplicates"))
+    grid = rectangle(np.linspace(0, 1, 5), np.linspace(0, 1, 5))
+    cases.append(_refuse(part, "S7 Dirichlet 0 and 1 at a corner",
+                         lambda: HydraulicField(grid, boundary={
+                             "left": ("dirichlet", 0.0), "bottom": ("dirichlet", 1.0)}),
+                         "node"))
+
+    def two_pieces():
+        p, t = _grid_mesh()
+        mesh = with_parts(as_mesh((np.vstack([p, p + [5.0, 0.0]]),
+                                   np.vstack([t, t + p.shape[0]]))),
+                          left=lambda x: x[0] < 1e-9)
+        return HydraulicField(mesh, boundary={"left": ("dirichlet", 0.1)}).steady_state()
+    cases.append(_refuse(part, "S8 steady state, a piece unanchored", two_pieces, "piece"))
+    lab = np.zeros((6, 6), int)
+    lab[3:] = 1
+    lab[:3] = 2
+    for value in ("1", True):
+        cases.append(_refuse(part, f"S9 label image spacing={value!r}",
+                             lambda v=value: cellnet.from_label_image(lab, spacing=v),
+                             "spacing"))
+        cases.append(_refuse(part, f"S9 field K={value!r}",
+                             lambda v=value: HydraulicField(grid, K=v), "K"))
+        cases.append(_refuse(part, f"S9 voronoi box=({value!r}, 1)",
+                             lambda v=value: cellnet.voronoi_tissue(10, box=(v, 1.0)), "box"))
+
+    part = "issue23: tracebacks"
+    square = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    for label, X, cells, word in [
+            ("vertex: zero-length wall", square + [[1, 0]], [[0, 1, 4, 2, 3]], "wall"),
+            ("vertex: hinge at a shared vertex", square + [[2, 1], [2, 2], [1, 2]],
+             [[0, 1, 2, 3], [2, 4, 5, 6]], "hinge"),
+            ("vertex: cells in two pieces", square + [[3, 0], [4, 0], [4, 1], [3, 1]],
+             [[0, 1, 2, 3], [4, 5, 6, 7]], "pieces"),
+            ("vertex: unused vertex", square + [[5, 5]], [[0, 1, 2, 3]], "vertex")]:
+        cases.append(_refuse(part, label, lambda X=X, cells=cells: VertexTissue(
+            _complex(X, cells), k=1.0, psi_star=0.05).simulate((0.0, 0.1)), word))
+
+    def last_unused():
+        p, t = _grid_mesh()
+        return HydraulicField((np.vstack([p, [[3.0, 3.0]]]), t), k=1.0).simulate((0.0, 0.1))
+    cases.append(_refuse(part, "field: last node in no element", last_unused, "vertex"))
+
+    def ring():
+        n = 60
+        y, x = np.mgrid[:n, :n] - n / 2 + 0.5
+        r = np.hypot(x, y)
+        lab = np.zeros((n, n), int)
+        lab[r < 25] = 7
+        lab[r < 12] = 3
+        return cellnet.from_label_image(lab)
+    cases.append(_refuse(part, "label image: disc inside a full ring", ring, "labelled"))
+    cases.append(_refuse(part, "voronoi: generator on the box side",
+                         lambda: cellnet.voronoi_tissue(None, points=[[0.0, 0.5], [0.5, 0.5],
+                                                                      [0.7, 0.2]],
+                                                        periodic=False), "points"))
+
+    part = "issue23: division"
+    for seed, lloyd in ((2, 0), (3, 0), (3, 2)):
+        cases.append(_check(part, f"voronoi 12 cells seed {seed} lloyd {lloyd}, 10 tau",
+                            lambda seed=seed, lloyd=lloyd: VertexTissue(
+                                cellnet.voronoi_tissue(12, periodic=False, seed=seed,
+                                                       lloyd_iterations=lloyd),
+                                k=2.0, psi_star=0.3, tau=0.5, kappa=0.5, kappa_outer=0.2,
+                                psi_outer=0.1, division=True).simulate(
+                                    (0.0, 10.0), strain0=0.05, t_eval=[0.0, 5.0, 10.0]),
+                            lambda res: res.n_cells[-1] >= 4 * 12, "grows 4x"))
+    return cases
+
+
+# ------------------------------------------------------------------------------------------
 # the worker: runs cases by index in a child process, with a time limit per case
 # ------------------------------------------------------------------------------------------
 
@@ -469,6 +655,14 @@ def judge(case, outcome):
                 return "clear", text.splitlines()[0][:100]
             return "wrong", f"{type(value).__name__} not naming {word!r}: {text[:100]}"
         return "wrong", f"{type(value).__name__}: {str(value)[:100]}"
+    if case.expect[0] == "check":  # a run that must also satisfy a predicate
+        if kind == "returned":
+            try:
+                good = bool(case.expect[1](value))
+            except Exception as exc:  # noqa: BLE001 - a result the check cannot read
+                return "wrong", f"the check failed: {exc!r}"
+            return ("ok", case.expect[2]) if good else ("wrong", f"not {case.expect[2]}")
+        case = Case(case.part, case.label, case.fn, ("run",))  # an error: judged as a run
     # run cases
     if kind == "returned":
         message = str(getattr(value, "message", "") or "")
@@ -493,6 +687,8 @@ def _all_cases(parts):
         cases += _api_cases()
     if "extreme" in parts:
         cases += _extreme_cases()
+    if "issue23" in parts:
+        cases += _issue23_cases()
     return cases
 
 
@@ -677,6 +873,93 @@ def _cli_cases(tmp, timeout):
     return results
 
 
+def _files_cases(tmp, timeout):
+    """issue 23: outputs that are inputs or files of another kind (refused with exit 2 and
+    nothing changed), plot/export outputs in missing folders, damaged files named."""
+    import h5py
+
+    results = []
+    net_scene = os.path.join(tmp, "net.toml")
+    with open(net_scene, "w") as fh:
+        fh.write('model = "network"\n[network]\nkind = "square"\nnx = 3\nny = 3\n'
+                 '[parameters]\nk = 1.0\npsi_star = 0.05\n[run]\nt_end = 0.2\nn_output = 3\n')
+    run = os.path.join(tmp, "net.h5")
+    _cellnet(["run", net_scene, "-o", run, "-q", "--no-plot"], tmp, timeout)
+    failing = os.path.join(tmp, "fail.toml")
+    with open(failing, "w") as fh:
+        fh.write('model = "chain"\n[chain]\nn = 20\n[parameters]\npsi_star = -5.0\nk = 1.0\n'
+                 '[run]\nt_end = 3.0\nn_output = 7\n')
+    _cellnet(["run", failing, "-o", os.path.join(tmp, "fail.h5"), "-q", "--no-plot",
+              "--checkpoint-every", "2"], tmp, timeout)
+    ckpt = os.path.join(tmp, "fail.ckpt.h5")
+    bad_scene = os.path.join(tmp, "badscene.h5")
+    shutil.copy(run, bad_scene)
+    with h5py.File(bad_scene, "r+") as f:
+        f.attrs["scene"] = "{not json"
+    field_scene = os.path.join(tmp, "field.toml")
+    with open(field_scene, "w") as fh:
+        fh.write('model = "field"\n[field]\ndomain = "rectangle"\nsize = [2.0, 1.0]\n'
+                 'cells = [4, 2]\n[run]\nt_end = 0.2\nn_output = 2\n')
+    cracked = os.path.join(tmp, "cracked.h5")
+    _cellnet(["run", field_scene, "-o", cracked, "-q", "--no-plot"], tmp, timeout)
+    if os.path.exists(cracked):
+        with h5py.File(cracked, "r+") as f:
+            el = f["elements"][...]
+            el[0, 0] = f["points"].shape[0] + 3
+            f["elements"][...] = el
+    images = {}
+    for suffix in (".npz", ".npy", ".tif"):
+        image = os.path.join(tmp, f"damaged{suffix}")
+        with open(image, "wb") as fh:
+            fh.write(bytes(range(256)) * 2)
+        scene = os.path.join(tmp, f"img{suffix[1:]}.toml")
+        with open(scene, "w") as fh:
+            fh.write(f'model = "network"\n[network]\nkind = "label_image"\npath = "{image}"\n')
+        images[suffix] = scene
+    nopath = os.path.join(tmp, "nopath.toml")
+    with open(nopath, "w") as fh:
+        fh.write('model = "vertex"\n[network]\nkind = "label_image"\n')
+    missing = os.path.join(tmp, "no", "x")
+    cases = [
+        ("S3 run -o its own scene", ["run", net_scene, "-o", net_scene], "scene", [net_scene]),
+        ("S1 run --restart CKPT -o CKPT", ["run", "--restart", ckpt, "-o", ckpt],
+         "checkpoint", [ckpt]),
+        ("S2 export RUN --vtk -o RUN", ["export", run, "--vtk", "-o", run], "pvd", [run]),
+        ("plot RUN -o RUN", ["plot", run, "-o", run], "figure", [run]),
+        ("plot -o x.h5", ["plot", run, "-o", os.path.join(tmp, "x.h5")], "figure", []),
+        ("plot -o in a missing folder", ["plot", run, "-o", missing + ".png"], "folder", []),
+        ("export -o in a missing folder", ["export", run, "--vtk", "-o", missing + ".pvd"],
+         "folder", []),
+        ("run -o an existing scene of another run", ["run", net_scene, "-o", failing],
+         "exists", [failing]),
+        ("export of a stored scene that is not JSON", ["export", bad_scene, "--vtk"],
+         "scene", []),
+        ("S10 export of a field file whose elements point past its points",
+         ["export", cracked, "--vtk"], "element", []),
+        ("vertex label_image scene without a path", ["run", nopath], "network.path", []),
+    ] + [(f"damaged {suffix} label image", ["run", scene, "-o", os.path.join(tmp, "i.h5")],
+          f"damaged{suffix}", []) for suffix, scene in images.items()]
+    for label, args, word, kept in cases:
+        before = {}
+        for path in kept:
+            with open(path, "rb") as fh:
+                before[path] = fh.read()
+        tic = time.perf_counter()
+        rc, out, err = _cellnet(args, tmp, timeout)
+        case = Case("files: outputs and damaged files", label, None, ("refuse", word))
+        changed = [p for p in kept if not os.path.exists(p) or open(p, "rb").read() != before[p]]
+        if rc is None:
+            verdict, note = "hang", f"no exit in {timeout:g} s"
+        elif changed:
+            verdict, note = "wrong", f"exit {rc}, destroyed {changed}"
+        elif rc == 2 and names(word, err + out):
+            verdict, note = "clear", (err.strip().splitlines() or [""])[-1][:100]
+        else:
+            verdict, note = "wrong", f"exit {rc}: {(err.strip().splitlines() or [''])[-1][:100]}"
+        results.append((case, verdict, note, time.perf_counter() - tic))
+    return results
+
+
 def _kill9_cases(tmp, timeout):
     """Kill a checkpointing run at several moments; the restart must finish bit for bit and
     no stale temporary file may stay behind."""
@@ -766,8 +1049,9 @@ def table(results):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("parts", nargs="*", default=["api", "extreme", "cli", "kill9"],
-                        help="api, extreme, cli, kill9 (default: all)")
+    parser.add_argument("parts", nargs="*",
+                        default=["api", "extreme", "issue23", "cli", "files", "kill9"],
+                        help="api, extreme, issue23, cli, files, kill9 (default: all)")
     parser.add_argument("--timeout", type=float, default=60.0,
                         help="seconds per case before it counts as a hang")
     parser.add_argument("--details", action="store_true",
@@ -775,19 +1059,21 @@ def main(argv=None):
     parser.add_argument("--all", action="store_true", help="list every case")
     parser.add_argument("--list", action="store_true", help="list the cases, run nothing")
     args = parser.parse_args(argv)
-    unknown = set(args.parts) - {"api", "extreme", "cli", "kill9"}
+    unknown = set(args.parts) - {"api", "extreme", "issue23", "cli", "files", "kill9"}
     if unknown:
         parser.error(f"unknown part(s) {sorted(unknown)}")
     if args.list:
         for c in _all_cases(args.parts):
             print(f"{c.part:34s} {c.label}")
         return 0
-    results = run_in_process([p for p in args.parts if p in ("api", "extreme")],
-                             args.timeout) if {"api", "extreme"} & set(args.parts) else []
+    in_process = [p for p in args.parts if p in ("api", "extreme", "issue23")]
+    results = run_in_process(in_process, args.timeout) if in_process else []
     tmp = tempfile.mkdtemp(prefix="cellnet-campaign-")
     try:
         if "cli" in args.parts:
             results += _cli_cases(tmp, args.timeout)
+        if "files" in args.parts:
+            results += _files_cases(tmp, args.timeout)
         if "kill9" in args.parts:
             results += _kill9_cases(tmp, max(args.timeout, 120.0))
     finally:
