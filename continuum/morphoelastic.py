@@ -940,6 +940,30 @@ class _Jacobian:
         out[m.o_e] = self.e_row @ vx
         return out
 
+    def full(self):
+        """The whole Jacobian as one sparse matrix (n_y, n_y) (for checks and peers)."""
+        m, d = self.m, self.m.disc
+        N, ng, nld = d.N, d.n_gc, d.n_ld
+        gidx = np.arange(N)[:, None] * ng + np.arange(ng)[None, :]          # (N, ng)
+        urows = d.gather_u(np.arange(d.n_u))                                  # (N, nld)
+        nG = N * ng
+        KuG = sp.coo_matrix((self.KuG.ravel(), (np.repeat(urows[:, :, None], ng, 2).ravel(),
+                                                 np.repeat(gidx[:, None, :], nld, 1).ravel())),
+                            shape=(d.n_u, nG)).tocsr()
+        GGu = sp.coo_matrix((self.GGu.ravel(), (np.repeat(gidx[:, :, None], nld, 2).ravel(),
+                                                 np.repeat(urows[:, None, :], ng, 1).ravel())),
+                            shape=(nG, d.n_u)).tocsr()
+        GGG = sp.coo_matrix((self.GGG.ravel(), (np.repeat(gidx[:, :, None], ng, 2).ravel(),
+                                                 np.repeat(gidx[:, None, :], ng, 1).ravel())),
+                            shape=(nG, nG)).tocsr()
+        nx = m.o_G
+        pad_u = sp.csr_matrix((nx - m.o_p, nG))
+        return sp.bmat([
+            [self.Jxx, sp.vstack([m.PT @ KuG, pad_u]), None],
+            [sp.hstack([GGu @ m.P, sp.csr_matrix((nG, nx - m.o_p))]), GGG, None],
+            [sp.csr_matrix(self.e_row[None, :]), sp.csr_matrix((1, nG)), sp.csr_matrix((1, 1))],
+        ], format="csr")
+
     def stage(self, sigma):
         """The factorised stage matrix ``sigma M - J``: a solver of ``(sigma M - J) K = R``."""
         return _Stage(self, sigma)
