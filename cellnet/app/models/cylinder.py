@@ -296,8 +296,8 @@ def _plot_steady(data, png):
         for ax, name, title in ((axes[0, 1], "delta_T_z", "T_z(A) - T_z(0)"),
                                 (axes[0, 2], "M_z_ratio", "M_z / M_z^0")):
             mesh = ax.pcolormesh(A, dtau, data[f"map/{name}"], shading="auto")
-            ax.set(xlabel="A (L_h)", ylabel="dtau", title=title)
-            fig.colorbar(mesh, ax=ax)
+            ax.set(xlabel="A (L_h)", ylabel="dtau (tau0)", title=title)
+            fig.colorbar(mesh, ax=ax, label=title + (" (mu)" if name == "delta_T_z" else ""))
     return save_figure(fig, png)
 
 

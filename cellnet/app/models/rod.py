@@ -142,11 +142,15 @@ def plot(data, png):
     y = data[yname]
     fig, (ax1, ax2) = two_panels(4)
     x = data["s"] if "s" in data else np.broadcast_to(data["S0"], y.shape)
+    from cellnet.io.drawing import add_colorbar, colour_range, time_title
+
+    scale = {"p": " (E0)", "s": " (L_h)", "v": " (L_h/tau)"}.get(yname, "")
     for i in six_times(t.size):
-        ax1.plot(x[i], y[i], label=f"t = {t[i]:.3g}")
-    ax1.set(xlabel="s (L_h)" if "s" in data else "S0 (L_h)", ylabel=yname)
+        ax1.plot(x[i], y[i], label=time_title(t[i]) + " tau")
+    ax1.set(xlabel="s (L_h)" if "s" in data else "S0 (L_h)", ylabel=yname + scale)
     ax1.legend(fontsize=8)
-    mesh = ax2.pcolormesh(data["S0"], t, y, shading="auto")
+    lo, hi, uniform = colour_range(y)
+    mesh = ax2.pcolormesh(data["S0"], t, y, shading="auto", vmin=lo, vmax=hi)
     ax2.set(xlabel="S0 (L_h)", ylabel="time (tau)", title=yname)
-    fig.colorbar(mesh, ax=ax2)
+    add_colorbar(mesh, ax2, yname + scale, uniform=uniform)
     return save_figure(fig, png)
