@@ -9,6 +9,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from cellnet.numerics import loop as RK
+from cellnet.numerics.integrate import vertex_stage_solver
 
 from . import _kernels as VK
 from .assembly import _NoElimination, _SingularJacobian
@@ -135,7 +136,7 @@ class _Rodas:
         self.step_residual = 0.0
         # with fixed osmolytes the (V, L) block of the stage matrix is diagonal: it is
         # eliminated before the LU (about 40 % fewer unknowns, 1.7x faster at 4e3 cells)
-        self.reduce = solver == "superlu"  # resolved by vertex_stage_solver
+        self.reduce = vertex_stage_solver(solver, bool(asm.args[14])) == "superlu"
 
     def _factor_stage(self, S):
         a = self.asm
