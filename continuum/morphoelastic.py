@@ -87,12 +87,8 @@ def _at_points(name, value, xq, n_el, n_q, *, lower=None, strict=False, allow_in
     """A scalar field at the quadrature points: scalar, per element ``(n_el,)`` or callable of
     material positions ``(N, dim)``."""
     N = n_el * n_q
-    if not callable(value):
-        arr = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else None
-        if arr is not None and arr.shape == (n_el,) and n_el != 1:
-            value = np.repeat(arr, n_q)
-            return validation.per_item(name, value, N, xq, lower=lower, strict=strict,
-                                       allow_inf=allow_inf)
+    if not callable(value) and np.ndim(value) == 1 and np.shape(value) == (n_el,):
+        value = np.repeat(validation.numeric_array(name, value), n_q)   # per element
     return validation.per_item(name, value, N, xq, lower=lower, strict=strict,
                                allow_inf=allow_inf)
 
@@ -368,10 +364,10 @@ class MorphoelasticField:
             v = _at_points(name, tj, xq, n_el, n_q, lower=0.0, strict=True, allow_inf=True)
             inv_sqrt[:, j] = 1.0 / np.sqrt(v)
         par["D"] = np.einsum("nia,na,nja->nij", R, inv_sqrt, R)
-        es, _ = _three("e_star", e_star)
+        es, es_iso = _three("e_star", e_star)
         ev = np.empty((d.N, 3))
         for j, ej in enumerate(es):
-            ev[:, j] = _at_points(f"e_star[{j}]" if not _ else "e_star", ej, xq, n_el, n_q)
+            ev[:, j] = _at_points("e_star" if es_iso else f"e_star[{j}]", ej, xq, n_el, n_q)
         par["Estar"] = np.einsum("nia,na,nja->nij", R, ev, R)
         Kq = _permeability_at(K, dim, xq.T.reshape(dim, n_el, n_q), n_el, n_q)
         K3 = np.zeros((d.N, 3, 3))

@@ -521,3 +521,19 @@ def test_dynamic_stem_converges_at_second_order():
     E = np.array([_dynamic_stem(n) for n in (4, 8, 16)])
     rates = np.log2(E[:-1] / E[1:])
     assert np.all(rates[-1] > 1.8), (E, rates)
+
+
+def test_time_error_follows_the_tolerance():
+    """Rodas4's error control: a growing square fed through two walls (non-uniform in space
+    and time), the displacement against rtol 1e-10."""
+    mesh = _square(3)
+    f = MorphoelasticField(mesh, mu=1.0, lam=1.0, tau=1.0, e_star=0.01, K=0.1,
+                           water={"right": ("robin", 1.0, 0.5), "top": ("robin", 1.0, 0.5)},
+                           mechanics={"left": "symmetry", "bottom": "symmetry"})
+    t_eval = [0.0, 0.5, 1.0]
+    ref = f.simulate((0.0, 1.0), t_eval=t_eval, rtol=1e-10, p0=0.5).displacement
+    errs = [np.max(np.abs(f.simulate((0.0, 1.0), t_eval=t_eval, rtol=tol,
+                                     p0=0.5).displacement - ref)) / np.max(np.abs(ref))
+            for tol in (1e-4, 1e-6, 1e-8)]
+    assert errs[0] < 1e-4 and errs[1] < 1e-6 and errs[2] < 1e-8, errs
+    assert errs[0] / errs[1] > 20 and errs[1] / errs[2] > 20, errs
