@@ -591,9 +591,11 @@ def run_network(V, G, edges, cond, P, osm_conserved, green, t_end, state, *, rto
     sparse LDL^T of :func:`stage_matrix` and AMG-preconditioned CG run the whole loop
     compiled (:func:`cellnet.numerics._kernels.network_integrate`,
     :func:`cellnet.numerics._kernels.network_amg_integrate`); the ``"superlu"`` and
-    ``"amg_python"`` references run in :func:`_run_network_python`. Returns a ``STATUS_*``
-    code and updates ``V, G`` and ``state`` in place; ``state.linear_solver`` names the
-    solver that ran.
+    ``"amg_python"`` references run in :func:`_run_network_python`. With ``"auto"`` the
+    rule is applied once per topology, at the first call (its probe, if any, from that
+    call's state), and kept like the analysis: a run paused by trackers keeps its solver.
+    Returns a ``STATUS_*`` code and updates ``V, G`` and ``state`` in place;
+    ``state.linear_solver`` names the solver that ran (and the rule's estimates).
     """
     n = V.size
     run = dict(rtol=rtol, atol=atol, h_min=h_min, t_eval=t_eval, out_V=out_V, out_G=out_G,
