@@ -36,14 +36,15 @@ def time_title(t, unit=None):
 
 def colour_range(values, vmin=None, vmax=None):
     """``(lo, hi, uniform)``: the colour range of ``values`` (or the given bounds); a field
-    uniform to round-off (its spread within 1e-9 of its size) gets a range of +-5 % around
-    its value (+-1 at zero) and ``uniform`` its value, else ``uniform`` is None."""
+    uniform to round-off and solver noise (its spread within 1e-6 of its size, the default
+    relative tolerance of the integrators) gets a range of +-5 % around its value (+-1 at
+    zero) and ``uniform`` its value, else ``uniform`` is None."""
     v = np.asarray(values, dtype=np.float64)
     v = v[np.isfinite(v)]
     lo = float(vmin) if vmin is not None else (float(v.min()) if v.size else 0.0)
     hi = float(vmax) if vmax is not None else (float(v.max()) if v.size else 1.0)
     scale = max(abs(lo), abs(hi))
-    if hi - lo <= 1e-9 * scale or scale == 0.0:
+    if hi - lo <= 1e-6 * scale or scale == 0.0:
         mid = 0.5 * (lo + hi)
         half = 0.05 * abs(mid) if mid != 0.0 else 1.0
         return mid - half, mid + half, mid

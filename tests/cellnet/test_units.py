@@ -186,3 +186,15 @@ def test_every_stored_unit_is_cf_spelled(tmp_path, name):
     if scene["model"] in ("rod", "cylinder", "self-similar", "tip"):
         assert scales and set(scales.values()) <= {"L_h", "E0", "mu", "tau", "tau0", "1/tau",
                                                    "1/tau0", "L_h/tau", "L_h^2", "L_h^3"}
+
+
+def test_a_field_on_a_label_image_tissue_takes_its_length_unit(tmp_path):
+    given = dict(model="field", field={"domain": "tissue", "tissue": {
+        "kind": "label_image", "path": "builtin:meristem"}}, run={"t_end": 0.1, "n_output": 2})
+    scene = validate_scene(given)
+    path = save_outcome(tmp_path / "f.h5", scene, compute(scene))
+    seen, units = _all_units(path)
+    assert units["length"] == "um" and seen["points"] == "um" and seen["node_volume"] == "um2"
+    scene = validate_scene(dict(given, units={"length": "mm"}))
+    outcome = compute(scene)
+    assert outcome.tissue.x.max(axis=0) == pytest.approx([0.05575, 0.04])  # um -> mm

@@ -137,9 +137,10 @@ def simulated_time(scene):
     return scene["run"]["t_end"]
 
 
-def _mesh(f):
+def _mesh(scene):
     from continuum import meshes
 
+    f = scene["field"]
     dom = f["domain"]
     if dom in ("rectangle", "box"):
         grids = [np.linspace(0.0, s, int(c) + 1) for s, c in zip(f["size"], f["cells"])]
@@ -148,11 +149,12 @@ def _mesh(f):
         return meshes.disc(f["size"][0], refinements=int(f["cells"][0]))
     if dom == "file":
         return f["mesh"]
-    net = build_network({"field": f})
+    net = build_network(scene)
     try:
         mesh, _ = meshes.from_cell_complex(net, refinements=f["refinements"])
     except ValueError as exc:
         raise SceneError("field.tissue", str(exc)) from exc
+    mesh.length_unit = getattr(net, "length_unit", None)  # a label image's (run_units)
     return mesh
 
 
@@ -165,7 +167,18 @@ def build_network(scene, polygons=True):
     if f["domain"] != "tissue":
         raise SceneError("field.domain", f"the scene's domain is {f['domain']!r}, not a "
                                          "tissue (domain = 'tissue')")
-    return build_source("field.tissue", f["tissue"], geometry=True)
+    t = f["tissue"]
+    if t.get("kind") != "label_image":
+        return build_source("field.tissue", t, geometry=True)
+    # a label image: its pixel size and length unit as the network model takes them
+    from .network import image_spacing, read_image
+
+    labels, file_spacing = read_image(t["path"])
+    spacing, unit = image_spacing({"network": t, "units": scene.get("units")}, file_spacing)
+    net = build_source("field.tissue", dict(t, spacing=spacing), geometry=True,
+                       image=(labels, None))
+    net.length_unit = unit
+    return net
 
 
 def build(scene):
@@ -182,12 +195,14 @@ def build(scene):
         else:
             conditions[part] = ("robin", spec["coefficient"], spec["psi"])
     try:
-        mesh = _mesh(f)
+        mesh = _mesh(scene)
         K = p["K"] if is_number(p["K"]) else np.array(p["K"])
-        return HydraulicField(mesh, E=make_field(p["E"]), tau=make_field(p["tau"]),
-                              eps_star=make_field(p["eps_star"]), k=make_field(p["k"]),
-                              psi_star=make_field(p["psi_star"]), pi=make_field(p["pi"]),
-                              K=K, boundary=conditions or None, growth=f["growth"])
+        field = HydraulicField(mesh, E=make_field(p["E"]), tau=make_field(p["tau"]),
+                               eps_star=make_field(p["eps_star"]), k=make_field(p["k"]),
+                               psi_star=make_field(p["psi_star"]), pi=make_field(p["pi"]),
+                               K=K, boundary=conditions or None, growth=f["growth"])
+        field.length_unit = getattr(mesh, "length_unit", None)  # a label image's
+        return field
     except ValueError as exc:
         if isinstance(exc, SceneError):
             raise
@@ -230,11 +245,13 @@ def datasets(scene, outcome, stored):
     Every dataset names its axes as netCDF dimensions (``time``, whose coordinate holds the
     output times, ``node``, ``axis``, ``element``, ``element_vertex``), so the file opens in
     xarray with ``engine="h5netcdf"``."""
-    from cellnet.io.units import check_units, unit
+    from cellnet.io.units import unit
+
+    from ._tissue import run_units
 
     res, out = outcome.result, {}
     field = outcome.tissue
-    units = check_units(scene.get("units"))
+    units = run_units(scene, field)  # the scene's [units], a label image's length unit
     dim = field.dim
     out["points"] = (np.ascontiguousarray(field.x), unit(units, "length"),
                      "mesh node coordinates (node, dim)", False, ("node", "axis"))
