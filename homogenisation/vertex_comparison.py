@@ -497,25 +497,27 @@ def agreement(rows, tolerance=AGREEMENT):
     For each scene's measure (:data:`MEASURES`) and ``L_h/l``, the relative distance
     ``|m - m_vertex|/|m_vertex|`` of the network model and (when run) of the
     poromorphoelastic continuum. Returns ``dict(distances={model: {scene: [(lh, d), ...]}},
+    within={model: [the L_h/l at which every scene is within tolerance]},
     from_lh={model: the smallest L_h/l from which every scene is within tolerance at it and
-    at every larger L_h/l studied, or None})``.
+    at every larger L_h/l studied, or None}, tolerance)``.
     """
     models = ["network"] + (["morphoelastic"] if rows["patch"] and
                             "excess_morphoelastic" in rows["patch"][0] else [])
-    dist, from_lh = {}, {}
+    dist, from_lh, within = {}, {}, {}
     for model in models:
         dist[model] = {key: [(r["lh_over_l"], _distance(r, stem, model)) for r in rows[key]]
                        for key, stem, _ in MEASURES}
         lhs = sorted({lh for key in dist[model] for lh, _ in dist[model][key]})
         ok = {lh: all(d <= tolerance for key in dist[model] for l2, d in dist[model][key]
                       if l2 == lh) for lh in lhs}
+        within[model] = [lh for lh in lhs if ok[lh]]
         start = None
         for lh in reversed(lhs):
             if not ok[lh]:
                 break
             start = lh
         from_lh[model] = start
-    return dict(distances=dist, from_lh=from_lh, tolerance=tolerance)
+    return dict(distances=dist, from_lh=from_lh, within=within, tolerance=tolerance)
 
 
 def summary_words(rows):
@@ -541,8 +543,9 @@ def summary_words(rows):
         lines.append(
             f"soft patch, L_h/l = {r['lh_over_l']:g}: excess area gain "
             f"{r['excess_vertex']:.3f} (vertex) vs {r['excess_network']:.3f} (network) vs "
-            f"{r['excess_isolated']:.3f} (isolated cells){extra}: shared walls make the patch "
-            f"grow {100 * (1 - ratio):.0f} % less than the network model says")
+            f"{r['excess_isolated']:.3f} (isolated cells){extra}: shared walls (their "
+            f"mechanics, and the mean of two cells' moduli that a wall between them carries) "
+            f"make the patch grow {100 * (1 - ratio):.0f} % less than the network model says")
     for r in rows["fast"]:
         extra = (f" vs {100 * r['inhibition_morphoelastic']:.0f} % at "
                  f"{r['inhibition_distance_morphoelastic']:.1f} l (continuum with mechanics)"
@@ -556,16 +559,25 @@ def summary_words(rows):
         a = agreement(rows)
         tol = 100 * a["tolerance"]
 
-        def worst(model):
-            return ", ".join(
-                f"{name} {100 * max(d for _, d in a['distances'][model][key]):.0f} %"
-                for key, _, name in MEASURES)
+        def failures(model):
+            out = []
+            for key, _, name in MEASURES:
+                bad = [(lh, d) for lh, d in a["distances"][model][key] if d > a["tolerance"]]
+                if bad:
+                    out.append(f"{name} " + ", ".join(f"{100 * d:.0f} % at {lh:g}"
+                                                      for lh, d in bad))
+            return "; ".join(out)
 
         def verdict(model):
-            lh = a["from_lh"][model]
-            if lh is None:
-                return f"at no L_h/l studied (largest distances: {worst(model)})"
-            return f"from L_h/l = {lh:g} on (largest distances over all L_h/l: {worst(model)})"
+            lh, ok = a["from_lh"][model], a["within"][model]
+            if lh is not None:
+                where = f"from L_h/l = {lh:g} on"
+            elif ok:
+                where = "at L_h/l = " + ", ".join(f"{v:g}" for v in ok) + " only"
+            else:
+                where = "at no L_h/l studied"
+            bad = failures(model)
+            return where + (f" (off: {bad})" if bad else "")
 
         lines.append(
             f"verdict: the continuum with mechanics (moduli of the periodic honeycomb, "

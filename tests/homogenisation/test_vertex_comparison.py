@@ -117,7 +117,19 @@ def test_agreement_finds_where_a_model_reproduces_the_vertex_model():
     assert a["from_lh"] == {"network": None, "morphoelastic": 1.0}
     assert a["distances"]["morphoelastic"]["fast"][0] == (0.5, pytest.approx(0.5))
     # a failure at the largest L_h/l means no "from"
-    assert C.agreement(rows([(0.5, 0.0), (1.0, 0.3)]))["from_lh"]["morphoelastic"] is None
+    b = C.agreement(rows([(0.5, 0.0), (1.0, 0.3)]))
+    assert b["from_lh"]["morphoelastic"] is None and b["within"]["morphoelastic"] == [0.5]
+    words = C.summary_words(dict(rows([(0.5, 0.0), (1.0, 0.3)]),
+                                 step=[dict(r, W_network=1.5, W_continuum=1.0,
+                                            Delta_p_vertex=1.0, Delta_p_network=1.0,
+                                            Delta_p_continuum=1.0, Delta_p_morphoelastic=1.0)
+                                       for r in rows([(0.5, 0.0), (1.0, 0.3)])["step"]],
+                                 patch=[dict(r, excess_isolated=0.1) for r in
+                                        rows([(0.5, 0.0), (1.0, 0.3)])["patch"]],
+                                 fast=[dict(r, **{f"inhibition_distance_{m}": 1.0 for m in
+                                                  ("vertex", "network", "morphoelastic")})
+                                       for r in rows([(0.5, 0.0), (1.0, 0.3)])["fast"]]))
+    assert "at L_h/l = 0.5 only" in words[-1] and "30 % at 1" in words[-1]
 
 
 @pytest.mark.slow
