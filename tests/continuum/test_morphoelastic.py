@@ -537,3 +537,48 @@ def test_time_error_follows_the_tolerance():
             for tol in (1e-4, 1e-6, 1e-8)]
     assert errs[0] < 1e-4 and errs[1] < 1e-6 and errs[2] < 1e-8, errs
     assert errs[0] / errs[1] > 20 and errs[1] / errs[2] > 20, errs
+
+
+# ------------------------------------------------------------------ the rod as a strip (Sec. 3)
+def _strip_vs_rod(eps0, nx=40, T=2.0, L=4.0):
+    """A strip confined laterally (rollers on its long sides, plane strain), growing only
+    along its axis, fed at its tip: its kinematics are the rod's (J = alpha g = l/L, Darcy
+    along the current length, the same Green growth law), its turgor the neo-Hookean
+    confined law p = [mu (a^2 - 1) + lam a (a - 1)]/a, whose linearisation (2 mu + lam) eps
+    is the rod's Hooke law. Returns the relative distances of the length increment and of
+    the turgor profile (by eps0) at the last output."""
+    import continuum
+    mu, lam = 0.25, 0.5                      # 2 mu + lam = 1, the rod's stiffness
+    es = 0.4 * eps0
+    t_eval = np.linspace(0.0, T, 5)
+    rod = continuum.Rod(domain=(0.0, L), n_cells=400, stiffness=1.0, permeability=1.0,
+                        eps_star=es, growth="green", left="no-flux",
+                        right=("dirichlet", eps0)).simulate((0.0, T), strain0=eps0,
+                                                           t_eval=t_eval, rtol=1e-9)
+    mesh = meshes.rectangle(np.linspace(0.0, L, nx + 1), np.array([0.0, 0.1]))
+    a_star = 1.0 + es
+    f = MorphoelasticField(mesh, mu=mu, lam=lam, tau=(1.0, np.inf, np.inf),
+                           e_star=(0.5 * (a_star ** 2 - 1.0), 0.0, 0.0), K=1.0,
+                           water={"right": ("dirichlet", eps0)},
+                           mechanics={"left": "symmetry", "bottom": "symmetry",
+                                      "top": ("roller", 1)})
+    r = f.simulate((0.0, T), t_eval=t_eval, rtol=1e-9, p0=eps0)
+    tip = np.flatnonzero(np.isclose(mesh.p[0], L) & np.isclose(mesh.p[1], 0.0))[0]
+    length = L + r.displacement[:, tip, 0]
+    d_len = abs((length[-1] - length[0]) / (rod.length[-1] - rod.length[0]) - 1.0)
+    bottom = np.flatnonzero(np.isclose(mesh.p[1], 0.0) & (mesh.p[0] >= rod.S0[0])
+                            & (mesh.p[0] <= rod.S0[-1]))
+    d_p = np.max(np.abs(r.pressure[-1, bottom] - np.interp(mesh.p[0, bottom], rod.S0,
+                                                          rod.p[-1]))) / eps0
+    return d_len, d_p
+
+
+@pytest.mark.slow
+def test_confined_strip_is_the_rod_up_to_the_linearised_law():
+    # measured (nx = 40): eps0 = 0.05: 1.08 %, 2.7e-3; 0.01: 0.26 %, 6.5e-4; 0.002: 0.10 %,
+    # 2.9e-4 (the floor of the strip's discretisation)
+    big = _strip_vs_rod(0.05)
+    small = _strip_vs_rod(0.01)
+    assert big[0] < 0.015 and big[1] < 4e-3
+    assert small[0] < 0.004 and small[1] < 1e-3
+    assert big[0] / small[0] > 3 and big[1] / small[1] > 3     # O(eps): the linearisation
