@@ -46,6 +46,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import numpy as np
+from numba import njit
 import scipy
 import scipy.sparse as sp
 from scipy.integrate import solve_ivp
@@ -290,6 +291,93 @@ class Pardiso:
         self.solver.free_memory(everything=True)
 
 
+@njit(cache=True)
+def _ldl_refactor_signed(n, Ap, Ai, Ax, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, tiny):
+    """:func:`cellnet.numerics._ldl.ldl_refactor` with pivots of either sign (no pivoting: a
+    prototype for the quasi-definite saddle point); ``-1``, or the column whose pivot is below
+    ``tiny`` in magnitude."""
+    for k in range(n):
+        d = 0.0
+        for p in range(Ap[k], Ap[k + 1]):
+            b = Ai[p]
+            if b == k:
+                d = Ax[p]
+            else:
+                fwork[b] = Ax[p]
+        for r in range(Rp[k], Rp[k + 1]):
+            c = Rc[r]
+            end = Rpos[r]
+            yc = fwork[c]
+            for j in range(Lp[c], end):
+                fwork[Li[j]] -= Lx[j] * yc
+            lx = yc * Dinv[c]
+            Lx[end] = lx
+            d -= yc * lx
+            fwork[c] = 0.0
+        D[k] = d
+        if not abs(d) > tiny:
+            for i in range(n):
+                fwork[i] = 0.0
+            return k
+        Dinv[k] = 1.0 / d
+    return -1
+
+
+class SignedLDL:
+    """The project's up-looking LDL^T (METIS order and symbolic analysis once) without the
+    positive-pivot test, on a symmetric matrix with the rows ``last`` (the rigid-motion
+    multipliers, zero diagonal) ordered at the end: the symmetric route's candidate that the
+    project could compile into its loop."""
+
+    def __init__(self, A, last):
+        from cellnet.numerics import _ldl
+
+        n = A.shape[0]
+        perm = _ldl.fill_reducing_order(A)
+        perm = np.concatenate([perm[~np.isin(perm, last)], np.asarray(last, dtype=np.int64)])
+        inv = np.empty(n, dtype=np.int64)
+        inv[perm] = np.arange(n)
+        C = sp.coo_matrix(A)
+        r, c = inv[C.row], inv[C.col]
+        keep = r <= c
+        rows = np.concatenate([r[keep], np.arange(n)])
+        cols = np.concatenate([c[keep], np.arange(n)])
+        vals = np.concatenate([C.data[keep], np.zeros(n)])
+        U = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
+        U.sum_duplicates()
+        U.sort_indices()
+        self.n, self.perm = n, perm
+        self.Ap, self.Ai = U.indptr.astype(np.int64), U.indices.astype(np.int64)
+        self.Ax = U.data.astype(np.float64)
+        Lnz, etree = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        total = _ldl.ldl_symbolic(n, self.Ap, self.Ai, Lnz, etree, np.empty(n, dtype=np.int64))
+        self.fill = (total + n) / n
+        self.Lp = np.empty(n + 1, dtype=np.int64)
+        self.Li = np.empty(max(total, 1), dtype=np.int64)
+        self.Lx = np.zeros(max(total, 1))
+        self.Rp = np.empty(n + 1, dtype=np.int64)
+        self.Rc = np.empty(max(total, 1), dtype=np.int64)
+        self.Rpos = np.empty(max(total, 1), dtype=np.int64)
+        _ldl.ldl_structure(n, self.Ap, self.Ai, Lnz, etree, self.Lp, self.Li, self.Rp, self.Rc,
+                           self.Rpos, np.zeros(n, dtype=np.bool_), np.empty(2 * n, np.int64))
+        self.D, self.Dinv, self.fwork = np.empty(n), np.empty(n), np.zeros(n)
+        self.work = np.empty(n)
+        self.tiny = 1e-13 * float(np.abs(self.Ax).max())
+
+    def factor(self):
+        return _ldl_refactor_signed(self.n, self.Ap, self.Ai, self.Ax, self.Lp, self.Li,
+                                    self.Lx, self.Rp, self.Rc, self.Rpos, self.D, self.Dinv,
+                                    self.fwork, self.tiny)
+
+    def solve(self, b):
+        from cellnet.numerics import _ldl
+
+        x = np.empty(self.n)
+        _ldl.ldl_solve(self.n, self.Lp, self.Li, self.Lx, self.Dinv, self.perm,
+                       np.ascontiguousarray(b, dtype=float), x, self.work)
+        return x
+
+
 def _version(name):
     from importlib.metadata import PackageNotFoundError, version
 
@@ -337,7 +425,9 @@ def structure(sides, repeat):
     relative residual of 1e-13. One numeric factorisation and six solves each, the best of
     ``repeat`` alternated in one process; the fill, the refinement iterations per solve and
     the agreement of the solutions with SuperLU's (relative, max norm; the backward error
-    each reaches is ~1e-14, the saddle point's condition number sets the forward error)."""
+    each reaches is ~1e-14, the saddle point's condition number sets the forward error).
+    ``own_sym``: the project's up-looking LDL^T with pivots of either sign and no pivoting
+    (:class:`SignedLDL`, a prototype) on the same symmetric part, the same refinement."""
     rows = []
     for nx in sides:
         cx, params = scene(nx, nx)
@@ -359,7 +449,19 @@ def structure(sides, repeat):
                               ) / sp.linalg.norm(R)
         unsym = Pardiso(R, 11)
         sym = Pardiso(Rsym, -2)
+        # the rigid-motion rows C x = r0 added to the force rows with a weight rho (an
+        # augmented Lagrangian: the same solution, and H' + rho C^T C has no rigid modes)
+        nx2 = 2 * asm.nv
+        C = sp.csr_matrix((asm.cval.ravel(), (np.repeat(np.arange(3), 2), asm.cidx.ravel())),
+                          shape=(3, na))
+        rho = float(abs(R[:nx2, :nx2].diagonal()).max())
+        aug = rho * (C.T @ C).tocsr()
+        R_aug = (R + aug).tocsr()
+        own = SignedLDL((Rsym + aug).tocsr(), np.arange(asm.oM, asm.oM + 3))
+        mu = slice(asm.oM, asm.oM + 3)
         refine_its = []
+        own_its = []
+        own_status = []
 
         factor_s = {}
 
@@ -393,11 +495,31 @@ def structure(sides, repeat):
                 out.append(x)
             return out, None
 
-        times = {name: [] for name in ("superlu", "pardiso_unsym", "pardiso_sym")}
+        def own_sym():
+            t = time.perf_counter()
+            own_status.append(own.factor())
+            factor_s.setdefault("own_sym", []).append(time.perf_counter() - t)
+            out = []
+            if own_status[-1] >= 0:
+                return [np.full(na, np.nan) for _ in Bred], None
+            for b0 in Bred:
+                b = b0 - rho * (C.T @ b0[mu])  # the mu rows read -C k = b_mu
+                x = scale * own.solve(b * scale)
+                for it in range(1, 30):
+                    r = b - R_aug @ x
+                    if (np.max(np.abs(r)) <= 1e-14 * (R_max * np.max(np.abs(x))
+                                                      + np.max(np.abs(b)))):
+                        break
+                    x += scale * own.solve(r * scale)
+                own_its.append(it)
+                out.append(x)
+            return out, None
+
+        times = {name: [] for name in ("superlu", "pardiso_unsym", "pardiso_sym", "own_sym")}
         out = {}
         for _ in range(max(repeat, 2)):
             for name, fn in (("superlu", superlu), ("pardiso_unsym", pardiso_unsym),
-                             ("pardiso_sym", pardiso_sym)):
+                             ("pardiso_sym", pardiso_sym), ("own_sym", own_sym)):
                 t = time.perf_counter()
                 out[name] = fn()
                 times[name].append(time.perf_counter() - t)
@@ -406,7 +528,10 @@ def structure(sides, repeat):
                    asymmetry=float(asym), fill_superlu=(lu.L.nnz + lu.U.nnz) / na,
                    pardiso_unsym_fill=int(unsym.solver.iparm[17]) / na,
                    pardiso_sym_fill=int(sym.solver.iparm[17]) / na,
-                   refinement_per_solve=float(np.mean(refine_its)))
+                   refinement_per_solve=float(np.mean(refine_its)),
+                   own_sym_fill=own.fill, own_sym_failed_column=int(own_status[-1]),
+                   own_sym_negative_pivots=int(np.sum(own.D < 0)),
+                   own_sym_refinement_per_solve=float(np.mean(own_its)) if own_its else None)
         for name in times:
             row[f"{name}_ms"] = 1e3 * min(times[name])
             row[f"{name}_factor_ms"] = 1e3 * min(factor_s[name])
