@@ -482,6 +482,39 @@ def _relax_drained(per, x, B, Y, L, p, *, tol=1e-13, max_iterations=30):
     raise RuntimeError("vertex_elasticity: the drained relaxation did not converge")
 
 
+def _relax_fixed_volumes(per, x, B, Y, L, V, p, *, tol=1e-13, max_iterations=30):
+    """Vertices and pressures at a prescribed box ``B`` with the cells' volumes ``V`` held
+    (``sum V = det B``): Newton on the KKT system bordered by the uniform pressure mode,
+    which the microscale leaves undetermined (its level is kept at ``sum p``). Returns
+    ``(x, p)``."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    nv, nc = per.nv, per.nc
+    free = np.arange(2, 2 * nv)
+    x = np.array(x, dtype=float).copy()
+    p = np.array(p, dtype=float).copy()
+    level = float(p.sum())
+    fscale, ascale = float(np.mean(Y)), float(np.mean(V))
+    one = sp.csr_matrix(np.ones((nc, 1)))
+    for _ in range(max_iterations):
+        z = per.z(x, B)
+        d, l, T, g, H = per.walls(z, Y, L)
+        Cz = per.area_jacobian(z)
+        r_x = (per.D.T @ g.ravel() - Cz.T @ p)[free]
+        r_a = per.areas(z) - V
+        if max(np.max(np.abs(r_x)) / fscale, np.max(np.abs(r_a)) / ascale) < tol:
+            return x, p
+        Hz = (per.wall_hessian(H) - per.P.T @ per.Q(p) @ per.P).tocsr()
+        Cx = Cz[:, free]
+        K = sp.bmat([[Hz[free][:, free], -Cx.T, None], [Cx, None, one],
+                     [None, one.T, None]], format="csc")
+        step = spla.spsolve(K, -np.concatenate([r_x, r_a, [p.sum() - level]]))
+        x.ravel()[free] += step[:free.size]
+        p += step[free.size:free.size + nc]
+    raise RuntimeError("vertex_elasticity: the fixed-volume relaxation did not converge")
+
+
 def _tangents(per, x, B, Y, L, p):
     """Drained and fixed-volume tangents ``d sigma_w / d eps`` (Voigt) of the state."""
     import scipy.sparse as sp

@@ -5,8 +5,8 @@ import pytest
 
 import cellnet
 from homogenisation import honeycomb_moduli, vertex_elasticity
-from homogenisation.vertex_moduli import (_Period, _relax_drained, _solve_reference,
-                                              _tangents, neo_hookean_parameters)
+from homogenisation.vertex_moduli import (_Period, _relax_drained, _relax_fixed_volumes,
+                                          _solve_reference, _tangents, neo_hookean_parameters)
 
 SQ3 = np.sqrt(3.0)
 
@@ -106,6 +106,36 @@ def test_drained_stiffness_is_the_derivative_of_relaxed_states():
             out.append([s_[0, 0], s_[1, 1], s_[0, 1]])
         fd = (np.array(out[0]) - np.array(out[1])) / (2 * h)
         assert np.abs(fd - C[:, j]).max() < 1e-7 * np.abs(C).max()
+
+
+def test_fixed_volume_stiffness_is_the_derivative_of_relaxed_states():
+    """As above with every cell's share of the box held (nonlinear relaxation at
+    ``V_c det(1 + h eps)``): the fixed-volume tangent, checked on all three strains."""
+    geo = _voronoi(0).geometry
+    per = _Period(geo)
+    Y = np.full(per.nw, 1.0)
+    L = geo.wall_areas() / 1.05
+    V = geo.cell_volumes()
+    x, B, p, _, _ = _solve_reference(per, geo.vertices, np.diag(geo.box), Y, L, V, None,
+                                     tol=1e-13, max_iterations=50)
+    _, C, _, _, A = _tangents(per, x, B, Y, L, p)
+    h = 1e-5
+    for j, e in enumerate([np.diag([1.0, 0.0]), np.diag([0.0, 1.0]),
+                           np.array([[0.0, 0.5], [0.5, 0.0]])]):
+        out = []
+        for sgn in (1, -1):
+            F = np.eye(2) + sgn * h * e
+            Bs = F @ B
+            xs, _ = _relax_fixed_volumes(per, x + (x - x[0]) @ (F - np.eye(2)).T, Bs, Y, L,
+                                         A * np.linalg.det(F), p)
+            d, l, T, g, H = per.walls(per.z(xs, Bs), Y, L)
+            s_ = np.einsum("wi,wj->ij", g, d) / np.linalg.det(Bs)
+            out.append([s_[0, 0], s_[1, 1], s_[0, 1]])
+        fd = (np.array(out[0]) - np.array(out[1])) / (2 * h)
+        assert np.abs(fd - C[:, j]).max() < 1e-7 * np.abs(C).max()
+    # and it differs from the drained tangent on a disordered tissue
+    C_d = _tangents(per, x, B, Y, L, p)[0]
+    assert np.abs(C - C_d).max() > 1e-3 * np.abs(C).max()
 
 
 def test_stress_and_pressures_are_derivatives_of_the_energy():
