@@ -2,7 +2,9 @@
 
 ``effective_permeability`` solves the discrete periodic cell problem, ``wiener_bounds`` gives
 the arithmetic (Voigt) upper and a Reuss-type lower bound beside it, and ``lengths`` turns a
-permeability into the hydromechanical length ``L_h = sqrt(K E tau)``.
+permeability into the hydromechanical length ``L_h = sqrt(K E tau)``; ``vertex_elasticity``
+gives the in-plane moduli of a pressurised periodic vertex tissue (a periodic cell problem,
+module ``vertex_moduli``), the elasticity of the vertex model's continuum.
 
 Public names are imported lazily so that ``import homogenisation`` stays cheap (no scipy) until
 a name is used.
