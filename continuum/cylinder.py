@@ -1261,7 +1261,7 @@ _LOOP_STATUS = {2: "the step size fell below its floor (the stage matrix kept fa
 def _simulate_rodas(cyl, t0, t1, t_eval, *, N, rtol, atol, initial, boundary, fixed_step,
                     max_steps, report, callbacks):
     """The index-1 DAE on cellnet's compiled Rodas4 loop (see :meth:`Cylinder.simulate`)."""
-    from cellnet.numerics import _kernels as RK
+    from cellnet.numerics import loop as RK
     from cellnet.numerics import trackers
     from cellnet.numerics.integrate import COUNTER_NAMES, initial_step
 

@@ -51,8 +51,6 @@ NUMERICS_PRIVATE = ("_kernels", "_ldl", "_amg", "_reference", "_files")
 #: who may import them anyway, and why
 PRIVATE_ALLOWED = {
     "cellnet/app/bench.py": "the benchmarks time the kernels themselves",
-    "continuum/cylinder.py": "mid-rewrite by the issue-26 work when the rule came in; its "
-                             "one import of _kernels becomes cellnet.numerics.loop",
 }
 
 

@@ -65,7 +65,6 @@ pressure) per unit wall area (here per unit wall length, unit thickness), ``k`` 
 
 from __future__ import annotations
 
-import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -80,20 +79,18 @@ from .topology import _as_complex, _cell_centroids, _Complex, _complex_from_poly
 
 OSMOLYTE_MODES = ("fixed", "conserved")
 
-_COMPILED = {}
-
-
 def _warm_up():
-    """Compile (or load from the numba cache) the kernels once per process; return seconds."""
-    if "vertex" in _COMPILED:
-        return 0.0
-    start = time.perf_counter()
-    square = _complex_from_polygons([np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0],
-                                               [0.0, 1.0]])])
-    VertexTissue(square, k=1.0, psi_star=1.0).simulate((0.0, 1e-2), t_eval=[1e-2],
-                                                       _warm=True)
-    _COMPILED["vertex"] = time.perf_counter() - start
-    return _COMPILED["vertex"]
+    """Compile (or load from the numba cache) the kernels once per process; return seconds
+    (:func:`cellnet.numerics.loop.warm_up`)."""
+    from cellnet.numerics.loop import warm_up
+
+    def one_square():
+        square = _complex_from_polygons([np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0],
+                                                   [0.0, 1.0]])])
+        VertexTissue(square, k=1.0, psi_star=1.0).simulate((0.0, 1e-2), t_eval=[1e-2],
+                                                           _warm=True)
+
+    return warm_up("vertex", one_square)
 
 
 def network_parameters(Y, tau, e_star, side):
