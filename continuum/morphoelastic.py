@@ -55,6 +55,7 @@ strain domains are slabs of unit thickness.
 """
 from __future__ import annotations
 
+import inspect
 import time
 from dataclasses import dataclass
 
@@ -133,19 +134,31 @@ def _three(name, value):
     return [value] * 3, True
 
 
+def _space_time(name, fn):
+    """``fn(x)`` or ``fn(x, t)`` as a callable of ``(x, t)`` returning floats, whose failures
+    name the parameter."""
+    try:
+        n_args = len(inspect.signature(fn).parameters)
+    except (TypeError, ValueError):   # builtins without a signature: pass both
+        n_args = 2
+
+    def g(x, t):
+        try:
+            out = fn(x, t) if n_args >= 2 else fn(x)
+        except Exception as exc:
+            raise ValueError(f"{name}: the callable raised {exc!r}") from exc
+        return np.asarray(out, dtype=float)
+    return g
+
+
 def _vector_function(name, value, dim):
     """A constant vector ``(dim,)`` or a callable ``f(x (n, dim)[, t]) -> (n, dim)`` as a
     callable of ``(x, t)``."""
     if callable(value):
-        def f(x, t, _v=value):
-            try:
-                try:
-                    out = _v(x, t)
-                except TypeError:
-                    out = _v(x)
-            except Exception as exc:
-                raise ValueError(f"{name}: the callable raised {exc!r}") from exc
-            out = np.asarray(out, dtype=float)
+        call = _space_time(name, value)
+
+        def f(x, t):
+            out = call(x, t)
             if out.shape == (dim,):
                 out = np.broadcast_to(out, (x.shape[0], dim))
             if out.shape != (x.shape[0], dim):
@@ -161,17 +174,18 @@ def _vector_function(name, value, dim):
 
 
 def _scalar_function(name, value):
+    """A constant or a callable ``f(x (n, dim)[, t]) -> (n,)`` as a callable of ``(x, t)``."""
     if callable(value):
-        def f(x, t, _v=value):
-            try:
-                try:
-                    out = _v(x, t)
-                except TypeError:
-                    out = _v(x)
-            except Exception as exc:
-                raise ValueError(f"{name}: the callable raised {exc!r}") from exc
-            out = np.asarray(out, dtype=float)
-            return np.broadcast_to(out, (x.shape[0],)) if out.ndim == 0 else out
+        call = _space_time(name, value)
+
+        def f(x, t):
+            out = call(x, t)
+            if out.ndim == 0:
+                out = np.broadcast_to(out, (x.shape[0],))
+            if out.shape != (x.shape[0],):
+                raise ValueError(f"{name}: the callable must return shape ({x.shape[0]},), "
+                                 f"got {out.shape}")
+            return out
         return f
     v = validation.scalar(name, value)
     return lambda x, t, _v=v: np.full(x.shape[0], _v)
