@@ -180,7 +180,7 @@ def _api_cases():
         cases.append(_refuse("api: Cylinder.steady", f"{name}={value!r}",
                              lambda n=name, v=value: continuum.Cylinder(1.0, 0.5).steady(
                                  **{n: v}), name))
-    for name, value in [("N", 100), ("N", 48), ("N", 3), ("N", 12.0), ("rtol", "1e-6"),
+    for name, value in [("N", 3), ("N", 12.0), ("rtol", "1e-6"),
                         ("atol", 0.0), ("method", "RK45"), ("initial", "x"),
                         ("t_span", (1.0, 0.0)), ("progress", 3)]:
         def fn(n=name, v=value):
@@ -190,6 +190,12 @@ def _api_cases():
             kw[n] = v
             return continuum.Cylinder(1.0, 0.5).simulate((0.0, 0.1), **kw)
         cases.append(_refuse("api: Cylinder.simulate", f"{name}={value!r}", fn, name))
+    # the former nested path (scipy's solve_ivp) drifts from N = 20 on: refused there, while
+    # the compiled Rodas4 DAE path (the default) takes any N
+    for N in (100, 48):
+        cases.append(_refuse("api: Cylinder.simulate", f"N={N} method='BDF'",
+                             lambda N=N: continuum.Cylinder(1.0, 0.5).simulate(
+                                 (0.0, 0.1), N=N, method="BDF"), "N"))
 
     # Sphere
     for name, value in [("A", "1"), ("A", True), ("B", 0.5), ("pi_a", -1.0), ("D", 0.0),
@@ -787,7 +793,7 @@ MALFORMED_SCENES = [
     ("network field", 'model = "network"\n[network]\nkind = "square"\nnx = 3\nny = 3\n'
                       '[parameters]\nE = {type = "wave"}\n', "type"),
     ("rod n_cells", 'model = "rod"\n[rod]\nn_cells = -3\n', "n_cells"),
-    ("cylinder N 20", 'model = "cylinder"\n[cylinder]\ndynamic = true\nN = 20\n', "N"),
+    ("cylinder N 3", 'model = "cylinder"\n[cylinder]\ndynamic = true\nN = 3\n', "N"),
     ("cylinder A 0", 'model = "cylinder"\n[cylinder]\nA = 0.0\n', "A"),
     ("sphere B<A", 'model = "sphere"\n[sphere]\nA = 2.0\nB = 1.0\n', "B"),
     ("fields unknown", 'model = "chain"\n[output]\nfields = ["volume", "colour"]\n',
