@@ -272,7 +272,8 @@ class MorphoelasticResult(RunResult):
         The last state vector (for :meth:`MorphoelasticField.point_fields`).
     stats : dict
         ``steps``, ``rejected_steps``, ``jacobian_evaluations``, ``factorisations``,
-        ``linear_solves``, ``newton_iterations``, ``unknowns``, ``water_balance_error``
+        ``linear_solves``, ``newton_iterations``, ``unknowns``, ``exchanged_volume`` (water
+        taken up by the last output), ``water_balance_error``
         (relative change of the water not accounted for by the ledger), ``volume_error``
         (largest relative ``|int J - water|`` at the outputs), ``min_J`` (smallest ``J`` at
         a quadrature point over the outputs), ``method``, ``run_seconds``.
@@ -1188,7 +1189,8 @@ class _Recorder:
         ledger = float(y[m.o_e] - self.e0)
         stats.update(
             water_balance_error=(w_now - self.w0 - ledger) / self.total0,
-            volume_error=self.vol_err, min_J=self.min_J, unknowns=m.n_y,
+            volume_error=self.vol_err, min_J=self.min_J, unknowns=int(m.n_y),
+            exchanged_volume=float(cols[7][-1]),
             method="Rodas4 (index-1 DAE, singular mass matrix, exact Jacobian)",
             mode=m.mode)
         return MorphoelasticResult(
