@@ -219,18 +219,20 @@ def ldl_structure(n, Ap, Ai, Lnz, etree, Lp, Li, Rp, Rc, Rpos, marks, iwork):
 
 
 @njit(cache=True)
-def ldl_refactor(n, Ap, Ai, Ax, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork):
+def ldl_refactor(n, Ap, Ai, Ax, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, tiny=-1.0):
     """Numeric factorisation ``A = L D L^T`` on the pattern of :func:`ldl_structure`.
 
     The fixed-pattern counterpart of :func:`ldl_numeric`: the same operations without the
     elimination-tree traversal (the updates of a row are applied in increasing column order,
     so results agree with :func:`ldl_numeric` to round-off, not bit for bit). ``fwork`` (n) must hold zeros on entry
-    and does on exit.
+    and does on exit. With ``tiny >= 0`` pivots of either sign are accepted (no pivoting:
+    for quasi-definite matrices, :class:`IndefiniteLDL`) as long as ``|d| > tiny``.
 
     Returns
     -------
     int
-        ``-1`` on success, otherwise the (permuted) column whose pivot was not positive.
+        ``-1`` on success, otherwise the (permuted) column whose pivot was not positive
+        (``|d| <= tiny`` with ``tiny >= 0``).
     """
     for k in range(n):
         d = 0.0
@@ -251,7 +253,7 @@ def ldl_refactor(n, Ap, Ai, Ax, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork):
             d -= yc * lx
             fwork[c] = 0.0
         D[k] = d
-        if not d > 0.0:
+        if not (d > 0.0 if tiny < 0.0 else abs(d) > tiny):
             for i in range(n):
                 fwork[i] = 0.0
             return k
@@ -724,6 +726,85 @@ def factor_counts(edges, cond, n, ordering="nested_dissection"):
     ldl_symbolic(n, upper.indptr.astype(np.int64), upper.indices.astype(np.int64), Lnz,
                  np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64))
     return perm, Lnz + 1
+
+
+class IndefiniteLDL:
+    """``L D L^T`` without pivoting of a symmetric matrix on a fixed pattern, pivots of either
+    sign: ordered (METIS, with the unknowns ``last`` at the end) and analysed once, refactorised
+    numerically by :func:`ldl_refactor` (``tiny >= 0``) whenever the values change.
+
+    Meant for quasi-definite matrices ``[[A, B^T], [B, -C]]`` (``A``, ``C`` positive
+    definite), whose factorisation exists in every symmetric order, such as a saddle point
+    with its zero-diagonal multipliers ordered last after an augmented Lagrangian has made the
+    rest definite (the vertex model's stage system). A pivot of magnitude at most ``tiny``
+    times the largest diagonal is reported, not divided by.
+
+    Parameters
+    ----------
+    rows, cols : int arrays
+        The entries the caller will give values for, one per symmetric pair (either
+        triangle); the diagonal is stored whether listed or not.
+    n : int
+    last : int array
+        Unknowns ordered after all others (in the given order).
+    """
+
+    def __init__(self, rows, cols, n, last=()):
+        rows = np.asarray(rows, dtype=np.int64)
+        cols = np.asarray(cols, dtype=np.int64)
+        last = np.asarray(last, dtype=np.int64)
+        graph = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
+        perm = fill_reducing_order(graph + graph.T)
+        perm = np.concatenate([perm[~np.isin(perm, last)], last])
+        inv = np.empty(n, dtype=np.int64)
+        inv[perm] = np.arange(n)
+        r, c = inv[rows], inv[cols]
+        lo, hi = np.minimum(r, c), np.maximum(r, c)
+        d = np.arange(n)
+        key = np.concatenate([hi * n + lo, d * n + d])   # CSC of the upper triangle: col, row
+        uniq, where = np.unique(key, return_inverse=True)
+        self.n, self.perm = n, perm
+        self.pos = where[:rows.size]                      # entry k's slot in Ax
+        self.Ap = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int64)
+        self.Ai = (uniq % n).astype(np.int64)
+        self.Ax = np.zeros(uniq.size)
+        Lnz, etree = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        total = ldl_symbolic(n, self.Ap, self.Ai, Lnz, etree, np.empty(n, dtype=np.int64))
+        if total < 0:
+            raise RuntimeError("IndefiniteLDL: internal error, the pattern is not upper")
+        self.fill = (total + n) / max(n, 1)
+        size = max(total, 1)
+        self.Lp = np.empty(n + 1, dtype=np.int64)
+        self.Li = np.empty(size, dtype=np.int64)
+        self.Lx = np.zeros(size)
+        self.Rp = np.empty(n + 1, dtype=np.int64)
+        self.Rc = np.empty(size, dtype=np.int64)
+        self.Rpos = np.empty(size, dtype=np.int64)
+        ldl_structure(n, self.Ap, self.Ai, Lnz, etree, self.Lp, self.Li, self.Rp, self.Rc,
+                      self.Rpos, np.zeros(n, dtype=np.bool_), np.empty(2 * n, dtype=np.int64))
+        self.D, self.Dinv = np.empty(n), np.empty(n)
+        self.fwork, self.work = np.zeros(n), np.empty(n)
+
+    def factor(self, values, tiny=1e-13):
+        """Factorise the matrix with ``values`` on the entries given at construction (pairs
+        listed twice are summed); ``-1`` or the failing permuted column."""
+        self.Ax[:] = np.bincount(self.pos, values, minlength=self.Ax.size)
+        scale = float(np.abs(self.Ax).max()) if self.Ax.size else 1.0
+        return ldl_refactor(self.n, self.Ap, self.Ai, self.Ax, self.Lp, self.Li, self.Lx,
+                            self.Rp, self.Rc, self.Rpos, self.D, self.Dinv, self.fwork,
+                            tiny * scale)
+
+    def solve(self, b):
+        """``x`` with ``A x = b`` for the last factorised values."""
+        x = np.empty(self.n)
+        ldl_solve(self.n, self.Lp, self.Li, self.Lx, self.Dinv, self.perm,
+                  np.ascontiguousarray(b, dtype=np.float64), x, self.work)
+        return x
+
+    @property
+    def negative_pivots(self):
+        """Pivots below zero of the last factorisation (the inertia's negative count)."""
+        return int(np.sum(self.D < 0.0))
 
 
 #: The kernels :class:`StageMatrix` can use (see its ``kernel`` parameter).

@@ -41,6 +41,7 @@ import scipy.sparse.linalg as spla
 from . import _amg
 from . import _kernels as K
 from . import _ldl
+from ._ldl import IndefiniteLDL  # noqa: F401  (the vertex model's stage factorisation)
 
 #: Stage solvers of a general network (and of a field's mesh, the same matrix): both run in
 #: the compiled loop, a sparse LDL^T whose nested-dissection ordering and symbolic analysis
@@ -125,8 +126,12 @@ class LinearSolveError(RuntimeError):
 
 #: The stage solvers of the vertex model (``VertexTissue.simulate(solver=...)``):
 #: ``"superlu"`` factorises the stage matrix with its diagonal ``(V, L)`` block eliminated
-#: (fixed osmolytes only), ``"superlu_full"`` the whole matrix.
-VERTEX_SOLVERS = ("auto", "superlu", "superlu_full")
+#: (fixed osmolytes only), ``"superlu_full"`` the whole matrix; ``"ldl"`` (fixed osmolytes)
+#: the same reduced matrix in the structure it has: an :class:`IndefiniteLDL` of its
+#: symmetric saddle-point part, ordered and analysed once per topology, the unsymmetric rest
+#: by iterative refinement (``cellnet.vertex.assembly._SymmetricStage``; SuperLU at a step
+#: where a pivot is too small).
+VERTEX_SOLVERS = ("auto", "superlu", "superlu_full", "ldl")
 
 
 def vertex_stage_solver(solver, conserved):
@@ -141,8 +146,8 @@ def vertex_stage_solver(solver, conserved):
     ``bench_vertex.py --only structure``).
     """
     checked_solver(solver, VERTEX_SOLVERS)
-    if solver == "superlu" and conserved:
-        raise ValueError("solver: 'superlu' eliminates the (V, L) block, which is not "
+    if solver in ("superlu", "ldl") and conserved:
+        raise ValueError(f"solver: {solver!r} eliminates the (V, L) block, which is not "
                          "diagonal with conserved osmolytes; use 'auto' or 'superlu_full'")
     if solver != "auto":
         return solver

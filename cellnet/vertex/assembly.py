@@ -10,6 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from cellnet.numerics.integrate import IndefiniteLDL
 from cellnet.numerics.loop import fill_reducing_order
 
 from . import _kernels as VK
@@ -147,6 +148,8 @@ class _StagePattern:
     def __init__(self, asm, reduce):
         t = time.perf_counter()
         N, na = asm.N, asm.na
+        self.blocks = (asm.nv, asm.nc, asm.oP, asm.oM, asm.cidx, asm.cval)
+        self._symmetric = None
         indptr, indices = asm._indptr, asm._indices
         col = np.repeat(np.arange(N), np.diff(indptr))
         row = indices.astype(np.int64)
@@ -218,6 +221,11 @@ class _StagePattern:
 
     def stage(self, S, counters=None):
         """Factorise the stage matrix with CSC values ``S`` (the assembly's pattern)."""
+        data, d_inv = self._values(S, counters)
+        return _StageLU(self, self._lu(data, counters), S, d_inv, counters)
+
+    def _values(self, S, counters):
+        """The factorised matrix's values on this pattern and ``1/diag(S_dd)`` (reduced)."""
         t = time.perf_counter()
         data = np.bincount(self.pos_direct, S[self.e_direct], minlength=self.nnz)
         d_inv = None
@@ -231,7 +239,72 @@ class _StagePattern:
                                 minlength=self.nnz)
         if counters is not None:
             counters["assembly_seconds"] += time.perf_counter() - t
-        return _StageLU(self, self._lu(data, counters), S, d_inv, counters)
+        return data, d_inv
+
+    def _symmetric_setup(self):
+        """The symmetric saddle point's pattern on ``(x, p, mu)`` and its ``L D L^T``, once.
+
+        Each pair of the reduced matrix ``R`` once: ``(x, x)``, ``(p, p)`` and the
+        multipliers' entries from the upper triangle (``R`` is symmetric there), the
+        ``(x, p)`` coupling from ``R``'s ``(x, p)`` block ``-B^T`` (its ``(p, x)`` block,
+        ``-B + D^-1 dF_V/dx``, is not the transpose: the water flux depends on the wall
+        lengths), and the rigid-motion rows ``C`` as ``rho C^T C`` on the positions (an
+        augmented Lagrangian: the same solution, no rigid modes left); the multipliers are
+        ordered last, which makes the matrix quasi-definite."""
+        nv, nc, oP, oM, cidx, cval = self.blocks
+        n = self.n
+        col = np.repeat(np.arange(n), np.diff(self.indptr))
+        a, b = self.perm[self.indices.astype(np.int64)], self.perm[col]  # R[a, b]
+
+        def block(i):
+            return np.where(i < 2 * nv, 0, np.where(i < oM, 1, 2))
+
+        ba, bb = block(a), block(b)
+        keep = ((ba == 0) & (bb == 1)) | (((ba == bb) | (ba == 2) | (bb == 2)) & (a <= b))
+        coords = np.unique(cidx)
+        Cd = np.zeros((3, coords.size))
+        for r in range(3):
+            for c in range(2):
+                Cd[r, np.searchsorted(coords, cidx[r, c])] += cval[r, c]
+        CtC = Cd.T @ Cd
+        u, v = np.triu_indices(coords.size)
+        q = np.flatnonzero(keep)
+        self._symmetric = dict(
+            q=q, a=a[q], b=b[q], aug=CtC[u, v], x_diag=q[(a[q] == b[q]) & (ba[q] == 0)],
+            C=sp.csr_matrix((cval.ravel(), (np.repeat(np.arange(3), 2), cidx.ravel())),
+                            shape=(3, n)),
+            ldl=IndefiniteLDL(np.concatenate([a[q], coords[u]]),
+                              np.concatenate([b[q], coords[v]]), n,
+                              last=np.arange(oM, oM + 3)))
+
+    def symmetric(self, S, counters=None):
+        """Factorise the reduced stage matrix in the structure it has: ``L D L^T`` of its
+        symmetric saddle-point part (:meth:`_symmetric_setup`, pressures scaled by
+        ``sqrt(D_V)``), the rest left to iterative refinement in the solves
+        (:class:`_SymmetricStage`). Raises :class:`_NoElimination` (the caller falls back to
+        the LU) when a pivot is too small or ``D_V`` not positive."""
+        if not self.reduce:
+            raise _NoElimination()
+        data, d_inv = self._values(S, counters)
+        t = time.perf_counter()
+        if self._symmetric is None:
+            self._symmetric_setup()
+        sym = self._symmetric
+        nv, nc, oP, oM, cidx, cval = self.blocks
+        d_V = 1.0 / d_inv[:nc]  # the V rows come first in the differential block
+        if not np.all(d_V > 0.0):
+            raise _NoElimination()
+        scale = np.ones(self.n)
+        scale[oP:oP + nc] = np.sqrt(d_V)
+        rho = float(np.abs(data[sym["x_diag"]]).max())
+        values = np.concatenate([data[sym["q"]] * scale[sym["a"]] * scale[sym["b"]],
+                                 rho * sym["aug"]])
+        bad = sym["ldl"].factor(values)
+        if counters is not None:
+            counters["factor_seconds"] += time.perf_counter() - t
+        if bad >= 0:
+            raise _NoElimination()
+        return _SymmetricStage(self, data, scale, rho, S, d_inv, counters)
 
     def newton(self, J):
         """Factorise ``-J_aa`` (reduced pattern only) for the equilibrium's Newton step."""
@@ -273,6 +346,51 @@ class _StageLU:
         if self.c is not None:
             self.c["solve_seconds"] += time.perf_counter() - t
         return x
+
+
+class _SymmetricStage(_StageLU):
+    """Solves with the ``L D L^T`` of the reduced stage matrix's symmetric part
+    (:meth:`_StagePattern.symmetric`): ``R k = b`` by iterative refinement
+    ``k += R_sym^-1 (b - R k)`` to a backward error of ``1e-14`` (2-4 solves: the
+    unsymmetric rest is ~2e-5 of ``R``); where it does not get there in
+    :data:`REFINEMENT_LIMIT` solves the step's LU is factorised and used instead."""
+
+    REFINEMENT_LIMIT = 20
+
+    def __init__(self, pattern, data, scale, rho, S, d_inv, counters):
+        super().__init__(pattern, None, S, d_inv, counters)
+        self.data, self.scale, self.rho = data, scale, rho
+        self.R = sp.csc_matrix((data, pattern.indices, pattern.indptr),
+                               shape=(pattern.n, pattern.n))
+        self.R_max = float(np.abs(data).max())
+
+    def _product(self, x):
+        """``(R + rho C^T C) x`` in the caller's numbering."""
+        perm, C = self.p.perm, self.p._symmetric["C"]
+        y = np.empty_like(x)
+        y[perm] = self.R @ x[perm]
+        return y + self.rho * (C.T @ (C @ x))
+
+    def _solve_perm(self, b0):
+        p = self.p
+        ldl, C = p._symmetric["ldl"], p._symmetric["C"]
+        oM = p.blocks[3]
+        s = self.scale
+        # the multipliers' rows read -C k = b_mu: rho C^T (C k + b_mu) = 0 is added to the
+        # force rows, which keeps the solution
+        b = b0 - self.rho * (C.T @ b0[oM:oM + 3])
+        x = s * ldl.solve(s * b)
+        b_max = float(np.abs(b).max())
+        for _ in range(self.REFINEMENT_LIMIT):
+            r = b - self._product(x)
+            if np.max(np.abs(r)) <= 1e-14 * (self.R_max * np.max(np.abs(x)) + b_max):
+                return x
+            x += s * ldl.solve(s * r)
+            if self.c is not None:
+                self.c["refinement_solves"] = self.c.get("refinement_solves", 0) + 1
+        if self.lu is None:  # not converging: this step's LU after all
+            self.lu = p._lu(self.data, self.c)
+        return super()._solve_perm(b0)
 
 
 def _factor(M):

@@ -17,6 +17,16 @@ from .result import LossOfStability
 from .stepper import _diagnose, _instability, _newton, _pressure_guess, _Rodas
 
 
+_SOLVER_NAMES = dict(
+    superlu="sparse LU (SuperLU) of the stage matrix, (V, L) eliminated with fixed "
+            "osmolytes, METIS ordering once per topology",
+    superlu_full="sparse LU (SuperLU) of the whole stage matrix, METIS ordering once per "
+                 "topology",
+    ldl="LDL^T of the stage matrix's symmetric saddle-point part ((V, L) eliminated, "
+        "rigid motions as an augmented Lagrangian, METIS ordering and analysis once per "
+        "topology), iterative refinement for the rest; SuperLU where a pivot is too small")
+
+
 class _Run:
     """One run of :meth:`VertexTissue.simulate`: the stepper, the outputs, the tissue of the
     current segment (a new one after each division) and the water balance across them."""
@@ -36,7 +46,7 @@ class _Run:
         self.counters = dict(steps=0, rejected_steps=0, factorisations=0, linear_solves=0,
                              rhs_evaluations=0, jacobian_evaluations=0, newton_iterations=0,
                              divisions=0, assembly_seconds=0.0, factor_seconds=0.0,
-                             solve_seconds=0.0)
+                             solve_seconds=0.0, refinement_solves=0)
         self.rec = _Recorder(model, asm, run.t_eval, run.fixed_step)
         self._initial_equilibrium(asm, y)
         self.division = model.division
@@ -49,11 +59,7 @@ class _Run:
         self.extra = dict(
             compile_seconds=compile_seconds,
             method="Rodas4 (index-1 DAE, singular mass matrix)",
-            linear_solver=("sparse LU (SuperLU) of the stage matrix, (V, L) eliminated "
-                           "with fixed osmolytes, METIS ordering once per topology"
-                           if self.stepper.reduce else
-                           "sparse LU (SuperLU) of the whole stage matrix, METIS ordering "
-                           "once per topology"),
+            linear_solver=_SOLVER_NAMES[self.stepper.solver],
             unknowns=asm.N, rtol=run.rtol, atol=run.atol)
 
     def _initial_equilibrium(self, asm, y):

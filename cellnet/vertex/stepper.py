@@ -136,10 +136,16 @@ class _Rodas:
         self.step_residual = 0.0
         # with fixed osmolytes the (V, L) block of the stage matrix is diagonal: it is
         # eliminated before the LU (about 40 % fewer unknowns, 1.7x faster at 4e3 cells)
-        self.reduce = vertex_stage_solver(solver, bool(asm.args[14])) == "superlu"
+        self.solver = vertex_stage_solver(solver, bool(asm.args[14]))
+        self.reduce = self.solver in ("superlu", "ldl")
 
     def _factor_stage(self, S):
         a = self.asm
+        if self.solver == "ldl":
+            try:
+                return a.stages(True).symmetric(S, self.c)
+            except _NoElimination:
+                pass
         if self.reduce:
             try:
                 return a.stages(True).stage(S, self.c)

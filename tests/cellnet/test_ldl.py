@@ -257,3 +257,38 @@ def test_tissue_run_agrees_with_the_reference_kernel(monkeypatch):
     assert a.stats["steps"] == b.stats["steps"]
     for name in ("volume", "grown_volume"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-12, atol=0)
+
+
+def test_indefinite_ldl_factorises_a_quasi_definite_saddle_point():
+    """[[A, B^T], [B, -C]] with A, C positive definite: L D L^T without pivoting exists in any
+    symmetric order; the inertia (as many negative pivots as C's rows) and the solution
+    against a dense solve; a singular block reported by its column, not divided by."""
+    from cellnet.numerics._ldl import IndefiniteLDL
+
+    rng = np.random.default_rng(4)
+    n1, n2 = 60, 20
+    A = sp.random(n1, n1, 0.08, random_state=1)
+    A = (A @ A.T + 2.0 * sp.eye(n1)).tocoo()
+    B = sp.random(n2, n1, 0.15, random_state=2)
+    K = sp.bmat([[A, B.T], [B, -0.1 * sp.eye(n2)]]).tocoo()
+    upper = K.row <= K.col
+    last = np.arange(n1 + n2 - 4, n1 + n2)
+    ldl = IndefiniteLDL(K.row[upper], K.col[upper], n1 + n2, last=last)
+    assert np.array_equal(ldl.perm[-4:], last)
+    assert ldl.factor(K.data[upper]) == -1
+    assert ldl.negative_pivots == n2
+    b = rng.standard_normal(n1 + n2)
+    x = ldl.solve(b)
+    np.testing.assert_allclose(x, np.linalg.solve(K.toarray(), b), rtol=0, atol=1e-12)
+    # the lower triangle given instead: the same factorisation
+    lower = K.row >= K.col
+    again = IndefiniteLDL(K.row[lower], K.col[lower], n1 + n2, last=last)
+    assert again.factor(K.data[lower]) == -1
+    np.testing.assert_allclose(again.solve(b), x, rtol=0, atol=1e-12)
+    # a zero diagonal block (multipliers with nothing to pivot on) is refused
+    Z = sp.bmat([[A, B.T], [B, None]]).tocoo()
+    keep = Z.row <= Z.col
+    zero = IndefiniteLDL(Z.row[keep], Z.col[keep], n1 + n2, last=np.arange(n1, n1 + n2))
+    assert zero.factor(Z.data[keep]) == -1  # B A^-1 B^T is definite: the Schur pivots
+    single = IndefiniteLDL([0, 1], [1, 1], 2)
+    assert single.factor(np.array([1.0, 0.0])) >= 0

@@ -405,6 +405,57 @@ def test_stage_solver_is_chosen_per_call():
         model.simulate((0.0, 1.0), solver="ldl_amg")
     with pytest.raises(ValueError, match="^solver: 'superlu' eliminates"):
         wavy_model("conserved").simulate((0.0, 1.0), solver="superlu")
+    with pytest.raises(ValueError, match="^solver: 'ldl' eliminates"):
+        wavy_model("conserved").simulate((0.0, 1.0), solver="ldl")
+
+
+def test_symmetric_saddle_point_stage_solver_reproduces_the_lu_run():
+    """``solver="ldl"``: the reduced stage matrix's symmetric saddle-point part by an
+    L D L^T without pivoting (rigid motions as an augmented Lagrangian, multipliers last)
+    and iterative refinement for the flux's wall-length dependence: the same trajectory as
+    the LU's to round-off (every stage solve to a backward error of 1e-14), the pivots with
+    the saddle point's inertia, the water balance at round-off."""
+    model = wavy_model("fixed", psi_outer=np.linspace(-0.2, 0.3, 6))
+    kw = dict(strain0=0.05, rtol=1e-8, t_eval=np.linspace(0.0, 2.0, 5))
+    lu = model.simulate((0.0, 2.0), solver="superlu", **kw)
+    ldl = model.simulate((0.0, 2.0), solver="ldl", **kw)
+    assert ldl.stats["linear_solver"].startswith("LDL^T of the stage matrix's symmetric")
+    assert ldl.stats["steps"] == lu.stats["steps"]
+    assert 0 < ldl.stats["refinement_solves"] <= 6 * ldl.stats["linear_solves"]
+    np.testing.assert_allclose(ldl.volume, lu.volume, rtol=1e-12)
+    np.testing.assert_allclose(ldl.rest_length, lu.rest_length, rtol=1e-12)
+    np.testing.assert_allclose(ldl.vertices, lu.vertices, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(ldl.pressure, lu.pressure, rtol=1e-10)
+    assert abs(ldl.stats["water_balance_error"]) < 1e-13
+    # one stage matrix: the symmetric factor's inertia and a solve against the LU's
+    asm, y = random_state(model)
+    S = 30.0 * asm._mass_data - asm.jacobian(y)
+    pattern = asm.stages(True)
+    stage = pattern.symmetric(S)
+    assert pattern._symmetric["ldl"].negative_pivots == asm.nc + 3
+    b = np.random.default_rng(3).standard_normal(asm.N)
+    ref = pattern.stage(S).solve(b)
+    np.testing.assert_allclose(stage.solve(b), ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("n", [3, 6])
+def test_regular_polygon_on_the_symmetric_stage_solver(n):
+    """The held-out n-gon reference (two ODEs) with ``solver="ldl"``, fixed osmolytes."""
+    side, Y, tau, e_star, k, psi_star = 1.0, 2.0, 1.5, 0.02, 0.7, 0.02
+    kappa_outer, psi_outer, pi0, strain0 = 0.2, 0.1, 0.3, 0.06
+    model = VertexTissue(_regular_polygon_complex(n, side, centre=(3.0, -2.0)), Y=Y,
+                         tau=tau, e_star=e_star, k=k, psi_star=psi_star, pi=pi0,
+                         kappa_outer=kappa_outer, psi_outer=psi_outer)
+    t_eval = np.linspace(0.0, 3.0, 7)
+    res = model.simulate((0.0, 3.0), strain0=strain0, t_eval=t_eval, rtol=1e-9,
+                         solver="ldl")
+    V0 = model.volume[0]
+    ode = solve_ivp(polygon_ode(n, Y, tau, e_star, k, psi_star, pi0, V0, kappa_outer,
+                                psi_outer, False),
+                    (0.0, 3.0), [V0, side / (1 + strain0)], method="Radau", rtol=1e-12,
+                    atol=1e-14, t_eval=t_eval)
+    np.testing.assert_allclose(res.volume[:, 0], ode.y[0], rtol=2e-8)
+    np.testing.assert_allclose(res.rest_length, np.repeat(ode.y[1][:, None], n, 1), rtol=2e-8)
 
 
 # -- division (Errera's rule) ------------------------------------------------------------------
