@@ -357,13 +357,18 @@ class VertexTissue:
             current arrays (``vertices``, ``volume``, ``pressure``, ``rest_length``,
             ``wall_strain``; read only). One that raises stops the run with
             :class:`IntegrationError` (the exception chained) carrying the partial result.
-        solver : {"auto", "superlu", "superlu_full"}
+        solver : {"auto", "superlu", "superlu_full", "ldl"}
             The stage solver (:data:`cellnet.numerics.integrate.VERTEX_SOLVERS`, the rule
             :func:`cellnet.numerics.integrate.vertex_stage_solver`): ``"auto"`` eliminates
-            the diagonal ``(V, L)`` block with fixed osmolytes (``"superlu"``) and factorises the whole
-            stage matrix with conserved ones (``"superlu_full"``, whose ``(V, L)`` block
-            is not diagonal); ``"superlu"`` falls back to the whole matrix at a step whose
-            diagonal has no safe pivot. ``stats["linear_solver"]`` names what ran.
+            the diagonal ``(V, L)`` block with fixed osmolytes (``"superlu"``) and
+            factorises the whole stage matrix with conserved ones (``"superlu_full"``, whose
+            ``(V, L)`` block is not diagonal); ``"superlu"`` falls back to the whole matrix
+            at a step whose diagonal has no safe pivot. ``"ldl"`` (fixed osmolytes): the
+            reduced matrix's symmetric saddle-point part by an ``L D L^T`` ordered and
+            analysed once per topology, the wall-length dependence of the water flux by
+            iterative refinement (the same results as ``"superlu"`` to round-off).
+            ``stats["linear_solver"]`` names what ran, ``stats["refinement_solves"]``
+            counts the refinement's extra solves.
 
         Returns
         -------
