@@ -548,6 +548,41 @@ def structure(sides, repeat):
     return rows
 
 
+def solvers(sides, repeat):
+    """One tau of the scene at rtol 1e-6 with each vertex stage solver (``solver=``:
+    ``superlu``, the reduced LU now, and ``ldl``, the symmetric saddle point's L D L^T with
+    refinement), alternated in one process, the best of each: wall time, the split, the
+    refinement solves and the largest difference of the two runs' volumes."""
+    rows = []
+    for nx in sides:
+        cx, params = scene(nx, nx)
+        model = VertexTissue(cx, **params)
+        model.simulate((0.0, 0.01), t_eval=[0.01], solver="ldl")  # compile
+        best, runs = {}, {}
+        for _ in range(max(repeat, 1)):
+            for solver in ("superlu", "ldl"):
+                t = time.perf_counter()
+                res = model.simulate((0.0, 1.0), strain0=STRAIN0, rtol=1e-6, t_eval=[1.0],
+                                     solver=solver)
+                sec = time.perf_counter() - t
+                if sec < best.get(solver, np.inf):
+                    best[solver], runs[solver] = sec, res
+        for solver, res in runs.items():
+            st = res.stats
+            tried = st["steps"] + st["rejected_steps"]
+            rows.append(dict(cells=nx * nx, solver=solver, seconds=best[solver],
+                             steps=st["steps"], rejected=st["rejected_steps"],
+                             factor_ms_per_step=1e3 * st["factor_seconds"] / tried,
+                             solve_ms_per_step=1e3 * st["solve_seconds"] / tried,
+                             refinement_per_stage_solve=st["refinement_solves"]
+                             / max(st["linear_solves"], 1),
+                             max_volume_difference=float(np.max(np.abs(
+                                 res.volume - runs["superlu"].volume))
+                                 / np.max(np.abs(runs["superlu"].volume)))))
+            print(rows[-1], flush=True)
+    return rows
+
+
 def write_csv(path, rows):
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -580,7 +615,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--large", action="store_true", help="add 1e4 cells to the scale study")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--only", choices=("all", "work_precision", "scale", "structure"),
+    ap.add_argument("--only", choices=("all", "work_precision", "scale", "structure",
+                                       "solvers"),
                     default="all", help="scale: the scale and stage studies only; "
                     "structure: the stage system's factorisations against PARDISO")
     args = ap.parse_args(argv)
@@ -591,6 +627,10 @@ def main(argv=None):
     wp = (work_precision(sizes, rtols, repeat) if args.only in ("all", "work_precision")
           else [])
     sides = [16] if args.quick else ([32, 100] if args.large else [32])
+    if args.only == "solvers":
+        rows = solvers(sides, repeat)
+        write_csv(os.path.join(RESULTS, "vertex_solvers.csv"), rows)
+        return dict(solvers=rows)
     if args.only == "structure":
         rows = structure(sides, repeat)
         write_csv(os.path.join(RESULTS, "vertex_structure.csv"), rows)
