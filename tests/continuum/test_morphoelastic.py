@@ -582,3 +582,36 @@ def test_confined_strip_is_the_rod_up_to_the_linearised_law():
     assert big[0] < 0.015 and big[1] < 4e-3
     assert small[0] < 0.004 and small[1] < 1e-3
     assert big[0] / small[0] > 3 and big[1] / small[1] > 3     # O(eps): the linearisation
+
+
+def test_dead_traction_drained_and_undrained_closed_forms():
+    """A block in plane strain pulled by a dead load t0 per reference area on its right face
+    (rollers left and bottom). Homogeneous F = diag(l1, l2, 1). Drained (turgor held at 0):
+    P_22 = 0 and P_11 = t0 with P = mu (F - F^-T) + lam J (J - 1) F^-T. Undrained (water
+    trapped, J = 1, the turgor its multiplier): l2 = 1/l1, p = mu (l2^2 - 1) and
+    t0 = mu (l1 - l1^-3)."""
+    from scipy.optimize import brentq, fsolve
+    mu, lam, t0 = 1.0, 2.0, 0.3
+    f = MorphoelasticField(_square(2), mu=mu, lam=lam, tau=np.inf,
+                           mechanics={"left": "symmetry", "bottom": "symmetry",
+                                      "right": ("traction", (t0, 0.0))})
+    y = f.initial_state(p0=0.0)
+    F = f.point_fields(y)["F"]
+
+    def drained(lv):
+        l1, l2 = lv
+        J = l1 * l2
+        return [mu * (l1 - 1 / l1) + lam * J * (J - 1) / l1 - t0,
+                mu * (l2 - 1 / l2) + lam * J * (J - 1) / l2]
+    l1, l2 = fsolve(drained, [1.1, 1.0], xtol=1e-14)
+    np.testing.assert_allclose(F[:, 0, 0], l1, rtol=1e-10)
+    np.testing.assert_allclose(F[:, 1, 1], l2, rtol=1e-10)
+    # undrained: the reference water contents, the same load
+    y[f.o_w:f.o_G] = f.disc.water_content(np.zeros(f.disc.n_u))[0][f.wet]
+    z, _ = f._newton(y)
+    pf = f.point_fields(z)
+    l1 = brentq(lambda l: mu * (l - l ** -3) - t0, 1.0, 2.0, xtol=1e-15)
+    np.testing.assert_allclose(pf["F"][:, 0, 0], l1, rtol=1e-10)
+    np.testing.assert_allclose(pf["F"][:, 1, 1], 1 / l1, rtol=1e-10)
+    np.testing.assert_allclose(pf["p"], mu * (l1 ** -2 - 1), rtol=1e-9)
+    np.testing.assert_allclose(pf["T"][:, 0, 0], t0 * l1, rtol=1e-9)   # Cauchy = P F^T / J
