@@ -40,7 +40,12 @@ of that constraint in the mechanics, so the semi-discrete system is an index-1 D
 ``[[K, -B^T], [B, 0]]`` is the Taylor-Hood saddle point. It is integrated by Rodas4 (the
 tableau of cellnet's integrators, order 4 with an embedded order-3 error estimate, L-stable,
 stiffly accurate) with the singular mass matrix and the exact sparse Jacobian, one sparse LU
-per step; the consistent initial state and every output state are put on the equilibrium
+per step: in each stage matrix the growth block (one 5x5 or 9x9 block per quadrature point)
+and the water contents' block (``sigma`` times the identity) are eliminated first, and SciPy's
+SuperLU factorises what is left, a structurally symmetric regularised saddle point in
+``(u, p)`` (minimum degree on ``A + A^T``, diagonal pivoting). The pointwise laws run as
+compiled kernels (:mod:`continuum._morpho_kernels`, numba), checked against their numpy
+reference (:mod:`continuum._morpho_forms`). The consistent initial state and every output state are put on the equilibrium
 manifold by Newton. Outputs between steps interpolate ``w, G`` by cubic Hermite and solve the
 mechanics there.
 
