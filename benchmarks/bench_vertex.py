@@ -46,7 +46,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import numpy as np
-from numba import njit
 import scipy
 import scipy.sparse as sp
 from scipy.integrate import solve_ivp
@@ -291,91 +290,19 @@ class Pardiso:
         self.solver.free_memory(everything=True)
 
 
-@njit(cache=True)
-def _ldl_refactor_signed(n, Ap, Ai, Ax, Lp, Li, Lx, Rp, Rc, Rpos, D, Dinv, fwork, tiny):
-    """:func:`cellnet.numerics._ldl.ldl_refactor` with pivots of either sign (no pivoting: a
-    prototype for the quasi-definite saddle point); ``-1``, or the column whose pivot is below
-    ``tiny`` in magnitude."""
-    for k in range(n):
-        d = 0.0
-        for p in range(Ap[k], Ap[k + 1]):
-            b = Ai[p]
-            if b == k:
-                d = Ax[p]
-            else:
-                fwork[b] = Ax[p]
-        for r in range(Rp[k], Rp[k + 1]):
-            c = Rc[r]
-            end = Rpos[r]
-            yc = fwork[c]
-            for j in range(Lp[c], end):
-                fwork[Li[j]] -= Lx[j] * yc
-            lx = yc * Dinv[c]
-            Lx[end] = lx
-            d -= yc * lx
-            fwork[c] = 0.0
-        D[k] = d
-        if not abs(d) > tiny:
-            for i in range(n):
-                fwork[i] = 0.0
-            return k
-        Dinv[k] = 1.0 / d
-    return -1
-
-
-class SignedLDL:
-    """The project's up-looking LDL^T (METIS order and symbolic analysis once) without the
-    positive-pivot test, on a symmetric matrix with the rows ``last`` (the rigid-motion
-    multipliers, zero diagonal) ordered at the end: the symmetric route's candidate that the
-    project could compile into its loop."""
-
-    def __init__(self, A, last):
-        from cellnet.numerics import _ldl
-
-        n = A.shape[0]
-        perm = _ldl.fill_reducing_order(A)
-        perm = np.concatenate([perm[~np.isin(perm, last)], np.asarray(last, dtype=np.int64)])
-        inv = np.empty(n, dtype=np.int64)
-        inv[perm] = np.arange(n)
-        C = sp.coo_matrix(A)
-        r, c = inv[C.row], inv[C.col]
-        keep = r <= c
-        rows = np.concatenate([r[keep], np.arange(n)])
-        cols = np.concatenate([c[keep], np.arange(n)])
-        vals = np.concatenate([C.data[keep], np.zeros(n)])
-        U = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
-        U.sum_duplicates()
-        U.sort_indices()
-        self.n, self.perm = n, perm
-        self.Ap, self.Ai = U.indptr.astype(np.int64), U.indices.astype(np.int64)
-        self.Ax = U.data.astype(np.float64)
-        Lnz, etree = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
-        total = _ldl.ldl_symbolic(n, self.Ap, self.Ai, Lnz, etree, np.empty(n, dtype=np.int64))
-        self.fill = (total + n) / n
-        self.Lp = np.empty(n + 1, dtype=np.int64)
-        self.Li = np.empty(max(total, 1), dtype=np.int64)
-        self.Lx = np.zeros(max(total, 1))
-        self.Rp = np.empty(n + 1, dtype=np.int64)
-        self.Rc = np.empty(max(total, 1), dtype=np.int64)
-        self.Rpos = np.empty(max(total, 1), dtype=np.int64)
-        _ldl.ldl_structure(n, self.Ap, self.Ai, Lnz, etree, self.Lp, self.Li, self.Rp, self.Rc,
-                           self.Rpos, np.zeros(n, dtype=np.bool_), np.empty(2 * n, np.int64))
-        self.D, self.Dinv, self.fwork = np.empty(n), np.empty(n), np.zeros(n)
-        self.work = np.empty(n)
-        self.tiny = 1e-13 * float(np.abs(self.Ax).max())
-
-    def factor(self):
-        return _ldl_refactor_signed(self.n, self.Ap, self.Ai, self.Ax, self.Lp, self.Li,
-                                    self.Lx, self.Rp, self.Rc, self.Rpos, self.D, self.Dinv,
-                                    self.fwork, self.tiny)
-
-    def solve(self, b):
-        from cellnet.numerics import _ldl
-
-        x = np.empty(self.n)
-        _ldl.ldl_solve(self.n, self.Lp, self.Li, self.Lx, self.Dinv, self.perm,
-                       np.ascontiguousarray(b, dtype=float), x, self.work)
-        return x
+def _refined(solve, R, b, scale, R_max, its):
+    """``R x = b`` by iterative refinement with ``solve`` (a symmetric factor of the scaled
+    symmetric part) to a backward error of 1e-14 (SuperLU's order); the solves are counted
+    in ``its``."""
+    x = scale * solve(b * scale)
+    b_max = np.max(np.abs(b))
+    for it in range(1, 30):
+        r = b - R @ x
+        if np.max(np.abs(r)) <= 1e-14 * (R_max * np.max(np.abs(x)) + b_max):
+            break
+        x += scale * solve(r * scale)
+    its.append(it)
+    return x
 
 
 def _version(name):
@@ -427,7 +354,8 @@ def structure(sides, repeat):
     the agreement of the solutions with SuperLU's (relative, max norm; the backward error
     each reaches is ~1e-14, the saddle point's condition number sets the forward error).
     ``own_sym``: the project's up-looking LDL^T with pivots of either sign and no pivoting
-    (:class:`SignedLDL`, a prototype) on the same symmetric part, the same refinement."""
+    (:class:`cellnet.numerics._ldl.IndefiniteLDL`) on the same symmetric part with the
+    rigid-motion rows as an augmented Lagrangian, the same refinement."""
     rows = []
     for nx in sides:
         cx, params = scene(nx, nx)
@@ -457,7 +385,10 @@ def structure(sides, repeat):
         rho = float(abs(R[:nx2, :nx2].diagonal()).max())
         aug = rho * (C.T @ C).tocsr()
         R_aug = (R + aug).tocsr()
-        own = SignedLDL((Rsym + aug).tocsr(), np.arange(asm.oM, asm.oM + 3))
+        from cellnet.numerics._ldl import IndefiniteLDL
+
+        sym_aug = sp.triu(Rsym + aug).tocoo()
+        own = IndefiniteLDL(sym_aug.row, sym_aug.col, na, last=np.arange(asm.oM, asm.oM + 3))
         mu = slice(asm.oM, asm.oM + 3)
         refine_its = []
         own_its = []
@@ -482,38 +413,17 @@ def structure(sides, repeat):
             t = time.perf_counter()
             sym.factor()
             factor_s.setdefault("pardiso_sym", []).append(time.perf_counter() - t)
-            out = []
-            for b in Bred:
-                x = scale * sym.solve(b * scale)
-                for it in range(1, 30):  # to a backward error of 1e-14 (SuperLU's order)
-                    r = b - R @ x
-                    if (np.max(np.abs(r)) <= 1e-14 * (R_max * np.max(np.abs(x))
-                                                      + np.max(np.abs(b)))):
-                        break
-                    x += scale * sym.solve(r * scale)
-                refine_its.append(it)
-                out.append(x)
-            return out, None
+            return [_refined(sym.solve, R, b, scale, R_max, refine_its) for b in Bred], None
 
         def own_sym():
             t = time.perf_counter()
-            own_status.append(own.factor())
+            own_status.append(own.factor(sym_aug.data))
             factor_s.setdefault("own_sym", []).append(time.perf_counter() - t)
-            out = []
             if own_status[-1] >= 0:
                 return [np.full(na, np.nan) for _ in Bred], None
-            for b0 in Bred:
-                b = b0 - rho * (C.T @ b0[mu])  # the mu rows read -C k = b_mu
-                x = scale * own.solve(b * scale)
-                for it in range(1, 30):
-                    r = b - R_aug @ x
-                    if (np.max(np.abs(r)) <= 1e-14 * (R_max * np.max(np.abs(x))
-                                                      + np.max(np.abs(b)))):
-                        break
-                    x += scale * own.solve(r * scale)
-                own_its.append(it)
-                out.append(x)
-            return out, None
+            # the mu rows read -C k = b_mu: rho C^T (C k + b_mu) = 0 added to the force rows
+            return [_refined(own.solve, R_aug, b - rho * (C.T @ b[mu]), scale, R_max, own_its)
+                    for b in Bred], None
 
         times = {name: [] for name in ("superlu", "pardiso_unsym", "pardiso_sym", "own_sym")}
         out = {}
@@ -530,7 +440,7 @@ def structure(sides, repeat):
                    pardiso_sym_fill=int(sym.solver.iparm[17]) / na,
                    refinement_per_solve=float(np.mean(refine_its)),
                    own_sym_fill=own.fill, own_sym_failed_column=int(own_status[-1]),
-                   own_sym_negative_pivots=int(np.sum(own.D < 0)),
+                   own_sym_negative_pivots=own.negative_pivots,
                    own_sym_refinement_per_solve=float(np.mean(own_its)) if own_its else None)
         for name in times:
             row[f"{name}_ms"] = 1e3 * min(times[name])

@@ -692,6 +692,19 @@ def stage_solve(n, perm, Lp, Li, Lx, Dinv, sup_ptr, rows_ptr, rows, vals_ptr, X,
         ldl_solve(n, Lp, Li, Lx, Dinv, perm, b, x, work)
 
 
+def _conductance_graph(edges, cond, n):
+    """``(edges, off)``: the walls as an int64 ``(m, 2)`` array and the symmetric matrix of
+    their conductances (CSR, duplicates summed): the off-diagonal part of ``-L``."""
+    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    cond = np.asarray(cond, dtype=np.float64)
+    i, j = edges[:, 0], edges[:, 1]
+    off = sp.coo_matrix((np.concatenate([cond, cond]), (np.concatenate([i, j]),
+                                                        np.concatenate([j, i]))),
+                        shape=(n, n)).tocsr()
+    off.sum_duplicates()
+    return edges, off
+
+
 def factor_counts(edges, cond, n, ordering="nested_dissection"):
     """What the symbolic analysis of ``diag(s) - L`` knows before any factorisation.
 
@@ -707,13 +720,8 @@ def factor_counts(edges, cond, n, ordering="nested_dissection"):
     counts : (n,) int64 array
         Nonzeros of each column of the factor, diagonal included.
     """
-    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-    cond = np.asarray(cond, dtype=np.float64)
+    edges, off = _conductance_graph(edges, cond, n)
     i, j = edges[:, 0], edges[:, 1]
-    off = sp.coo_matrix((np.concatenate([cond, cond]), (np.concatenate([i, j]),
-                                                        np.concatenate([j, i]))),
-                        shape=(n, n)).tocsr()
-    off.sum_duplicates()
     perm = fill_reducing_order(off, ordering)  # as StageMatrix orders it
     inv = np.empty(n, dtype=np.int64)
     inv[perm] = np.arange(n)
@@ -857,13 +865,7 @@ class StageMatrix:
                  perm=None):
         if kernel not in KERNELS:
             raise ValueError(f"kernel: expected one of {KERNELS}, got {kernel!r}")
-        edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-        cond = np.asarray(cond, dtype=np.float64)
-        i, j = edges[:, 0], edges[:, 1]
-        off = sp.coo_matrix((np.concatenate([cond, cond]), (np.concatenate([i, j]),
-                                                            np.concatenate([j, i]))),
-                            shape=(n, n)).tocsr()
-        off.sum_duplicates()
+        edges, off = _conductance_graph(edges, cond, n)
         self.degree = np.asarray(off.sum(axis=1)).ravel()   # sum_j c_ij: -L's diagonal
         self.perm = (fill_reducing_order(off, ordering) if perm is None
                      else np.asarray(perm, dtype=np.int64))

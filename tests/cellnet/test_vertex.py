@@ -130,8 +130,10 @@ def polygon_ode(n, Y, tau, e_star, k, psi_star, pi0, V0, kappa_outer, psi_outer,
     return rhs
 
 
-@pytest.mark.parametrize("n,conserved", [(3, False), (5, True), (6, False), (8, True)])
-def test_regular_polygon_matches_two_ode_reduction(n, conserved):
+@pytest.mark.parametrize("n,conserved,solver", [(3, False, "auto"), (5, True, "auto"),
+                                               (6, False, "auto"), (8, True, "auto"),
+                                               (3, False, "ldl"), (6, False, "ldl")])
+def test_regular_polygon_matches_two_ode_reduction(n, conserved, solver):
     side, Y, tau, e_star, k, psi_star = 1.0, 2.0, 1.5, 0.02, 0.7, 0.02
     kappa_outer, psi_outer, pi0, strain0 = 0.2, 0.1, 0.3, 0.06
     model = VertexTissue(_regular_polygon_complex(n, side, centre=(3.0, -2.0)), Y=Y,
@@ -139,7 +141,8 @@ def test_regular_polygon_matches_two_ode_reduction(n, conserved):
                          kappa_outer=kappa_outer, psi_outer=psi_outer,
                          osmolytes="conserved" if conserved else "fixed")
     t_eval = np.linspace(0.0, 3.0, 7)
-    res = model.simulate((0.0, 3.0), strain0=strain0, t_eval=t_eval, rtol=1e-9)
+    res = model.simulate((0.0, 3.0), strain0=strain0, t_eval=t_eval, rtol=1e-9,
+                         solver=solver)
     V0 = model.volume[0]
     ode = solve_ivp(polygon_ode(n, Y, tau, e_star, k, psi_star, pi0, V0, kappa_outer,
                                 psi_outer, conserved),
@@ -436,26 +439,6 @@ def test_symmetric_saddle_point_stage_solver_reproduces_the_lu_run():
     b = np.random.default_rng(3).standard_normal(asm.N)
     ref = pattern.stage(S).solve(b)
     np.testing.assert_allclose(stage.solve(b), ref, rtol=0, atol=1e-10 * np.abs(ref).max())
-
-
-@pytest.mark.parametrize("n", [3, 6])
-def test_regular_polygon_on_the_symmetric_stage_solver(n):
-    """The held-out n-gon reference (two ODEs) with ``solver="ldl"``, fixed osmolytes."""
-    side, Y, tau, e_star, k, psi_star = 1.0, 2.0, 1.5, 0.02, 0.7, 0.02
-    kappa_outer, psi_outer, pi0, strain0 = 0.2, 0.1, 0.3, 0.06
-    model = VertexTissue(_regular_polygon_complex(n, side, centre=(3.0, -2.0)), Y=Y,
-                         tau=tau, e_star=e_star, k=k, psi_star=psi_star, pi=pi0,
-                         kappa_outer=kappa_outer, psi_outer=psi_outer)
-    t_eval = np.linspace(0.0, 3.0, 7)
-    res = model.simulate((0.0, 3.0), strain0=strain0, t_eval=t_eval, rtol=1e-9,
-                         solver="ldl")
-    V0 = model.volume[0]
-    ode = solve_ivp(polygon_ode(n, Y, tau, e_star, k, psi_star, pi0, V0, kappa_outer,
-                                psi_outer, False),
-                    (0.0, 3.0), [V0, side / (1 + strain0)], method="Radau", rtol=1e-12,
-                    atol=1e-14, t_eval=t_eval)
-    np.testing.assert_allclose(res.volume[:, 0], ode.y[0], rtol=2e-8)
-    np.testing.assert_allclose(res.rest_length, np.repeat(ode.y[1][:, None], n, 1), rtol=2e-8)
 
 
 # -- division (Errera's rule) ------------------------------------------------------------------
