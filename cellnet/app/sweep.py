@@ -20,7 +20,8 @@ per-point variables (at the root and in ``/summary``) and named in their ``coord
 attribute, so ``xarray.open_dataset(path, engine="h5netcdf", group="summary")`` gives
 ``mean_pressure`` with ``parameters.k`` along ``point`` (``.set_index(point=[...])
 .unstack("point")`` turns a grid of several keys into one dimension per key). Tissue sweeps
-also store the cells' positions ``/position`` (point, cell, axis) at the last output.
+also store the cells' positions ``/position`` (point, cell, axis) at the last output and
+each cell's segmentation label ``/cell_label`` (point, cell).
 ``cellnet plot`` of a sweep file draws a summary quantity against the first swept key (one
 line per value of the second), :func:`plot_sweep`.
 The final profiles, by model:
@@ -64,6 +65,9 @@ def run_point(scene: dict) -> dict:
         network = getattr(outcome.tissue, "network", None)
         if network is not None and getattr(network, "dim", 1) > 1:
             profiles["position"] = np.asarray(network.position, dtype=float)
+            labels = getattr(network, "cell_label", None)
+            profiles["cell_label"] = np.asarray(np.arange(network.n_cells) if labels is None
+                                                else labels, dtype=float)
         units = None
         if adapter(scene["model"]).units:
             from .models._tissue import run_units
@@ -225,6 +229,8 @@ def write_sweep(output, scene, points, results):
         for name in profiles:
             d = f.create_dataset(name, data=padded_stack([r["profiles"].get(name, np.zeros(0))
                                                           for r in results]))
+            if name == "cell_label":
+                d.attrs["description"] = "segmentation label of each cell (NaN padded)"
             quantity = {"pressure": "pressure", "position": "length", "s": "length",
                         "volume": "volume" if scene["model"] in ("chain", "network",
                                                                  "field") else "length"}

@@ -38,6 +38,7 @@ def test_sweep_file_has_coordinates_positions_and_units(tmp_path):
         assert f["pressure"].attrs["units"] == "MPa" and f["volume"].attrs["units"] == "um2"
         assert f["position"].shape == (6, 12, 2) and f["position"].attrs["units"] == "um"
         assert f["parameters.psi_star"].attrs["units"] == "MPa"
+        np.testing.assert_array_equal(f["cell_label"][0], np.arange(12))
     with xr.open_dataset(out, engine="h5netcdf", group="summary") as ds:
         mp = ds["mean_pressure"]
         assert "parameters.psi_star" in mp.coords and "parameters.E" in mp.coords
