@@ -160,23 +160,28 @@ def summary_lines(scene, outcome):
 def plot_run(png, scene, outcome):
     """Pressure and growth-rate profiles at six times (position in ``L_h``); None (the
     stored-file figure instead) without the competition summary."""
-    from cellnet.app.plots import pyplot, save_figure, six_times
+    from cellnet.app.plots import labelled, pyplot, save_figure, six_times
+    from cellnet.io.drawing import number_text, time_title
+    from cellnet.io.units import unit
+
+    from ._tissue import run_units
 
     summary, result, tissue = outcome.summary, outcome.result, outcome.tissue
     if "cells_per_L_h" not in summary:
         return None
+    units = run_units(scene, tissue)
     fig, (ax1, ax2) = pyplot().subplots(1, 2, figsize=(10, 4), constrained_layout=True)
     for i in six_times(len(result.t)):
         V = np.asarray(result.volume[i])
         x = (np.cumsum(V) - 0.5 * V) / (summary["L_h"] if summary["L_h"] else 1.0)
-        ax1.plot(x, result.pressure[i], label=f"t = {result.t[i]:.3g}")
+        ax1.plot(x, result.pressure[i], label=time_title(result.t[i], units["time"]))
         strain = np.asarray(result.volume[i]) / np.asarray(result.grown_volume[i]) - 1.0
         growth = np.maximum(strain - tissue.eps_star, 0.0) / tissue.tau
-        ax2.plot(x, growth, label=f"t = {result.t[i]:.3g}")
+        ax2.plot(x, growth, label=time_title(result.t[i], units["time"]))
     ax1.set_xlabel("position / L_h")
-    ax1.set_ylabel("turgor pressure p")
-    ax1.set_title(f"{scene['name']}: {summary['cells_per_L_h']:.3g} cells per L_h")
+    ax1.set_ylabel(labelled("turgor pressure p", unit(units, "pressure")))
+    ax1.set_title(f"{scene['name']}: {number_text(summary['cells_per_L_h'], 3)} cells per L_h")
     ax2.set_xlabel("position / L_h")
-    ax2.set_ylabel("growth rate (eps - eps*)_+ / tau")
+    ax2.set_ylabel(labelled("growth rate (eps - eps*)_+ / tau", unit(units, "rate")))
     ax1.legend(fontsize=8)
     return save_figure(fig, png)
