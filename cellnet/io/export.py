@@ -136,8 +136,8 @@ def write_label_volume(path, volume, fields=None, *, times=None):
     volume : cellnet.io.sections.LabelVolume
         2D or 3D; voxel ``[z, y, x]`` is the VTK cell ``(x, y, z)`` of size ``spacing``.
     fields : dict of str -> array_like
-        Per-cell values ``(n_cells,)``, or ``(n_times, n_cells)`` with ``times``; NaN on
-        voxels outside the cells. Every frame also holds ``cell_label``, each voxel's label
+        Per-cell values ``(n_cells,)``, or ``(n_times, n_cells)`` with ``times``, written in
+        single precision; NaN on voxels outside the cells. Every frame also holds ``cell_label``, each voxel's label
         (the segmentation's: background as it is in the image).
 
     Returns
@@ -172,8 +172,10 @@ def write_label_volume(path, volume, fields=None, *, times=None):
     def write(file, values):
         parts = [data_array("cell_label", lab.astype(np.int32), "Int32")]
         for name, v in values.items():
+            # single precision: 4 bytes a voxel and field per frame (a 1e6-voxel stack of 5
+            # fields, 20 MB a frame), ample for colour maps
             parts.append(data_array(name, np.where(idx >= 0, v[np.maximum(idx, 0)], np.nan)
-                                    .astype(np.float64), "Float64"))
+                                    .astype(np.float32), "Float32"))
         extent = " ".join(f"0 {d}" for d in dims)
         text = ('<?xml version="1.0"?>\n<VTKFile type="ImageData" version="1.0" '
                 'byte_order="LittleEndian" header_type="UInt32">\n'

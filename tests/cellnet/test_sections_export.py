@@ -96,7 +96,7 @@ def _vti_arrays(path):
     for name, blob in re.findall(r'Name="([^"]+)" format="binary">([^<]+)<', text):
         raw = base64.b64decode(blob)
         n = np.frombuffer(raw[:4], dtype=np.uint32)[0]
-        dtype = np.int32 if name == "cell_label" else np.float64
+        dtype = np.int32 if name == "cell_label" else np.float32
         out[name] = np.frombuffer(raw[4:4 + n], dtype=dtype)
     extent = [int(v) for v in re.search(r'WholeExtent="([^"]+)"', text).group(1).split()]
     spacing = [float(v) for v in re.search(r'Spacing="([^"]+)"', text).group(1).split()]
@@ -133,7 +133,7 @@ def test_3d_label_image_runs_export_as_the_label_volume(tmp_path):
     voxel_p = arrays["pressure"].reshape(lab.shape)
     assert np.all(np.isnan(voxel_p[lab == 0]))
     for k, label in enumerate(cell_label):
-        np.testing.assert_array_equal(voxel_p[lab == label], p[2, k])
+        np.testing.assert_array_equal(voxel_p[lab == label], np.float32(p[2, k]))
     pytest.importorskip("tifffile")
     import tifffile
 
@@ -141,7 +141,7 @@ def test_3d_label_image_runs_export_as_the_label_volume(tmp_path):
                  "--tif", "pressure"]) == 0
     stack = tifffile.imread(tmp_path / "w_pressure.tif")
     assert stack.shape == (3,) + lab.shape
-    np.testing.assert_allclose(stack[2][lab > 0], voxel_p[lab > 0], rtol=1e-6)
+    np.testing.assert_array_equal(stack[2][lab > 0], voxel_p[lab > 0])
     assert main(["export", str(path), "-q", "-o", str(tmp_path / "x.pvd"),
                  "--tif", "nope"]) == 2
     assert not list(tmp_path.glob("x*"))
