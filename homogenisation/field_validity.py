@@ -1011,29 +1011,40 @@ def _figures(out, rows, summaries, suffix="", picture=True):
     path = out / f"field_validity_errors{suffix}.png"
     fig.savefig(path, dpi=120)
     plt.close(fig)
-    return [path] + (_picture(out) if picture else [])
+    kinds = [STUDIES[s["study"]][0] for s in summaries if s.get("study") in STUDIES]
+    kind = "rectangle" if "rectangle" in kinds or not kinds else kinds[0]
+    return [path] + (_picture(out, kind=kind) if picture else [])
 
 
-def _picture(out, l=0.25):
-    """The discrete tissue's pressure beside the continuum field (elongated rectangles)."""
+def _picture(out, l=0.25, kind="rectangle"):
+    """The discrete tissue's pressure beside the continuum field: the tissue of the study's
+    ``kind`` drawn as its cells (elongated rectangles as a grid; a label image's cells as
+    their outlines, ``y`` downwards as the image shows them)."""
     import matplotlib.pyplot as plt
 
     scene = SOFT_PATCH
-    K, _ = tissue_permeability("rectangle", aspect=4.0)
-    net = tissue_network("rectangle", l, aspect=4.0)
+    K, _ = tissue_permeability(kind, aspect=4.0)
+    net = tissue_network(kind, l, aspect=4.0)
     _, p, g, _ = _run_tissue(net, scene, 1e-7)
     from continuum import meshes
 
     grid = np.linspace(0.0, scene["side"], 49)
     f, res = _run_field(meshes.rectangle(grid, grid), K, scene, 2, 1e-7)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4), sharey=True, constrained_layout=True)
     a, b = l * 2.0, l / 2.0
     nx, ny = int(round(scene["side"] / a)), int(round(scene["side"] / b))
     vmin = min(p.min(), res.pressure[-1].min())
     vmax = max(p.max(), res.pressure[-1].max())
-    axes[0].pcolormesh(np.arange(nx + 1) * a, np.arange(ny + 1) * b, p.reshape(ny, nx),
-                       vmin=vmin, vmax=vmax, shading="flat")
-    axes[0].set_title(f"cells {a:g} x {b:g} (l/L_h = {l:g}): turgor at t = tau")
+    if kind == "rectangle":
+        axes[0].pcolormesh(np.arange(nx + 1) * a, np.arange(ny + 1) * b, p.reshape(ny, nx),
+                           vmin=vmin, vmax=vmax, shading="flat")
+        axes[0].set_title(f"cells {a:g} x {b:g} (l/L_h = {l:g}): turgor at t = tau")
+    else:  # the tissue's own cells (a label image's from its pixels)
+        from cellnet.io.drawing import draw_tissue
+
+        draw_tissue(net, p, ax=axes[0], vmin=vmin, vmax=vmax, colorbar=False,
+                    linewidth=0.2)
+        axes[0].set_title(f"{kind} cells (l/L_h = {l:g}): turgor at t = tau")
     tpc = axes[1].tripcolor(f.x[:, 0], f.x[:, 1], f.mesh.t.T, res.pressure[-1],
                             vmin=vmin, vmax=vmax, shading="gouraud")
     axes[1].set_title("continuum with the cell problem's K")

@@ -104,3 +104,22 @@ def test_numbers_in_titles_read_as_written():
     assert number_text(0.25) == "0.25" and number_text(2.5e-5) == "2.5e-5"
     assert number_text(1.23456e7) == "1.235e7" and number_text(0) == "0"
     assert number_text(1 / 3) == "0.3333"
+
+
+@pytest.mark.slow
+def test_the_field_study_draws_the_label_image_tissue_as_its_cells(tmp_path, monkeypatch):
+    """The field study's picture of the label-image kind shows that tissue's own cells, not
+    the rectangles of another study (9 s)."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
+
+    from homogenisation import field_validity as FV
+
+    seen = []
+    monkeypatch.setattr(plt.Figure, "savefig", lambda fig, *a, **k: seen.append(fig))
+    FV._picture(tmp_path, kind="label_image")
+    (fig,) = seen
+    cells = fig.axes[0].collections[0]
+    net = FV.tissue_network("label_image", 0.25, aspect=4.0)
+    assert isinstance(cells, PolyCollection) and len(cells.get_paths()) == net.n_cells
+    assert fig.axes[0].yaxis_inverted()  # as the image shows it
