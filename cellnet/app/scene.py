@@ -76,7 +76,24 @@ file.
 Fields are functions of the cell position (of the wall midpoint for ``kappa``): ``step``
 (``left`` where ``x[axis] < at``, else ``right``), ``exponential``
 (``base + amplitude exp(-(x[axis] - origin)/length)``) and ``random`` (uniform on
-``[low, high)``, reproducible through ``seed``).
+``[low, high)``, reproducible through ``seed``). Regions give ``inside`` and ``outside``
+values (:mod:`cellnet.app.regions`): ``labels`` (a list of segmentation labels), ``disc``,
+``ball``, ``box``, ``ellipse`` (cell centres inside) and ``image`` (a second label image's
+zones, by majority of each cell's pixels)::
+
+    E = {type = "labels", labels = [12, 40], inside = 0.5, outside = 1.0}
+    E = {type = "disc", centre = [30.0, 12.0], radius = 8.0, inside = 0.5, outside = 1.0}
+
+Label images are indexed ``(row, col) = (y, x)`` (3D ``(z, y, x)``), ``spacing`` in the same
+order; positions are ``(x, y[, z])`` with ``y`` down the rows (:doc:`/conventions`).
+
+``[units]`` (chain, network, vertex and field models) names the units of the scene's numbers,
+stored as CF ``units`` attributes on every variable::
+
+    [units]
+    length = "um"
+    time = "s"
+    pressure = "MPa"
 
 ``model = "rod"`` (:class:`continuum.Rod`, nondimensional: ``L_h``, ``tau``, ``E0``)::
 
