@@ -74,7 +74,9 @@ def as_mesh(mesh, *, name="mesh"):
     elif type(mesh).__name__ == "Mesh" and hasattr(mesh, "cells_dict"):
         out = _from_meshio(mesh, name)
     elif isinstance(mesh, (tuple, list)) and len(mesh) == 2:
-        points = np.asarray(mesh[0], dtype=float)
+        from cellnet.numerics.validation import numeric_array
+
+        points = numeric_array(f"{name} points", mesh[0])  # booleans and strings refused
         cells = np.asarray(mesh[1])
         if points.ndim != 2 or points.shape[1] not in (2, 3):
             raise ValueError(f"{name}: points must have shape (n, 2) or (n, 3), got "

@@ -143,3 +143,10 @@ def test_export_of_a_stored_scene_that_is_not_json(network_run, capsys):
         f.attrs["scene"] = "{not json"
     err = _refused(["export", str(run), "--vtk", "-q"], capsys, "attribute 'scene'")
     assert str(run) in err
+
+
+def test_compare_into_an_existing_file_is_refused(tmp_path, capsys):
+    scene = tmp_path / "s.toml"
+    scene.write_text(NETWORK)
+    _refused(["compare", "competition", "--quick", "-o", str(scene)], capsys,
+             "exists and is not a folder", scene)

@@ -136,3 +136,11 @@ def test_steady_state_uniqueness_is_checked_per_connected_piece():
     s = HydraulicField(two, boundary={"left": ("dirichlet", 0.1)}, k=1.0).steady_state()
     assert np.all(s.water_potential[25:] == pytest.approx(0.0, abs=1e-12))
     assert np.all((s.water_potential[:25] > 0) & (s.water_potential[:25] <= 0.1 + 1e-12))
+
+
+def test_mesh_points_must_be_numbers():
+    cells = np.array([[0, 1, 2]])
+    with pytest.raises(ValueError, match="mesh points: expected numbers"):
+        meshes.as_mesh(([["0", "0"], ["1", "0"], ["0", "1"]], cells))
+    with pytest.raises(ValueError, match=r"mesh points: expected numbers, found a boolean"):
+        meshes.as_mesh(([[0, 0], [1, 0], [0, True]], cells))
