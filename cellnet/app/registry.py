@@ -67,6 +67,7 @@ ADAPTERS = {
     "sphere": "cellnet.app.models.sphere",
     "vertex": "cellnet.app.models.vertex",
     "field": "cellnet.app.models.field",
+    "morphoelastic": "cellnet.app.models.morphoelastic",
 }
 
 MODELS = tuple(ADAPTERS)

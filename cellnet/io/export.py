@@ -299,6 +299,8 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
         that deforms (the cells keep the complex's vertex cycles); default: its fixed
         ``vertices`` in every frame. With one network per time, item ``k`` holds at least
         that frame's vertices.
+        A mesh: its points' positions at each time ``(n_times, n_points, dim)`` (a
+        deforming body); its fields may then also be vectors ``(n_times, n_points, 3)``.
 
     Returns
     -------
@@ -317,9 +319,9 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
         return write_label_volume(path.with_suffix(".vti") if times is None else path,
                                   network, fields, times=times)
     if isinstance(network, meshio.Mesh):
-        if points is not None:
-            raise ValueError("points: a mesh's frames share its points")
-        return _write_mesh_frames(path, network, fields, times)
+        if points is not None and times is None:
+            raise ValueError("points: per-time point positions need times")
+        return _write_mesh_frames(path, network, fields, times, points)
     if times is None:
         if isinstance(network, (list, tuple)):
             raise ValueError("network: one network per time needs times")
@@ -431,8 +433,11 @@ def _write_pvd(path, entries):
     os.replace(tmp, path)
 
 
-def _write_mesh_frames(path, mesh, fields, times):
-    """:func:`write_vtk` for a simplex mesh (``meshio.Mesh``): the fields are point data."""
+def _write_mesh_frames(path, mesh, fields, times, points=None):
+    """:func:`write_vtk` for a simplex mesh (``meshio.Mesh``): the fields are point data,
+    scalars ``(n_points,)`` or vectors ``(n_points, 3)`` (with ``times`` a leading time axis);
+    ``points`` ``(n_times, n_points, dim)``, optional: the mesh's positions in each frame (a
+    deforming body; default its own points)."""
     import meshio
 
     pts = _points3(np.asarray(mesh.points, dtype=np.float64))
@@ -453,10 +458,20 @@ def _write_mesh_frames(path, mesh, fields, times):
     arrays = {}
     for name, v in fields.items():
         a = np.asarray(v, dtype=np.float64)
-        if a.shape != shape:
+        if a.shape != shape and a.shape != shape + (3,):
             raise ValueError(f"fields: {name!r} must have shape {shape} (one value per mesh "
-                             f"point{' and time' if times is not None else ''}), got {a.shape}")
+                             f"point{' and time' if times is not None else ''}) or "
+                             f"{shape + (3,)} (a vector), got {a.shape}")
         arrays[name] = a
+    if points is not None:
+        points = np.asarray(points, dtype=np.float64)
+        if points.shape != (np.size(times), n, np.shape(mesh.points)[1]):
+            raise ValueError(f"points: expected shape ({np.size(times)}, {n}, "
+                             f"{np.shape(mesh.points)[1]}) (per time, per mesh point), got "
+                             f"{points.shape}")
+        if not np.all(np.isfinite(points)):
+            k = int(np.flatnonzero(~np.isfinite(points).all(axis=(1, 2)))[0])
+            raise ValueError(f"points: non-finite positions at time index {k}")
     if times is None:
         meshio.write(path, meshio.Mesh(pts, cells, point_data=arrays), file_format="vtu")
         return [path]
@@ -464,8 +479,9 @@ def _write_mesh_frames(path, mesh, fields, times):
     written, entries = [], []
     for k, tk in enumerate(t):
         frame = path.with_name(f"{path.stem}_{k:04d}.vtu")
-        meshio.write(frame, meshio.Mesh(pts, cells, point_data={name: a[k] for name, a in
-                                                                arrays.items()}),
+        pk = pts if points is None else _points3(points[k])
+        meshio.write(frame, meshio.Mesh(pk, cells, point_data={name: a[k] for name, a in
+                                                               arrays.items()}),
                      file_format="vtu")
         written.append(frame)
         entries.append(f'    <DataSet timestep="{float(tk)!r}" part="0" '
