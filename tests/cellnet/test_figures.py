@@ -65,6 +65,9 @@ SI_SCENES = {
     "field": dict(model="field", field={"cells": [6, 6]}, run={"t_end": 2000.0,
                                                               "n_output": 3},
                   parameters={"tau": 1000.0}),
+    "morphoelastic": dict(model="morphoelastic", morphoelastic={"cells": [3, 3]},
+                          run={"t_end": 2000.0, "n_output": 3, "rtol": 1e-4},
+                          parameters={"tau": 1000.0, "K": 1e-3, "k": 1e-3}),
 }
 
 

@@ -51,7 +51,8 @@ def test_the_optional_hooks_take_their_defaults():
     assert ad.plot_run("x.png", {}, None) is None
     assert ad.summary_lines({}, Outcome("bare", True, "ok", {"a": 1.0})) == [
         "a                1"]
-    assert registry.models_with("vtk_frames") == ["network", "vertex", "field"]
+    assert registry.models_with("vtk_frames") == ["network", "vertex", "field",
+                                                  "morphoelastic"]
 
 
 def test_importing_every_adapter_loads_no_model():

@@ -30,6 +30,9 @@ EXPECTED_DATASETS = {
                "cell_vertices", "scalars"},
     "field": {"t", "points", "elements", "node_volume", "pressure", "volume", "grown_volume",
               "water_potential"},
+    "morphoelastic": {"t", "time", "points", "elements", "displacement", "pressure",
+                      "water_potential", "growth", "stress", "strain", "current_volume",
+                      "water", "exchanged"},
 }
 DYNAMIC_CYLINDER_DATASETS = {"t", "R", "r", "p", "T_z", "a", "zeta_dot", "mean_pressure",
                              "central_pressure", "scalars"}

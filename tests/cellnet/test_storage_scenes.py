@@ -36,6 +36,9 @@ EXPECTED_DIMS = {
     "comparison": {"table/n_cells": ("row",), "orders/eta": ("row",)},
     "vertex": {"pressure": ("time", "cell")},
     "field": {"pressure": ("time", "node")},
+    "morphoelastic": {"pressure": ("time", "node"), "displacement": ("time", "node", "axis"),
+                      "stress": ("time", "element", "tensor_row", "tensor_column"),
+                      "elements": ("element", "element_vertex"), "current_volume": ("time",)},
 }
 
 
@@ -43,7 +46,7 @@ def quick(name):
     """A built-in scene with a short time span, few outputs and small maps."""
     sc = copy.deepcopy(BUILTIN_SCENES[name])
     model = sc.get("model", "chain")
-    if model in ("chain", "network", "rod", "sphere", "vertex", "field"):
+    if model in ("chain", "network", "rod", "sphere", "vertex", "field", "morphoelastic"):
         sc.setdefault("run", {}).update(t_end=0.2, n_output=3)
     if model == "chain":
         sc["chain"] = {"n": 40}

@@ -56,6 +56,8 @@ SCENES = {
     "vertex": dict(model="vertex", network={"kind": "hex", "nx": 3, "ny": 3},
                    run={"t_end": 0.2, "n_output": 3}),
     "field": dict(model="field", field={"cells": [4, 4]}, run={"t_end": 0.2, "n_output": 3}),
+    "morphoelastic": dict(model="morphoelastic", morphoelastic={"cells": [3, 3]},
+                          run={"t_end": 0.2, "n_output": 3, "rtol": 1e-4}),
 }
 EXPECTED = {  # dataset -> unit, per model, in SI
     "chain": {"pressure": "MPa", "volume": "um", "t": "s", "network/position": "um",
@@ -69,6 +71,9 @@ EXPECTED = {  # dataset -> unit, per model, in SI
                "wall_strain": "1", "scalars/mean_pressure": "MPa", "scalars/t_end": "s"},
     "field": {"points": "um", "node_volume": "um2", "pressure": "MPa", "time": "s",
               "volume": "um2", "elements": "1"},
+    "morphoelastic": {"points": "um", "displacement": "um", "pressure": "MPa", "time": "s",
+                      "stress": "MPa", "growth": "1", "strain": "1", "current_volume": "um2",
+                      "exchanged": "um2", "elements": "1"},
 }
 
 
@@ -165,7 +170,8 @@ _CF = __import__("re").compile(r"^(1|[A-Za-zµ_]+(-?\d+)?( [A-Za-zµ_]+(-?\d+)?)
 
 
 @pytest.mark.parametrize("name", ["rod-competition", "cylinder-steady", "fig2-competition",
-                                  "fig3-tip-growth", "meristem", "vertex-step", "field-patch"])
+                                  "fig3-tip-growth", "meristem", "vertex-step", "field-patch",
+                                  "morpho-patch"])
 def test_every_stored_unit_is_cf_spelled(tmp_path, name):
     """Built-in scenes of every kind of model: each dataset's units attribute is a CF unit
     string; the nondimensional models' quantities are "1" with the paper's scale beside."""

@@ -252,13 +252,16 @@ _TABLE_OF = {"mesh": "morphoelastic.mesh", "geometry": "morphoelastic.geometry",
 
 def _scene_error(exc):
     """A constructor's ValueError as a SceneError on the key it names."""
+    import re
+
     text = str(exc)
     head, _, message = text.partition(": ")
     name = head.split("[")[0].split(" ")[0]
-    if name in ("mechanics", "water"):
-        part = head[len(name):].strip("[]'\" ")
-        part = part.split("'")[0] if part else ""
-        key = f"morphoelastic.{name}" + (f".{part}" if part else "")
+    if name in ("mechanics", "water", "boundary"):  # "boundary": the water's parser
+        part = re.match(r"^\w+\['([^']*)'\]", head) or re.match(r"^unknown part '([^']*)'",
+                                                                  message)
+        table = "mechanics" if name == "mechanics" else "water"
+        key = f"morphoelastic.{table}" + (f".{part.group(1)}" if part else "")
         return SceneError(key, message or text)
     if name in _TABLE_OF:
         return SceneError(_TABLE_OF[name], message or text)
@@ -279,6 +282,14 @@ def build(scene):
     except ValueError as exc:  # a mesh file that is no simplex mesh
         raise SceneError("morphoelastic.mesh", str(exc).partition(": ")[2] or str(exc)) \
             from exc
+    sizes = {"mu": mesh.nelements, "lam": mesh.nelements, "k": mesh.nelements,
+             "psi_star": mesh.nelements, "pi": mesh.p.shape[1]}
+    for name, n in sizes.items():
+        v = p[name]
+        if isinstance(v, list) and len(v) != n:
+            where = "node" if name == "pi" else "element"
+            raise SceneError(f"parameters.{name}", f"expected one value per mesh {where} "
+                                                   f"({n}), got {len(v)}")
     try:
         K = p["K"] if is_number(p["K"]) else np.array(p["K"])
         model = MorphoelasticField(
@@ -459,6 +470,10 @@ def _panels(data):
         T = np.asarray(data["stress"][i])
         dim = np.asarray(data["points"]).shape[1]
         mean = np.trace(T[:, :dim, :dim], axis1=1, axis2=2) / dim
+        # a stress-free body's round-off (1e-16 of the turgor it balances) is no pattern
+        scale = max(float(np.abs(T).max()),
+                    float(np.abs(data["pressure"][i]).max()) if "pressure" in data else 0.0)
+        mean = np.where(np.abs(mean) <= 1e-9 * scale, 0.0, mean)
         out.append(("mean in-plane stress" if dim == 2 else "mean stress", mean, True,
                     "stress"))
     return out
