@@ -830,7 +830,7 @@ def _parser(with_studies=False):
     plot.add_argument("-q", "--quiet", action="store_true")
     export = sub.add_parser("export", help="a stored tissue run as a ParaView time series")
     export.add_argument("file", help="HDF5 file written by cellnet run (model network, "
-                                     "vertex or field)")
+                                     "vertex, field or morphoelastic)")
     export.add_argument("--vtk", action="store_true",
                         help="VTK unstructured grids, a .pvd of .vtu frames (the only format)")
     export.add_argument("-o", "--output", help="the .pvd file (default: FILE.pvd)")

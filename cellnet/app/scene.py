@@ -248,6 +248,19 @@ Stored: ``k``, ``Sigma_full``, ``Sigma_asymptotic``, ``v_inf_full``, ``v_inf_asy
     K = 1.0
     [run]                        # t_end, n_output, rtol, strain0, method
 
+``model = "morphoelastic"`` (:class:`continuum.MorphoelasticField`: the poromorphoelastic
+field, plane strain, axisymmetric or 3D)::
+
+    [morphoelastic]              # the [field] table's mesh keys, and
+    geometry = "plane_strain"    # or "axisymmetric" (x = R)
+    water = {right = {type = "robin", coefficient = 1.0, psi = 0.2}}
+    mechanics = {left = "symmetry", bottom = "symmetry", top = {type = "traction",
+                 value = [0.0, 0.1]}}   # free, symmetry, fixed, traction, displacement,
+                                        # roller {axis}, plate {axis, force}
+    [parameters]                 # mu, lam, tau, e_star (tau, e_star: or [x, y, z]), K, k,
+    mu = 1.0                     # psi_star, pi
+    [run]                        # t_end, n_output, rtol, p0 (initial turgor)
+
 Every key of every model, with its default and what a value must be, is listed in the user
 guide's scene reference, generated from the adapters' schemas (:doc:`/guide/scenes`).
 
