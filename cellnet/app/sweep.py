@@ -31,6 +31,8 @@ The final profiles, by model:
   the last output time;
 * cylinder (steady, and dynamic at its last output time): ``/pressure`` (turgor, mu) and
   ``/volume`` (current radii ``r``, L_h) on the nodes from the axis to the surface;
+* field, morphoelastic: ``/pressure`` (turgor) and ``/volume`` per mesh node (the field's
+  nodal water volume; the morphoelastic field's lumped current volume, see its adapter);
 * sphere: ``/pressure`` (turgor, mu) and ``/volume`` (current cell-centre radii ``r``, L_h)
   per material cell, inner to outer, the last output time;
 * self-similar, tip (one steady solution per ``k``): ``/k`` (n_k,) and ``/pressure``, ``/s``
@@ -179,7 +181,7 @@ def run_sweep(scene: dict, output, *, address=None, n_workers=2, progress=None):
 
 
 #: The dimension of the one-dimensional final profiles of each model (default ``cell``).
-PROFILE_DIMENSION = {"cylinder": "node", "field": "node"}
+PROFILE_DIMENSION = {"cylinder": "node", "field": "node", "morphoelastic": "node"}
 
 
 def write_sweep(output, scene, points, results):

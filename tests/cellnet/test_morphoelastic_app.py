@@ -166,3 +166,64 @@ def test_summary_is_in_words(tmp_path, capsys):
     for words in ("8 triangles", "tissue area", "turgor", "water balance",
                   "largest displacement"):
         assert words in text, text
+
+
+def test_a_sweep_stores_nodal_profiles_whose_volumes_sum_to_the_tissue(tmp_path):
+    scene = tmp_path / "sw.toml"
+    scene.write_text('model = "morphoelastic"\n[morphoelastic]\ncells = [3, 3]\n'
+                     '[run]\nt_end = 0.2\nn_output = 2\nrtol = 1e-4\n'
+                     '[sweep]\n"parameters.mu" = [0.5, 1.0]\n')
+    out = tmp_path / "sw.h5"
+    assert main(["sweep", str(scene), "-o", str(out), "-q"]) == EXIT_OK
+    with h5py.File(out, "r") as f:
+        assert f["ok"][...].all()
+        assert f["pressure"].shape == f["volume"].shape == (2, 16)
+        total = f["summary/total_volume"][...]
+        np.testing.assert_allclose(f["volume"][...].sum(axis=1), total, rtol=1e-6)
+        assert total[0] > total[1]  # the softer tissue swells more
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert ds["pressure"].dims == ("point", "node")
+
+
+def test_axisymmetric_and_3d_runs_store_volumes_draw_and_export(tmp_path, monkeypatch):
+    import meshio
+
+    from cellnet.app import plots
+
+    seen = []
+    original = plots.save_figure
+
+    def keep(fig, png):
+        seen.append([ax.get_xlabel() for ax in fig.axes])
+        return original(fig, png)
+    monkeypatch.setattr(plots, "save_figure", keep)
+    si = '[units]\nlength = "um"\ntime = "s"\npressure = "MPa"\n'
+    axi = ('[morphoelastic]\ngeometry = "axisymmetric"\nsize = [1.0, 2.0]\ncells = [3, 4]\n'
+           'mechanics = {bottom = "symmetry", top = {type = "plate", axis = 1}}\n'
+           'water = {right = {type = "robin", coefficient = 1.0, psi = 0.3}}\n'
+           '[parameters]\nk = 0.0\n'
+           '[run]\nt_end = 0.3\nn_output = 2\nrtol = 1e-4\n' + si)
+    rc, out = _run(tmp_path, axi, "axi")
+    assert rc == EXIT_OK
+    assert main(["plot", str(out), "-o", str(tmp_path / "axi.png")]) == EXIT_OK
+    assert seen[-1][0] == "R [um]"
+    with h5py.File(out, "r") as f:
+        assert f["current_volume"].attrs["units"] == "um3"  # a body of revolution
+        vol = f["current_volume"][...]
+    assert vol[0] == pytest.approx(2.0 * np.pi, rel=1e-12)  # pi R^2 H, unstressed at t = 0
+    assert vol[-1] > vol[0] * 1.01  # water drawn in through the side
+    box = ('[morphoelastic]\ndomain = "box"\nsize = [2.0, 1.0, 1.0]\ncells = [2, 1, 1]\n'
+           '[run]\nt_end = 0.3\nn_output = 2\nrtol = 1e-4\n' + si)
+    rc, out = _run(tmp_path, box, "box")
+    assert rc == EXIT_OK
+    with h5py.File(out, "r") as f:
+        assert f["current_volume"].attrs["units"] == "um3"
+        assert f["displacement"].shape[2] == 3 and f["stress"].shape[2:] == (3, 3)
+        x, u = f["points"][...], f["displacement"][...]
+    assert main(["plot", str(out), "-o", str(tmp_path / "box.png")]) == EXIT_OK
+    assert main(["export", str(out), "-q"]) == EXIT_OK
+    last = meshio.read(tmp_path / "box_0001.vtu")
+    assert "tetra" in last.cells_dict
+    np.testing.assert_allclose(last.points, x + u[-1], atol=1e-12)
+    for name in ("stress_yz", "stress_xz", "strain_zz", "growth_det"):
+        assert name in last.point_data, name

@@ -123,6 +123,16 @@ _mechanics.expected = ("a table {part = 'free' | 'symmetry' | 'fixed' | {type = 
                        "{type = 'plate', axis, force}}")
 
 
+def _mesh_file(key, v):
+    """A mesh file's path, or ``""`` (none: the domain is generated)."""
+    if not isinstance(v, str):
+        bad(key, "a string (a mesh file; domain = 'file')", v)
+    return v
+
+
+_mesh_file.expected = "a mesh file meshio reads (domain = 'file')"
+
+
 def _principal(expected="", ok=lambda x: True, allow_inf=False):
     """A number or field table (isotropic), or a list of three numbers (along x, y, z)."""
     one = field_value(expected, ok, allow_inf)
@@ -145,7 +155,7 @@ SCHEMA = {
         "domain": (choice(*_field.DOMAINS), "rectangle"),
         "size": _field.SCHEMA["field"]["size"],
         "cells": (_field.SCHEMA["field"]["cells"][0], [12, 12]),
-        "mesh": _field.SCHEMA["field"]["mesh"],
+        "mesh": (_mesh_file, ""),
         "tissue": _field.SCHEMA["field"]["tissue"],
         "refinements": _field.SCHEMA["field"]["refinements"],
         "geometry": (choice("plane_strain", "axisymmetric"), "plane_strain"),
@@ -371,12 +381,13 @@ def summary_lines(scene, outcome):
     def u(x):
         return "" if x == "1" else f" {x}"
     from cellnet.io.units import unit
-    V = unit(units, "volume", dim)
+    V = unit(units, "volume", _volume_dim(outcome.tissue))
     lines = [f"mesh             {s['n_elements']} {'tetrahedra' if dim == 3 else 'triangles'}"
              f", {s['n_nodes']} nodes, {s['unknowns']} unknowns"]
     if "t_end" not in s:
         return lines + [f"no output: {outcome.message}"]
-    size = "volume" if dim == 3 else "area (per unit thickness)"
+    size = ("area (per unit thickness)" if outcome.tissue.mode == "plane_strain"
+            else "volume")
     lines += [
         f"reached t        {s['t_end']:.6g}{u(T)} in {s['steps']} steps",
         f"tissue {size} x{s['volume_ratio']:.6g} (now {s['total_volume']:.6g}{u(V)}; "
@@ -390,6 +401,12 @@ def summary_lines(scene, outcome):
     if not outcome.ok:
         lines.append(f"stopped early: {outcome.message}")
     return lines
+
+
+def _volume_dim(model):
+    """The dimension of the stored volumes: 3 in 3D and in the axisymmetric mode (volumes of
+    revolution), 2 in plane strain (per unit thickness)."""
+    return 2 if model.mode == "plane_strain" else 3
 
 
 def _units(scene, model):
@@ -419,9 +436,10 @@ def datasets(scene, outcome, stored):
     out["time"] = (res.t, seconds, "output time (the coordinate of the time dimension)",
                    True, ("time",))
     out["t"] = (res.t, seconds, "output time", True, ("time",))
-    V = unit(units, "volume", dim)
-    out["current_volume"] = (res.volume, V, "current volume of the domain int J dX (2D: "
-                                            "per unit thickness)", True, ("time",))
+    V = unit(units, "volume", _volume_dim(model))
+    out["current_volume"] = (res.volume, V, "current volume of the domain int J dX (plane "
+                                            "strain: per unit thickness; axisymmetric: of "
+                                            "the body of revolution)", True, ("time",))
     out["water"] = (res.water, V, "water content of the domain", True, ("time",))
     out["exchanged"] = (res.exchanged, V, "water taken up from outside since the start",
                         True, ("time",))
@@ -440,9 +458,20 @@ def datasets(scene, outcome, stored):
 
 
 def final_profiles(result):
-    """The last nodal turgor, and the growth ``det G`` per element as the 'volume'."""
-    return {"pressure": np.asarray(result.pressure[-1], dtype=float),
-            "volume": np.linalg.det(np.asarray(result.growth[-1], dtype=float))}
+    """The last nodal turgor and the lumped current volume per node: each element's
+    current volume (its vertices displaced; axisymmetric: revolved about the axis) shared
+    equally among its vertices (the P2 displacement's edge nodes left out)."""
+    mesh = result.mesh
+    x0 = mesh.p.T
+    tri = mesh.t.T
+    x = x0 + np.asarray(result.displacement[-1], dtype=float)
+    size = _element_sizes(x, tri)
+    if result.mode == "axisymmetric":  # Pappus: area times the path of its centroid
+        size = size * 2.0 * np.pi * x[tri, 0].mean(axis=1)
+    volume = np.zeros(x.shape[0])
+    for k in range(tri.shape[1]):
+        np.add.at(volume, tri[:, k], size / tri.shape[1])
+    return {"pressure": np.asarray(result.pressure[-1], dtype=float), "volume": volume}
 
 
 # ------------------------------------------------------------------------------------------
@@ -493,6 +522,10 @@ def plot(data, png):
         return False
     units = getattr(data, "units", {})
     length = units.get("points", "")
+    table = (getattr(data, "scene", None) or {}).get("morphoelastic") or {}
+    axes_names = ("R", "Z") if table.get("geometry") == "axisymmetric" else ("x", "y")
+    y_down = (table.get("domain") == "tissue"
+              and (table.get("tissue") or {}).get("kind") == "label_image")
     t = np.asarray(data["t"])
     i = t.size - 1
     x0 = np.asarray(data["points"], dtype=float)
@@ -516,9 +549,10 @@ def plot(data, png):
             step = np.ptp(x0[:, 2]) / max(len(np.unique(x0[:, 2])) - 1, 1)
             mid = np.abs(z - np.median(z)) <= 0.5 * step + 1e-12
             art = ax.scatter(pts[mid, 0], pts[mid, 1], c=v[mid], s=10, vmin=lo, vmax=hi)
-        if getattr(data, "y_down", False):
+        if y_down:  # a label image's outline, as imshow shows it
             ax.invert_yaxis()
-        ax.set(xlabel=labelled("x", length), ylabel=labelled("y", length), aspect="equal",
+        ax.set(xlabel=labelled(axes_names[0], length), ylabel=labelled(axes_names[1], length),
+               aspect="equal",
                title=f"{title}, deformed, {time_title(t[i], units.get('t'))}")
         add_colorbar(art, ax, labelled(title, units.get(name, "")), uniform=uniform)
     return save_figure(fig, png)
