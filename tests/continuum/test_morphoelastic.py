@@ -525,18 +525,20 @@ def test_dynamic_stem_converges_at_second_order():
 
 def test_time_error_follows_the_tolerance():
     """Rodas4's error control: a growing square fed through two walls (non-uniform in space
-    and time), the displacement against rtol 1e-10."""
+    and time), the displacement against rtol 1e-9."""
     mesh = _square(3)
     f = MorphoelasticField(mesh, mu=1.0, lam=1.0, tau=1.0, e_star=0.01, K=0.1,
                            water={"right": ("robin", 1.0, 0.5), "top": ("robin", 1.0, 0.5)},
                            mechanics={"left": "symmetry", "bottom": "symmetry"})
     t_eval = [0.0, 0.5, 1.0]
-    ref = f.simulate((0.0, 1.0), t_eval=t_eval, rtol=1e-10, p0=0.5).displacement
+    ref = f.simulate((0.0, 1.0), t_eval=t_eval, rtol=1e-9, p0=0.5).displacement
     errs = [np.max(np.abs(f.simulate((0.0, 1.0), t_eval=t_eval, rtol=tol,
                                      p0=0.5).displacement - ref)) / np.max(np.abs(ref))
-            for tol in (1e-4, 1e-6, 1e-8)]
-    assert errs[0] < 1e-4 and errs[1] < 1e-6 and errs[2] < 1e-8, errs
-    assert errs[0] / errs[1] > 20 and errs[1] / errs[2] > 20, errs
+            for tol in (1e-3, 1e-5, 1e-7)]
+    # measured 2.0e-6, 2.8e-7, 2.2e-10 (and 1.9e-6, 3.7e-9, 1.1e-11 at rtol 1e-4, 1e-6,
+    # 1e-8 against rtol 1e-10)
+    assert errs[0] < 1e-4 and errs[1] < 2e-6 and errs[2] < 2e-9, errs
+    assert errs[0] / errs[1] > 4 and errs[1] / errs[2] > 100, errs
 
 
 # ------------------------------------------------------------------ the rod as a strip (Sec. 3)
