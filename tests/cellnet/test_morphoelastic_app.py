@@ -227,3 +227,25 @@ def test_axisymmetric_and_3d_runs_store_volumes_draw_and_export(tmp_path, monkey
     np.testing.assert_allclose(last.points, x + u[-1], atol=1e-12)
     for name in ("stress_yz", "stress_xz", "strain_zz", "growth_det"):
         assert name in last.point_data, name
+
+
+def test_progress_at_every_output_and_a_raising_tracker_stops_the_run(tmp_path):
+    from cellnet.app.runs import compute, save_outcome
+    from cellnet.app.validate import validate_scene
+
+    scene = validate_scene({"model": "morphoelastic", "morphoelastic": {"cells": [2, 2]},
+                            "run": {"t_end": 0.2, "n_output": 3, "rtol": 1e-4}})
+    times, kinds = [], []
+    outcome = compute(scene, progress=times.append,
+                      callbacks=[lambda t, state: kinds.append(state["kind"])])
+    assert outcome.ok and times == pytest.approx([0.0, 0.1, 0.2]) and set(kinds) == {"output"}
+
+    def stop(t, state):
+        if t > 0.05:
+            raise RuntimeError("enough")
+    outcome = compute(scene, callbacks=[stop])
+    assert not outcome.ok and "t=0.1" in outcome.message and "enough" in outcome.message
+    path = save_outcome(tmp_path / "stopped.h5", scene, outcome)  # the mesh, the reason
+    with h5py.File(path, "r") as f:
+        assert not f.attrs["success"] and "enough" in f.attrs["message"]
+        assert f["elements"].shape == (8, 3)

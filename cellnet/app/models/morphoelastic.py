@@ -346,6 +346,28 @@ def _summary(model, res):
     return summary
 
 
+class _CallbackStop(Exception):
+    """A tracker raised at an output: the run stops (the model's result is lost with it)."""
+
+    def __init__(self, t, exc):
+        super().__init__(f"integration stopped at t={t:.6g}: a callback raised "
+                         f"{type(exc).__name__}: {exc}")
+
+
+def _trackers(callbacks):
+    """The trackers as the field calls them (``cb(t, fields)`` at each output), given the
+    state of :mod:`cellnet.numerics.trackers` (``kind = "output"``, the point fields), a
+    tracker's exception turned into a stop of the run."""
+    def wrap(cb):
+        def call(t, fields):
+            try:
+                cb(t, dict(fields, kind="output"))
+            except Exception as exc:  # noqa: BLE001 - any tracker failure stops the run
+                raise _CallbackStop(t, exc) from exc
+        return call
+    return [wrap(cb) for cb in callbacks]
+
+
 def compute(scene, model, context):
     """Run the field from its consistent state at the turgor ``run.p0``, with the trackers
     as callbacks (called at every output); a numerical failure keeps the partial result, an
@@ -358,7 +380,8 @@ def compute(scene, model, context):
     ok, message = True, "reached the end of t_span"
     try:
         res = model.simulate((0.0, r["t_end"]), t_eval=output_times_of(scene), rtol=r["rtol"],
-                             p0=r["p0"], callbacks=[strains] + list(context.callbacks))
+                             p0=r["p0"],
+                             callbacks=[strains] + _trackers(context.callbacks))
     except InvertedElementError as exc:
         if str(exc).startswith("initial state"):
             key = "run.p0" if r["p0"] != 0 else "morphoelastic.mechanics"
@@ -367,6 +390,8 @@ def compute(scene, model, context):
         res, ok, message = None, False, str(exc)
     except IntegrationError as exc:
         res, ok, message = exc.partial, False, str(exc)
+    except _CallbackStop as exc:
+        res, ok, message = None, False, str(exc)
     if res is not None:
         res.strain = np.array(strains.rows[:len(res.t)])
     return Outcome("morphoelastic", ok, message, _summary(model, res), res, tissue=model)
