@@ -58,16 +58,16 @@ BUILTIN_SCENES = {
         "description": "poromorphoelastic tissue in plane strain on a 4 x 4 square (288 "
                        "triangles, the quarter of a symmetric sheet: rollers on its left and "
                        "bottom sides), a soft patch (mu halved within radius 1.5 of the "
-                       "corner), supplied from the bulk (k = 1, psi* = 0.15): the whole "
-                       "sheet swells and grows, the soft patch more, held back by the stiff "
-                       "rest",
+                       "corner), starting at turgor 0.1 and supplied from the bulk (k = 1, "
+                       "psi* = 0.15): the whole sheet swells and grows, the soft patch "
+                       "more, held back by the stiff rest",
         "morphoelastic": {"domain": "rectangle", "size": [4.0, 4.0], "cells": [12, 12],
                           "mechanics": {"left": "symmetry", "bottom": "symmetry"}},
         "parameters": {"mu": {"type": "disc", "centre": [0.0, 0.0], "radius": 1.5,
                               "inside": 0.5, "outside": 1.0},
                        "lam": 1.0, "tau": 1.0, "e_star": 0.01, "K": 1.0, "k": 1.0,
                        "psi_star": 0.15},
-        "run": {"t_end": 1.0, "n_output": 6, "rtol": 1e-4},
+        "run": {"t_end": 1.0, "n_output": 6, "rtol": 1e-4, "p0": 0.1},
     },
     "lattice-rim": {
         "name": "lattice-rim", "model": "network",

@@ -89,8 +89,9 @@ def test_morpho_patch_plot_and_export_write_the_deformed_mesh(patch_run, tmp_pat
     assert last.point_data["stress_xy"][node] == pytest.approx(want, rel=1e-12, abs=1e-15)
     dets = np.linalg.det(G[-1, around])
     assert dets.min() - 1e-14 <= last.point_data["growth_det"][node] <= dets.max() + 1e-14
-    first = meshio.read(frames[0])
-    np.testing.assert_allclose(first.points[:, :2], x, atol=1e-14)  # starts undeformed
+    first = meshio.read(frames[0])  # each frame at its own time's shape
+    np.testing.assert_allclose(first.points[:, :2], x + u[0], rtol=0, atol=1e-12)
+    assert np.abs(last.points - first.points).max() > 0.05
 
 
 def _run(tmp_path, text, name="s"):
