@@ -164,8 +164,8 @@ def test_summary_is_in_words(tmp_path, capsys):
                      '[run]\nt_end = 0.2\nn_output = 2\nrtol = 1e-4\n')
     assert main(["run", str(scene), "-o", str(tmp_path / "s.h5"), "--no-plot"]) == EXIT_OK
     text = capsys.readouterr().out
-    for words in ("8 triangles", "tissue area", "turgor", "water balance",
-                  "largest displacement"):
+    for words in ("8 triangles", "tissue area", "times its first", "turgor", "growth det G",
+                  "water balance", "displacement     up to"):
         assert words in text, text
 
 

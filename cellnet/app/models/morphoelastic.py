@@ -415,12 +415,13 @@ def summary_lines(scene, outcome):
             else "volume")
     lines += [
         f"reached t        {s['t_end']:.6g}{u(T)} in {s['steps']} steps",
-        f"tissue {size} x{s['volume_ratio']:.6g} (now {s['total_volume']:.6g}{u(V)}; "
-        f"water taken up {s['exchanged_volume']:.6g}{u(V)})",
+        f"tissue {size} {s['volume_ratio']:.6g} times its first (now "
+        f"{s['total_volume']:.6g}{u(V)}; water taken up {s['exchanged_volume']:.6g}{u(V)})",
         f"turgor           {s['min_pressure']:.6g} to {s['max_pressure']:.6g}{u(P)}",
-        f"grown volume     det G from {s['min_growth']:.6g} to {s['max_growth']:.6g}",
-        f"largest displacement {s['max_displacement']:.6g}{u(L)}; smallest J "
-        f"{s['min_J']:.6g}",
+        f"growth det G     {s['min_growth']:.6g} to {s['max_growth']:.6g} (grown volume "
+        "per reference volume)",
+        f"displacement     up to {s['max_displacement']:.6g}{u(L)}; the smallest volume "
+        f"ratio J {s['min_J']:.6g}",
         f"water balance    {s['water_balance_error']:.2g} (relative, the ledger against "
         "the water)"]
     if not outcome.ok:
