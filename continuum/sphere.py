@@ -100,7 +100,15 @@ second-order conservative scheme is robust under the non-smooth growth ramp.  De
   ``da/dt`` from differentiating the traction constraint along the flow (exact gradient by
   complex step).  The velocity depends on ``pi`` through ``psi``: the small quadratic system is
   solved by Newton at every right-hand-side call.
-* Time: scipy ``solve_ivp`` (BDF by default, implicit, adaptive); BDF keeps the linear water
+* Time (``method="rodas4"``, the default): the index-1 DAE of :mod:`continuum._sphere_kernels`
+  on cellnet's compiled Rodas4 loop. The constraints are algebraic unknowns instead of
+  nested solves: ``a`` with the traction constraint, ``da/dt`` with that constraint
+  differentiated along the flow (``sum_f dG/dr_f v_f + sum_i dG/dln gamma_i g_i = 0``,
+  linear in ``da/dt`` with coefficient ``dG/da``), and the quasi-steady ``pi_i, M`` with
+  their face balances; the algebraic block is regular (index 1). Jacobian by the complex
+  step of the compiled right-hand side, water closed by the loop's ledger to round-off.
+  The former path (``method="nested"``): scipy ``solve_ivp`` (BDF, implicit, adaptive) on
+  the ODE with the Newton solves inside the right-hand side; BDF keeps the linear water
   invariant ``sum V_i - W_in + W_out`` to round-off.
 """
 
@@ -639,6 +647,11 @@ class SphereResult:
         return float(np.max(np.abs(N - N[0] - self.osmolyte_in)) / np.max(np.abs(N)))
 
 
+#: The methods of :meth:`Sphere.simulate`: the DAE on the Rodas4 loop, the former nested
+#: path (= "BDF") and its other scipy integrators.
+SIMULATE_METHODS = ("rodas4", "nested", "BDF", "Radau", "LSODA")
+
+
 # --------------------------------------------------------------------------------------------
 # public class
 # --------------------------------------------------------------------------------------------
@@ -802,8 +815,27 @@ class Sphere:
 
     # ------------------------------------------------------------------ dynamics
     def simulate(self, t_span, *, t_eval=None, rtol=1e-6, atol=None, N=32, initial="elastic",
-                 method="BDF", progress=None, callbacks=None):
+                 method="rodas4", fixed_step=None, max_steps=1_000_000, progress=None,
+                 callbacks=None):
         """Grow the shell (Fig. 8(b)).
+
+        ``method="rodas4"`` (default) integrates the finite-volume model as an index-1 DAE
+        ``M y' = f(y)`` on cellnet's compiled Rodas4 loop (:mod:`continuum._sphere_kernels`):
+        differential unknowns the cell water volumes ``V_i``, the growth stretches and the
+        face flows' accumulators; algebraic unknowns the inner radius ``a`` (equation: the
+        traction constraint ``T_r(b) = 0``) and, with quasi-steady osmolytes, its rate
+        ``da/dt`` (equation: ``d T_r(b)/dt = 0`` along the flow, linear in ``da/dt`` with
+        the coefficient ``dT_r(b)/da != 0``), the cell osmotic pressures ``pi_i`` and the
+        osmolyte flow ``M`` (the quasi-steady balance at every face and
+        ``M = b^2 (db/dt) pi_b``). The algebraic block is regular, so the system has index
+        1; the Jacobian is the complex-step derivative of the compiled right-hand side (exact
+        to round-off), the stage systems are solved by a dense LU. The water in the shell
+        changes by exactly the loop's ledger (``stats["water_balance_error"]``, round-off).
+        Outputs are the states at each output time, reached by stepping to it, with the
+        algebraic unknowns polished by Newton. ``method="nested"`` (= ``"BDF"``),
+        ``"Radau"``, ``"LSODA"``: the former path, scipy's ``solve_ivp`` on the ODE in
+        ``V`` and the growth with ``a`` and the quasi-steady profile solved by Newton inside
+        every right-hand side (``da/dt`` from the complex-step gradient of the constraint).
 
         Parameters
         ----------
@@ -812,7 +844,10 @@ class Sphere:
         t_eval : array_like, optional
             Output times (default: 101 uniform times).
         rtol, atol : float
-            Tolerances of the implicit integrator (``solve_ivp``); ``atol`` defaults to
+            Tolerances. ``method="rodas4"``: the loop's mixed test
+            ``|e_i| <= atol + rtol |y_i|`` on the scaled unknowns (cell volumes over their
+            reference volumes, growth stretches, pressures plus 1: all O(1)); ``atol``
+            defaults to ``1e-9``. The former path: ``solve_ivp``'s, ``atol`` defaulting to
             ``1e-3 rtol`` times the scale of each component (cell volumes, unit for the
             log-growth stretches).
         N : int
@@ -821,8 +856,14 @@ class Sphere:
             Ungrown shell in its elastic steady state with the supply (default), or the
             uniform swelling at ``p = pi_a + psi_a`` (the same when ``psi_ev = psi_a`` or
             ``k_b = 0``).
-        method : str
-            ``solve_ivp`` implicit method (``"BDF"``, ``"Radau"``, ``"LSODA"``).
+        method : {"rodas4", "nested", "BDF", "Radau", "LSODA"}
+            The DAE on the Rodas4 loop (default) or the former nested path (``"nested"``,
+            the same as ``"BDF"``, or another ``solve_ivp`` implicit method).
+        fixed_step : float, optional
+            ``method="rodas4"`` only: steps of this size (``tau``; the last one of each
+            output interval shorter) without error control, for convergence studies.
+        max_steps : int
+            Budget of accepted steps (``method="rodas4"``).
         progress : callable, optional
             ``progress(t)`` with the simulated time (``tau``), strictly increasing: ``t0``,
             then after every accepted step of the integrator (an event that never fires, so
@@ -838,6 +879,26 @@ class Sphere:
         Returns
         -------
         SphereResult (time-first arrays, cell-centre profiles from the inner to the outer face).
+            ``method="rodas4"``: ``stats`` holds the loop's counters (``steps``,
+            ``rejected_steps``, ``linear_solves``, ``rhs_evaluations`` = ``nfev``,
+            ``jacobian_evaluations``), ``elapsed`` (s) and ``water_balance_error``, the
+            largest ``|W(t) - W(0) - exchanged(t)|/W(0)`` with ``exchanged`` the ledger's
+            net inflow.
+
+        Raises
+        ------
+        ValueError
+            A bad argument, by name, before any work.
+        cellnet.IntegrationError
+            ``method="rodas4"``: the loop stopped before an output time (step size collapse,
+            step budget) or Newton on the algebraic unknowns failed; ``partial`` holds the
+            outputs so far.
+
+        Warns
+        -----
+        cellnet.numerics.errors.ConservationWarning
+            ``method="rodas4"``: the water ledger is off by more than ``1e-9`` of the water
+            (a stage solve lost accuracy).
         """
         from scipy.integrate import solve_ivp
 
@@ -856,9 +917,16 @@ class Sphere:
         rtol = _positive("rtol", rtol)
         if initial not in ("elastic", "uniform"):
             raise ValueError(f"initial must be 'elastic' or 'uniform', got {initial!r}")
-        if method not in ("BDF", "Radau", "LSODA"):
-            raise ValueError(f"method must be an implicit solve_ivp method "
-                             f"('BDF', 'Radau', 'LSODA'), got {method!r}")
+        if method not in SIMULATE_METHODS:
+            raise ValueError(f"method must be one of {', '.join(map(repr, SIMULATE_METHODS))}"
+                             f", got {method!r}")
+        if fixed_step is not None and method != "rodas4":
+            raise ValueError(f"fixed_step: only with method='rodas4', not {method!r}")
+        if fixed_step is not None:
+            fixed_step = _positive("fixed_step", fixed_step)
+        if isinstance(max_steps, (bool, np.bool_)) or not isinstance(
+                max_steps, (int, np.integer)) or max_steps < 1:
+            raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
         if t_eval is None:
             t_eval = np.linspace(t0, t1, 101)
         else:
@@ -866,6 +934,13 @@ class Sphere:
             if t_eval.ndim != 1 or np.any(np.diff(t_eval) <= 0) or t_eval[0] < t0 or \
                     t_eval[-1] > t1:
                 raise ValueError("t_eval must be increasing and within t_span")
+        if method == "rodas4":
+            atol = 1e-9 if atol is None else _positive("atol", atol)
+            return _simulate_rodas(self, t0, t1, t_eval, N=N, rtol=rtol, atol=atol,
+                                   initial=initial, fixed_step=fixed_step,
+                                   max_steps=int(max_steps), watch=watch)
+        if method == "nested":
+            method = "BDF"
         m = _Model(self, N)
         if initial == "elastic":
             st = self.elastic_steady(N=N)
@@ -926,3 +1001,231 @@ class Sphere:
                      message=sol.message, elapsed=elapsed, osmolytes=self.osmolytes)
         return SphereResult(t=sol.t, R=m.Rc.copy(), R_faces=m.Rf.copy(), r_faces=rfs,
                             stats=stats, **out, **sc)
+
+
+# --------------------------------------------------------------------------------------------
+# method="rodas4": the index-1 DAE of continuum._sphere_kernels on cellnet's Rodas4 loop
+# --------------------------------------------------------------------------------------------
+
+#: Warn when the loop's water ledger is off by more than this fraction of the water.
+WATER_BALANCE_WARN = 1e-9
+
+_LOOP_STATUS = {2: "the step size fell below its floor (the stage matrix kept failing or the "
+                   "error test could not be met)",
+                3: "the step budget max_steps was spent",
+                5: "the state left the finite floats"}
+
+
+#: Scale of the rate unknowns ``da/dt`` (in ``A/tau``) and ``M`` (in ``A^3 mu/tau``):
+_RATE_SCALE = 1e3
+
+
+class _SphereDAE:
+    """The shell's DAE on ``N`` material cells (:mod:`continuum._sphere_kernels`): grid,
+    parameters, the mass matrix, the consistent algebraic state and the outputs."""
+
+    def __init__(self, sph, N):
+        from . import _sphere_kernels as SK
+
+        self.K, self.s, self.N = SK, sph, N
+        self.transient = sph.osmolytes == "transient"
+        Rf = np.linspace(sph.A, sph.B, N + 1)
+        Rc = 0.5 * (Rf[1:] + Rf[:-1])
+        Vref = (Rf[1:] ** 3 - Rf[:-1] ** 3) / 3.0
+        P = np.zeros(SK.N_P)
+        inv = [0.0 if math.isinf(tau) else 1.0 / (2.0 * tau) for tau in (sph.tau_r,
+                                                                            sph.tau_theta)]
+        P[[SK.P_A, SK.P_H, SK.P_MU, SK.P_LAM, SK.P_ASTAR2, SK.P_D, SK.P_PIA, SK.P_PSIA,
+           SK.P_PSIEV, SK.P_KB, SK.P_IR, SK.P_IT, SK.P_TRANSIENT, SK.P_W0, SK.P_RS]] = (
+            sph.A, (sph.B - sph.A) / N, sph.mu, sph.lam, sph.alpha_star ** 2, sph.D,
+            sph.pi_a, sph.psi_a, sph.psi_ev, sph.k_b, inv[0], inv[1], float(self.transient),
+            Vref.sum(), _RATE_SCALE)
+        self.Rf, self.Rc, self.Vref, self.P = Rf, Rc, Vref, P
+        self.ops = (Rf, Rc, Vref, P)
+        self.nv = SK.half_size(N, self.transient)
+        self.n = 2 * self.nv
+        self.ia = N
+        self.alg = (np.array([self.ia]) if self.transient
+                    else np.arange(N, 2 * N + 3))
+        self.mass = np.ones(self.n)
+        self.mass[self.alg] = 0.0
+
+    def state(self, V, a):
+        """The state of cell volumes ``V`` (per steradian), inner radius ``a``, ``gamma = 1``,
+        no flow yet, ``pi = pi_a`` (the algebraic ones still to be made consistent)."""
+        N = self.N
+        y = np.ones(self.n)
+        y[:N] = V / self.Vref
+        y[self.ia] = a / self.s.A
+        if self.transient:
+            y[N + 1:2 * N + 1] = 1.0 + self.s.pi_a * y[:N]
+        else:
+            y[N + 2:2 * N + 2] = 1.0 + self.s.pi_a
+        return y
+
+    def rhs(self, y):
+        f = np.empty(self.n)
+        flux = self.K.sphere_rhs(y, *self.ops, f)
+        return f, flux
+
+    def consistent(self, y, t, where):
+        """Put ``y``'s algebraic unknowns on their equations (Newton with the exact algebraic
+        block, in place); returns ``(f, inflow, Jacobian)`` there."""
+        a = self.alg
+        y0 = y.copy()
+        step = np.inf
+        for _ in range(30):
+            f, flux, Jm, _ = self.K.sphere_rhs_jacobian(y, *self.ops)
+            r = f[a]
+            Jaa = Jm[np.ix_(a, a)]
+            if not (np.all(np.isfinite(r)) and np.all(np.isfinite(Jaa))):
+                break
+            try:
+                dy = np.linalg.solve(Jaa, r)
+            except np.linalg.LinAlgError:
+                break
+            y[a] -= dy
+            prev, step = step, np.max(np.abs(dy) / np.maximum(np.abs(y[a]), 1e-300))
+            # converged, or stagnating at the round-off of the rate equation (a sum of
+            # terms ~ (t_theta - t_r)/r that cancel: its last steps sit at ~1e-11)
+            if step < 1e-15 or (step < 1e-9 and step > 0.25 * prev):
+                break
+        f, flux, Jm, _ = self.K.sphere_rhs_jacobian(y, *self.ops)
+        if not (np.all(np.isfinite(f)) and step < 1e-9 and np.all(y[a] > 0)):
+            y[:] = y0
+            raise _sphere_integration_error(
+                f"Sphere.simulate: {where} at t={t:.6g}: Newton on the algebraic unknowns "
+                f"(inner radius{'' if self.transient else ', its rate, the osmolytes'}) did "
+                f"not converge (last relative step {step:.3g})")
+        return f, flux, Jm
+
+    def row(self, y, t, where):
+        """The output fields at the state ``y`` (algebraic unknowns polished on a copy)."""
+        s, N, nv = self.s, self.N, self.nv
+        z = y.copy()
+        self.consistent(z, t, where)
+        V = z[:N] * self.Vref
+        lgr, lgt = np.log(z[nv:nv + N]), np.log(z[nv + N:nv + 2 * N])
+        a = s.A * z[self.ia]
+        with np.errstate(all="ignore"):
+            mm = _mechanics(a, V, lgr, lgt, self.Rf, self.Rc, (s.B - s.A) / N, s.mu, s.lam)
+        pi = ((z[N + 1:2 * N + 1] - 1.0) / z[:N] if self.transient
+              else z[N + 2:2 * N + 2] - 1.0)
+        W0 = self.P[self.K.P_W0]
+        acc = nv + 2 * N
+        flow = [(z[acc + k] - z[acc + k + 1]) * W0 for k in (0, 2, 4)]
+        return dict(mm=mm, pi=pi, V=V, gamma_r=z[nv:nv + N].copy(),
+                    gamma_theta=z[nv + N:nv + 2 * N].copy(),
+                    water_in=flow[0], water_out=flow[1], osmolyte_in=flow[2])
+
+
+def _sphere_integration_error(message, partial=None):
+    from cellnet.numerics.errors import IntegrationError
+
+    return IntegrationError(message, partial=partial)
+
+
+def _simulate_rodas(sph, t0, t1, t_eval, *, N, rtol, atol, initial, fixed_step, max_steps,
+                    watch):
+    """The index-1 DAE on cellnet's compiled Rodas4 loop (see :meth:`Sphere.simulate`)."""
+    import time as _time
+
+    from cellnet.numerics import loop as RK
+    from cellnet.numerics import trackers
+    from cellnet.numerics.integrate import COUNTER_NAMES, initial_step
+
+    from . import _sphere_kernels as SK
+
+    tic = _time.perf_counter()
+    dae = _SphereDAE(sph, N)
+    if initial == "elastic":
+        st = sph.elastic_steady(N=N)
+        V0, a0 = st.state[:N], st.inner_radius
+    else:
+        alpha0 = uniform_swelling(sph.pi_a + sph.psi_a, sph.mu, sph.lam)
+        V0, a0 = alpha0 ** 3 * dae.Vref, alpha0 * sph.A
+    y = dae.state(V0, a0)
+    dae.consistent(y, t0, "consistent initial state")
+    nv = dae.nv
+    V, G = y[:nv].copy(), y[nv:].copy()
+    f, _ = dae.rhs(y)
+    span = t1 - t0
+    h = (float(fixed_step) if fixed_step else
+         initial_step(V, G, f[:nv].copy(), f[nv:].copy(), rtol, atol, span))
+    h_min = min(1e-13 * max(span, abs(t1)), 0.5 * h)
+    counters = np.zeros(RK.N_COUNTERS)
+    nt = t_eval.size
+    keys = ("r", "p", "pi", "psi", "t_r", "t_theta", "T_r", "T_theta", "alpha_r",
+            "alpha_theta", "gamma_r", "gamma_theta")
+    out = {k: np.full((nt, N), np.nan) for k in keys}
+    rfs = np.full((nt, N + 1), np.nan)
+    sc = {k: np.full(nt, np.nan) for k in ("inner_radius", "outer_radius", "volume",
+                                           "water_in", "water_out", "osmolytes",
+                                           "osmolyte_in", "exchanged")}
+    water0 = 4.0 * np.pi * float(np.sum(V0))
+    stats = dict(N=N, method="Rodas4 (cellnet's compiled loop), index-1 DAE, complex-step "
+                 "Jacobian", n_unknowns=dae.n, rtol=rtol, atol=atol, osmolytes=sph.osmolytes)
+
+    def result(k, message):
+        st_ = dict(stats, message=message, elapsed=_time.perf_counter() - tic)
+        st_.update({name: int(counters[i]) for i, name in enumerate(COUNTER_NAMES)})
+        st_["nfev"] = st_["rhs_evaluations"]
+        ex = sc["exchanged"][:k]
+        st_["water_balance_error"] = (float(np.max(np.abs(sc["volume"][:k] - water0 - ex)))
+                                      / water0 if k else 0.0)
+        return SphereResult(t=t_eval[:k].copy(), R=dae.Rc.copy(), R_faces=dae.Rf.copy(),
+                            r_faces=rfs[:k], stats=st_,
+                            **{name: v[:k] for name, v in out.items()},
+                            **{name: v[:k] for name, v in sc.items() if name != "exchanged"})
+
+    t = t0
+    watch.report(t0)
+    for i, te in enumerate(t_eval):
+        if te > t:
+            status, t, h = SK.sphere_integrate(
+                V, G, *dae.ops, dae.mass, t, float(te), h, rtol, atol, h_min,
+                max_steps - int(counters[RK.C_STEPS]), counters, RK.RODAS_A, RK.RODAS_C,
+                RK.RODAS_M, RK.RODAS_GAMMA, float(fixed_step or 0.0))
+            if status != RK.STATUS_DONE:
+                why = _LOOP_STATUS.get(status, f"loop status {status}")
+                raise _sphere_integration_error(
+                    f"Sphere.simulate: stopped at t={t:.6g} before the output time {te:.6g}: "
+                    f"{why} (N={N}, rtol={rtol:g})", partial=result(i, why))
+        y = np.concatenate([V, G])
+        row = dae.row(y, float(te), "output")
+        mm = row["mm"]
+        out["r"][i] = mm["rc"]
+        rfs[i] = mm["rf"]
+        out["p"][i], out["pi"][i], out["psi"][i] = mm["p"], row["pi"], mm["p"] - row["pi"]
+        out["t_r"][i], out["t_theta"][i] = mm["tr"], mm["tt"]
+        out["T_r"][i], out["T_theta"][i] = mm["tr"] - mm["p"], mm["tt"] - mm["p"]
+        out["alpha_r"][i], out["alpha_theta"][i] = mm["ar"], mm["at"]
+        out["gamma_r"][i], out["gamma_theta"][i] = row["gamma_r"], row["gamma_theta"]
+        a, b = mm["rf"][0], mm["rf"][-1]
+        sc["inner_radius"][i], sc["outer_radius"][i] = a, b
+        sc["volume"][i] = 4.0 * np.pi * float(np.sum(row["V"]))
+        sc["water_in"][i] = 4.0 * np.pi * row["water_in"]
+        sc["water_out"][i] = 4.0 * np.pi * row["water_out"]
+        sc["osmolyte_in"][i] = 4.0 * np.pi * row["osmolyte_in"]
+        sc["osmolytes"][i] = 4.0 * np.pi * float(np.sum(row["pi"] * row["V"]))
+        sc["exchanged"][i] = 4.0 * np.pi * counters[RK.C_EXCHANGED]
+        watch.report(float(te))
+        if watch.callbacks:
+            state = {"kind": "output", **{k: out[k][i] for k in keys}, "r_faces": rfs[i],
+                     **{k: sc[k][i] for k in sc if k != "exchanged"}}
+            exc = trackers.notify(watch.callbacks, float(te), state)
+            if exc is not None:
+                raise trackers.stopped(exc, float(te), result(i + 1, "stopped by a callback")
+                                       ) from exc
+    res = result(nt, "reached the end of t_span")
+    wb = res.stats["water_balance_error"]
+    if not wb <= WATER_BALANCE_WARN:
+        import warnings
+
+        from cellnet.numerics.errors import ConservationWarning
+
+        warnings.warn(f"Sphere.simulate: the water ledger is off by {wb:.3g} of the water "
+                      f"(N={N}): more than its round-off ({WATER_BALANCE_WARN:g}); the stage "
+                      "solves lost accuracy", ConservationWarning, stacklevel=3)
+    watch.report(t1)
+    return res

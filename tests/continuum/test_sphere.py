@@ -185,6 +185,125 @@ def test_dynamic_grid_convergence_second_order_fine():
     assert np.all(ratio > 3.5) and np.all(ratio < 4.5), ratio
 
 
+# --------------------------------------------------------------------------- the DAE path
+def _dae_point(osmolytes, N=6, seed=0):
+    """A generic (non-equilibrium) state of the DAE: cells swollen unevenly, grown unevenly,
+    the algebraic unknowns off their equations."""
+    from continuum.sphere import _SphereDAE
+    sph = Sphere(**FLOW, osmolytes=osmolytes)
+    dae = _SphereDAE(sph, N)
+    st = sph.elastic_steady(N=N)
+    rng = np.random.default_rng(seed)
+    y = dae.state(st.state[:N] * (1.05 + 0.1 * rng.random(N)), st.inner_radius)
+    y[dae.nv:dae.nv + 2 * N] = 1.0 + 0.05 * rng.random(2 * N)
+    y[dae.nv + 2 * N:] = 1.0 + rng.random(6)
+    y[dae.alg] *= 1.0 + 0.01 * rng.random(dae.alg.size)
+    return dae, y
+
+
+@pytest.mark.parametrize("osmolytes", ["quasi-steady", "transient"])
+def test_dae_residual_and_jacobian_against_numpy_twin(osmolytes):
+    """The compiled right-hand side equals its numpy twin to round-off, and its complex-step
+    Jacobian (and the inflow's gradient) equals the twin's central differences column by
+    column (relative to each row's largest entry: the difference's own error ~1e-10)."""
+    from continuum import _sphere_kernels as SK
+    from continuum._sphere_numpy import rhs_numpy
+    dae, y = _dae_point(osmolytes)
+    f, flux, Jm, dflux = SK.sphere_rhs_jacobian(y, *dae.ops)
+    f2, flux2 = rhs_numpy(y, *dae.ops)
+    np.testing.assert_allclose(f, f2, rtol=1e-12, atol=1e-12 * np.max(np.abs(f)))
+    assert flux == pytest.approx(flux2, rel=1e-12)
+    Jc, Jn = np.empty_like(Jm), np.empty_like(Jm)
+    dc, dn = np.empty(y.size), np.empty(y.size)
+    for j in range(y.size):
+        yc = y.astype(complex)
+        yc[j] += 1e-30j
+        fc, qc = rhs_numpy(yc, *dae.ops)
+        Jc[:, j], dc[j] = fc.imag / 1e-30, qc.imag / 1e-30
+        e = np.zeros(y.size)
+        e[j] = 1e-6 * max(abs(y[j]), 1.0)
+        fp, qp = rhs_numpy(y + e, *dae.ops)
+        fm, qm = rhs_numpy(y - e, *dae.ops)
+        Jn[:, j] = (fp - fm) / (2 * e[j])
+        dn[j] = (qp - qm) / (2 * e[j])
+    # against the twin's complex step: round-off, row by row
+    scale = np.maximum(np.max(np.abs(Jm), axis=1, keepdims=True), 1e-300)
+    assert np.max(np.abs(Jm - Jc) / scale) < 1e-10
+    assert np.max(np.abs(dflux - dc)) < 1e-11 * np.max(np.abs(dflux))
+    # against central differences (their own error ~1e-10 of the largest entry)
+    assert np.max(np.abs(Jm - Jn)) < 1e-7 * np.max(np.abs(Jm))
+    assert np.max(np.abs(dflux - dn)) < 1e-7 * np.max(np.abs(dflux))
+    # the algebraic block is regular (index 1)
+    a = dae.alg
+    assert np.linalg.cond(Jm[np.ix_(a, a)]) < 1e12
+
+
+@pytest.mark.parametrize("N", [12, 24])
+def test_rodas4_agrees_with_the_nested_path(N):
+    """Fig. 8(b)'s shell on the DAE path and the former nested one (BDF at rtol 1e-9): the
+    radii, turgor and osmotic pressure agree to the former path's accuracy; the water ledger
+    closes to round-off on the new path."""
+    sph = Sphere(0.03, 0.1)
+    t = np.linspace(0.0, 20.0, 5)
+    new = sph.simulate((0.0, 20.0), N=N, t_eval=t, rtol=1e-8)
+    old = sph.simulate((0.0, 20.0), N=N, t_eval=t, method="nested", rtol=1e-9)
+    assert new.outer_radius[-1] > 2.0 * new.outer_radius[0]
+    np.testing.assert_allclose(new.outer_radius, old.outer_radius, rtol=1e-8)
+    np.testing.assert_allclose(new.inner_radius, old.inner_radius, rtol=1e-8)
+    np.testing.assert_allclose(new.p, old.p, atol=1e-8)
+    np.testing.assert_allclose(new.pi, old.pi, atol=1e-8)
+    np.testing.assert_allclose(new.water_out, old.water_out, atol=1e-8 * new.volume[-1])
+    assert new.stats["water_balance_error"] < 1e-13
+    assert new.water_balance_error() < 1e-12
+    # the per-face flows: their difference is the ledger's exchange
+    np.testing.assert_allclose(new.water_in - new.water_out, new.volume - new.volume[0],
+                               atol=1e-12 * new.volume[0])
+
+
+def test_rodas4_fixed_steps_converge_at_second_order():
+    """Fixed steps (no error control) on Fig. 8(b)'s shell to t = 4: the outer turgor's error
+    falls ~4x per halving of the step. Rodas4's fourth order is reduced to ~2 here: the rate
+    unknowns da/dt and M depend on dV/dt, the rate of the water's stiff relaxation, whose
+    stage values carry the stiff modes' errors (the reference, steps of 0.005, equals the
+    adaptive run at rtol 1e-11 to 3e-13)."""
+    sph = Sphere(0.03, 0.1)
+    ref = sph.simulate((0.0, 4.0), N=8, t_eval=[0.0, 4.0], fixed_step=0.005)
+    hs = (0.125, 0.0625, 0.03125)
+    errs = [abs(sph.simulate((0.0, 4.0), N=8, t_eval=[0.0, 4.0], fixed_step=h).p[-1, -1]
+                - ref.p[-1, -1]) for h in hs]
+    assert errs[-1] < 1e-8
+    assert 1.7 < _order(np.array(hs), errs) < 2.6, errs
+
+
+@pytest.mark.slow
+def test_rodas4_grid_convergence_to_N64():
+    """Fig. 8(b)'s shell to t = 10 at N = 8 ... 64 on the DAE path: successive differences of
+    the radii and the outer turgor fall ~4x per halving (second order in space)."""
+    sph = Sphere(0.03, 0.1)
+    vals = []
+    for N in (8, 16, 32, 64):
+        r = sph.simulate((0.0, 10.0), N=N, t_eval=[0.0, 10.0], rtol=1e-10, atol=1e-13)
+        assert r.stats["water_balance_error"] < 1e-13
+        vals.append(np.array([r.inner_radius[-1], r.outer_radius[-1], r.p[-1, 0]]))
+    d = [np.abs(vals[i] - vals[i + 1]) for i in range(3)]
+    for k in range(2):
+        ratio = d[k] / d[k + 1]
+        assert np.all(ratio > 3.5) and np.all(ratio < 4.5), ratio
+
+
+def test_rodas4_steady_start_stays_steady_without_growth():
+    """Growth off in both directions: the DAE run started on the elastic steady state with
+    flow through it stays there (radii to 1e-10) and the steady through-flow crosses both
+    faces."""
+    sph = Sphere(**FLOW, tau_r=math.inf, tau_theta=math.inf)
+    st = sph.elastic_steady(N=8)
+    res = sph.simulate((0.0, 1.0), N=8, t_eval=[0.0, 0.5, 1.0], rtol=1e-9)
+    np.testing.assert_allclose(res.r[-1], st.r, rtol=1e-10)
+    np.testing.assert_allclose(res.water_in[-1], st.flow, rtol=1e-8)
+    np.testing.assert_allclose(res.water_out[-1], st.flow, rtol=1e-8)
+    np.testing.assert_allclose(res.pi, sph.pi_a, atol=1e-12)
+
+
 # --------------------------------------------------------------------------- bad input
 @pytest.mark.parametrize("kw, name", [
     (dict(A=-0.1), "A"), (dict(A=0.0), "A"), (dict(B=0.02), "B"), (dict(B=float("nan")), "B"),
@@ -205,7 +324,9 @@ def test_bad_parameters_are_refused_by_name(kw, name):
 @pytest.mark.parametrize("kw, name", [
     (dict(N=2), "N"), (dict(N=8.5), "N"), (dict(rtol=0.0), "rtol"),
     (dict(initial="hot"), "initial"), (dict(method="RK45"), "method"),
-    (dict(t_eval=[0.0, 2.0]), "t_eval"),
+    (dict(t_eval=[0.0, 2.0]), "t_eval"), (dict(fixed_step=0.0), "fixed_step"),
+    (dict(fixed_step=0.1, method="nested"), "fixed_step"), (dict(max_steps=0), "max_steps"),
+    (dict(atol=-1.0), "atol"),
 ])
 def test_bad_simulate_arguments_are_refused_by_name(kw, name):
     with pytest.raises(ValueError, match=name):
