@@ -138,6 +138,10 @@ def test_conditions_and_per_axis_growth_times_reach_the_model(tmp_path):
     ('[morphoelastic]\ndomain = "disc"\nsize = [1.0]\ncells = [2]\n',
      "morphoelastic.mechanics"),
     ('[morphoelastic]\nsize = [1.0]\n', "morphoelastic.size"),
+    # the whole boundary held and no Dirichlet water: nothing sets the uniform turgor
+    ('[morphoelastic]\nmechanics = {left = "fixed", right = "fixed", bottom = "symmetry", '
+     'top = "symmetry"}\nwater = {left = {type = "robin", coefficient = 1.0, psi = 0.2}}\n',
+     "morphoelastic.mechanics"),
     ('[morphoelastic]\nfoo = 1\n', "morphoelastic.foo"),
     # the initial equilibrium turns elements inside out: the right side pushed past the left
     ('[morphoelastic]\ncells = [4, 4]\nmechanics = {left = "fixed", right = {type = '
@@ -250,3 +254,21 @@ def test_progress_at_every_output_and_a_raising_tracker_stops_the_run(tmp_path):
     with h5py.File(path, "r") as f:
         assert not f.attrs["success"] and "enough" in f.attrs["message"]
         assert f["elements"].shape == (8, 3)
+
+
+def test_a_tissue_outline_held_with_a_dirichlet_water_condition_runs(tmp_path):
+    # the mesh of a tissue source's outline (hexagons), clamped, the turgor held at 0.2 on
+    # it and no bulk supply: from turgor 0 inside, the water drawn in through the outline
+    # evens the turgor out to 0.2
+    rc, out = _run(tmp_path, '[morphoelastic]\ndomain = "tissue"\n'
+                             'tissue = {kind = "hex", nx = 3, ny = 3}\nrefinements = 0\n'
+                             'mechanics = {outline = "fixed"}\n'
+                             'water = {outline = {type = "dirichlet", psi = 0.2}}\n'
+                             '[parameters]\nk = 0.0\n[run]\nt_end = 2.0\nn_output = 3\n'
+                             'rtol = 1e-4\n')
+    assert rc == EXIT_OK
+    with h5py.File(out, "r") as f:
+        assert f["elements"].shape[0] == 54  # the 9 hexagons' triangles
+        p = f["pressure"][...]
+    assert p[0].min() == 0.0 and p[0].max() == pytest.approx(0.2, abs=1e-12)
+    np.testing.assert_allclose(p[-1], 0.2, atol=1e-6)

@@ -312,8 +312,36 @@ def build(scene):
         raise
     except ValueError as exc:
         raise _scene_error(exc) from exc
+    _check_enclosed(model, m)
     model.length_unit = getattr(mesh, "length_unit", None)  # a label image's
     return model
+
+
+def _check_enclosed(model, table):
+    """Refuse a body whose whole boundary is held in the normal direction (fixed, given
+    displacements, rollers; the axis of the axisymmetric mode) with no Dirichlet water
+    condition: its volume, hence its water, cannot change, and the turgor's uniform part
+    does no work on the mechanics (the saddle point is singular in it: the walls balance
+    any uniform turgor). Only the hidden condition that the net water exchange vanish would
+    set it, which the index-1 integration does not impose: such a run was measured to give
+    an arbitrary turgor (4.24 where the exchange balances at 0.15-0.2), so it is refused."""
+    if any(c != "no-flux" and c["type"] == "dirichlet" for c in table["water"].values()):
+        return
+    mesh = model.mesh
+    held = np.zeros(mesh.facets.shape[1], dtype=bool)
+    for part, c in table["mechanics"].items():
+        kind = c if isinstance(c, str) else c["type"]
+        if kind in ("fixed", "symmetry", "displacement", "roller"):
+            held[np.asarray(mesh.boundaries[part])] = True
+    if model.mode == "axisymmetric":  # u_R = 0 on the axis
+        held |= np.all(np.abs(mesh.p[0, mesh.facets]) <= 1e-12 * np.ptp(mesh.p[0]), axis=0)
+    if np.all(held[mesh.boundary_facets()]):
+        raise SceneError("morphoelastic.mechanics",
+                         "the whole boundary is held in its normal direction (fixed, "
+                         "displacement, symmetry or roller conditions), so the tissue's "
+                         "volume and water cannot change and nothing sets its uniform turgor "
+                         "(the saddle point is singular); leave a part free (traction) or "
+                         "on a plate, or give a Dirichlet water condition")
 
 
 class _StrainRecorder:
