@@ -143,6 +143,13 @@ def test_conditions_and_per_axis_growth_times_reach_the_model(tmp_path):
      'top = "symmetry"}\nwater = {left = {type = "robin", coefficient = 1.0, psi = 0.2}}\n',
      "morphoelastic.mechanics"),
     ('[morphoelastic]\nfoo = 1\n', "morphoelastic.foo"),
+    ('[morphoelastic]\ndomain = "file"\nmesh = "nowhere.msh"\nmechanics = {left = "fixed"}\n',
+     "morphoelastic.mesh"),
+    ('[parameters]\nmu = {type = "labels", labels = [1], inside = 0.5, outside = 1.0}\n',
+     "parameters.mu.type"),
+    ('[parameters]\nK = [[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]]\n', "parameters.K"),
+    ('[morphoelastic]\nmechanics = {left = "symmetry", bottom = "symmetry", top = {type = '
+     '"traction", value = [0.0, 0.1, 0.0]}}\n', "morphoelastic.mechanics.top"),
     # the initial equilibrium turns elements inside out: the right side pushed past the left
     ('[morphoelastic]\ncells = [4, 4]\nmechanics = {left = "fixed", right = {type = '
      '"displacement", value = [-6.0, 0.0]}}\n', "morphoelastic.mechanics"),

@@ -247,11 +247,11 @@ def _mechanics_of(spec):
     return out
 
 
-def _principal_value(v):
+def _principal_value(v, name):
     """A list of three (per axis) stays a list of three values; else a field."""
     if isinstance(v, list) and len(v) == 3 and all(is_number(x) for x in v):
         return [float(x) for x in v]
-    return make_field(v)
+    return make_field(v, key=f"parameters.{name}")
 
 
 #: the tables of the constructor's parameter names (ValueError "name: ..." -> table.key)
@@ -282,16 +282,22 @@ def _scene_error(exc):
 
 def build(scene):
     """The :class:`continuum.MorphoelasticField` of the scene."""
+    from continuum.meshes import as_mesh
     from continuum.morphoelastic import MorphoelasticField
 
     m, p = scene["morphoelastic"], scene["parameters"]
     try:
         mesh = _field._mesh(_as_field_scene(scene))
+        unit = getattr(mesh, "length_unit", None)
+        if isinstance(mesh, str):  # a mesh file: read once, here
+            mesh = as_mesh(mesh, name="mesh")
+        mesh.length_unit = unit
     except SceneError as exc:
         raise _rekeyed(exc) from exc
-    except ValueError as exc:  # a mesh file that is no simplex mesh
-        raise SceneError("morphoelastic.mesh", str(exc).partition(": ")[2] or str(exc)) \
-            from exc
+    except (ValueError, OSError) as exc:  # a missing file, or one that is no simplex mesh
+        text = str(exc)
+        raise SceneError("morphoelastic.mesh", text[6:] if text.startswith("mesh: ")
+                         else text) from exc
     sizes = {"mu": mesh.nelements, "lam": mesh.nelements, "k": mesh.nelements,
              "psi_star": mesh.nelements, "pi": mesh.p.shape[1]}
     for name, n in sizes.items():
@@ -300,12 +306,15 @@ def build(scene):
             where = "node" if name == "pi" else "element"
             raise SceneError(f"parameters.{name}", f"expected one value per mesh {where} "
                                                    f"({n}), got {len(v)}")
+
+    def field(name):
+        return make_field(p[name], key=f"parameters.{name}")
     try:
         K = p["K"] if is_number(p["K"]) else np.array(p["K"])
         model = MorphoelasticField(
-            mesh, mu=make_field(p["mu"]), lam=make_field(p["lam"]),
-            tau=_principal_value(p["tau"]), e_star=_principal_value(p["e_star"]), K=K,
-            k=make_field(p["k"]), psi_star=make_field(p["psi_star"]), pi=make_field(p["pi"]),
+            mesh, mu=field("mu"), lam=field("lam"), tau=_principal_value(p["tau"], "tau"),
+            e_star=_principal_value(p["e_star"], "e_star"), K=K, k=field("k"),
+            psi_star=field("psi_star"), pi=field("pi"),
             water=_water(m["water"]) or None, mechanics=_mechanics_of(m["mechanics"]),
             geometry=m["geometry"])
     except SceneError:
