@@ -170,3 +170,16 @@ def test_export_refuses_a_stored_mesh_whose_elements_point_past_the_points(tmp_p
     err = capsys.readouterr().err
     assert f"triangle element 3 refers to point {n + 7}, but there are {n} points" in err
     assert not list(tmp_path.glob("f*.vtu")) and not (tmp_path / "f.pvd").exists()
+
+
+def test_a_field_sweep_expands_into_validated_points():
+    """A completed field scene validates again (a sweep re-checks each point): the default
+    ``field.mesh = ""`` means no mesh file, not a bad one."""
+    import tomllib
+
+    from cellnet.app.validate import expand_sweep, validate_scene
+
+    scene = tomllib.loads(SCENE + "[sweep]\n\"parameters.k\" = [0.5, 2.0]\n")
+    points = expand_sweep(validate_scene(scene))
+    assert [p["parameters"]["k"] for p in points] == [0.5, 2.0]
+    assert all(p["field"]["mesh"] == "" for p in points)

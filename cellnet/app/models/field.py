@@ -49,8 +49,10 @@ TISSUE_KINDS = ("square", "hex", "cubic", "voronoi", "label_image")
 
 
 def _string(key, v):
-    if not isinstance(v, str) or not v:
-        bad(key, "a non-empty string (a mesh file)", v)
+    # "" (the default) means no mesh file: a completed scene, as a sweep re-checks it, keeps it;
+    # cross_check asks for a file where domain = "file"
+    if not isinstance(v, str):
+        bad(key, "a string (a mesh file)", v)
     return v
 
 
