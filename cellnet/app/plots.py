@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 
-from .registry import MODELS, adapter
+from .registry import MODELS, adapter, models_with
 
 
 def pyplot():
@@ -187,9 +187,9 @@ def field_figure(path, field, times, *, ncols=3):
     model, data = read_run(path)
     if model not in MODELS:  # files of older versions: drawn as networks
         model = "network"
-    hook = getattr(adapter(model), "cell_fields", None)
+    hook = adapter(model).cell_fields
     if hook is None:
-        able = [m for m in MODELS if hasattr(adapter(m), "cell_fields")]
+        able = models_with("cell_fields")
         raise FieldPlotError(f"{path} is a run of model {model!r}; only runs of "
                              f"{', '.join(repr(m) for m in able)} are drawn as cells with "
                              "--field/--times")
