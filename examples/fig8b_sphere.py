@@ -47,19 +47,21 @@ def main(argv=None):
     t = np.linspace(0.0, t1, 81)
     res = sph.simulate((0.0, t1), N=N, t_eval=t)
     flow_out = np.gradient(res.water_out, res.t)
-    print(f"{sph}\nN = {N}: {res.stats['nfev']} rhs evaluations, "
-          f"{res.stats['elapsed']:.1f} s")
+    print(f"{sph}\nN = {N}: {res.stats['steps']} Rodas4 steps of the DAE, "
+          f"{res.stats['nfev']} rhs evaluations, {res.stats['elapsed']:.1f} s")
     print(f"b: {res.outer_radius[0]:.4f} -> {res.outer_radius[-1]:.4f}; outer p: "
           f"{res.outer_pressure[0]:.4f} -> {res.outer_pressure[-1]:.4f}")
-    print(f"water balance error {res.water_balance_error():.1e}; osmolyte balance error "
-          f"(quasi-steady defect) {res.osmolyte_balance_error():.1e}")
+    print(f"water balance error {res.water_balance_error():.1e} (face flows), "
+          f"{res.stats['water_balance_error']:.1e} (the loop's ledger); osmolyte balance "
+          f"error (quasi-steady defect) {res.osmolyte_balance_error():.1e}")
     print(f"outer-face outflow at t1: {flow_out[-1]:+.3e} (negative: uptake)")
     numbers = {"b(0)": float(res.outer_radius[0]), "b(t1)": float(res.outer_radius[-1]),
                "outer p(0)": float(res.outer_pressure[0]),
                "outer p(t1)": float(res.outer_pressure[-1]),
                "inner p(t1)": float(res.p[-1, 0]), "outer pi(t1)": float(res.pi[-1, -1]),
                "outer-face outflow(t1)": float(flow_out[-1]),
-               "water_balance_error": float(res.water_balance_error())}
+               "water_balance_error": float(res.water_balance_error()),
+               "water_ledger_error": float(res.stats["water_balance_error"])}
 
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.6), gridspec_kw=dict(width_ratios=[1.2, 1, 1]))
     norm = colors.Normalize(res.p.min(), res.p.max())

@@ -211,9 +211,10 @@ BUILTIN_SCENES = {
         "name": "fig8b-sphere", "model": "sphere",
         "description": "paper Fig. 8(b): growing hollow sphere fed from its inner face "
                        "(A = 0.03, B = 0.1, pi_a = 0.2, k_b = 0.5, psi_a = psi_ev = 0), "
-                       "N = 12 cells and t in [0, 40] (the figure script: N = 24, [0, 80])",
+                       "N = 24 cells and t in [0, 80] at 81 output times (the figure "
+                       "script's span and resolution)",
         "sphere": {"A": 0.03, "B": 0.1, "pi_a": 0.2, "psi_a": 0.0, "k_b": 0.5,
-                   "psi_ev": 0.0, "alpha_star": 1.0, "lam": 1.0, "D": 1.0, "N": 12},
-        "run": {"t_end": 40.0, "n_output": 41},
+                   "psi_ev": 0.0, "alpha_star": 1.0, "lam": 1.0, "D": 1.0, "N": 24},
+        "run": {"t_end": 80.0, "n_output": 81},
     },
 }

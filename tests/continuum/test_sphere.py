@@ -277,14 +277,17 @@ def test_rodas4_fixed_steps_converge_at_second_order():
 
 @pytest.mark.slow
 def test_rodas4_grid_convergence_to_N64():
-    """Fig. 8(b)'s shell to t = 10 at N = 8 ... 64 on the DAE path: successive differences of
-    the radii and the outer turgor fall ~4x per halving (second order in space)."""
+    """Fig. 8(b)'s shell to t = 10 at N = 8 ... 64 on the DAE path, fixed steps of 0.02 (the
+    same time discretisation for every N): successive differences of the radii and the volume
+    fall ~4x per halving (second order in space; measured 3.74, 3.93, 3.98 for a and 3.99,
+    4.00, 4.00 for b up to N = 128). The cell-centre values move with N (the first centre
+    sits h/2 from the face), so the turgor there converges at first order, as sampled."""
     sph = Sphere(0.03, 0.1)
     vals = []
     for N in (8, 16, 32, 64):
-        r = sph.simulate((0.0, 10.0), N=N, t_eval=[0.0, 10.0], rtol=1e-10, atol=1e-13)
+        r = sph.simulate((0.0, 10.0), N=N, t_eval=[0.0, 10.0], fixed_step=0.02)
         assert r.stats["water_balance_error"] < 1e-13
-        vals.append(np.array([r.inner_radius[-1], r.outer_radius[-1], r.p[-1, 0]]))
+        vals.append(np.array([r.inner_radius[-1], r.outer_radius[-1], r.volume[-1]]))
     d = [np.abs(vals[i] - vals[i + 1]) for i in range(3)]
     for k in range(2):
         ratio = d[k] / d[k + 1]

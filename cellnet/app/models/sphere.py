@@ -39,7 +39,7 @@ SCHEMA = {
                "osmolytes": (choice("quasi-steady", "transient"), "quasi-steady"),
                "N": (integer("an integer >= 4", lambda x: x >= 4), 24),
                "initial": (choice("elastic", "uniform"), "elastic"),
-               "method": (choice("BDF", "Radau", "LSODA"), "BDF")},
+               "method": (choice("rodas4", "nested", "BDF", "Radau", "LSODA"), "rodas4")},
     "run": run_table(t_end=80.0, n_output=81),
     "output": output_table(SPHERE_FIELDS, ["r", "p", "pi", "psi", "T_r", "T_theta"]),
 }
