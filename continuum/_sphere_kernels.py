@@ -40,12 +40,13 @@ Transient osmolytes: entries ``N+1 ... 2N`` are ``1 + n_i/V_i^ref`` (osmolyte am
 ``W^-`` integrate the smooth parts ``(sqrt(q^2 + eps^2) +- q)/2`` of a flow ``q``
 (:func:`_parts`), so ``W = W^+ - W^-``.
 
-The rate unknowns ``da/dt`` and ``M`` are scaled by ``S = P[P_RS]`` (``1e3``): they are
+The rate unknowns ``da/dt`` and ``M`` are scaled by ``S = P[P_RS]`` (``1e4``): they are
 rates of the water's stiff relaxation (through ``dV/dt``), whose stage values carry the stiff
 modes' errors amplified by the stiffness (a derivative of a fast variable, index 2 in the
 stiff limit), so their local error is not asked to meet the tolerance itself; it is controlled
 through the differential unknowns they drive (``V``, ``gamma`` and, through ``pi``, the
-water). Unscaled, the error test on them takes 25 times the steps for the same accuracy.
+water). Unscaled, the error test on them took 24 times the steps (Fig. 8(b)'s shell, N = 12,
+t in [0, 10], rtol 1e-6: 1 564 steps against 65 with ``S = 1e3``) for the same accuracy.
 
 Why ``da/dt`` is an unknown: the quasi-steady profile needs the solid velocity
 ``r_f^2 v_f = a^2 da/dt + sum_{j<f} dV_j/dt``, and ``a`` is algebraic. Its equation is the

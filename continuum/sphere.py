@@ -630,8 +630,11 @@ class SphereResult:
     def water_balance_error(self):
         """``max_t |W(t) - W(0) - (W_in - W_out)| / W(0)``.
 
-        ``W = 4 pi (b^3 - a^3)/3`` from the geometry; the flows are integrated as part of the
-        ODE state, so this measures the conservation of the scheme (round-off with BDF).
+        ``W = 4 pi (b^3 - a^3)/3`` from the geometry; the face flows are integrated as part
+        of the state, so this measures the conservation of the scheme (round-off with BDF on
+        the former path; on the DAE path the flows' two never-decreasing parts, whose
+        difference the stages keep to round-off). The DAE path also reports the loop's own
+        ledger, ``stats["water_balance_error"]``.
         """
         W = self.volume
         return float(np.max(np.abs(W - W[0] - (self.water_in - self.water_out))) / W[0])
@@ -1016,8 +1019,11 @@ _LOOP_STATUS = {2: "the step size fell below its floor (the stage matrix kept fa
                 5: "the state left the finite floats"}
 
 
-#: Scale of the rate unknowns ``da/dt`` (in ``A/tau``) and ``M`` (in ``A^3 mu/tau``):
-_RATE_SCALE = 1e3
+#: Scale of the rate unknowns ``da/dt`` (in ``A/tau``) and ``M`` (in ``A^3 mu/tau``), which
+#: takes them out of the loop's error test (see :mod:`continuum._sphere_kernels`): measured on
+#: Fig. 8(b)'s shell, N = 12, t in [0, 80], rtol 1e-8: 14 515 steps with 1e3, 5 743 with 1e4,
+#: 3 785 with 1e5 at the same error; 1e4 keeps the unknowns' resolution at ~1e-11 of M.
+_RATE_SCALE = 1e4
 
 
 class _SphereDAE:
