@@ -412,11 +412,13 @@ def sphere_stage(p, s, V, G, KV, KG, fV0, fG0, A, C, h, YV, YG):
 
 @njit(cache=True)
 def sphere_integrate(V, G, Rf, Rc, Vref, P, mass, t, t_end, h, rtol, atol, h_min, max_steps,
-                     counters, A, C, M, gamma, fixed_step):
+                     counters, A, C, M, gamma, fixed_step, checkpoint_steps):
     """The sphere's Rodas4 time loop: :func:`cellnet.numerics.loop.rodas_integrate` with a
     :data:`SphereProblem`, from ``t`` to exactly ``t_end`` (the caller stops at each output
     time). ``V, G`` advanced in place; ``counters`` accumulates the loop's counts and the net
-    water taken up (``L_h^3`` per steradian). Returns ``(status, t, h)``."""
+    water taken up (``L_h^3`` per steradian); ``checkpoint_steps > 0``: return
+    ``STATUS_CHECKPOINT`` after every that many accepted steps (a pause; continuing from
+    there is bit for bit the same run). Returns ``(status, t, h)``."""
     nv = V.size
     n = 2 * nv
     problem = SphereProblem(Rf, Rc, Vref, P, mass, np.empty(n), np.empty(n), np.empty((n, n)),
@@ -427,7 +429,7 @@ def sphere_integrate(V, G, Rf, Rc, Vref, P, mass, t, t_end, h, rtol, atol, h_min
     out = np.empty((0, nv))
     status, t, h, _ = CK.rodas_integrate(problem, V, G, t, t_end, h, rtol, atol, h_min, t_eval,
                                          0, out, out, V, False, max_steps, counters, A, C, M,
-                                         gamma, fixed_step, 0)
+                                         gamma, fixed_step, checkpoint_steps)
     return status, t, h
 
 

@@ -869,12 +869,15 @@ class Sphere:
             Budget of accepted steps (``method="rodas4"``).
         progress : callable, optional
             ``progress(t)`` with the simulated time (``tau``), strictly increasing: ``t0``,
-            then after every accepted step of the integrator (an event that never fires, so
-            the result is bit for bit the same as without it), ending at ``t_span[1]``.
+            then at every output time and pause (``method="rodas4"``) or after every accepted
+            step of the integrator (the former path: an event that never fires), ending at
+            ``t_span[1]``; the result is bit for bit the same as without it.
         callbacks : sequence of callable, optional
-            Trackers (:mod:`cellnet.numerics.trackers`), each called as ``cb(t, state)`` at every
-            accepted step of the integrator (a pause: ``kind = "pause"``, ``y`` the
-            integrator's state vector) and, once the run is packaged, at every output time
+            Trackers (:mod:`cellnet.numerics.trackers`), each called as ``cb(t, state)`` at
+            pauses (``kind = "pause"``, ``y`` the integrator's state vector; ``method=
+            "rodas4"``: the compiled loop pauses every ``steps`` accepted steps, the smallest
+            ``steps`` attribute among the callbacks, and ``state["steps"]`` counts them; the
+            former path: at every accepted step) and at every output time
             (``kind = "output"``, the profiles and radii there). A callback that raises
             stops the run: :class:`cellnet.IntegrationError` with the outputs up to the last
             one before it. The result is bit for bit the same as without them.
@@ -1186,12 +1189,22 @@ def _simulate_rodas(sph, t0, t1, t_eval, *, N, rtol, atol, initial, fixed_step, 
 
     t = t0
     watch.report(t0)
+    every = trackers.pause_steps(watch.callbacks) if watch.callbacks else 0
     for i, te in enumerate(t_eval):
-        if te > t:
+        while te > t:
             status, t, h = SK.sphere_integrate(
                 V, G, *dae.ops, dae.mass, t, float(te), h, rtol, atol, h_min,
                 max_steps - int(counters[RK.C_STEPS]), counters, RK.RODAS_A, RK.RODAS_C,
-                RK.RODAS_M, RK.RODAS_GAMMA, float(fixed_step or 0.0))
+                RK.RODAS_M, RK.RODAS_GAMMA, float(fixed_step or 0.0), every)
+            if status == RK.STATUS_CHECKPOINT:
+                watch.report(float(t))
+                exc = trackers.notify(watch.callbacks, float(t), {
+                    "kind": "pause", "y": np.concatenate([V, G]),
+                    "steps": int(counters[RK.C_STEPS])})
+                if exc is not None:
+                    raise trackers.stopped(exc, float(t), result(i, "stopped by a callback")
+                                           ) from exc
+                continue
             if status != RK.STATUS_DONE:
                 why = _LOOP_STATUS.get(status, f"loop status {status}")
                 raise _sphere_integration_error(

@@ -7,8 +7,9 @@ callables. Each is called as ``cb(t, state)``:
   ``state["kind"] == "output"``;
 - at the model's pauses, with ``state["kind"] == "pause"`` and ``t`` the time reached.
   :meth:`cellnet.Tissue.simulate` pauses its compiled loop every ``steps`` accepted steps,
-  the smallest ``steps`` attribute among the callbacks (none: no pauses); the sphere pauses
-  at each accepted step of its integrator; the dynamic cylinder has no pauses (its outputs
+  the smallest ``steps`` attribute among the callbacks (none: no pauses), and so does the
+  sphere's compiled loop (its former nested path pauses at each accepted step of its
+  integrator); the dynamic cylinder has no pauses (its outputs
   are computed after the integration).
 
 ``state`` is a dict of the model's current arrays (read only: copy what you keep), e.g.
