@@ -598,7 +598,7 @@ def cmd_plot(args) -> int:
     if problem:
         print(f"cellnet plot: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from .sweep import is_sweep_file, plot_sweep
+    from .plots import is_sweep_file, plot_sweep
 
     if is_sweep_file(args.file):  # a summary quantity (--field) against the swept key
         if args.times is not None:

@@ -97,8 +97,6 @@ def labelled(name, unit):
 def plot_file(path, png) -> bool:
     """Draw the standard figure of a stored run into ``png`` (a sweep's: its summary against
     the swept parameter); False if nothing to draw."""
-    from .sweep import is_sweep_file, plot_sweep
-
     if is_sweep_file(path):
         return plot_sweep(path, png)
     model, data = read_run(path)
@@ -232,3 +230,79 @@ def _text(attr):
 def plot_field_file(path, png, field, times) -> bool:
     """:func:`field_figure` written to ``png``; True."""
     return save_figure(field_figure(path, field, times), png)
+
+
+# -- sweeps: a summary quantity against the swept key ------------------------------------
+
+def is_sweep_file(path):
+    """Whether ``path`` is a file written by :func:`cellnet.app.sweep.write_sweep`."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return f.attrs.get("kind") == "sweep" or ("grid" in f and "ok" in f and
+                                                   "summary" in f)
+
+
+#: summary quantities drawn by default, the first one the file has
+DEFAULT_QUANTITIES = ("mean_pressure", "max_pressure", "zeta_dot", "Sigma", "t_end")
+
+
+def plot_sweep(path, png, quantity=None):
+    """Draw a sweep's summary ``quantity`` (default: the first of
+    :data:`DEFAULT_QUANTITIES` the file has) against the first swept key, one line per
+    value of the second (further keys: one line per combination), axes labelled with the
+    units; points that failed are left out. Returns True.
+
+    Raises
+    ------
+    ValueError
+        ``quantity: ...`` for a quantity the file does not hold (the available ones are
+        listed), or a first swept key that is not numeric.
+    """
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        swept = json.loads(f.attrs.get("swept", "[]")) or sorted(f["grid"])
+        available = sorted(f["summary"]) if "summary" in f else []
+        available = [a for a in available if a not in swept]
+        if quantity is None:
+            quantity = next((q for q in DEFAULT_QUANTITIES if q in available),
+                            available[0] if available else None)
+        if quantity not in available:
+            raise ValueError(f"quantity: {quantity!r} is not a summary of {path} "
+                             f"(available: {', '.join(available) or 'none'})")
+        y = f[f"summary/{quantity}"][...]
+        y_unit = str(f[f"summary/{quantity}"].attrs.get("units", ""))
+        ok = f["ok"][...].astype(bool)
+        keys = [f[f"grid/{k}"] for k in swept]
+        x = keys[0][...]
+        x_unit = str(keys[0].attrs.get("units", ""))
+        rest = [k[...] for k in keys[1:]]
+    if x.dtype.kind not in "fiu":
+        raise ValueError(f"quantity: the first swept key {swept[0]} is not numeric")
+    fig, ax = pyplot().subplots(figsize=(6, 4), constrained_layout=True)
+    groups = {}
+    for i in range(x.size):
+        label = ", ".join(f"{k} = {_text(v[i])}" for k, v in zip(swept[1:], rest))
+        groups.setdefault(label, []).append(i)
+    for label, idx in groups.items():
+        idx = [i for i in idx if ok[i]]
+        order = np.argsort(x[idx])
+        ax.plot(x[idx][order], y[idx][order], "o-", label=label or None)
+    ax.set(xlabel=labelled(swept[0], x_unit), ylabel=labelled(quantity, y_unit),
+           title=f"{quantity} across the sweep ({int(ok.sum())} of {ok.size} points)")
+    ax.yaxis.get_major_formatter().set_useOffset(False)
+    if len(groups) > 1:
+        ax.legend(fontsize=8)
+    return save_figure(fig, png)
+
+
+def _text(v):
+    from cellnet.io.drawing import number_text
+
+    if isinstance(v, bytes):
+        return v.decode()
+    try:
+        return number_text(float(v))
+    except (TypeError, ValueError):
+        return str(v)

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .schema import SceneError, bad, integer, number, numbers
+from .checkers import SceneError, bad, integer, number, numbers
 
 #: region field types -> their keys and defaults (``None``: required)
 REGION_KEYS = {

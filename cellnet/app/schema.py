@@ -13,96 +13,10 @@ import math
 import numpy as np
 
 
-class SceneError(ValueError):
-    """A scene key is unknown, misplaced, or has a bad value.
-
-    Attributes
-    ----------
-    key : str
-        The offending key, ``table.key`` (``table`` alone for a table, ``scene`` for the
-        scene as a whole).
-    message : str
-        What was expected (and what was found).
-    line : int or None
-        The key's line in the TOML file, when the scene was read from a file.
-    """
-
-    def __init__(self, key, message=None, line=None):
-        if message is None:  # one string "key: message"
-            key, _, message = str(key).partition(": ")
-        self.key, self.message, self.line = key, message, line
-        where = f" (line {line})" if line else ""
-        super().__init__(f"{key}{where}: {message}")
-
-
-def is_number(v):
-    """True for an int or float that is not a bool."""
-    return not isinstance(v, bool) and isinstance(v, (int, float))
-
-
-def bad(key, expected, v):
-    """Raise the :class:`SceneError` "expected ``expected``, got ``v``" on ``key``."""
-    raise SceneError(key, f"expected {expected}, got {v!r}")
-
-
-def number(expected="a finite number", ok=lambda x: True, allow_inf=False):
-    """A checker of one number (``allow_inf``: also +-inf) satisfying ``ok``."""
-    what = expected if expected.startswith("a") else f"a number {expected}"
-
-    def check(key, v):
-        if not is_number(v) or math.isnan(v) or (math.isinf(v) and not allow_inf):
-            bad(key, what, v)
-        if not ok(float(v)):
-            bad(key, what, v)
-        return float(v)
-    check.expected = what
-    return check
-
-
-def integer(expected="an integer", ok=lambda x: True):
-    """A checker of one integer (not a bool) satisfying ``ok``."""
-    def check(key, v):
-        if isinstance(v, bool) or not isinstance(v, int) or not ok(v):
-            bad(key, expected, v)
-        return int(v)
-    check.expected = expected
-    return check
-
-
-def boolean():
-    """A checker of ``true`` or ``false``."""
-    def check(key, v):
-        if not isinstance(v, bool):
-            bad(key, "true or false", v)
-        return v
-    check.expected = "true or false"
-    return check
-
-
-def choice(*options):
-    """A checker of one of ``options``."""
-    def check(key, v):
-        if v not in options:
-            bad(key, "one of " + ", ".join(repr(o) for o in options), v)
-        return v
-    check.expected = "one of " + ", ".join(repr(o) for o in options)
-    return check
-
-
-def numbers(expected="a non-empty list of finite numbers", ok=lambda x: True, length=None):
-    """A checker of a non-empty list of finite numbers (of ``length`` when given)."""
-    def check(key, v):
-        if not isinstance(v, list) or not v or (length is not None and len(v) != length):
-            bad(key, expected, v)
-        out = []
-        for i, x in enumerate(v):
-            if not is_number(x) or not math.isfinite(x) or not ok(float(x)):
-                bad(f"{key}[{i}]", expected.replace("a non-empty list of", "").strip()
-                    or "a finite number", x)
-            out.append(float(x))
-        return out
-    check.expected = expected
-    return check
+from .checkers import (SceneError, bad, boolean, choice, integer, is_number,  # noqa: F401
+                       number, numbers)
+from .regions import (CELL_REGIONS, REGION_KEYS, check_region, per_wall, region_callable,
+                      region_cell_values)
 
 
 #: field tables: their keys and defaults (``None``: required)
@@ -117,8 +31,6 @@ FIELD_KEYS = {
 def _field_table(key, v, expected, ok, one_dimensional):
     """The validated field table ``v`` (``{type = ...}``) of the parameter ``key``: a field
     of :data:`FIELD_KEYS` or a region (:mod:`cellnet.app.regions`)."""
-    from .regions import REGION_KEYS, check_region
-
     kind = v.get("type")
     if kind in REGION_KEYS:
         if one_dimensional:
@@ -321,9 +233,6 @@ def make_field(spec, network=None, key="parameters", walls=None):
     if not isinstance(spec, dict):
         return np.asarray(spec, dtype=float) if isinstance(spec, list) else spec
     kind = spec["type"]
-    from .regions import CELL_REGIONS, REGION_KEYS, per_wall, region_callable, \
-        region_cell_values
-
     if kind in CELL_REGIONS:
         if network is None:
             raise SceneError(f"{key}.type", f"a {kind!r} region needs a tissue of cells "

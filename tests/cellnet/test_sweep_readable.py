@@ -11,7 +11,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from cellnet.app.cli import EXIT_BAD_INPUT, EXIT_ERROR, EXIT_OK, main  # noqa: E402
-from cellnet.app.sweep import plot_sweep, run_point, write_sweep  # noqa: E402
+from cellnet.app.plots import plot_sweep  # noqa: E402
+from cellnet.app.sweep import run_point, write_sweep  # noqa: E402
 from cellnet.app.validate import expand_sweep, validate_scene  # noqa: E402
 
 SI = {"length": "um", "time": "s", "pressure": "MPa"}
