@@ -19,6 +19,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from .sections import LabelVolume, _points3, _tissue_mesh
+
 __all__ = ["write_vtk", "write_vertex_vtk", "write_label_volume", "write_label_tiff",
            "tissue_mesh"]
 
@@ -45,83 +47,6 @@ def tissue_mesh(network):
     """
     pts, blocks, order, _, _ = _tissue_mesh(network)
     return pts, blocks, order
-
-
-def _tissue_mesh(network):
-    """:func:`tissue_mesh`, and for each written point the complex's vertex it copies and
-    the period shift added to it (``points = vertices[source] + shift``)."""
-    from cellnet.io.sections import CellMesh
-
-    if isinstance(network, CellMesh):  # the cells a run file keeps
-        return _stored_mesh(network)
-    g = network if hasattr(network, "cell_vertices") else getattr(network, "geometry", None)
-    if g is None:
-        raise ValueError("network: has no cell geometry (built from a graph); only networks "
-                         "built from geometry can be exported as cells")
-    box = g.box if g.periodic else None
-    index = {}
-    source, shift = [], []
-
-    def point(v, o):
-        key = (int(v),) + tuple(int(x) for x in o)
-        k = index.get(key)
-        if k is None:
-            k = len(source)
-            index[key] = k
-            source.append(int(v))
-            shift.append(np.asarray(o) * box if box is not None else np.zeros(g.dim))
-        return k
-
-    groups = {}
-    for c in range(g.n_cells):
-        if g.dim == 2:
-            ids = np.array([point(v, o) for v, o in zip(g.cell_vertices[c],
-                                                        g.cell_vertex_offset[c])])
-            groups.setdefault(("polygon", ids.size), []).append((c, ids))
-        else:
-            faces = []
-            for w, s in zip(g.cell_faces[c], g.cell_face_side[c]):
-                v, o = g._wall_in_frame(int(w), int(s))
-                faces.append(np.array([point(a, b) for a, b in zip(v, o)]))
-            nverts = np.unique(np.concatenate(faces)).size
-            groups.setdefault((f"polyhedron{nverts}", nverts), []).append((c, faces))
-    source = np.array(source, dtype=np.int64)
-    shift = np.array(shift, dtype=np.float64).reshape(len(source), g.dim)
-    pts = _points3(np.asarray(g.vertices, dtype=np.float64)[source] + shift)
-    blocks, order = [], []
-    # blocks by increasing vertex count: meshio's VTU reader splits the cell data back in
-    # that order (a string order, polyhedron20 before polyhedron8, could not be read back)
-    for key in sorted(groups, key=lambda k: (k[0][:7], k[1])):
-        members = groups[key]
-        if key[0] == "polygon":
-            blocks.append(("polygon", np.array([ids for _, ids in members])))
-        else:
-            blocks.append((key[0], [faces for _, faces in members]))
-        order += [c for c, _ in members]
-    return pts, blocks, np.array(order, dtype=np.int64), source, shift
-
-
-def _stored_mesh(mesh):
-    """:func:`_tissue_mesh` of a :class:`cellnet.io.sections.CellMesh` (points written as
-    they are: no period shifts)."""
-    groups = {}
-    for c, faces in enumerate(mesh.cells):
-        if mesh.dim == 2:
-            groups.setdefault(("polygon", faces[0].size), []).append((c, faces[0]))
-        else:
-            nverts = np.unique(np.concatenate(faces)).size
-            groups.setdefault((f"polyhedron{nverts}", nverts), []).append((c, faces))
-    blocks, order = [], []
-    for key in sorted(groups, key=lambda k: (k[0][:7], k[1])):
-        members = groups[key]
-        if key[0] == "polygon":
-            blocks.append(("polygon", np.array([ids for _, ids in members])))
-        else:
-            blocks.append((key[0], [faces for _, faces in members]))
-        order += [c for c, _ in members]
-    n = mesh.points.shape[0]
-    return (_points3(mesh.points), blocks, np.array(order, dtype=np.int64),
-            np.arange(n), np.zeros((n, mesh.dim)))
 
 
 def write_label_volume(path, volume, fields=None, *, times=None):
@@ -255,11 +180,6 @@ def write_label_tiff(path, volume, values, *, times=None):
     return path
 
 
-def _points3(x):
-    """Points as VTK wants them, 3 coordinates (2D tissues at ``z = 0``)."""
-    return x if x.shape[1] == 3 else np.column_stack([x, np.zeros(len(x))])
-
-
 def _mesh(pts, blocks, order, fields):
     import meshio
 
@@ -308,8 +228,6 @@ def write_vtk(path, network, fields=None, *, times=None, points=None):
         The files written (the ``.pvd`` last).
     """
     import meshio
-
-    from cellnet.io.sections import LabelVolume
 
     path = pathlib.Path(path)
     fields = {} if fields is None else dict(fields)

@@ -52,8 +52,6 @@ class CellMesh:
     def of(cls, network):
         """The cells of a network's complex (or outlines, 2D) as :func:`write_vtk` writes
         them; None for a graph-only network."""
-        from cellnet.io.export import _tissue_mesh
-
         g = getattr(network, "geometry", None)
         if g is None:
             outlines = getattr(network, "outlines", None)
@@ -129,6 +127,88 @@ class LabelVolume:
     def bounds(self):
         size = np.array(self.labels.shape) * self.spacing  # array order
         return np.zeros(self.dim), size[::-1]  # (x, y[, z])
+
+
+# -- a tissue's cells as the points and cell blocks a VTK file writes ----------------------
+
+def _tissue_mesh(network):
+    """:func:`tissue_mesh`, and for each written point the complex's vertex it copies and
+    the period shift added to it (``points = vertices[source] + shift``)."""
+    if isinstance(network, CellMesh):  # the cells a run file keeps
+        return _stored_mesh(network)
+    g = network if hasattr(network, "cell_vertices") else getattr(network, "geometry", None)
+    if g is None:
+        raise ValueError("network: has no cell geometry (built from a graph); only networks "
+                         "built from geometry can be exported as cells")
+    box = g.box if g.periodic else None
+    index = {}
+    source, shift = [], []
+
+    def point(v, o):
+        key = (int(v),) + tuple(int(x) for x in o)
+        k = index.get(key)
+        if k is None:
+            k = len(source)
+            index[key] = k
+            source.append(int(v))
+            shift.append(np.asarray(o) * box if box is not None else np.zeros(g.dim))
+        return k
+
+    groups = {}
+    for c in range(g.n_cells):
+        if g.dim == 2:
+            ids = np.array([point(v, o) for v, o in zip(g.cell_vertices[c],
+                                                        g.cell_vertex_offset[c])])
+            groups.setdefault(("polygon", ids.size), []).append((c, ids))
+        else:
+            faces = []
+            for w, s in zip(g.cell_faces[c], g.cell_face_side[c]):
+                v, o = g._wall_in_frame(int(w), int(s))
+                faces.append(np.array([point(a, b) for a, b in zip(v, o)]))
+            nverts = np.unique(np.concatenate(faces)).size
+            groups.setdefault((f"polyhedron{nverts}", nverts), []).append((c, faces))
+    source = np.array(source, dtype=np.int64)
+    shift = np.array(shift, dtype=np.float64).reshape(len(source), g.dim)
+    pts = _points3(np.asarray(g.vertices, dtype=np.float64)[source] + shift)
+    blocks, order = [], []
+    # blocks by increasing vertex count: meshio's VTU reader splits the cell data back in
+    # that order (a string order, polyhedron20 before polyhedron8, could not be read back)
+    for key in sorted(groups, key=lambda k: (k[0][:7], k[1])):
+        members = groups[key]
+        if key[0] == "polygon":
+            blocks.append(("polygon", np.array([ids for _, ids in members])))
+        else:
+            blocks.append((key[0], [faces for _, faces in members]))
+        order += [c for c, _ in members]
+    return pts, blocks, np.array(order, dtype=np.int64), source, shift
+
+
+def _stored_mesh(mesh):
+    """:func:`_tissue_mesh` of a :class:`cellnet.io.sections.CellMesh` (points written as
+    they are: no period shifts)."""
+    groups = {}
+    for c, faces in enumerate(mesh.cells):
+        if mesh.dim == 2:
+            groups.setdefault(("polygon", faces[0].size), []).append((c, faces[0]))
+        else:
+            nverts = np.unique(np.concatenate(faces)).size
+            groups.setdefault((f"polyhedron{nverts}", nverts), []).append((c, faces))
+    blocks, order = [], []
+    for key in sorted(groups, key=lambda k: (k[0][:7], k[1])):
+        members = groups[key]
+        if key[0] == "polygon":
+            blocks.append(("polygon", np.array([ids for _, ids in members])))
+        else:
+            blocks.append((key[0], [faces for _, faces in members]))
+        order += [c for c, _ in members]
+    n = mesh.points.shape[0]
+    return (_points3(mesh.points), blocks, np.array(order, dtype=np.int64),
+            np.arange(n), np.zeros((n, mesh.dim)))
+
+
+def _points3(x):
+    """Points as VTK wants them, 3 coordinates (2D tissues at ``z = 0``)."""
+    return x if x.shape[1] == 3 else np.column_stack([x, np.zeros(len(x))])
 
 
 def stored_cells(data, prefix="network"):
